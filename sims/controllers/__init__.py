@@ -1,0 +1,1 @@
+"""Controllers: one compiled step per lecture method, built from a design."""

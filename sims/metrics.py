@@ -1,0 +1,184 @@
+"""Response metrics, measured per reference step.
+
+A piecewise-constant reference (a square wave, a step) is cut where it jumps; each
+segment is one step response, measured against its own start and target, so negative
+steps and square waves are handled like a single positive step. Aggregates are the worst
+case over steps. Anything that cannot be measured is NaN with a reason in ``notes`` —
+never an exception.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+SETTLING_BAND = 0.02  # ±2 % of the step size
+
+
+@dataclass
+class Metrics:
+    """Metrics of one run; ``values`` go on the wire, ``notes`` explain NaNs."""
+
+    values: dict[str, Any] = field(default_factory=dict)
+    notes: dict[str, str] = field(default_factory=dict)
+    steps: list[dict[str, Any]] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {k: _finite_or_none(v) for k, v in self.values.items()}
+        return out
+
+
+def _finite_or_none(v: Any) -> Any:
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def step_segments(r: np.ndarray, tol: float | None = None) -> list[tuple[int, int]] | None:
+    """Index ranges ``[start, end)`` where ``r`` is constant; None if it is not stepwise.
+
+    A reference counts as stepwise when it changes on fewer than 1 % of the samples.
+    """
+    r = np.asarray(r, float)
+    if r.size < 2:
+        return None
+    scale = float(np.max(np.abs(r))) or 1.0
+    tol = 1e-9 * scale if tol is None else tol
+    jumps = np.flatnonzero(np.abs(np.diff(r)) > tol) + 1
+    if len(jumps) > 0.01 * r.size:
+        return None
+    edges = [0, *jumps.tolist(), r.size]
+    return [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
+                 ) -> tuple[dict[str, float], dict[str, str]]:
+    """Metrics of one step from ``start`` to ``target`` over the samples ``t, y``."""
+    notes: dict[str, str] = {}
+    size = target - start
+    out = {"step_size": size, "t_step": float(t[0])}
+    if abs(size) < 1e-15:
+        nan = math.nan
+        out.update(overshoot_pct=nan, undershoot_pct=nan, rise_time=nan,
+                   settling_time=nan, steady_state_error=float(target - y[-1]))
+        notes["overshoot_pct"] = "zero step size"
+        return out, notes
+    # normalized response: 0 at the start, 1 at the target
+    z = (y - start) / size
+    out["overshoot_pct"] = max(0.0, float(np.max(z)) - 1.0) * 100.0
+    out["undershoot_pct"] = max(0.0, -float(np.min(z))) * 100.0
+    t_rel = t - t[0]
+    i10 = np.flatnonzero(z >= 0.1)
+    i90 = np.flatnonzero(z >= 0.9)
+    if len(i10) and len(i90):
+        out["rise_time"] = float(t_rel[i90[0]] - t_rel[i10[0]])
+    else:
+        out["rise_time"] = math.nan
+        notes["rise_time"] = "did not reach 90 % of the step within the segment"
+    outside = np.flatnonzero(np.abs(z - 1.0) > SETTLING_BAND)
+    if len(outside) == 0:
+        out["settling_time"] = 0.0
+    elif outside[-1] >= len(z) - 1 or (t_rel[-1] - t_rel[outside[-1]]) < 0.05 * t_rel[-1]:
+        out["settling_time"] = math.nan
+        notes["settling_time"] = "did not settle within ±2 % before the next step"
+    else:
+        out["settling_time"] = float(t_rel[outside[-1] + 1])
+    tail = max(1, len(y) // 50)
+    out["steady_state_error"] = float(target - np.mean(y[-tail:]))
+    return out, notes
+
+
+def compute(
+    t: np.ndarray,
+    r: np.ndarray,
+    y: np.ndarray,
+    u: np.ndarray | None = None,
+    saturation_limit: float | None = None,
+    diverged_at: float | None = None,
+    design_stable: bool | None = None,
+) -> Metrics:
+    """All metrics of a run.
+
+    Parameters
+    ----------
+    t, r, y : ndarray
+        Time, reference and output.
+    u : ndarray, optional
+        Plant input (for ``max_abs_u`` and ``saturated_fraction``).
+    saturation_limit : float, optional
+        The input limit; samples with ``|u| >= limit`` count as saturated.
+    diverged_at : float, optional
+        When the simulation stopped on divergence.
+    design_stable : bool, optional
+        Stability of the discrete linear closed loop the design gives.
+    """
+    m = Metrics()
+    v = m.values
+    t = np.asarray(t, float)
+    r = np.asarray(r, float)
+    y = np.asarray(y, float)
+    n = min(len(t), len(r), len(y))
+    t, r, y = t[:n], r[:n], y[:n]
+    if n >= 2:
+        e = r - y
+        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
+        v["iae"] = float(np.sum(np.abs(e) * dt))
+        v["ise"] = float(np.sum(e * e * dt))
+    else:
+        v["iae"] = v["ise"] = math.nan
+        m.notes["iae"] = "fewer than two samples"
+    if u is not None and len(u):
+        ua = np.abs(np.asarray(u, float)[:n])
+        v["max_abs_u"] = float(np.max(ua))
+        if saturation_limit is not None and math.isfinite(saturation_limit):
+            v["saturated_fraction"] = float(np.mean(ua >= saturation_limit * (1 - 1e-9)))
+        else:
+            v["saturated_fraction"] = 0.0
+    segs = step_segments(r) if n >= 2 else None
+    keys = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
+            "steady_state_error")
+    if segs is None:
+        for k in keys:
+            v[k] = math.nan
+            m.notes[k] = "reference is not piecewise constant"
+    else:
+        prev = float(y[0])
+        lengths = [b - a for a, b in segs]
+        typical = float(np.median(lengths[:-1])) if len(segs) > 1 else 0.0
+        for a, b in segs:
+            if b == n and len(segs) > 1 and (b - a) < 0.5 * typical:
+                # the run ended shortly after this step: not a step response to judge
+                m.notes.setdefault("steps", f"last step at t={t[a]:.4g} s cut short by the "
+                                            "end of the run, not measured")
+                continue
+            target = float(r[a])
+            if b - a < 3 or abs(target - prev) < 1e-15 * max(1.0, abs(target)):
+                prev = target
+                continue
+            one, notes = step_metrics(t[a:b], y[a:b], prev, target)
+            m.steps.append(one)
+            for k, note in notes.items():
+                m.notes.setdefault(k, f"step at t={t[a]:.3g} s: {note}")
+            prev = target
+        if not m.steps:
+            for k in keys:
+                v[k] = math.nan
+                m.notes[k] = "no reference step in the run"
+        else:
+            for k in ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time"):
+                vals = [s[k] for s in m.steps]
+                v[k] = math.nan if any(math.isnan(x) for x in vals) else float(max(vals))
+            sse = [s["steady_state_error"] for s in m.steps]
+            v["steady_state_error"] = float(max(sse, key=abs))
+    stable = diverged_at is None and bool(np.all(np.isfinite(y)))
+    if design_stable is not None:
+        stable = stable and design_stable
+    v["stable"] = stable
+    if diverged_at is not None:
+        m.notes["stable"] = f"simulation diverged at t={diverged_at:.4g} s"
+    elif design_stable is False:
+        m.notes["stable"] = "a closed-loop pole of the sampled loop lies outside |z| < 1"
+    return m

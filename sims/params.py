@@ -1,0 +1,181 @@
+"""Tunable parameters of a scenario and their validation.
+
+Every number a user can send is declared here with its lecture default, its allowed
+range and its unit, so the API, the UI and the batch runner validate against one source.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Text:
+    """A short text in Japanese (first) and English."""
+
+    ja: str
+    en: str
+
+    def to_dict(self) -> dict[str, str]:
+        return {"ja": self.ja, "en": self.en}
+
+
+@dataclass(frozen=True)
+class Param:
+    """One tunable parameter.
+
+    Parameters
+    ----------
+    name : str
+        The lecture's symbol in ASCII (``T_f``, ``v_max``).
+    value : float | int | bool | str
+        Lecture default.
+    min, max : float, optional
+        Inclusive allowed range for ``float``/``int`` kinds.
+    unit : str
+        Unit shown beside the input (``"s"``, ``"m/s"``, ``""``).
+    label : Text
+        What the parameter is, ja/en.
+    kind : {"float", "int", "bool", "choice"}
+        Wire kind per ``api.md``.
+    choices : tuple of str, optional
+        Allowed values for ``choice``.
+    source : str
+        Equation or figure the default comes from, e.g. ``"(5.24)"``.
+    step : float, optional
+        Suggested slider step for the UI.
+    log : bool
+        Whether the UI slider should move on a log scale.
+    """
+
+    name: str
+    value: Any
+    min: float | None = None
+    max: float | None = None
+    unit: str = ""
+    label: Text = field(default_factory=lambda: Text("", ""))
+    kind: str = "float"
+    choices: tuple[str, ...] = ()
+    source: str = ""
+    step: float | None = None
+    log: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "name": self.name,
+            "value": self.value,
+            "unit": self.unit,
+            "label": self.label.to_dict(),
+            "kind": self.kind,
+        }
+        if self.kind in ("float", "int"):
+            out["min"] = self.min
+            out["max"] = self.max
+            if self.step is not None:
+                out["step"] = self.step
+            out["log"] = self.log
+        if self.kind == "choice":
+            out["choices"] = list(self.choices)
+        if self.source:
+            out["source"] = self.source
+        return out
+
+    def coerce(self, raw: Any, loc: str) -> Any:
+        """Return ``raw`` converted to this parameter's kind, or raise ParamError."""
+        allowed = self.allowed()
+        if self.kind == "bool":
+            if isinstance(raw, bool):
+                return raw
+            raise ParamError([_err(loc, raw, "must be true or false", allowed)])
+        if self.kind == "choice":
+            if isinstance(raw, str) and raw in self.choices:
+                return raw
+            raise ParamError([_err(loc, raw, f"must be one of {list(self.choices)}", allowed)])
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)):
+            raise ParamError([_err(loc, raw, "must be a number", allowed)])
+        value = float(raw)
+        if not math.isfinite(value):
+            raise ParamError([_err(loc, raw, "must be a finite number", allowed)])
+        if self.kind == "int":
+            if value != int(value):
+                raise ParamError([_err(loc, raw, "must be an integer", allowed)])
+            value = int(value)
+        lo = -math.inf if self.min is None else self.min
+        hi = math.inf if self.max is None else self.max
+        if not lo <= value <= hi:
+            raise ParamError(
+                [_err(loc, raw, f"must be between {self.min} and {self.max} {self.unit}".rstrip(),
+                      allowed)]
+            )
+        return value
+
+    def allowed(self) -> dict[str, Any]:
+        if self.kind in ("float", "int"):
+            return {"min": self.min, "max": self.max, "unit": self.unit}
+        if self.kind == "choice":
+            return {"choices": list(self.choices)}
+        return {"type": "bool"}
+
+
+def _err(loc: str, value: Any, msg: str, allowed: dict[str, Any]) -> dict[str, Any]:
+    field_name = loc.split(".")[-1]
+    return {
+        "loc": loc.split("."),
+        "field": field_name,
+        "value": value if _jsonable(value) else repr(value),
+        "msg": f"{loc}: {value!r} {msg}",
+        "allowed": allowed,
+    }
+
+
+def _jsonable(value: Any) -> bool:
+    if isinstance(value, float):
+        return math.isfinite(value)
+    return isinstance(value, (int, str, bool, type(None)))
+
+
+class ParamError(ValueError):
+    """Invalid user input: carries one entry per bad field.
+
+    Each entry has ``loc`` (path such as ``["params", "T_f"]``), ``field``, ``value``,
+    ``msg`` (names field, value and range) and ``allowed`` (the range or choices).
+    """
+
+    def __init__(self, errors: list[dict[str, Any]]):
+        self.errors = errors
+        super().__init__("; ".join(e["msg"] for e in errors))
+
+
+def validate(
+    specs: tuple[Param, ...], given: dict[str, Any] | None, section: str
+) -> dict[str, Any]:
+    """Merge ``given`` over the defaults of ``specs``, validating every field.
+
+    Raises
+    ------
+    ParamError
+        Listing every unknown or invalid field of ``given``.
+    """
+    by_name = {p.name: p for p in specs}
+    values = {p.name: p.value for p in specs}
+    errors: list[dict[str, Any]] = []
+    if given is None:
+        return values
+    if not isinstance(given, dict):
+        raise ParamError([_err(section, given, "must be an object", {})])
+    for key, raw in given.items():
+        loc = f"{section}.{key}"
+        spec = by_name.get(key)
+        if spec is None:
+            errors.append(_err(loc, raw, f"is not a parameter of this scenario; "
+                                         f"known: {sorted(by_name)}", {"known": sorted(by_name)}))
+            continue
+        try:
+            values[key] = spec.coerce(raw, loc)
+        except ParamError as exc:
+            errors.extend(exc.errors)
+    if errors:
+        raise ParamError(errors)
+    return values

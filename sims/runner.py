@@ -1,0 +1,311 @@
+"""Run a scenario by id: validate, build, simulate, measure, package.
+
+>>> from sims import run
+>>> r = run("fig5.14", T_f=0.3)
+>>> r.metrics["stable"]
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from . import metrics as metrics_mod
+from .engine import ControllerModel, simulate
+from .params import Param, ParamError, Text, validate
+from .plants.base import PlantModel
+from .scenarios import get_scenario
+from .scenarios.base import Scenario, Setup
+
+DEFAULT_MAX_POINTS = 2000
+PRESET = "preset"
+
+
+@dataclass
+class FrequencyData:
+    """What a frequency-kind scenario's build returns."""
+
+    omega: np.ndarray
+    magnitude: dict[str, np.ndarray]  # |G(jω)| (ratio)
+    design: Any
+    phase_deg: dict[str, np.ndarray] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class RunResult:
+    """One run: effective inputs, design, decimated signals, metrics."""
+
+    scenario: str
+    params: dict[str, Any]
+    plant: dict[str, Any]
+    duration: float
+    design: dict[str, Any]
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    metrics: dict[str, Any]
+    metric_notes: dict[str, str]
+    steps: list[dict[str, Any]]
+    diverged_at: float | None
+    frequency: dict[str, Any] | None = None
+    reference: RunResult | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """The response body of ``POST /api/scenarios/{id}/run`` (api.md)."""
+        out: dict[str, Any] = {
+            "scenario": self.scenario,
+            "params": self.params,
+            "plant": self.plant,
+            "duration": self.duration,
+            "design": self.design,
+            "t": _list(self.t),
+            "signals": {k: _list(v) for k, v in self.signals.items()},
+            "metrics": _clean(self.metrics),
+            "metric_notes": self.metric_notes,
+            "steps": _clean(self.steps),
+            "diverged_at": self.diverged_at,
+        }
+        if self.frequency is not None:
+            out["frequency"] = _clean(self.frequency)
+        if self.reference is not None:
+            ref = self.reference.to_dict()
+            out["reference"] = {k: ref[k] for k in ("params", "plant", "design", "t",
+                                                    "signals", "metrics", "frequency")
+                                if k in ref}
+        return out
+
+
+def _list(a: np.ndarray) -> list[float | None]:
+    arr = np.asarray(a, float)
+    return [None if not math.isfinite(x) else x for x in arr.tolist()]
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, np.ndarray):
+        return _list(v) if v.ndim == 1 else [_clean(row) for row in v]
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return _clean(v.item())
+    return v
+
+
+def preset_param(scenario: Scenario) -> Param:
+    """The ``plant.preset`` choice: ``"ideal"`` (lecture model) or a realism preset."""
+    return Param(PRESET, "ideal", kind="choice",
+                 choices=("ideal", *scenario.presets),
+                 label=Text("実機条件のプリセット", "apparatus preset"))
+
+
+def resolve_plant(scenario: Scenario, plant: dict[str, Any] | None) -> dict[str, Any]:
+    """Validated plant settings: defaults, then the preset, then explicit fields."""
+    plant = dict(plant or {})
+    preset_name = plant.pop(PRESET, "ideal")
+    preset_spec = preset_param(scenario)
+    preset_name = preset_spec.coerce(preset_name, f"plant.{PRESET}")
+    values = validate(scenario.plant_params, plant, "plant")
+    if preset_name != "ideal":
+        base = scenario.presets[preset_name]()
+        values.update({k: v for k, v in base.items() if k not in plant})
+    values[PRESET] = preset_name
+    return values
+
+
+def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: float,
+                        nr: int) -> tuple[bool, np.ndarray]:
+    """Eigenvalues of the sampled closed loop linearized at the origin (``r = 0``).
+
+    The loop map (plant state, controller state) → next sample is linear near the
+    origin for the ideal plant (saturations inactive), so central differences of one
+    engine step give its matrix exactly up to rounding.
+    """
+    nx = plant.nx
+    nc = controller.state0.shape[0]
+    n = nx + nc
+    h = 1e-7
+    J = np.zeros((n, n))
+    ref = np.zeros((1, nr))
+    for i in range(n):
+        cols = []
+        for sign in (1.0, -1.0):
+            z = np.zeros(n)
+            z[i] = sign * h
+            p = PlantModel(**{**plant.__dict__, "x0": z[:nx].copy()})
+            c = ControllerModel(controller.step, controller.params, z[nx:].copy(),
+                                controller.log_names)
+            x_next, c_next = _one_step(p, c, ref, dt)
+            cols.append(np.concatenate([x_next, c_next]))
+        J[:, i] = (cols[0] - cols[1]) / (2 * h)
+    eig = np.linalg.eigvals(J) if n else np.zeros(0)
+    return bool(np.all(np.abs(eig) < 1.0 + 1e-9)), eig
+
+
+def _one_step(plant: PlantModel, controller: ControllerModel, ref: np.ndarray,
+              dt: float) -> tuple[np.ndarray, np.ndarray]:
+    from .engine import _closed_loop  # the same kernel, one sample
+    from .blocks import zoh
+
+    x = plant.x0.astype(float).copy()
+    cs = controller.state0.astype(float).copy()
+    nu, ny = plant.nu, plant.ny
+    if plant.linear:
+        Ad, Bd = zoh(plant.A, plant.B, dt)
+    else:
+        Ad, Bd = np.eye(plant.nx), np.zeros((plant.nx, nu))
+    _closed_loop(controller.step, cs, np.asarray(controller.params, float), plant.rhs,
+                 plant.output, x, np.asarray(plant.p, float), bool(plant.linear), Ad, Bd,
+                 int(plant.substeps), ref, np.zeros((1, nu)), np.zeros((1, ny)),
+                 np.zeros((1, ny)), np.zeros(ny), np.zeros(ny), 0, 0, float(dt),
+                 np.full(plant.nx, np.inf), len(controller.log_names))
+    return x, cs
+
+
+def _decimate(n: int, max_points: int) -> np.ndarray:
+    if n <= max_points:
+        return np.arange(n)
+    idx = np.linspace(0, n - 1, max_points).round().astype(int)
+    return np.unique(idx)
+
+
+def run(
+    scenario_id: str,
+    params: dict[str, Any] | None = None,
+    plant: dict[str, Any] | None = None,
+    duration: float | None = None,
+    max_points: int | None = DEFAULT_MAX_POINTS,
+    with_reference: bool = False,
+    **kw_params: Any,
+) -> RunResult:
+    """Run scenario ``scenario_id`` (a figure id such as ``"fig5.14"``).
+
+    Parameters
+    ----------
+    scenario_id : str
+        Scenario or figure id; ``KeyError`` if unknown.
+    params : dict, optional
+        Tunable parameters (validated against the scenario's ranges).
+    plant : dict, optional
+        Realism settings of the plant, and ``preset`` (``"ideal"`` or e.g.
+        ``"apparatus"``).
+    duration : float, optional
+        Simulated time [s]; the scenario's default otherwise.
+    max_points : int or None
+        Decimate the returned signals to at most this many samples (metrics always use
+        every sample). None returns every sample.
+    with_reference : bool
+        Also run the lecture's parameters and attach them as ``reference``.
+    **kw_params
+        Shorthand for ``params`` (``run("fig5.14", T_f=0.3)``).
+
+    Returns
+    -------
+    RunResult
+
+    Raises
+    ------
+    KeyError
+        Unknown scenario id.
+    ParamError
+        Any invalid field, listing field, value and allowed range.
+    """
+    scenario = get_scenario(scenario_id)
+    merged = {**(params or {}), **kw_params}
+    errors: list[dict[str, Any]] = []
+    values: dict[str, Any] = {}
+    plant_values: dict[str, Any] = {}
+    try:
+        values = validate(scenario.params, merged, "params")
+    except ParamError as exc:
+        errors.extend(exc.errors)
+    try:
+        plant_values = resolve_plant(scenario, plant)
+    except ParamError as exc:
+        errors.extend(exc.errors)
+    dur_spec = Param("duration", scenario.duration, scenario.dt * 10, scenario.max_duration,
+                     "s")
+    if duration is not None:
+        try:
+            duration = dur_spec.coerce(duration, "duration")
+        except ParamError as exc:
+            errors.extend(exc.errors)
+    if max_points is not None:
+        try:
+            max_points = int(Param("max_points", 0, 10, 200_000, kind="int")
+                             .coerce(max_points, "max_points"))
+        except ParamError as exc:
+            errors.extend(exc.errors)
+    if errors:
+        raise ParamError(errors)
+    duration = scenario.duration if duration is None else float(duration)
+    result = _run_validated(scenario, values, plant_values, duration, max_points)
+    if with_reference:
+        result.reference = _reference(scenario.id, _freeze(plant_values), duration,
+                                      max_points)
+    return result
+
+
+def _freeze(d: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    return tuple(sorted(d.items()))
+
+
+@lru_cache(maxsize=64)
+def _reference(scenario_id: str, plant_items: tuple[tuple[str, Any], ...], duration: float,
+               max_points: int | None) -> RunResult:
+    scenario = get_scenario(scenario_id)
+    defaults = {p.name: p.value for p in scenario.params}
+    return _run_validated(scenario, defaults, dict(plant_items), duration, max_points)
+
+
+def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dict[str, Any],
+                   duration: float, max_points: int | None) -> RunResult:
+    built = scenario.build(values, plant_values, scenario.dt, duration)
+    if isinstance(built, FrequencyData):
+        return _frequency_result(scenario, values, plant_values, duration, built)
+    setup: Setup = built
+    sim = simulate(setup.plant, setup.controller, setup.ref, scenario.dt,
+                   sensor=setup.sensor, d_in=setup.d_in, d_out=setup.d_out,
+                   in_delay=setup.in_delay, out_delay=setup.out_delay)
+    named = setup.signals(sim)
+    design_stable = None
+    design = setup.design.to_dict()
+    if setup.stability_pair is not None:
+        p_ideal, c_ideal = setup.stability_pair
+        design_stable, eig = sampled_loop_stable(p_ideal, c_ideal, scenario.dt,
+                                                 sim.ref.shape[1])
+        design["sampled_closed_loop_poles"] = [[float(z.real), float(z.imag)] for z in eig]
+    met = metrics_mod.compute(
+        sim.t, named[scenario.reference_signal], named[scenario.output_signal],
+        named.get(scenario.input_signal), setup.saturation_limit, sim.diverged_at,
+        design_stable,
+    )
+    idx = _decimate(len(sim.t), max_points) if max_points else np.arange(len(sim.t))
+    return RunResult(
+        scenario=scenario.id, params=values, plant=plant_values, duration=duration,
+        design=design, t=sim.t[idx], signals={k: np.asarray(v)[idx] for k, v in named.items()},
+        metrics=met.values, metric_notes=met.notes, steps=met.steps,
+        diverged_at=sim.diverged_at,
+    )
+
+
+def _frequency_result(scenario: Scenario, values: dict[str, Any], plant_values: dict[str, Any],
+                      duration: float, data: FrequencyData) -> RunResult:
+    freq = {
+        "omega": data.omega,
+        "magnitude_db": {k: 20 * np.log10(v) for k, v in data.magnitude.items()},
+        "phase_deg": dict(data.phase_deg),
+    }
+    met = {"stable": True, **data.metrics}
+    return RunResult(
+        scenario=scenario.id, params=values, plant=plant_values, duration=duration,
+        design=data.design.to_dict(), t=np.zeros(0), signals={}, metrics=met,
+        metric_notes={}, steps=[], diverged_at=None, frequency=freq,
+    )

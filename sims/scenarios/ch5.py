@@ -1,0 +1,255 @@
+"""Lecture ch. 5: positioning the compensated cart with P, PI, IP and IMC.
+
+Plant: the cart inside the velocity loop of fig. 4.11, which is ``y/v_0 = 1/s`` (5.1)
+when the drive is ideal. Reference: ``r_f = a_0 sgn(sin ωt)`` (5.6)/(5.19).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..controllers import imc as imc_ctrl
+from ..controllers import pid
+from ..design import cart as cart_design
+from ..engine import SimResult
+from ..params import Param, Text
+from ..plants import cart
+from ..plants.base import Sensor
+from ..references import square_wave, times
+from .base import Fact, Scenario, Setup, Signal, float_param
+
+DT = cart.CartParams.dt  # 1 ms, (4.6)
+DURATION = 50.3  # s: four periods at ω = 0.5 (fig. 5.3), two at ω = 0.25 (fig. 5.10)
+
+
+def _params(omega: float, saturate: bool, with_T_f: bool = False) -> tuple[Param, ...]:
+    ps = [
+        float_param("T", 0.5, 1e-4, 10.0, "s", "閉ループ時定数 T (F_1 = 1/T)",
+                    "closed-loop time constant T (F_1 = 1/T)", "(5.4), (5.11), (5.15)",
+                    log=True),
+        float_param("a0", 0.02, 0.001, 0.3, "m", "目標値の振幅 a_0", "reference amplitude a_0",
+                    "(5.6)"),
+        float_param("omega", omega, 0.01, 10.0, "rad/s", "矩形波目標値の角周波数 ω",
+                    "square-wave reference frequency ω", "(5.6), (5.19)", log=True),
+        Param("saturate", saturate, kind="bool",
+              label=Text("v_0 の飽和 (5.17) を入れる", "saturate v_0 (5.17)"), source="(5.17)"),
+        float_param("v_max", 0.015, 1e-4, 1.0, "m/s", "最大速度 v_max", "maximum speed v_max",
+                    "(5.17), fig. 5.10", log=True),
+    ]
+    if with_T_f:
+        ps.append(float_param("T_f", 0.5, 0.01, 10.0, "s", "IMC フィルタ時定数 T_f",
+                              "IMC filter time constant T_f", "(5.24)", log=True))
+    ps += [
+        float_param("F_v", 35.0, 0.1, 200.0, "", "速度フィードバックゲイン F_v",
+                    "velocity feedback gain F_v", "(4.14)", log=True),
+        float_param("k", 0.083, 0.001, 1.0, "m/(s·V)", "駆動系ゲイン k (設計モデル)",
+                    "drive gain k (design model)", "(4.7)", log=True),
+    ]
+    return tuple(ps)
+
+
+SIGNALS = (
+    Signal("r", Text("目標値 r_f", "reference r_f"), "m", "main", "dotted"),
+    Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
+    Signal("v", Text("速度指令 v_0", "velocity command v_0"), "m/s", "input"),
+    Signal("u", Text("ドライバ電圧 u", "driver voltage u"), "V", "voltage"),
+)
+IMC_SIGNALS = SIGNALS + (
+    Signal("x_f", Text("IMC 出力 x_f", "IMC output x_f"), "m", "main", "dashed"),
+    Signal("y_m", Text("モデル出力 y_M", "model output y_M"), "m", "main", "dashed"),
+)
+
+
+def _plant(values: dict[str, Any], plant: dict[str, Any]):
+    k_true = plant.get("k_true") or None
+    model = cart.velocity_loop(values["F_v"], values["k"], k_true, plant["dead_zone"])
+    ideal = cart.velocity_loop(values["F_v"], values["k"])
+    sensor = Sensor(
+        offset=np.array([plant["sensor_offset"], 0.0, 0.0]),
+        quantization=np.array([plant["quantization"], 0.0, 0.0]),
+        noise_std=np.array([plant["noise_std"], 0.0, 0.0]),
+        noise_seed=int(plant["noise_seed"]),
+    )
+    return model, ideal, sensor
+
+
+def _v_max(values: dict[str, Any]) -> float | None:
+    return values["v_max"] if values["saturate"] else None
+
+
+def _named(sim: SimResult) -> dict[str, np.ndarray]:
+    out = {"r": sim.ref[:, 0], "y": sim.y[:, 0], "v": sim.u_applied[:, 0], "u": sim.y[:, 2]}
+    for name in ("x_f", "y_m"):
+        if name in sim.log_names:
+            out[name] = sim.log[:, sim.log_names.index(name)]
+    return out
+
+
+def _design_with_loop(design, values: dict[str, Any]):
+    vf = cart_design.velocity_feedback(values["F_v"], values["k"])
+    return type(design)(gains={**design.gains, "K_a": vf.gains["K_a"]},
+                        closed_loop_poles=design.closed_loop_poles, extra=design.extra)
+
+
+def _build_pid(kind: str):
+    def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+              ) -> Setup:
+        design = {"p": cart_design.p_control, "pi": cart_design.pi_control,
+                  "ip": cart_design.ip_control}[kind](values["T"])
+        g = design.gains
+        ctrl = pid.controller(kind, g["F_1"], g.get("F_0", 0.0), _v_max(values), dt)
+        model, ideal, sensor = _plant(values, plant)
+        t = times(duration, dt)
+        ref = square_wave(t, values["a0"], values["omega"])
+        return Setup(model, ctrl, ref, _design_with_loop(design, values), _named, sensor,
+                     saturation_limit=_v_max(values), stability_pair=(ideal, ctrl))
+
+    return build
+
+
+def _build_imc(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+               ) -> Setup:
+    design = cart_design.imc_p_loop(values["T"], values["T_f"])
+    ctrl = imc_ctrl.controller(design.gains["F_1"], values["T_f"], _v_max(values), dt)
+    model, ideal, sensor = _plant(values, plant)
+    t = times(duration, dt)
+    ref = square_wave(t, values["a0"], values["omega"])
+    return Setup(model, ctrl, ref, _design_with_loop(design, values), _named, sensor,
+                 saturation_limit=_v_max(values), stability_pair=(ideal, ctrl))
+
+
+def _preset() -> dict[str, float]:
+    return cart.apparatus_preset_positioning()
+
+
+def _scenario(fid: str, method: str, title: Text, description: Text, omega: float,
+              saturate: bool, build, facts: tuple[Fact, ...], imc: bool = False) -> Scenario:
+    return Scenario(
+        id=f"fig{fid}", figures=(fid,), chapter=5, plant="cart", method=method,
+        title=title, description=description,
+        params=_params(omega, saturate, with_T_f=imc), plant_params=cart.DRIVE_REALISM,
+        signals=IMC_SIGNALS if imc else SIGNALS, dt=DT, duration=DURATION, build=build,
+        facts=facts, presets={"apparatus": _preset}, input_signal="v",
+    )
+
+
+_PLANT_NOTE = Text(
+    "制御対象は図 4.11 の速度フィードバック補償された台車 (y/v_0 = 1/s, (5.1))。"
+    "「実機条件」プリセットは駆動系の不感帯 0.12 V (第 6 章脚注) とエンコーダ分解能 "
+    "0.00171 mm (演習 4.3) を加える。",
+    "Plant: the cart compensated by the velocity loop of fig. 4.11 (y/v_0 = 1/s, (5.1)). "
+    "The 'apparatus' preset adds the drive dead zone 0.12 V (ch. 6, note 2) and the encoder "
+    "resolution 0.00171 mm (exercise 4.3).",
+)
+
+
+def _desc(ja: str, en: str) -> Text:
+    return Text(ja + " " + _PLANT_NOTE.ja, en + " " + _PLANT_NOTE.en)
+
+
+SCENARIOS = (
+    _scenario(
+        "5.3", "p",
+        Text("P 制御系の応答", "P control response"),
+        _desc("P 制御 v_0 = F_1(r_f − y) (5.2)、F_1 = 1/T (5.4)、T = 0.5 s、"
+              "r_f = 0.02 sgn(sin 0.5t) (5.6)。",
+              "P control v_0 = F_1(r_f − y) (5.2), F_1 = 1/T (5.4), T = 0.5 s, "
+              "r_f = 0.02 sgn(sin 0.5t) (5.6)."),
+        0.5, False, _build_pid("p"),
+        (
+            Fact("pole", Text("閉ループ極は −1/T", "closed-loop pole at −1/T"), "(5.3)–(5.5)",
+                 "design.closed_loop_poles"),
+            Fact("exp_offset", Text("実験では 1.3 mm 程度の定常偏差が残る (不感帯)",
+                                    "the experiment keeps an offset of about 1.3 mm "
+                                    "(dead zone)"),
+                 "fig. 5.3", "metrics.steady_state_error@apparatus", 0.0013, "m", 0.0003),
+        ),
+    ),
+    _scenario(
+        "5.6", "pi",
+        Text("PI 制御系の応答", "PI control response"),
+        _desc("PI 制御 (5.8)、極 {−1/T, −1/T} で F_0 = 1/T², F_1 = 2/T (5.11)。"
+              "零点 −1/(2T) (5.12) のためオーバーシュートする。",
+              "PI control (5.8) with poles {−1/T, −1/T}: F_0 = 1/T², F_1 = 2/T (5.11). "
+              "The zero −1/(2T) of (5.12) makes it overshoot."),
+        0.5, False, _build_pid("pi"),
+        (
+            Fact("overshoot", Text("零点 −1/(2T) によりオーバーシュートが現れる",
+                                   "the zero −1/(2T) causes overshoot"), "(5.12), fig. 5.6",
+                 "metrics.overshoot_pct"),
+            Fact("exp_offset", Text("偏差は 0.1 mm 程度", "offset about 0.1 mm"), "fig. 5.6",
+                 "metrics.steady_state_error@apparatus", 0.0001, "m", 0.0002),
+        ),
+    ),
+    _scenario(
+        "5.8", "ip",
+        Text("IP 制御系の応答", "IP control response"),
+        _desc("IP 制御 (5.13)、F_0 = 1/T², F_1 = 2/T (5.15)、閉ループは 1/(Ts+1)² (5.16)。",
+              "IP control (5.13), F_0 = 1/T², F_1 = 2/T (5.15); the closed loop is "
+              "1/(Ts+1)² (5.16)."),
+        0.5, False, _build_pid("ip"),
+        (
+            Fact("no_overshoot", Text("オーバーシュートは見られない", "no overshoot"),
+                 "(5.16), fig. 5.8", "metrics.overshoot_pct", 0.0, "%", 0.5),
+            Fact("exp_offset", Text("定常偏差は 0.1 mm 程度", "offset about 0.1 mm"),
+                 "fig. 5.8", "metrics.steady_state_error@apparatus", 0.0001, "m", 0.0002),
+        ),
+    ),
+    _scenario(
+        "5.10", "ip",
+        Text("v_0 が飽和する IP 制御系の応答 (リセットワインドアップ)",
+             "IP control with saturated v_0 (reset windup)"),
+        _desc("v_max = 0.015 m/s (5.17)、r_f = 0.02 sgn(sin 0.25t) (5.19)。積分器が飽和中に"
+              "偏差を積み上げ、オーバーシュートする。",
+              "v_max = 0.015 m/s (5.17), r_f = 0.02 sgn(sin 0.25t) (5.19). The integrator "
+              "winds up while v_0 saturates and the response overshoots."),
+        0.25, True, _build_pid("ip"),
+        (
+            Fact("windup", Text("リセットワインドアップでオーバーシュートが現れる",
+                                "reset windup makes the response overshoot"), "fig. 5.10",
+                 "metrics.overshoot_pct"),
+        ),
+    ),
+    _scenario(
+        "5.12", "p",
+        Text("v_0 が飽和する P 制御系の応答", "P control with saturated v_0"),
+        _desc("飽和要素があっても P 制御系は安定でオーバーシュートしない。実験では積分特性が"
+              "ないため偏差が残る。",
+              "With the saturation the P loop stays stable and does not overshoot; without "
+              "integral action the experiment keeps an offset."),
+        0.25, True, _build_pid("p"),
+        (
+            Fact("no_overshoot", Text("オーバーシュートは現れない", "no overshoot"), "fig. 5.12",
+                 "metrics.overshoot_pct", 0.0, "%", 0.5),
+            Fact("exp_offset", Text("実験では目標値に収束しない", "the experiment does not reach "
+                                    "the target"), "fig. 5.12",
+                 "metrics.steady_state_error@apparatus", 0.0013, "m", 0.0003),
+        ),
+    ),
+    _scenario(
+        "5.14", "imc",
+        Text("v_0 が飽和する IMC 制御系の応答", "IMC with saturated v_0"),
+        _desc("図 5.13 の IMC: 飽和付き P 制御系 P とそのモデル P_M、C_0 = 1/(T_f s + 1) (5.24)、"
+              "T_f = 0.5 s。",
+              "IMC of fig. 5.13: the saturated P loop P, its model P_M, "
+              "C_0 = 1/(T_f s + 1) (5.24), T_f = 0.5 s."),
+        0.25, True, _build_imc,
+        (
+            Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
+                                   "reference"), "fig. 5.14", "metrics.steady_state_error",
+                 0.0, "m", 1e-4),
+            Fact("no_overshoot", Text("オーバーシュートも抑えられている", "overshoot is "
+                                      "suppressed"), "fig. 5.14", "metrics.overshoot_pct",
+                 0.0, "%", 0.5),
+            Fact("integral", Text("C(s) (5.23) は 0 に極を持つ (C_0(0) = 1, (5.22))",
+                                  "C(s) of (5.23) has a pole at 0 (C_0(0) = 1, (5.22))"),
+                 "(5.22), (5.23)"),
+        ),
+        imc=True,
+    ),
+)
+
+
