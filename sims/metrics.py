@@ -127,8 +127,9 @@ def compute(
         dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
         v["iae"] = float(np.sum(np.abs(e) * dt))
         v["ise"] = float(np.sum(e * e * dt))
+        v["max_abs_error"] = float(np.max(np.abs(e)))
     else:
-        v["iae"] = v["ise"] = math.nan
+        v["iae"] = v["ise"] = v["max_abs_error"] = math.nan
         m.notes["iae"] = "fewer than two samples"
     if u is not None and len(u):
         ua = np.abs(np.asarray(u, float)[:n])

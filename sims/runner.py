@@ -8,6 +8,7 @@ True
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -139,7 +140,7 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
         for sign in (1.0, -1.0):
             z = np.zeros(n)
             z[i] = sign * h
-            p = PlantModel(**{**plant.__dict__, "x0": z[:nx].copy()})
+            p = dataclasses.replace(plant, x0=z[:nx].copy())
             c = ControllerModel(controller.step, controller.params, z[nx:].copy(),
                                 controller.log_names)
             x_next, c_next = _one_step(p, c, ref, dt)

@@ -1,1 +1,262 @@
-SCENARIOS = ()
+"""Lecture ch. 4: identifying the cart drive and compensating it with velocity feedback."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..controllers import feedforward
+from ..design import cart as cart_design
+from ..design.result import Design
+from ..engine import SimResult
+from ..params import Text
+from ..plants import cart
+from ..plants.base import Sensor
+from ..references import constant, sine, times
+from .base import Fact, Scenario, Setup, Signal, float_param
+
+DT = cart.CartParams.dt  # 1 ms (4.6)
+SINE_DURATION = 4 * math.pi / 0.3  # two periods of 0.3 rad/s (4.5), (4.20)
+
+
+def _difference_velocity(y: np.ndarray, dt: float) -> np.ndarray:
+    """ẏ(t) ≈ (y(t) − y(t − Δt))/Δt of (4.6), from the measured position."""
+    v = np.empty_like(y)
+    v[0] = 0.0
+    v[1:] = np.diff(y) / dt
+    return v
+
+
+def _sensor(plant: dict[str, Any], ny: int) -> Sensor:
+    z = np.zeros(ny)
+    offset, quant, noise = z.copy(), z.copy(), z.copy()
+    offset[0], quant[0], noise[0] = plant["sensor_offset"], plant["quantization"], \
+        plant["noise_std"]
+    return Sensor(offset, quant, noise, int(plant["noise_seed"]))
+
+
+def _k_true(values: dict[str, Any], plant: dict[str, Any]) -> float:
+    return plant["k_true"] or values["k"]
+
+
+# ------------------------------------------------------------------ fig. 4.7
+
+
+def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+               ) -> Setup:
+    model = cart.drive(_k_true(values, plant), plant["dead_zone"])
+    t = times(duration, dt)
+    u = sine(t, values["a0"], values["omega"])  # (4.5)
+    k = values["k"]
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        return {"u": sim.u_applied[:, 0],
+                "ydot": _difference_velocity(sim.y_meas[:, 0], dt),
+                "ku": k * sim.u_applied[:, 0]}
+
+    return Setup(model, feedforward.controller(), u,
+                 Design(gains={"k": k}),
+                 signals, _sensor(plant, 1))
+
+
+FIG_4_7 = Scenario(
+    id="fig4.7", figures=("4.7",), chapter=4, plant="cart_drive", method="identification",
+    title=Text("u(t) = 0.4 sin 0.3t に対する ẏ(t)", "ẏ(t) for u(t) = 0.4 sin 0.3t"),
+    description=Text(
+        "駆動系 ẏ = k u (4.1) に u = 0.4 sin 0.3t (4.5) を与え、差分近似 (4.6) の ẏ と k u を"
+        "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」で不感帯 |u| < 0.1 V を加える。",
+        "Drive ẏ = k u (4.1) under u = 0.4 sin 0.3t (4.5): compare ẏ from the difference "
+        "(4.6) with k u to identify k = 0.083 m/s/V (4.7). The 'apparatus' preset adds the "
+        "dead zone |u| < 0.1 V seen in fig. 4.7."),
+    params=(
+        float_param("a0", 0.4, 0.01, 3.3, "V", "入力の振幅", "input amplitude", "(4.5)"),
+        float_param("omega", 0.3, 0.01, 10.0, "rad/s", "入力の角周波数 ω", "input frequency ω",
+                    "(4.5)", log=True),
+        float_param("k", 0.083, 0.001, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k", "(4.7)",
+                    log=True),
+    ),
+    plant_params=cart.DRIVE_REALISM,
+    signals=(
+        Signal("ydot", Text("ẏ (差分近似 (4.6))", "ẏ (difference (4.6))"), "m/s", "main"),
+        Signal("ku", Text("k u(t)", "k u(t)"), "m/s", "main", "dashed"),
+        Signal("u", Text("ドライバ電圧 u", "driver voltage u"), "V", "input"),
+    ),
+    dt=DT, duration=SINE_DURATION, build=_build_4_7,
+    facts=(
+        Fact("k", Text("k = 0.083 m/s/V", "k = 0.083 m/s/V"), "(4.7)", "params.k", 0.083,
+             "m/(s·V)", 1e-9),
+        Fact("dead_zone", Text("|u| < 0.1 V でモータが止まる (不感帯)",
+                               "the motor stops for |u| < 0.1 V (dead zone)"), "fig. 4.7",
+             "presets.apparatus.dead_zone", 0.1, "V", 1e-9),
+    ),
+    presets={"apparatus": cart.apparatus_preset_drive},
+    output_signal="ydot", reference_signal="ku", input_signal="u",
+)
+
+
+# ------------------------------------------------------------ figs. 4.12–4.14
+
+
+def _loop_model(values: dict[str, Any], plant: dict[str, Any]):
+    return cart.velocity_loop(values["F_v"], values["k"], plant["k_true"] or None,
+                              plant["dead_zone"])
+
+
+def _build_4_12(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+                ) -> Setup:
+    model = _loop_model(values, plant)
+    t = times(duration, dt)
+    v0 = sine(t, values["a0"], values["omega"])  # (4.20)
+    u_open = sine(t, 0.4, values["omega"])  # fig. 4.7's input, for fig. 4.13
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        n = len(sim.t)
+        return {"v0": sim.u_applied[:, 0],
+                "ydot": _difference_velocity(sim.y_meas[:, 0], dt),
+                "abs_u": np.abs(sim.y[:, 2]),
+                "abs_u_open": np.abs(u_open[:n])}
+
+    return Setup(model, feedforward.controller(), v0,
+                 cart_design.velocity_feedback(values["F_v"], values["k"]), signals,
+                 _sensor(plant, 3))
+
+
+def _build_4_14(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+                ) -> Setup:
+    model = _loop_model(values, plant)
+    t = times(duration, dt)
+    v0 = constant(t, values["v0"])  # (4.21)
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        return {"y": sim.y[:, 0], "y_int": sim.t * values["v0"], "v0": sim.u_applied[:, 0],
+                "u": sim.y[:, 2]}
+
+    return Setup(model, feedforward.controller(), v0,
+                 cart_design.velocity_feedback(values["F_v"], values["k"]), signals,
+                 _sensor(plant, 3))
+
+
+_LOOP_PARAMS = (
+    float_param("F_v", 35.0, 0.1, 200.0, "", "速度フィードバックゲイン F_v",
+                "velocity feedback gain F_v", "(4.14)", log=True),
+    float_param("k", 0.083, 0.001, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k", "(4.7)",
+                log=True),
+)
+
+_K_A_FACT = Fact("K_a", Text("K_a = F_v k/(1 + F_v k) = 0.744", "K_a = F_v k/(1 + F_v k) = 0.744"),
+                 "(4.15)", "design.K_a", 0.744, "", 5e-4)
+
+FIG_4_12 = Scenario(
+    id="fig4.12", figures=("4.12", "4.13"), chapter=4, plant="cart_velocity_loop",
+    method="velocity_feedback",
+    title=Text("速度フィードバック補償: v_0 = 0.035 sin 0.3t に対する ẏ と |u|",
+               "Velocity feedback: ẏ and |u| for v_0 = 0.035 sin 0.3t"),
+    description=Text(
+        "図 4.11 の速度フィードバック補償 (F_v = 35 (4.14)) とゲイン補償 1/K_a (4.16)。"
+        "(4.13) は誤植で、(4.4) を (4.11) に代入すると F_v k/((1 + F_v k) s) となり (4.15) に"
+        "一致する。図 4.13 は補償あり/なし (図 4.7) の |u|。不感帯は「実機条件」で加える。",
+        "Velocity feedback of fig. 4.11 (F_v = 35 (4.14)) with gain compensation 1/K_a "
+        "(4.16). (4.13) as printed is a typo: substituting (4.4) into (4.11) gives "
+        "F_v k/((1 + F_v k) s), which (4.15) uses. Fig. 4.13 compares |u| with and without "
+        "(fig. 4.7) compensation; the 'apparatus' preset adds the drive dead zone."),
+    params=(
+        float_param("a0", 0.035, 0.001, 0.3, "m/s", "v_0 の振幅", "v_0 amplitude", "(4.20)"),
+        float_param("omega", 0.3, 0.01, 10.0, "rad/s", "v_0 の角周波数 ω", "v_0 frequency ω",
+                    "(4.20)", log=True),
+        *_LOOP_PARAMS,
+    ),
+    plant_params=cart.DRIVE_REALISM,
+    signals=(
+        Signal("ydot", Text("ẏ (差分近似 (4.6))", "ẏ (difference (4.6))"), "m/s", "main"),
+        Signal("v0", Text("v_0(t)", "v_0(t)"), "m/s", "main", "dashed"),
+        Signal("abs_u", Text("|u| 補償あり", "|u| with compensation"), "V", "voltage"),
+        Signal("abs_u_open", Text("|u| 補償なし (図 4.7)", "|u| without (fig. 4.7)"), "V",
+               "voltage", "dashed"),
+    ),
+    dt=DT, duration=SINE_DURATION, build=_build_4_12, facts=(_K_A_FACT,),
+    presets={"apparatus": cart.apparatus_preset_drive},
+    output_signal="ydot", reference_signal="v0", input_signal="abs_u",
+)
+
+FIG_4_14 = Scenario(
+    id="fig4.14", figures=("4.14",), chapter=4, plant="cart_velocity_loop",
+    method="velocity_feedback",
+    title=Text("v_0 = 0.03 m/s に対する y(t)", "y(t) for v_0 = 0.03 m/s"),
+    description=Text(
+        "補償後の台車 y/v_0 = 1/s (4.17) に一定の v_0 = 0.03 m/s (4.21) を与えると "
+        "y(t) ≈ 0.03t。",
+        "The compensated cart y/v_0 = 1/s (4.17) under constant v_0 = 0.03 m/s (4.21) "
+        "gives y(t) ≈ 0.03t."),
+    params=(
+        float_param("v0", 0.03, -0.2, 0.2, "m/s", "一定の速度指令 v_0", "constant command v_0",
+                    "(4.21)"),
+        *_LOOP_PARAMS,
+    ),
+    plant_params=cart.DRIVE_REALISM,
+    signals=(
+        Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
+        Signal("y_int", Text("∫v_0 dτ = 0.03t", "∫v_0 dτ = 0.03t"), "m", "main", "dashed"),
+        Signal("v0", Text("v_0", "v_0"), "m/s", "input"),
+        Signal("u", Text("ドライバ電圧 u", "driver voltage u"), "V", "voltage"),
+    ),
+    dt=DT, duration=10.0, build=_build_4_14, facts=(_K_A_FACT,),
+    presets={"apparatus": cart.apparatus_preset_drive},
+    output_signal="y", reference_signal="y_int", input_signal="u",
+)
+
+
+# ------------------------------------------------------------------ fig. 4.16
+
+
+def _build_4_16(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float):
+    from ..runner import FrequencyData
+
+    k = values["k"]
+    design = cart_design.pi_lpf_compensator(values["omega_b"], values["T_1"], values["T_2"], k)
+    g = design.gains
+    omega = np.logspace(-2, 3, 400)
+    pi_lpf = cart_design.pi_lpf_open_loop_gain(omega, g["K_p"], g["T_1"], g["T_2"], k)
+    constant_gain = values["F_v"] * k / omega  # |F_v k/(jω)| with constant F_v (4.14)
+    crossing = np.flatnonzero(np.diff(np.sign(pi_lpf - 1.0)))
+    w_c = float(omega[crossing[0]]) if len(crossing) else math.nan
+    return FrequencyData(
+        omega=omega, magnitude={"F_v(s)k/s": pi_lpf, "F_v k/s (F_v const)": constant_gain},
+        design=design,
+        metrics={"w_gain_crossover": w_c,
+                 "condition_4_23": bool(1 / g["T_1"] <= g["omega_b"] <= 1 / g["T_2"])},
+    )
+
+
+FIG_4_16 = Scenario(
+    id="fig4.16", figures=("4.16",), chapter=4, plant="cart_velocity_loop",
+    method="pi_lpf_compensator",
+    title=Text("F_v(s) k/s のボード線図 (ゲイン特性)", "Bode gain of F_v(s) k/s"),
+    description=Text(
+        "ローパスフィルタ付き PI 補償器 (4.22)、K_p k = ω_b、1/T_1 ≤ ω_b ≤ 1/T_2 (4.23)。"
+        "講義は数値を与えないので、既定値は ω_b = F_v k (定数 F_v = 35 と同じバンド幅)、"
+        "T_1 = 10/ω_b、T_2 = 1/(10 ω_b) とした。",
+        "PI compensator with low-pass filter (4.22), K_p k = ω_b, 1/T_1 ≤ ω_b ≤ 1/T_2 (4.23). "
+        "The lecture gives no numbers; the defaults take ω_b = F_v k (the bandwidth of the "
+        "constant F_v = 35), T_1 = 10/ω_b and T_2 = 1/(10 ω_b)."),
+    params=(
+        float_param("omega_b", 35.0 * 0.083, 0.01, 100.0, "rad/s", "バンド幅 ω_b",
+                    "bandwidth ω_b", "(4.23)", log=True),
+        float_param("T_1", 10.0 / (35.0 * 0.083), 0.001, 100.0, "s", "PI の時定数 T_1",
+                    "PI time constant T_1", "(4.22)", log=True),
+        float_param("T_2", 1.0 / (10.0 * 35.0 * 0.083), 0.0001, 10.0, "s",
+                    "ローパスフィルタ時定数 T_2", "low-pass time constant T_2", "(4.22)",
+                    log=True),
+        *_LOOP_PARAMS,
+    ),
+    plant_params=(),
+    signals=(), dt=DT, duration=0.0, build=_build_4_16,
+    facts=(
+        Fact("bandwidth", Text("0 ≤ ω < ω_b で y/v_0 ≈ 1/s", "y/v_0 ≈ 1/s for 0 ≤ ω < ω_b"),
+             "(4.23)", "metrics.w_gain_crossover"),
+    ),
+    kind="frequency",
+)
+
+SCENARIOS = (FIG_4_7, FIG_4_12, FIG_4_14, FIG_4_16)

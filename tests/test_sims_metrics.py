@@ -1,0 +1,83 @@
+"""Metrics on synthetic responses: positive, negative, square-wave, non-settling."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sims import metrics
+
+
+def _first_order(t, T):
+    return 1 - np.exp(-t / T)
+
+
+def test_step_overshoot_and_settling_of_second_order():
+    t = np.linspace(0, 20, 20001)
+    zeta, wn = 0.5, 1.0
+    wd = wn * math.sqrt(1 - zeta**2)
+    y = 1 - np.exp(-zeta * wn * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta**2)
+                                      * np.sin(wd * t))
+    r = np.ones_like(t)
+    m = metrics.compute(t, r, y)
+    assert m.values["overshoot_pct"] == pytest.approx(100 * math.exp(-math.pi * zeta
+                                                      / math.sqrt(1 - zeta**2)), rel=1e-3)
+    assert 7.0 < m.values["settling_time"] < 9.0
+    assert m.values["stable"] is True
+
+
+def test_negative_step_is_measured_like_positive():
+    t = np.linspace(0, 10, 10001)
+    up = metrics.compute(t, np.ones_like(t), _first_order(t, 1.0))
+    down = metrics.compute(t, -np.ones_like(t), -_first_order(t, 1.0))
+    for key in ("overshoot_pct", "rise_time", "settling_time"):
+        assert up.values[key] == pytest.approx(down.values[key])
+    assert up.values["rise_time"] == pytest.approx(math.log(9), rel=1e-3)
+
+
+def test_square_wave_measures_each_step():
+    t = np.arange(0, 50.3, 0.001)
+    r = 0.02 * np.sign(np.sin(0.5 * t))
+    y = np.zeros_like(t)
+    # ideal response: first-order towards each level
+    for i in range(1, len(t)):
+        y[i] = y[i - 1] + (r[i - 1] - y[i - 1]) * (1 - math.exp(-0.001 / 0.5))
+    m = metrics.compute(t, r, y)
+    assert len(m.steps) >= 7
+    assert all(abs(s["step_size"]) == pytest.approx(0.04, rel=1e-6) for s in m.steps[1:])
+    assert m.values["overshoot_pct"] == pytest.approx(0.0, abs=1e-9)
+    assert abs(m.values["steady_state_error"]) < 1e-6
+
+
+def test_non_settling_gives_nan_with_reason():
+    t = np.linspace(0, 10, 1001)
+    y = 0.5 + 0.5 * np.sin(5 * t)  # oscillates around half the target
+    m = metrics.compute(t, np.ones_like(t), y)
+    assert math.isnan(m.values["settling_time"])
+    assert "settle" in m.notes["settling_time"]
+    assert m.to_dict()["settling_time"] is None
+
+
+def test_non_stepwise_reference_reports_reason():
+    t = np.linspace(0, 10, 1001)
+    m = metrics.compute(t, np.sin(t), np.sin(t - 0.1))
+    assert math.isnan(m.values["overshoot_pct"])
+    assert m.notes["overshoot_pct"] == "reference is not piecewise constant"
+    assert m.values["max_abs_error"] > 0
+
+
+def test_diverged_run_is_unstable_and_empty_input_is_fine():
+    t = np.linspace(0, 1, 11)
+    m = metrics.compute(t, np.ones_like(t), np.exp(t), diverged_at=1.0)
+    assert m.values["stable"] is False
+    assert "diverged" in m.notes["stable"]
+    m = metrics.compute(t[:1], t[:1], t[:1])
+    assert math.isnan(m.values["iae"])
+
+
+def test_saturated_fraction():
+    t = np.linspace(0, 1, 101)
+    u = np.where(t < 0.5, 0.015, 0.001)
+    m = metrics.compute(t, np.ones_like(t), np.ones_like(t), u, 0.015)
+    assert m.values["saturated_fraction"] == pytest.approx(50 / 101)
+    assert m.values["max_abs_u"] == 0.015
