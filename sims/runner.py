@@ -17,7 +17,8 @@ from typing import Any
 import numpy as np
 
 from . import metrics as metrics_mod
-from .engine import ControllerModel, simulate
+from .blocks import zoh
+from .engine import ControllerModel, _closed_loop, simulate
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
 from .scenarios import get_scenario
@@ -152,9 +153,7 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
 
 def _one_step(plant: PlantModel, controller: ControllerModel, ref: np.ndarray,
               dt: float) -> tuple[np.ndarray, np.ndarray]:
-    from .engine import _closed_loop  # the same kernel, one sample
-    from .blocks import zoh
-
+    # the same kernel as every run, for one sample
     x = plant.x0.astype(float).copy()
     cs = controller.state0.astype(float).copy()
     nu, ny = plant.nu, plant.ny

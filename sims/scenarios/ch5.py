@@ -6,7 +6,6 @@ when the drive is ideal. Reference: ``r_f = a_0 sgn(sin ωt)`` (5.6)/(5.19).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
