@@ -49,6 +49,8 @@ class SimResult:
     log: np.ndarray
     log_names: tuple[str, ...]
     diverged_at: float | None
+    final_plant_state: np.ndarray
+    final_controller_state: np.ndarray
 
 
 @njit
@@ -198,10 +200,11 @@ def simulate(
         Ad, Bd = zoh(plant.A, plant.B, dt)
     else:
         Ad, Bd = np.eye(plant.nx), np.zeros((plant.nx, nu))
+    x = plant.x0.astype(float).copy()
+    cs = controller.state0.astype(float).copy()
     X, Y, YM, U, UA, LOG, diverged = _closed_loop(
-        controller.step, controller.state0.astype(float).copy(),
-        np.asarray(controller.params, float), plant.rhs, plant.output,
-        plant.x0.astype(float).copy(), np.asarray(plant.p, float), bool(plant.linear),
+        controller.step, cs, np.asarray(controller.params, float), plant.rhs, plant.output,
+        x, np.asarray(plant.p, float), bool(plant.linear),
         Ad, Bd, int(plant.substeps), ref2, d_in2, d_out2, noise,
         np.asarray(sensor.offset, float), np.asarray(sensor.quantization, float),
         int(in_delay), int(out_delay), float(dt),
@@ -212,4 +215,5 @@ def simulate(
         t=np.arange(m) * dt, x=X, y=Y, y_meas=YM, u=U, u_applied=UA, ref=ref2[:m],
         log=LOG[:, : len(controller.log_names)], log_names=controller.log_names,
         diverged_at=None if diverged < 0 else diverged * dt,
+        final_plant_state=x, final_controller_state=cs,
     )

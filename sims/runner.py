@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics as metrics_mod
-from .blocks import zoh
-from .engine import ControllerModel, _closed_loop, simulate
+from .engine import ControllerModel, simulate
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
 from .scenarios import get_scenario
@@ -153,20 +152,8 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
 
 def _one_step(plant: PlantModel, controller: ControllerModel, ref: np.ndarray,
               dt: float) -> tuple[np.ndarray, np.ndarray]:
-    # the same kernel as every run, for one sample
-    x = plant.x0.astype(float).copy()
-    cs = controller.state0.astype(float).copy()
-    nu, ny = plant.nu, plant.ny
-    if plant.linear:
-        Ad, Bd = zoh(plant.A, plant.B, dt)
-    else:
-        Ad, Bd = np.eye(plant.nx), np.zeros((plant.nx, nu))
-    _closed_loop(controller.step, cs, np.asarray(controller.params, float), plant.rhs,
-                 plant.output, x, np.asarray(plant.p, float), bool(plant.linear), Ad, Bd,
-                 int(plant.substeps), ref, np.zeros((1, nu)), np.zeros((1, ny)),
-                 np.zeros((1, ny)), np.zeros(ny), np.zeros(ny), 0, 0, float(dt),
-                 np.full(plant.nx, np.inf), len(controller.log_names))
-    return x, cs
+    sim = simulate(plant, controller, ref, dt)  # the same kernel as every run, one sample
+    return sim.final_plant_state, sim.final_controller_state
 
 
 def _decimate(n: int, max_points: int) -> np.ndarray:
