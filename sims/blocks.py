@@ -14,6 +14,7 @@ one-sample delay unless the block is a delay); states update once per ``step``.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -156,7 +157,16 @@ def zoh(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray
     """
     A = np.atleast_2d(np.asarray(A, dtype=float))
     B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
-    n, m = A.shape[0], B.shape[1]
+    Ad, Bd = _zoh_cached(A.tobytes(), B.tobytes(), A.shape[0], B.shape[1], float(dt))
+    return Ad.copy(), Bd.copy()
+
+
+@lru_cache(maxsize=256)
+def _zoh_cached(a: bytes, b: bytes, n: int, m: int, dt: float
+                ) -> tuple[np.ndarray, np.ndarray]:
+    # every slider move rebuilds the same plant: the matrix exponential is worth keeping
+    A = np.frombuffer(a).reshape(n, n)
+    B = np.frombuffer(b).reshape(n, m)
     big = np.zeros((n + m, n + m))
     big[:n, :n] = A * dt
     big[:n, n:] = B * dt

@@ -19,6 +19,7 @@ from numba import njit
 
 from .blocks import quantize, ss_step, zoh
 from .plants.base import PlantModel, Sensor
+from .signatures import CLOSED_LOOP
 
 
 @dataclass(frozen=True)
@@ -53,7 +54,7 @@ class SimResult:
     final_controller_state: np.ndarray
 
 
-@njit
+@njit(cache=True)
 def _rk4(rhs, x, u, p, h, n_sub):
     nx = x.shape[0]
     k1 = np.empty(nx)
@@ -77,7 +78,7 @@ def _rk4(rhs, x, u, p, h, n_sub):
             x[i] += hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
-@njit
+@njit(CLOSED_LOOP, cache=True)
 def _closed_loop(ctrl_step, cs, cp, rhs, out, x, pp, linear, Ad, Bd, n_sub, ref, d_in,
                  d_out, noise, offset, quant, in_delay, out_delay, dt, limit, n_log):
     n = ref.shape[0]
@@ -151,7 +152,15 @@ def _closed_loop(ctrl_step, cs, cp, rhs, out, x, pp, linear, Ad, Bd, n_sub, ref,
             done = k + 1
             diverged = k + 1
             break
-    return X[:done], Y[:done], YM[:done], U[:done], UA[:done], LOG[:done], diverged
+    return X, Y, YM, U, UA, LOG, done, diverged
+
+
+def _vec(a) -> np.ndarray:
+    return np.ascontiguousarray(np.atleast_1d(np.asarray(a, dtype=np.float64)))
+
+
+def _mat(a) -> np.ndarray:
+    return np.ascontiguousarray(np.atleast_2d(np.asarray(a, dtype=np.float64)))
 
 
 def simulate(
@@ -194,23 +203,26 @@ def simulate(
     d_in2 = np.zeros((n, nu)) if d_in is None else np.asarray(d_in, float).reshape(n, nu)
     d_out2 = np.zeros((n, ny)) if d_out is None else np.asarray(d_out, float).reshape(n, ny)
     sensor = sensor or Sensor.ideal(ny)
-    rng = np.random.default_rng(int(sensor.noise_seed))
-    noise = rng.standard_normal((n, ny)) * np.asarray(sensor.noise_std, float)[None, :]
+    std = np.asarray(sensor.noise_std, float)
+    if np.any(std > 0):
+        rng = np.random.default_rng(int(sensor.noise_seed))
+        noise = rng.standard_normal((n, ny)) * std[None, :]
+    else:
+        noise = np.zeros((n, ny))
     if plant.linear:
         Ad, Bd = zoh(plant.A, plant.B, dt)
     else:
         Ad, Bd = np.eye(plant.nx), np.zeros((plant.nx, nu))
-    x = plant.x0.astype(float).copy()
-    cs = controller.state0.astype(float).copy()
-    X, Y, YM, U, UA, LOG, diverged = _closed_loop(
-        controller.step, cs, np.asarray(controller.params, float), plant.rhs, plant.output,
-        x, np.asarray(plant.p, float), bool(plant.linear),
-        Ad, Bd, int(plant.substeps), ref2, d_in2, d_out2, noise,
-        np.asarray(sensor.offset, float), np.asarray(sensor.quantization, float),
-        int(in_delay), int(out_delay), float(dt),
-        np.asarray(plant.divergence_limit, float), len(controller.log_names),
+    x = _vec(plant.x0).copy()
+    cs = _vec(controller.state0).copy()
+    X, Y, YM, U, UA, LOG, m, diverged = _closed_loop(
+        controller.step, cs, _vec(controller.params), plant.rhs, plant.output,
+        x, _vec(plant.p), bool(plant.linear), _mat(Ad), _mat(Bd), int(plant.substeps),
+        ref2, _mat(d_in2), _mat(d_out2), _mat(noise), _vec(sensor.offset),
+        _vec(sensor.quantization), int(in_delay), int(out_delay), float(dt),
+        _vec(plant.divergence_limit), len(controller.log_names),
     )
-    m = X.shape[0]
+    X, Y, YM, U, UA, LOG = (a[:m] for a in (X, Y, YM, U, UA, LOG))
     return SimResult(
         t=np.arange(m) * dt, x=X, y=Y, y_meas=YM, u=U, u_applied=UA, ref=ref2[:m],
         log=LOG[:, : len(controller.log_names)], log_names=controller.log_names,

@@ -129,6 +129,11 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
     origin for the ideal plant (saturations inactive), so central differences of one
     engine step give its matrix exactly up to rounding.
     """
+    key = (id(plant.rhs), id(plant.output), np.asarray(plant.p, float).tobytes(), plant.linear,
+           plant.nx, id(controller.step), np.asarray(controller.params, float).tobytes(),
+           controller.state0.shape[0], float(dt), nr)
+    if key in _STABILITY:
+        return _STABILITY[key]
     nx = plant.nx
     nc = controller.state0.shape[0]
     n = nx + nc
@@ -147,7 +152,13 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
             cols.append(np.concatenate([x_next, c_next]))
         J[:, i] = (cols[0] - cols[1]) / (2 * h)
     eig = np.linalg.eigvals(J) if n else np.zeros(0)
-    return bool(np.all(np.abs(eig) < 1.0 + 1e-9)), eig
+    if len(_STABILITY) > 512:
+        _STABILITY.clear()
+    _STABILITY[key] = (bool(np.all(np.abs(eig) < 1.0 + 1e-9)), eig)
+    return _STABILITY[key]
+
+
+_STABILITY: dict[tuple, tuple[bool, np.ndarray]] = {}
 
 
 def _one_step(plant: PlantModel, controller: ControllerModel, ref: np.ndarray,

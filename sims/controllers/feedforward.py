@@ -6,9 +6,10 @@ import numpy as np
 from numba import njit
 
 from ..engine import ControllerModel
+from ..signatures import CONTROLLER_STEP
 
 
-@njit(cache=True)
+@njit(CONTROLLER_STEP, cache=True)
 def _pass_step(s, p, y, r, t, u, log):
     for j in range(u.shape[0]):
         u[j] = r[j]

@@ -18,11 +18,12 @@ from numba import njit
 
 from ..blocks import lag_step, saturation
 from ..engine import ControllerModel
+from ..signatures import CONTROLLER_STEP
 
 LOG_NAMES = ("x_f", "y_m", "e_imc")
 
 
-@njit(cache=True)
+@njit(CONTROLLER_STEP, cache=True)
 def _imc_p_step(s, p, y, r, t, u, log):
     F_1, v_max, a_f, dt = p[0], p[1], p[2], p[3]
     y_m = s[1]

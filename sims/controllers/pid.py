@@ -13,11 +13,12 @@ from numba import njit
 
 from ..blocks import integrator_step, saturation
 from ..engine import ControllerModel
+from ..signatures import CONTROLLER_STEP
 
 LOG_NAMES = ("e", "x_c", "v1")
 
 
-@njit(cache=True)
+@njit(CONTROLLER_STEP, cache=True)
 def _p_step(s, p, y, r, t, u, log):
     e = r[0] - y[0]
     v1 = p[0] * e  # (5.2)
@@ -27,7 +28,7 @@ def _p_step(s, p, y, r, t, u, log):
     log[2] = v1
 
 
-@njit(cache=True)
+@njit(CONTROLLER_STEP, cache=True)
 def _pi_step(s, p, y, r, t, u, log):
     e = r[0] - y[0]
     x_c = integrator_step(s, 0, e, p[3])
@@ -38,7 +39,7 @@ def _pi_step(s, p, y, r, t, u, log):
     log[2] = v1
 
 
-@njit(cache=True)
+@njit(CONTROLLER_STEP, cache=True)
 def _ip_step(s, p, y, r, t, u, log):
     e = r[0] - y[0]
     x_c = integrator_step(s, 0, e, p[3])

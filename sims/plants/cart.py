@@ -25,6 +25,7 @@ from numba import njit
 
 from ..blocks import dead_zone
 from ..params import Param, Text
+from ..signatures import PLANT_FUNCTION
 from .base import NOISE_SEED, PlantModel, realism_param
 
 
@@ -81,13 +82,13 @@ def equivalent_velocity_dead_zone(drive_dead_zone: float, F_v: float, k: float) 
 # ------------------------------------------------------------------------- kernels
 
 
-@njit(cache=True)
+@njit(PLANT_FUNCTION, cache=True)
 def _drive_rhs(x, u, p, dx):
     # p = [k, dead_zone]; (4.1) with the drive's dead zone
     dx[0] = p[0] * dead_zone(u[0], p[1])
 
 
-@njit(cache=True)
+@njit(PLANT_FUNCTION, cache=True)
 def _drive_out(x, u, p, y):
     y[0] = x[0]
 
@@ -104,12 +105,12 @@ def _loop_voltage(v0, p):
     return g
 
 
-@njit(cache=True)
+@njit(PLANT_FUNCTION, cache=True)
 def _loop_rhs(x, u, p, dx):
     dx[0] = p[0] * dead_zone(_loop_voltage(u[0], p), p[1])
 
 
-@njit(cache=True)
+@njit(PLANT_FUNCTION, cache=True)
 def _loop_out(x, u, p, y):
     volt = _loop_voltage(u[0], p)
     y[0] = x[0]
