@@ -1,0 +1,118 @@
+"""Settings of the service, from flags, environment variables or code.
+
+Environment variables (all optional):
+
+``CONTROL_LAB_HOST``, ``CONTROL_LAB_PORT``, ``CONTROL_LAB_DATA``
+    Where to listen and where to keep the database (default ``./data``).
+``CONTROL_LAB_WORKERS``, ``CONTROL_LAB_BATCH_WORKERS``
+    Processes of the interactive pool (default 2) and of the batch pool (default 2).
+``CONTROL_LAB_RUN_TIMEOUT``
+    Time limit of one simulation in seconds (default 30).
+``CONTROL_LAB_BATCH_MAX_RUNS``
+    Most runs one batch job may ask for (default 5000).
+``CONTROL_LAB_WARM``
+    ``all`` (default), ``none`` or a comma-separated list of scenario ids to compile in
+    every worker at startup.
+``CONTROL_LAB_DATABASE_URL``
+    SQLAlchemy URL; default ``sqlite:///<data dir>/control_lab.db``.
+``CONTROL_LAB_FRONTEND``
+    Directory of the static frontend (default: the repository's ``frontend/``).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+
+
+def _parse_warm(raw: str) -> tuple[str, ...] | None:
+    raw = raw.strip()
+    if raw.lower() in ("", "all"):
+        return None
+    if raw.lower() == "none":
+        return ()
+    return tuple(s.strip() for s in raw.split(",") if s.strip())
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Everything configurable about one app instance.
+
+    Attributes
+    ----------
+    host, port : str, int
+        Where ``python -m app`` listens.
+    data_dir : Path
+        Directory holding the SQLite database (created at startup).
+    workers : int
+        Processes of the interactive simulation pool (REST runs, live tuning).
+    batch_workers : int
+        Processes of the separate batch pool, so a sweep never starves live tuning.
+    run_timeout : float
+        Time limit of one simulation in seconds; beyond it the request answers 504.
+    batch_chunk_timeout : float
+        Time limit of one chunk of batch runs in seconds.
+    batch_max_runs : int
+        Most runs one batch job may request.
+    warm_scenarios : tuple of str or None
+        Scenarios each worker compiles at startup; None means all, ``()`` none.
+    database_url : str or None
+        SQLAlchemy URL; None means SQLite in ``data_dir``.
+    frontend_dir : Path
+        Static files mounted at ``/`` (skipped if missing).
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 8000
+    data_dir: Path = field(default_factory=lambda: Path("data"))
+    workers: int = 2
+    batch_workers: int = 2
+    run_timeout: float = 30.0
+    batch_chunk_timeout: float = 120.0
+    batch_max_runs: int = 5000
+    warm_scenarios: tuple[str, ...] | None = None
+    database_url: str | None = None
+    frontend_dir: Path = field(default_factory=lambda: REPO_ROOT / "frontend")
+
+    @property
+    def db_url(self) -> str:
+        """The SQLAlchemy URL actually used."""
+        if self.database_url:
+            return self.database_url
+        return f"sqlite:///{(Path(self.data_dir) / 'control_lab.db').resolve()}"
+
+    @classmethod
+    def from_env(cls, env: dict[str, str] | None = None, **overrides: Any) -> Settings:
+        """Settings from ``CONTROL_LAB_*`` variables, then explicit ``overrides``.
+
+        Parameters
+        ----------
+        env : dict, optional
+            Environment to read (default ``os.environ``).
+        **overrides
+            Field values that win over the environment (None values are ignored).
+        """
+        env = dict(os.environ if env is None else env)
+        values: dict[str, Any] = {}
+        simple = {
+            "host": ("CONTROL_LAB_HOST", str),
+            "port": ("CONTROL_LAB_PORT", int),
+            "data_dir": ("CONTROL_LAB_DATA", Path),
+            "workers": ("CONTROL_LAB_WORKERS", int),
+            "batch_workers": ("CONTROL_LAB_BATCH_WORKERS", int),
+            "run_timeout": ("CONTROL_LAB_RUN_TIMEOUT", float),
+            "batch_max_runs": ("CONTROL_LAB_BATCH_MAX_RUNS", int),
+            "database_url": ("CONTROL_LAB_DATABASE_URL", str),
+            "frontend_dir": ("CONTROL_LAB_FRONTEND", Path),
+        }
+        for name, (var, conv) in simple.items():
+            if env.get(var):
+                values[name] = conv(env[var])
+        if "CONTROL_LAB_WARM" in env:
+            values["warm_scenarios"] = _parse_warm(env["CONTROL_LAB_WARM"])
+        settings = cls(**values)
+        return replace(settings, **{k: v for k, v in overrides.items() if v is not None})

@@ -1,0 +1,137 @@
+"""The ASGI application: ``app`` (settings from the environment) and :func:`create_app`.
+
+``uvicorn app.main:app`` or ``python -m app`` serve it. The API routes come first; the
+repository's ``frontend/`` is mounted at ``/`` last, and plotly.js is served from the
+installed ``plotly`` package at ``/vendor/plotly.min.js`` (nothing from a CDN).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from pathlib import Path
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from sims import ParamError
+
+from . import __version__
+from .config import Settings
+from .routers import batch, health, scenarios, tune
+from .services.batch import BatchService
+from .services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
+from .services.runner import SimulationPool
+from .services.store import Store
+from .services.validation import pydantic_errors
+
+log = logging.getLogger(__name__)
+
+
+def plotly_js_path() -> Path | None:
+    """Path of ``plotly.min.js`` inside the installed ``plotly`` package, if any."""
+    try:
+        import plotly
+    except ImportError:
+        return None
+    path = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+    return path if path.is_file() else None
+
+
+def create_app(settings: Settings | None = None) -> FastAPI:
+    """Build an app instance.
+
+    Parameters
+    ----------
+    settings : Settings, optional
+        Default: :meth:`Settings.from_env`.
+
+    Returns
+    -------
+    FastAPI
+        Its pools, store and batch service start with the app's lifespan and live in
+        ``app.state``.
+    """
+    settings = settings or Settings.from_env()
+
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        Path(settings.data_dir).mkdir(parents=True, exist_ok=True)
+        store = Store(settings.db_url)
+        pool = SimulationPool(settings.workers, settings.run_timeout,
+                              settings.warm_scenarios, name="interactive")
+        batch_pool = SimulationPool(settings.batch_workers, settings.run_timeout,
+                                    settings.warm_scenarios, name="batch")
+        pool.start()  # workers warm up in the background; nothing here waits for them
+
+        async def start_batch_pool() -> None:
+            # the interactive pool compiles first: on a small machine the batch workers'
+            # compilation would otherwise delay the first live-tuning answer
+            await pool.wait_warm(settings.run_timeout * 4)
+            batch_pool.start()
+
+        starter = asyncio.create_task(start_batch_pool())
+        service = BatchService(batch_pool, store, settings.batch_max_runs,
+                               settings.batch_chunk_timeout)
+        app.state.store, app.state.pool = store, pool
+        app.state.batch_pool, app.state.batch = batch_pool, service
+        resumed = await service.resume_unfinished()
+        if resumed:
+            log.info("resumed %d unfinished batch job(s)", resumed)
+        try:
+            yield
+        finally:
+            starter.cancel()
+            await service.stop()
+            pool.shutdown()
+            batch_pool.shutdown()
+            store.close()
+
+    app = FastAPI(title="Control Lab", version=__version__, lifespan=lifespan)
+    app.state.settings = settings
+    _install_error_handlers(app)
+    app.include_router(health.router)
+    app.include_router(scenarios.router)
+    app.include_router(batch.router)
+    app.include_router(tune.router)
+
+    @app.get("/vendor/plotly.min.js", include_in_schema=False)
+    async def plotly_js() -> FileResponse:
+        path = plotly_js_path()
+        if path is None:
+            return JSONResponse({"detail": "plotly is not installed"}, 404)  # type: ignore[return-value]
+        return FileResponse(path, media_type="application/javascript")
+
+    frontend = Path(settings.frontend_dir)
+    if frontend.is_dir():
+        app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")
+    return app
+
+
+def _install_error_handlers(app: FastAPI) -> None:
+    @app.exception_handler(ParamError)
+    async def param_error(_: Request, exc: ParamError) -> JSONResponse:
+        return JSONResponse({"detail": exc.errors}, 422)
+
+    @app.exception_handler(RequestValidationError)
+    async def request_error(_: Request, exc: RequestValidationError) -> JSONResponse:
+        return JSONResponse({"detail": pydantic_errors(list(exc.errors()))}, 422)
+
+    @app.exception_handler(ScenarioNotFoundError)
+    async def not_found(_: Request, exc: ScenarioNotFoundError) -> JSONResponse:
+        return JSONResponse({"detail": f"unknown scenario {exc.scenario_id!r}"}, 404)
+
+    @app.exception_handler(SimulationTimeoutError)
+    async def timeout(_: Request, exc: SimulationTimeoutError) -> JSONResponse:
+        return JSONResponse({"detail": str(exc)}, 504)
+
+    @app.exception_handler(WorkerUnavailableError)
+    async def unavailable(_: Request, exc: WorkerUnavailableError) -> JSONResponse:
+        return JSONResponse({"detail": str(exc)}, 503)
+
+
+app = create_app()

@@ -1,0 +1,50 @@
+"""``/api/scenarios``: list, detail and run."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any
+
+from fastapi import APIRouter, Body, Depends
+from fastapi.responses import JSONResponse
+
+from sims import list_scenarios
+
+from ..deps import get_pool
+from ..schemas import RunRequest, RunResponse, ValidationErrorBody
+from ..services.runner import SimulationPool
+from ..services.validation import check_run, scenario_or_404
+
+router = APIRouter(prefix="/api/scenarios", tags=["scenarios"])
+
+_ERRORS: dict[int | str, dict[str, Any]] = {
+    404: {"description": "unknown scenario id"},
+    422: {"model": ValidationErrorBody, "description": "invalid field (named, with range)"},
+}
+
+
+@router.get("")
+async def scenarios() -> list[dict[str, Any]]:
+    """Every scenario's summary (id, figures, params with ranges, signals, dt, duration)."""
+    return [sc.summary() for sc in list_scenarios()]
+
+
+@router.get("/{scenario_id}", responses=_ERRORS)
+async def scenario(scenario_id: str) -> dict[str, Any]:
+    """One scenario with description, facts, signal info, plant settings and presets."""
+    return scenario_or_404(scenario_id).detail()
+
+
+@router.post("/{scenario_id}/run", response_model=RunResponse,
+             responses={**_ERRORS, 504: {"description": "simulation time limit exceeded"}})
+async def run_scenario(
+    scenario_id: str,
+    pool: Annotated[SimulationPool, Depends(get_pool)],
+    body: Annotated[RunRequest | None, Body()] = None,
+) -> JSONResponse:
+    """Simulate the scenario with the given parameters (validated before it is queued)."""
+    req = body or RunRequest()
+    sc = scenario_or_404(scenario_id)
+    check_run(sc, req.params, req.plant, req.duration, req.max_points)
+    result = await pool.run(sc.id, req.params, req.plant, req.duration, req.max_points,
+                            req.with_reference)
+    return JSONResponse(result)

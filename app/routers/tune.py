@@ -1,0 +1,120 @@
+"""``WS /ws/tune``: live tuning, latest wins.
+
+Each connection has at most one request computing and one pending. A request arriving
+while another is pending replaces it, and the replaced one is answered
+``{"type": "superseded", "seq": n}``; so dragging a slider never builds a queue. Invalid
+messages are answered with ``{"type": "error"}`` at once and the connection stays open.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from typing import Any
+
+from fastapi import APIRouter, WebSocket, WebSocketDisconnect
+from pydantic import ValidationError
+
+from sims import ParamError
+
+from ..schemas import TuneRequest
+from ..services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
+from ..services.runner import SimulationPool
+from ..services.validation import check_run, pydantic_errors, scenario_or_404
+
+router = APIRouter(tags=["tune"])
+
+
+class _Connection:
+    """The latest-wins state of one websocket."""
+
+    def __init__(self, ws: WebSocket, pool: SimulationPool):
+        self.ws = ws
+        self.pool = pool
+        self.pending: TuneRequest | None = None
+        self.wake = asyncio.Event()
+        self.send_lock = asyncio.Lock()
+
+    async def send(self, msg: dict[str, Any]) -> None:
+        async with self.send_lock:
+            await self.ws.send_json(msg)
+
+    async def receive_loop(self) -> None:
+        while True:
+            msg = await self.ws.receive()
+            if msg["type"] == "websocket.disconnect":
+                raise WebSocketDisconnect(msg.get("code", 1000))
+            text = msg.get("text")
+            if text is None:
+                text = (msg.get("bytes") or b"").decode("utf-8", errors="replace")
+            req = await self._parse(text)
+            if req is None:
+                continue
+            old, self.pending = self.pending, req
+            if old is not None:
+                await self.send({"type": "superseded", "seq": old.seq})
+            self.wake.set()
+
+    async def _parse(self, text: str) -> TuneRequest | None:
+        try:
+            raw = json.loads(text)
+        except json.JSONDecodeError as exc:
+            await self.send({"type": "error", "seq": None, "detail": f"invalid JSON: {exc}"})
+            return None
+        seq = raw.get("seq") if isinstance(raw, dict) else None
+        seq = seq if isinstance(seq, int) and not isinstance(seq, bool) else None
+        if not isinstance(raw, dict):
+            await self.send({"type": "error", "seq": None,
+                             "detail": "a message must be a JSON object"})
+            return None
+        try:
+            req = TuneRequest.model_validate(raw)
+        except ValidationError as exc:
+            await self.send({"type": "error", "seq": seq,
+                             "detail": pydantic_errors(exc.errors(), strip_body=False)})
+            return None
+        try:
+            check_run(scenario_or_404(req.scenario), req.params, req.plant, req.duration,
+                      req.max_points)
+        except ScenarioNotFoundError as exc:
+            await self.send({"type": "error", "seq": req.seq, "detail": str(exc)})
+            return None
+        except ParamError as exc:
+            await self.send({"type": "error", "seq": req.seq, "detail": exc.errors})
+            return None
+        return req
+
+    async def compute_loop(self) -> None:
+        while True:
+            await self.wake.wait()
+            self.wake.clear()
+            req, self.pending = self.pending, None
+            if req is None:
+                continue
+            try:
+                result = await self.pool.run(req.scenario, req.params, req.plant, req.duration,
+                                             req.max_points, req.with_reference)
+            except ParamError as exc:
+                await self.send({"type": "error", "seq": req.seq, "detail": exc.errors})
+            except (ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError) as exc:
+                await self.send({"type": "error", "seq": req.seq, "detail": str(exc)})
+            except Exception as exc:  # noqa: BLE001 - keep serving this connection
+                await self.send({"type": "error", "seq": req.seq,
+                                 "detail": f"simulation failed: {type(exc).__name__}: {exc}"})
+            else:
+                await self.send({"type": "result", "seq": req.seq, **result})
+
+
+@router.websocket("/ws/tune")
+async def tune(ws: WebSocket) -> None:
+    """Live tuning over a websocket (see the module docstring for the protocol)."""
+    await ws.accept()
+    conn = _Connection(ws, ws.app.state.pool)
+    computing = asyncio.create_task(conn.compute_loop())
+    try:
+        await conn.receive_loop()
+    except WebSocketDisconnect:
+        pass
+    finally:
+        computing.cancel()
+        await asyncio.gather(computing, return_exceptions=True)

@@ -1,0 +1,1 @@
+"""Services: the logic behind the routers (simulation pools, validation, batch jobs)."""

@@ -1,0 +1,151 @@
+"""Persistence of batch jobs and their results (SQLAlchemy; SQLite by default).
+
+All methods are synchronous and short; async callers run them with
+``asyncio.to_thread`` so the event loop never waits on the disk.
+"""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import (
+    JSON,
+    DateTime,
+    ForeignKey,
+    Integer,
+    String,
+    Text,
+    UniqueConstraint,
+    create_engine,
+    func,
+    select,
+    update,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+
+
+class Base(DeclarativeBase):
+    """Declarative base of the service's tables."""
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+class BatchJob(Base):
+    """One batch job: its request (``spec``), status and progress."""
+
+    __tablename__ = "batch_jobs"
+
+    id: Mapped[str] = mapped_column(String(40), primary_key=True)
+    scenario: Mapped[str] = mapped_column(String(64))
+    spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    status: Mapped[str] = mapped_column(String(16), default="queued")
+    done: Mapped[int] = mapped_column(Integer, default=0)
+    total: Mapped[int] = mapped_column(Integer)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class BatchResult(Base):
+    """One run of a batch job: the swept parameters and the metrics."""
+
+    __tablename__ = "batch_results"
+    __table_args__ = (UniqueConstraint("job_id", "idx"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    job_id: Mapped[str] = mapped_column(ForeignKey("batch_jobs.id"), index=True)
+    idx: Mapped[int] = mapped_column(Integer)
+    params: Mapped[dict[str, Any]] = mapped_column(JSON)
+    metrics: Mapped[dict[str, Any]] = mapped_column(JSON)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+
+
+class Store:
+    """Repository over the job tables.
+
+    Parameters
+    ----------
+    url : str
+        SQLAlchemy database URL, e.g. ``sqlite:///data/control_lab.db``.
+    """
+
+    def __init__(self, url: str):
+        connect_args = {"check_same_thread": False} if url.startswith("sqlite") else {}
+        self.engine = create_engine(url, connect_args=connect_args)
+        Base.metadata.create_all(self.engine)
+        self._session = sessionmaker(self.engine, expire_on_commit=False)
+
+    def close(self) -> None:
+        """Release the connection pool."""
+        self.engine.dispose()
+
+    def _s(self) -> Session:
+        return self._session()
+
+    def create_job(self, job_id: str, scenario: str, spec: dict[str, Any], total: int) -> None:
+        """Insert a new ``queued`` job."""
+        with self._s() as s, s.begin():
+            s.add(BatchJob(id=job_id, scenario=scenario, spec=spec, total=total,
+                           status="queued", done=0))
+
+    def get_job(self, job_id: str) -> dict[str, Any] | None:
+        """The job as a dict, or None if unknown."""
+        with self._s() as s:
+            job = s.get(BatchJob, job_id)
+            if job is None:
+                return None
+            return {"job": job.id, "scenario": job.scenario, "spec": job.spec,
+                    "status": job.status, "done": job.done, "total": job.total,
+                    "error": job.error, "created_at": job.created_at.isoformat(),
+                    "updated_at": job.updated_at.isoformat()}
+
+    def set_status(self, job_id: str, status: str, error: str | None = None) -> None:
+        """Change a job's status (and error message)."""
+        with self._s() as s, s.begin():
+            s.execute(update(BatchJob).where(BatchJob.id == job_id)
+                      .values(status=status, error=error, updated_at=_now()))
+
+    def add_results(self, job_id: str, rows: list[tuple[int, dict[str, Any], dict[str, Any],
+                                                         str | None]]) -> int:
+        """Store ``(idx, params, metrics, error)`` rows; returns the new ``done`` count."""
+        with self._s() as s, s.begin():
+            s.add_all([BatchResult(job_id=job_id, idx=i, params=p, metrics=m, error=e)
+                       for i, p, m, e in rows])
+            s.flush()
+            done = s.scalar(select(func.count()).select_from(BatchResult)
+                            .where(BatchResult.job_id == job_id)) or 0
+            s.execute(update(BatchJob).where(BatchJob.id == job_id)
+                      .values(done=done, updated_at=_now()))
+            return int(done)
+
+    def done_indices(self, job_id: str) -> set[int]:
+        """Indices of the runs of a job already stored."""
+        with self._s() as s:
+            return set(s.scalars(select(BatchResult.idx).where(BatchResult.job_id == job_id)))
+
+    def results(self, job_id: str, offset: int = 0, limit: int | None = None
+                ) -> list[dict[str, Any]]:
+        """Stored results in run order."""
+        with self._s() as s:
+            q = (select(BatchResult).where(BatchResult.job_id == job_id)
+                 .order_by(BatchResult.idx).offset(offset))
+            if limit is not None:
+                q = q.limit(limit)
+            out = []
+            for r in s.scalars(q):
+                row: dict[str, Any] = {"params": r.params, "metrics": r.metrics}
+                if r.error:
+                    row["error"] = r.error
+                out.append(row)
+            return out
+
+    def unfinished_jobs(self) -> list[dict[str, Any]]:
+        """Jobs left ``queued`` or ``running`` (e.g. by a server restart)."""
+        with self._s() as s:
+            ids = list(s.scalars(select(BatchJob.id)
+                                 .where(BatchJob.status.in_(("queued", "running")))
+                                 .order_by(BatchJob.created_at)))
+        return [j for j in (self.get_job(i) for i in ids) if j is not None]

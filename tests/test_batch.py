@@ -1,0 +1,116 @@
+"""Batch jobs: grid and seeded samples, validation, CSV, persistence across restarts."""
+
+from __future__ import annotations
+
+import csv
+import io
+import time
+from typing import Any
+
+from fastapi.testclient import TestClient
+
+from app.config import Settings
+from app.main import create_app
+
+SHORT = 2.0
+
+
+def wait_done(client: TestClient, job: str, timeout: float = 60.0) -> dict[str, Any]:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        body = client.get(f"/api/batch/{job}").json()
+        if body["status"] in ("done", "failed"):
+            return body
+        time.sleep(0.1)
+    raise AssertionError(f"job {job} did not finish: {body}")
+
+
+def submit(client: TestClient, **body: Any) -> Any:
+    return client.post("/api/batch", json={"scenario": "fig5.14", "duration": SHORT, **body})
+
+
+def test_grid_job_and_csv(client: TestClient) -> None:
+    resp = submit(client, grid={"T_f": [0.1, 0.2, 0.5], "T": [0.05, 0.1]},
+                  metrics=["overshoot_pct", "max_abs_u"])
+    assert resp.status_code == 202, resp.text
+    job, total = resp.json()["job"], resp.json()["total"]
+    assert total == 6
+    body = wait_done(client, job)
+    assert body["status"] == "done", body
+    assert body["done"] == body["total"] == 6
+    assert len(body["results"]) == 6
+    assert body["results"][0]["params"] == {"T_f": 0.1, "T": 0.05}
+    assert body["results"][-1]["params"] == {"T_f": 0.5, "T": 0.1}
+    for r in body["results"]:
+        assert set(r["metrics"]) == {"overshoot_pct", "max_abs_u", "stable"}
+    resp = client.get(f"/api/batch/{job}/results.csv")
+    assert resp.status_code == 200 and resp.headers["content-type"].startswith("text/csv")
+    rows = list(csv.reader(io.StringIO(resp.text)))
+    assert rows[0] == ["T_f", "T", "overshoot_pct", "max_abs_u", "stable"]
+    assert len(rows) == 7
+    assert float(rows[4][0]) == 0.2 and float(rows[4][1]) == 0.1  # T varies fastest
+
+
+def test_all_metrics_by_default(client: TestClient) -> None:
+    resp = submit(client, grid={"T_f": [0.3]})
+    body = wait_done(client, resp.json()["job"])
+    metrics = body["results"][0]["metrics"]
+    assert {"overshoot_pct", "settling_time", "stable"} <= set(metrics)
+
+
+def test_samples_reproducible(client: TestClient) -> None:
+    spec = {"samples": {"T_f": {"min": 0.1, "max": 1.0}}, "n": 5, "seed": 1,
+            "metrics": ["overshoot_pct"]}
+    a = wait_done(client, submit(client, **spec).json()["job"])
+    b = wait_done(client, submit(client, **spec).json()["job"])
+    assert a["status"] == b["status"] == "done" and a["total"] == 5
+    assert a["results"] == b["results"]
+    values = [r["params"]["T_f"] for r in a["results"]]
+    assert all(0.1 <= v <= 1.0 for v in values) and len(set(values)) == 5
+    c = wait_done(client, submit(client, **{**spec, "seed": 2}).json()["job"])
+    assert [r["params"]["T_f"] for r in c["results"]] != values
+
+
+def test_invalid_requests_422(client: TestClient) -> None:
+    resp = submit(client, grid={"T_f": [0.1, -1.0]})
+    assert resp.status_code == 422
+    [entry] = resp.json()["detail"]
+    assert entry["field"] == "T_f" and entry["value"] == -1.0
+    assert entry["allowed"] == {"min": 0.01, "max": 10.0, "unit": "s"}
+    for body, field in [
+        ({"grid": {"nope": [1.0]}}, "nope"),
+        ({"grid": {"T_f": "0.1"}}, "T_f"),
+        ({"samples": {"T_f": {"min": 0.1, "max": 50.0}}, "n": 3}, "T_f"),
+        ({"samples": {"saturate": {"min": 0, "max": 1}}, "n": 3}, "saturate"),
+        ({"samples": {"T_f": {"min": 0.1, "max": 1.0}}}, "n"),
+        ({"grid": {"T_f": [0.1]}, "params": {"T": -5}}, "T"),
+        ({"grid": {"T_f": [0.1]}, "metrics": ["no_such_metric"]}, "no_such_metric"),
+        ({"grid": {"T_f": [0.1] * 80, "T": [0.1] * 80}}, "grid"),  # 6400 runs > cap
+        ({"samples": {"T_f": {"min": 0.1, "max": 1.0}}, "n": 100_000}, "n"),
+        ({}, "grid"),
+    ]:
+        resp = submit(client, **body)
+        assert resp.status_code == 422, (body, resp.text)
+        assert field in {e["field"] for e in resp.json()["detail"]}, (body, resp.json())
+    assert client.post("/api/batch", json={"scenario": "fig99.9",
+                                           "grid": {"T_f": [1.0]}}).status_code == 404
+
+
+def test_unknown_job_404(client: TestClient) -> None:
+    assert client.get("/api/batch/nope").status_code == 404
+    assert client.get("/api/batch/nope/results.csv").status_code == 404
+
+
+def test_job_persists_across_app_instances(client: TestClient, app_settings: Settings) -> None:
+    job = submit(client, grid={"T_f": [0.2, 0.4]}, metrics=["overshoot_pct"]).json()["job"]
+    before = wait_done(client, job)
+    assert before["status"] == "done"
+    other = Settings(data_dir=app_settings.data_dir, workers=1, batch_workers=1,
+                     warm_scenarios=())
+    with TestClient(create_app(other)) as c2:
+        after = c2.get(f"/api/batch/{job}").json()
+        assert after["status"] == "done"
+        assert after["results"] == before["results"]
+        assert c2.get(f"/api/batch/{job}/results.csv").text == \
+            client.get(f"/api/batch/{job}/results.csv").text
+    assert (app_settings.data_dir / "control_lab.db").is_file()
