@@ -1,0 +1,59 @@
+# Control Lab — the two commands for a fresh machine are `make run` and `make test`.
+# Everything runs from the project's own virtual environment in .venv.
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+PY     := $(BIN)/python
+# re-install when the dependency list changes; `make setup FORCE=1` re-installs anyway
+STAMP  := $(VENV)/.control-lab-installed
+ARGS   ?=
+
+.PHONY: help setup chromium run test lint bench clean
+
+help:
+	@echo "make run       set up .venv and start the dashboard on http://127.0.0.1:8000"
+	@echo "make test      set up everything (incl. chromium when root) and run ruff + pytest"
+	@echo "make setup     create .venv and pip install -e '.[test]' (idempotent)"
+	@echo "make chromium  apt-get install Debian's chromium if /usr/bin/chromium is missing"
+	@echo "make lint      ruff check ."
+	@echo "make bench     run bench/bench_scenarios.py, write bench/results/"
+
+$(PY):
+	$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11) and "Python >= 3.11 needed, found " + sys.version.split()[0])'
+	$(PYTHON) -m venv $(VENV)
+
+$(STAMP): pyproject.toml | $(PY)
+	$(PY) -m pip install --disable-pip-version-check -e '.[test]'
+	@touch $@
+
+setup: $(PY)
+ifdef FORCE
+	@rm -f $(STAMP)
+endif
+	@$(MAKE) --no-print-directory $(STAMP)
+
+chromium:
+	@if [ -x /usr/bin/chromium ]; then \
+		echo "chromium: /usr/bin/chromium present"; \
+	elif [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
+		apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; \
+	else \
+		echo "chromium: /usr/bin/chromium missing and not root (or no apt-get): skipped;" \
+		     "browser tests will be skipped" >&2; \
+	fi
+
+run: setup
+	$(PY) -m app $(ARGS)
+
+lint: setup
+	$(PY) -m ruff check .
+
+test: setup chromium lint
+	$(PY) -m pytest -q
+
+bench: setup
+	$(PY) bench/bench_scenarios.py $(ARGS)
+
+clean:
+	rm -rf .pytest_cache .ruff_cache *.egg-info build
