@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..plants.cart import velocity_loop_gain
-from .result import Design
+from .result import Design, tf_dict
 
 
 def velocity_feedback(F_v: float, k: float) -> Design:
@@ -84,8 +84,3 @@ def pi_lpf_open_loop_gain(omega: np.ndarray, K_p: float, T_1: float, T_2: float,
     s = 1j * np.asarray(omega, float)
     F_v = K_p * (T_1 * s + 1.0) / (T_1 * s) / (T_2 * s + 1.0)
     return np.abs(F_v * k / s)
-
-
-def tf_dict(num, den) -> dict[str, list[float]]:
-    """A transfer function as ``{"num": [...], "den": [...]}`` (descending powers of s)."""
-    return {"num": [float(c) for c in num], "den": [float(c) for c in den]}

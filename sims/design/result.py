@@ -47,3 +47,8 @@ def _plain(v: Any) -> Any:
     if isinstance(v, (list, tuple)):
         return [_plain(x) for x in v]
     return v
+
+
+def tf_dict(num, den) -> dict[str, list[float]]:
+    """A transfer function as ``{"num": [...], "den": [...]}`` (descending powers of s)."""
+    return {"num": [float(c) for c in num], "den": [float(c) for c in den]}
