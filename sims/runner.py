@@ -290,7 +290,7 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
         scenario=scenario.id, params=values, plant=plant_values, duration=duration,
         design=design, t=sim.t[idx], signals={k: np.asarray(v)[idx] for k, v in named.items()},
         metrics=met.values, metric_notes=met.notes, steps=met.steps,
-        diverged_at=sim.diverged_at,
+        diverged_at=sim.diverged_at, frequency=setup.frequency,
     )
 
 

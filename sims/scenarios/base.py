@@ -76,6 +76,9 @@ class Setup:
     saturation_limit: float | None = None
     # the ideal plant/controller pair whose sampled loop decides design stability
     stability_pair: tuple[PlantModel, ControllerModel] | None = None
+    # open-loop frequency data drawn beside the time response (PI designs, ch. 3):
+    # {"omega", "magnitude_db", "phase_deg", "re", "im"} plus "margins"
+    frequency: dict[str, Any] | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,3 @@
+"""Lecture ch. 1 scenarios (being added)."""
+
+SCENARIOS: tuple = ()

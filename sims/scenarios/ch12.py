@@ -1,0 +1,3 @@
+"""Lecture ch. 12 scenarios (being added)."""
+
+SCENARIOS: tuple = ()

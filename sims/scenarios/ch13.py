@@ -1,0 +1,3 @@
+"""Lecture ch. 13 scenarios (being added)."""
+
+SCENARIOS: tuple = ()

@@ -1,0 +1,3 @@
+"""Lecture ch. 14 scenarios (being added)."""
+
+SCENARIOS: tuple = ()

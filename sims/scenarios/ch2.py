@@ -1,0 +1,3 @@
+"""Lecture ch. 2 scenarios (being added)."""
+
+SCENARIOS: tuple = ()

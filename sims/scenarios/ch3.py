@@ -1,0 +1,3 @@
+"""Lecture ch. 3 scenarios (being added)."""
+
+SCENARIOS: tuple = ()

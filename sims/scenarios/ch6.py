@@ -1,0 +1,3 @@
+"""Lecture ch. 6 scenarios (being added)."""
+
+SCENARIOS: tuple = ()
