@@ -1,0 +1,218 @@
+// Parameter controls built from the API's param specs:
+// float/int → slider + number input kept in sync; bool → checkbox; choice → select;
+// poles/vector/diag/matrix → JSON text field.
+import { t, tr } from "./i18n.js";
+import { h, fmt, fmtShort, inputValue } from "./common.js";
+
+const SLIDER_STEPS = 1000;
+
+function same(a, b) {
+  if (typeof a === "number" && typeof b === "number") {
+    return a === b || Math.abs(a - b) <= 1e-12 * Math.max(Math.abs(a), Math.abs(b));
+  }
+  return JSON.stringify(a) === JSON.stringify(b);
+}
+
+function safeId(s) {
+  return String(s).replace(/[^A-Za-z0-9_-]/g, "_");
+}
+
+function unitText(u) {
+  return u ? ` [${u}]` : "";
+}
+
+/**
+ * Build one control. group: "params" | "plant" (plant controls get a "plant-" id prefix).
+ * onChange(control, {live}) is called with every accepted change.
+ */
+export function makeControl(spec, group, onChange) {
+  const prefix = group === "plant" ? "plant-" : "";
+  const sid = prefix + safeId(spec.name);
+  const ctl = {
+    spec, group, name: spec.name, lecture: spec.value, value: spec.value,
+    base: spec.value, // the value that counts as "unchanged" (lecture value, or preset value)
+  };
+  const row = h("div", { class: "param", id: `row-${sid}`, "data-testid": `row-${sid}`, "data-kind": spec.kind });
+  const label = h("label", { class: "param-label", for: `num-${sid}` });
+  const err = h("div", { class: "param-error", id: `err-${sid}`, "data-testid": `error-${sid}`, role: "alert", hidden: true });
+  const hint = h("div", { class: "param-hint", id: `hint-${sid}` });
+  ctl.el = row;
+  ctl.err = err;
+
+  const numeric = spec.kind === "float" || spec.kind === "int";
+  const hasRange = numeric && Number.isFinite(spec.min) && Number.isFinite(spec.max) && spec.max > spec.min;
+  const isLog = hasRange && spec.log && spec.min > 0;
+  const directInt = spec.kind === "int" && hasRange && spec.max - spec.min <= SLIDER_STEPS;
+
+  let slider = null;
+  let input = null;
+  let resetBtn = null;
+
+  const toPos = (v) => {
+    if (directInt) return v;
+    const f = isLog ? (Math.log(v) - Math.log(spec.min)) / (Math.log(spec.max) - Math.log(spec.min))
+      : (v - spec.min) / (spec.max - spec.min);
+    return Math.round(Math.min(1, Math.max(0, f)) * SLIDER_STEPS);
+  };
+  const fromPos = (p) => {
+    p = Number(p);
+    if (directInt) return p;
+    const f = p / SLIDER_STEPS;
+    let v = isLog ? Math.exp(Math.log(spec.min) + f * (Math.log(spec.max) - Math.log(spec.min)))
+      : spec.min + f * (spec.max - spec.min);
+    if (p <= 0) return spec.min;
+    if (p >= SLIDER_STEPS) return spec.max;
+    v = spec.kind === "int" ? Math.round(v) : Number(v.toPrecision(3));
+    return Math.min(spec.max, Math.max(spec.min, v));
+  };
+
+  const markChanged = () => {
+    const changed = !same(ctl.value, ctl.base);
+    row.classList.toggle("changed", changed);
+    if (resetBtn) resetBtn.disabled = !changed;
+  };
+
+  ctl.setError = (msg) => {
+    if (msg) {
+      err.textContent = msg;
+      err.hidden = false;
+      row.classList.add("invalid");
+      if (input) input.setAttribute("aria-invalid", "true");
+    } else {
+      err.textContent = "";
+      err.hidden = true;
+      row.classList.remove("invalid");
+      if (input) input.removeAttribute("aria-invalid");
+    }
+    ctl.serverError = false;
+  };
+
+  const rangeMsg = () => t("params.outOfRange", { min: fmtShort(spec.min), max: fmtShort(spec.max), unit: spec.unit || "" }).trim();
+
+  /** Client-side check of a typed number; returns [value, error]. */
+  const check = (raw) => {
+    if (raw === "" || raw === null) return [null, t("params.notNumber")];
+    const v = Number(raw);
+    if (!Number.isFinite(v)) return [null, t("params.notNumber")];
+    if (spec.kind === "int" && !Number.isInteger(v)) return [null, t("params.notInteger")];
+    if (Number.isFinite(spec.min) && v < spec.min) return [null, rangeMsg()];
+    if (Number.isFinite(spec.max) && v > spec.max) return [null, rangeMsg()];
+    return [v, null];
+  };
+
+  const accept = (v, live) => {
+    ctl.value = v;
+    ctl.setError(null);
+    markChanged();
+    onChange(ctl, { live });
+  };
+
+  if (numeric) {
+    input = h("input", {
+      type: "number", id: `num-${sid}`, name: sid, "data-testid": `param-${sid}`, class: "num",
+      step: spec.kind === "int" ? "1" : "any", inputmode: spec.kind === "int" ? "numeric" : "decimal",
+      min: Number.isFinite(spec.min) ? spec.min : null, max: Number.isFinite(spec.max) ? spec.max : null,
+      "aria-describedby": `hint-${sid} err-${sid}`,
+    });
+    input.value = inputValue(spec.value, spec.kind === "int");
+    input.addEventListener("input", () => {
+      const [v, e] = check(input.value);
+      if (e) { ctl.setError(e); return; }
+      if (slider) slider.value = toPos(v);
+      accept(v, true);
+    });
+    input.addEventListener("keydown", (ev) => {
+      if (ev.key === "Escape") { ctl.set(ctl.value); ctl.setError(null); }
+    });
+    if (hasRange) {
+      slider = h("input", {
+        type: "range", id: `slider-${sid}`, "data-testid": `slider-${sid}`, class: "slider",
+        min: directInt ? spec.min : 0, max: directInt ? spec.max : SLIDER_STEPS, step: 1,
+        "aria-describedby": `hint-${sid}`,
+      });
+      slider.value = toPos(spec.value);
+      slider.addEventListener("input", () => {
+        const v = fromPos(slider.value);
+        input.value = inputValue(v, spec.kind === "int");
+        accept(v, true);
+      });
+    }
+    resetBtn = h("button", { type: "button", class: "reset-btn", "data-testid": `reset-${sid}` });
+    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false }); });
+    row.append(label, h("div", { class: "param-ctrl" }, slider, input, resetBtn), hint, err);
+    ctl.set = (v) => {
+      ctl.value = v;
+      input.value = inputValue(v, spec.kind === "int");
+      if (slider) slider.value = toPos(v);
+      ctl.setError(null);
+      markChanged();
+    };
+  } else if (spec.kind === "bool") {
+    input = h("input", { type: "checkbox", id: `num-${sid}`, "data-testid": `param-${sid}`, class: "check", "aria-describedby": `hint-${sid}` });
+    input.checked = !!spec.value;
+    input.addEventListener("change", () => accept(input.checked, false));
+    label.classList.add("check-label");
+    row.append(h("div", { class: "param-ctrl check-row" }, input, label), hint, err);
+    ctl.set = (v) => { ctl.value = !!v; input.checked = !!v; ctl.setError(null); markChanged(); };
+  } else if (spec.kind === "choice") {
+    input = h("select", { id: `num-${sid}`, "data-testid": `param-${sid}`, "aria-describedby": `hint-${sid}` });
+    ctl.fillChoices = () => {
+      input.replaceChildren();
+      for (const c of spec.choices || []) {
+        const value = typeof c === "object" && c !== null ? c.value : c;
+        const text = typeof c === "object" && c !== null ? tr(c.label ?? c.value) : String(c);
+        input.append(h("option", { value: String(value) }, text));
+      }
+      input.value = String(ctl.value);
+    };
+    ctl.fillChoices();
+    input.addEventListener("change", () => {
+      const found = (spec.choices || []).map((c) => (typeof c === "object" && c !== null ? c.value : c))
+        .find((c) => String(c) === input.value);
+      accept(found ?? input.value, false);
+    });
+    row.append(label, h("div", { class: "param-ctrl" }, input), hint, err);
+    ctl.set = (v) => { ctl.value = v; input.value = String(v); ctl.setError(null); markChanged(); };
+  } else {
+    // poles, vector, diag, matrix: JSON text
+    input = h("input", { type: "text", id: `num-${sid}`, "data-testid": `param-${sid}`, class: "json", spellcheck: "false", "aria-describedby": `hint-${sid} err-${sid}` });
+    input.value = JSON.stringify(spec.value);
+    input.addEventListener("change", () => {
+      let v;
+      try { v = JSON.parse(input.value); } catch (_) { ctl.setError(t("params.badJson")); return; }
+      if (!Array.isArray(v) && typeof v !== "number") { ctl.setError(t("params.badJson")); return; }
+      accept(v, false);
+    });
+    resetBtn = h("button", { type: "button", class: "reset-btn", "data-testid": `reset-${sid}` });
+    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false }); });
+    row.append(label, h("div", { class: "param-ctrl" }, input, resetBtn), hint, err);
+    ctl.set = (v) => { ctl.value = v; input.value = JSON.stringify(v); ctl.setError(null); markChanged(); };
+  }
+  ctl.input = input;
+  ctl.slider = slider;
+
+  /** (Re)write every language-dependent text of this control. */
+  ctl.refreshLang = () => {
+    const name = tr(spec.label) || spec.name;
+    label.textContent = spec.kind === "bool" ? name : `${name}${unitText(spec.unit)}`;
+    if (slider) slider.setAttribute("aria-label", `${name} (${t("params.range")} ${fmtShort(spec.min)}–${fmtShort(spec.max)})`);
+    const lectureText = spec.kind === "bool" ? (spec.value ? "ON" : "OFF")
+      : numeric ? `${fmtShort(spec.value)}${spec.unit ? ` ${spec.unit}` : ""}` : JSON.stringify(spec.value);
+    const parts = [`${t("params.lecture")}: ${lectureText}`];
+    if (hasRange) parts.push(`${t("params.range")} ${fmtShort(spec.min)} – ${fmtShort(spec.max)}${isLog ? ` (${t("params.log")})` : ""}`);
+    if (spec.source) parts.push(spec.source);
+    hint.textContent = parts.join(" · ");
+    if (resetBtn) {
+      resetBtn.textContent = `\u21ba ${t("params.reset")}`;
+      resetBtn.title = t("params.reset.title", { v: lectureText });
+      resetBtn.setAttribute("aria-label", `${name}: ${t("params.reset.title", { v: lectureText })}`);
+    }
+    row.title = "";
+    if (ctl.fillChoices) ctl.fillChoices();
+  };
+  ctl.setBase = (v) => { ctl.base = v; markChanged(); };
+  ctl.isChanged = () => !same(ctl.value, ctl.base);
+  ctl.refreshLang();
+  markChanged();
+  return ctl;
+}

@@ -1,0 +1,434 @@
+// Scenario page: parameters → live simulation → plots, metrics, design, lecture facts.
+import { t, tr } from "./i18n.js";
+import { h, fmt, fmtPoles, fmtPoly, fmtValue, fetchJSON, setupLang } from "./common.js";
+import { makeControl } from "./controls.js";
+import { Plots } from "./plots.js";
+import { Tuner } from "./tune.js";
+
+const MAX_POINTS = 1500;
+const METRIC_ORDER = ["stable", "overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
+  "steady_state_error", "max_abs_error", "iae", "ise", "max_abs_u", "saturated_fraction", "gain_margin", "phase_margin_deg"];
+const DESIGN_SKIP = new Set([]);
+
+const state = {
+  id: null,
+  detail: null,
+  params: [],          // controls
+  plant: [],           // controls
+  preset: "ideal",
+  seq: 0,              // last sent
+  drawnSeq: -1,        // last drawn
+  result: null,        // last drawn result
+  transport: "connecting",
+  status: "loading",
+  errorSeq: -1,
+  tuner: null,
+  plots: null,
+};
+
+const $ = (id) => document.getElementById(id);
+
+// ---------------------------------------------------------------- status
+
+function setStatus(s) {
+  state.status = s;
+  paintStatus();
+}
+
+function paintStatus() {
+  const el = $("status");
+  el.dataset.state = state.status;
+  el.dataset.transport = state.transport;
+  let text = t(`status.${state.status === "loading" ? "connecting" : state.status}`);
+  if (state.transport === "http" && state.status !== "offline") text += ` ${t("status.http")}`;
+  el.replaceChildren(h("span", { class: "dot", "aria-hidden": "true" }), text);
+  el.className = `status status-${state.status}`;
+}
+
+// ---------------------------------------------------------------- requests
+
+function presetBase() {
+  const base = {};
+  for (const c of state.plant) base[c.name] = c.lecture;
+  const preset = state.preset !== "ideal" ? (state.detail.presets || {})[state.preset] || {} : {};
+  return { ...base, ...preset };
+}
+
+function buildRequest() {
+  const params = {};
+  for (const c of state.params) if (c.isChanged()) params[c.name] = c.value;
+  const plant = { preset: state.preset };
+  for (const c of state.plant) if (c.isChanged()) plant[c.name] = c.value;
+  return { type: "run", seq: ++state.seq, scenario: state.id, params, plant, with_reference: true, max_points: MAX_POINTS };
+}
+
+function requestRun() {
+  const msg = buildRequest();
+  setStatus("computing");
+  state.tuner.send(msg);
+}
+
+function onControlChange() {
+  // a pending client-side error elsewhere does not block the rest: invalid fields are not sent
+  requestRun();
+}
+
+// ---------------------------------------------------------------- messages
+
+function onMessage(msg) {
+  if (msg.type === "result") {
+    if (typeof msg.seq === "number" && msg.seq < state.drawnSeq) return; // older than what is shown
+    state.drawnSeq = typeof msg.seq === "number" ? msg.seq : state.drawnSeq;
+    state.result = msg;
+    clearServerErrors();
+    renderResult().then(() => {
+      if (state.drawnSeq >= state.seq) setStatus("ready");
+    }).catch((e) => { showGeneralError([String(e)]); setStatus("error"); });
+  } else if (msg.type === "superseded") {
+    // a newer request is on its way; nothing to draw
+  } else if (msg.type === "error") {
+    if (typeof msg.seq === "number" && msg.seq < state.seq) return; // a newer request is pending
+    if (msg.network) { setStatus("offline"); return; }
+    state.errorSeq = msg.seq;
+    showServerErrors(msg.detail);
+    setStatus("error");
+  }
+}
+
+function controlFor(loc, field) {
+  const group = Array.isArray(loc) && loc.length ? loc[0] : null;
+  const name = field ?? (Array.isArray(loc) ? loc[loc.length - 1] : null);
+  const pools = group === "plant" ? [state.plant] : group === "params" ? [state.params] : [state.params, state.plant];
+  for (const pool of pools) {
+    const c = pool.find((x) => x.name === name);
+    if (c) return c;
+  }
+  return null;
+}
+
+function errorText(d, ctl) {
+  const a = d.allowed || {};
+  if (a.min !== undefined && a.max !== undefined) {
+    return `${t("params.outOfRange", { min: fmt(a.min, 4, true), max: fmt(a.max, 4, true), unit: a.unit || (ctl ? ctl.spec.unit : "") || "" }).trim()} (${d.msg || ""})`;
+  }
+  if (a.choices) return `${d.msg || ""} — ${t("allowed")}: ${a.choices.join(", ")}`;
+  return d.msg || JSON.stringify(d);
+}
+
+function showServerErrors(detail) {
+  clearServerErrors();
+  const general = [];
+  const list = Array.isArray(detail) ? detail : [detail];
+  for (const d of list) {
+    if (d && typeof d === "object") {
+      const ctl = controlFor(d.loc, d.field);
+      if (ctl) { ctl.setError(errorText(d, ctl)); ctl.serverError = true; }
+      else general.push(errorText(d, null));
+    } else {
+      general.push(String(d));
+    }
+  }
+  if (general.length) showGeneralError(general);
+}
+
+function clearServerErrors() {
+  for (const c of [...state.params, ...state.plant]) if (c.serverError) c.setError(null);
+  $("general-error").hidden = true;
+}
+
+function showGeneralError(lines) {
+  const box = $("general-error");
+  const retry = h("button", { type: "button", class: "small-btn", "data-testid": "retry" }, t("error.retry"));
+  retry.addEventListener("click", () => requestRun());
+  box.replaceChildren(h("strong", {}, `${t("error.server")}: `), ...lines.map((l) => h("div", {}, l)), retry);
+  box.hidden = false;
+}
+
+// ---------------------------------------------------------------- rendering
+
+async function renderResult() {
+  const r = state.result;
+  if (!r) return;
+  renderBanner(r);
+  renderMetrics(r);
+  renderDesign(r);
+  renderFacts(r);
+  await state.plots.draw(r, state.drawnSeq);
+}
+
+function renderBanner(r) {
+  const el = $("diverged");
+  if (r.diverged_at !== null && r.diverged_at !== undefined) {
+    el.textContent = `\u26a0 ${t("diverged", { t: fmt(r.diverged_at, 4, true) })}`;
+    el.hidden = false;
+  } else {
+    el.hidden = true;
+  }
+}
+
+function unitOfSignal(name) {
+  const s = (state.detail.signal_info || []).find((x) => x.name === name);
+  return s ? s.unit : "";
+}
+
+function metricUnit(key) {
+  const y = unitOfSignal(state.detail.output_signal);
+  const u = unitOfSignal(state.detail.input_signal);
+  switch (key) {
+    case "overshoot_pct": case "undershoot_pct": case "saturated_fraction": return "%";
+    case "rise_time": case "settling_time": return "s";
+    case "steady_state_error": case "max_abs_error": return y;
+    case "iae": return y ? `${y}·s` : "";
+    case "ise": return y ? `${y}²·s` : "";
+    case "max_abs_u": return u;
+    case "phase_margin_deg": return "deg";
+    default: return key.endsWith("_deg") ? "deg" : key.startsWith("w_") ? "rad/s" : "";
+  }
+}
+
+function metricLabel(k) {
+  if (t(`metric.${k}`) !== `metric.${k}`) return t(`metric.${k}`);
+  const cond = /^condition_(\d+)_(\d+)$/.exec(k);
+  if (cond) return t("metric.condition", { eq: `(${cond[1]}.${cond[2]})` });
+  return k;
+}
+
+function metricCell(key, value, note, testid) {
+  const td = h("td", { "data-testid": testid, class: "num" });
+  if (key === "stable") {
+    if (value === true) td.append(h("span", { class: "badge badge-ok" }, t("stable.yes")));
+    else if (value === false) td.append(h("span", { class: "badge badge-bad" }, t("stable.no")));
+    else td.append("—");
+    if (note) { td.append(h("div", { class: "note" }, note)); td.title = note; }
+    return td;
+  }
+  if (typeof value === "boolean") {
+    td.append(h("span", { class: `badge ${value ? "badge-ok" : "badge-warn"}` }, value ? t("yes") : t("no")));
+    if (note) { td.title = note; td.append(h("div", { class: "note" }, note)); }
+    return td;
+  }
+  if (value === null || value === undefined || typeof value !== "number") {
+    td.append(h("span", { class: "none" }, t("metrics.none")));
+    if (note) { td.title = note; td.append(h("div", { class: "note" }, note)); }
+    return td;
+  }
+  const v = key === "saturated_fraction" ? value * 100 : value;
+  const unit = metricUnit(key);
+  td.append(`${fmt(v)}${unit ? ` ${unit}` : ""}`);
+  return td;
+}
+
+function differs(a, b) {
+  if (typeof a !== "number" || typeof b !== "number") return a !== b;
+  const scale = Math.max(Math.abs(a), Math.abs(b));
+  return scale > 1e-9 && Math.abs(a - b) > 0.01 * scale;
+}
+
+function renderMetrics(r) {
+  const table = $("metrics-table");
+  const cur = r.metrics || {};
+  const ref = (r.reference && r.reference.metrics) || {};
+  const notes = r.metric_notes || {};
+  const keys = [...new Set([...Object.keys(cur), ...Object.keys(ref)])];
+  keys.sort((a, b) => {
+    const ia = METRIC_ORDER.indexOf(a); const ib = METRIC_ORDER.indexOf(b);
+    return (ia < 0 ? 99 : ia) - (ib < 0 ? 99 : ib) || a.localeCompare(b);
+  });
+  const thead = h("thead", {}, h("tr", {},
+    h("th", { scope: "col" }, t("metrics.name")),
+    h("th", { scope: "col", class: "num" }, t("metrics.current")),
+    h("th", { scope: "col", class: "num" }, t("metrics.lecture"))));
+  const tbody = h("tbody");
+  for (const k of keys) {
+    const label = metricLabel(k);
+    const tr_ = h("tr", { "data-metric": k, class: differs(cur[k], ref[k]) ? "differs" : "" },
+      h("th", { scope: "row" }, label),
+      metricCell(k, cur[k], notes[k], `metric-${k}-current`),
+      metricCell(k, ref[k], null, `metric-${k}-lecture`));
+    tbody.append(tr_);
+  }
+  const extra = Object.entries(notes).filter(([k]) => !keys.includes(k));
+  const parts = [thead, tbody];
+  if (extra.length) {
+    parts.push(h("tfoot", {}, ...extra.map(([k, n]) => h("tr", {}, h("td", { colspan: 3, class: "note" }, `${k}: ${n}`)))));
+  }
+  table.replaceChildren(...parts);
+}
+
+function symbol(name) {
+  // "F_1" → F<sub>1</sub>, "omega_n" → ω<sub>n</sub>
+  const greek = { omega: "ω", zeta: "ζ", rho: "ρ", alpha: "α", beta: "β", gamma: "γ", lambda: "λ", tau: "τ", theta: "θ", phi: "φ", sigma: "σ" };
+  const i = name.indexOf("_");
+  const main = i < 0 ? name : name.slice(0, i);
+  const sub = i < 0 ? "" : name.slice(i + 1);
+  return h("span", { class: "sym" }, greek[main] || main, sub ? h("sub", {}, sub) : null);
+}
+
+function designValue(key, v) {
+  if (v === undefined) return h("span", { class: "none" }, "—");
+  if ((key.endsWith("poles") || key === "zeros" || key.endsWith("_zeros")) && Array.isArray(v) && v.every((p) => Array.isArray(p) && p.length === 2)) {
+    const items = fmtPoles(v, key.startsWith("sampled") ? 5 : 3);
+    return h("span", { class: "poles" }, ...items.map((p, i) => h("span", { class: "pole" }, p + (i < items.length - 1 ? "," : ""))));
+  }
+  if (key === "transfer_function" && v && v.num && v.den) {
+    return h("span", { class: "tf" }, h("span", { class: "tf-num" }, fmtPoly(v.num)), h("span", { class: "tf-den" }, fmtPoly(v.den)));
+  }
+  if (key === "margins" && v && typeof v === "object") {
+    const parts = [];
+    if (v.gain_margin !== undefined) parts.push(`GM ${fmt(v.gain_margin)}${typeof v.gain_margin === "number" && v.gain_margin > 0 ? ` (${fmt(20 * Math.log10(v.gain_margin))} dB)` : ""}`);
+    if (v.phase_margin_deg !== undefined) parts.push(`PM ${fmt(v.phase_margin_deg)}°`);
+    if (v.w_gain_crossover !== undefined) parts.push(`ω_gc ${fmt(v.w_gain_crossover)} rad/s`);
+    if (v.w_phase_crossover !== undefined) parts.push(`ω_pc ${fmt(v.w_phase_crossover)} rad/s`);
+    return h("span", {}, parts.join(", "));
+  }
+  return h("span", {}, fmtValue(v));
+}
+
+function renderDesign(r) {
+  const table = $("design-table");
+  const cur = r.design || {};
+  const ref = (r.reference && r.reference.design) || {};
+  const keys = [...new Set([...Object.keys(cur), ...Object.keys(ref)])].filter((k) => !DESIGN_SKIP.has(k));
+  const order = (k) => ({ closed_loop_poles: 1, zeros: 2, sampled_closed_loop_poles: 3, transfer_function: 4, margins: 5 }[k] || 0);
+  keys.sort((a, b) => order(a) - order(b));
+  const thead = h("thead", {}, h("tr", {},
+    h("th", { scope: "col" }, t("design.name")),
+    h("th", { scope: "col" }, t("metrics.current")),
+    h("th", { scope: "col" }, t("metrics.lecture"))));
+  const tbody = h("tbody");
+  for (const k of keys) {
+    const named = t(`design.${k}`) !== `design.${k}` ? t(`design.${k}`) : null;
+    const changed = JSON.stringify(cur[k]) !== JSON.stringify(ref[k]);
+    tbody.append(h("tr", { "data-design": k, class: changed ? "differs" : "" },
+      h("th", { scope: "row" }, named ? named : symbol(k)),
+      h("td", { "data-testid": `design-${k}-current` }, designValue(k, cur[k])),
+      h("td", { "data-testid": `design-${k}-lecture` }, designValue(k, ref[k]))));
+  }
+  table.replaceChildren(thead, tbody);
+}
+
+function lookup(obj, path) {
+  return path.split(".").reduce((o, k) => (o && typeof o === "object" ? o[k] : undefined), obj);
+}
+
+function renderFacts(r) {
+  const ul = $("facts");
+  ul.replaceChildren();
+  for (const f of state.detail.facts || []) {
+    const li = h("li", { "data-fact": f.id });
+    li.append(h("span", { class: "fact-text" }, tr(f.text)));
+    if (f.value !== undefined && f.value !== null) {
+      const unit = f.unit ? ` ${f.unit}` : "";
+      const tol = typeof f.tolerance === "number" ? ` (\u00b1${fmt(f.tolerance)})` : "";
+      li.append(h("span", { class: "fact-value" }, `${t("facts.lecture")}: ${typeof f.value === "number" ? fmt(f.value) : fmtValue(f.value)}${unit}${tol}`));
+      const [path, needPreset] = (f.key || "").split("@");
+      if (r && path && needPreset && needPreset !== state.preset) {
+        const pk = `preset.${needPreset}`;
+        li.append(h("span", { class: "fact-hint" }, t("facts.withPreset", { preset: t(pk) === pk ? needPreset : t(pk) })));
+      } else if (r && path) {
+        const now = lookup(r, path);
+        if (now !== undefined) {
+          li.append(h("span", { class: "fact-value" }, `${t("facts.now")}: ${typeof now === "number" ? fmt(now) : fmtValue(now)}${unit}`));
+          if (typeof now === "number" && typeof f.value === "number") {
+            const tolerance = typeof f.tolerance === "number" ? f.tolerance : 1e-9 * Math.max(1, Math.abs(f.value));
+            const ok = Math.abs(now - f.value) <= tolerance;
+            li.append(h("span", { class: `badge ${ok ? "badge-ok" : "badge-warn"}` }, ok ? t("facts.ok") : t("facts.ng")));
+          } else if (now === null) {
+            li.append(h("span", { class: "badge badge-warn" }, t("facts.ng")));
+          }
+        }
+      }
+    }
+    if (f.source) li.append(h("span", { class: "fact-source" }, f.source));
+    ul.append(li);
+  }
+}
+
+function renderHeader() {
+  const d = state.detail;
+  const figs = (d.figures && d.figures.length ? d.figures : [d.id]).map((f) => t("figure", { id: f })).join(", ");
+  $("title").replaceChildren(h("span", { class: "fig-id" }, figs), " ", tr(d.title));
+  $("description").textContent = tr(d.description);
+  document.title = `${figs} ${tr(d.title)} — Control Lab`;
+}
+
+function renderPresets() {
+  const sel = $("preset");
+  sel.replaceChildren();
+  for (const name of ["ideal", ...Object.keys(state.detail.presets || {})]) {
+    const key = `preset.${name}`;
+    sel.append(h("option", { value: name }, t(key) === key ? name : t(key)));
+  }
+  sel.value = state.preset;
+}
+
+function repaintLanguage() {
+  renderHeader();
+  renderPresets();
+  for (const c of [...state.params, ...state.plant]) c.refreshLang();
+  paintStatus();
+  if (state.result) renderResult().catch(() => {});
+}
+
+// ---------------------------------------------------------------- setup
+
+function buildControls() {
+  const d = state.detail;
+  const box = $("params");
+  state.params = (d.params || []).map((spec) => makeControl(spec, "params", onControlChange));
+  box.replaceChildren(...state.params.map((c) => c.el));
+  const pbox = $("plant-params");
+  state.plant = (d.plant_params || []).map((spec) => makeControl(spec, "plant", onControlChange));
+  pbox.replaceChildren(...state.plant.map((c) => c.el));
+  if (!state.plant.length && !Object.keys(d.presets || {}).length) $("plant-panel").hidden = true;
+
+  renderPresets();
+  $("preset").addEventListener("change", () => {
+    state.preset = $("preset").value;
+    const base = presetBase();
+    for (const c of state.plant) { c.setBase(base[c.name]); c.set(base[c.name]); }
+    requestRun();
+  });
+  $("reset-all").addEventListener("click", () => {
+    for (const c of state.params) c.set(c.lecture);
+    requestRun();
+  });
+}
+
+function fatal(msg) {
+  const box = $("fatal");
+  box.replaceChildren(h("strong", {}, `${t("error.heading")}: `), msg, " ",
+    h("a", { href: "index.html" }, t("nav.back")));
+  box.hidden = false;
+  setStatus("error");
+}
+
+async function main() {
+  setupLang(() => repaintLanguage());
+  paintStatus();
+  const id = new URLSearchParams(location.search).get("id") || decodeURIComponent(location.hash.replace(/^#/, ""));
+  if (!id) { fatal(t("error.noId")); return; }
+  state.id = id;
+  try {
+    state.detail = await fetchJSON(`/api/scenarios/${encodeURIComponent(id)}`);
+  } catch (e) {
+    fatal(e.status === 404 ? t("error.notFound", { id }) : `${t("error.load")} (${e.message})`);
+    return;
+  }
+  if (!window.Plotly) { fatal("plotly.js could not be loaded (/vendor/plotly.min.js)"); return; }
+  state.id = state.detail.id || id;
+  renderHeader();
+  buildControls();
+  state.plots = new Plots($("plots"), state.detail);
+  if (state.detail.kind === "frequency" || !state.detail.reference_signal) $("key-r").hidden = true;
+  $("layout").hidden = false;
+  state.tuner = new Tuner(onMessage, (tr_) => { state.transport = tr_; paintStatus(); });
+  requestRun();
+}
+
+window.addEventListener("error", (e) => {
+  // surface unexpected errors to the student instead of failing silently
+  if (e && e.message) showGeneralError([e.message]);
+});
+
+main();
