@@ -37,7 +37,8 @@ chromium:
 	@if [ -x /usr/bin/chromium ]; then \
 		echo "chromium: /usr/bin/chromium present"; \
 	elif [ "$$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then \
-		apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium; \
+		apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium \
+			fonts-ipafont-gothic; \
 	else \
 		echo "chromium: /usr/bin/chromium missing and not root (or no apt-get): skipped;" \
 		     "browser tests will be skipped" >&2; \
