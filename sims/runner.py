@@ -275,6 +275,8 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
     named = setup.signals(sim)
     design_stable = None
     design = setup.design.to_dict()
+    if setup.derived is not None:
+        design.update(_clean(setup.derived(sim)))
     if setup.stability_pair is not None:
         p_ideal, c_ideal = setup.stability_pair
         design_stable, eig = sampled_loop_stable(p_ideal, c_ideal, scenario.dt,

@@ -13,7 +13,8 @@ reference of ``P`` and of its model ``P_M`` (the same loop around the design mod
 simulated here). ``e_max = inf`` is plain IMC; a finite ``e_max`` is the modified IMC of
 fig. 13.4 (a saturation in the feedback path).
 
-Packed parameters (see :func:`pack`), state ``[x̂_2 (n_2), x_f, x_M (n)]``.
+Packed parameters (see :func:`pack`), state ``[x̂_2 (n_2), x_f, x_M (n)]`` (only
+``x̂_2`` without IMC).
 Logged signals: ``v_l``, ``z1_hat``, ``x_f``, ``y_m``.
 """
 
@@ -126,4 +127,6 @@ def controller(A, B, C, X, F_1: float, T_y_v0_0: float, v_max: float | None, dt:
     """Build the controller; ``T_f=None`` gives the loop ``P`` without IMC."""
     params = pack(A, B, C, X, F_1, T_y_v0_0, v_max, dt, T_f, e_max)
     n = np.atleast_2d(A).shape[0]
-    return ControllerModel(_mode_imc_step, params, np.zeros((n - 1) + 1 + n), LOG_NAMES)
+    # without IMC only the observer states exist (the sampled-loop probe sees no dummies)
+    n_state = (n - 1) + (1 + n if T_f is not None else 0)
+    return ControllerModel(_mode_imc_step, params, np.zeros(n_state), LOG_NAMES)

@@ -1,3 +1,265 @@
-"""Lecture ch. 6 scenarios (being added)."""
+"""Lecture ch. 6: the cart with input dead time and an input limit.
 
-SCENARIOS: tuple = ()
+Plant: ``G(s) = (k/s) e^{-Ls}`` (6.1) with the dead time made by the Arduino program
+(``L = NΔt``, Δt = 0.01 s, text under (6.24)); design with its 1st-order Padé model
+(6.2)/(6.7). Without the velocity loop of ch. 4 (the input is delayed), ``k`` is the drive
+gain identified in fig. 6.4 (6.24).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..controllers import feedforward, mode_imc, pi_aw
+from ..design.mode_decomposition import mode_decomposition
+from ..design.result import Design
+from ..design.simc import simc_pi
+from ..engine import SimResult
+from ..params import Param, Text
+from ..plants.base import NOISE_SEED, Sensor, realism_param
+from ..plants.cart import NOISE_STD, QUANTIZATION, SENSOR_OFFSET, encoder_resolution
+from ..plants.delay import DEAD_TIME_MODELS, delay_samples, with_input_pade
+from ..plants.lti import lti
+from ..references import step, times
+from .base import Fact, Scenario, Setup, Signal, float_param
+
+DT = 0.01  # s (text under (6.24), note 3)
+K_STEP = 0.518 / (10 * 0.4)  # m/(s·V): 0.518 m in 10 s at u = 0.4 V (6.24), ≈ 0.13
+
+REALISM: tuple[Param, ...] = (
+    realism_param("dead_zone", "V", 0.5, "補償後に残る駆動系の不感帯",
+                  "drive dead zone left after the +0.12 V compensation", "(6.24) note 2"),
+    QUANTIZATION, SENSOR_OFFSET, NOISE_STD, NOISE_SEED,
+)
+
+
+def _apparatus() -> dict[str, float]:
+    # the +0.12 V offset cancels the dead zone (note 2); only the encoder remains
+    return {"quantization": encoder_resolution()}
+
+
+def _sensor(plant: dict[str, Any]) -> Sensor:
+    return Sensor(np.array([plant["sensor_offset"]]), np.array([plant["quantization"]]),
+                  np.array([plant["noise_std"]]), int(plant["noise_seed"]))
+
+
+def _design_model(k: float, L: float, order: int = 1):
+    """(6.7)/(6.8): ``x = [x_1, x_2]``, ``ẋ_1 = (4/L) x_2 − v``, ``y = k x_1``."""
+    return with_input_pade([[0.0]], [[1.0]], [[k]], L, order)
+
+
+def _cart_plant(k: float, L: float, model: str, dead_zone_V: float, dt: float):
+    """The simulated cart: ``k/s`` behind a true delay line or a Padé model."""
+    if dead_zone_V > 0:
+        from ..plants.cart import drive
+
+        base = drive(k, dead_zone_V)
+        if model != "true":
+            raise ValueError("the dead zone is simulated with the true delay only")
+        return base, delay_samples(L, dt)
+    if model == "true":
+        return lti([[0.0]], [[1.0]], [[k]], name="cart_delay", output_names=("y",),
+                   input_names=("v",), divergence_limit=100.0), delay_samples(L, dt)
+    A, B, C = _design_model(k, L, 1 if model == "pade1" else 2)
+    return lti(A, B, C, name="cart_delay", output_names=("y",), input_names=("v",),
+               divergence_limit=100.0), 0
+
+
+def _params(with_imc: bool) -> tuple[Param, ...]:
+    ps = [
+        float_param("r_f", 0.2, -0.5, 0.5, "m", "目標値 r_f", "reference r_f", "(6.25)"),
+        float_param("v_max", 0.2, 0.01, 3.3, "V", "入力の振幅制限 v_max", "input limit v_max",
+                    "(6.3), (6.25)", log=True),
+        float_param("L", 1.0, 0.05, 5.0, "s", "むだ時間 L", "dead time L", "(6.24)"),
+        float_param("k", K_STEP, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k",
+                    "(6.24)", log=True),
+        Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
+              label=Text("制御対象のむだ時間 (true: Nサンプル遅延)",
+                         "plant dead time (true: N-sample delay)")),
+    ]
+    if with_imc:
+        ps[2:2] = [
+            float_param("p1", -0.6, -10.0, -0.01, "1/s", "指定極 p_1", "pole p_1", "(6.25)"),
+            float_param("T_f", 0.2, 0.01, 10.0, "s", "IMC フィルタ時定数 T_f",
+                        "IMC filter time constant T_f", "(6.22), (6.25)", log=True),
+            Param("imc", True, kind="bool", label=Text("IMC 構造を使う", "use the IMC structure"),
+                  source="fig. 6.3"),
+        ]
+    else:
+        ps[2:2] = [
+            float_param("T_c", 1.0, 0.05, 20.0, "s", "SIMC の T_c", "SIMC T_c", "(6.27)",
+                        log=True),
+        ]
+    return tuple(ps)
+
+
+SIGNALS = (
+    Signal("r", Text("目標値 r_f", "reference r_f"), "m", "main", "dotted"),
+    Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
+    Signal("v", Text("入力 v", "input v"), "V", "input"),
+    Signal("v_delayed", Text("遅延後の入力 v(t − L)", "delayed input v(t − L)"), "V", "input",
+           "dashed"),
+)
+
+
+def _named(sim: SimResult) -> dict[str, np.ndarray]:
+    return {"r": sim.ref[:, 0], "y": sim.y[:, 0], "v": sim.u[:, 0],
+            "v_delayed": sim.u_applied[:, 0]}
+
+
+# ------------------------------------------------------------------ fig. 6.4
+
+
+def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+               ) -> Setup:
+    k, u0 = values["k"], values["u0"]
+    model, _ = _cart_plant(k, 1.0, "true", plant["dead_zone"], dt)
+    t = times(duration, dt)
+    u = step(t, u0)
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        # the straight line the identification assumes: y = k u t
+        y_model = np.concatenate([[0.0], np.cumsum(k * sim.u_applied[:-1, 0]) * dt])
+        return {"y": sim.y_meas[:, 0], "y_model": y_model, "u": sim.u_applied[:, 0]}
+
+    def identify(sim: SimResult) -> dict[str, float]:
+        # the text's identification: distance in 10 s divided by 10 s × u (6.24)
+        i10 = int(np.searchsorted(sim.t, 10.0 - 1e-9))
+        if i10 >= len(sim.t):
+            return {"k_identified": float("nan")}
+        y_10 = float(sim.y_meas[i10, 0] - sim.y_meas[0, 0])
+        return {"y_10": y_10, "k_identified": y_10 / (10.0 * u0)}
+
+    return Setup(model, feedforward.controller(), u, Design(gains={"k": k}), signals,
+                 _sensor(plant), derived=identify)
+
+
+FIG_6_4 = Scenario(
+    id="fig6.4", figures=("6.4",), chapter=6, plant="cart_drive", method="identification",
+    title=Text("台車系のステップ応答: u(t) = 0.4 V", "Cart step response: u(t) = 0.4 V"),
+    description=Text(
+        "速度フィードバックなしの台車 G_1 = k/s に u = 0.4 V を与える。10 秒で 0.518 m 進むので "
+        "k = 0.518/(10 × 0.4) ≃ 0.13 m/(s·V) (6.24)。既定の k はこの同定値 0.1295。",
+        "The cart without velocity feedback, G_1 = k/s, under u = 0.4 V: it moves 0.518 m "
+        "in 10 s, so k = 0.518/(10 × 0.4) ≃ 0.13 m/(s·V) (6.24). The default k is that "
+        "identified value, 0.1295."),
+    params=(
+        float_param("u0", 0.4, 0.01, 3.3, "V", "ステップ入力 u", "step input u", "fig. 6.4"),
+        float_param("k", K_STEP, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k",
+                    "(6.24)", log=True),
+    ),
+    plant_params=REALISM,
+    signals=(
+        Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
+        Signal("y_model", Text("k u t", "k u t"), "m", "main", "dashed"),
+        Signal("u", Text("入力電圧 u", "input voltage u"), "V", "input"),
+    ),
+    dt=DT, duration=10.0, build=_build_6_4,
+    facts=(Fact("k", Text("k ≃ 0.13 m/(s·V)", "k ≃ 0.13 m/(s·V)"), "(6.24)",
+                "design.k_identified", 0.13, "m/(s·V)", 0.001),),
+    presets={"apparatus": _apparatus}, output_signal="y", reference_signal="y_model",
+    input_signal="u",
+)
+
+
+# ------------------------------------------------------------ figs. 6.5, 6.6
+
+
+def _build_6_5(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+               ) -> Setup:
+    k, L = values["k"], values["L"]
+    A, B, C = _design_model(k, L)  # design always with the 1st-order Padé (6.7)
+    md = mode_decomposition(A, B, C, values["p1"])
+    F_1, X, T0 = md.gains["F_1"], md.gains["X"], md.extra["T_y_v0_0"]
+    T_f = values["T_f"] if values["imc"] else None
+    ctrl = mode_imc.controller(A, B, C, X, F_1, T0, values["v_max"], dt, T_f)
+    model, n_delay = _cart_plant(k, L, values["dead_time"], plant["dead_zone"], dt)
+    ideal = lti(A, B, C, output_names=("y",), input_names=("v",))
+    t = times(duration, dt)
+    design = Design(
+        gains={**md.gains, "v_0": values["r_f"] / T0, "T_y_v0_0": T0, "T_f": T_f,
+               "N": delay_samples(L, dt)},
+        closed_loop_poles=md.closed_loop_poles + ((complex(-1 / T_f),) if T_f else ()),
+        extra={"A_tilde": md.extra["A_tilde"], "B_tilde": md.extra["B_tilde"],
+               "C_tilde": md.extra["C_tilde"]},
+    )
+    return Setup(model, ctrl, step(t, values["r_f"]), design, _named, _sensor(plant),
+                 in_delay=n_delay, saturation_limit=values["v_max"],
+                 stability_pair=(ideal, ctrl))
+
+
+FIG_6_5 = Scenario(
+    id="fig6.5", figures=("6.5", "6.6"), chapter=6, plant="cart_delay", method="mode_imc",
+    title=Text("むだ時間と入力制限のある台車: モード分解 + IMC",
+               "Cart with dead time and input limit: mode decomposition + IMC"),
+    description=Text(
+        "積分器 + むだ時間 (1 次パデ近似) (6.7) に座標変換 S (6.9) を施し、z_1 の極を p_1 に置く "
+        "F_1 = p_1 (6.12)、v = sat(F_1 ẑ_1 + v_0, v_max) (6.13)(6.17)、v_0 = r_f/T(0) (6.18)。"
+        "図 6.3 の IMC (C_0 = 1/(T_f s + 1) (6.22)) で積分特性を持たせる。実機と同じく制御対象の"
+        "むだ時間は N = L/Δt サンプルの遅延。",
+        "Integrator + dead time (1st-order Padé) (6.7), transform S (6.9), z_1 pole at p_1 by "
+        "F_1 = p_1 (6.12), v = sat(F_1 ẑ_1 + v_0, v_max) (6.13)(6.17), v_0 = r_f/T(0) (6.18); "
+        "the IMC of fig. 6.3 (C_0 = 1/(T_f s + 1) (6.22)) adds integral action. As on the "
+        "apparatus the plant's dead time is an N = L/Δt sample delay."),
+    params=_params(with_imc=True), plant_params=REALISM, signals=SIGNALS, dt=DT,
+    duration=30.0, build=_build_6_5,
+    facts=(
+        Fact("F_1", Text("F_1 = p_1", "F_1 = p_1"), "(6.12)", "design.F_1", -0.6, "1/s", 1e-9),
+        Fact("no_overshoot", Text("v が飽和してもオーバーシュートなく目標値に収束する",
+                                  "no overshoot although v saturates"), "fig. 6.5",
+             "metrics.overshoot_pct", 0.0, "%", 1.0),
+        Fact("offset", Text("定常偏差は 1 mm 以下", "offset below 1 mm"), "fig. 6.5",
+             "metrics.steady_state_error@apparatus", 0.0, "m", 0.001),
+    ),
+    presets={"apparatus": _apparatus}, input_signal="v",
+)
+
+
+# ------------------------------------------------------------ figs. 6.8, 6.9
+
+
+def _build_6_8(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+               ) -> Setup:
+    k, L = values["k"], values["L"]
+    simc = simc_pi(k, None, L, values["T_c"])  # (6.27), integrating plant
+    K_P, T_I = simc.gains["K_P"], simc.gains["T_I"]
+    ctrl = pi_aw.controller(K_P, T_I, dt, values["v_max"])
+    model, n_delay = _cart_plant(k, L, values["dead_time"], plant["dead_zone"], dt)
+    A, B, C = _design_model(k, L)
+    ideal = lti(A, B, C, output_names=("y",), input_names=("v",))
+    t = times(duration, dt)
+    # closed loop of the Padé model: 1 + C(s) G(s) = 0
+    num = np.polymul([K_P * T_I, K_P], np.polymul([k], [-L / 2, 1.0]))
+    den = np.polymul([T_I, 0.0], np.polymul([1.0, 0.0], [L / 2, 1.0]))
+    poles = tuple(complex(p) for p in np.roots(np.polyadd(den, num)))
+    design = Design(gains={**simc.gains, "N": delay_samples(L, dt)}, closed_loop_poles=poles,
+                    extra=simc.extra)
+    return Setup(model, ctrl, step(t, values["r_f"]), design, _named, _sensor(plant),
+                 in_delay=n_delay, saturation_limit=values["v_max"],
+                 stability_pair=(ideal, ctrl))
+
+
+FIG_6_8 = Scenario(
+    id="fig6.8", figures=("6.8", "6.9"), chapter=6, plant="cart_delay", method="simc_pi",
+    title=Text("むだ時間と入力制限のある台車: SIMC 法の PI 制御",
+               "Cart with dead time and input limit: SIMC PI control"),
+    description=Text(
+        "図 6.7 の PI 制御、K_P = 1/(k(T_c + L))、T_I = 4(T_c + L)、T_c = L (6.26)(6.27)。"
+        "入力飽和と積分器の組み合わせでリセットワインドアップによる大きなオーバーシュートが出る。",
+        "PI control of fig. 6.7, K_P = 1/(k(T_c + L)), T_I = 4(T_c + L), T_c = L "
+        "(6.26)(6.27). Input saturation with the integrator gives a large windup overshoot."),
+    params=_params(with_imc=False), plant_params=REALISM, signals=SIGNALS, dt=DT,
+    duration=60.0, build=_build_6_8,
+    facts=(
+        Fact("K_P", Text("K_P = 1/(k(T_c + L))、T_I = 4(T_c + L)",
+                         "K_P = 1/(k(T_c + L)), T_I = 4(T_c + L)"), "(6.27)", "design.K_P"),
+        Fact("windup", Text("リセットワインドアップによる大きなオーバーシュート",
+                            "large overshoot from reset windup"), "fig. 6.8",
+             "metrics.overshoot_pct"),
+    ),
+    presets={"apparatus": _apparatus}, input_signal="v",
+)
+
+SCENARIOS = (FIG_6_4, FIG_6_5, FIG_6_8)
