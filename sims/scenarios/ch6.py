@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ..controllers import feedforward, mode_imc, pi_aw
+from ..design.frequency import bode_nyquist, margins, series
 from ..design.mode_decomposition import mode_decomposition
 from ..design.result import Design
 from ..design.simc import simc_pi
@@ -20,7 +21,7 @@ from ..engine import SimResult
 from ..params import Param, Text
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..plants.cart import NOISE_STD, QUANTIZATION, SENSOR_OFFSET, encoder_resolution
-from ..plants.delay import DEAD_TIME_MODELS, delay_samples, with_input_pade
+from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf, with_input_pade
 from ..plants.lti import lti
 from ..references import step, times
 from .base import Fact, Scenario, Setup, Signal, float_param
@@ -230,15 +231,16 @@ def _build_6_8(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     A, B, C = _design_model(k, L)
     ideal = lti(A, B, C, output_names=("y",), input_names=("v",))
     t = times(duration, dt)
-    # closed loop of the Padé model: 1 + C(s) G(s) = 0
-    num = np.polymul([K_P * T_I, K_P], np.polymul([k], [-L / 2, 1.0]))
-    den = np.polymul([T_I, 0.0], np.polymul([1.0, 0.0], [L / 2, 1.0]))
+    # open loop L(s) = C(s) (k/s) Padé_1(L) and its closed loop 1 + L(s) = 0
+    num, den = series(([K_P * T_I, K_P], [T_I, 0.0]), ([k], [1.0, 0.0]), pade_tf(L, 1))
     poles = tuple(complex(p) for p in np.roots(np.polyadd(den, num)))
+    marg = margins(num, den)
     design = Design(gains={**simc.gains, "N": delay_samples(L, dt)}, closed_loop_poles=poles,
-                    extra=simc.extra)
+                    extra={**simc.extra, "margins": marg})
     return Setup(model, ctrl, step(t, values["r_f"]), design, _named, _sensor(plant),
                  in_delay=n_delay, saturation_limit=values["v_max"],
-                 stability_pair=(ideal, ctrl))
+                 stability_pair=(ideal, ctrl),
+                 frequency={**bode_nyquist(num, den), "margins": marg})
 
 
 FIG_6_8 = Scenario(
