@@ -174,6 +174,60 @@ def _decimate(n: int, max_points: int) -> np.ndarray:
     return np.unique(idx)
 
 
+MAX_POINTS = Param("max_points", DEFAULT_MAX_POINTS, 10, 200_000, kind="int")
+
+
+def duration_param(scenario: Scenario) -> Param:
+    """The allowed simulated time of ``scenario``: 10 samples up to ``max_duration``."""
+    return Param("duration", scenario.duration, scenario.dt * 10, scenario.max_duration, "s")
+
+
+def validate_request(
+    scenario: Scenario,
+    params: dict[str, Any] | None,
+    plant: dict[str, Any] | None = None,
+    duration: float | None = None,
+    max_points: int | None = DEFAULT_MAX_POINTS,
+) -> tuple[dict[str, Any], dict[str, Any], float, int | None]:
+    """Validate every field of a run request at once.
+
+    Returns
+    -------
+    tuple
+        Effective ``params``, ``plant`` settings, ``duration`` and ``max_points``.
+
+    Raises
+    ------
+    ParamError
+        Listing every bad field with its value and allowed range.
+    """
+    errors: list[dict[str, Any]] = []
+    values: dict[str, Any] = {}
+    plant_values: dict[str, Any] = {}
+    try:
+        values = validate(scenario.params, params, "params")
+    except ParamError as exc:
+        errors.extend(exc.errors)
+    try:
+        plant_values = resolve_plant(scenario, plant)
+    except ParamError as exc:
+        errors.extend(exc.errors)
+    if duration is not None:
+        try:
+            duration = float(duration_param(scenario).coerce(duration, "duration"))
+        except ParamError as exc:
+            errors.extend(exc.errors)
+    if max_points is not None:
+        try:
+            max_points = int(MAX_POINTS.coerce(max_points, "max_points"))
+        except ParamError as exc:
+            errors.extend(exc.errors)
+    if errors:
+        raise ParamError(errors)
+    return values, plant_values, scenario.duration if duration is None else duration, \
+        max_points
+
+
 def run(
     scenario_id: str,
     params: dict[str, Any] | None = None,
@@ -216,34 +270,8 @@ def run(
         Any invalid field, listing field, value and allowed range.
     """
     scenario = get_scenario(scenario_id)
-    merged = {**(params or {}), **kw_params}
-    errors: list[dict[str, Any]] = []
-    values: dict[str, Any] = {}
-    plant_values: dict[str, Any] = {}
-    try:
-        values = validate(scenario.params, merged, "params")
-    except ParamError as exc:
-        errors.extend(exc.errors)
-    try:
-        plant_values = resolve_plant(scenario, plant)
-    except ParamError as exc:
-        errors.extend(exc.errors)
-    dur_spec = Param("duration", scenario.duration, scenario.dt * 10, scenario.max_duration,
-                     "s")
-    if duration is not None:
-        try:
-            duration = dur_spec.coerce(duration, "duration")
-        except ParamError as exc:
-            errors.extend(exc.errors)
-    if max_points is not None:
-        try:
-            max_points = int(Param("max_points", 0, 10, 200_000, kind="int")
-                             .coerce(max_points, "max_points"))
-        except ParamError as exc:
-            errors.extend(exc.errors)
-    if errors:
-        raise ParamError(errors)
-    duration = scenario.duration if duration is None else float(duration)
+    values, plant_values, duration, max_points = validate_request(
+        scenario, {**(params or {}), **kw_params}, plant, duration, max_points)
     result = _run_validated(scenario, values, plant_values, duration, max_points)
     if with_reference:
         result.reference = _reference(scenario.id, _freeze(plant_values), duration,

@@ -1,8 +1,8 @@
 """Quick in-process validation of user input, before anything reaches a worker pool.
 
-It applies the very rules and error entries of :func:`sims.run` (the scenario's
-declared parameter specs, ``sims.params.validate`` and ``sims.runner.resolve_plant``) so
-a 422 never waits for a busy or still-warming pool. The workers validate again; their
+It calls the validation :func:`sims.run` itself uses
+(:func:`sims.runner.validate_request`), so a 422 never waits for a busy or still-warming
+pool. The workers validate again; their
 ParamError is mapped to the same 422.
 """
 
@@ -10,14 +10,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from sims import ParamError, get_scenario
-from sims.params import Param, validate
-from sims.runner import resolve_plant
+from sims import get_scenario
+from sims.runner import validate_request
 from sims.scenarios.base import Scenario
 
 from .errors import ScenarioNotFoundError
-
-MAX_POINTS_SPEC = Param("max_points", 0, 10, 200_000, kind="int")
 
 
 def scenario_or_404(scenario_id: str) -> Scenario:
@@ -28,11 +25,6 @@ def scenario_or_404(scenario_id: str) -> Scenario:
         raise ScenarioNotFoundError(scenario_id) from None
 
 
-def duration_spec(scenario: Scenario) -> Param:
-    """The allowed simulated duration of ``scenario`` (as in :func:`sims.run`)."""
-    return Param("duration", scenario.duration, scenario.dt * 10, scenario.max_duration, "s")
-
-
 def check_run(
     scenario: Scenario,
     params: dict[str, Any] | None,
@@ -40,7 +32,7 @@ def check_run(
     duration: float | None = None,
     max_points: int | None = None,
 ) -> dict[str, Any]:
-    """Validate the inputs of one run.
+    """Validate the inputs of one run with :func:`sims.runner.validate_request`.
 
     Returns
     -------
@@ -52,28 +44,7 @@ def check_run(
     ParamError
         Listing every bad field with its value and allowed range.
     """
-    errors: list[dict[str, Any]] = []
-    values: dict[str, Any] = {}
-    try:
-        values = validate(scenario.params, params, "params")
-    except ParamError as exc:
-        errors.extend(exc.errors)
-    try:
-        resolve_plant(scenario, plant)
-    except ParamError as exc:
-        errors.extend(exc.errors)
-    if duration is not None:
-        try:
-            duration_spec(scenario).coerce(duration, "duration")
-        except ParamError as exc:
-            errors.extend(exc.errors)
-    if max_points is not None:
-        try:
-            MAX_POINTS_SPEC.coerce(max_points, "max_points")
-        except ParamError as exc:
-            errors.extend(exc.errors)
-    if errors:
-        raise ParamError(errors)
+    values, _, _, _ = validate_request(scenario, params, plant, duration, max_points)
     return values
 
 
