@@ -195,7 +195,7 @@ def _limited_out(x, u, p, y):
 _LIMIT = 1e3  # V: far beyond anything the board can do, only to stop a blown-up run
 
 
-def _model(A, B, C, name: str, u_max: float) -> PlantModel:
+def state_space_plant(A, B, C, name: str = "rc", u_max: float = 0.0) -> PlantModel:
     """LTI plant (outputs ``y`` and the applied voltage ``u``) or, with ``u_max > 0``, the
     same dynamics behind the board's output range ``[0, u_max]``."""
     nx = A.shape[0]
@@ -214,7 +214,7 @@ def circuit(R: tuple[float, ...], C: tuple[float, ...], R_in: float = math.inf,
             u_max: float = 0.0) -> PlantModel:
     """The RC ladder of fig. 1.1/1.3 as a plant, outputs ``(e_o, e_i)``."""
     A, B, Cm = circuit_state_space(R, C, R_in)
-    return _model(A, B, Cm, f"rc{len(R)}", u_max)
+    return state_space_plant(A, B, Cm, f"rc{len(R)}", u_max)
 
 
 def plant(k: float, T1: float, T2: float, L0: float, dead_time: str, dt: float,
@@ -242,10 +242,10 @@ def plant(k: float, T1: float, T2: float, L0: float, dead_time: str, dt: float,
     """
     A, B, C = lag2_state_space(k, T1, T2)
     Am, Bm, Cm = with_dead_time(A, B, C, L0, dead_time)
-    model = _model(Am, Bm, Cm, "rc2_delay", u_max)
+    model = state_space_plant(Am, Bm, Cm, "rc2_delay", u_max)
     n = delay_samples(L0, dt) if dead_time == "true" else 0
     Ai, Bi, Ci = with_dead_time(A, B, C, L0, "pade1" if dead_time == "true" else dead_time)
-    return model, n, _model(Ai, Bi, Ci, "rc2_pade", 0.0)
+    return model, n, state_space_plant(Ai, Bi, Ci, "rc2_pade", 0.0)
 
 
 def design_model(k: float, T: float, L: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -261,7 +261,7 @@ def design_model(k: float, T: float, L: float) -> tuple[np.ndarray, np.ndarray, 
 def design_plant(k: float, T: float, L: float, u_max: float = 0.0) -> PlantModel:
     """:func:`design_model` as a plant (outputs ``y``, ``u``): the half-rule model."""
     A, B, C = design_model(k, T, L)
-    return _model(A, B, C, "fopdt_pade1", u_max)
+    return state_space_plant(A, B, C, "fopdt_pade1", u_max)
 
 
 # ------------------------------------------------------------- realism settings

@@ -1,3 +1,298 @@
-"""Lecture ch. 1 scenarios (being added)."""
+"""Lecture ch. 1: step responses of the RC circuits (figs. 1.2, 1.4, 1.5).
 
-SCENARIOS: tuple = ()
+* fig. 1.2: first-order circuit (fig. 1.1), nominal ``1/(RCs+1)`` (1.1) with
+  ``R = 2`` kΩ, ``C = 1000`` µF, against the fitted ``0.986/(2.2s+1)`` (1.2);
+* fig. 1.4: second-order circuit (fig. 1.3), nominal ``T_1, T_2`` from (1.5)–(1.8) against
+  the fitted ``0.983/((2.21s+1)(2.13s+1))`` (1.9);
+* fig. 1.5: (1.9) with the dead time ``L = 1`` s (1.10), ``Δt = 0.1`` s (``N = 10``): the
+  true delay against the 1st-order Padé (1.11) the lecture simulates with; (1.12) optional.
+
+The input is the step ``e_i = 1`` V. The circuit is simulated from its node equations, so
+the realism settings (component deviations, the Arduino's input resistance, the ADC) act
+on the components the lecture lists.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..controllers import feedforward
+from ..design.result import Design, tf_dict
+from ..engine import SimResult, simulate
+from ..params import Param, Text
+from ..plants import rc
+from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf
+from ..references import constant, times
+from .base import Fact, Scenario, Setup, Signal, float_param
+
+DT = rc.DT  # 0.1 s: stated for fig. 1.5 (ch. 1.3); assumed for figs. 1.2 and 1.4
+DURATION = 20.0
+
+
+def open_loop_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, u: np.ndarray,
+                       dt: float, in_delay: int = 0) -> np.ndarray:
+    """Output of ``(A, B, C)`` for the sampled input ``u`` (ZOH), through the engine."""
+    sim = simulate(rc.state_space_plant(A, B, C), feedforward.controller(), u, dt,
+                   in_delay=in_delay)
+    return sim.y[:, 0]
+
+
+def _step_input(values: dict[str, Any], duration: float, dt: float) -> np.ndarray:
+    return constant(times(duration, dt), values["e_i"])
+
+
+def _circuit_signals(fit: np.ndarray):
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        n = len(sim.t)
+        return {"e_i": sim.ref[:, 0], "e_o": sim.y[:, 0], "e_o_meas": sim.y_meas[:, 0],
+                "e_o_fit": fit[:n]}
+
+    return signals
+
+
+def _step_voltage_param() -> Param:
+    return float_param("e_i", 1.0, 0.05, 3.3, "V", "入力電圧 e_i (ステップ)",
+                       "input voltage e_i (step)", "ch. 1.1")
+
+
+_CIRCUIT_SIGNALS = (
+    Signal("e_o", Text("出力 e_o (公称値の回路 + 実機条件)",
+                       "output e_o (nominal circuit + realism)"), "V", "main"),
+    Signal("e_o_fit", Text("出力 e_o (同定した伝達関数)", "output e_o (fitted transfer "
+                           "function)"), "V", "main", "dashed"),
+    Signal("e_o_meas", Text("計測値 (AD 変換後)", "measured (after the ADC)"), "V", "main",
+           "dotted"),
+    Signal("e_i", Text("入力 e_i", "input e_i"), "V", "input"),
+)
+
+
+# ---------------------------------------------------------------------- fig. 1.2
+
+
+def _build_1_2(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+               duration: float) -> Setup:
+    R = rc.deviated(values["R"], plant_values["R_dev_pct"])
+    C = rc.deviated(values["C"], plant_values["C1_dev_pct"])
+    model = rc.circuit((R,), (C,), rc.load_resistance(plant_values["R_in"]))
+    u = _step_input(values, duration, dt)
+    k_fit, T_fit = values["k_fit"], values["T_fit"]
+    fit = open_loop_response(np.array([[-1 / T_fit]]), np.array([[k_fit / T_fit]]),
+                             np.array([[1.0]]), u, dt)  # (1.2)
+    T = rc.first_order_time_constant(values["R"], values["C"])  # (1.1)
+    design = Design(gains={"T": T, "k": 1.0, "k_fit": k_fit, "T_fit": T_fit},
+                    extra={"nominal": tf_dict([1.0], [T, 1.0]),
+                           "fitted": tf_dict([k_fit], [T_fit, 1.0])})
+    return Setup(model, feedforward.controller(), u, design, _circuit_signals(fit),
+                 rc.sensor(plant_values))
+
+
+FIG_1_2 = Scenario(
+    id="fig1.2", figures=("1.2",), chapter=1, plant="rc1", method="step_response",
+    title=Text("RC 回路系 (1 次遅れ系) のステップ応答", "Step response of the RC circuit "
+               "(first order)"),
+    description=Text(
+        "図 1.1 の RC 回路 (E_o/E_i = 1/(Ts+1), T = RC (1.1)) に e_i = 1 V のステップを加える。"
+        "実線は R = 2 kΩ, C = 1000 µF の公称値 (T = 2 s) の回路、破線は試行錯誤で求めた "
+        "0.986/(2.2s+1) (1.2)。本文の図では実線が実験、破線が公称モデルのシミュレーション。"
+        "仮定: Δt = 0.1 s (図 1.2 には記載なし、1.3 節の値)。「実機条件」プリセットは Arduino "
+        "の入力抵抗 R_in ≈ 141 kΩ (ゲイン 0.986 を説明) と C の +11.6 % の誤差 (T = 2.2 s、"
+        "±20 % 以内) と 12 bit AD を加え、公称回路を (1.2) に一致させる (一つの説明例)。",
+        "The RC circuit of fig. 1.1 (E_o/E_i = 1/(Ts+1), T = RC (1.1)) under the step "
+        "e_i = 1 V. Solid: the circuit with the nominal R = 2 kΩ, C = 1000 µF (T = 2 s); "
+        "dashed: the fitted 0.986/(2.2s+1) (1.2). (In the lecture's figure the solid line is "
+        "the experiment, the dashed one the nominal model.) Assumed: Δt = 0.1 s (not given "
+        "for fig. 1.2; the value of section 1.3). The 'apparatus' preset adds an Arduino "
+        "input resistance R_in ≈ 141 kΩ (explains the gain 0.986), a capacitor 11.6 % above "
+        "nominal (T = 2.2 s, within ±20 %) and the 12-bit ADC, which turns the nominal "
+        "circuit into (1.2) — one possible explanation."),
+    params=(
+        float_param("R", rc.R_NOMINAL, 0.1, 100.0, "kΩ", "抵抗 R", "resistance R", "ch. 1.1",
+                    log=True),
+        float_param("C", rc.C_NOMINAL, 1.0, 10000.0, "µF", "静電容量 C", "capacitance C",
+                    "ch. 1.1", log=True),
+        float_param("k_fit", rc.K_FIT1, 0.1, 2.0, "", "同定ゲイン", "fitted gain", "(1.2)"),
+        float_param("T_fit", rc.T_FIT1, 0.05, 50.0, "s", "同定時定数", "fitted time constant",
+                    "(1.2)", log=True),
+        _step_voltage_param(),
+    ),
+    plant_params=rc.CIRCUIT_REALISM, signals=_CIRCUIT_SIGNALS, dt=DT, duration=DURATION,
+    build=_build_1_2,
+    facts=(
+        Fact("T", Text("時定数の公称値 T = RC = 2 s", "nominal time constant T = RC = 2 s"),
+             "(1.1), ch. 1.1", "design.T", 2.0, "s", 1e-12),
+        Fact("k_fit", Text("ステップ応答の最終値 0.986", "final value of the step response "
+                           "0.986"), "(1.2)", "design.k_fit", 0.986, "", 1e-12),
+        Fact("T_fit", Text("回路系の時定数 2.2 s", "time constant of the circuit 2.2 s"),
+             "(1.2)", "design.T_fit", 2.2, "s", 1e-12),
+    ),
+    presets={"apparatus": rc.apparatus_preset_first_order},
+    output_signal="e_o", reference_signal="e_i", input_signal="e_i",
+)
+
+
+# ---------------------------------------------------------------------- fig. 1.4
+
+
+def design_second_order(values: dict[str, Any]) -> Design:
+    """Nominal ``T_1, T_2`` of the circuit by (1.5)–(1.8), and the fitted (1.9)."""
+    R1, R2, C1, C2 = values["R1"], values["R2"], values["C1"], values["C2"]
+    T11, T22, T12 = R1 * C1 * 1e-3, R2 * C2 * 1e-3, R1 * C2 * 1e-3
+    a_plus, a_minus = rc.alpha_roots(T11, T22, T12)
+    T1, T2, alpha = rc.second_order_time_constants(R1, R2, C1, C2, "+")
+    k, T1f, T2f = values["k_fit"], values["T1_fit"], values["T2_fit"]
+    return Design(
+        gains={"T1": T1, "T2": T2, "alpha": alpha, "alpha_minus": a_minus,
+               "T11": T11, "T22": T22, "T12": T12,
+               "D": (T11 - T22) ** 2 + T12 * (T12 + 2 * (T11 + T22))},  # (1.8)
+        extra={"nominal": tf_dict([1.0], [T11 * T22, T11 + T22 + T12, 1.0]),  # (1.3)
+               "fitted": tf_dict([k], np.polymul([T1f, 1.0], [T2f, 1.0]).tolist())},
+    )
+
+
+def _build_1_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+               duration: float) -> Setup:
+    f = 1.0 + plant_values["R_dev_pct"] / 100.0
+    R = (values["R1"] * f, values["R2"] * f)
+    C = (rc.deviated(values["C1"], plant_values["C1_dev_pct"]),
+         rc.deviated(values["C2"], plant_values["C2_dev_pct"]))
+    model = rc.circuit(R, C, rc.load_resistance(plant_values["R_in"]))
+    u = _step_input(values, duration, dt)
+    A, B, Cm = rc.lag2_state_space(values["k_fit"], values["T1_fit"], values["T2_fit"])
+    fit = open_loop_response(A, B, Cm, u, dt)  # (1.9)
+    return Setup(model, feedforward.controller(), u, design_second_order(values),
+                 _circuit_signals(fit), rc.sensor(plant_values))
+
+
+def _preset_adc() -> dict[str, float]:
+    return {"quantization": rc.ADC_LSB}
+
+
+FIG_1_4 = Scenario(
+    id="fig1.4", figures=("1.4",), chapter=1, plant="rc2", method="step_response",
+    title=Text("RC 回路系 (2 次遅れ系) のステップ応答", "Step response of the RC circuit "
+               "(second order)"),
+    description=Text(
+        "図 1.3 の RC 回路 (1.3) に e_i = 1 V のステップを加える。R_1 = 2 kΩ, R_2 = 200 kΩ, "
+        "C_1 = 1000 µF, C_2 = 10 µF から (1.5)–(1.8) で T_1 = 2.21 s, T_2 = 1.81 s "
+        "((1.7) の + の根 α = 1.105; − の根 0.905 は T_1 と T_2 を入れ替えるだけ)。実線は公称値"
+        "の回路、破線は同定した 0.983/((2.21s+1)(2.13s+1)) (1.9)。仮定: Δt = 0.1 s (図 1.4 "
+        "には記載なし)。注: T_12/T_11 ≒ R_1/R_2 = 0.01 のため、この回路の T_1/T_2 は ±5 %/±20 % "
+        "の誤差の範囲では約 1.2 より小さくならず、(1.9) の 2.21/2.13 は部品誤差だけでは再現"
+        "できない。",
+        "The RC circuit of fig. 1.3 (1.3) under the step e_i = 1 V. From R_1 = 2 kΩ, "
+        "R_2 = 200 kΩ, C_1 = 1000 µF, C_2 = 10 µF, (1.5)–(1.8) give T_1 = 2.21 s, "
+        "T_2 = 1.81 s (the + root of (1.7), α = 1.105; the − root 0.905 only swaps T_1 and "
+        "T_2). Solid: the nominal circuit; dashed: the fitted 0.983/((2.21s+1)(2.13s+1)) "
+        "(1.9). Assumed: Δt = 0.1 s (not given for fig. 1.4). Note: with T_12/T_22 = "
+        "R_1/R_2 = 0.01 the circuit's T_1/T_2 cannot drop much below 1.2 within the ±5 %/±20 "
+        "% tolerances, so the fitted 2.21/2.13 of (1.9) is not reachable by component errors "
+        "alone."),
+    params=(
+        float_param("R1", rc.R1_NOMINAL, 0.1, 1000.0, "kΩ", "抵抗 R_1", "resistance R_1",
+                    "ch. 1.2", log=True),
+        float_param("R2", rc.R2_NOMINAL, 0.1, 1000.0, "kΩ", "抵抗 R_2", "resistance R_2",
+                    "ch. 1.2", log=True),
+        float_param("C1", rc.C1_NOMINAL, 1.0, 10000.0, "µF", "静電容量 C_1", "capacitance C_1",
+                    "ch. 1.2", log=True),
+        float_param("C2", rc.C2_NOMINAL, 0.1, 10000.0, "µF", "静電容量 C_2",
+                    "capacitance C_2", "ch. 1.2", log=True),
+        float_param("k_fit", rc.K_FIT2, 0.1, 2.0, "", "同定ゲイン k", "fitted gain k", "(1.9)"),
+        float_param("T1_fit", rc.T1_FIT2, 0.05, 50.0, "s", "同定時定数 T_1",
+                    "fitted time constant T_1", "(1.9)", log=True),
+        float_param("T2_fit", rc.T2_FIT2, 0.05, 50.0, "s", "同定時定数 T_2",
+                    "fitted time constant T_2", "(1.9)", log=True),
+        _step_voltage_param(),
+    ),
+    plant_params=rc.CIRCUIT_REALISM, signals=_CIRCUIT_SIGNALS, dt=DT, duration=DURATION,
+    build=_build_1_4,
+    facts=(
+        Fact("T1", Text("時定数の公称値 T_1 = 2.21 s", "nominal time constant T_1 = 2.21 s"),
+             "(1.5)–(1.8), ch. 1.2", "design.T1", 2.21, "s", 5e-3),
+        Fact("T2", Text("時定数の公称値 T_2 = 1.81 s", "nominal time constant T_2 = 1.81 s"),
+             "(1.5)–(1.8), ch. 1.2", "design.T2", 1.81, "s", 5e-3),
+    ),
+    presets={"apparatus": _preset_adc},
+    output_signal="e_o", reference_signal="e_i", input_signal="e_i",
+)
+
+
+# ---------------------------------------------------------------------- fig. 1.5
+
+
+def _build_1_5(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+               duration: float) -> Setup:
+    k, T1, T2, L = values["k"], values["T1"], values["T2"], values["L0"]
+    model, n_delay, _ideal = rc.plant(k, T1, T2, L, values["dead_time"], dt,
+                                      plant_values["u_max"])
+    u = constant(times(duration, dt), values["u0"])
+    A, B, C = rc.lag2_state_space(k, T1, T2)
+    y_pade = open_loop_response(*rc.with_dead_time(A, B, C, L, "pade1"), u, dt)  # (1.11)
+    n_true = delay_samples(L, dt)
+    design = Design(gains={"N": n_true, "L0": L, "dt": dt, "k": k, "T1": T1, "T2": T2},
+                    extra={"pade1": tf_dict(*pade_tf(L, 1)), "pade2": tf_dict(*pade_tf(L, 2)),
+                           "L_realized": n_true * dt})
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        n = len(sim.t)
+        return {"u": sim.ref[:, 0], "y": sim.y[:, 0], "y_meas": sim.y_meas[:, 0],
+                "y_pade1": y_pade[:n]}
+
+    return Setup(model, feedforward.controller(), u, design, signals,
+                 rc.sensor(plant_values), in_delay=n_delay)
+
+
+FIG_1_5 = Scenario(
+    id="fig1.5", figures=("1.5",), chapter=1, plant="rc2_delay", method="step_response",
+    title=Text("むだ時間のある RC 回路系 (2 次遅れ系) のステップ応答",
+               "Step response of the RC circuit (second order) with dead time"),
+    description=Text(
+        "(1.9) の RC 回路系に u = 1 V を L = 1 s 遅らせて入力する (1.10)。Δt = 0.1 s, N = 10 "
+        "(1.3 節)。実線はシミュレーションするむだ時間 (既定: Arduino と同じ N サンプルの真の遅延、"
+        "1 次/2 次パデ近似 (1.11)/(1.12) も選べる)、破線は本文のシミュレーションと同じ 1 次パデ"
+        "近似。両者はほぼ重なる。L_0 が Δt の整数倍でないとき真の遅延は round(L_0/Δt) サンプル。"
+        "「実機条件」は 12 bit AD と出力範囲 0〜3.3 V (仮定)。",
+        "The RC circuit (1.9) with the input u = 1 V delayed by L = 1 s (1.10); Δt = 0.1 s, "
+        "N = 10 (section 1.3). Solid: the simulated dead time (default: the true N-sample "
+        "delay of the Arduino program; 1st/2nd-order Padé (1.11)/(1.12) selectable); "
+        "dashed: the 1st-order Padé the lecture simulates with. The two almost coincide. "
+        "When L_0 is not a multiple of Δt the true delay is round(L_0/Δt) samples. The "
+        "'apparatus' preset adds the 12-bit ADC and an output range of 0–3.3 V (assumed)."),
+    params=(
+        float_param("k", rc.K_FIT2, 0.1, 5.0, "", "ゲイン k", "gain k", "(1.9), (1.10)"),
+        float_param("T1", rc.T1_FIT2, 0.05, 20.0, "s", "時定数 T_1", "time constant T_1",
+                    "(1.9), (1.10)", log=True),
+        float_param("T2", rc.T2_FIT2, 0.01, 20.0, "s", "時定数 T_2", "time constant T_2",
+                    "(1.9), (1.10)", log=True),
+        float_param("L0", rc.L0, 0.1, 10.0, "s", "むだ時間 L", "dead time L", "ch. 1.3"),
+        Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
+              label=Text("シミュレーションするむだ時間: 真の遅延 / 1 次・2 次パデ近似",
+                         "simulated dead time: true delay / 1st- or 2nd-order Padé"),
+              source="(1.11), (1.12), ch. 1.3"),
+        float_param("u0", 1.0, 0.05, 3.3, "V", "入力電圧 u (ステップ)", "input voltage u (step)",
+                    "ch. 1.3"),
+    ),
+    plant_params=rc.LOOP_REALISM,
+    signals=(
+        Signal("y", Text("出力 y = e_o (選択したむだ時間)", "output y = e_o (selected dead "
+                         "time)"), "V", "main"),
+        Signal("y_pade1", Text("出力 y (1 次パデ近似 (1.11))", "output y (1st-order Padé "
+                               "(1.11))"), "V", "main", "dashed"),
+        Signal("y_meas", Text("計測値 (AD 変換後)", "measured (after the ADC)"), "V", "main",
+               "dotted"),
+        Signal("u", Text("入力 u (遅延前)", "input u (before the delay)"), "V", "input"),
+    ),
+    dt=DT, duration=DURATION, build=_build_1_5,
+    facts=(
+        Fact("N", Text("L = NΔt, Δt = 0.1 s より N = 10", "L = NΔt with Δt = 0.1 s: N = 10"),
+             "ch. 1.3", "design.N", 10, "", 0.0),
+        Fact("overlap", Text("真の遅延と 1 次パデ近似の応答はほぼ重なる",
+                             "the true delay and the 1st-order Padé responses almost "
+                             "coincide"), "fig. 1.5"),
+    ),
+    presets={"apparatus": rc.apparatus_preset_loop},
+    output_signal="y", reference_signal="u", input_signal="u",
+)
+
+SCENARIOS = (FIG_1_2, FIG_1_4, FIG_1_5)

@@ -1,3 +1,235 @@
-"""Lecture ch. 2 scenarios (being added)."""
+"""Lecture ch. 2: mode decomposition + IMC for the RC circuit with dead time (figs. 2.4, 2.5).
 
-SCENARIOS: tuple = ()
+Plant (2.20): ``k e^{-L_0 s}/((T_1 s+1)(T_2 s+1))``, ``k = 0.983``, ``T_1 = 2.21`` s,
+``T_2 = 2.13`` s, ``L_0 = 1`` s (1.9). Design model (2.21): the half rule (2.22) gives
+``k e^{-Ls}/(Ts+1)`` with ``T = 3.275`` s, ``L = 2.065`` s, and the dead time is replaced
+by its 1st-order Padé (2.1), state form (2.5)/(2.6). Mode decomposition (2.7)–(2.10) moves
+only the pole ``−1/T`` to ``p_1``; the reduced observer (2.11)–(2.13) estimates ``z_1``;
+``u_0 = r_f/T_{y,u_0}(0)`` (2.15), (2.16); the IMC of fig. 2.3 with
+``C_0 = 1/(T_f s+1)`` (2.18) adds integral action.
+
+The helpers here (plant parameters, plant construction, signals) are shared with ch. 3.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..controllers import mode_imc
+from ..design.mode_decomposition import first_order_closed_forms, mode_decomposition
+from ..design.result import Design
+from ..design.simc import half_rule
+from ..engine import SimResult
+from ..params import Param, ParamError, Text
+from ..plants import rc
+from ..plants.base import PlantModel
+from ..plants.delay import DEAD_TIME_MODELS, delay_samples
+from ..references import constant, times
+from .base import Fact, Scenario, Setup, Signal, float_param
+
+DT = rc.DT  # 0.1 s: ch. 1.3 (the text of ch. 2/3 does not restate it)
+PLANT_MODELS = ("second_order", "half_rule")
+
+
+def plant_params() -> tuple[Param, ...]:
+    """Plant (2.20)/(3.14) parameters and how the simulated plant realizes it."""
+    return (
+        float_param("k", rc.K_FIT2, 0.1, 5.0, "", "ゲイン k", "gain k", "(1.9), (2.20)"),
+        float_param("T1", rc.T1_FIT2, 0.05, 20.0, "s", "時定数 T_1", "time constant T_1",
+                    "(1.9), (2.20)", log=True),
+        float_param("T2", rc.T2_FIT2, 0.01, 20.0, "s", "時定数 T_2", "time constant T_2",
+                    "(1.9), (2.20)", log=True),
+        float_param("L0", rc.L0, 0.1, 10.0, "s", "むだ時間 L_0 (真の遅延は N = L_0/Δt サンプル)",
+                    "dead time L_0 (true delay: N = L_0/Δt samples)", "(2.20), ch. 1.3"),
+        Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
+              label=Text("シミュレーションするむだ時間: 真の遅延 / 1 次・2 次パデ近似",
+                         "simulated dead time: true delay / 1st- or 2nd-order Padé"),
+              source="(1.11), (1.12), ch. 1.3"),
+        Param("plant_model", "second_order", kind="choice", choices=PLANT_MODELS,
+              label=Text("制御対象: 2 次遅れ (2.20) / ハーフルールの設計モデル (2.21)",
+                         "plant: second-order lag (2.20) / half-rule design model (2.21)"),
+              source="(2.20), (2.21)"),
+    )
+
+
+def half_rule_model(values: dict[str, Any]) -> tuple[float, float, float]:
+    """``k, T, L`` of (2.21) by the half rule (2.22)."""
+    T, L = half_rule(values["T1"], values["T2"], values["L0"])
+    return values["k"], T, L
+
+
+def loop_plant(values: dict[str, Any], plant_values: dict[str, Any], dt: float
+               ) -> tuple[PlantModel, int, PlantModel]:
+    """Simulated plant, its true input delay in samples, and its delay-free ideal twin.
+
+    ``plant_model = "second_order"``: (2.20) with ``L_0``; ``"half_rule"``: the design
+    model (2.21) itself with dead time ``L`` (so the design is checked on its own model).
+    The ideal twin (no input limit, Padé instead of a true delay) is what the sampled-loop
+    stability probe linearizes.
+    """
+    u_max = plant_values.get("u_max", 0.0)
+    if values["plant_model"] == "half_rule":
+        k, T, L = half_rule_model(values)
+        # a lag k/(Ts+1) with state x_1 and output (k/T) x_1, as (2.5), (2.6)
+        A1, B1, C1 = np.array([[-1.0 / T]]), np.array([[1.0]]), np.array([[k / T]])
+        model_kind = values["dead_time"]
+        Am, Bm, Cm = rc.with_dead_time(A1, B1, C1, L, model_kind)
+        Ai, Bi, Ci = rc.with_dead_time(A1, B1, C1, L,
+                                       "pade1" if model_kind == "true" else model_kind)
+        n = delay_samples(L, dt) if model_kind == "true" else 0
+        return (rc.state_space_plant(Am, Bm, Cm, "fopdt", u_max), n,
+                rc.state_space_plant(Ai, Bi, Ci, "fopdt_pade"))
+    return rc.plant(values["k"], values["T1"], values["T2"], values["L0"],
+                    values["dead_time"], dt, u_max)
+
+
+def applied_input(sim: SimResult, plant_values: dict[str, Any]) -> np.ndarray:
+    """The controller output as the board puts it out: clipped to ``[0, u_max]``."""
+    u = sim.u[:, 0].copy()
+    u_max = plant_values.get("u_max", 0.0)
+    if u_max > 0.0:
+        u = np.clip(u, 0.0, u_max)
+    return u
+
+
+def saturation_limit(plant_values: dict[str, Any]) -> float | None:
+    u_max = plant_values.get("u_max", 0.0)
+    return u_max if u_max > 0.0 else None
+
+
+def check_design_model(T: float, L: float) -> None:
+    """(2.7)–(2.10) need ``2T ≠ L``; otherwise ``z_1`` is not controllable."""
+    if abs(2 * T - L) < 1e-6 * max(1.0, T):
+        raise ParamError([{
+            "loc": ["params", "L0"], "field": "L0", "value": L,
+            "msg": f"params.L0: half-rule L = {L:.6g} s equals 2T = {2 * T:.6g} s, so "
+                   "z_1 is not controllable ((2.7), (2.10) divide by 2T − L)",
+            "allowed": {"constraint": "2T != L"},
+        }])
+
+
+# ------------------------------------------------------------------- figs. 2.4, 2.5
+
+
+def design_mode_imc(values: dict[str, Any]) -> tuple[Design, tuple[np.ndarray, ...]]:
+    """The ch. 2 design: half rule (2.22), (2.5)/(2.6), mode decomposition, u_0 (2.15)."""
+    k, T, L = half_rule_model(values)
+    check_design_model(T, L)
+    A, B, C = rc.design_model(k, T, L)  # (2.5), (2.6)
+    md = mode_decomposition(A, B, C, values["p1"])  # (2.7)–(2.10), (2.16)
+    T0 = md.extra["T_y_v0_0"]
+    closed = first_order_closed_forms(k, T, L, values["p1"])
+    poles = (*md.closed_loop_poles, complex(-1.0 / values["T_f"]))
+    design = Design(
+        gains={**md.gains, "u_0": values["r_f"] / T0, "T_f": values["T_f"]},  # (2.15)
+        closed_loop_poles=poles,
+        extra={**md.extra, "T_y_u0_0": T0, "T": T, "L": L, "k": k,
+               "pade_pole": -2.0 / L, "X_closed_form": closed["X"],
+               "F_1_closed_form": closed["F_1"]},
+    )
+    return design, (A, B, C)
+
+
+def _build_2_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+               duration: float) -> Setup:
+    design, (A, B, C) = design_mode_imc(values)
+    g = design.gains
+    ctrl = mode_imc.controller(A, B, C, g["X"], g["F_1"], design.extra["T_y_v0_0"], None, dt,
+                               T_f=values["T_f"])  # figs. 2.2, 2.3
+    model, n_delay, ideal = loop_plant(values, plant_values, dt)
+    t = times(duration, dt)
+    ref = constant(t, values["r_f"])
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        out = {"r": sim.ref[:, 0], "y": sim.y[:, 0], "y_meas": sim.y_meas[:, 0],
+               "u": applied_input(sim, plant_values)}
+        for name in ("x_f", "y_m", "z1_hat"):
+            out[name] = sim.log[:, sim.log_names.index(name)]
+        return out
+
+    return Setup(model, ctrl, ref, design, signals, rc.sensor(plant_values),
+                 in_delay=n_delay, saturation_limit=saturation_limit(plant_values),
+                 stability_pair=(ideal, ctrl))
+
+
+LOOP_SIGNALS = (
+    Signal("r", Text("目標値 r_f", "reference r_f"), "V", "main", "dotted"),
+    Signal("y", Text("出力 y = e_o", "output y = e_o"), "V", "main"),
+    Signal("y_meas", Text("計測値 (AD 変換後)", "measured (after the ADC)"), "V", "main",
+           "dotted"),
+    Signal("u", Text("入力 u", "input u"), "V", "input"),
+)
+
+FIG_2_4 = Scenario(
+    id="fig2.4", figures=("2.4", "2.5"), chapter=2, plant="rc2_delay", method="mode_imc",
+    title=Text("モード分解法 + IMC による RC 回路系の出力 y(t) と入力 u(t)",
+               "RC circuit under mode decomposition + IMC: output y(t) and input u(t)"),
+    description=Text(
+        "むだ時間のある 2 次遅れ系 (2.20) (k = 0.983, T_1 = 2.21 s, T_2 = 2.13 s, L_0 = 1 s) を"
+        "ハーフルール (2.22) で 1 次遅れ + むだ時間 (T = 3.275 s, L = 2.065 s) に近似し、"
+        "むだ時間を 1 次パデ近似した (2.5), (2.6) に対してモード分解法 (2.7)–(2.10) で z_1 の極"
+        "だけを p_1 = −0.4 に移し (パデ近似の極 −2/L は不変)、低次元オブザーバ (2.12), (2.13) "
+        "と u_0 = r_f/T_{y,u_0}(0) (2.15) で P を構成、図 2.3 の IMC (C_0 = 1/(T_f s + 1), "
+        "T_f = 0.2 s (2.18)) で積分特性を持たせる。r_f = 1 V。図 2.4 が y、図 2.5 が u。"
+        "仮定: Δt = 0.1 s (1.3 節の Arduino の設定、2 章には記載なし)。シミュレーションする"
+        "制御対象のむだ時間は既定で真の N = L_0/Δt = 10 サンプル遅延 (Arduino の実現法)、"
+        "パデ近似も選べる。設計は常に 1 次パデ近似。「実機条件」は Arduino Due の 12 bit AD "
+        "(3.3/4096 V) と出力範囲 0〜3.3 V (本文には記載なし、仮定)。",
+        "The second-order lag with dead time (2.20) (k = 0.983, T_1 = 2.21 s, T_2 = 2.13 s, "
+        "L_0 = 1 s) is approximated by the half rule (2.22) as first order plus dead time "
+        "(T = 3.275 s, L = 2.065 s); with the 1st-order Padé of the dead time, (2.5)/(2.6), "
+        "mode decomposition (2.7)–(2.10) moves only the z_1 pole to p_1 = −0.4 (the Padé "
+        "pole −2/L stays); the reduced observer (2.12)/(2.13) and u_0 = r_f/T_{y,u_0}(0) "
+        "(2.15) make the loop P, and the IMC of fig. 2.3 with C_0 = 1/(T_f s + 1), "
+        "T_f = 0.2 s (2.18) gives it integral action. r_f = 1 V. Fig. 2.4 is y, fig. 2.5 "
+        "u. Assumed: Δt = 0.1 s (the Arduino setting of section 1.3; ch. 2 does not "
+        "restate it). The simulated plant's dead time is by default the true "
+        "N = L_0/Δt = 10-sample delay (how the Arduino realizes it), Padé models "
+        "selectable; the design always uses the 1st-order Padé. The 'apparatus' preset adds "
+        "the Arduino Due's 12-bit ADC (3.3/4096 V) and an output range of 0–3.3 V (not in "
+        "the text: an assumption)."),
+    params=(
+        float_param("p1", -0.4, -5.0, -0.01, "1/s", "指定極 p_1", "assigned pole p_1",
+                    "(2.10), ch. 2.3"),
+        float_param("T_f", 0.2, 0.01, 10.0, "s", "IMC フィルタ時定数 T_f",
+                    "IMC filter time constant T_f", "(2.18), ch. 2.3", log=True),
+        float_param("r_f", 1.0, 0.05, 3.0, "V", "目標値 r_f", "reference r_f", "ch. 2.3"),
+        *plant_params(),
+    ),
+    plant_params=rc.LOOP_REALISM,
+    signals=LOOP_SIGNALS + (
+        Signal("x_f", Text("IMC 出力 x_f (P の目標値)", "IMC output x_f (reference of P)"),
+               "V", "main", "dashed"),
+        Signal("y_m", Text("モデル出力 y_M", "model output y_M"), "V", "main", "dashed"),
+        Signal("z1_hat", Text("推定値 ẑ_1 (2.13)", "estimate ẑ_1 (2.13)"), "", "state"),
+    ),
+    dt=DT, duration=30.0, build=_build_2_4,
+    facts=(
+        Fact("T", Text("ハーフルール T = T_1 + T_2/2 = 3.275 s",
+                       "half rule T = T_1 + T_2/2 = 3.275 s"), "(2.22)", "design.T", 3.275,
+             "s", 1e-9),
+        Fact("L", Text("ハーフルール L = L_0 + T_2/2 = 2.065 s",
+                       "half rule L = L_0 + T_2/2 = 2.065 s"), "(2.22)", "design.L", 2.065,
+             "s", 1e-9),
+        Fact("p1", Text("z_1 部分系の極は p_1 = −0.4 に配置される",
+                        "the z_1 subsystem pole is placed at p_1 = −0.4"), "(2.10)",
+             "design.p1", -0.4, "1/s", 1e-12),
+        Fact("pade_pole", Text("パデ近似の極 −2/L は移動しない",
+                               "the Padé pole −2/L is not moved"), "(2.5), ch. 2.1",
+             "design.pade_pole", -2.0 / 2.065, "1/s", 1e-9),
+        Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
+                               "reference"), "fig. 2.4", "metrics.steady_state_error", 0.0,
+             "V", 1e-3),
+        Fact("small_overshoot", Text("オーバーシュートが小さく抑えられる",
+                                     "overshoot is kept small"), "fig. 2.4",
+             "metrics.overshoot_pct", 0.0, "%", 5.0),
+        Fact("integral", Text("C_0(0) P_M(0) = 1 なので C(s) は 0 に極を持つ (積分特性)",
+                              "C_0(0) P_M(0) = 1, so C(s) has a pole at 0 (integral action)"),
+             "(2.19)"),
+    ),
+    presets={"apparatus": rc.apparatus_preset_loop},
+)
+
+SCENARIOS = (FIG_2_4,)

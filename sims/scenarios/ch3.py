@@ -1,3 +1,229 @@
-"""Lecture ch. 3 scenarios (being added)."""
+"""Lecture ch. 3: SIMC PI control of the RC circuit with dead time (figs. 3.4, 3.5, 3.7, 3.8).
 
-SCENARIOS: tuple = ()
+Plant (3.14) = (2.20); half rule (3.16): ``T = 3.275`` s, ``L = 2.065`` s. SIMC (3.12) with
+``T_c = L`` (3.13): ``K_P = T/(k(T_c+L)) = 0.807``, ``T_I = min(T, 4(T_c+L)) = 3.28`` s
+(3.17). Open-loop characteristics (3.18) on ``L(s) = C(s) k/(Ts+1) · Padé_1(L)``
+(exercise 3): ``ω_P = 0.242`` rad/s, ``φ_M = 61.9°``, ``ω_Q = 0.969`` rad/s, ``G_M = 4``.
+Fig. 3.7/3.8 add a step disturbance ``d`` through ``G_d`` (fig. 3.6): ``G_d = 1`` output
+disturbance, ``G_d = G`` input disturbance.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..controllers import pi_aw
+from ..design.frequency import bode_nyquist, margins, series
+from ..design.result import Design
+from ..design.simc import simc_pi
+from ..engine import SimResult
+from ..params import Param, Text
+from ..plants import rc
+from ..plants.delay import pade_tf
+from ..references import constant, step, times
+from .base import Fact, Scenario, Setup, Signal, float_param
+from .ch2 import (
+    DT,
+    LOOP_SIGNALS,
+    applied_input,
+    half_rule_model,
+    loop_plant,
+    plant_params,
+    saturation_limit,
+)
+
+T_I_RULES = ("simc", "imc")
+
+
+def open_loop_tf(K_P: float, T_I: float, k: float, T: float, L: float
+                 ) -> tuple[list[float], list[float]]:
+    """``L(s) = C(s) G(s)`` of exercise 3: PI (3.10) times ``k/(Ts+1)`` times (1.11)."""
+    return series(([K_P * T_I, K_P], [T_I, 0.0]), ([k], [T, 1.0]), pade_tf(L, 1))
+
+
+def closed_loop_poles(num: list[float], den: list[float]) -> tuple[complex, ...]:
+    """Roots of ``den + num`` (the characteristic polynomial of ``L/(1+L)``)."""
+    n = max(len(num), len(den))
+    char = np.pad(den, (n - len(den), 0)) + np.pad(num, (n - len(num), 0))
+    return tuple(complex(p) for p in np.roots(char))
+
+
+def design_simc(values: dict[str, Any]) -> Design:
+    """SIMC PI (3.11)/(3.12) on the half-rule model, with the margins (3.18)."""
+    k, T, L = half_rule_model(values)
+    simc = simc_pi(k, T, L, values["T_c"], rule=values["T_I_rule"])
+    K_P, T_I = simc.gains["K_P"], simc.gains["T_I"]
+    num, den = open_loop_tf(K_P, T_I, k, T, L)
+    m = margins(num, den)
+    return Design(
+        gains={**simc.gains},
+        closed_loop_poles=closed_loop_poles(num, den),
+        extra={**simc.extra, "T": T, "L": L, "k": k, "margins": m,
+               "omega_P": m["w_gain_crossover"], "phi_M_deg": m["phase_margin_deg"],
+               "omega_Q": m["w_phase_crossover"], "G_M": m["gain_margin"],
+               "open_loop": {"num": num, "den": den}},
+    )
+
+
+def _pi_setup(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+              duration: float, disturbance: bool) -> Setup:
+    design = design_simc(values)
+    ctrl = pi_aw.controller(design.gains["K_P"], design.gains["T_I"], dt)  # (3.10)
+    model, n_delay, ideal = loop_plant(values, plant_values, dt)
+    t = times(duration, dt)
+    ref = constant(t, values["r_f"])
+    d_in = d_out = None
+    d = np.zeros_like(t)
+    if disturbance:
+        d = step(t, values["d"], values["t_d"])
+        if values["disturbance_type"] == "output":  # G_d = 1
+            d_out = np.column_stack([d, np.zeros_like(d)])
+        else:  # G_d = G: d enters with u, so it also passes the (true) dead time
+            d_in = np.concatenate([np.zeros(n_delay), d])[: len(d)].reshape(-1, 1)
+    num, den = design.extra["open_loop"]["num"], design.extra["open_loop"]["den"]
+    freq = bode_nyquist(num, den, np.logspace(-2, 1.5, 400))
+    freq["margins"] = design.extra["margins"]
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        n = len(sim.t)
+        out = {"r": sim.ref[:, 0], "y": sim.y[:, 0], "y_meas": sim.y_meas[:, 0],
+               "u": applied_input(sim, plant_values)}
+        for name in ("e", "I"):
+            out[name] = sim.log[:, sim.log_names.index(name)]
+        if disturbance:
+            out["d"] = d[:n]
+        return out
+
+    return Setup(model, ctrl, ref, design, signals, rc.sensor(plant_values), d_in=d_in,
+                 d_out=d_out, in_delay=n_delay, saturation_limit=saturation_limit(plant_values),
+                 stability_pair=(ideal, ctrl), frequency=freq)
+
+
+def _build_3_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+               duration: float) -> Setup:
+    return _pi_setup(values, plant_values, dt, duration, False)
+
+
+def _build_3_7(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
+               duration: float) -> Setup:
+    return _pi_setup(values, plant_values, dt, duration, True)
+
+
+def _params(disturbance: bool) -> tuple[Param, ...]:
+    ps = [
+        float_param("T_c", 2.065, 0.05, 20.0, "s", "SIMC の設計パラメータ T_c (推奨 T_c = L)",
+                    "SIMC tuning parameter T_c (recommended T_c = L)", "(3.13), ch. 3.3",
+                    log=True),
+        Param("T_I_rule", "simc", kind="choice", choices=T_I_RULES,
+              label=Text("積分時間: SIMC T_I = min{T, 4(T_c+L)} / IMC T_I = T",
+                         "integral time: SIMC T_I = min{T, 4(T_c+L)} / IMC T_I = T"),
+              source="(3.11), (3.12)"),
+        float_param("r_f", 1.0, 0.05, 3.0, "V", "目標値 r_f", "reference r_f", "ch. 3.3"),
+    ]
+    if disturbance:
+        ps += [
+            float_param("d", 0.5, -2.0, 2.0, "V", "ステップ外乱 d の大きさ",
+                        "step disturbance size d", "ch. 3.3"),
+            float_param("t_d", 30.0, 0.0, 600.0, "s", "外乱を加える時刻 t_d",
+                        "disturbance onset t_d", "ch. 3.3"),
+            Param("disturbance_type", "output", kind="choice", choices=("output", "input"),
+                  label=Text("外乱: 出力外乱 (G_d = 1) / 入力外乱 (G_d = G)",
+                             "disturbance: output (G_d = 1) / input (G_d = G)"),
+                  source="fig. 3.6"),
+        ]
+    return (*ps, *plant_params())
+
+
+_SIGNALS = LOOP_SIGNALS + (
+    Signal("e", Text("偏差 e = r_f − y", "error e = r_f − y"), "V", "error"),
+    Signal("I", Text("積分項 I", "integral part I"), "V", "input", "dashed"),
+)
+
+_COMMON_JA = (
+    "制御対象 (3.14) (k = 0.983, T_1 = 2.21 s, T_2 = 2.13 s, L_0 = 1 s) をハーフルール "
+    "(3.16) で T = 3.275 s, L = 2.065 s の 1 次遅れ + むだ時間に近似し、SIMC 法 (3.12) で "
+    "T_c = L = 2.065 s (3.13) として PI コントローラ (3.10) K_P = 0.807, T_I = 3.28 s (3.17) "
+    "を設計する。r_f = 1 V。開ループ特性値 (3.18) は L(s) = C(s) k/(Ts+1)·(1 次パデ近似) "
+    "(演習 3) で計算。仮定: Δt = 0.1 s (1.3 節、3 章には記載なし)、PI の積分は前進オイラー。"
+    "シミュレーションする制御対象のむだ時間は既定で真の 10 サンプル遅延 (本文のシミュレー"
+    "ションは 1 次パデ近似、選択可)。"
+)
+_COMMON_EN = (
+    "The plant (3.14) (k = 0.983, T_1 = 2.21 s, T_2 = 2.13 s, L_0 = 1 s) is approximated by "
+    "the half rule (3.16) as first order plus dead time with T = 3.275 s, L = 2.065 s; SIMC "
+    "(3.12) with T_c = L = 2.065 s (3.13) gives the PI controller (3.10) K_P = 0.807, "
+    "T_I = 3.28 s (3.17). r_f = 1 V. The open-loop characteristics (3.18) are computed on "
+    "L(s) = C(s) k/(Ts+1)·(1st-order Padé) (exercise 3). Assumed: Δt = 0.1 s (section 1.3; "
+    "ch. 3 does not restate it), forward-Euler integral. The simulated plant's dead time "
+    "is by default the true 10-sample delay (the lecture's simulation uses the 1st-order "
+    "Padé, selectable)."
+)
+
+_GAIN_FACTS = (
+    Fact("K_P", Text("K_P = 0.807", "K_P = 0.807"), "(3.17)", "design.K_P", 0.807, "", 5e-4),
+    Fact("T_I", Text("T_I = 3.28 s", "T_I = 3.28 s"), "(3.17)", "design.T_I", 3.28, "s",
+         6e-3),
+)
+
+FIG_3_4 = Scenario(
+    id="fig3.4", figures=("3.4", "3.5"), chapter=3, plant="rc2_delay", method="simc_pi",
+    title=Text("SIMC 法による RC 回路系の出力 y(t) と入力 u(t)",
+               "RC circuit under SIMC PI control: output y(t) and input u(t)"),
+    description=Text(
+        _COMMON_JA + "図 3.4 が y、図 3.5 が u。Bode 線図・ナイキスト線図に余裕を示す。",
+        _COMMON_EN + " Fig. 3.4 is y, fig. 3.5 u; the Bode and Nyquist plots mark the "
+        "margins."),
+    params=_params(False), plant_params=rc.LOOP_REALISM, signals=_SIGNALS,
+    dt=DT, duration=40.0, build=_build_3_4,
+    facts=(
+        *_GAIN_FACTS,
+        Fact("omega_P", Text("ゲイン交差周波数 ω_P = 0.242 rad/s",
+                             "gain crossover ω_P = 0.242 rad/s"), "(3.18)", "design.omega_P",
+             0.242, "rad/s", 5e-4),
+        Fact("phi_M", Text("位相余裕 φ_M = 61.9°", "phase margin φ_M = 61.9°"), "(3.18)",
+             "design.phi_M_deg", 61.9, "deg", 0.05),
+        Fact("omega_Q", Text("位相交差周波数 ω_Q = 0.969 rad/s",
+                             "phase crossover ω_Q = 0.969 rad/s"), "(3.18)", "design.omega_Q",
+             0.969, "rad/s", 1e-3),
+        Fact("G_M", Text("ゲイン余裕 G_M = 4", "gain margin G_M = 4"), "(3.18)", "design.G_M",
+             4.0, "", 5e-3),
+        Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
+                               "reference"), "fig. 3.4", "metrics.steady_state_error", 0.0,
+             "V", 1e-3),
+        Fact("small_overshoot", Text("オーバーシュートは比較的小さく抑えられる",
+                                     "overshoot is kept relatively small"), "fig. 3.4",
+             "metrics.overshoot_pct", 0.0, "%", 12.0),
+    ),
+    presets={"apparatus": rc.apparatus_preset_loop},
+)
+
+FIG_3_7 = Scenario(
+    id="fig3.7", figures=("3.7", "3.8"), chapter=3, plant="rc2_delay", method="simc_pi",
+    title=Text("SIMC 法: t = 30 s のステップ外乱 d = 0.5 に対する y(t) と u(t)",
+               "SIMC PI: y(t) and u(t) with a step disturbance d = 0.5 at t = 30 s"),
+    description=Text(
+        _COMMON_JA + "t = 30 s からステップ状の出力外乱 d = 0.5 (図 3.6 の G_d = 1) を加える。"
+        "入力外乱 (G_d = G: 制御対象の入力に加わり、むだ時間も通る) も選べる。積分特性により"
+        "出力は目標値に戻る。図 3.7 が y、図 3.8 が u。オーバーシュート等の指標は外乱による"
+        "変動も含む。",
+        _COMMON_EN + " A step output disturbance d = 0.5 (G_d = 1 in fig. 3.6) enters at "
+        "t = 30 s; an input disturbance (G_d = G: added to the plant input, so it also "
+        "passes the dead time) is selectable. Integral action brings y back to r_f. "
+        "Fig. 3.7 is y, fig. 3.8 u. Overshoot and the like include the disturbance bump."),
+    params=_params(True), plant_params=rc.LOOP_REALISM,
+    signals=_SIGNALS + (Signal("d", Text("外乱 d", "disturbance d"), "V", "disturbance",
+                               "dotted"),),
+    dt=DT, duration=60.0, build=_build_3_7,
+    facts=(
+        *_GAIN_FACTS,
+        Fact("rejects", Text("積分特性により外乱印加後も出力は目標値に収束する",
+                             "thanks to integral action the output returns to the reference "
+                             "after the disturbance"), "fig. 3.7",
+             "metrics.steady_state_error", 0.0, "V", 2e-3),
+    ),
+    presets={"apparatus": rc.apparatus_preset_loop},
+)
+
+SCENARIOS = (FIG_3_4, FIG_3_7)
