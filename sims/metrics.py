@@ -91,6 +91,28 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
     return out, notes
 
 
+def _disturbance_metrics(m: Metrics, t: np.ndarray, e: np.ndarray, t_d: float) -> None:
+    if len(e) < 2:
+        m.values["disturbance_peak"] = m.values["recovery_time"] = math.nan
+        m.values["final_error"] = math.nan
+        m.notes["disturbance_peak"] = "the run ends before the disturbance"
+        return
+    i = int(np.argmax(np.abs(e)))
+    peak = float(abs(e[i]))
+    m.values["disturbance_peak"] = peak
+    m.values["disturbance_peak_signed"] = float(-e[i])  # y − r at the peak
+    tail = max(1, len(e) // 50)
+    m.values["final_error"] = float(np.mean(e[-tail:]))  # r − y at the end of the run
+    outside = np.flatnonzero(np.abs(e) > 0.1 * peak)
+    if peak == 0.0 or len(outside) == 0:
+        m.values["recovery_time"] = 0.0
+    elif outside[-1] >= len(e) - 1:
+        m.values["recovery_time"] = math.nan
+        m.notes["recovery_time"] = "did not recover to 10 % of the peak before the end"
+    else:
+        m.values["recovery_time"] = float(t[outside[-1] + 1] - t_d)
+
+
 def compute(
     t: np.ndarray,
     r: np.ndarray,
@@ -99,6 +121,7 @@ def compute(
     saturation_limit: float | None = None,
     diverged_at: float | None = None,
     design_stable: bool | None = None,
+    disturbance_at: float | None = None,
 ) -> Metrics:
     """All metrics of a run.
 
@@ -114,6 +137,12 @@ def compute(
         When the simulation stopped on divergence.
     design_stable : bool, optional
         Stability of the discrete linear closed loop the design gives.
+    disturbance_at : float, optional
+        When a disturbance enters: step metrics stop there (a disturbance bump is not an
+        overshoot) and ``disturbance_peak`` (largest ``|r − y|`` after it, with its sign in
+        ``disturbance_peak_signed``), ``recovery_time`` (until ``|r − y|`` stays within
+        10 % of the peak) and ``final_error`` (``r − y`` over the last 2 % of the run)
+        describe the disturbance response.
     """
     m = Metrics()
     v = m.values
@@ -138,7 +167,11 @@ def compute(
             v["saturated_fraction"] = float(np.mean(ua >= saturation_limit * (1 - 1e-9)))
         else:
             v["saturated_fraction"] = 0.0
-    segs = step_segments(r) if n >= 2 else None
+    n_steps = n
+    if disturbance_at is not None and n >= 2:
+        n_steps = int(np.searchsorted(t, disturbance_at - 1e-12))
+        _disturbance_metrics(m, t[n_steps:], r[n_steps:] - y[n_steps:], disturbance_at)
+    segs = step_segments(r[:n_steps]) if n_steps >= 2 else None
     keys = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
             "steady_state_error")
     if segs is None:
@@ -150,7 +183,7 @@ def compute(
         lengths = [b - a for a, b in segs]
         typical = float(np.median(lengths[:-1])) if len(segs) > 1 else 0.0
         for a, b in segs:
-            if b == n and len(segs) > 1 and (b - a) < 0.5 * typical:
+            if b == n_steps and len(segs) > 1 and (b - a) < 0.5 * typical:
                 # the run ended shortly after this step: not a step response to judge
                 m.notes.setdefault("steps", f"last step at t={t[a]:.4g} s cut short by the "
                                             "end of the run, not measured")

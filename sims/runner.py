@@ -313,7 +313,7 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
     met = metrics_mod.compute(
         sim.t, named[scenario.reference_signal], named[scenario.output_signal],
         named.get(scenario.input_signal), setup.saturation_limit, sim.diverged_at,
-        design_stable,
+        design_stable, setup.disturbance_at,
     )
     idx = _decimate(len(sim.t), max_points) if max_points else np.arange(len(sim.t))
     return RunResult(

@@ -81,3 +81,17 @@ def test_saturated_fraction():
     m = metrics.compute(t, np.ones_like(t), np.ones_like(t), u, 0.015)
     assert m.values["saturated_fraction"] == pytest.approx(50 / 101)
     assert m.values["max_abs_u"] == 0.015
+
+
+def test_disturbance_response_is_not_an_overshoot():
+    t = np.linspace(0, 20, 20001)
+    y = _first_order(t, 1.0)
+    bump = np.where(t >= 10, 0.5 * np.exp(-(t - 10) / 0.5), 0.0)
+    m = metrics.compute(t, np.ones_like(t), y + bump, disturbance_at=10.0)
+    assert m.values["overshoot_pct"] < 0.1  # the step response alone
+    assert m.values["disturbance_peak"] == pytest.approx(0.5, rel=1e-3)
+    assert m.values["disturbance_peak_signed"] == pytest.approx(0.5, rel=1e-3)
+    assert m.values["recovery_time"] == pytest.approx(0.5 * math.log(10), rel=1e-2)
+    assert abs(m.values["final_error"]) < 1e-3
+    plain = metrics.compute(t, np.ones_like(t), y + bump)
+    assert plain.values["overshoot_pct"] > 40  # without the hint the bump reads as overshoot

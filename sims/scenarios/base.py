@@ -79,6 +79,8 @@ class Setup:
     # open-loop frequency data drawn beside the time response (PI designs, ch. 3):
     # {"omega", "magnitude_db", "phase_deg", "re", "im"} plus "margins"
     frequency: dict[str, Any] | None = None
+    # when a disturbance enters (step metrics stop there; disturbance metrics start)
+    disturbance_at: float | None = None
     # design keys computed from the simulated data (identification from a step test)
     derived: Callable[[SimResult], dict[str, Any]] | None = None
 

@@ -98,7 +98,8 @@ def _pi_setup(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
 
     return Setup(model, ctrl, ref, design, signals, rc.sensor(plant_values), d_in=d_in,
                  d_out=d_out, in_delay=n_delay, saturation_limit=saturation_limit(plant_values),
-                 stability_pair=(ideal, ctrl), frequency=freq)
+                 stability_pair=(ideal, ctrl), frequency=freq,
+                 disturbance_at=values["t_d"] if disturbance else None)
 
 
 def _build_3_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
@@ -206,12 +207,13 @@ FIG_3_7 = Scenario(
     description=Text(
         _COMMON_JA + "t = 30 s からステップ状の出力外乱 d = 0.5 (図 3.6 の G_d = 1) を加える。"
         "入力外乱 (G_d = G: 制御対象の入力に加わり、むだ時間も通る) も選べる。積分特性により"
-        "出力は目標値に戻る。図 3.7 が y、図 3.8 が u。オーバーシュート等の指標は外乱による"
-        "変動も含む。",
+        "出力は目標値に戻る。図 3.7 が y、図 3.8 が u。ステップ応答の指標は t_d までで測り、"
+        "外乱応答はピークと回復時間で測る。",
         _COMMON_EN + " A step output disturbance d = 0.5 (G_d = 1 in fig. 3.6) enters at "
         "t = 30 s; an input disturbance (G_d = G: added to the plant input, so it also "
         "passes the dead time) is selectable. Integral action brings y back to r_f. "
-        "Fig. 3.7 is y, fig. 3.8 u. Overshoot and the like include the disturbance bump."),
+        "Fig. 3.7 is y, fig. 3.8 u. Step metrics end at t_d; the disturbance response is measured "
+        "by its peak and recovery time."),
     params=_params(True), plant_params=rc.LOOP_REALISM,
     signals=_SIGNALS + (Signal("d", Text("外乱 d", "disturbance d"), "V", "disturbance",
                                "dotted"),),
@@ -221,7 +223,7 @@ FIG_3_7 = Scenario(
         Fact("rejects", Text("積分特性により外乱印加後も出力は目標値に収束する",
                              "thanks to integral action the output returns to the reference "
                              "after the disturbance"), "fig. 3.7",
-             "metrics.steady_state_error", 0.0, "V", 2e-3),
+             "metrics.final_error", 0.0, "V", 2e-3),
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
 )
