@@ -776,10 +776,10 @@ class _Parser:
             self.expect("}")
             node: Node = ListLit(t.pos, tuple(items))
         else:
-            first = self.parse_expr()
+            first = self.parse_sum()
             if self.is_op("="):
                 self.advance()
-                rhs = self.parse_expr()
+                rhs = self.parse_sum()
                 node = Equation(t.pos, first, rhs)
                 if self.is_op("="):
                     raise ParseError("only one '=' is allowed", self.tok.pos,
@@ -799,16 +799,16 @@ class _Parser:
         return node
 
     def parse_items(self, closing: str | None) -> list[Node]:
-        items = [self.parse_expr()]
+        items = [self.parse_sum()]
         while self.is_op(","):
             self.advance()
-            items.append(self.parse_expr())
+            items.append(self.parse_sum())
             if len(items) > self.limits.max_list:
                 raise ParseError(f"too many items (more than {self.limits.max_list})",
                                  self.tok.pos, f"項目が多すぎます（{self.limits.max_list} 個まで）")
         return items
 
-    def parse_expr(self) -> Node:
+    def parse_sum(self) -> Node:
         left = self.parse_term()
         while self.is_op("+", "-", "±") and not self.at_boundary():
             op = self.advance()
@@ -904,7 +904,7 @@ class _Parser:
             self.enter(t.pos)
             self.advance()
             self.space_stop.append(False)
-            arg = self.parse_expr()
+            arg = self.parse_sum()
             if self.is_op(","):
                 raise ParseError(f"function {t.text!r} takes one argument", self.tok.pos,
                                  f"関数 {t.text!r} の引数は一つです")
@@ -926,7 +926,7 @@ class _Parser:
             self.space_stop.append(False)
             if self.is_op(")"):
                 raise ParseError("empty parentheses", t.pos, "括弧の中が空です")
-            inner = self.parse_expr()
+            inner = self.parse_sum()
             if self.is_op(","):
                 raise ParseError("',' inside parentheses: use [ ] for vectors", self.tok.pos,
                                  "括弧の中に ',' があります。ベクトルは [ ] で書いてください")
@@ -958,7 +958,7 @@ class _Parser:
                 continue
             if self.tok.kind == "end":
                 raise ParseError("missing ']'", self.tok.pos, "']' がありません")
-            rows[-1].append(self.parse_expr())
+            rows[-1].append(self.parse_sum())
             if self.is_op(","):
                 self.advance()
                 if self.is_op("]", ";"):

@@ -1,0 +1,937 @@
+"""Grading of parsed answers against keys, for every answer kind.
+
+Entry point: :func:`grade` ``(answer_text, kind, key) -> GradeResult``. It never raises for
+anything a student types: parse errors give verdict ``"invalid"``, answers that cannot be
+decided give ``"unverified"``. Errors of the *caller* (a key that does not fit the kind, a key
+with undeclared symbols) raise ``ValueError``/``TypeError``.
+
+Expressions are compared numerically first: both sides are evaluated (vectorized numpy,
+directly over the sympy tree — no ``lambdify``) at random points of each symbol's domain
+(positive symbols in [0.5, 3], real in [-3, 3], ``s``/``z`` at complex points around
+0.7 + 1.3j, ``t`` in [0.1, 5]); points where a side is not finite or near a pole are skipped.
+Equal at all valid points (relative tolerance, 1e-8 by default) → correct; clearly different
+at a point → incorrect; otherwise (too few valid points, borderline differences) the answer
+goes to ``sympy.simplify(a - b) == 0`` in a worker process with a time limit; a timeout
+gives ``"unverified"``.
+
+Feedback names slips without revealing the key: sign error, reciprocal, constant factor,
+transposed matrix, wrong orientation, which of the *student's* poles is not right.
+"""
+
+from __future__ import annotations
+
+import atexit
+import cmath
+import logging
+import math
+import multiprocessing as mp
+import threading
+import unicodedata
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+import sympy
+
+from .kinds import (
+    AnswerKind,
+    ChoiceAnswer,
+    EquationAnswer,
+    ExpressionAnswer,
+    FreeTextAnswer,
+    MatrixAnswer,
+    MatrixPropertyAnswer,
+    NumberAnswer,
+    NumberSetAnswer,
+    PolynomialAnswer,
+    PropertyResult,
+    RationalFunctionAnswer,
+    SelfCheckAnswer,
+    TrueFalseAnswer,
+    _fmt_c,
+    match_sets,
+)
+from .parser import Parsed, ParseError, SymbolSpec, SymbolTable, parse
+
+__all__ = ["GradeResult", "grade", "preview", "shutdown_worker", "warm_up_worker"]
+
+log = logging.getLogger(__name__)
+
+UNVERIFIED_EN = "could not be verified — simplify your answer"
+UNVERIFIED_JA = "検証できませんでした。式を簡単にしてください"
+
+
+@dataclass(frozen=True)
+class GradeResult:
+    """Outcome of grading one answer.
+
+    Attributes
+    ----------
+    correct : bool or None
+        None for pending, self-check, unverified and invalid answers.
+    score, max_score : float
+    verdict : str
+        ``"correct" | "incorrect" | "partial" | "unverified" | "pending" | "self_check" |
+        "invalid"``.
+    feedback_en, feedback_ja : str
+        Shown to the student; never reveals the key (except for self-check, via
+        ``model_answer``).
+    canonical : str
+        Canonical string of the parsed answer (sympy ``str``).
+    tex : str
+        TeX preview of the answer as typed.
+    show_model_answer : bool
+        The UI shows the model answer now (self-check).
+    model_answer : str
+        TeX of the key, filled only when ``show_model_answer``.
+    details : dict
+        Kind-specific data (per-entry results of a matrix, parse error position …).
+    """
+
+    correct: bool | None
+    score: float
+    max_score: float
+    verdict: str
+    feedback_en: str = ""
+    feedback_ja: str = ""
+    canonical: str = ""
+    tex: str = ""
+    show_model_answer: bool = False
+    model_answer: str = ""
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return asdict(self)
+
+
+def _res(kind: AnswerKind, verdict: str, fb_en: str = "", fb_ja: str = "",
+         parsed: Parsed | None = None, score: float | None = None,
+         **details: Any) -> GradeResult:
+    correct = {"correct": True, "incorrect": False, "partial": False}.get(verdict)
+    if score is None:
+        score = kind.max_score if verdict == "correct" else 0.0
+    return GradeResult(
+        correct=correct, score=float(score), max_score=kind.max_score, verdict=verdict,
+        feedback_en=fb_en, feedback_ja=fb_ja,
+        canonical=parsed.canonical if parsed is not None else "",
+        tex=parsed.tex if parsed is not None else "", details=dict(details))
+
+
+def _invalid(kind: AnswerKind, err: ParseError) -> GradeResult:
+    return _res(kind, "invalid", str(err), err.message_ja + (
+        f"（位置 {err.position}）" if err.position >= 0 else ""),
+        position=err.position, message=err.message)
+
+
+def _wrong_shape(kind: AnswerKind, parsed: Parsed, want_en: str, want_ja: str) -> GradeResult:
+    return _res(kind, "invalid", f"expected {want_en}", f"{want_ja}で答えてください", parsed)
+
+
+# --------------------------------------------------------------------------------------------
+# numeric evaluation over the sympy tree
+# --------------------------------------------------------------------------------------------
+
+_NP_FUNCS: dict[type, Callable[[np.ndarray], np.ndarray]] = {
+    sympy.exp: np.exp, sympy.sin: np.sin, sympy.cos: np.cos, sympy.tan: np.tan,
+    sympy.sinh: np.sinh, sympy.cosh: np.cosh, sympy.tanh: np.tanh, sympy.atan: np.arctan,
+    sympy.asin: np.arcsin, sympy.acos: np.arccos, sympy.log: np.log,
+    sympy.Abs: lambda z: np.abs(z).astype(complex),
+}  # fmt: skip
+
+
+def _const_complex(e: sympy.Expr) -> complex:
+    try:
+        return complex(e)
+    except (OverflowError, TypeError, ValueError):
+        return complex("nan")
+
+
+def _values_at(e: sympy.Basic, env: dict[str, np.ndarray], n: int) -> np.ndarray:
+    """Evaluate ``e`` at ``n`` points (``env``: symbol name → complex array)."""
+    if e.is_Symbol:
+        return env[e.name]
+    if e.is_Number or e.is_NumberSymbol or e is sympy.I:
+        return np.full(n, _const_complex(e))
+    if e.is_Add:
+        out = np.zeros(n, dtype=complex)
+        for a in e.args:
+            out = out + _values_at(a, env, n)
+        return out
+    if e.is_Mul:
+        out = np.ones(n, dtype=complex)
+        for a in e.args:
+            out = out * _values_at(a, env, n)
+        return out
+    if e.is_Pow:
+        base = _values_at(e.base, env, n)
+        ex = e.exp
+        if ex.is_Integer and abs(int(ex)) <= 10_000:
+            return base ** int(ex)
+        if ex == sympy.Rational(1, 2):
+            return np.sqrt(base)
+        return np.power(base, _values_at(ex, env, n))
+    f = _NP_FUNCS.get(type(e))
+    if f is not None and len(e.args) == 1:
+        return f(_values_at(e.args[0], env, n))
+    # anything else (Heaviside, re, im, … from a key): point by point through sympy
+    out = np.empty(n, dtype=complex)
+    syms = sorted(e.free_symbols, key=lambda s: s.name)
+    for k in range(n):
+        try:
+            v = e.subs({s: complex(env[s.name][k]) for s in syms}).evalf()
+            out[k] = complex(v)
+        except (TypeError, ValueError, OverflowError, ZeroDivisionError):
+            out[k] = complex("nan")
+    return out
+
+
+def _sample(specs: Sequence[SymbolSpec], n: int, rng: np.random.Generator
+            ) -> dict[str, np.ndarray]:
+    env: dict[str, np.ndarray] = {}
+    for sp in specs:
+        lo, hi = sp.sample if sp.sample is not None else {
+            "positive": (0.5, 3.0), "nonnegative": (0.1, 3.0), "real": (-3.0, 3.0),
+            "complex": (0.3, 1.2), "integer": (1, 6)}[sp.domain]
+        if sp.domain == "complex":
+            re_ = rng.uniform(lo, hi, n)
+            im_ = rng.uniform(0.6, 2.0, n) * rng.choice([-1.0, 1.0], n)
+            env[sp.name] = re_ + 1j * im_
+        elif sp.domain == "integer":
+            env[sp.name] = rng.integers(int(lo), int(hi) + 1, n).astype(complex)
+        else:
+            env[sp.name] = rng.uniform(lo, hi, n).astype(complex)
+    return env
+
+
+def _valid(v: np.ndarray) -> np.ndarray:
+    return np.isfinite(v) & (np.abs(v) < 1e12)
+
+
+@dataclass
+class _Cmp:
+    status: str  # "equal" | "different" | "inconclusive"
+    ratio_const: complex | None = None  # answer/key constant across points
+    product_one: bool = False  # answer * key == 1
+
+
+def _close(a: np.ndarray, b: np.ndarray, rel: float, abs_: float) -> np.ndarray:
+    return np.abs(a - b) <= rel * np.maximum(np.abs(a), np.abs(b)) + abs_
+
+
+def _compare_values(a: np.ndarray, k: np.ndarray, rel: float, abs_: float) -> _Cmp:
+    ok = _valid(a) & _valid(k)
+    if ok.sum() < 3:
+        return _Cmp("inconclusive")
+    a, k = a[ok], k[ok]
+    if bool(np.all(_close(a, k, rel, abs_))):
+        return _Cmp("equal")
+    scale = np.maximum(np.maximum(np.abs(a), np.abs(k)), 1e-300)
+    reldiff = np.abs(a - k) / scale
+    clear = max(1e-5, 100.0 * rel)
+    if float(np.max(reldiff)) <= clear and float(np.max(np.abs(a - k))) > abs_:
+        return _Cmp("inconclusive")
+    out = _Cmp("different")
+    nz = np.abs(k) > 1e-12
+    if nz.sum() >= 3:
+        r = a[nz] / k[nz]
+        if bool(np.all(_close(r, np.full_like(r, r[0]), 1e-7, 1e-12))) and abs(r[0]) > 1e-12:
+            out.ratio_const = complex(r[0])
+        if bool(np.all(_close(a[nz] * k[nz], np.ones_like(r), 1e-7, 1e-12))):
+            out.product_one = True
+    return out
+
+
+def _compare_exprs(pairs: Sequence[tuple[sympy.Expr, sympy.Expr]], specs: Sequence[SymbolSpec],
+                   rel: float, abs_: float, points: int, seed: int) -> list[_Cmp]:
+    """Compare answer/key pairs at the same random points; retry rounds for invalid points."""
+    rng = np.random.default_rng(seed)
+    results: list[_Cmp | None] = [None] * len(pairs)
+    acc_a: list[list[np.ndarray]] = [[] for _ in pairs]
+    acc_k: list[list[np.ndarray]] = [[] for _ in pairs]
+    with np.errstate(all="ignore"):
+        for _round in range(3):
+            env = _sample(specs, points, rng)
+            todo = [i for i, r in enumerate(results) if r is None or r.status == "inconclusive"]
+            if not todo:
+                break
+            for i in todo:
+                a, k = pairs[i]
+                try:
+                    va = _values_at(a, env, points)
+                except (KeyError, RecursionError, ValueError, TypeError, OverflowError):
+                    va = np.full(points, complex("nan"))
+                vk = _values_at(k, env, points)
+                acc_a[i].append(va)
+                acc_k[i].append(vk)
+                results[i] = _compare_values(np.concatenate(acc_a[i]),
+                                             np.concatenate(acc_k[i]), rel, abs_)
+    return [r if r is not None else _Cmp("inconclusive") for r in results]
+
+
+# --------------------------------------------------------------------------------------------
+# symbolic fallback in a worker process
+# --------------------------------------------------------------------------------------------
+
+
+def _worker_main(conn: Any) -> None:  # pragma: no cover - runs in the child process
+    """Child process: answer ``(op, a, b)`` jobs with a simplify verdict."""
+    conn.send("ready")
+    while True:
+        try:
+            job = conn.recv()
+        except EOFError:
+            return
+        if job is None:
+            return
+        op, a, b = job
+        try:
+            verdict = _symbolic_verdict(op, a, b)
+        except Exception:  # noqa: BLE001 - a failed simplify is just "unknown"
+            verdict = "unknown"
+        conn.send(verdict)
+
+
+def _symbolic_verdict(op: str, a: sympy.Expr, b: sympy.Expr) -> str:
+    """``cancel`` at every node first (cheap, reaches inside functions), then ``simplify``."""
+    if op == "diff":
+        r = sympy.bottom_up(a, sympy.cancel) - sympy.bottom_up(b, sympy.cancel)
+        if r != 0:
+            r = sympy.simplify(r)
+        if r == 0:
+            return "zero"
+        return "nonzero" if (r.is_number and r.is_zero is False) else "unknown"
+    # "ratio": is a/b a non-zero finite constant?
+    r = sympy.bottom_up(a, sympy.cancel) / sympy.bottom_up(b, sympy.cancel)
+    if not r.is_number:
+        r = sympy.simplify(r)
+    return "const" if (r.is_number and r.is_zero is False and r.is_finite) else "unknown"
+
+
+class _SymbolicWorker:
+    """One persistent spawn-context process; killed and restarted after a timeout."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._proc: Any = None
+        self._conn: Any = None
+
+    def _start(self) -> None:
+        ctx = mp.get_context("spawn")
+        parent, child = ctx.Pipe()
+        proc = ctx.Process(target=_worker_main, args=(child,), daemon=True,
+                           name="grading-simplify")
+        proc.start()
+        child.close()
+        if not parent.poll(120.0):
+            proc.kill()
+            raise RuntimeError("symbolic worker did not start")
+        parent.recv()
+        self._proc, self._conn = proc, parent
+
+    def _stop(self) -> None:
+        if self._proc is not None:
+            try:
+                self._proc.kill()
+                self._proc.join(5.0)
+            finally:
+                self._proc, self._conn = None, None
+
+    def warm_up(self) -> None:
+        with self._lock:
+            if self._proc is None or not self._proc.is_alive():
+                self._start()
+
+    def run(self, op: str, a: sympy.Expr, b: sympy.Expr, timeout: float) -> str:
+        """``"zero"``/``"nonzero"``/``"const"``/``"unknown"``/``"timeout"``."""
+        with self._lock:
+            try:
+                if self._proc is None or not self._proc.is_alive():
+                    self._start()
+                self._conn.send((op, a, b))
+                if self._conn.poll(timeout):
+                    return str(self._conn.recv())
+                self._stop()
+                return "timeout"
+            except Exception:  # noqa: BLE001 - worker trouble must not reach the student
+                log.exception("symbolic worker failed")
+                self._stop()
+                return "unknown"
+
+    def shutdown(self) -> None:
+        with self._lock:
+            if self._conn is not None:
+                try:
+                    self._conn.send(None)
+                except OSError:
+                    pass
+            self._stop()
+
+    @property
+    def pid(self) -> int | None:
+        return self._proc.pid if self._proc is not None else None
+
+
+_WORKER = _SymbolicWorker()
+atexit.register(_WORKER.shutdown)
+
+
+def warm_up_worker() -> None:
+    """Start the symbolic worker now (it imports sympy; ~1–2 s) instead of on first use."""
+    _WORKER.warm_up()
+
+
+def shutdown_worker() -> None:
+    """Stop the symbolic worker (it restarts on demand)."""
+    _WORKER.shutdown()
+
+
+# --------------------------------------------------------------------------------------------
+# keys
+# --------------------------------------------------------------------------------------------
+
+
+class _KeyError(ValueError):
+    """The key does not fit the kind (an exercise-bank bug, re-raised by :func:`grade`)."""
+
+
+def _key_number(key: Any) -> complex:
+    if isinstance(key, sympy.Basic):
+        v = _to_complex(key)
+    elif isinstance(key, (int, float, complex, np.number)) and not isinstance(key, bool):
+        v = complex(key)
+    else:
+        v = None
+    if v is None or not cmath.isfinite(v):
+        raise _KeyError(f"number key must be a finite constant, got {key!r}")
+    return v
+
+
+def _key_expr(key: Any, table: SymbolTable) -> sympy.Expr:
+    """The key with its symbols replaced by the table's symbols (matched by name)."""
+    if isinstance(key, bool) or isinstance(key, str):
+        raise _KeyError("keys are sympy expressions or numbers, never strings/bools")
+    if isinstance(key, (int, np.integer)):
+        return sympy.Integer(int(key))
+    if isinstance(key, (float, np.floating)):
+        return sympy.Float(float(key))
+    if isinstance(key, (complex, np.complexfloating)):
+        k = complex(key)
+        return sympy.Float(k.real) + sympy.I * sympy.Float(k.imag)
+    if not isinstance(key, sympy.Basic):
+        raise _KeyError(f"key must be a sympy expression, got {type(key).__name__}")
+    subs = {}
+    for sym in key.free_symbols:
+        if sym.name not in table.symbols:
+            raise _KeyError(f"key uses symbol {sym.name!r} that is not declared")
+        subs[sym] = table.symbols[sym.name]
+    return key.xreplace(subs) if subs else key
+
+
+def _key_matrix(key: Any, table: SymbolTable) -> sympy.ImmutableMatrix:
+    if isinstance(key, sympy.MatrixBase):
+        m = key
+    else:
+        arr = np.asarray(key, dtype=object)
+        if arr.ndim == 1:
+            arr = arr.reshape(-1, 1)
+        if arr.ndim != 2:
+            raise _KeyError("matrix key must be 1- or 2-dimensional")
+        m = sympy.ImmutableMatrix([[_key_expr(v.item() if isinstance(v, np.generic) else v,
+                                              table) for v in row] for row in arr])
+    return sympy.ImmutableMatrix(m.shape[0], m.shape[1],
+                                 [_key_expr(v, table) for v in m])
+
+
+def _specs_of(kind: AnswerKind) -> tuple[SymbolSpec, ...]:
+    return tuple(kind.table.specs.values())
+
+
+# --------------------------------------------------------------------------------------------
+# slip feedback
+# --------------------------------------------------------------------------------------------
+
+
+def _slip_feedback(c: _Cmp) -> tuple[str, str, str]:
+    """(slip id, en, ja) for a 'different' comparison."""
+    if c.ratio_const is not None:
+        r = c.ratio_const
+        if abs(r + 1) < 1e-6:
+            return "sign", "sign error: your answer is the negative of the expected one", \
+                "符号の誤り：期待される答えと符号が逆です"
+        return "factor", "off by a constant factor", "定数倍ずれています"
+    if c.product_one:
+        return "reciprocal", "your answer is the reciprocal of the expected one", \
+            "期待される答えの逆数になっています"
+    return "", "incorrect", "不正解です"
+
+
+# --------------------------------------------------------------------------------------------
+# per-kind graders
+# --------------------------------------------------------------------------------------------
+
+
+def _symbolic(kind: ExpressionAnswer | MatrixAnswer, op: str, a: sympy.Expr,
+              b: sympy.Expr) -> str:
+    return _WORKER.run(op, a, b, kind.symbolic_timeout)
+
+
+def _grade_expression(text: str, kind: ExpressionAnswer, key: Any) -> GradeResult:
+    table = kind.table
+    k = _key_expr(key, table)
+    p = parse(text, table, kind.limits)
+    if p.shape != "scalar":
+        return _wrong_shape(kind, p, "a single expression", "一つの式")
+    a: sympy.Expr = p.value  # type: ignore[assignment]
+    var = getattr(kind, "var", None)
+    vsym = table.symbols.get(var) if var else None
+    hint_en, hint_ja = "", ""
+    if isinstance(kind, PolynomialAnswer) and vsym is not None and not a.is_polynomial(vsym):
+        return _res(kind, "incorrect", f"not a polynomial in {var}",
+                    f"{var} の多項式ではありません", p, slip="not_polynomial")
+    if isinstance(kind, RationalFunctionAnswer) and vsym is not None \
+            and not a.is_rational_function(vsym):
+        hint_en = f" (not a rational function of {var})"
+        hint_ja = f"（{var} の有理関数ではありません）"
+    if a == k:  # structurally identical: nothing to compute
+        return _res(kind, "correct", "correct", "正解です", p)
+    c = _compare_exprs([(a, k)], _specs_of(kind), kind.rel_tol, kind.abs_tol, kind.points,
+                       kind.seed)[0]
+    if c.status == "equal":
+        return _res(kind, "correct", "correct", "正解です", p)
+    if c.status == "different":
+        if isinstance(kind, PolynomialAnswer) and kind.up_to_factor and c.ratio_const is not None:
+            return _res(kind, "correct", "correct (up to a constant factor)",
+                        "正解です（定数倍は問いません）", p)
+        slip, en, ja = _slip_feedback(c)
+        return _res(kind, "incorrect", en + hint_en, ja + hint_ja, p, slip=slip)
+    v = _symbolic(kind, "diff", a, k)
+    if v == "zero":
+        return _res(kind, "correct", "correct", "正解です", p, symbolic=True)
+    if v == "nonzero":
+        return _res(kind, "incorrect", "incorrect" + hint_en, "不正解です" + hint_ja, p,
+                    symbolic=True)
+    return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p, symbolic=v)
+
+
+def _grade_equation(text: str, kind: EquationAnswer, key: Any) -> GradeResult:
+    table = kind.table
+    if isinstance(key, sympy.Equality):
+        kl, kr = key.lhs, key.rhs
+    elif isinstance(key, tuple) and len(key) == 2:
+        kl, kr = key
+    else:
+        kl, kr = key, sympy.Integer(0)
+    krs = _key_expr(sympy.Add(_key_expr(kl, table), -_key_expr(kr, table)), table)
+    p = parse(text, table, kind.limits)
+    if p.shape == "scalar" and kind.allow_bare_expression:
+        ar: sympy.Expr = p.value  # type: ignore[assignment]
+    elif p.shape != "equation":
+        return _wrong_shape(kind, p, "an equation (lhs = rhs)", "等式（左辺 = 右辺）")
+    else:
+        lhs, rhs = p.value  # type: ignore[misc]
+        ar = sympy.Add(lhs, -rhs)
+    with np.errstate(all="ignore"):
+        rng = np.random.default_rng(kind.seed)
+        specs = _specs_of(kind)
+        va_l, vk_l = [], []
+        for _ in range(3):
+            env = _sample(specs, kind.points, rng)
+            va_l.append(_values_at(ar, env, kind.points))
+            vk_l.append(_values_at(krs, env, kind.points))
+            va, vk = np.concatenate(va_l), np.concatenate(vk_l)
+            ok = _valid(va) & _valid(vk) & (np.abs(vk) > 1e-9)
+            if ok.sum() >= 3:
+                break
+    if ok.sum() >= 3:
+        va, vk = va[ok], vk[ok]
+        if bool(np.all(np.abs(va) <= kind.abs_tol + 1e-12)):
+            return _res(kind, "incorrect", "your equation holds for every value (0 = 0)",
+                        "この等式は恒等的に成り立ちます（0 = 0）", p, slip="trivial")
+        r = va / vk
+        if bool(np.all(_close(r, np.full_like(r, r[0]), kind.rel_tol, kind.abs_tol))) \
+                and abs(r[0]) > 1e-12:
+            return _res(kind, "correct", "correct", "正解です", p)
+        return _res(kind, "incorrect", "incorrect", "不正解です", p)
+    v = _symbolic(kind, "ratio", ar, krs)
+    if v == "const":
+        return _res(kind, "correct", "correct", "正解です", p, symbolic=True)
+    return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p, symbolic=v)
+
+
+def _to_complex(e: sympy.Expr) -> complex | None:
+    if e.free_symbols:
+        return None
+    with np.errstate(all="ignore"):
+        v = complex(_values_at(e, {}, 1)[0])
+    return v if cmath.isfinite(v) else None
+
+
+def _strip_unit(text: str, unit: str | None) -> str:
+    if not unit:
+        return text
+    t = text.strip()
+    u = unicodedata.normalize("NFKC", unit).strip()
+    tn = unicodedata.normalize("NFKC", t)
+    if u and tn.endswith(u) and len(tn) > len(u):
+        return tn[: -len(u)].rstrip(" []")
+    return text
+
+
+def _grade_number(text: str, kind: NumberAnswer, key: Any) -> GradeResult:
+    kv = _key_number(key)
+    p = parse(_strip_unit(text, kind.unit), (), kind.limits)
+    if p.shape != "scalar":
+        return _wrong_shape(kind, p, "a single number", "一つの数")
+    a = _to_complex(p.value)  # type: ignore[arg-type]
+    if a is None:
+        return _res(kind, "invalid", "not a finite number", "有限の数ではありません", p)
+
+    def near(x: complex, y: complex) -> bool:
+        return abs(x - y) <= kind.rel_tol * abs(y) + kind.abs_tol
+
+    if near(a, kv):
+        return _res(kind, "correct", "correct", "正解です", p)
+    slips: list[tuple[str, complex, str, str]] = [
+        ("sign", -kv, "sign error", "符号の誤りです"),
+        ("reciprocal", 1 / kv if kv else math.inf, "you gave the reciprocal", "逆数になっています"),
+        ("two_pi", kv * 2 * math.pi, "off by a factor 2π (rad/s vs Hz?)",
+         "2π 倍ずれています（rad/s と Hz？）"),
+        ("two_pi", kv / (2 * math.pi), "off by a factor 2π (rad/s vs Hz?)",
+         "2π 倍ずれています（rad/s と Hz？）"),
+    ]
+    for e in (1, 2, 3, 6):
+        for f in (10.0**e, 10.0**-e):
+            slips.append(("power_of_ten", kv * f, "off by a power of ten — check the units",
+                          "10 のべき乗倍ずれています。単位を確認してください"))
+    for slip, val, en, ja in slips:
+        if kv != 0 and cmath.isfinite(val) and near(a, val):
+            return _res(kind, "incorrect", en, ja, p, slip=slip)
+    return _res(kind, "incorrect", "incorrect", "不正解です", p)
+
+
+def _numbers_of(p: Parsed) -> list[sympy.Expr] | None:
+    if p.shape == "list":
+        return list(p.value)  # type: ignore[arg-type]
+    if p.shape == "matrix":
+        m: sympy.ImmutableMatrix = p.value  # type: ignore[assignment]
+        return list(m) if 1 in m.shape else None
+    if p.shape == "scalar":
+        return [p.value]  # type: ignore[list-item]
+    return None
+
+
+def _grade_number_set(text: str, kind: NumberSetAnswer, key: Any) -> GradeResult:
+    want = [_key_number(v) for v in np.asarray(key, dtype=object).ravel()]
+    p = parse(text, (), kind.limits)
+    items = _numbers_of(p)
+    if items is None:
+        return _wrong_shape(kind, p, "a list of numbers like -1, -2+3j, -2-3j",
+                            "-1, -2+3j, -2-3j のような数の並び")
+    got: list[complex] = []
+    for it in items:
+        v = _to_complex(it)
+        if v is None:
+            return _res(kind, "invalid", f"not a finite number: {it}",
+                        f"有限の数ではありません: {it}", p)
+        got.append(v)
+    bad_g, bad_w = match_sets(got, want, kind.rel_tol, kind.abs_tol)  # type: ignore[arg-type]
+    nk, ng = len(want), len(got)
+    matched = ng - len(bad_g)
+    if not bad_g and not bad_w:
+        return _res(kind, "correct", "correct", "正解です", p)
+    score = kind.max_score * matched / max(nk, ng) if kind.partial_credit else 0.0
+    verdict = "partial" if kind.partial_credit and matched > 0 else "incorrect"
+    it_en, it_ja = kind.item_en, kind.item_ja
+    if ng != nk:
+        en = f"expected {nk} {it_en}s, got {ng}"
+        ja = f"{it_ja}は {nk} 個のはずですが、{ng} 個あります"
+    elif len(bad_g) == 1:
+        z = _fmt_c(got[bad_g[0]])
+        en = f"one {it_en} differs: your {it_en} {z} is not right"
+        ja = f"{it_ja}が一つ違います：あなたの {z} は正しくありません"
+    elif not match_sets([-g for g in got], want, kind.rel_tol, kind.abs_tol)[0]:
+        en = "sign error: all values have the wrong sign"
+        ja = "符号の誤り：すべての値の符号が逆です"
+    else:
+        wrong = ", ".join(_fmt_c(got[i]) for i in bad_g)
+        en = f"these {it_en}s are not right: {wrong}"
+        ja = f"次の{it_ja}は正しくありません: {wrong}"
+    want_closed = not match_sets([w.conjugate() for w in want], want, 1e-9, 1e-9)[0]
+    got_closed = not match_sets([g.conjugate() for g in got], got, kind.rel_tol,
+                                kind.abs_tol)[0]
+    if want_closed and not got_closed:
+        en += " (complex values come in conjugate pairs)"
+        ja += "（複素数の値は共役の対になります）"
+    return _res(kind, verdict, en, ja, p, score=score, matched=matched, expected_count=nk)
+
+
+def _student_matrix(p: Parsed) -> sympy.ImmutableMatrix | None:
+    if p.shape == "matrix":
+        return p.value  # type: ignore[return-value]
+    if p.shape == "list":
+        return sympy.ImmutableMatrix([list(p.value)])  # type: ignore[arg-type]
+    if p.shape == "scalar":
+        return sympy.ImmutableMatrix([[p.value]])
+    return None
+
+
+def _is_vector(shape: tuple[int, int]) -> bool:
+    return 1 in shape
+
+
+def _shape_name(shape: tuple[int, int]) -> tuple[str, str]:
+    r, c = shape
+    if c == 1 and r > 1:
+        return f"a column vector ({r}×1)", f"列ベクトル（{r}×1）"
+    if r == 1 and c > 1:
+        return f"a row vector (1×{c})", f"行ベクトル（1×{c}）"
+    return f"a {r}×{c} matrix", f"{r}×{c} 行列"
+
+
+def _grade_matrix(text: str, kind: MatrixAnswer, key: Any) -> GradeResult:
+    table = kind.table
+    K = _key_matrix(key, table)
+    p = parse(text, table, kind.limits)
+    A = _student_matrix(p)
+    if A is None:
+        return _wrong_shape(kind, p, "a vector or matrix", "ベクトルまたは行列")
+    orient_en = orient_ja = ""
+    if A.shape != K.shape:
+        if A.shape == K.shape[::-1] and _is_vector(K.shape):
+            if kind.orientation_matters:
+                en, ja = _shape_name(K.shape)
+                return _res(kind, "incorrect", f"wrong orientation: expected {en}",
+                            f"向きが違います：{ja}です", p, slip="orientation")
+            A = A.T
+            orient_en = " (read as transposed)"
+            orient_ja = "（転置として読みました）"
+        else:
+            en, ja = _shape_name(K.shape)
+            return _res(kind, "incorrect", f"wrong size: expected {en}",
+                        f"大きさが違います：{ja}です", p, slip="shape")
+    pairs = list(zip(list(A), list(K), strict=True))
+    cmps = _compare_exprs(pairs, _specs_of(kind), kind.rel_tol, kind.abs_tol, kind.points,
+                          kind.seed)
+    ok: list[bool | None] = []
+    for (a, k), c in zip(pairs, cmps, strict=True):
+        if c.status == "equal":
+            ok.append(True)
+        elif c.status == "different":
+            ok.append(False)
+        else:
+            v = _symbolic(kind, "diff", a, k)
+            ok.append(True if v == "zero" else False if v == "nonzero" else None)
+    n = len(ok)
+    good = sum(1 for x in ok if x)
+    entries = [[ok[i * K.shape[1] + j] for j in range(K.shape[1])] for i in range(K.shape[0])]
+    if good == n:
+        return _res(kind, "correct", "correct" + orient_en, "正解です" + orient_ja, p,
+                    entries=entries)
+    if K.shape[0] == K.shape[1] and K.shape[0] > 1:
+        tc = _compare_exprs(list(zip(list(A.T), list(K), strict=True)), _specs_of(kind),
+                            kind.rel_tol, kind.abs_tol, kind.points, kind.seed)
+        if all(c.status == "equal" for c in tc):
+            return _res(kind, "incorrect", "your matrix is the transpose of the expected one",
+                        "転置になっています", p, slip="transpose", entries=entries)
+    if any(x is None for x in ok) and good + sum(1 for x in ok if x is None) == n:
+        return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p, entries=entries)
+    if all(c.status == "different" and c.ratio_const is not None and abs(c.ratio_const + 1) < 1e-6
+           for c in cmps):
+        return _res(kind, "incorrect", "sign error: every entry has the wrong sign",
+                    "符号の誤り：すべての要素の符号が逆です", p, slip="sign", entries=entries)
+    score = kind.max_score * good / n if kind.partial_credit else 0.0
+    verdict = "partial" if kind.partial_credit and good > 0 else "incorrect"
+    return _res(kind, verdict, f"{good} of {n} entries are correct" + orient_en,
+                f"{n} 個中 {good} 個の要素が正しいです" + orient_ja, p, score=score,
+                entries=entries)
+
+
+def _grade_property(text: str, kind: MatrixPropertyAnswer, key: Any) -> GradeResult:
+    p = parse(text, kind.table, kind.limits)
+    A = _student_matrix(p)
+    if A is None:
+        return _wrong_shape(kind, p, "a vector or matrix", "ベクトルまたは行列")
+    vals = [_to_complex(e) for e in A]
+    if any(v is None for v in vals):
+        return _res(kind, "invalid", "entries must be numbers", "要素は数である必要があります", p)
+    M = np.array(vals, dtype=complex).reshape(A.shape)
+    if np.all(np.abs(M.imag) <= 1e-12):
+        M = M.real
+    if kind.shape is not None and M.shape != tuple(kind.shape):
+        if M.shape == tuple(kind.shape)[::-1] and _is_vector(kind.shape) \
+                and not kind.orientation_matters:
+            M = M.T
+        else:
+            en, ja = _shape_name(tuple(kind.shape))  # type: ignore[arg-type]
+            slip = "orientation" if M.shape == tuple(kind.shape)[::-1] else "shape"
+            return _res(kind, "incorrect", f"wrong size: expected {en}",
+                        f"大きさが違います：{ja}です", p, slip=slip)
+    r = kind.check(M)
+    if not isinstance(r, PropertyResult):
+        r = PropertyResult(bool(r))
+    if r.ok:
+        return _res(kind, "correct", r.feedback_en or "correct", r.feedback_ja or "正解です", p)
+    frac = r.score if r.score is not None else 0.0
+    verdict = "partial" if frac > 0 else "incorrect"
+    return _res(kind, verdict, r.feedback_en or "incorrect", r.feedback_ja or "不正解です", p,
+                score=kind.max_score * frac)
+
+
+_TRUE = {"true", "t", "yes", "y", "1", "正", "真", "はい", "○", "〇", "◯", "o", "✓", "✔", "正しい"}
+_FALSE = {"false", "f", "no", "n", "0", "誤", "偽", "いいえ", "×", "x", "✗", "✘", "誤り",
+          "正しくない"}
+
+
+def _grade_bool(text: str, kind: TrueFalseAnswer, key: Any) -> GradeResult:
+    t = unicodedata.normalize("NFKC", text).strip().lower()
+    if len(t) > 20 or (t not in _TRUE and t not in _FALSE):
+        return _res(kind, "invalid", "answer true or false",
+                    "正（true）か誤（false）で答えてください")
+    val = t in _TRUE
+    canon = "true" if val else "false"
+    r = _res(kind, "correct" if val == bool(key) else "incorrect",
+             "correct" if val == bool(key) else "incorrect",
+             "正解です" if val == bool(key) else "不正解です")
+    return GradeResult(**{**asdict(r), "canonical": canon, "tex": rf"\text{{{canon}}}"})
+
+
+def _grade_choice(text: str, kind: ChoiceAnswer, key: Any) -> GradeResult:
+    want = {key} if isinstance(key, str) else set(key)
+    if not want <= set(kind.choices):
+        raise _KeyError("choice key not among the choices")
+    t = unicodedata.normalize("NFKC", text)
+    if len(t) > 500:
+        return _res(kind, "invalid", "answer too long", "解答が長すぎます")
+    got = [c.strip() for c in t.replace(";", ",").split(",") if c.strip()]
+    unknown = [c for c in got if c not in kind.choices]
+    if unknown or not got:
+        return _res(kind, "invalid", f"choose from {', '.join(kind.choices)}",
+                    f"{', '.join(kind.choices)} から選んでください")
+    if not kind.multiple and len(got) > 1:
+        return _res(kind, "invalid", "choose one", "一つ選んでください")
+    gs = set(got)
+    canon = ",".join(sorted(gs))
+    if gs == want:
+        r = _res(kind, "correct", "correct", "正解です")
+    elif kind.multiple and kind.partial_credit:
+        frac = max(0.0, (len(gs & want) - len(gs - want)) / len(want))
+        r = _res(kind, "partial" if frac > 0 else "incorrect",
+                 "partly correct" if frac > 0 else "incorrect",
+                 "一部正解です" if frac > 0 else "不正解です", score=kind.max_score * frac)
+    else:
+        r = _res(kind, "incorrect", "incorrect", "不正解です")
+    return GradeResult(**{**asdict(r), "canonical": canon, "tex": ""})
+
+
+def _key_tex(key: Any) -> str:
+    if key is None:
+        return ""
+    if isinstance(key, sympy.Basic):
+        return sympy.latex(key)
+    if isinstance(key, np.ndarray):
+        return sympy.latex(sympy.Matrix(key.tolist()))
+    return str(key)
+
+
+def _grade_text(text: str, kind: FreeTextAnswer | SelfCheckAnswer, key: Any) -> GradeResult:
+    if len(text) > kind.max_length:
+        return _res(kind, "invalid", f"answer too long (at most {kind.max_length} characters)",
+                    f"解答が長すぎます（{kind.max_length} 文字まで）")
+    t = text.strip()
+    if isinstance(kind, FreeTextAnswer):
+        return GradeResult(None, 0.0, kind.max_score, "pending", "answer stored; graded later",
+                           "解答を保存しました。後で採点されます", canonical=t)
+    return GradeResult(None, 0.0, kind.max_score, "self_check",
+                       "compare your answer with the model answer",
+                       "模範解答と比べてください", canonical=t, show_model_answer=True,
+                       model_answer=_key_tex(key))
+
+
+_GRADERS: list[tuple[type, Callable[[str, Any, Any], GradeResult]]] = [
+    (EquationAnswer, _grade_equation),
+    (ExpressionAnswer, _grade_expression),  # also rational function, polynomial, f(t)
+    (NumberAnswer, _grade_number),
+    (NumberSetAnswer, _grade_number_set),
+    (MatrixAnswer, _grade_matrix),
+    (MatrixPropertyAnswer, _grade_property),
+    (TrueFalseAnswer, _grade_bool),
+    (ChoiceAnswer, _grade_choice),
+    (FreeTextAnswer, _grade_text),
+    (SelfCheckAnswer, _grade_text),
+]
+
+
+def grade(answer: str, kind: AnswerKind, key: Any = None) -> GradeResult:
+    """Grade one answer.
+
+    Parameters
+    ----------
+    answer : str
+        What the student typed (never evaluated as code).
+    kind : AnswerKind
+        The answer kind with its options (see :mod:`sims.exercises.kinds`).
+    key : object
+        The model answer as the exercise bank computes it: sympy expression (expression,
+        rational function, polynomial, function of t), ``sympy.Eq``/(lhs, rhs)/expression
+        (equation), number (number), sequence of numbers (number set), numpy array or
+        sympy Matrix (matrix), bool (true/false), choice id or ids (choice); unused for
+        property-graded matrices and free text; shown after the attempt for self-check.
+
+    Returns
+    -------
+    GradeResult
+        Never raises for student input: invalid answers give verdict ``"invalid"``.
+
+    Raises
+    ------
+    TypeError, ValueError
+        If the key does not fit the kind (an exercise-bank bug).
+    """
+    if not isinstance(answer, str):
+        return _res(kind, "invalid", "answer must be text", "解答は文字列である必要があります")
+    for cls, fn in _GRADERS:
+        if isinstance(kind, cls):
+            grader = fn
+            break
+    else:
+        raise TypeError(f"unknown answer kind {type(kind).__name__}")
+    try:
+        return grader(answer, kind, key)
+    except ParseError as err:
+        return _invalid(kind, err)
+    except _KeyError:
+        raise
+    except (TypeError, ValueError, KeyError, AttributeError, IndexError):
+        log.exception("grading failed")
+        return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA)
+    except (RecursionError, MemoryError, OverflowError, ArithmeticError):
+        log.exception("grading failed")
+        return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA)
+
+
+def preview(answer: str, kind: AnswerKind) -> dict[str, Any]:
+    """Live preview while typing: TeX and canonical form, or the parse error.
+
+    Parameters
+    ----------
+    answer : str
+        Partial or complete answer.
+    kind : AnswerKind
+        Gives the declared symbols and limits.
+
+    Returns
+    -------
+    dict
+        ``{"ok": True, "tex", "canonical"}`` or ``{"ok": False, "message", "message_ja",
+        "position"}``.
+    """
+    if isinstance(kind, (TrueFalseAnswer, ChoiceAnswer, FreeTextAnswer, SelfCheckAnswer)):
+        return {"ok": True, "tex": "", "canonical": answer.strip()}
+    text = _strip_unit(answer, kind.unit) if isinstance(kind, NumberAnswer) else answer
+    try:
+        p = parse(text, kind.table, kind.limits)
+    except ParseError as err:
+        return {"ok": False, **err.to_dict()}
+    return {"ok": True, "tex": p.tex, "canonical": p.canonical}

@@ -1,0 +1,403 @@
+"""Answer kinds: one frozen dataclass per kind, holding its grading options.
+
+The key (model answer) is not part of the kind: the exercise bank computes keys as sympy
+expressions / numpy arrays and passes them to :func:`sims.exercises.grading.grade` beside
+the kind. Kinds that take symbols hold a tuple of :class:`~sims.exercises.parser.SymbolSpec`
+and build their :class:`~sims.exercises.parser.SymbolTable` once (cached).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .parser import DEFAULT_LIMITS, Limits, SymbolSpec, SymbolTable, make_table, variable
+
+__all__ = [
+    "AnswerKind",
+    "BooleanAnswer",
+    "ChoiceAnswer",
+    "EquationAnswer",
+    "ExpressionAnswer",
+    "FreeTextAnswer",
+    "FunctionOfTAnswer",
+    "MatrixAnswer",
+    "MatrixPropertyAnswer",
+    "NumberAnswer",
+    "NumberSetAnswer",
+    "PolynomialAnswer",
+    "PropertyResult",
+    "RationalFunctionAnswer",
+    "SelfCheckAnswer",
+    "TrueFalseAnswer",
+    "match_sets",
+    "pole_placement",
+    "specs",
+]
+
+
+def specs(*items: str | SymbolSpec, **domains: str) -> tuple[SymbolSpec, ...]:
+    """Shorthand for a tuple of symbol specs.
+
+    Parameters
+    ----------
+    *items : str or SymbolSpec
+        ``"s"``, ``"t"``, ``"z"`` become :func:`~sims.exercises.parser.variable`; other
+        strings become positive symbols; specs pass through.
+    **domains : str
+        Domain per name, e.g. ``K="real"``.
+
+    Returns
+    -------
+    tuple of SymbolSpec
+
+    Examples
+    --------
+    >>> [sp.name for sp in specs("omega_n", "zeta", "s")]
+    ['omega_n', 'zeta', 's']
+    """
+    out: list[SymbolSpec] = []
+    for it in items:
+        if isinstance(it, SymbolSpec):
+            out.append(it)
+        elif it in domains:
+            out.append(SymbolSpec(it, domain=domains[it]))  # type: ignore[arg-type]
+        elif it in ("s", "t", "z"):
+            out.append(variable(it))
+        else:
+            out.append(SymbolSpec(it))
+    return tuple(out)
+
+
+def _as_specs(symbols: Iterable[SymbolSpec] | Mapping[str, SymbolSpec]) -> tuple[SymbolSpec, ...]:
+    return tuple(symbols.values()) if isinstance(symbols, Mapping) else tuple(symbols)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AnswerKind:
+    """Options every kind has.
+
+    Parameters
+    ----------
+    max_score : float
+        Points for a fully correct answer.
+    limits : Limits
+        Parser limits.
+    """
+
+    max_score: float = 1.0
+    limits: Limits = DEFAULT_LIMITS
+
+    @property
+    def table(self) -> SymbolTable:
+        """Symbol table of the kind's symbols (empty for kinds without symbols)."""
+        return make_table(_as_specs(getattr(self, "symbols", ())))
+
+
+@dataclass(frozen=True, kw_only=True)
+class NumberAnswer(AnswerKind):
+    """A number (constant expressions like ``sqrt(2)/2`` or ``1/(2π)`` allowed).
+
+    Parameters
+    ----------
+    rel_tol, abs_tol : float
+        Accepted if ``|a - key| <= rel_tol |key| + abs_tol``.
+    unit : str, optional
+        Shown beside the input; a trailing copy of it in the answer is ignored.
+    """
+
+    rel_tol: float = 1e-3
+    abs_tol: float = 1e-9
+    unit: str | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class ExpressionAnswer(AnswerKind):
+    """An expression in declared symbols, graded by value at random points.
+
+    Parameters
+    ----------
+    symbols : tuple of SymbolSpec
+        What the student may use (the key may only use these names).
+    rel_tol, abs_tol : float
+        Pointwise tolerance of the numeric check.
+    points : int
+        Sample points per round (up to three rounds while points are invalid).
+    symbolic_timeout : float
+        Seconds for the ``simplify`` fallback in the worker process.
+    seed : int
+        Seed of the sample points (grading is reproducible).
+    """
+
+    symbols: tuple[SymbolSpec, ...] = ()
+    rel_tol: float = 1e-8
+    abs_tol: float = 1e-12
+    points: int = 6
+    symbolic_timeout: float = 2.0
+    seed: int = 20240601
+
+
+@dataclass(frozen=True, kw_only=True)
+class RationalFunctionAnswer(ExpressionAnswer):
+    """A rational function of ``var`` (transfer function); any equivalent form."""
+
+    var: str = "s"
+
+
+@dataclass(frozen=True, kw_only=True)
+class PolynomialAnswer(ExpressionAnswer):
+    """A polynomial in ``var``.
+
+    Parameters
+    ----------
+    var : str
+        The polynomial's variable.
+    up_to_factor : bool
+        Accept a non-zero constant multiple (characteristic polynomials).
+    """
+
+    var: str = "s"
+    up_to_factor: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class FunctionOfTAnswer(ExpressionAnswer):
+    """A function of time ``var`` (``t`` is sampled in its spec's range, default 0.1…5)."""
+
+    var: str = "t"
+
+
+@dataclass(frozen=True, kw_only=True)
+class EquationAnswer(ExpressionAnswer):
+    """An equation; ``lhs - rhs`` must equal the key's up to a non-zero constant factor.
+
+    Parameters
+    ----------
+    allow_bare_expression : bool
+        Read an answer without ``=`` as ``answer = 0``.
+    """
+
+    allow_bare_expression: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class NumberSetAnswer(AnswerKind):
+    """A set (multiset) of numbers, e.g. poles: any order, complex allowed.
+
+    Parameters
+    ----------
+    rel_tol, abs_tol : float
+        A value matches if ``|a - k| <= rel_tol |k| + abs_tol``.
+    partial_credit : bool
+        Score the fraction of matched values.
+    item_en, item_ja : str
+        What a value is called in feedback ("pole"/"極").
+    """
+
+    rel_tol: float = 1e-3
+    abs_tol: float = 1e-6
+    partial_credit: bool = True
+    item_en: str = "pole"
+    item_ja: str = "極"
+
+
+@dataclass(frozen=True, kw_only=True)
+class MatrixAnswer(AnswerKind):
+    """A vector or matrix with numeric or symbolic entries, per-entry credit.
+
+    Parameters
+    ----------
+    symbols : tuple of SymbolSpec
+        Names allowed in entries.
+    rel_tol, abs_tol : float
+        Per-entry tolerance (numeric check at random points for symbolic entries).
+    orientation_matters : bool
+        If False, a row vector is accepted for a column vector and vice versa.
+    partial_credit : bool
+        Score the fraction of correct entries.
+    """
+
+    symbols: tuple[SymbolSpec, ...] = ()
+    rel_tol: float = 1e-6
+    abs_tol: float = 1e-9
+    orientation_matters: bool = False
+    partial_credit: bool = True
+    points: int = 6
+    symbolic_timeout: float = 2.0
+    seed: int = 20240601
+
+
+@dataclass(frozen=True)
+class PropertyResult:
+    """What a property check says about a student's matrix.
+
+    Parameters
+    ----------
+    ok : bool
+        The property holds.
+    feedback_en, feedback_ja : str
+        Shown to the student (must not reveal the key).
+    score : float, optional
+        Fraction 0…1 for partial credit (default 1 if ok else 0).
+    """
+
+    ok: bool
+    feedback_en: str = ""
+    feedback_ja: str = ""
+    score: float | None = None
+
+
+@dataclass(frozen=True, kw_only=True)
+class MatrixPropertyAnswer(AnswerKind):
+    """A numeric matrix graded by a property (e.g. ``eig(A - B K)`` = required poles).
+
+    Parameters
+    ----------
+    check : callable
+        ``check(M: np.ndarray) -> bool | PropertyResult``.
+    shape : (int, int), optional
+        Required shape; the transposed shape is accepted for vectors unless
+        ``orientation_matters``.
+    orientation_matters : bool
+        See ``shape``.
+    """
+
+    check: Callable[[np.ndarray], bool | PropertyResult] = field(
+        default=lambda m: False, compare=False)
+    shape: tuple[int, int] | None = None
+    orientation_matters: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrueFalseAnswer(AnswerKind):
+    """True/false: accepts true/false, yes/no, t/f, 1/0, 正/誤, はい/いいえ, ○/×."""
+
+
+BooleanAnswer = TrueFalseAnswer
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChoiceAnswer(AnswerKind):
+    """One or several of the given choice ids (``"a"``, ``"b"`` …).
+
+    Parameters
+    ----------
+    choices : tuple of str
+        Valid ids.
+    multiple : bool
+        Several ids may be chosen (comma-separated).
+    partial_credit : bool
+        For ``multiple``: (right − wrong) / number of right ids, at least 0.
+    """
+
+    choices: tuple[str, ...] = ()
+    multiple: bool = False
+    partial_credit: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class FreeTextAnswer(AnswerKind):
+    """Free text: stored, never auto-graded (verdict ``"pending"``)."""
+
+    max_length: int = 5000
+
+
+@dataclass(frozen=True, kw_only=True)
+class SelfCheckAnswer(AnswerKind):
+    """Self-check: verdict ``"self_check"``; the model answer is shown after an attempt."""
+
+    max_length: int = 5000
+
+
+# --------------------------------------------------------------------------------------------
+# helpers for property checks
+# --------------------------------------------------------------------------------------------
+
+
+def match_sets(got: Sequence[complex], want: Sequence[complex], rel_tol: float,
+               abs_tol: float) -> tuple[list[int], list[int]]:
+    """Optimal one-to-one matching of two number sets within a tolerance.
+
+    Parameters
+    ----------
+    got, want : sequence of complex
+        Student's values and key values.
+    rel_tol, abs_tol : float
+        ``got[i]`` matches ``want[j]`` if ``|got[i] - want[j]| <= rel_tol |want[j]| + abs_tol``.
+
+    Returns
+    -------
+    (unmatched_got, unmatched_want)
+        Indices left without a partner.
+    """
+    g = np.asarray(got, dtype=complex)
+    w = np.asarray(want, dtype=complex)
+    if g.size == 0 or w.size == 0:
+        return list(range(g.size)), list(range(w.size))
+    dist = np.abs(g[:, None] - w[None, :])
+    tol = rel_tol * np.abs(w)[None, :] + abs_tol
+    cost = np.where(dist <= tol, dist / np.maximum(tol, 1e-300), 1e6 + dist)
+    rows, cols = linear_sum_assignment(cost)
+    ok_g, ok_w = set(), set()
+    for r, c in zip(rows, cols, strict=True):
+        if dist[r, c] <= tol[0, c]:
+            ok_g.add(int(r))
+            ok_w.add(int(c))
+    return ([i for i in range(g.size) if i not in ok_g],
+            [j for j in range(w.size) if j not in ok_w])
+
+
+def _fmt_c(z: complex) -> str:
+    z = complex(z)
+    if abs(z.imag) < 1e-9 * max(1.0, abs(z.real)):
+        return f"{z.real:.4g}"
+    sign = "+" if z.imag >= 0 else "-"
+    return f"{z.real:.4g} {sign} {abs(z.imag):.4g}j"
+
+
+def pole_placement(A: np.ndarray, B: np.ndarray, poles: Sequence[complex],
+                   tol: float = 1e-6) -> Callable[[np.ndarray], PropertyResult]:
+    """Property check: the eigenvalues of ``A - B K`` are ``poles``.
+
+    Parameters
+    ----------
+    A : (n, n) array
+    B : (n, m) array
+    poles : sequence of complex
+        Required closed-loop poles (any order).
+    tol : float
+        Relative/absolute tolerance per pole.
+
+    Returns
+    -------
+    callable
+        ``check(K) -> PropertyResult`` for ``K`` of shape ``(m, n)``. Feedback names the
+        closed-loop poles the student's own ``K`` gives, never the required ones.
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    want = np.asarray(poles, dtype=complex)
+    m, n = B.shape[1], A.shape[0]
+
+    def check(K: np.ndarray) -> PropertyResult:
+        K = np.asarray(K)
+        if K.shape != (m, n):
+            return PropertyResult(False, f"K must be {m}×{n}", f"K は {m}×{n} です")
+        if np.iscomplexobj(K):
+            if np.max(np.abs(K.imag)) > 1e-12:
+                return PropertyResult(False, "K must be real", "K は実数です")
+            K = K.real
+        got = np.linalg.eigvals(A - B @ K.astype(float))
+        bad_g, _ = match_sets(got, want, tol, tol)
+        if not bad_g:
+            return PropertyResult(True)
+        shown = ", ".join(_fmt_c(z) for z in sorted(got, key=lambda z: (z.real, z.imag)))
+        return PropertyResult(
+            False, f"with your K the closed-loop poles are {shown}",
+            f"この K では閉ループ極は {shown} です",
+            score=1.0 - len(bad_g) / len(want))
+
+    return check
