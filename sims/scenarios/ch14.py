@@ -1,3 +1,329 @@
-"""Lecture ch. 14 scenarios (being added)."""
+"""Lecture ch. 14: level control of the leaky tank with input dead time and saturation.
 
-SCENARIOS: tuple = ()
+Plant: ``G_1 = k/(Ts+1)`` (14.2) with ``k = 0.2267`` m/V, ``T = 230`` s (14.28), in deviation
+variables around ``u = 0.8`` V, ``y(∞) = 0.07`` m; dead time ``L = 50`` s, ``Δt = 1`` s.
+The same controllers as ch. 13 (the helpers are imported from :mod:`.ch13`); the
+simulated tank may also be the Torricelli orifice model behind (12.5), exercise 12.1.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..controllers import feedforward
+from ..design import calibration as cal
+from ..design.result import Design
+from ..engine import SimResult, simulate
+from ..params import Param, Text
+from ..plants import tank
+from ..plants.base import NOISE_SEED, PlantModel
+from ..references import times
+from .base import Fact, Scenario, Setup, Signal, float_param
+from .ch13 import (
+    IMC_CMP_SIGNALS,
+    IMC_SIGNALS,
+    PI_SIGNALS,
+    TankLoop,
+    build_mode_imc,
+    build_pi,
+    common_params,
+    imc_params,
+    pi_params,
+)
+
+DT = 1.0  # s (ch. 14.3)
+P = tank.P
+
+MODEL = Param("model", "linear", kind="choice", choices=("linear", "torricelli"),
+              label=Text("シミュレーションの水槽モデル (線形 (14.1) / トリチェリ (12.5))",
+                         "simulated tank model (linear (14.1) / Torricelli (12.5))"))
+F_COEFF = Param("f", P.f, 0.2, 1.0, "", Text("流量係数 f (トリチェリモデル)",
+                                             "flow coefficient f (Torricelli model)"),
+                source="exercise 12.1")
+
+PLANT_PARAMS: tuple[Param, ...] = (
+    MODEL, F_COEFF,
+    Param("k_true", 0.0, 0.0, 5.0, "m/V",
+          Text("実際のゲイン k (線形モデル, 0 で設計値)", "actual gain k (linear, 0 = design)")),
+    Param("T_true", 0.0, 0.0, 5000.0, "s",
+          Text("実際の時定数 T (線形モデル, 0 で設計値)",
+               "actual time constant T (linear, 0 = design)")),
+    tank.LEVEL_LIMITS, tank.HEIGHT, tank.NOISE_M, tank.QUANT_M, NOISE_SEED,
+)
+
+
+def _g1(values: dict[str, Any]):
+    T, k = values["T"], values["k"]
+    return np.array([[-1.0 / T]]), np.array([[1.0 / T]]), np.array([[k]])  # (14.7), (14.8)
+
+
+def _plant(values: dict[str, Any], plant: dict[str, Any], dead_time) -> PlantModel:
+    common = {"h_op": P.h_op, "height": plant["height"], "limits": plant["level_limits"],
+              "dead_time": dead_time, "substeps": 4}
+    if plant["model"] == "torricelli":
+        return tank.tank(tank.MODE_TORRICELLI, values["k"], u_op=P.u_op, f=plant["f"],
+                         **common)
+    return tank.tank(tank.MODE_LAG, plant["k_true"] or values["k"],
+                     T=plant["T_true"] or values["T"], **common)
+
+
+LEAKY_TANK = TankLoop(g1=_g1, g1_tf=lambda v: ([v["k"]], [v["T"], 1.0]),
+                      simc_lag=lambda v: v["T"], plant=_plant)
+
+T_D = 800.0  # s; ASSUMED disturbance time of figs. 14.8/14.13 (after the step settles)
+DURATION = 1000.0
+DIST_DURATION = 1600.0
+
+
+def _params(d_size: float, tail: tuple[Param, ...]) -> tuple[Param, ...]:
+    T = float_param("T", P.T_leaky, 10.0, 2000.0, "s", "時定数 T (設計モデル)",
+                    "time constant T (design model)", "(14.28)", log=True)
+    return tail + common_params(P.k_leaky, 50.0, 0.02, 0.2, d_size, T_D, "m/V", "(14.28)",
+                                200.0, 5000.0, extra=(T,))
+
+
+_NOTE = Text(
+    " 制御対象: 漏れる水槽 k/(Ts+1) (k = 0.2267 m/V, T = 230 s, (14.28)) の入力に L = 50 s の"
+    "むだ時間 (既定で真の N = L/Δt サンプル遅延、設計は 2 次パデ近似)、Δt = 1 s。y, v は "
+    "u = 0.8 V、y(∞) = 0.07 m からの偏差。水槽モデルを「トリチェリ」にすると流出孔の"
+    "非線形モデル (図 14.5 参照) で閉ループを試せる。注水外乱は 1 サンプルの流入パルス。"
+    "「実機条件」は水位計測のノイズ (σ = 1.5 mm) と量子化 0.6 mm。",
+    " Plant: the leaky tank k/(Ts+1) (k = 0.2267 m/V, T = 230 s, (14.28)) with L = 50 s of "
+    "input dead time (by default the true N = L/Δt-sample delay; the design uses the "
+    "2nd-order Padé approximation), Δt = 1 s. y and v are deviations from u = 0.8 V, "
+    "y(∞) = 0.07 m. The tank model 'torricelli' runs the loop on the nonlinear orifice "
+    "model (see fig. 14.5). The water injection is a one-sample inflow pulse. The "
+    "'apparatus' preset adds level noise (σ = 1.5 mm) and 0.6 mm quantization.")
+
+
+def _desc(ja: str, en: str) -> Text:
+    return Text(ja + _NOTE.ja, en + _NOTE.en)
+
+
+_PRESETS = {"apparatus": tank.apparatus_preset_loop}
+
+
+# ------------------------------------------------------------------ fig. 14.5
+
+
+def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+                ) -> Setup:
+    f, u0, du = values["f"], values["u_before"], values["du"]
+    k_p, u_d = tank.torricelli_pump_fit(f)
+    c = tank.orifice_coefficient(f)
+    h_start = (k_p * max(u0 - u_d, 0.0) / c) ** 2  # equilibrium of the orifice model at u0
+    model = tank.tank(tank.MODE_TORRICELLI, values["k"], h_op=0.0, x0=h_start, u_op=0.0, f=f,
+                      height=plant["height"], limits=plant["level_limits"])
+    t = times(duration, dt)
+    ref = np.column_stack([np.full(len(t), u0 + du), np.zeros(len(t))])
+    ctrl = feedforward.controller()
+    sim = simulate(model, ctrl, ref, dt)
+    y = sim.y[:, 0]
+    k_id = cal.static_gain(float(y[0]), float(y[-1]), du)  # (14.28) from the simulated data
+    T_63 = cal.time_constant_63(sim.t, y, float(y[0]), float(y[-1]))
+    T_local = 2 * P.area * math.sqrt(h_start) / c if h_start > 0 else math.nan
+    design = Design(
+        gains={"k": k_id, "T": values["T"]},
+        extra={"T_orifice": tank.orifice_time_constant(values["h0_ex"], f=f),  # ex. 12.1
+               "T_local": T_local, "T_63": T_63, "k_pump": k_p, "u_d": u_d,
+               "k_pump_per_area": k_p / P.area, "h_start": h_start, "h_end": float(y[-1]),
+               # f for which the orifice model's T at h_start equals the identified T
+               "f_for_T": f * T_local / values["T"]},
+    )
+    k_lin, T_lin = values["k"], values["T"]
+
+    def signals(s: SimResult) -> dict[str, np.ndarray]:
+        return {"y": s.y[:, 0],
+                "y_lin": h_start + k_lin * du * (1.0 - np.exp(-s.t / T_lin)),  # (14.1)
+                "u": s.u_applied[:, 0]}
+
+    return Setup(model, ctrl, ref, design, signals)
+
+
+FIG_14_5 = Scenario(
+    id="fig14.5", figures=("14.5",), chapter=14, plant="tank_leaky", method="identification",
+    title=Text("漏れる水槽のステップ応答 (0.8 V → 0.95 V): トリチェリモデルと線形モデル",
+               "Leaky-tank step 0.8 V → 0.95 V: Torricelli model vs linear model"),
+    description=Text(
+        "u = 0.8 V の平衡水位 0.07 m から u = 0.95 V を与えると 0.104 m に落ち着く。"
+        "k = (0.104 − 0.07)/0.15 = 0.2267 m/V, T = 230 s (14.28)。実線は流出孔のトリチェリ"
+        "モデル A ḣ = k_p(u − u_d) − f a √(2gh) (a: 穴径 1.6 mm、f = 0.9、g = 9.8、"
+        "線形化は (12.5)/(12.6))、破線は同定した線形モデル k/(Ts+1)。k_p と u_d は本文の"
+        "2 つの平衡水位に合うように決めた (仮定; k_p/A ≈ 0.00124 m/(V·s) は 12 章の k に近く、"
+        "u_d ≈ 0.115 V はポンプの不感帯程度)。design.k はシミュレーションの水位から (14.28) で"
+        "計算、design.T_orifice は演習 12.1 (h_0 = 0.12 m, f = 0.9) の T = CR = 216.2 s、"
+        "T_local は 0.07 m での線形化時定数 (≈165 s、同定値 230 s より速い)。",
+        "From the 0.07 m equilibrium at u = 0.8 V, u = 0.95 V settles at 0.104 m: "
+        "k = (0.104 − 0.07)/0.15 = 0.2267 m/V, T = 230 s (14.28). Solid: the Torricelli "
+        "orifice model A ḣ = k_p(u − u_d) − f a √(2gh) (a: 1.6 mm hole, f = 0.9, g = 9.8; "
+        "its linearization is (12.5)/(12.6)); dashed: the identified linear model k/(Ts+1). "
+        "k_p and u_d are chosen to match the text's two equilibrium levels (assumption; "
+        "k_p/A ≈ 0.00124 m/(V·s) is close to ch. 12's k, u_d ≈ 0.115 V is about the pump dead "
+        "zone). design.k is (14.28) applied to the simulated level; design.T_orifice is "
+        "exercise 12.1 (h_0 = 0.12 m, f = 0.9): T = CR = 216.2 s; T_local is the "
+        "linearization at 0.07 m (≈165 s, faster than the identified 230 s)."),
+    params=(
+        float_param("u_before", P.u_op, 0.2, 2.0, "V", "ステップ前の入力", "input before the step",
+                    "fig. 14.5"),
+        float_param("du", 0.15, -0.5, 0.5, "V", "ステップの大きさ Δu", "step size Δu",
+                    "fig. 14.5"),
+        float_param("k", P.k_leaky, 0.01, 2.0, "m/V", "線形モデルのゲイン k",
+                    "gain k of the linear model", "(14.28)", log=True),
+        float_param("T", P.T_leaky, 10.0, 2000.0, "s", "線形モデルの時定数 T",
+                    "time constant T of the linear model", "(14.28)", log=True),
+        float_param("f", P.f, 0.2, 1.0, "", "流量係数 f", "flow coefficient f",
+                    "exercise 12.1"),
+        float_param("h0_ex", 0.12, 0.005, 0.2, "m", "演習 12.1 の平衡水位 h_0",
+                    "equilibrium level h_0 of exercise 12.1", "exercise 12.1"),
+    ),
+    plant_params=(tank.LEVEL_LIMITS, tank.HEIGHT),
+    signals=(
+        Signal("y", Text("水位 (トリチェリモデル)", "level (Torricelli model)"), "m", "main"),
+        Signal("y_lin", Text("同定した線形モデル", "identified linear model"), "m", "main",
+               "dashed"),
+        Signal("u", Text("入力電圧 u", "input voltage u"), "V", "input"),
+    ),
+    dt=DT, duration=2000.0, build=_build_14_5, max_duration=10000.0,
+    facts=(
+        Fact("k", Text("k = (0.104 − 0.07)/0.15 = 0.2267 m/V", "k = (0.104 − 0.07)/0.15 = "
+                       "0.2267 m/V"), "(14.28)", "design.k", 0.2267, "m/V", 0.0005),
+        Fact("T", Text("T = 230 s", "T = 230 s"), "(14.28)", "params.T", 230.0, "s", 1e-9),
+        Fact("T_ex12_1", Text("演習 12.1: h_0 = 0.12 m, f = 0.9 で T = 216.2 s",
+                              "exercise 12.1: T = 216.2 s for h_0 = 0.12 m, f = 0.9"),
+             "(12.5), (12.6), ex. 12.1", "design.T_orifice", 216.2, "s", 0.05),
+        Fact("h_end", Text("0.95 V の平衡水位は 0.104 m", "the equilibrium at 0.95 V is "
+                           "0.104 m"), "fig. 14.5", "design.h_end", 0.104, "m", 0.0002),
+    ),
+    output_signal="y", reference_signal="y_lin", input_signal="u",
+)
+
+
+# ------------------------------------------------------------------ figs. 14.6–14.14
+
+_IMC_DESC_JA = ("モード分解: X = [X_1 X_2], X_1 = (12T/L²) X_2, X_2 = 12L/(12T² − 6TL + L²) "
+                "(14.11)、F_1 = (1 + T p_1)/(1 + T X_2) (14.16)、v_0 = r_f/T_{y,v0}(0) (14.22)、"
+                "修正 IMC (図 14.4、飽和 0.005 m)、C_0 = 1/(T_f s+1)。r_f = 0.02 m, "
+                "v_max = 0.2 V, p_1 = −0.015, T_f = 5 s (14.29)。")
+_IMC_DESC_EN = ("Mode decomposition: X = [X_1 X_2], X_1 = (12T/L²) X_2, "
+                "X_2 = 12L/(12T² − 6TL + L²) (14.11), F_1 = (1 + T p_1)/(1 + T X_2) (14.16), "
+                "v_0 = r_f/T_{y,v0}(0) (14.22), modified IMC (fig. 14.4, saturation 0.005 m), "
+                "C_0 = 1/(T_f s+1). r_f = 0.02 m, v_max = 0.2 V, p_1 = −0.015, T_f = 5 s "
+                "(14.29).")
+
+FIG_14_6 = Scenario(
+    id="fig14.6", figures=("14.6", "14.7"), chapter=14, plant="tank_leaky", method="mode_imc",
+    title=Text("漏れる水槽: モード分解法 + 修正 IMC の目標値応答",
+               "Leaky tank: reference response of mode decomposition + modified IMC"),
+    description=_desc(
+        _IMC_DESC_JA + "入力 v が飽和してもオーバーシュートなく目標値に収束する。",
+        _IMC_DESC_EN + " Although v saturates, y converges without overshoot."),
+    params=_params(0.0, imc_params(-0.015, 5.0, 0.005)),
+    plant_params=PLANT_PARAMS, signals=IMC_SIGNALS, dt=DT, duration=DURATION,
+    build=build_mode_imc(LEAKY_TANK, compare_plain=False), max_duration=10000.0,
+    facts=(
+        Fact("no_overshoot", Text("v が飽和してもオーバーシュートしない",
+                                  "no overshoot although v saturates"), "fig. 14.6",
+             "metrics.overshoot_pct", 0.0, "%", 0.5),
+        Fact("converges", Text("ほぼ目標値に収束する", "converges to the target"), "fig. 14.6",
+             "metrics.steady_state_error", 0.0, "m", 0.0005),
+        Fact("saturates", Text("入力 v は飽和している", "the input v saturates"), "fig. 14.7",
+             "metrics.saturated_fraction"),
+        Fact("X", Text("X は (14.11) の閉じた式に一致", "X matches the closed form (14.11)"),
+             "(14.11)", "design.X"),
+        Fact("F1", Text("F_1 = (1 + T p_1)/(1 + T X_2)", "F_1 = (1 + T p_1)/(1 + T X_2)"),
+             "(14.16)", "design.F_1"),
+    ),
+    presets=_PRESETS, input_signal="v",
+)
+
+FIG_14_8 = Scenario(
+    id="fig14.8", figures=("14.8", "14.9"), chapter=14, plant="tank_leaky", method="mode_imc",
+    title=Text("漏れる水槽: 注水外乱に対する修正 IMC (実線) と IMC (破線)",
+               "Leaky tank under a water injection: modified IMC (solid) vs IMC (dashed)"),
+    description=_desc(
+        "図 14.6 の制御系が整定した後 (t = 800 s、仮定) に水位を約 2 cm 上げる注水外乱。"
+        "通常の IMC を同じ build 内で別にシミュレーションして破線で示す。修正 IMC では"
+        "アンダーシュートのピークが抑えられる (design.undershoot_modified < undershoot_imc)。"
+        + _IMC_DESC_JA,
+        "After the loop of fig. 14.6 has settled (t = 800 s, assumed) water is poured in, "
+        "raising the level by about 2 cm. The plain IMC is simulated separately in the same "
+        "build and drawn dashed; the modified IMC keeps the undershoot peak smaller "
+        "(design.undershoot_modified < undershoot_imc). " + _IMC_DESC_EN),
+    params=_params(0.02, imc_params(-0.015, 5.0, 0.005)),
+    plant_params=PLANT_PARAMS, signals=IMC_CMP_SIGNALS, dt=DT, duration=DIST_DURATION,
+    build=build_mode_imc(LEAKY_TANK, compare_plain=True), max_duration=10000.0,
+    facts=(
+        Fact("smaller_undershoot", Text("修正 IMC ではアンダーシュートのピークが抑制される",
+                                        "the modified IMC keeps the undershoot peak smaller"),
+             "figs. 14.8, 14.9", "design.undershoot_modified"),
+    ),
+    presets=_PRESETS, input_signal="v",
+)
+
+_PI_JA = ("SIMC 法 (14.31): K_P = T/(k(T_c + L)), T_I = min{T, 4(T_c + L)}, T_c = L、"
+          "自動整合によるアンチワインドアップ T_t = 40 (14.32)。r_f と v_max は図 14.6 と同じ。"
+          "ボード線図・余裕は設計モデル (2 次パデ) の開ループ。")
+_PI_EN = ("SIMC (14.31): K_P = T/(k(T_c + L)), T_I = min{T, 4(T_c + L)}, T_c = L, "
+          "back-calculation anti-windup T_t = 40 (14.32); r_f and v_max as in fig. 14.6. "
+          "Bode data and margins are those of the design-model (2nd-order Padé) open loop.")
+
+FIG_14_11 = Scenario(
+    id="fig14.11", figures=("14.11", "14.12"), chapter=14, plant="tank_leaky", method="pi",
+    title=Text("漏れる水槽: アンチワインドアップ付き PI (SIMC) の目標値応答",
+               "Leaky tank: reference response of the SIMC PI with anti-windup"),
+    description=_desc(_PI_JA + "オーバーシュートが小さく、ほぼ目標値に収束する。",
+                      _PI_EN + " Small overshoot; y converges to the target."),
+    params=_params(0.0, pi_params(50.0, 40.0)),
+    plant_params=PLANT_PARAMS, signals=PI_SIGNALS, dt=DT, duration=DURATION,
+    build=build_pi(LEAKY_TANK, None), max_duration=10000.0,
+    facts=(
+        Fact("K_P", Text("K_P = T/(k(T_c + L)) = 10.15", "K_P = T/(k(T_c + L)) = 10.15"),
+             "(14.31)", "design.K_P", 230 / (0.2267 * 100), "V/m", 1e-6),
+        Fact("T_I", Text("T_I = min{T, 4(T_c + L)} = 230 s", "T_I = min{T, 4(T_c + L)} = "
+                         "230 s"), "(14.31)", "design.T_I", 230.0, "s", 1e-9),
+        Fact("small_overshoot", Text("オーバーシュートが小さい", "small overshoot"),
+             "fig. 14.11", "metrics.overshoot_pct", 0.0, "%", 5.0),
+    ),
+    presets=_PRESETS, input_signal="v",
+)
+
+FIG_14_13 = Scenario(
+    id="fig14.13", figures=("14.13", "14.14"), chapter=14, plant="tank_leaky", method="pi",
+    title=Text("漏れる水槽: 注水外乱に対する PI (自動整合あり, 実線) と修正 IMC (破線)",
+               "Leaky tank under a water injection: PI with anti-windup (solid) vs modified "
+               "IMC (dashed)"),
+    description=_desc(
+        "図 14.11 の PI 制御系に t = 800 s (仮定) で約 2 cm の注水外乱。修正 IMC (図 14.8) を"
+        "同じ build 内で別にシミュレーションして破線で示す。本文: PI のアンダーシュートは"
+        "修正 IMC より少し大きい (design.undershoot_main > undershoot_imc)。" + _PI_JA
+        + "修正 IMC の設計値 p_1 = −0.015, T_f = 5 s, 飽和 0.005 m も変更できる。",
+        "The PI loop of fig. 14.11 gets the ≈2 cm water injection at t = 800 s (assumed). The "
+        "modified IMC (fig. 14.8) is simulated separately in the same build and drawn "
+        "dashed. The text: the PI undershoots a little more than the modified IMC "
+        "(design.undershoot_main > undershoot_imc). " + _PI_EN
+        + " The modified IMC's p_1 = −0.015, T_f = 5 s, saturation 0.005 m are tunable too."),
+    params=_params(0.02, pi_params(50.0, 40.0) + imc_params(-0.015, 5.0, 0.005)),
+    plant_params=PLANT_PARAMS,
+    signals=(
+        Signal("r", Text("目標値 r_f", "reference r_f"), "m", "main", "dotted"),
+        Signal("y", Text("水位 y (PI, 自動整合あり)", "level y (PI, anti-windup)"), "m",
+               "main"),
+        Signal("y_imc", Text("水位 y (修正 IMC)", "level y (modified IMC)"), "m", "main",
+               "dashed"),
+        Signal("v", Text("入力 v (PI)", "input v (PI)"), "V", "input"),
+        Signal("v_imc", Text("入力 v (修正 IMC)", "input v (modified IMC)"), "V", "input",
+               "dashed"),
+    ),
+    dt=DT, duration=DIST_DURATION, build=build_pi(LEAKY_TANK, "imc"), max_duration=10000.0,
+    facts=(
+        Fact("pi_undershoot", Text("修正 IMC よりアンダーシュートが少し大きい",
+                                   "the undershoot is a little larger than the modified "
+                                   "IMC's"), "figs. 14.13, 14.14", "design.undershoot_main"),
+    ),
+    presets=_PRESETS, input_signal="v",
+)
+
+SCENARIOS = (FIG_14_5, FIG_14_6, FIG_14_8, FIG_14_11, FIG_14_13)

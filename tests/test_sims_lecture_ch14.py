@@ -1,0 +1,143 @@
+"""Lecture ch. 14 facts: leaky tank k/(Ts+1) (14.28) + dead time, mode decomposition
+(14.11)/(14.16) in the modified IMC, SIMC PI (14.31) with anti-windup, the Torricelli model
+behind (12.5) and exercise 12.1."""
+
+import math
+
+import numpy as np
+import pytest
+
+from sims import run
+from sims.plants import tank
+
+FAST = {"max_points": None}
+DT = 1.0
+
+
+def _X_closed_form(T, L):  # (14.11)
+    X2 = 12 * L / (12 * T**2 - 6 * T * L + L**2)
+    return [12 * T / L**2 * X2, X2]
+
+
+@pytest.mark.parametrize("p1,T,L", [(-0.015, 230.0, 50.0), (-0.03, 100.0, 20.0),
+                                    (-0.01, 500.0, 80.0)])
+def test_mode_decomposition_by_14_11_and_14_16(p1, T, L):
+    r = run("fig14.6", p1=p1, T=T, L=L, duration=20.0, **FAST)
+    d = r.design
+    X = _X_closed_form(T, L)
+    assert d["X"] == pytest.approx(X, rel=1e-9)
+    assert d["F_1"] == pytest.approx((1 + T * p1) / (1 + T * X[1]), rel=1e-9)  # (14.16)
+    assert d["B_tilde"] == pytest.approx([1 / T + X[1], 0.0, 1.0], rel=1e-9)  # (14.14)
+    k = 0.2267
+    assert d["C_tilde"] == pytest.approx([k, -k * X[0], -k * X[1]], rel=1e-9)  # (14.15)
+    key = lambda z: (round(z.real, 9), z.imag)  # noqa: E731
+    poles = sorted((complex(*q) for q in d["closed_loop_poles"]), key=key)
+    expected = sorted([complex(p1), *np.roots([L**2, 6 * L, 12])], key=key)
+    assert np.allclose(poles, expected, atol=1e-9)
+    assert d["v_0"] == pytest.approx(0.02 / d["T_y_v0_0"])
+
+
+def test_sampled_loop_keeps_the_pade_poles_and_places_z1():
+    r = run("fig14.6", duration=20.0, **FAST)
+    z = np.array([complex(*p) for p in r.design["sampled_closed_loop_poles"]])
+    for s in np.roots([50.0**2, 6 * 50.0, 12]):
+        assert np.min(np.abs(z - np.exp(s * DT))) < 1e-5
+    assert np.min(np.abs(z - np.exp(-0.015 * DT))) < 2e-4  # z_1 at p_1, sampled
+    assert r.metrics["stable"]
+
+
+def test_fig14_6_no_overshoot_although_v_saturates():
+    r = run("fig14.6", **FAST)
+    m = r.metrics
+    assert m["overshoot_pct"] < 0.5
+    assert m["saturated_fraction"] > 0.02
+    assert m["max_abs_u"] == pytest.approx(0.2)
+    assert abs(m["steady_state_error"]) < 1e-4
+
+
+def test_fig14_8_modified_imc_reduces_the_undershoot():
+    r = run("fig14.8", **FAST)
+    d = r.design
+    assert d["undershoot_imc"] > 0.003
+    assert d["undershoot_modified"] < 0.6 * d["undershoot_imc"]
+    wide = run("fig14.8", e_max=0.1, **FAST)
+    assert wide.design["undershoot_modified"] == pytest.approx(d["undershoot_imc"], rel=1e-6)
+
+
+@pytest.mark.parametrize("k,T,L,T_c", [(0.2267, 230.0, 50.0, 50.0), (0.5, 100.0, 20.0, 20.0),
+                                       (0.1, 1000.0, 30.0, 10.0)])
+def test_simc_pi_by_14_31(k, T, L, T_c):
+    r = run("fig14.11", k=k, T=T, L=L, T_c=T_c, duration=20.0, **FAST)
+    assert r.design["K_P"] == pytest.approx(T / (k * (T_c + L)), rel=1e-12)
+    assert r.design["T_I"] == pytest.approx(min(T, 4 * (T_c + L)), rel=1e-12)
+    assert r.design["T_t"] == 40.0
+
+
+def test_fig14_11_small_overshoot_and_convergence():
+    r = run("fig14.11", **FAST)
+    assert r.metrics["overshoot_pct"] < 5.0
+    assert r.metrics["saturated_fraction"] > 0.02
+    assert abs(r.metrics["steady_state_error"]) < 5e-4
+    assert r.design["margins"]["phase_margin_deg"] > 30
+    windup = run("fig14.11", anti_windup=False, **FAST)
+    assert windup.metrics["overshoot_pct"] > r.metrics["overshoot_pct"] + 5.0
+
+
+def test_fig14_13_pi_undershoots_a_little_more_than_the_modified_imc():
+    r = run("fig14.13", **FAST)
+    d = r.design
+    assert d["undershoot_imc"] < d["undershoot_main"] < 4 * d["undershoot_imc"]
+    imc = run("fig14.8", **FAST)
+    assert d["undershoot_imc"] == pytest.approx(imc.design["undershoot_modified"], rel=1e-9)
+
+
+def test_fig14_5_identifies_k_and_reproduces_exercise_12_1():
+    r = run("fig14.5", **FAST)
+    d = r.design
+    assert d["h_start"] == pytest.approx(0.07, abs=1e-9)
+    assert d["h_end"] == pytest.approx(0.104, abs=1e-4)
+    assert d["k"] == pytest.approx(0.2267, abs=5e-4)
+    assert d["T_orifice"] == pytest.approx(216.2, abs=0.05)
+    # the fitted pump is the closed tank's: k_p/A close to k = 0.0012 of (12.4)
+    assert d["k_pump_per_area"] == pytest.approx(0.0012, rel=0.05)
+    # T of the linearization at h: 2 A h/(f a √(2 g h)) = 2 A √h/c
+    c = tank.orifice_coefficient()
+    assert d["T_local"] == pytest.approx(2 * tank.P.area * math.sqrt(0.07) / c, rel=1e-9)
+    assert d["T_local"] < d["T_63"] < 230.0
+
+
+@pytest.mark.parametrize("h0,f", [(0.05, 0.9), (0.12, 0.6), (0.2, 1.0)])
+def test_orifice_time_constant_formula(h0, f):
+    r = run("fig14.5", h0_ex=h0, f=f, duration=20.0, **FAST)
+    a = math.pi * 0.0016**2 / 4
+    R = math.sqrt(2 * h0 / 9.8) / (f * a)  # (12.5)
+    assert r.design["T_orifice"] == pytest.approx(0.0025 * R, rel=1e-12)  # (12.6)
+
+
+def test_linear_model_holds_for_small_steps_only():
+    def deviation(du, duration):
+        r = run("fig14.5", du=du, duration=duration, **FAST)
+        h0 = r.design["h_start"]
+        t, y = np.asarray(r.t), np.asarray(r.signals["y"])
+        # the linearization at h0: gain dh/du = 2h0/(u0 − u_d), time constant T_local
+        k_loc = 2 * h0 / (0.8 - r.design["u_d"])
+        y_lin = h0 + k_loc * du * (1 - np.exp(-t / r.design["T_local"]))
+        return np.max(np.abs(y - y_lin)) / abs(k_loc * du)
+
+    assert deviation(0.005, 1000.0) < 0.01
+    assert deviation(0.4, 1000.0) > 0.08
+
+
+def test_torricelli_tank_in_the_loop():
+    for sid in ("fig14.8", "fig14.13"):
+        r = run(sid, plant={"model": "torricelli"}, **FAST)
+        assert r.metrics["stable"]
+        assert abs(r.metrics["steady_state_error"]) < 1e-3
+    assert run("fig14.8", plant={"model": "torricelli"}).design["undershoot_modified"] > 0
+
+
+def test_true_dead_time_holds_the_level_for_L():
+    r = run("fig14.6", duration=80.0, **FAST)
+    t, y = np.asarray(r.t), np.asarray(r.signals["y"])
+    assert np.all(np.abs(y[t <= 50.0 + 1e-9]) < 1e-12)
+    assert y[-1] > 1e-4
