@@ -142,13 +142,11 @@ def loop_setup(loop: TankLoop, values: dict[str, Any], plant: dict[str, Any], dt
             out[f"v_{name}"] = v[:n]
         return out
 
-    setup = Setup(sim_plant, main, ref, design, signals, sensor, d_in=d_in, in_delay=n_delay,
-                  saturation_limit=values["v_max"], stability_pair=(ideal, main),
-                  frequency=frequency)
-    # step metrics stop at the injection (a runner that knows Setup.disturbance_at uses
-    # it; set as an attribute so this module also works with a Setup without the field)
-    setup.disturbance_at = values["t_d"] if values["d_size"] != 0.0 else None
-    return setup
+    # step metrics stop at the injection; the disturbance response is measured on its own
+    return Setup(sim_plant, main, ref, design, signals, sensor, d_in=d_in, in_delay=n_delay,
+                 saturation_limit=values["v_max"], stability_pair=(ideal, main),
+                 frequency=frequency,
+                 disturbance_at=values["t_d"] if values["d_size"] != 0.0 else None)
 
 
 def mode_controller(loop: TankLoop, values: dict[str, Any], dt: float, modified: bool
