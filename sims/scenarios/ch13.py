@@ -188,7 +188,10 @@ def pi_design(loop: TankLoop, values: dict[str, Any]) -> tuple[Design, dict[str,
     m = freq.margins(num, den)
     data: dict[str, Any] = freq.bode_nyquist(num, den, np.logspace(-4, 1, 400))
     data["margins"] = m
+    # linear closed loop of the design model: roots of den + num of L(s) = C G_1 G_2
+    poles = tuple(complex(p) for p in np.roots(np.polyadd(den, num)))
     design = Design({**d.gains, "T_t": values["T_t"] if values["anti_windup"] else None},
+                    closed_loop_poles=poles,
                     extra={**d.extra, "margins": m, "open_loop": tf_dict(num, den)})
     return design, data
 
