@@ -1,7 +1,7 @@
 // Parameter controls built from the API's param specs:
 // float/int → slider + number input kept in sync; bool → checkbox; choice → select;
 // poles/vector/diag/matrix → JSON text field.
-import { t, tr } from "./i18n.js";
+import { t, tr, has } from "./i18n.js";
 import { h, fmt, fmtShort, inputValue } from "./common.js";
 
 const SLIDER_STEPS = 1000;
@@ -15,6 +15,14 @@ function same(a, b) {
 
 function safeId(s) {
   return String(s).replace(/[^A-Za-z0-9_-]/g, "_");
+}
+
+/** Human label of a choice value: choice.<param>.<value>, then choice.<value>, else the value. */
+export function choiceLabel(param, value) {
+  const v = String(value);
+  if (has(`choice.${param}.${v}`)) return t(`choice.${param}.${v}`);
+  if (has(`choice.${v}`)) return t(`choice.${v}`);
+  return v;
 }
 
 function unitText(u) {
@@ -160,8 +168,8 @@ export function makeControl(spec, group, onChange) {
       input.replaceChildren();
       for (const c of spec.choices || []) {
         const value = typeof c === "object" && c !== null ? c.value : c;
-        const text = typeof c === "object" && c !== null ? tr(c.label ?? c.value) : String(c);
-        input.append(h("option", { value: String(value) }, text));
+        const text = typeof c === "object" && c !== null && c.label ? tr(c.label) : choiceLabel(spec.name, value);
+        input.append(h("option", { value: String(value), title: String(value) }, text));
       }
       input.value = String(ctl.value);
     };
@@ -197,7 +205,8 @@ export function makeControl(spec, group, onChange) {
     label.textContent = spec.kind === "bool" ? name : `${name}${unitText(spec.unit)}`;
     if (slider) slider.setAttribute("aria-label", `${name} (${t("params.range")} ${fmtShort(spec.min)}–${fmtShort(spec.max)})`);
     const lectureText = spec.kind === "bool" ? (spec.value ? "ON" : "OFF")
-      : numeric ? `${fmtShort(spec.value)}${spec.unit ? ` ${spec.unit}` : ""}` : JSON.stringify(spec.value);
+      : numeric ? `${fmtShort(spec.value)}${spec.unit ? ` ${spec.unit}` : ""}`
+        : spec.kind === "choice" ? choiceLabel(spec.name, spec.value) : JSON.stringify(spec.value);
     const parts = [`${t("params.lecture")}: ${lectureText}`];
     if (hasRange) parts.push(`${t("params.range")} ${fmtShort(spec.min)} – ${fmtShort(spec.max)}${isLog ? ` (${t("params.log")})` : ""}`);
     if (spec.source) parts.push(spec.source);

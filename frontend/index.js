@@ -9,6 +9,30 @@ function chapterTitle(n) {
   return has(`chapter.${n}`) ? t(`chapter.${n}`) : t("chapter.n", { n });
 }
 
+/** Natural order of figure ids: fig3.4 < fig3.10 < fig12.1; papers after the chapters. */
+function figKey(sc) {
+  const f = (sc.figures && sc.figures[0]) || sc.id || "";
+  return String(f).match(/\d+|\D+/g) || [];
+}
+
+function compareFig(a, b) {
+  const ka = figKey(a); const kb = figKey(b);
+  for (let i = 0; i < Math.max(ka.length, kb.length); i++) {
+    const x = ka[i]; const y = kb[i];
+    if (x === undefined) return -1;
+    if (y === undefined) return 1;
+    const nx = /^\d+$/.test(x); const ny = /^\d+$/.test(y);
+    if (nx && ny && Number(x) !== Number(y)) return Number(x) - Number(y);
+    if (nx !== ny) return nx ? -1 : 1;
+    if (!nx && x !== y) return x < y ? -1 : 1;
+  }
+  return 0;
+}
+
+function chapterKey(sc) {
+  return typeof sc.chapter === "number" ? sc.chapter : "other";
+}
+
 function matches(sc, q) {
   if (!q) return true;
   q = q.toLowerCase();
@@ -27,23 +51,35 @@ function render() {
   if (!scenarios) return;
   const q = document.getElementById("filter").value.trim();
   const shown = scenarios.filter((sc) => matches(sc, q));
-  document.getElementById("count").textContent = t("index.count", { n: shown.length });
+  document.getElementById("count").textContent = t(shown.length === 1 ? "index.count1" : "index.count", { n: shown.length });
   if (!shown.length) {
     list.append(h("p", { class: "muted" }, t("index.empty")));
     return;
   }
   const byChapter = new Map();
   for (const sc of shown) {
-    const key = sc.chapter ?? "other";
+    const key = chapterKey(sc);
     if (!byChapter.has(key)) byChapter.set(key, []);
     byChapter.get(key).push(sc);
   }
-  for (const [ch, items] of byChapter) {
-    const sec = h("section", { class: "chapter", "data-testid": `chapter-${ch}` },
-      h("h2", {}, typeof ch === "number" ? chapterTitle(ch) : String(ch)));
+  const chapters = [...byChapter.keys()].sort((a, b) => (a === "other" ? 1 : b === "other" ? -1 : a - b));
+  const title = (ch) => (ch === "other" ? t("index.other") : chapterTitle(ch));
+  // chapter jump list: ~35 scenarios over many chapters stay navigable
+  if (chapters.length > 1) {
+    list.append(h("nav", { class: "chapter-nav", "data-testid": "chapter-nav", "aria-label": t("index.chapters") },
+      ...chapters.map((ch) => h("a", { href: `#chapter-${ch}`, class: "chapter-chip", "data-testid": `chapter-chip-${ch}`,
+        title: title(ch) }, ch === "other" ? t("index.other") : t("chapter.n", { n: ch }),
+      h("span", { class: "chip-count" }, String(byChapter.get(ch).length))))));
+  }
+  for (const ch of chapters) {
+    const items = byChapter.get(ch).sort(compareFig);
+    const sec = h("section", { class: "chapter", id: `chapter-${ch}`, "data-testid": `chapter-${ch}` },
+      h("h2", {}, title(ch), h("span", { class: "chapter-count muted" }, t(items.length === 1 ? "index.count1" : "index.count", { n: items.length }))));
     const ul = h("ul", { class: "scenario-items" });
     for (const sc of items) {
-      const figs = (sc.figures && sc.figures.length ? sc.figures : [sc.id]).map((f) => t("figure", { id: f })).join(", ");
+      // "図 4.12, 4.13": one figure word for the lot keeps the column narrow
+      const list_ = sc.figures && sc.figures.length ? sc.figures : [sc.id];
+      const figs = /^\d/.test(list_[0]) ? t("figure", { id: list_.join(", ") }) : list_.join(", ");
       ul.append(h("li", {},
         h("a", { href: `scenario.html?id=${encodeURIComponent(sc.id)}`, "data-testid": `scenario-link-${sc.id}`, class: "scenario-link" },
           h("span", { class: "fig-id" }, figs),

@@ -2,6 +2,7 @@
 // Current design: the signal's own style, full colour. Lecture reference: dashed, faded.
 import { t, tr } from "./i18n.js";
 import { h } from "./common.js";
+import { seriesOf } from "./freq.js";
 
 const PALETTE = ["#1f5fbf", "#d62728", "#2a9d3a", "#e67e00", "#8e44ad", "#8c564b", "#d6459b", "#138a9e", "#7f7f00"];
 const REF_COLOR = "#333333";
@@ -58,8 +59,9 @@ export class Plots {
   panels(result) {
     if (this.frequency) {
       const f = result.frequency || {};
-      const out = [{ key: "main", title: "magnitude", signals: Object.keys(f.magnitude_db || {}) }];
-      if (f.phase_deg && Object.keys(f.phase_deg).length) out.push({ key: "phase", title: "phase", signals: Object.keys(f.phase_deg) });
+      const out = [{ key: "main", title: "magnitude", signals: seriesOf(f, "magnitude_db").map((s) => s.key) }];
+      const ph = seriesOf(f, "phase_deg");
+      if (ph.length) out.push({ key: "phase", title: "phase", signals: ph.map((s) => s.key) });
       return out;
     }
     const names = Object.keys(result.signals || {});
@@ -98,16 +100,19 @@ export class Plots {
       const rf = ref && ref.frequency;
       const field = panel.key === "main" ? "magnitude_db" : "phase_deg";
       const unit = panel.key === "main" ? "dB" : "deg";
+      // magnitude_db / phase_deg: {name: [...]} or a plain list (one curve, key "L")
+      const curBy = new Map(seriesOf(f, field).map((s) => [s.key, s.y]));
+      const refBy = new Map(seriesOf(rf, field).map((s) => [s.key, s.y]));
       for (const n of panel.signals) {
         const color = this.color(n);
         const label = this.label(n);
-        if (rf && rf[field] && rf[field][n]) {
-          out.push({ type: "scatter", mode: "lines", x: rf.omega, y: rf[field][n], name: label + t("plots.lectureSuffix"),
+        if (refBy.has(n)) {
+          out.push({ type: "scatter", mode: "lines", x: rf.omega, y: refBy.get(n), name: label + t("plots.lectureSuffix"),
             legendgroup: n, showlegend: false, opacity: 0.6, line: { color, dash: "dash", width: 1.8 },
             meta: { signal: n, role: "reference" },
             hovertemplate: `${label}${t("plots.lectureSuffix")}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
         }
-        out.push({ type: "scatter", mode: "lines", x: f.omega, y: f[field][n], name: label, legendgroup: n,
+        out.push({ type: "scatter", mode: "lines", x: f.omega, y: curBy.get(n), name: label, legendgroup: n,
           line: { color, width: 2.4 }, meta: { signal: n, role: "current" },
           hovertemplate: `${label}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
       }

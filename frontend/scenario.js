@@ -3,6 +3,7 @@ import { t, tr } from "./i18n.js";
 import { h, fmt, fmtPoles, fmtPoly, fmtValue, fetchJSON, setupLang } from "./common.js";
 import { makeControl } from "./controls.js";
 import { Plots } from "./plots.js";
+import { FrequencyView, renderMarginsTable } from "./freq.js";
 import { Tuner } from "./tune.js";
 
 const MAX_POINTS = 1500;
@@ -24,6 +25,7 @@ const state = {
   errorSeq: -1,
   tuner: null,
   plots: null,
+  freq: null,
 };
 
 const $ = (id) => document.getElementById(id);
@@ -151,9 +153,11 @@ async function renderResult() {
   if (!r) return;
   renderBanner(r);
   renderMetrics(r);
-  renderDesign(r);
+  const margins = renderMarginsTable($("margins-panel"), $("margins-table"), r);
+  renderDesign(r, margins);
   renderFacts(r);
-  await state.plots.draw(r, state.drawnSeq);
+  const seq = state.drawnSeq;
+  await Promise.all([state.plots.draw(r, seq), state.freq.draw(r, seq)]);
 }
 
 function renderBanner(r) {
@@ -270,7 +274,7 @@ function designValue(key, v) {
     const items = fmtPoles(v, key.startsWith("sampled") ? 5 : 3);
     return h("span", { class: "poles" }, ...items.map((p, i) => h("span", { class: "pole" }, p + (i < items.length - 1 ? "," : ""))));
   }
-  if (key === "transfer_function" && v && v.num && v.den) {
+  if (v && typeof v === "object" && Array.isArray(v.num) && Array.isArray(v.den)) {
     return h("span", { class: "tf" }, h("span", { class: "tf-num" }, fmtPoly(v.num)), h("span", { class: "tf-den" }, fmtPoly(v.den)));
   }
   if (key === "margins" && v && typeof v === "object") {
@@ -284,11 +288,12 @@ function designValue(key, v) {
   return h("span", {}, fmtValue(v));
 }
 
-function renderDesign(r) {
+function renderDesign(r, marginsShown = false) {
   const table = $("design-table");
   const cur = r.design || {};
   const ref = (r.reference && r.reference.design) || {};
-  const keys = [...new Set([...Object.keys(cur), ...Object.keys(ref)])].filter((k) => !DESIGN_SKIP.has(k));
+  const keys = [...new Set([...Object.keys(cur), ...Object.keys(ref)])]
+    .filter((k) => !DESIGN_SKIP.has(k) && !(marginsShown && k === "margins"));
   const order = (k) => ({ closed_loop_poles: 1, zeros: 2, sampled_closed_loop_poles: 3, transfer_function: 4, margins: 5 }[k] || 0);
   keys.sort((a, b) => order(a) - order(b));
   const thead = h("thead", {}, h("tr", {},
@@ -346,7 +351,7 @@ function renderFacts(r) {
 
 function renderHeader() {
   const d = state.detail;
-  const figs = (d.figures && d.figures.length ? d.figures : [d.id]).map((f) => t("figure", { id: f })).join(", ");
+  const figs = (d.figures && d.figures.length ? d.figures : [d.id]).map((f) => (/^\d/.test(f) ? t("figure", { id: f }) : f)).join(", ");
   $("title").replaceChildren(h("span", { class: "fig-id" }, figs), " ", tr(d.title));
   $("description").textContent = tr(d.description);
   document.title = `${figs} ${tr(d.title)} — Control Lab`;
@@ -420,6 +425,7 @@ async function main() {
   renderHeader();
   buildControls();
   state.plots = new Plots($("plots"), state.detail);
+  state.freq = new FrequencyView($("freq-section"), state.detail);
   if (state.detail.kind === "frequency" || !state.detail.reference_signal) $("key-r").hidden = true;
   $("layout").hidden = false;
   state.tuner = new Tuner(onMessage, (tr_) => { state.transport = tr_; paintStatus(); });
