@@ -1,0 +1,133 @@
+"""What an exercise is: the lecture's 演習問題 as gradable parts with computed keys.
+
+An :class:`Exercise` has parts; each :class:`Part` has an answer kind (from
+:mod:`sims.exercises.kinds`) and a ``key`` function that computes the key from the
+lecture's own models (sympy for symbolic, numpy for numeric) for a student's variant.
+Numeric exercises draw per-student values (``variant``), seeded by student and exercise,
+and the key is recomputed for them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ...params import Text
+from ..grading import GradeResult, grade
+from ..kinds import AnswerKind
+
+Variant = Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class Part:
+    """One answer box of an exercise.
+
+    Parameters
+    ----------
+    id : str
+        Part id within the exercise (``"a"``, ``"1"``); the wire uses it as the key of
+        ``answers``.
+    prompt : Text
+        What this part asks, ja/en; TeX between ``$...$``; ``{name}`` placeholders are
+        filled from the variant.
+    kind : AnswerKind
+        How the answer is parsed and compared (symbols and their domains included).
+    key : callable
+        ``key(variant) -> Any``: the key (sympy expression, number, array, bool, choice)
+        computed by code from the lecture's formulas.
+    appendix : str
+        What appendix A gives for this part (quoted, for the test that checks the key
+        against it), e.g. ``"0.00171 mm"``; empty if the appendix is silent.
+    model_answer : Text, optional
+        Shown after an attempt for self-check and free-text parts (a worked answer).
+    """
+
+    id: str
+    prompt: Text
+    kind: AnswerKind
+    key: Callable[[Variant], Any]
+    appendix: str = ""
+    model_answer: Text | None = None
+
+
+@dataclass(frozen=True)
+class Exercise:
+    """One lecture exercise ``ex{chapter}.{number}``.
+
+    Parameters
+    ----------
+    chapter, number : int
+    title, statement : Text
+        Statement in Japanese (lecture wording) and English, TeX between ``$...$``;
+        ``{name}`` placeholders are filled from the variant.
+    parts : tuple of Part
+    source : str
+        Where it is in the lecture (``"ch. 7.6, exercise 4"``) and the appendix (``"A.7"``).
+    variants : callable, optional
+        ``variants(rng) -> dict`` of per-student numbers; None for a fixed exercise.
+    lecture_variant : dict
+        The lecture's own numbers (what appendix A answers).
+    """
+
+    chapter: int
+    number: int
+    title: Text
+    statement: Text
+    parts: tuple[Part, ...]
+    source: str
+    variants: Callable[[np.random.Generator], dict[str, float]] | None = None
+    lecture_variant: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def id(self) -> str:
+        return f"ex{self.chapter}.{self.number}"
+
+    def variant_for(self, student: str | None) -> dict[str, float]:
+        """The student's numbers, seeded by student and exercise (the lecture's if None)."""
+        if self.variants is None or student is None:
+            return dict(self.lecture_variant)
+        return self.variants(np.random.default_rng(variant_seed(student, self.id)))
+
+    def part(self, part_id: str) -> Part:
+        for p in self.parts:
+            if p.id == part_id:
+                return p
+        raise KeyError(part_id)
+
+    def render(self, variant: Variant) -> dict[str, Any]:
+        """Statement and parts for a student: never contains a key."""
+        return {
+            "id": self.id, "chapter": self.chapter, "number": self.number,
+            "title": self.title.to_dict(), "source": self.source,
+            "statement": _fill(self.statement, variant),
+            "variant": dict(variant),
+            "parts": [{"id": p.id, "prompt": _fill(p.prompt, variant),
+                       "kind": type(p.kind).__name__, "max_score": p.kind.max_score}
+                      for p in self.parts],
+        }
+
+    def grade(self, part_id: str, answer: str, variant: Variant) -> GradeResult:
+        """Grade one part's answer against the key computed for ``variant``."""
+        part = self.part(part_id)
+        return grade(answer, part.kind, part.key(variant))
+
+
+def variant_seed(student: str, exercise_id: str) -> int:
+    """Stable seed from student and exercise (the same variant on every login)."""
+    digest = hashlib.sha256(f"{student}|{exercise_id}".encode()).digest()
+    return int.from_bytes(digest[:8], "little")
+
+
+def _fill(text: Text, variant: Variant) -> dict[str, str]:
+    def fmt(s: str) -> str:
+        out = s
+        for k, v in variant.items():
+            out = out.replace("{" + k + "}", f"{v:g}" if isinstance(v, float) else str(v))
+        return out
+
+    return {"ja": fmt(text.ja), "en": fmt(text.en)}
