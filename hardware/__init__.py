@@ -1,0 +1,1 @@
+"""Live-experiment layer: Arduino Due firmware core, serial protocol, virtual device."""

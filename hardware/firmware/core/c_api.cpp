@@ -1,0 +1,45 @@
+#include "c_api.h"
+
+#include <new>
+
+#include "device.hpp"
+
+struct cl_device {
+  cl::Device dev;
+};
+
+extern "C" {
+
+int cl_protocol_version(void) { return cl::kProtocolVersion; }
+const char* cl_firmware_version(void) { return cl::kFirmwareVersion; }
+
+cl_device* cl_device_new(void) { return new (std::nothrow) cl_device(); }
+void cl_device_free(cl_device* d) { delete d; }
+
+double cl_device_feed(cl_device* d, const uint8_t* data, size_t n) {
+  d->dev.feed(data, n);
+  return d->dev.output();
+}
+
+double cl_device_tick(cl_device* d, uint32_t now_us, const double* sensors, size_t n) {
+  return d->dev.tick(now_us, sensors, n);
+}
+
+double cl_device_output(const cl_device* d) { return d->dev.output(); }
+size_t cl_device_read(cl_device* d, uint8_t* out, size_t cap) {
+  return d->dev.read_tx(out, cap);
+}
+size_t cl_device_tx_pending(const cl_device* d) { return d->dev.tx_pending(); }
+int cl_device_state(const cl_device* d) { return int(d->dev.state()); }
+int cl_device_last_fault(const cl_device* d) { return int(d->dev.last_fault()); }
+uint32_t cl_device_dt_us(const cl_device* d) { return d->dev.dt_us(); }
+void cl_device_estop_input(cl_device* d) { d->dev.estop_input(); }
+void cl_device_report_overrun(cl_device* d) { d->dev.report_overrun(); }
+
+uint16_t cl_crc16(const uint8_t* data, size_t n) { return cl::crc16_ccitt(data, n); }
+size_t cl_encode_frame(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len,
+                       uint8_t* out, size_t cap) {
+  return cl::encode_frame(type, tag, payload, len, out, cap);
+}
+
+}  // extern "C"

@@ -1,0 +1,43 @@
+/* C ABI of the control core for ctypes (the virtual device) and other hosts.
+ * Build: make -C hardware lib -> hardware/build/libcontrol_core.so */
+#ifndef CONTROL_LAB_C_API_H
+#define CONTROL_LAB_C_API_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef struct cl_device cl_device;
+
+int cl_protocol_version(void);
+const char* cl_firmware_version(void);
+
+cl_device* cl_device_new(void);
+void cl_device_free(cl_device* dev);
+/* Feed received bytes; returns the actuator output now (0 at once after ESTOP). */
+double cl_device_feed(cl_device* dev, const uint8_t* data, size_t n);
+/* One sample at Δt: sensors in SI units (sensors[0] = y); returns the actuator output. */
+double cl_device_tick(cl_device* dev, uint32_t now_us, const double* sensors, size_t n);
+double cl_device_output(const cl_device* dev);
+/* Drain up to cap outgoing bytes into out; returns how many. */
+size_t cl_device_read(cl_device* dev, uint8_t* out, size_t cap);
+size_t cl_device_tx_pending(const cl_device* dev);
+int cl_device_state(const cl_device* dev);      /* cl::State */
+int cl_device_last_fault(const cl_device* dev); /* cl::FaultCode */
+uint32_t cl_device_dt_us(const cl_device* dev);
+void cl_device_estop_input(cl_device* dev);
+void cl_device_report_overrun(cl_device* dev);
+
+/* Framing helpers so a host can check its own codec against the firmware's. */
+uint16_t cl_crc16(const uint8_t* data, size_t n);
+size_t cl_encode_frame(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len,
+                       uint8_t* out, size_t cap);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,275 @@
+#include "controllers.hpp"
+
+#include <cmath>
+
+namespace cl {
+
+namespace {
+
+const ControllerInfo kInfo[kNumControllers] = {
+    {kCtrlCartVelocity, "cart_velocity", 3, 3, 2},  // [F_v, K_a, dt]
+    {kCtrlP, "p", 4, 4, 3},                          // [F_1, F_0, v_max, dt]
+    {kCtrlPI, "pi", 4, 4, 3},
+    {kCtrlIP, "ip", 4, 4, 3},
+    {kCtrlImcP, "imc_p", 4, 4, 3},                   // [F_1, v_max, a_f, dt]
+    {kCtrlModeImc, "mode_imc", 12, 48, 0xFF},        // sims/controllers/mode_imc.py pack()
+    {kCtrlPiAw, "pi_aw", 5, 5, 4},                   // [K_P, T_I, v_max, 1/T_t, dt]
+};
+
+constexpr size_t kHead = 9;  // mode_imc header: n2, F_1, 1/T(0), v_max, a_f, use_imc,
+                             // e_max, 1/C_1, n
+
+bool finite(double x) { return std::isfinite(x); }
+bool positive_or_inf(double x) { return x > 0.0 && !std::isnan(x); }  // a limit: > 0, inf ok
+
+size_t mode_imc_count(int n2, int n) {
+  return kHead + size_t(n2) + size_t(n2 * n2) + size_t(n2) + size_t(n * n) + size_t(n) +
+         size_t(n);
+}
+
+Validation bad(NakReason r, size_t i = 0xFF) {
+  Validation v;
+  v.reason = r;
+  v.detail = uint8_t(i);
+  return v;
+}
+
+// Forward-Euler integrator of sims.blocks.integrator_step: returns ∫e up to the previous
+// sample, then adds e·Δt (what the Arduino program computes for (5.8)/(5.13)).
+double integrator_step(double* s, size_t i, double e, double dt) {
+  double out = s[i];
+  s[i] = out + dt * e;
+  return out;
+}
+
+// First-order lag 1/(T s + 1), exact at Δt (sims.blocks.lag_step): x = a x + (1 - a) u.
+double lag_step(double* s, size_t i, double u, double a) {
+  double x = a * s[i] + (1.0 - a) * u;
+  s[i] = x;
+  return x;
+}
+
+// mode_imc._loop_input: v_l = F_1 (x_1 + X x_2) + ref / T(0), returns v_l and z_1.
+double loop_input(double x1, const double* x2, const double* p, int n2, double ref,
+                  double* z1_out) {
+  double z1 = x1;
+  for (int i = 0; i < n2; ++i) z1 += p[kHead + i] * x2[i];
+  *z1_out = z1;
+  return p[1] * z1 + ref * p[2];
+}
+
+// mode_imc._ss_update: x[off:off+n] <- Ad x + Bd v (Ad at p[a0], row-major; Bd at p[b0]).
+void ss_update(double* x, size_t off, int n, size_t a0, size_t b0, const double* p,
+               double v) {
+  double tmp[kModeImcMaxOrder];
+  for (int r = 0; r < n; ++r) {
+    double acc = p[b0 + r] * v;
+    for (int c = 0; c < n; ++c) acc += p[a0 + size_t(r * n + c)] * x[off + c];
+    tmp[r] = acc;
+  }
+  for (int r = 0; r < n; ++r) x[off + r] = tmp[r];
+}
+
+}  // namespace
+
+const ControllerInfo* controller_info(uint8_t id) {
+  return id < kNumControllers ? &kInfo[id] : nullptr;
+}
+
+Validation validate_controller(uint8_t id, uint32_t dt_us, const double* p, size_t n) {
+  const ControllerInfo* info = controller_info(id);
+  if (!info) return bad(NakReason::kUnknownController);
+  if (dt_us < kDtMinUs || dt_us > kDtMaxUs) return bad(NakReason::kBadDt);
+  if (n < info->min_params || n > info->max_params) return bad(NakReason::kBadParamCount);
+  for (size_t i = 0; i < n; ++i) {
+    if (std::isnan(p[i])) return bad(NakReason::kBadParamValue, i);
+  }
+  const double dt = double(dt_us) / 1e6;  // nearest double to Δt, as sims' literal
+  if (info->dt_index != 0xFF) {
+    double pdt = p[info->dt_index];
+    if (!(std::fabs(pdt - dt) <= 1e-9 * dt)) return bad(NakReason::kBadDt, info->dt_index);
+  }
+  switch (id) {
+    case kCtrlCartVelocity:
+      if (!(finite(p[0]) && p[0] > 0.0)) return bad(NakReason::kBadParamValue, 0);
+      if (!(finite(p[1]) && p[1] > 0.0)) return bad(NakReason::kBadParamValue, 1);
+      break;
+    case kCtrlP:
+    case kCtrlPI:
+    case kCtrlIP:
+      for (size_t i = 0; i < 2; ++i)
+        if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
+      if (!positive_or_inf(p[2])) return bad(NakReason::kBadParamValue, 2);
+      break;
+    case kCtrlImcP:
+      if (!finite(p[0])) return bad(NakReason::kBadParamValue, 0);
+      if (!positive_or_inf(p[1])) return bad(NakReason::kBadParamValue, 1);
+      if (!(p[2] >= 0.0 && p[2] < 1.0)) return bad(NakReason::kBadParamValue, 2);
+      break;
+    case kCtrlPiAw:
+      if (!finite(p[0])) return bad(NakReason::kBadParamValue, 0);
+      if (!(p[1] > 0.0)) return bad(NakReason::kBadParamValue, 1);  // T_I = inf: P only
+      if (!positive_or_inf(p[2])) return bad(NakReason::kBadParamValue, 2);
+      if (!(finite(p[3]) && p[3] >= 0.0)) return bad(NakReason::kBadParamValue, 3);
+      break;
+    case kCtrlModeImc: {
+      double n2d = p[0], nd = p[8];
+      if (!(n2d >= 0.0 && n2d <= kModeImcMaxOrder - 1 && n2d == std::floor(n2d)))
+        return bad(NakReason::kBadParamValue, 0);
+      if (!(nd == n2d + 1.0)) return bad(NakReason::kBadParamValue, 8);
+      int n2 = int(n2d), no = int(nd);
+      if (n != mode_imc_count(n2, no)) return bad(NakReason::kBadParamCount);
+      const size_t must_be_finite[] = {1, 2, 7};  // F_1, 1/T(0), 1/C_1
+      for (size_t i : must_be_finite)
+        if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
+      if (p[7] == 0.0) return bad(NakReason::kBadParamValue, 7);
+      if (!positive_or_inf(p[3])) return bad(NakReason::kBadParamValue, 3);
+      if (!(p[4] >= 0.0 && p[4] < 1.0)) return bad(NakReason::kBadParamValue, 4);
+      if (!(p[5] == 0.0 || p[5] == 1.0)) return bad(NakReason::kBadParamValue, 5);
+      if (!positive_or_inf(p[6])) return bad(NakReason::kBadParamValue, 6);
+      for (size_t i = kHead; i < n; ++i)
+        if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
+      break;
+    }
+    default:
+      return bad(NakReason::kUnknownController);
+  }
+  return Validation{};
+}
+
+size_t controller_state_size(uint8_t id, const double* p, size_t n) {
+  switch (id) {
+    case kCtrlCartVelocity: return 0;  // y_prev lives in CartVelocityLoop
+    case kCtrlP: case kCtrlPI: case kCtrlIP: case kCtrlPiAw: return 1;
+    case kCtrlImcP: return 2;
+    case kCtrlModeImc: {
+      if (n < kHead) return 0;
+      size_t n2 = size_t(p[0]), no = size_t(p[8]);
+      return n2 + (p[5] > 0.5 ? 1 + no : 0);
+    }
+    default: return 0;
+  }
+}
+
+double CartVelocityLoop::step(double y, double v0) {
+  double ydot = primed ? (y - y_prev) / dt : 0.0;  // (4.6)
+  y_prev = y;
+  primed = true;
+  double v1 = v0 / K_a;        // gain compensation (4.16), K_a of (4.15)
+  return F_v * (v1 - ydot);    // velocity feedback (4.9)
+}
+
+void Controller::configure(uint8_t id, uint32_t dt_us, const double* params, size_t n,
+                           bool cascade, double F_v, double K_a) {
+  id_ = id;
+  n_params_ = n;
+  for (size_t i = 0; i < n; ++i) p_[i] = params[i];
+  n_state_ = controller_state_size(id, params, n);
+  cascade_ = cascade && id != kCtrlCartVelocity;
+  const double dt = double(dt_us) / 1e6;  // nearest double to Δt, as sims' literal
+  if (id == kCtrlCartVelocity) {
+    inner_.F_v = p_[0];
+    inner_.K_a = p_[1];
+    inner_.dt = p_[2];
+  } else {
+    inner_.F_v = F_v;
+    inner_.K_a = K_a;
+    inner_.dt = dt;
+  }
+  configured_ = true;
+  reset();
+}
+
+void Controller::reset() {
+  for (double& s : s_) s = 0.0;
+  for (double& l : log_) l = 0.0;
+  inner_.reset();
+}
+
+double Controller::step(double y, double r, double /*t*/) {
+  if (id_ == kCtrlCartVelocity) return inner_.step(y, r);  // r is v_0 (fig. 4.11)
+  double u = step_outer(y, r);
+  return cascade_ ? inner_.step(y, u) : u;
+}
+
+double Controller::step_outer(double y, double r) {
+  const double* p = p_;
+  double* s = s_;
+  switch (id_) {
+    case kCtrlP: {  // pid._p_step
+      double e = r - y;
+      double v1 = p[0] * e;  // (5.2)
+      log_[0] = e; log_[1] = 0.0; log_[2] = v1;
+      return saturation(v1, p[2]);  // (5.17)
+    }
+    case kCtrlPI: {  // pid._pi_step
+      double e = r - y;
+      double x_c = integrator_step(s, 0, e, p[3]);
+      double v1 = p[0] * e + p[1] * x_c;  // (5.8)
+      log_[0] = e; log_[1] = x_c; log_[2] = v1;
+      return saturation(v1, p[2]);  // (5.17)
+    }
+    case kCtrlIP: {  // pid._ip_step
+      double e = r - y;
+      double x_c = integrator_step(s, 0, e, p[3]);
+      double v1 = -p[0] * y + p[1] * x_c;  // (5.13)
+      log_[0] = e; log_[1] = x_c; log_[2] = v1;
+      return saturation(v1, p[2]);  // (5.17), fig. 5.9
+    }
+    case kCtrlImcP: {  // imc._imc_p_step
+      double F_1 = p[0], v_max = p[1], a_f = p[2], dt = p[3];
+      double y_m = s[1];
+      double e_imc = r - (y - y_m);
+      double x_f = lag_step(s, 0, e_imc, a_f);  // C_0(s) (5.24)
+      double u = saturation(F_1 * (x_f - y), v_max);  // P (5.21)
+      // P_M: the same saturated P loop around 1/s, exact over Δt (ZOH)
+      s[1] = y_m + dt * saturation(F_1 * (x_f - y_m), v_max);
+      log_[0] = x_f; log_[1] = y_m; log_[2] = e_imc;
+      return u;
+    }
+    case kCtrlPiAw: {  // pi_aw._pi_aw_step
+      double K_P = p[0], T_I = p[1], v_max = p[2], inv_T_t = p[3], dt = p[4];
+      double e = r - y;
+      double integral = s[0];
+      double u_l = K_P * e + integral;
+      double v = saturation(u_l, v_max);
+      integrator_step(s, 0, K_P * e / T_I + (v - u_l) * inv_T_t, dt);  // fig. 13.9
+      log_[0] = e; log_[1] = integral; log_[2] = u_l;
+      return v;
+    }
+    case kCtrlModeImc: {  // mode_imc._mode_imc_step
+      int n2 = int(p[0]);
+      double v_max = p[3], a_f = p[4], use_imc = p[5], e_max = p[6], c1_inv = p[7];
+      int n = int(p[8]);
+      size_t x0 = kHead + size_t(n2);        // Ad22
+      size_t b0 = x0 + size_t(n2 * n2);      // Bd2
+      size_t am = b0 + size_t(n2);           // Adm (n·n)
+      size_t bm = am + size_t(n * n);        // Bdm (n)
+      size_t cm = bm + size_t(n);            // Cm (n)
+      double ref = r, y_m = 0.0, xf = 0.0;
+      if (use_imc > 0.5) {
+        for (int i = 0; i < n; ++i) y_m += p[cm + i] * s[n2 + 1 + i];
+        double e = r - saturation(y - y_m, e_max);  // modified IMC: fig. 13.4
+        xf = lag_step(s, size_t(n2), e, a_f);        // C_0 (2.18), (6.22)
+        ref = xf;
+      }
+      double z1 = 0.0;
+      // x_1 = y / C_1 (2.11)(6.14); ẑ_1 = x_1 + X x̂_2 (2.13)(6.16); v_l (6.13)(6.17)
+      double v_l = loop_input(y * c1_inv, s, p, n2, ref, &z1);
+      double v = saturation(v_l, v_max);
+      ss_update(s, 0, n2, x0, b0, p, v);  // reduced observer (6.15), exact at Δt
+      if (use_imc > 0.5) {
+        size_t off = size_t(n2) + 1;
+        double z1m = 0.0;
+        double v_lm = loop_input(s[off], s + off + 1, p, n2, xf, &z1m);
+        ss_update(s, off, n, am, bm, p, saturation(v_lm, v_max));  // P_M
+      }
+      log_[0] = v_l; log_[1] = z1; log_[2] = xf; log_[3] = y_m;
+      return v;
+    }
+    default:
+      return 0.0;
+  }
+}
+
+}  // namespace cl

@@ -1,0 +1,87 @@
+// The lecture's controllers as discrete-time steps at Δt, in double precision.
+//
+// Each step repeats the arithmetic of the njit `_..._step` function of sims/controllers/
+// in the same order (same packed parameter layout, same state layout), so the host build
+// reproduces sims bit for bit and the Due (soft-float IEEE double) to rounding.
+// Build with -ffp-contract=off: a fused multiply-add would change the rounding.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "protocol.hpp"
+
+namespace cl {
+
+constexpr size_t kMaxParams = 64;
+constexpr size_t kMaxState = 16;
+constexpr int kModeImcMaxOrder = 4;  // n <= 4: 9 + 3 + 9 + 3 + 16 + 4 + 4 = 48 params
+
+// sat(x, a) of (5.18); a = +inf means no saturation.
+inline double saturation(double x, double a) {
+  if (x > a) return a;
+  if (x < -a) return -a;
+  return x;
+}
+
+struct ControllerInfo {
+  uint8_t id;
+  const char* name;
+  uint8_t min_params;
+  uint8_t max_params;
+  uint8_t dt_index;  // index of Δt in the packed params, 0xFF if Δt is implicit
+};
+
+const ControllerInfo* controller_info(uint8_t id);
+
+struct Validation {
+  NakReason reason = NakReason::kOk;
+  uint8_t detail = 0xFF;  // offending parameter index
+  bool ok() const { return reason == NakReason::kOk; }
+};
+
+// Checks count, finiteness and ranges of `params` for controller `id` at Δt = dt_us.
+Validation validate_controller(uint8_t id, uint32_t dt_us, const double* params, size_t n);
+
+// Velocity feedback + gain compensation of fig. 4.11 as the Arduino program runs it:
+// ẏ[n] = (y[n] - y[n-1]) / Δt (4.6), v_1 = v_0 / K_a (4.16), u = F_v (v_1 - ẏ) (4.9).
+// At the first sample ẏ = 0 (no previous position yet).
+struct CartVelocityLoop {
+  double F_v = 0.0, K_a = 1.0, dt = 0.001;
+  double y_prev = 0.0;
+  bool primed = false;
+  void reset() { y_prev = 0.0; primed = false; }
+  double step(double y, double v0);
+};
+
+// One configured controller: id + packed params + state, optionally cascaded into the
+// cart velocity loop (the ch. 5 position loops on the real cart).
+class Controller {
+ public:
+  // Stores already validated params (see validate_controller).
+  void configure(uint8_t id, uint32_t dt_us, const double* params, size_t n,
+                 bool cascade, double F_v, double K_a);
+  void reset();                                // state to zero (sims' state0)
+  double step(double y, double r, double t);   // one sample: returns the actuator value
+  bool configured() const { return configured_; }
+  uint8_t id() const { return id_; }
+  const double* state() const { return s_; }
+  const double* log() const { return log_; }  // the sims LOG_NAMES signals of the last step
+  size_t n_state() const { return n_state_; }
+
+ private:
+  double step_outer(double y, double r);
+  double p_[kMaxParams] = {};
+  double s_[kMaxState] = {};
+  double log_[4] = {};
+  size_t n_params_ = 0, n_state_ = 0;
+  uint8_t id_ = 0xFF;
+  bool configured_ = false;
+  bool cascade_ = false;
+  CartVelocityLoop inner_;
+};
+
+// Number of controller states sims allocates (state0 size) for these params.
+size_t controller_state_size(uint8_t id, const double* params, size_t n);
+
+}  // namespace cl

@@ -1,0 +1,105 @@
+// The device: protocol state machine + controller + safety, independent of the hardware.
+//
+// The Arduino sketch (and the virtual device) only glue it to the world:
+//   feed(bytes)                  every byte received from the host
+//   tick(now_us, sensors)        at every Δt with the sensor readings in SI units;
+//                                returns the actuator value to write (0 unless RUNNING)
+//   output()                     the actuator value now (0 at once after ESTOP/fault)
+//   read_tx(buf)                 bytes to send to the host
+// Safety (output clamp, state window, watchdog, e-stop latch, overrun) lives here so it is
+// tested on the host.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "controllers.hpp"
+#include "framing.hpp"
+#include "protocol.hpp"
+
+namespace cl {
+
+struct Limits {
+  double u_max = 10.0;      // |u| clamp (actuator units: V for the DAC, m/s for v_0)
+  double u_fault = 0.0;     // |controller output| above this -> FAULT output_limit; 0 = off
+  double y_min = -1e300;    // state window on y (track ends ±x_max, water level window)
+  double y_max = 1e300;
+  uint32_t watchdog_ms = kWatchdogDefaultMs;
+};
+
+struct Reference {
+  uint8_t kind = kRefConstant;
+  double a = 0.0, b = 0.0;
+  double at(double t) const;  // r(t), t = k Δt since START
+};
+
+class Device {
+ public:
+  Device();
+  void feed(const uint8_t* data, size_t n);
+  double tick(uint32_t now_us, const double* sensors, size_t n_sensors);
+  double output() const { return output_; }
+  size_t read_tx(uint8_t* out, size_t cap);
+  size_t tx_pending() const { return tx_count_; }
+
+  // Hardware inputs (the sketch calls these).
+  void estop_input();            // e-stop button: same latch as the ESTOP frame
+  void report_overrun();         // the sketch saw the timer fire during a tick
+
+  State state() const { return state_; }
+  FaultCode last_fault() const { return fault_; }
+  uint32_t dt_us() const { return dt_us_; }
+  uint32_t sample_index() const { return k_; }
+  const Limits& limits() const { return limits_; }
+  const ParserStats& rx_stats() const { return parser_.stats(); }
+  uint32_t tx_dropped() const { return tx_dropped_; }
+  const Controller& controller() const { return ctrl_; }
+
+ private:
+  void handle(const Frame& f);
+  void on_hello(const Frame& f);
+  void on_set_controller(const Frame& f);
+  void on_set_limits(const Frame& f);
+  void on_set_reference(const Frame& f);
+  void on_arm(const Frame& f);
+  void on_start(const Frame& f);
+  void on_stop(const Frame& f);
+  void on_estop(const Frame& f);
+  void ack(const Frame& f);
+  void nak(const Frame& f, NakReason reason, uint8_t detail = 0xFF);
+  void fault(FaultCode code, double value);
+  void set_state(State s);
+  void send(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len);
+  void send_status(uint8_t tag);
+  void push_sample(uint32_t t_us, double y, double u, double r, uint8_t flags);
+  void flush_telemetry();
+
+  FrameParser parser_;
+  Controller ctrl_;
+  Limits limits_;
+  Reference ref_, pending_ref_;
+  bool ref_pending_ = false;
+  State state_ = State::kDisarmed;
+  FaultCode fault_ = FaultCode::kNone;
+  uint32_t dt_us_ = 1000;
+  double output_ = 0.0;
+
+  // time
+  uint32_t now_us_ = 0, last_tick_us_ = 0, last_rx_us_ = 0;
+  bool run_ticked_ = false, rx_since_tick_ = false, overrun_pending_ = false;
+  uint32_t k_ = 0;  // sample index since START
+
+  // telemetry batch
+  uint8_t batch_[kTelemetryHeaderBytes + kMaxBatch * kTelemetrySampleBytes] = {};
+  size_t batch_n_ = 0, batch_size_ = 10;
+  uint32_t telemetry_seq_ = 0, batch_first_ = 0;
+  bool gap_ = false;
+
+  // transmit ring buffer
+  static constexpr size_t kTxCap = 8192;
+  uint8_t tx_[kTxCap] = {};
+  size_t tx_head_ = 0, tx_count_ = 0;
+  uint32_t tx_dropped_ = 0;
+};
+
+}  // namespace cl

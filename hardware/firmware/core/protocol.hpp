@@ -1,0 +1,108 @@
+// Control Lab serial protocol v1: message types, codes and sizes (hardware/PROTOCOL.md).
+// Portable C++17, no Arduino headers: the same file builds for the Due and the host.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+namespace cl {
+
+constexpr uint8_t kProtocolVersion = 1;
+constexpr const char* kFirmwareVersion = "control-lab-fw 0.1.0";
+
+// Decoded frame: [type u8][tag u8][payload 0..kMaxPayload][crc16 u16 LE].
+constexpr size_t kMaxPayload = 512;
+constexpr size_t kFrameOverhead = 4;  // type + tag + crc
+constexpr size_t kMaxDecoded = kMaxPayload + kFrameOverhead;
+// COBS adds one code byte per started block of 254 data bytes (+1 for the first).
+constexpr size_t kMaxEncoded = kMaxDecoded + kMaxDecoded / 254 + 1;
+
+// Host -> device
+enum MsgType : uint8_t {
+  kHello = 0x01,
+  kSetController = 0x02,
+  kSetLimits = 0x03,
+  kSetReference = 0x04,
+  kArm = 0x05,
+  kStart = 0x06,
+  kStop = 0x07,
+  kEstop = 0x08,
+  kHeartbeat = 0x09,
+  kGetStatus = 0x0A,
+  // Device -> host
+  kHelloReply = 0x81,
+  kAck = 0x82,
+  kNak = 0x83,
+  kTelemetry = 0x84,
+  kFault = 0x85,
+  kStatus = 0x86,
+};
+
+enum class State : uint8_t {
+  kDisarmed = 0,
+  kArmed = 1,
+  kRunning = 2,
+  kFault = 3,
+  kEstopped = 4,
+};
+
+enum class FaultCode : uint8_t {
+  kNone = 0,
+  kWatchdog = 1,      // no valid host frame for the watchdog timeout
+  kEstop = 2,         // ESTOP frame or the e-stop input
+  kOutputLimit = 3,   // controller output not finite or beyond the hard limit u_fault
+  kStateLimit = 4,    // measured y outside [y_min, y_max] (track ends, water level)
+  kInvalidParams = 5, // parameters became invalid (never accepted: reported by NAK)
+  kOverrun = 6,       // a tick came later than 1.5 Δt after the previous one
+  kSensor = 7,        // a sensor reading is not finite
+};
+
+enum class NakReason : uint8_t {
+  kOk = 0,
+  kBadState = 1,          // command not allowed in the current state
+  kUnknownController = 2,
+  kBadParamCount = 3,
+  kBadParamValue = 4,     // detail = index of the offending parameter
+  kBadLength = 5,         // payload length does not match the message type
+  kUnknownType = 6,
+  kNoController = 7,      // ARM before a successful SET_CONTROLLER
+  kBadDt = 8,             // dt_us out of range or not equal to the Δt in the params
+  kEstopLatched = 9,      // START after ESTOP without re-ARM
+  kFaultLatched = 10,     // START in FAULT without re-ARM
+  kNotArmed = 11,         // START in DISARMED
+  kBadLimits = 12,        // detail = index of the offending field
+  kBadReference = 13,
+};
+
+enum ControllerId : uint8_t {
+  kCtrlCartVelocity = 0,  // fig. 4.11: u = F_v (v0/K_a - ẏ), (4.6)(4.9)(4.16)
+  kCtrlP = 1,             // (5.2)(5.17)
+  kCtrlPI = 2,            // (5.8)(5.17)
+  kCtrlIP = 3,            // (5.13)(5.17)
+  kCtrlImcP = 4,          // fig. 5.13, (5.20)-(5.24)
+  kCtrlModeImc = 5,       // ch. 2/6/13/14, sims/controllers/mode_imc.py pack()
+  kCtrlPiAw = 6,          // (3.10) + back-calculation, fig. 13.9
+  kNumControllers = 7,
+};
+
+// SET_CONTROLLER flags
+constexpr uint8_t kFlagCascadeVelocityLoop = 0x01;  // output -> fig. 4.11 loop; +[F_v, K_a]
+
+enum RefKind : uint8_t { kRefConstant = 0, kRefStep = 1, kRefSquare = 2, kRefSine = 3 };
+
+// Telemetry sample flags
+constexpr uint8_t kSampleClamped = 0x01;     // output clamped to ±u_max
+constexpr uint8_t kSampleGap = 0x02;         // telemetry frames were dropped before this one
+constexpr uint8_t kSampleHostQuiet = 0x04;   // host silent for > half the watchdog timeout
+constexpr uint8_t kSampleRefChanged = 0x08;  // a SET_REFERENCE took effect at this sample
+
+constexpr uint32_t kDtMinUs = 250;
+constexpr uint32_t kDtMaxUs = 100000;
+constexpr uint32_t kWatchdogDefaultMs = 200;
+constexpr uint32_t kWatchdogMaxMs = 250;
+constexpr uint32_t kWatchdogMinMs = 20;
+constexpr size_t kTelemetrySampleBytes = 17;  // u32 t_us, f32 y, f32 u, f32 r, u8 flags
+constexpr size_t kTelemetryHeaderBytes = 9;   // u32 seq, u32 first_sample, u8 n
+constexpr size_t kMaxBatch = 16;
+
+}  // namespace cl

@@ -1,0 +1,331 @@
+"""Host side of the Control Lab serial protocol v1 (``hardware/PROTOCOL.md``).
+
+Framing (COBS + CRC-16/CCITT-FALSE, 0x00 delimiter), message builders for the host →
+device commands and decoders for the device → host replies. The firmware core
+(``hardware/firmware/core``) is the reference; ``tests/test_hardware_core.py`` checks this
+codec against it through the C ABI.
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass
+from enum import IntEnum
+
+PROTOCOL_VERSION = 1
+MAX_PAYLOAD = 512
+MAX_DECODED = MAX_PAYLOAD + 4
+MAX_ENCODED = MAX_DECODED + MAX_DECODED // 254 + 1
+
+
+class Msg(IntEnum):
+    """Message types (PROTOCOL.md §4)."""
+
+    HELLO = 0x01
+    SET_CONTROLLER = 0x02
+    SET_LIMITS = 0x03
+    SET_REFERENCE = 0x04
+    ARM = 0x05
+    START = 0x06
+    STOP = 0x07
+    ESTOP = 0x08
+    HEARTBEAT = 0x09
+    GET_STATUS = 0x0A
+    HELLO_REPLY = 0x81
+    ACK = 0x82
+    NAK = 0x83
+    TELEMETRY = 0x84
+    FAULT = 0x85
+    STATUS = 0x86
+
+
+class State(IntEnum):
+    """Device states (PROTOCOL.md §3)."""
+
+    DISARMED = 0
+    ARMED = 1
+    RUNNING = 2
+    FAULT = 3
+    ESTOPPED = 4
+
+
+class Fault(IntEnum):
+    """FAULT codes."""
+
+    NONE = 0
+    WATCHDOG = 1
+    ESTOP = 2
+    OUTPUT_LIMIT = 3
+    STATE_LIMIT = 4
+    INVALID_PARAMS = 5
+    OVERRUN = 6
+    SENSOR = 7
+
+
+class Nak(IntEnum):
+    """NAK reasons."""
+
+    OK = 0
+    BAD_STATE = 1
+    UNKNOWN_CONTROLLER = 2
+    BAD_PARAM_COUNT = 3
+    BAD_PARAM_VALUE = 4
+    BAD_LENGTH = 5
+    UNKNOWN_TYPE = 6
+    NO_CONTROLLER = 7
+    BAD_DT = 8
+    ESTOP_LATCHED = 9
+    FAULT_LATCHED = 10
+    NOT_ARMED = 11
+    BAD_LIMITS = 12
+    BAD_REFERENCE = 13
+
+
+class Controller(IntEnum):
+    """Controller ids offered by firmware v0.1 (packed layouts: PROTOCOL.md §5)."""
+
+    CART_VELOCITY = 0
+    P = 1
+    PI = 2
+    IP = 3
+    IMC_P = 4
+    MODE_IMC = 5
+    PI_AW = 6
+
+
+class Ref(IntEnum):
+    """Reference generator kinds of SET_REFERENCE."""
+
+    CONSTANT = 0
+    STEP = 1
+    SQUARE = 2
+    SINE = 3
+
+
+FLAG_CASCADE_VELOCITY_LOOP = 0x01
+SAMPLE_CLAMPED, SAMPLE_GAP, SAMPLE_HOST_QUIET, SAMPLE_REF_CHANGED = 0x01, 0x02, 0x04, 0x08
+
+
+def crc16(data: bytes, crc: int = 0xFFFF) -> int:
+    """CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF); ``crc16(b"123456789") == 0x29B1``."""
+    for byte in data:
+        crc ^= byte << 8
+        for _ in range(8):
+            crc = ((crc << 1) ^ 0x1021) & 0xFFFF if crc & 0x8000 else (crc << 1) & 0xFFFF
+    return crc
+
+
+def cobs_encode(data: bytes) -> bytes:
+    """Consistent Overhead Byte Stuffing: the result contains no 0x00."""
+    out = bytearray([0])
+    code_at, code = 0, 1
+    for byte in data:
+        if byte == 0:
+            out[code_at] = code
+            code_at, code = len(out), 1
+            out.append(0)
+        else:
+            out.append(byte)
+            code += 1
+            if code == 0xFF:
+                out[code_at] = code
+                code_at, code = len(out), 1
+                out.append(0)
+    out[code_at] = code
+    return bytes(out)
+
+
+def cobs_decode(data: bytes) -> bytes:
+    """Inverse of :func:`cobs_encode`; ``ValueError`` on malformed input."""
+    out = bytearray()
+    i = 0
+    while i < len(data):
+        code = data[i]
+        i += 1
+        if code == 0 or i + code - 1 > len(data):
+            raise ValueError("malformed COBS block")
+        block = data[i:i + code - 1]
+        if 0 in block:
+            raise ValueError("zero inside a COBS block")
+        out += block
+        i += code - 1
+        if code != 0xFF and i < len(data):
+            out.append(0)
+    return bytes(out)
+
+
+def encode_frame(msg_type: int, tag: int, payload: bytes = b"") -> bytes:
+    """One wire frame: ``COBS(type, tag, payload, crc16 LE) + 0x00``."""
+    if len(payload) > MAX_PAYLOAD:
+        raise ValueError(f"payload of {len(payload)} bytes > {MAX_PAYLOAD}")
+    raw = bytes([msg_type, tag & 0xFF]) + payload
+    return cobs_encode(raw + struct.pack("<H", crc16(raw))) + b"\x00"
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A decoded frame."""
+
+    type: int
+    tag: int
+    payload: bytes
+
+
+class FrameParser:
+    """Byte-stream receiver that resynchronizes at every 0x00 (PROTOCOL.md §2.3)."""
+
+    def __init__(self) -> None:
+        self._buf = bytearray()
+        self._skipping = False
+        self.errors = 0
+
+    def feed(self, data: bytes) -> Iterator[Frame]:
+        """Yield every valid frame completed by ``data``; bad frames are counted and dropped."""
+        for byte in data:
+            if byte == 0:
+                buf, skipping = bytes(self._buf), self._skipping
+                self._buf.clear()
+                self._skipping = False
+                if skipping or not buf:
+                    continue
+                frame = self._decode(buf)
+                if frame is None:
+                    self.errors += 1
+                else:
+                    yield frame
+            elif not self._skipping:
+                if len(self._buf) >= MAX_ENCODED:
+                    self.errors += 1
+                    self._skipping = True
+                    self._buf.clear()
+                else:
+                    self._buf.append(byte)
+
+    @staticmethod
+    def _decode(buf: bytes) -> Frame | None:
+        try:
+            raw = cobs_decode(buf)
+        except ValueError:
+            return None
+        if len(raw) < 4 or crc16(raw[:-2]) != struct.unpack("<H", raw[-2:])[0]:
+            return None
+        return Frame(raw[0], raw[1], raw[2:-2])
+
+
+# ------------------------------------------------------------- host -> device payloads
+
+
+def hello(version: int = PROTOCOL_VERSION) -> bytes:
+    """HELLO payload."""
+    return bytes([version])
+
+
+def set_controller(controller: int, dt_us: int, params: Sequence[float],
+                   cascade: tuple[float, float] | None = None) -> bytes:
+    """SET_CONTROLLER payload; ``cascade=(F_v, K_a)`` routes the output through fig. 4.11."""
+    flags = FLAG_CASCADE_VELOCITY_LOOP if cascade else 0
+    out = struct.pack("<BBIB", controller, flags, dt_us, len(params))
+    out += struct.pack(f"<{len(params)}d", *params)
+    if cascade:
+        out += struct.pack("<2d", *cascade)
+    return out
+
+
+def set_limits(u_max: float, y_min: float, y_max: float, u_fault: float = 0.0,
+               watchdog_ms: int = 200) -> bytes:
+    """SET_LIMITS payload."""
+    return struct.pack("<4dH", u_max, u_fault, y_min, y_max, watchdog_ms)
+
+
+def set_reference(kind: int, a: float, b: float = 0.0) -> bytes:
+    """SET_REFERENCE payload: constant ``a``, step ``a`` at ``b``, ``a sgn(sin bt)``,
+    ``a sin bt``."""
+    return struct.pack("<Bdd", kind, a, b)
+
+
+# ------------------------------------------------------------- device -> host payloads
+
+
+@dataclass(frozen=True)
+class Sample:
+    """One telemetry sample."""
+
+    t_us: int
+    y: float
+    u: float
+    r: float
+    flags: int
+
+
+@dataclass(frozen=True)
+class Telemetry:
+    """A TELEMETRY frame: ``seq``, index of its first sample, the samples."""
+
+    seq: int
+    first_sample: int
+    samples: tuple[Sample, ...]
+
+
+def parse_telemetry(payload: bytes) -> Telemetry:
+    """Decode a TELEMETRY payload."""
+    seq, first, n = struct.unpack_from("<IIB", payload)
+    if len(payload) != 9 + 17 * n:
+        raise ValueError("bad TELEMETRY length")
+    samples = tuple(Sample(*struct.unpack_from("<IfffB", payload, 9 + 17 * i))
+                    for i in range(n))
+    return Telemetry(seq, first, samples)
+
+
+@dataclass(frozen=True)
+class HelloReply:
+    """HELLO_REPLY contents."""
+
+    protocol_version: int
+    firmware: str
+    dt_min_us: int
+    dt_max_us: int
+    max_payload: int
+    state: State
+    controllers: dict[str, tuple[int, int, int, int]]  # name -> (id, min, max, dt index)
+
+
+def parse_hello_reply(payload: bytes) -> HelloReply:
+    """Decode a HELLO_REPLY payload."""
+    version, n = payload[0], payload[1]
+    firmware = payload[2:2 + n].decode()
+    i = 2 + n
+    dt_min, dt_max, max_payload, state, count = struct.unpack_from("<IIHBB", payload, i)
+    i += 12
+    controllers = {}
+    for _ in range(count):
+        cid, lo, hi, dt_index, name_len = struct.unpack_from("<5B", payload, i)
+        i += 5
+        controllers[payload[i:i + name_len].decode()] = (cid, lo, hi, dt_index)
+        i += name_len
+    return HelloReply(version, firmware, dt_min, dt_max, max_payload, State(state),
+                      controllers)
+
+
+@dataclass(frozen=True)
+class FaultReport:
+    """A FAULT frame."""
+
+    code: Fault
+    previous_state: State
+    t_us: int
+    sample: int
+    value: float
+
+
+def parse_fault(payload: bytes) -> FaultReport:
+    """Decode a FAULT payload."""
+    code, prev, t_us, k, value = struct.unpack("<BBIId", payload)
+    return FaultReport(Fault(code), State(prev), t_us, k, value)
+
+
+def parse_status(payload: bytes) -> dict[str, int]:
+    """Decode a STATUS payload."""
+    keys = ("state", "fault", "controller", "dt_us", "sample", "rx_ok", "rx_errors",
+            "tx_dropped")
+    return dict(zip(keys, struct.unpack("<BBBIIIII", payload), strict=True))

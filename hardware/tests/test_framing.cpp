@@ -1,0 +1,182 @@
+// Frame layer: CRC, COBS, parser resynchronization after garbage / corruption / truncation.
+#include <cstring>
+#include <vector>
+
+#include "framing.hpp"
+#include "test_util.hpp"
+
+using namespace cl;
+
+namespace {
+
+std::vector<uint8_t> wire(uint8_t type, uint8_t tag, const std::vector<uint8_t>& payload) {
+  std::vector<uint8_t> out(kMaxEncoded + 1);
+  size_t n = encode_frame(type, tag, payload.data(), payload.size(), out.data(), out.size());
+  out.resize(n);
+  return out;
+}
+
+// Push bytes; return the frames completed.
+std::vector<Frame> push_all(FrameParser& p, const std::vector<uint8_t>& bytes) {
+  std::vector<Frame> got;
+  for (uint8_t b : bytes)
+    if (p.push(b)) got.push_back(p.frame());
+  return got;
+}
+
+bool same(const Frame& f, uint8_t type, uint8_t tag, const std::vector<uint8_t>& payload) {
+  return f.type == type && f.tag == tag && f.len == payload.size() &&
+         std::memcmp(f.payload, payload.data(), payload.size()) == 0;
+}
+
+void append(std::vector<uint8_t>& a, const std::vector<uint8_t>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+}
+
+}  // namespace
+
+void test_framing() {
+  // CRC-16/CCITT-FALSE check value
+  const uint8_t check[] = {'1', '2', '3', '4', '5', '6', '7', '8', '9'};
+  CHECK_EQ(crc16_ccitt(check, 9), 0x29B1);
+
+  // COBS round trip on awkward lengths and contents (zeros, 254/255 runs)
+  for (size_t len : {size_t(0), size_t(1), size_t(253), size_t(254), size_t(255),
+                     size_t(300), kMaxDecoded}) {
+    for (int pattern = 0; pattern < 3; ++pattern) {
+      std::vector<uint8_t> in(len);
+      for (size_t i = 0; i < len; ++i)
+        in[i] = pattern == 0 ? 0 : (pattern == 1 ? uint8_t(1 + i % 255) : uint8_t(i * 7));
+      std::vector<uint8_t> enc(len + len / 254 + 2), dec(len + 1);
+      size_t n = cobs_encode(in.data(), len, enc.data());
+      CHECK(n <= len + len / 254 + 1);
+      bool no_zero = true;
+      for (size_t i = 0; i < n; ++i) no_zero = no_zero && enc[i] != 0;
+      CHECK(no_zero);
+      size_t m = 0;
+      CHECK(cobs_decode(enc.data(), n, dec.data(), dec.size(), &m));
+      CHECK_EQ(m, len);
+      CHECK(std::memcmp(in.data(), dec.data(), len) == 0);
+    }
+  }
+
+  // the PROTOCOL.md example: HELLO tag 1 version 1 -> 06 01 01 01 BC D8 00
+  {
+    auto w = wire(0x01, 0x01, {0x01});
+    uint8_t raw[3] = {0x01, 0x01, 0x01};
+    uint16_t crc = crc16_ccitt(raw, 3);
+    CHECK_EQ(crc, 0xD8BC);
+    std::vector<uint8_t> expect = {0x06, 0x01, 0x01, 0x01, uint8_t(crc), uint8_t(crc >> 8),
+                                   0x00};
+    CHECK(w == expect);
+  }
+
+  // one clean frame
+  {
+    FrameParser p;
+    std::vector<uint8_t> pl = {1, 0, 2, 0, 0, 3};
+    auto got = push_all(p, wire(0x02, 7, pl));
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && same(got[0], 0x02, 7, pl));
+  }
+
+  // garbage before a frame: dropped at the next 0x00 (a leading delimiter flushes it)
+  {
+    FrameParser p;
+    std::vector<uint8_t> s = {0x13, 0x37, 0xFF, 0x42, 0x00};
+    append(s, wire(0x09, 1, {}));
+    auto got = push_all(p, s);
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && same(got[0], 0x09, 1, {}));
+    CHECK_EQ(p.stats().errors(), 1u);
+  }
+
+  // garbage glued to a frame without a delimiter: that frame is lost, the next one is not
+  {
+    FrameParser p;
+    std::vector<uint8_t> s = {0x13, 0x37};
+    append(s, wire(0x09, 1, {}));
+    append(s, wire(0x09, 2, {}));
+    auto got = push_all(p, s);
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && got[0].tag == 2);
+  }
+
+  // corrupted CRC, corrupted payload byte: rejected, parser continues
+  {
+    FrameParser p;
+    auto a = wire(0x04, 3, {1, 2, 3, 4});
+    a[a.size() - 2] ^= 0x01;  // last CRC byte (still non-zero after encoding? ensure)
+    if (a[a.size() - 2] == 0) a[a.size() - 2] = 0x55;
+    auto b = wire(0x04, 4, {1, 2, 3, 4});
+    b[3] ^= 0x80;
+    std::vector<uint8_t> s = a;
+    append(s, b);
+    append(s, wire(0x04, 5, {1, 2, 3, 4}));
+    auto got = push_all(p, s);
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && got[0].tag == 5);
+    CHECK_EQ(p.stats().crc_errors + p.stats().cobs_errors, 2u);
+  }
+
+  // truncated frame (cut before its delimiter, then a new frame): both merge and fail the
+  // CRC; a too-short frame is rejected
+  {
+    FrameParser p;
+    auto a = wire(0x06, 1, {9, 9, 9});
+    a.resize(a.size() - 3);  // lose the CRC tail and the delimiter
+    std::vector<uint8_t> s = a;
+    append(s, wire(0x06, 2, {}));
+    append(s, {0x02, 0x05, 0x00});  // decodes to 1 byte: too short
+    append(s, wire(0x06, 3, {}));
+    auto got = push_all(p, s);
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && got[0].tag == 3);
+    CHECK_EQ(p.stats().too_short, 1u);
+  }
+
+  // maximum length accepted; one byte longer refused by the encoder; an overlong run of
+  // non-zero bytes is dropped and the parser resyncs at the next 0x00
+  {
+    FrameParser p;
+    std::vector<uint8_t> big(kMaxPayload);
+    for (size_t i = 0; i < big.size(); ++i) big[i] = uint8_t(i);
+    auto got = push_all(p, wire(0x02, 9, big));
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && same(got[0], 0x02, 9, big));
+    std::vector<uint8_t> out(kMaxEncoded + 1);
+    std::vector<uint8_t> too_big(kMaxPayload + 1, 1);
+    CHECK_EQ(encode_frame(0x02, 0, too_big.data(), too_big.size(), out.data(), out.size()),
+             size_t(0));
+    std::vector<uint8_t> s(3 * kMaxEncoded, 0x11);
+    s.push_back(0x00);
+    append(s, wire(0x0A, 6, {}));
+    got = push_all(p, s);
+    CHECK_EQ(got.size(), size_t(1));
+    CHECK(got.size() == 1 && got[0].tag == 6);
+    CHECK_EQ(p.stats().overlong, 1u);
+  }
+
+  // random garbage never produces a frame that was not sent, and a frame after a
+  // delimiter always survives
+  {
+    FrameParser p;
+    uint32_t x = 12345;
+    int false_frames = 0;
+    for (int round = 0; round < 2000; ++round) {
+      std::vector<uint8_t> s;
+      int n = int(x % 64);
+      for (int i = 0; i < n; ++i) {
+        x = x * 1664525u + 1013904223u;
+        s.push_back(uint8_t(x >> 24));
+      }
+      for (const Frame& f : push_all(p, s)) (void)f, ++false_frames;
+      s = {0x00};
+      append(s, wire(0x09, uint8_t(round), {uint8_t(round >> 8)}));
+      auto got = push_all(p, s);
+      CHECK(got.size() == 1 && got[0].tag == uint8_t(round));
+    }
+    // a random run passing COBS and CRC-16 by chance is ~1/65536 per attempt
+    CHECK(false_frames <= 2);
+  }
+}

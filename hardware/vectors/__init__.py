@@ -1,0 +1,1 @@
+"""Shared test vectors: sims controller steps replayed on recorded lecture inputs."""

@@ -1,0 +1,271 @@
+"""Write the shared test vectors the firmware core must reproduce (``make -C hardware vectors``).
+
+For each case a lecture scenario is built and simulated (``sims.engine.simulate`` with the
+scenario's plant, sensor and delays), its measured output ``y`` and reference ``r`` are
+recorded, and the scenario's controller step (the njit ``_..._step`` of
+``sims/controllers/``) is replayed on them sample by sample from Python. The vector holds
+the packed parameters, the inputs and the expected output ``u`` and logged signals.
+
+The cart velocity loop of fig. 4.11 has no sims controller step (sims solves it as the
+lecture's algebraic loop, see ``sims/plants/cart.py``); its expected outputs come from
+:func:`velocity_loop_reference`, the discrete program (4.6)/(4.9)/(4.16) written here in
+numpy, with ``K_a`` (4.15) from the scenario's design.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from sims.controllers import mode_imc, pi_aw  # noqa: E402
+from sims.engine import ControllerModel, simulate  # noqa: E402
+from sims.runner import validate_request  # noqa: E402
+from sims.scenarios import get_scenario  # noqa: E402
+
+VECTOR_DIR = Path(__file__).resolve().parent
+FORMAT = "control-lab test vector v1"
+
+#: firmware controller ids (hardware/firmware/core/protocol.hpp, PROTOCOL.md §5)
+CONTROLLER_IDS = {"cart_velocity": 0, "p": 1, "pi": 2, "ip": 3, "imc_p": 4, "mode_imc": 5,
+                  "pi_aw": 6}
+
+#: tolerance per controller: |u_c++ - u_sims| <= rtol·|u_sims| + atol (double on the host)
+RTOL = 1e-12
+ATOL = 1e-15
+
+
+@dataclass(frozen=True)
+class Case:
+    """One vector: a scenario run whose inputs drive one controller step."""
+
+    name: str
+    scenario: str
+    controller: str
+    params: dict[str, Any] = field(default_factory=dict)
+    plant: dict[str, Any] = field(default_factory=lambda: {"preset": "apparatus"})
+    duration: float | None = None
+    # rebuild the controller from the setup (synthetic variants of the lecture's one)
+    variant: str | None = None
+    note: str = ""
+
+
+CASES: tuple[Case, ...] = (
+    Case("p_fig5.12", "fig5.12", "p", {"omega": 2.0}, duration=3.0,
+         note="P with v_0 saturation (5.2)(5.17); ω raised to see both directions"),
+    Case("pi_fig5.6", "fig5.6", "pi", {"omega": 2.0}, duration=3.0, note="PI (5.8)"),
+    Case("ip_fig5.10", "fig5.10", "ip", {"omega": 1.0}, duration=4.0,
+         note="IP (5.13) with saturation: reset windup"),
+    Case("imc_fig5.14", "fig5.14", "imc_p", {"omega": 1.0}, duration=4.0,
+         note="IMC around the saturated P loop, fig. 5.13"),
+    Case("cart_velocity_fig5.14", "fig5.14", "cart_velocity", {"omega": 1.0}, duration=4.0,
+         variant="velocity_loop",
+         note="fig. 4.11 loop fed with the v_0 and encoder positions of the fig. 5.14 run"),
+    Case("mode_imc_fig6.5", "fig6.5", "mode_imc", duration=20.0,
+         note="mode decomposition + IMC, fig. 6.3"),
+    Case("mode_loop_fig6.5", "fig6.5", "mode_imc", {"imc": False}, duration=15.0,
+         note="loop P of fig. 6.2 alone (no IMC)"),
+    Case("mode_imc_emax_fig6.5", "fig6.5", "mode_imc", duration=15.0, variant="e_max",
+         note="modified IMC (fig. 13.4) on the fig. 6.5 design, e_max = 0.02 m"),
+    Case("mode_imc_fig2.4", "fig2.4", "mode_imc", plant={},
+         note="RC circuit with dead time, ch. 2 (n = 2)"),
+    Case("pi_aw_fig6.8", "fig6.8", "pi_aw", duration=40.0,
+         note="SIMC PI (6.27), plain (T_t = inf)"),
+    Case("pi_aw_bc_fig6.8", "fig6.8", "pi_aw", duration=30.0, variant="back_calculation",
+         note="the fig. 6.8 PI with back-calculation anti-windup T_t = T_I (fig. 13.9)"),
+)
+
+
+def velocity_loop_reference(y: np.ndarray, v0: np.ndarray, F_v: float, K_a: float,
+                            dt: float) -> np.ndarray:
+    """The fig. 4.11 program: ``u = F_v (v_0/K_a − ẏ)``, ``ẏ = (y[n] − y[n−1])/Δt``.
+
+    Parameters
+    ----------
+    y : ndarray
+        Measured cart position [m] per sample (encoder counts × 0.00171 mm).
+    v0 : ndarray
+        Velocity command ``v_0`` [m/s] per sample.
+    F_v, K_a : float
+        Velocity feedback gain (4.14) and the loop gain (4.15).
+    dt : float
+        Sample period Δt [s] of (4.6).
+
+    Returns
+    -------
+    ndarray
+        Driver voltage ``u`` [V]; ``ẏ = 0`` at the first sample.
+    """
+    u = np.empty_like(y)
+    y_prev = 0.0
+    for k in range(len(y)):
+        ydot = (y[k] - y_prev) / dt if k > 0 else 0.0  # (4.6)
+        y_prev = y[k]
+        u[k] = F_v * (v0[k] / K_a - ydot)  # (4.9), (4.16)
+    return u
+
+
+def _values(case: Case) -> tuple[Any, dict[str, Any], dict[str, Any], float]:
+    scenario = get_scenario(case.scenario)
+    values, plant, duration, _ = validate_request(scenario, case.params, case.plant,
+                                                  case.duration, None)
+    return scenario, values, plant, duration
+
+
+def build_case(case: Case) -> tuple[ControllerModel | None, np.ndarray, dict[str, Any]]:
+    """Build the case's controller as sims does now.
+
+    Returns
+    -------
+    controller : ControllerModel or None
+        The sims controller (None for the velocity loop, which sims has no step for).
+    params : ndarray
+        The packed parameters the firmware receives in SET_CONTROLLER.
+    info : dict
+        ``setup``, ``scenario``, ``values``, ``plant``, ``duration`` of the run.
+    """
+    scenario, values, plant, duration = _values(case)
+    setup = scenario.build(values, plant, scenario.dt, duration)
+    ctrl = setup.controller
+    info = {"setup": setup, "scenario": scenario, "values": values, "plant": plant,
+            "duration": duration}
+    if case.variant == "velocity_loop":
+        K_a = float(setup.design.gains["K_a"])
+        return None, np.array([float(values["F_v"]), K_a, scenario.dt]), info
+    if case.variant == "e_max":
+        g = setup.design.gains
+        A, B, C = _ch6_design_model(values)
+        ctrl = mode_imc.controller(A, B, C, g["X"], g["F_1"], g["T_y_v0_0"], values["v_max"],
+                                   scenario.dt, values["T_f"], e_max=0.02)
+    elif case.variant == "back_calculation":
+        g = setup.design.gains
+        ctrl = pi_aw.controller(g["K_P"], g["T_I"], scenario.dt, values["v_max"],
+                                T_t=g["T_I"])
+    return ctrl, np.asarray(ctrl.params, float).copy(), info
+
+
+def _ch6_design_model(values: dict[str, Any]):
+    from sims.scenarios.ch6 import _design_model
+
+    return _design_model(values["k"], values["L"])
+
+
+def record_inputs(info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the scenario's closed loop: measured ``y``, reference ``r``, controller ``u``."""
+    setup = info["setup"]
+    sim = simulate(setup.plant, setup.controller, setup.ref, info["scenario"].dt,
+                   sensor=setup.sensor, d_in=setup.d_in, d_out=setup.d_out,
+                   in_delay=setup.in_delay, out_delay=setup.out_delay)
+    return (np.ascontiguousarray(sim.y_meas[:, 0]), np.ascontiguousarray(sim.ref[:, 0]),
+            np.ascontiguousarray(sim.u[:, 0]))
+
+
+def replay(ctrl: ControllerModel, y: np.ndarray, r: np.ndarray, dt: float
+           ) -> tuple[np.ndarray, np.ndarray]:
+    """Call the sims step ``ctrl.step(state, params, y, r, t, u, log)`` sample by sample.
+
+    Returns
+    -------
+    u : ndarray, shape (n,)
+    log : ndarray, shape (n, len(ctrl.log_names))
+    """
+    state = np.array(ctrl.state0, float, copy=True)
+    params = np.ascontiguousarray(ctrl.params, float)
+    y_buf, r_buf = np.zeros(1), np.zeros(1)
+    u_buf, log_buf = np.zeros(1), np.zeros(max(len(ctrl.log_names), 1))
+    u = np.empty(len(y))
+    log = np.empty((len(y), len(ctrl.log_names)))
+    for k in range(len(y)):
+        y_buf[0], r_buf[0] = y[k], r[k]
+        ctrl.step(state, params, y_buf, r_buf, k * dt, u_buf, log_buf)
+        u[k] = u_buf[0]
+        log[k] = log_buf[: len(ctrl.log_names)]
+    return u, log
+
+
+def expected(case: Case, ctrl: ControllerModel | None, params: np.ndarray, y: np.ndarray,
+             r: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
+    """Expected ``u`` and logs of the case on inputs ``y``, ``r``."""
+    if ctrl is None:
+        u = velocity_loop_reference(y, r, params[0], params[1], params[2])
+        return u, np.zeros((len(y), 0)), ()
+    u, log = replay(ctrl, y, r, dt)
+    return u, log, tuple(ctrl.log_names)
+
+
+def _fmt(x: float) -> str:
+    return repr(float(x))  # shortest round-trip text: strtod reads back the same double
+
+
+def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
+    """Simulate, replay and write ``<name>.csv``; returns the index entry."""
+    ctrl, params, info = build_case(case)
+    dt = info["scenario"].dt
+    y, r, u_sim = record_inputs(info)
+    if ctrl is None:
+        r = u_sim  # the velocity loop's input is the outer loop's v_0
+    u, log, log_names = expected(case, ctrl, params, y, r, dt)
+    if ctrl is not None and case.variant is None and not np.array_equal(u, u_sim):
+        raise RuntimeError(f"{case.name}: replay differs from the closed-loop run")
+    dt_us = int(round(dt * 1e6))
+    cols = ("y", "r", "u", *log_names)
+    lines = [
+        f"# {FORMAT}",
+        f"# name={case.name}",
+        f"# controller={CONTROLLER_IDS[case.controller]}",
+        f"# dt_us={dt_us}",
+        f"# rtol={RTOL!r}",
+        f"# atol={ATOL!r}",
+        "# params=" + " ".join(_fmt(p) for p in params),
+        f"# n_log={len(log_names)}",
+        ",".join(cols),
+    ]
+    data = np.column_stack([y, r, u, log]) if log.shape[1] else np.column_stack([y, r, u])
+    lines += [",".join(_fmt(v) for v in row) for row in data]
+    (directory / f"{case.name}.csv").write_text("\n".join(lines) + "\n")
+    return {
+        "name": case.name, "file": f"{case.name}.csv", "scenario": case.scenario,
+        "controller": case.controller, "controller_id": CONTROLLER_IDS[case.controller],
+        "params_override": case.params, "plant": case.plant, "duration": info["duration"],
+        "variant": case.variant, "note": case.note, "dt_us": dt_us, "n_samples": len(y),
+        "columns": list(cols), "rtol": RTOL, "atol": ATOL,
+        "packed_params": [p if math.isfinite(p) else str(p) for p in map(float, params)],
+    }
+
+
+def load_csv(path: Path) -> tuple[dict[str, str], np.ndarray]:
+    """Read a vector: header ``key=value`` fields and the sample table."""
+    meta: dict[str, str] = {}
+    rows: list[list[float]] = []
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            key, _, value = line[1:].strip().partition("=")
+            if value:
+                meta[key] = value
+        elif line and not line[0].isalpha():
+            rows.append([float(v) for v in line.split(",")])
+    return meta, np.array(rows)
+
+
+def main(writer: Callable[[Case], dict] = write_case) -> int:
+    """Regenerate every vector and ``index.json``."""
+    index = [writer(case) for case in CASES]
+    (VECTOR_DIR / "index.json").write_text(json.dumps(
+        {"format": FORMAT, "cases": index}, indent=1, ensure_ascii=False) + "\n")
+    for entry in index:
+        print(f"{entry['name']:28s} {entry['n_samples']:6d} samples")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,249 @@
+"""The firmware core of ``hardware/``: host build, sims vectors, C ABI (the virtual device's).
+
+* ``make -C hardware test`` builds the portable C++ core and replays the committed vectors;
+* the vectors' packed parameters and first samples still equal what sims produces now, so a
+  change in sims that the firmware does not follow fails here;
+* the shared library is driven through ctypes like the virtual device will drive it.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hardware import protocol as pr
+from hardware.vectors import make_vectors as mv
+
+ROOT = Path(__file__).resolve().parents[1]
+HW = ROOT / "hardware"
+LIB = HW / "build" / "libcontrol_core.so"
+HAVE_TOOLCHAIN = shutil.which("g++") is not None and shutil.which("make") is not None
+needs_toolchain = pytest.mark.skipif(not HAVE_TOOLCHAIN, reason="g++ or make missing")
+
+
+@needs_toolchain
+def test_make_hardware_test() -> None:
+    """The host build with -Wall -Wextra -Werror and every C++ test and vector pass."""
+    proc = subprocess.run(["make", "-C", str(HW), "test"], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
+    assert "0 failures" in proc.stdout
+
+
+@pytest.mark.parametrize("case", mv.CASES, ids=[c.name for c in mv.CASES])
+def test_vectors_follow_sims(case: mv.Case) -> None:
+    """Stored params equal sims' current ones; the current sims step reproduces the start."""
+    meta, data = mv.load_csv(HW / "vectors" / f"{case.name}.csv")
+    ctrl, params, info = mv.build_case(case)
+    stored = np.array([float(v) for v in meta["params"].split()])
+    assert stored.shape == params.shape
+    assert np.array_equal(stored, params), "sims changed the controller's parameters: " \
+        "update the firmware if needed and run `make -C hardware vectors`"
+    assert int(meta["controller"]) == mv.CONTROLLER_IDS[case.controller]
+    assert int(meta["dt_us"]) == round(info["scenario"].dt * 1e6)
+    n = min(500, len(data))
+    y, r = np.ascontiguousarray(data[:n, 0]), np.ascontiguousarray(data[:n, 1])
+    u, log, _ = mv.expected(case, ctrl, params, y, r, info["scenario"].dt)
+    assert np.array_equal(u, data[:n, 2]), "sims' step arithmetic changed"
+    assert np.array_equal(log, data[:n, 3:3 + log.shape[1]])
+
+
+def test_python_codec_roundtrip() -> None:
+    """COBS/CRC of the host codec, including resync after garbage."""
+    assert pr.crc16(b"123456789") == 0x29B1
+    assert pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()) == bytes.fromhex("06010101bcd800")
+    for payload in (b"", b"\x00" * 300, bytes(range(256)) * 2):
+        parser = pr.FrameParser()
+        frames = list(parser.feed(b"\x13\x37\x00" + pr.encode_frame(0x02, 5, payload)))
+        assert frames == [pr.Frame(0x02, 5, payload)]
+        assert parser.errors == 1
+
+
+# ----------------------------------------------------------------- C ABI via ctypes
+
+
+@pytest.fixture(scope="module")
+def lib() -> ctypes.CDLL:
+    """``hardware/build/libcontrol_core.so``, built on demand."""
+    if not HAVE_TOOLCHAIN:
+        pytest.skip("g++ or make missing")
+    subprocess.run(["make", "-C", str(HW), "lib"], check=True, capture_output=True,
+                   timeout=120)
+    so = ctypes.CDLL(str(LIB))
+    so.cl_device_new.restype = ctypes.c_void_p
+    so.cl_device_free.argtypes = [ctypes.c_void_p]
+    so.cl_device_feed.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t]
+    so.cl_device_feed.restype = ctypes.c_double
+    so.cl_device_tick.argtypes = [ctypes.c_void_p, ctypes.c_uint32,
+                                  ctypes.POINTER(ctypes.c_double), ctypes.c_size_t]
+    so.cl_device_tick.restype = ctypes.c_double
+    so.cl_device_output.argtypes = [ctypes.c_void_p]
+    so.cl_device_output.restype = ctypes.c_double
+    so.cl_device_read.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_size_t]
+    so.cl_device_read.restype = ctypes.c_size_t
+    so.cl_device_state.argtypes = [ctypes.c_void_p]
+    so.cl_crc16.argtypes = [ctypes.c_char_p, ctypes.c_size_t]
+    so.cl_crc16.restype = ctypes.c_uint16
+    so.cl_encode_frame.argtypes = [ctypes.c_uint8, ctypes.c_uint8, ctypes.c_char_p,
+                                   ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t]
+    so.cl_encode_frame.restype = ctypes.c_size_t
+    return so
+
+
+class VirtualHost:
+    """Talks to one ``cl_device`` the way the serial bridge will, minus the pty."""
+
+    def __init__(self, so: ctypes.CDLL) -> None:
+        self.so = so
+        self.dev = so.cl_device_new()
+        self.parser = pr.FrameParser()
+        self.frames: list[pr.Frame] = []
+        self.tag = 0
+        self.now_us = 0
+        self._y = (ctypes.c_double * 1)()
+
+    def close(self) -> None:
+        self.so.cl_device_free(self.dev)
+
+    def send(self, msg: int, payload: bytes = b"") -> list[pr.Frame]:
+        """Send one frame; return the frames the device answered with."""
+        self.tag = (self.tag + 1) & 0xFF
+        wire = pr.encode_frame(msg, self.tag, payload)
+        self.so.cl_device_feed(self.dev, wire, len(wire))
+        return self.drain()
+
+    def drain(self) -> list[pr.Frame]:
+        buf = ctypes.create_string_buffer(4096)
+        out: list[pr.Frame] = []
+        while (n := self.so.cl_device_read(self.dev, buf, len(buf))) > 0:
+            out += self.parser.feed(buf.raw[:n])
+        self.frames += out
+        return out
+
+    def tick(self, y: float, dt_us: int) -> float:
+        self._y[0] = y
+        u = self.so.cl_device_tick(self.dev, self.now_us, self._y, 1)
+        self.now_us += dt_us
+        return float(u)
+
+    def state(self) -> pr.State:
+        return pr.State(self.so.cl_device_state(self.dev))
+
+    def output(self) -> float:
+        return float(self.so.cl_device_output(self.dev))
+
+
+def _reply(frames: list[pr.Frame], tag: int) -> pr.Frame:
+    answers = [f for f in frames if f.tag == tag and f.type in (pr.Msg.ACK, pr.Msg.NAK,
+                                                                pr.Msg.HELLO_REPLY)]
+    assert answers, frames
+    return answers[0]
+
+
+def _acked(host: VirtualHost, frames: list[pr.Frame]) -> bool:
+    return _reply(frames, host.tag).type == pr.Msg.ACK
+
+
+@pytest.fixture
+def host(lib: ctypes.CDLL) -> Iterator[VirtualHost]:
+    h = VirtualHost(lib)
+    yield h
+    h.close()
+
+
+def test_codec_matches_firmware(lib: ctypes.CDLL) -> None:
+    """The Python codec and the firmware produce the same bytes."""
+    payload = pr.set_controller(pr.Controller.P, 1000, [1.0, 0.0, float("inf"), 0.001])
+    buf = ctypes.create_string_buffer(pr.MAX_ENCODED + 1)
+    n = lib.cl_encode_frame(pr.Msg.SET_CONTROLLER, 9, payload, len(payload), buf, len(buf))
+    assert buf.raw[:n] == pr.encode_frame(pr.Msg.SET_CONTROLLER, 9, payload)
+    assert lib.cl_crc16(b"123456789", 9) == 0x29B1
+
+
+def test_handshake(host: VirtualHost) -> None:
+    reply = _reply(host.send(pr.Msg.HELLO, pr.hello()), host.tag)
+    assert reply.type == pr.Msg.HELLO_REPLY
+    hello = pr.parse_hello_reply(reply.payload)
+    assert hello.protocol_version == pr.PROTOCOL_VERSION
+    assert hello.state == pr.State.DISARMED
+    assert hello.controllers["imc_p"] == (pr.Controller.IMC_P, 4, 4, 3)
+    assert hello.controllers["mode_imc"][0] == pr.Controller.MODE_IMC
+    assert set(hello.controllers) == {c.name.lower() for c in pr.Controller}
+
+
+def test_run_matches_sims_then_watchdog(host: VirtualHost) -> None:
+    """Fig. 5.14 IMC on the device equals sims; silence stops it within 250 ms."""
+    case = next(c for c in mv.CASES if c.name == "imc_fig5.14")
+    meta, data = mv.load_csv(HW / "vectors" / f"{case.name}.csv")
+    _, params, info = mv.build_case(case)
+    dt_us = int(meta["dt_us"])
+    values = info["values"]
+    assert _acked(host, host.send(pr.Msg.SET_CONTROLLER,
+                                  pr.set_controller(pr.Controller.IMC_P, dt_us, params)))
+    assert _acked(host, host.send(pr.Msg.SET_LIMITS, pr.set_limits(1.0, -0.4, 0.4)))
+    assert _acked(host, host.send(pr.Msg.SET_REFERENCE, pr.set_reference(
+        pr.Ref.SQUARE, values["a0"], values["omega"])))
+    assert _acked(host, host.send(pr.Msg.ARM))
+    assert _acked(host, host.send(pr.Msg.START))
+    assert host.state() == pr.State.RUNNING
+    n = 2000
+    u = np.empty(n)
+    for k in range(n):
+        if k % 50 == 0:
+            host.send(pr.Msg.HEARTBEAT)
+        u[k] = host.tick(data[k, 0], dt_us)
+    host.drain()
+    np.testing.assert_allclose(u, data[:n, 2], rtol=mv.RTOL, atol=mv.ATOL)
+    telemetry = [pr.parse_telemetry(f.payload) for f in host.frames
+                 if f.type == pr.Msg.TELEMETRY]
+    samples = [s for t in telemetry for s in t.samples]
+    assert [t.seq for t in telemetry] == list(range(len(telemetry)))
+    assert len(samples) == n  # every sample at Δt = 1 ms, batches of 10
+    np.testing.assert_allclose([s.u for s in samples], data[:n, 2], rtol=1e-6, atol=1e-9)
+    np.testing.assert_array_equal([s.r for s in samples], data[:n, 1].astype(np.float32))
+    assert [s.t_us for s in samples] == [k * dt_us for k in range(n)]
+    # host goes quiet: output 0 and FAULT watchdog within 250 ms of ticks
+    last = host.now_us
+    for _ in range(250):
+        if host.tick(0.0, dt_us) == 0.0:
+            break
+    assert host.output() == 0.0
+    assert host.now_us - last <= 250_000
+    assert host.state() == pr.State.FAULT
+    faults = [pr.parse_fault(f.payload) for f in host.drain() if f.type == pr.Msg.FAULT]
+    assert faults and faults[0].code == pr.Fault.WATCHDOG
+
+
+def test_estop_latch(host: VirtualHost) -> None:
+    params = [2.0, 0.0, float("inf"), 0.001]
+    host.send(pr.Msg.SET_CONTROLLER, pr.set_controller(pr.Controller.P, 1000, params))
+    host.send(pr.Msg.SET_REFERENCE, pr.set_reference(pr.Ref.CONSTANT, 0.1))
+    host.send(pr.Msg.ARM)
+    host.send(pr.Msg.START)
+    assert host.tick(0.0, 1000) == pytest.approx(0.2)
+    frames = host.send(pr.Msg.ESTOP)
+    assert host.output() == 0.0  # at once, before any tick
+    assert host.state() == pr.State.ESTOPPED
+    assert any(f.type == pr.Msg.FAULT and pr.parse_fault(f.payload).code == pr.Fault.ESTOP
+               for f in frames)
+    assert host.tick(0.0, 1000) == 0.0
+    nak = _reply(host.send(pr.Msg.START), host.tag)
+    assert nak.type == pr.Msg.NAK and nak.payload[1] == pr.Nak.ESTOP_LATCHED
+    assert _acked(host, host.send(pr.Msg.ARM))
+    assert _acked(host, host.send(pr.Msg.START))
+    assert host.tick(0.0, 1000) == pytest.approx(0.2)
+
+
+def test_invalid_params_refused(host: VirtualHost) -> None:
+    bad = pr.set_controller(pr.Controller.PI_AW, 1000, [1.0, -2.0, 1.0, 0.0, 0.001])
+    nak = _reply(host.send(pr.Msg.SET_CONTROLLER, bad), host.tag)
+    assert nak.type == pr.Msg.NAK
+    assert (nak.payload[1], nak.payload[2]) == (pr.Nak.BAD_PARAM_VALUE, 1)
+    nak = _reply(host.send(pr.Msg.ARM), host.tag)
+    assert nak.payload[1] == pr.Nak.NO_CONTROLLER
