@@ -55,6 +55,9 @@ class RunResult:
     diverged_at: float | None
     frequency: dict[str, Any] | None = None
     reference: RunResult | None = None
+    # the scenario's declared signals: what goes on the wire (``signals`` may also hold
+    # internal signals such as observer states for Python users and tests)
+    declared: tuple[str, ...] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """The response body of ``POST /api/scenarios/{id}/run`` (api.md)."""
@@ -65,7 +68,8 @@ class RunResult:
             "duration": self.duration,
             "design": self.design,
             "t": _list(self.t),
-            "signals": {k: _list(v) for k, v in self.signals.items()},
+            "signals": {k: _list(v) for k, v in self.signals.items()
+                        if self.declared is None or k in self.declared},
             "metrics": _clean(self.metrics),
             "metric_notes": self.metric_notes,
             "steps": _clean(self.steps),
@@ -321,6 +325,7 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
         design=design, t=sim.t[idx], signals={k: np.asarray(v)[idx] for k, v in named.items()},
         metrics=met.values, metric_notes=met.notes, steps=met.steps,
         diverged_at=sim.diverged_at, frequency=setup.frequency,
+        declared=tuple(sig.name for sig in scenario.signals),
     )
 
 

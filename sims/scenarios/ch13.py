@@ -400,15 +400,15 @@ FIG_13_7 = Scenario(
     description=_desc(
         "図 13.5 の制御系が r_f = 0.06 m に整定した後 (t = 250 s、仮定) に水を注入して水位を "
         "4 cm 上げる。外乱は内部モデル P_M に入らないためアンダーシュートが生じるが、修正 IMC "
-        "(飽和 0.015 m) ではそのピークが抑えられる。通常の IMC の応答を同じ build 内で別に"
-        "シミュレーションして破線で示す。design の undershoot_modified / undershoot_imc が"
-        "外乱後の目標値からの最大の落ち込み [m]。",
+        "(飽和 0.015 m) ではそのピークが抑えられる。比較のため通常の IMC の応答を同じ条件で"
+        "計算して破線で示す。設計値の undershoot_modified / undershoot_imc が外乱後の"
+        "目標値からの最大の落ち込み [m]。",
         "After the loop of fig. 13.5 has settled at r_f = 0.06 m (t = 250 s, assumed), water "
         "is poured in, raising the level by 4 cm. The disturbance does not enter the internal "
         "model P_M, so the level undershoots; the modified IMC (saturation 0.015 m) keeps "
-        "the peak smaller. The plain IMC is simulated separately in the same build and drawn "
-        "dashed. design.undershoot_modified / undershoot_imc are the deepest dips below "
-        "r_f after the disturbance [m]."),
+        "the peak smaller. For comparison the plain IMC under the same conditions is drawn "
+        "dashed. The design values undershoot_modified / undershoot_imc are the deepest dips "
+        "below r_f after the disturbance [m]."),
     params=_params(0.04, T_D, imc_params(-0.05, 0.4, 0.015)),
     plant_params=PLANT_PARAMS, signals=IMC_CMP_SIGNALS, dt=DT, duration=DIST_DURATION,
     build=build_mode_imc(CLOSED_TANK, compare_plain=True),
@@ -467,15 +467,15 @@ FIG_13_12 = Scenario(
                "PI under a water injection: with (solid) and without (dashed) anti-windup"),
     description=_desc(
         "図 13.10 の PI 制御系で目標値応答の後 (t = 250 s、仮定) に水位を 4 cm 上げる注水外乱"
-        "を与える。アンチワインドアップなしの PI を同じ build 内で別にシミュレーションして破線で"
+        "を与える。比較のためアンチワインドアップなしの PI を同じ条件で計算して破線で"
         "示す。なしの場合は目標値応答でワインドアップによるオーバーシュートが現れ、外乱後も"
-        "大きく落ち込む。design の overshoot_aw/overshoot_noaw [%]、undershoot_aw/"
+        "大きく落ち込む。設計値の表に overshoot_aw/overshoot_noaw [%]、undershoot_aw/"
         "undershoot_noaw [m]。" + _PI_NOTE_JA,
         "The PI loop of fig. 13.10, after its reference response, gets the 4 cm water "
-        "injection (t = 250 s, assumed). The PI without anti-windup is simulated separately "
-        "in the same build and drawn dashed: it overshoots from windup after the reference "
-        "step and dips deeper after the disturbance. design.overshoot_aw/overshoot_noaw [%], "
-        "undershoot_aw/undershoot_noaw [m]. " + _PI_NOTE_EN),
+        "injection (t = 250 s, assumed). For comparison the PI without anti-windup under the "
+        "same conditions is drawn dashed: it overshoots from windup after the reference "
+        "step and dips deeper after the disturbance. Design values: "
+        "overshoot_aw/overshoot_noaw [%], undershoot_aw/undershoot_noaw [m]. " + _PI_NOTE_EN),
     params=_params(0.04, T_D, pi_params(10.0, 18.0)),
     plant_params=PLANT_PARAMS, signals=PI_NOAW_SIGNALS, dt=DT, duration=DIST_DURATION,
     build=build_pi(CLOSED_TANK, "noaw"),

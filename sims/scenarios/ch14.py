@@ -245,13 +245,13 @@ FIG_14_8 = Scenario(
                "Leaky tank under a water injection: modified IMC (solid) vs IMC (dashed)"),
     description=_desc(
         "図 14.6 の制御系が整定した後 (t = 800 s、仮定) に水位を約 2 cm 上げる注水外乱。"
-        "通常の IMC を同じ build 内で別にシミュレーションして破線で示す。修正 IMC では"
-        "アンダーシュートのピークが抑えられる (design.undershoot_modified < undershoot_imc)。"
+        "比較のため通常の IMC を同じ条件で計算して破線で示す。修正 IMC では"
+        "アンダーシュートのピークが抑えられる (設計値 undershoot_modified < undershoot_imc)。"
         + _IMC_DESC_JA,
         "After the loop of fig. 14.6 has settled (t = 800 s, assumed) water is poured in, "
-        "raising the level by about 2 cm. The plain IMC is simulated separately in the same "
-        "build and drawn dashed; the modified IMC keeps the undershoot peak smaller "
-        "(design.undershoot_modified < undershoot_imc). " + _IMC_DESC_EN),
+        "raising the level by about 2 cm. For comparison the plain IMC under the same "
+        "conditions is drawn dashed; the modified IMC keeps the undershoot peak smaller "
+        "(design values undershoot_modified < undershoot_imc). " + _IMC_DESC_EN),
     params=_params(0.02, imc_params(-0.015, 5.0, 0.005)),
     plant_params=PLANT_PARAMS, signals=IMC_CMP_SIGNALS, dt=DT, duration=DIST_DURATION,
     build=build_mode_imc(LEAKY_TANK, compare_plain=True), max_duration=10000.0,
@@ -297,13 +297,13 @@ FIG_14_13 = Scenario(
                "IMC (dashed)"),
     description=_desc(
         "図 14.11 の PI 制御系に t = 800 s (仮定) で約 2 cm の注水外乱。修正 IMC (図 14.8) を"
-        "同じ build 内で別にシミュレーションして破線で示す。本文: PI のアンダーシュートは"
-        "修正 IMC より少し大きい (design.undershoot_main > undershoot_imc)。" + _PI_JA
+        "比較のため同じ条件で計算して破線で示す。本文: PI のアンダーシュートは"
+        "修正 IMC より少し大きい (設計値 undershoot_main > undershoot_imc)。" + _PI_JA
         + "修正 IMC の設計値 p_1 = −0.015, T_f = 5 s, 飽和 0.005 m も変更できる。",
         "The PI loop of fig. 14.11 gets the ≈2 cm water injection at t = 800 s (assumed). The "
-        "modified IMC (fig. 14.8) is simulated separately in the same build and drawn "
-        "dashed. The text: the PI undershoots a little more than the modified IMC "
-        "(design.undershoot_main > undershoot_imc). " + _PI_EN
+        "modified IMC (fig. 14.8) under the same conditions is drawn dashed for comparison. "
+        "The text: the PI undershoots a little more than the modified IMC "
+        "(design values undershoot_main > undershoot_imc). " + _PI_EN
         + " The modified IMC's p_1 = −0.015, T_f = 5 s, saturation 0.005 m are tunable too."),
     params=_params(0.02, pi_params(50.0, 40.0) + imc_params(-0.015, 5.0, 0.005)),
     plant_params=PLANT_PARAMS,
