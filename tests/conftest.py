@@ -6,6 +6,9 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+# browser tests: real server + Debian Chromium (fixtures live in browser_support.py)
+from browser_support import browser, page, server  # noqa: E402, F401
 from fastapi.testclient import TestClient
 
 from app.config import Settings

@@ -13,112 +13,18 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
-import socket
-import subprocess
-import sys
-import time
 import urllib.error
 import urllib.request
-from pathlib import Path
 
 import pytest
+from browser_support import (
+    ARTIFACTS,
+    BROWSER_MARKS,
+    RESULT_TIMEOUT,
+)
 
-ROOT = Path(__file__).resolve().parents[1]
-ARTIFACTS = ROOT / "tests" / "artifacts"
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run",
-                 "--disable-quic"]
-VIEWPORT = {"width": 1366, "height": 768}
-STARTUP_TIMEOUT = 90.0  # s
-RESULT_TIMEOUT = 60_000  # ms
-
-pytestmark = [
-    pytest.mark.browser,
-    pytest.mark.skipif(not os.path.exists(CHROMIUM),
-                       reason=f"{CHROMIUM} not found (apt-get install chromium)"),
-]
-
-sync_api = pytest.importorskip("playwright.sync_api")
-
-
-# ---------------------------------------------------------------- fixtures
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def server(tmp_path_factory):
-    """Base URL of a running ``python -m app``; the process is killed afterwards."""
-    port = _free_port()
-    data = tmp_path_factory.mktemp("data")
-    log_path = data / "server.log"
-    log = open(log_path, "wb")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app", "--host", "127.0.0.1", "--port", str(port),
-         "--data-dir", str(data)],
-        cwd=ROOT, stdout=log, stderr=subprocess.STDOUT,
-    )
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"server exited with {proc.returncode}:\n{log_path.read_text()}")
-            try:
-                with urllib.request.urlopen(f"{base}/api/health", timeout=2) as r:
-                    health = json.loads(r.read())
-                    if r.status == 200 and health.get("warm", True):
-                        break
-            except (OSError, ValueError):
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"server not healthy after {STARTUP_TIMEOUT} s:\n"
-                            f"{log_path.read_text()}")
-            time.sleep(0.2)
-        yield base
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-        log.close()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    with sync_api.sync_playwright() as p:
-        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-        try:
-            yield b
-        finally:
-            b.close()
-
-
-@pytest.fixture
-def page(browser):
-    """A fresh page (Japanese default) recording console errors and page errors."""
-    context = browser.new_context(viewport=VIEWPORT, locale="ja-JP")
-    pg = context.new_page()
-    pg.js_errors = []
-    pg.on("console", lambda m: pg.js_errors.append(f"console.{m.type}: {m.text}")
-          if m.type == "error" else None)
-    pg.on("pageerror", lambda e: pg.js_errors.append(f"pageerror: {e}"))
-    try:
-        yield pg
-    finally:
-        context.close()
-
-
-# ---------------------------------------------------------------- helpers
+pytestmark = BROWSER_MARKS
 
 
 def _get_json(url: str):
