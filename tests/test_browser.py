@@ -12,6 +12,8 @@ text in the screenshots needs a CJK font (e.g. ``fonts-ipafont-gothic``).
 
 from __future__ import annotations
 
+import os
+
 from browser_support import (
     ARTIFACTS,
     BROWSER_MARKS,
@@ -20,7 +22,11 @@ from browser_support import (
     VIEWPORT,
 )
 
-DOCS_SCREENSHOT = ROOT / "docs" / "screenshot.png"
+# the README's screenshot is refreshed only on request (a test run leaves the tree clean):
+# CONTROL_LAB_UPDATE_SCREENSHOT=1 make test
+DOCS_SCREENSHOT = (ROOT / "docs" / "screenshot.png"
+                   if os.environ.get("CONTROL_LAB_UPDATE_SCREENSHOT") == "1"
+                   else ARTIFACTS / "readme_screenshot.png")
 pytestmark = BROWSER_MARKS
 
 
