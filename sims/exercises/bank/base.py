@@ -10,6 +10,7 @@ and the key is recomputed for them.
 from __future__ import annotations
 
 import hashlib
+import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -124,10 +125,15 @@ def variant_seed(student: str, exercise_id: str) -> int:
 
 
 def _fill(text: Text, variant: Variant) -> dict[str, str]:
+    """Fill ``{name}`` placeholders; a TeX group such as ``\\frac{k}{Ts+1}`` or ``x_{k}``
+    is left alone (a brace right after a letter, ``\\``, ``^``, ``_`` or ``}``)."""
+
     def fmt(s: str) -> str:
         out = s
         for k, v in variant.items():
-            out = out.replace("{" + k + "}", f"{v:g}" if isinstance(v, float) else str(v))
+            value = f"{v:g}" if isinstance(v, float) else str(v)
+            pattern = r"(?<![A-Za-z\\^_}])\{" + re.escape(k) + r"\}"
+            out = re.sub(pattern, value.replace("\\", "\\\\"), out)
         return out
 
     return {"ja": fmt(text.ja), "en": fmt(text.en)}
