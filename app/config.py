@@ -17,6 +17,12 @@ Environment variables (all optional):
     SQLAlchemy URL; default ``sqlite:///<data dir>/control_lab.db``.
 ``CONTROL_LAB_FRONTEND``
     Directory of the static frontend (default: the repository's ``frontend/``).
+``CONTROL_LAB_COOKIE_SECURE``
+    ``1``/``0``: mark session cookies ``Secure`` always/never (default: when the request
+    came over https, including ``X-Forwarded-Proto: https``).
+``CONTROL_LAB_LOGIN_RATE``, ``CONTROL_LAB_SUBMIT_RATE``
+    Logins per minute per user and IP (default 10) and submissions per minute per user
+    (default 30).
 """
 
 from __future__ import annotations
@@ -64,6 +70,10 @@ class Settings:
         SQLAlchemy URL; None means SQLite in ``data_dir``.
     frontend_dir : Path
         Static files mounted at ``/`` (skipped if missing).
+    cookie_secure : bool or None
+        ``Secure`` flag of the session cookies; None: when the request is https.
+    login_rate, submit_rate : int
+        Token-bucket sizes per minute (login per user and IP, submit per user).
     """
 
     host: str = "127.0.0.1"
@@ -77,6 +87,9 @@ class Settings:
     warm_scenarios: tuple[str, ...] | None = None
     database_url: str | None = None
     frontend_dir: Path = field(default_factory=lambda: REPO_ROOT / "frontend")
+    cookie_secure: bool | None = None
+    login_rate: int = 10
+    submit_rate: int = 30
 
     @property
     def db_url(self) -> str:
@@ -108,10 +121,15 @@ class Settings:
             "batch_max_runs": ("CONTROL_LAB_BATCH_MAX_RUNS", int),
             "database_url": ("CONTROL_LAB_DATABASE_URL", str),
             "frontend_dir": ("CONTROL_LAB_FRONTEND", Path),
+            "login_rate": ("CONTROL_LAB_LOGIN_RATE", int),
+            "submit_rate": ("CONTROL_LAB_SUBMIT_RATE", int),
         }
         for name, (var, conv) in simple.items():
             if env.get(var):
                 values[name] = conv(env[var])
+        if env.get("CONTROL_LAB_COOKIE_SECURE"):
+            values["cookie_secure"] = env["CONTROL_LAB_COOKIE_SECURE"].lower() in (
+                "1", "true", "yes", "on")
         if "CONTROL_LAB_WARM" in env:
             values["warm_scenarios"] = _parse_warm(env["CONTROL_LAB_WARM"])
         settings = cls(**values)

@@ -5,7 +5,9 @@ from __future__ import annotations
 from starlette.requests import HTTPConnection
 
 from .config import Settings
+from .db import Database
 from .services.batch import BatchService
+from .services.exercises import ExerciseService
 from .services.runner import SimulationPool
 
 
@@ -22,3 +24,13 @@ def get_pool(conn: HTTPConnection) -> SimulationPool:
 def get_batch(conn: HTTPConnection) -> BatchService:
     """The batch job service."""
     return conn.app.state.batch
+
+
+def get_db(conn: HTTPConnection) -> Database:
+    """The accounts/exercise database."""
+    return conn.app.state.db
+
+
+def get_exercises(conn: HTTPConnection) -> ExerciseService:
+    """The exercise service (attempts, grading, gradebook)."""
+    return conn.app.state.exercises

@@ -22,9 +22,13 @@ from sims import ParamError
 
 from . import __version__
 from .config import Settings
-from .routers import batch, health, scenarios, tune
+from .db import Database
+from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
+from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
 from .services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
+from .services.exercises import ExerciseService
+from .services.hardware import HardwareService
 from .services.runner import SimulationPool
 from .services.store import Store
 from .services.validation import pydantic_errors
@@ -61,6 +65,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         Path(settings.data_dir).mkdir(parents=True, exist_ok=True)
+        db = Database(settings.db_url)
+        await asyncio.to_thread(db.migrate)  # alembic upgrade head
+        await asyncio.to_thread(ensure_demo_course, db)
+        app.state.db, app.state.exercises = db, ExerciseService(db)
         store = Store(settings.db_url)
         pool = SimulationPool(settings.workers, settings.run_timeout,
                               settings.warm_scenarios, name="interactive")
@@ -79,6 +87,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                                settings.batch_chunk_timeout)
         app.state.store, app.state.pool = store, pool
         app.state.batch_pool, app.state.batch = batch_pool, service
+        app.state.hardware = HardwareService(store.engine)
+        await app.state.hardware.start()
         resumed = await service.resume_unfinished()
         if resumed:
             log.info("resumed %d unfinished batch job(s)", resumed)
@@ -86,18 +96,30 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             starter.cancel()
+            await app.state.hardware.close()
             await service.stop()
             pool.shutdown()
             batch_pool.shutdown()
             store.close()
+            app.state.exercises.shutdown()
+            db.close()
 
     app = FastAPI(title="Control Lab", version=__version__, lifespan=lifespan)
     app.state.settings = settings
+    app.state.login_limiter = RateLimiter(settings.login_rate)
+    app.state.login_ip_limiter = RateLimiter(settings.login_rate * 30)
+    app.state.submit_limiter = RateLimiter(settings.submit_rate)
+    app.state.preview_limiter = RateLimiter(settings.submit_rate * 10)
+    app.add_middleware(auth.BodySizeLimit)
     _install_error_handlers(app)
     app.include_router(health.router)
     app.include_router(scenarios.router)
     app.include_router(batch.router)
     app.include_router(tune.router)
+    app.include_router(auth.router)
+    app.include_router(exercises.router)
+    app.include_router(gradebook.router)
+    app.include_router(hardware.router)
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)
     async def plotly_js() -> FileResponse:

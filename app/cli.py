@@ -1,0 +1,90 @@
+"""Administration commands of Control Lab.
+
+``python -m app.cli create-instructor --username X [--password-file F] [--course DEMO]``
+    Create an instructor (or reset an instructor's password). Without ``--password-file``
+    the password is prompted twice without echo. The file's first line is the password.
+``python -m app.cli regrade [--exercise ex7.4]``
+    Grade stored attempts again after a key fix. Changed attempts get the new
+    verdict/score and ``regraded_at``; the old verdict and score are kept in their
+    ``history``. Hand-graded attempts and free-text parts are skipped.
+``python -m app.cli migrate``
+    ``alembic upgrade head`` (the server also does this at startup).
+
+The database is the server's: ``--database-url``, ``--data-dir`` or the ``CONTROL_LAB_*``
+variables (see :mod:`app.config`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import getpass
+import sys
+from pathlib import Path
+
+from .config import Settings
+from .db import Database
+from .services.accounts import DEMO_CODE, AccountError, create_instructor, ensure_demo_course
+from .services.exercises import regrade
+
+
+def open_db(database_url: str | None = None, data_dir: Path | None = None) -> Database:
+    """The migrated database of these settings (demo course ensured)."""
+    settings = Settings.from_env(database_url=database_url, data_dir=data_dir)
+    if not settings.database_url:
+        Path(settings.data_dir).mkdir(parents=True, exist_ok=True)
+    db = Database(settings.db_url)
+    db.migrate()
+    ensure_demo_course(db)
+    return db
+
+
+def _read_password(path: Path | None) -> str:
+    if path is not None:
+        lines = path.read_text(encoding="utf-8").splitlines()
+        return lines[0] if lines else ""
+    first = getpass.getpass("password: ")
+    if first != getpass.getpass("again: "):
+        raise SystemExit("passwords differ")
+    return first
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m app.cli", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--database-url", help="SQLAlchemy URL (CONTROL_LAB_DATABASE_URL)")
+    parser.add_argument("--data-dir", type=Path, help="data directory (CONTROL_LAB_DATA)")
+    sub = parser.add_subparsers(dest="command", required=True)
+    ci = sub.add_parser("create-instructor", help="create an instructor account")
+    ci.add_argument("--username", required=True)
+    ci.add_argument("--password-file", type=Path,
+                    help="file whose first line is the password (default: prompt)")
+    ci.add_argument("--course", default=DEMO_CODE, help="course join code (default DEMO)")
+    ci.add_argument("--display-name", default="")
+    rg = sub.add_parser("regrade", help="grade stored attempts again")
+    rg.add_argument("--exercise", help="only this exercise, e.g. ex7.4")
+    sub.add_parser("migrate", help="alembic upgrade head")
+    args = parser.parse_args(argv)
+
+    db = open_db(args.database_url, args.data_dir)
+    try:
+        if args.command == "create-instructor":
+            password = _read_password(args.password_file)
+            try:
+                uid = create_instructor(db, args.username, password, args.course,
+                                        args.display_name)
+            except AccountError as exc:
+                print(f"error: {exc.message}", file=sys.stderr)
+                return 1
+            print(f"instructor {args.username!r} ready (user id {uid}, course {args.course})")
+        elif args.command == "regrade":
+            counts = regrade(db, args.exercise)
+            print(" ".join(f"{k}={v}" for k, v in counts.items()))
+        else:
+            print("database is at head")
+    finally:
+        db.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

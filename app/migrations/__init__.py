@@ -1,0 +1,1 @@
+"""Alembic migrations of the accounts/exercise tables (``alembic upgrade head``)."""

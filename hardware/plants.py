@@ -1,0 +1,171 @@
+"""Simulated plants of the virtual device, stepped one sample at a time.
+
+Each plant is the plant of a lecture scenario, built by that scenario exactly as sims
+builds it (``get_scenario(id).build``), so the virtual device closes the loop around the
+same model the simulation uses. The per-sample integration follows ``sims.engine``: the
+held input goes through the input delay line, the plant is integrated over ``[t, t+Δt]``
+exactly (ZOH, ``sims.blocks.zoh``) when linear, by RK4 substeps otherwise; the output goes
+through the output delay line and the sensor (offset, noise, quantization).
+
+=========  ==========================  ===============================================
+kind       scenario the plant is from  what
+=========  ==========================  ===============================================
+``cart``   ``fig5.14`` (ch. 5)         fig. 4.11 compensated cart ``v_0 → y`` (5.1);
+                                       optional drive dead zone [V] and encoder
+                                       quantization; end stops at ±``TRACK_END``
+``rc``     ``fig2.4`` (ch. 1–3)        RC circuit ``k e^{−L_0 s}/((T_1 s+1)(T_2 s+1))``
+                                       with the true ``L_0 = NΔt`` dead time
+``tank``   ``fig13.5`` (ch. 12/13)     closed (integrating) tank with the dead time and
+                                       the physical level limits ``[0, H]``
+=========  ==========================  ===============================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from sims.blocks import quantize, zoh
+from sims.engine import _rk4
+from sims.runner import resolve_plant
+from sims.scenarios import get_scenario
+
+TRACK_END = 0.3  # m: the cart track ends (the device's state window is set inside them)
+_STOP_MARGIN = 0.01  # m: the mechanical stops sit just beyond the track ends
+
+
+@dataclass(frozen=True)
+class PlantKind:
+    """One simulated apparatus."""
+
+    name: str
+    scenario: str  # the scenario whose plant this is
+    realism: dict[str, Any]  # plant settings (sims realism) by default
+    # state window the app asks the firmware for (y_min, y_max) and the output clamp
+    y_window: tuple[float, float]
+    u_max: float
+    unit_y: str
+    unit_u: str
+    description: dict[str, str] = field(default_factory=dict)
+
+
+KINDS: dict[str, PlantKind] = {
+    "cart": PlantKind("cart", "fig5.14", {}, (-TRACK_END, TRACK_END), 0.1, "m", "m/s", {
+        "ja": "図 4.11 の速度フィードバック補償された台車 (第 5 章、v_0 → y)",
+        "en": "cart compensated by the velocity loop of fig. 4.11 (ch. 5, v_0 → y)"}),
+    "rc": PlantKind("rc", "fig2.4", {}, (-1.0, 6.0), 10.0, "V", "V", {
+        "ja": "むだ時間のある RC 回路 2 次遅れ系 (第 1〜3 章)",
+        "en": "second-order RC circuit with dead time (ch. 1–3)"}),
+    "tank": PlantKind("tank", "fig13.5", {"level_limits": True}, (-0.05, 0.2), 10.0, "m",
+                      "V", {
+                          "ja": "水位制限のある積分型タンク (第 12/13 章)",
+                          "en": "integrating water tank with level limits (ch. 12/13)"}),
+}
+
+
+class VirtualPlant:
+    """A scenario's plant integrated sample by sample at the device's Δt.
+
+    Parameters
+    ----------
+    kind : str
+        ``cart``, ``rc`` or ``tank``.
+    realism : dict, optional
+        sims plant settings (e.g. ``{"dead_zone": 0.12}`` for the cart); merged over the
+        kind's defaults.
+    """
+
+    def __init__(self, kind: str, realism: dict[str, Any] | None = None):
+        if kind not in KINDS:
+            raise KeyError(f"unknown virtual plant {kind!r}; choose from {sorted(KINDS)}")
+        self.kind = KINDS[kind]
+        self.scenario = get_scenario(self.kind.scenario)
+        self.realism = {**self.kind.realism, **(realism or {})}
+        self.plant_values = resolve_plant(self.scenario, dict(self.realism))
+        self.values = {p.name: p.value for p in self.scenario.params}
+        self.dt = 0.0
+        self.x = np.zeros(0)
+        self.configure(self.scenario.dt)
+
+    # ------------------------------------------------------------------ setup
+
+    def configure(self, dt: float) -> None:
+        """(Re)build the plant for sample period ``dt``; the plant state is kept."""
+        if dt == self.dt:
+            return
+        setup = self.scenario.build(self.values, self.plant_values, dt, dt * 10)
+        p = setup.plant
+        self.model = p
+        self.pp = np.ascontiguousarray(np.asarray(p.p, float))
+        self.linear = bool(p.linear)
+        if self.linear:
+            Ad, Bd = zoh(p.A, p.B, dt)
+            self.Ad, self.Bd = np.ascontiguousarray(Ad), np.ascontiguousarray(Bd)
+        self.n_sub = int(p.substeps)
+        self.in_delay, self.out_delay = int(setup.in_delay), int(setup.out_delay)
+        s = setup.sensor
+        ny = p.ny
+        self.offset = float(np.asarray(s.offset, float)[0]) if s is not None else 0.0
+        self.quant = float(np.asarray(s.quantization, float)[0]) if s is not None else 0.0
+        self.noise_std = np.asarray(s.noise_std, float) if s is not None else np.zeros(ny)
+        self.noise_seed = int(s.noise_seed) if s is not None else 0
+        self.ny = ny
+        keep = self.x if self.x.shape[0] == p.nx else None
+        self.dt = dt
+        self.reset()
+        if keep is not None:
+            self.x = keep
+
+    def reset(self) -> None:
+        """Back to the initial state (the operator homes the cart / refills the tank)."""
+        p = self.model
+        self.x = np.ascontiguousarray(np.array(p.x0, float, copy=True))
+        self.ua = np.zeros(p.nu)
+        self.y = np.zeros(self.ny)
+        self.ubuf = np.zeros(max(self.in_delay, 1))
+        self.ybuf = np.zeros(max(self.out_delay, 1))
+        self.ui = self.yi = 0
+        self.rng = np.random.default_rng(self.noise_seed) if np.any(self.noise_std > 0) \
+            else None
+        self.k = 0
+
+    # ------------------------------------------------------------------ sample
+
+    def measure(self) -> float:
+        """The sensor reading at the current sample (engine order: output, delay, sensor)."""
+        self.model.output(self.x, self.ua, self.pp, self.y)
+        yv = float(self.y[0])
+        if self.out_delay > 0:
+            old = float(self.ybuf[self.yi])
+            self.ybuf[self.yi] = yv
+            self.yi = (self.yi + 1) % self.out_delay
+            yv = old
+        noise = 0.0
+        if self.rng is not None:
+            noise = float(self.rng.standard_normal(self.ny)[0] * self.noise_std[0])
+        return float(quantize(yv + self.offset + noise, self.quant))
+
+    def advance(self, u: float) -> None:
+        """Integrate over one Δt with the actuator value ``u`` held (after the delay)."""
+        uv = u
+        if self.in_delay > 0:
+            old = float(self.ubuf[self.ui])
+            self.ubuf[self.ui] = u
+            self.ui = (self.ui + 1) % self.in_delay
+            uv = old
+        self.ua[0] = uv
+        if self.linear:
+            self.x = self.Ad @ self.x + self.Bd @ self.ua
+        else:
+            _rk4(self.model.rhs, self.x, self.ua, self.pp, self.dt, self.n_sub)
+        if self.kind.name == "cart":  # mechanical end stops
+            stop = TRACK_END + _STOP_MARGIN
+            self.x[0] = min(max(self.x[0], -stop), stop)
+        self.k += 1
+
+    def position(self) -> float:
+        """The true (unmeasured) plant output now."""
+        self.model.output(self.x, self.ua, self.pp, self.y)
+        return float(self.y[0])

@@ -1,0 +1,167 @@
+"""Accounts: register in DEMO, login/logout, wrong password, duplicates, cookie flags, CSRF,
+rate limits, the instructor CLI."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+from fastapi import FastAPI
+from fastapi.testclient import TestClient
+
+from app import cli
+from app.config import Settings
+from app.main import create_app
+from app.services.accounts import RateLimiter
+
+PASSWORD = "correct horse 1"
+
+
+@pytest.fixture(scope="module")
+def app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[FastAPI]:
+    data: Path = tmp_path_factory.mktemp("auth_data")
+    settings = Settings(data_dir=data, workers=1, batch_workers=1, warm_scenarios=(),
+                        login_rate=1000, submit_rate=1000)
+    application = create_app(settings)
+    with TestClient(application):
+        yield application
+
+
+def new_client(app: FastAPI) -> TestClient:
+    return TestClient(app)
+
+
+def register(c: TestClient, student_id: str, password: str = PASSWORD,
+             code: str = "DEMO") -> object:
+    return c.post("/api/auth/register", json={"course_code": code, "student_id": student_id,
+                                              "password": password})
+
+
+def csrf(c: TestClient) -> dict[str, str]:
+    return {"X-CSRF-Token": c.cookies.get("csrf_token") or ""}
+
+
+def test_register_in_demo_sets_session(app: FastAPI) -> None:
+    c = new_client(app)
+    r = register(c, "S1001")
+    assert r.status_code == 201, r.text
+    body = r.json()
+    assert body["user"]["student_id"] == "s1001"
+    assert body["user"]["role"] == "student" and body["user"]["course"] == "DEMO"
+    assert body["csrf_token"] == c.cookies.get("csrf_token")
+    me = c.get("/api/auth/me")
+    assert me.status_code == 200 and me.json()["user"]["username"] == "s1001"
+    assert "password" not in me.text and "hash" not in me.text
+
+
+def test_cookie_flags(app: FastAPI) -> None:
+    c = new_client(app)
+    r = register(c, "s1002")
+    cookies = r.headers.get_list("set-cookie")
+    session = next(h for h in cookies if h.startswith("cl_session="))
+    token = next(h for h in cookies if h.startswith("csrf_token="))
+    assert "httponly" in session.lower() and "samesite=lax" in session.lower()
+    assert "httponly" not in token.lower() and "samesite=lax" in token.lower()
+    assert "secure" not in session.lower()  # plain http test server
+    r = c.post("/api/auth/login", json={"student_id": "s1002", "password": PASSWORD},
+               headers={"X-Forwarded-Proto": "https"})
+    assert r.status_code == 200
+    assert all("secure" in h.lower() for h in r.headers.get_list("set-cookie"))
+
+
+def test_unknown_course_and_duplicate(app: FastAPI) -> None:
+    c = new_client(app)
+    assert register(c, "s1003", code="NOPE").status_code == 400
+    assert register(c, "s1003").status_code == 201
+    assert register(new_client(app), "S1003").status_code == 409  # case-insensitive ids
+    assert register(new_client(app), "s1004", password="short").status_code == 422
+    assert register(new_client(app), "bad id!").status_code == 422
+
+
+def test_login_logout_wrong_password(app: FastAPI) -> None:
+    register(new_client(app), "s1005")
+    c = new_client(app)
+    r = c.post("/api/auth/login", json={"student_id": "s1005", "password": "wrong password"})
+    assert r.status_code == 401 and "cl_session" not in c.cookies
+    r = c.post("/api/auth/login", json={"student_id": "nobody", "password": PASSWORD})
+    assert r.status_code == 401
+    assert c.get("/api/auth/me").status_code == 401
+    r = c.post("/api/auth/login", json={"student_id": "S1005", "password": PASSWORD})
+    assert r.status_code == 200, r.text
+    assert c.get("/api/auth/me").status_code == 200
+    old_session = c.cookies.get("cl_session")
+    assert c.post("/api/auth/logout", headers=csrf(c)).status_code == 200
+    assert c.get("/api/auth/me").status_code == 401
+    # the old token is dead on the server, not only deleted in the browser
+    c2 = new_client(app)
+    c2.cookies.set("cl_session", old_session or "")
+    assert c2.get("/api/auth/me").status_code == 401
+
+
+def test_csrf_required_on_cookie_writes(app: FastAPI) -> None:
+    c = new_client(app)
+    register(c, "s1006")
+    r = c.post("/api/auth/logout")
+    assert r.status_code == 403 and "CSRF" in r.json()["detail"]
+    r = c.post("/api/auth/logout", headers={"X-CSRF-Token": "forged"})
+    assert r.status_code == 403
+    assert c.get("/api/auth/me").status_code == 200  # still logged in
+    assert c.post("/api/auth/logout", headers=csrf(c)).status_code == 200
+
+
+def test_cross_origin_login_refused(app: FastAPI) -> None:
+    register(new_client(app), "s1007")
+    c = new_client(app)
+    body = {"student_id": "s1007", "password": PASSWORD}
+    r = c.post("/api/auth/login", json=body, headers={"Origin": "https://evil.example"})
+    assert r.status_code == 403
+    r = c.post("/api/auth/login", json=body, headers={"Origin": "http://testserver"})
+    assert r.status_code == 200
+
+
+def test_login_rate_limited(app: FastAPI) -> None:
+    register(new_client(app), "s1008")
+    app.state.login_limiter = RateLimiter(10)  # the default: 10 per minute per user and IP
+    try:
+        c = new_client(app)
+        codes = [c.post("/api/auth/login", json={"student_id": "s1008",
+                                                 "password": "wrong password"}).status_code
+                 for _ in range(11)]
+        assert codes[:10] == [401] * 10 and codes[10] == 429
+        r = c.post("/api/auth/login", json={"student_id": "s1008", "password": PASSWORD})
+        assert r.status_code == 429 and int(r.headers["Retry-After"]) >= 1
+    finally:
+        app.state.login_limiter = RateLimiter(1000)
+
+
+def test_rate_limiter_refills() -> None:
+    rl = RateLimiter(60)  # one token per second
+    assert all(rl.hit("k", now=0.0) == 0 for _ in range(60))
+    assert rl.hit("k", now=0.0) > 0
+    assert rl.hit("k", now=1.01) == 0
+    assert rl.hit("other", now=0.0) == 0
+
+
+def test_unauthenticated_is_401(app: FastAPI) -> None:
+    c = new_client(app)
+    assert c.get("/api/exercises").status_code == 401
+    assert c.post("/api/exercises/ex1.1/submit", json={"answers": {"a": "1"}}).status_code == 401
+    assert c.get("/api/gradebook").status_code == 401
+
+
+def test_create_instructor_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    pw = tmp_path / "pw"
+    pw.write_text("instructor pass 1\n")
+    data = tmp_path / "data"
+    assert cli.main(["--data-dir", str(data), "create-instructor", "--username", "prof",
+                     "--password-file", str(pw)]) == 0
+    out = capsys.readouterr().out
+    assert "prof" in out and "instructor pass" not in out
+    application = create_app(Settings(data_dir=data, workers=1, batch_workers=1,
+                                      warm_scenarios=()))
+    with TestClient(application) as c:
+        r = c.post("/api/auth/login", json={"username": "prof", "password": "instructor pass 1"})
+        assert r.status_code == 200, r.text
+        assert r.json()["user"]["role"] == "instructor"
+        assert c.get("/api/gradebook").status_code == 200

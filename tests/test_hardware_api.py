@@ -1,0 +1,331 @@
+"""The serial bridge end to end: REST + websocket against in-process virtual devices.
+
+Connect ``virtual:cart``, run fig. 5.14's controller, watch the telemetry, e-stop, find the
+run recorded and overlaid on its simulation; every fault case leaves a clear state in the
+API, the server keeps serving and the data up to the fault stays recorded. Accelerated
+virtual devices wherever the property does not depend on wall time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from hardware import protocol as pr
+
+pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("make") is None,
+                                reason="g++ or make missing (the core is built on demand)")
+
+SPEED = 10.0
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _fast_thread_switching() -> Iterator[None]:
+    # device thread, serial reader, event loop and test thread share one GIL; at an
+    # accelerated device clock a 5 ms switch interval is 100 ms of device time
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(0.0005)
+    yield
+    sys.setswitchinterval(old)
+
+
+def _svc(client: TestClient):
+    return client.app.state.hardware
+
+
+def _connect(client: TestClient, speed: float = SPEED, **options: Any) -> tuple[str, str]:
+    body: dict[str, Any] = {"port": "virtual:cart", "speed": speed}
+    if options:
+        body["options"] = options
+    r = client.post("/api/hardware/connect", json=body)
+    assert r.status_code == 200, r.text
+    return r.json()["device"], r.json()["lease"]
+
+
+def _disconnect(client: TestClient, dev: str, lease: str) -> None:
+    client.post(f"/api/hardware/{dev}/disconnect", json={"lease": lease})
+
+
+def _run(client: TestClient, dev: str, lease: str, duration: float = 2.0, **extra: Any
+         ) -> str:
+    r = client.post(f"/api/hardware/{dev}/run", json={
+        "scenario": "fig5.14", "duration": duration, "lease": lease, **extra})
+    assert r.status_code == 200, r.text
+    return r.json()["run"]
+
+
+def _wait(pred: Callable[[], Any], timeout: float = 10.0) -> Any:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        v = pred()
+        if v:
+            return v
+        time.sleep(0.02)
+    raise AssertionError("condition not met in time")
+
+
+def _state(client: TestClient, dev: str) -> dict[str, Any]:
+    r = client.get(f"/api/hardware/{dev}")
+    assert r.status_code == 200
+    return r.json()
+
+
+def _samples(client: TestClient, dev: str) -> int:
+    run = _state(client, dev)["run"]
+    return run["samples"] if run else 0
+
+
+def _run_meta(client: TestClient, run: str) -> dict[str, Any]:
+    return next(r for r in client.get("/api/hardware/runs").json() if r["run"] == run)
+
+
+def _ended(client: TestClient, run: str) -> dict[str, Any] | None:
+    meta = _run_meta(client, run)
+    return meta if meta["status"] != "running" else None
+
+
+def test_ports_list_virtual_and_serial(client: TestClient) -> None:
+    ports = client.get("/api/hardware/ports").json()
+    virtual = {p["port"] for p in ports if p["kind"] == "virtual"}
+    assert {"virtual:cart", "virtual:rc", "virtual:tank"} <= virtual
+    assert all("in_use" in p for p in ports)
+
+
+def test_run_watch_estop_record_overlay(client: TestClient) -> None:
+    dev, lease = _connect(client)
+    try:
+        with client.websocket_connect(f"/ws/hardware/{dev}") as ws:
+            first = ws.receive_json()
+            assert first["type"] == "state" and first["state"] == "disarmed"
+            run = _run(client, dev, lease, duration=30.0)
+            seq, n = None, 0
+            while n < 1500:
+                m = ws.receive_json()
+                if m["type"] == "telemetry":
+                    assert seq is None or m["seq_first"] == seq
+                    seq = m["seq_first"] + m["n"]
+                    n += m["n"]
+                    assert set(m["signals"]) == {"y", "u", "r"} and len(m["t"]) == m["n"]
+            r = client.post(f"/api/hardware/{dev}/estop")
+            assert r.status_code == 200 and r.json()["state"] == "estopped"
+            types = []
+            while "run_end" not in types:
+                types.append(ws.receive_json()["type"])
+            assert "fault" in types
+        meta = _wait(lambda: _ended(client, run))
+        assert (meta["status"], meta["end_reason"]) == ("aborted", "estop")
+        assert meta["n_samples"] >= 1500
+        # START is refused until ARM: a run now answers 409 with the reason
+        r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14",
+                                                          "lease": lease, "duration": 1})
+        assert r.status_code == 409 and "arm" in r.json()["detail"]
+        assert client.post(f"/api/hardware/{dev}/arm", json={"lease": lease}).json()[
+            "state"] == "armed"
+        run2 = _run(client, dev, lease, duration=1.0)
+        meta2 = _wait(lambda: _ended(client, run2))
+        assert meta2["status"] == "completed" and meta2["n_samples"] == 1001
+        detail = client.get(f"/api/hardware/runs/{run2}?max_points=2000").json()
+        sim = detail["simulation"]
+        assert detail["n_samples"] == 1001 and sim is not None
+        y_sim = np.interp(detail["t"], sim["t"], sim["signals"]["y"])
+        np.testing.assert_allclose(detail["signals"]["y"], y_sim, atol=1e-6)
+        assert detail["signal_map"] == {"y": "y", "u": "v", "r": "r"}
+        csv = client.get(f"/api/hardware/runs/{run2}.csv")
+        assert csv.status_code == 200
+        lines = csv.text.strip().splitlines()
+        assert lines[1] == "k,t,t_device,y,u,r,flags" and len(lines) == 1001 + 2
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_lease_second_client_watches(client: TestClient) -> None:
+    dev, lease = _connect(client)
+    try:
+        again = client.post("/api/hardware/connect", json={"port": "virtual:cart"})
+        assert again.status_code == 409 and dev in again.json()["detail"]
+        body = {"scenario": "fig5.14", "duration": 1.0}
+        assert client.post(f"/api/hardware/{dev}/run", json=body).status_code == 401
+        r = client.post(f"/api/hardware/{dev}/run", json=body, headers={"X-Lease": "nope"})
+        assert r.status_code == 403 and "another client" in r.json()["detail"]
+        assert client.post(f"/api/hardware/{dev}/stop", json={"lease": "x"}).status_code == 403
+        with client.websocket_connect(f"/ws/hardware/{dev}") as ws:  # anyone may watch
+            assert ws.receive_json()["type"] == "state"
+            _run(client, dev, lease, duration=0.5)
+            while ws.receive_json()["type"] != "telemetry":
+                pass
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_refused_runs_422(client: TestClient) -> None:
+    dev, lease = _connect(client)
+    try:
+        r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig2.4",
+                                                          "lease": lease})
+        assert r.status_code == 422 and "plant" in r.json()["detail"]
+        r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14",
+                                                          "params": {"T": -1}, "lease": lease})
+        assert r.status_code == 422
+        sess = _svc(client).devices[dev]
+        full = sess.hello
+        sess.hello = dataclasses.replace(full, controllers={
+            k: v for k, v in full.controllers.items() if k != "imc_p"})
+        r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14",
+                                                          "lease": lease})
+        assert r.status_code == 422 and "does not offer controller 'imc_p'" in r.json()[
+            "detail"]
+        sess.hello = full
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_protocol_mismatch_refused(client: TestClient, monkeypatch) -> None:
+    from hardware.virtual import VirtualDevice
+
+    monkeypatch.setattr(VirtualDevice, "hello_version", 2)
+    r = client.post("/api/hardware/connect", json={"port": "virtual:cart"})
+    assert r.status_code == 502
+    assert "protocol version mismatch" in r.json()["detail"]
+    assert "v2" in r.json()["detail"]
+
+
+def _fault_case(client: TestClient, inject: Callable[[Any], None], expect_state: str,
+                expect_reason: str | None, duration: float = 20.0) -> tuple[str, str, str]:
+    dev, lease = _connect(client)
+    run = _run(client, dev, lease, duration=duration)
+    _wait(lambda: _samples(client, dev) > 500)
+    inject(_svc(client).devices[dev])
+    if expect_reason is None:
+        return dev, lease, run
+    meta = _wait(lambda: _ended(client, run))
+    assert meta["end_reason"] == expect_reason, meta
+    assert meta["n_samples"] > 500  # what arrived before the fault is kept
+    st = _wait(lambda: (s := _state(client, dev))["state"] == expect_state and s)
+    assert st["state_words"]["ja"] and st["state_words"]["en"]
+    assert client.get("/api/hardware/ports").status_code == 200  # still serving
+    return dev, lease, run
+
+
+def test_device_disappears(client: TestClient) -> None:
+    dev, lease, run = _fault_case(client, lambda s: s.virtual.disappear(), "lost",
+                                  "device_lost")
+    assert _state(client, dev)["faults"][-1]["code"] == "device_lost"
+    assert client.get(f"/api/hardware/runs/{run}?simulate=false").json()["n_samples"] > 500
+    dev2, lease2 = _connect(client)  # the dead device is replaced
+    _disconnect(client, dev2, lease2)
+
+
+def test_device_reset_mid_run(client: TestClient) -> None:
+    dev, lease, _ = _fault_case(client, lambda s: s.virtual.reset(), "disarmed",
+                                "device_reset")
+    try:
+        assert any(f["code"] == "device_reset" for f in _state(client, dev)["faults"])
+        run = _run(client, dev, lease, duration=0.5)  # usable again
+        assert _wait(lambda: _ended(client, run))["status"] == "completed"
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_heartbeat_pause_watchdog(client: TestClient) -> None:
+    def pause(s: Any) -> None:
+        s.heartbeat_paused = True
+
+    dev, lease, _ = _fault_case(client, pause, "fault", "fault:watchdog")
+    try:
+        assert _state(client, dev)["faults"][-1]["code"] == "watchdog"
+        _svc(client).devices[dev].heartbeat_paused = False
+        run = _run(client, dev, lease, duration=0.5)  # a run re-arms from FAULT
+        assert _wait(lambda: _ended(client, run))["status"] == "completed"
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_device_stops_answering(client: TestClient) -> None:
+    dev, lease, _ = _fault_case(client, lambda s: s.virtual.mute(), "unresponsive",
+                                "no_response")
+    try:
+        _svc(client).devices[dev].virtual.mute(False)
+        # the firmware's watchdog fired meanwhile (device time ran on in its thread or not)
+        _wait(lambda: _state(client, dev)["state"] != "unresponsive")
+    finally:
+        _disconnect(client, dev, lease)
+
+
+@pytest.mark.parametrize("mode", ["garbage", "corrupt", "truncate"])
+def test_damaged_bytes_recover(client: TestClient, mode: str) -> None:
+    def damage(s: Any) -> None:
+        if mode == "garbage":
+            s.virtual.inject(b"\x13\x37\xde\xad\xbe\xef" * 20 + b"\x00")
+        else:
+            s.virtual.corrupt_next(mode, pr.Msg.TELEMETRY)
+
+    dev, lease, run = _fault_case(client, damage, "", None, duration=3.0)
+    try:
+        meta = _wait(lambda: _ended(client, run))
+        assert meta["status"] == "completed"
+        st = _state(client, dev)
+        assert st["link"]["rx_errors"] >= 1
+        lost = 0 if mode == "garbage" else 1
+        assert meta["lost_frames"] == lost
+        assert meta["n_samples"] == 3001 - 10 * lost
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_estop_while_saturated(client: TestClient) -> None:
+    dev, lease = _connect(client)
+    try:
+        with client.websocket_connect(f"/ws/hardware/{dev}") as ws:
+            run = _run(client, dev, lease, duration=20.0, limits={"u_max": 0.005})
+            while True:
+                m = ws.receive_json()
+                if m["type"] == "telemetry" and any(f & pr.SAMPLE_CLAMPED for f in m["flags"]):
+                    break
+            assert client.post(f"/api/hardware/{dev}/estop").status_code == 200
+        virtual = _svc(client).devices[dev].virtual
+        assert virtual.output() == 0.0
+        meta = _wait(lambda: _ended(client, run))
+        assert meta["end_reason"] == "estop" and meta["clamped"] > 0
+        rows = client.get(f"/api/hardware/runs/{run}?simulate=false&max_points=200000").json()
+        assert abs(rows["signals"]["u"][-1]) == pytest.approx(0.005)  # clamped until e-stop
+        assert _state(client, dev)["state"] == "estopped"
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_60s_run_no_sequence_gap(client: TestClient) -> None:
+    """60 s at Δt = 1 ms (60001 samples) reach the websocket contiguously (speed 10: 6 s).
+
+    At speed 20 the 250 ms watchdog is 12.5 ms of wall time; on a loaded 2-core machine
+    the shared GIL occasionally delays a heartbeat that long (a genuine watchdog fault),
+    so the test runs at 10; the real-time case is bench/bench_hardware.py."""
+    dev, lease = _connect(client, speed=10.0)
+    try:
+        with client.websocket_connect(f"/ws/hardware/{dev}") as ws:
+            ws.receive_json()
+            run = _run(client, dev, lease, duration=60.0, limits={"watchdog_ms": 250})
+            nxt, n, msgs = 0, 0, 0
+            while True:
+                m = ws.receive_json()
+                if m["type"] == "telemetry":
+                    assert m["seq_first"] == nxt, (m["seq_first"], nxt)
+                    nxt += m["n"]
+                    n += m["n"]
+                    msgs += 1
+                elif m["type"] == "run_end":
+                    end = m
+                    break
+        assert n == 60001, end
+        meta = _wait(lambda: _ended(client, run))
+        assert meta["status"] == "completed" and meta["lost_frames"] == 0
+        assert meta["n_samples"] == 60001
+    finally:
+        _disconnect(client, dev, lease)
