@@ -51,6 +51,7 @@ lint: setup
 	$(PY) -m ruff check .
 
 test: setup chromium lint
+	$(MAKE) -C hardware test
 	$(PY) -m pytest -q
 
 bench: setup
