@@ -1,0 +1,388 @@
+// One exercise (exercise.html?id=ex7.4): statement, the student's variant, an answer box per
+// part with a live preview of the parsed math, submission with per-part verdicts, the
+// student's previous attempts and, when the policy allows, the model answers.
+import { t, tr, getLang } from "./i18n.js";
+import { h, setupLang } from "./common.js";
+import { api, ApiError, errorMessage, renderUserBox, requireUser, toLogin } from "./auth.js";
+import {
+  exerciseLabel, fmtScore, fmtTime, mathEl, mathText, messageBox, nameTex, numberTex, scoreOf, texNode, verdictBadge,
+} from "./exercises-common.js";
+
+const PREVIEW_DELAY = 300; // ms
+const TEXT_KINDS = new Set(["FreeTextAnswer", "SelfCheckAnswer"]);
+
+const exerciseId = new URLSearchParams(location.search).get("id") || "";
+const state = {
+  ex: null,
+  loadError: null,
+  parts: new Map(), // part id → {part, input, els…, preview, previewSeq, timer, result}
+  submitting: false,
+  message: null, // {key, vars} | {text}; kind
+  last: null, // the last submit response
+};
+
+// ---------------------------------------------------------------- preview
+
+function schedulePreview(pid) {
+  const p = state.parts.get(pid);
+  clearTimeout(p.timer);
+  p.previewSeq += 1; // any older answer in flight is stale now
+  if (!p.input.value.trim()) {
+    p.preview = null;
+    paintPreview(pid);
+    return;
+  }
+  p.previewEl.dataset.state = "waiting";
+  p.timer = setTimeout(() => runPreview(pid), PREVIEW_DELAY);
+}
+
+async function runPreview(pid) {
+  const p = state.parts.get(pid);
+  const text = p.input.value;
+  const seq = ++p.previewSeq;
+  p.previewEl.dataset.state = "loading";
+  let preview;
+  try {
+    const res = await api(`/api/exercises/${encodeURIComponent(exerciseId)}/preview`,
+      { method: "POST", body: { answers: { [pid]: text } } });
+    preview = { text, ...res.results[pid] };
+  } catch (e) {
+    if (e instanceof ApiError && e.status === 401) { toLogin(); return; }
+    preview = { text, failed: e };
+  }
+  if (seq !== p.previewSeq) return; // the box changed meanwhile
+  p.preview = preview;
+  paintPreview(pid);
+}
+
+/** The answer with the offending character marked and a caret under it. */
+function caretView(text, position) {
+  const chars = Array.from(text);
+  if (typeof position !== "number" || position < 0) return null;
+  const pos = Math.min(position, chars.length);
+  const before = chars.slice(0, pos).join("");
+  const at = pos < chars.length ? chars[pos] : " ";
+  const after = chars.slice(pos + 1).join("");
+  return h("div", { class: "caret-box", "data-testid": "caret", "data-position": String(position) },
+    h("code", { class: "caret-line" }, before, h("mark", { class: "caret-char" }, at), after),
+    h("code", { class: "caret-line caret-under", "aria-hidden": "true" },
+      h("span", { class: "caret-pad" }, before), "^"));
+}
+
+function parseErrorView(res, text) {
+  const msg = getLang() === "ja" ? (res.message_ja || res.message) : (res.message || res.message_ja);
+  const where = typeof res.position === "number" && res.position >= 0
+    ? t("ex.preview.at", { n: res.position + 1 }) : t("ex.preview.whole");
+  return [
+    h("div", { class: "preview-error" }, h("strong", {}, t("ex.preview.error")), " ", msg || "", h("span", { class: "muted small" }, ` (${where})`)),
+    caretView(text, res.position),
+  ];
+}
+
+function paintPreview(pid) {
+  const p = state.parts.get(pid);
+  const el = p.previewEl;
+  el.replaceChildren();
+  const pv = p.preview;
+  if (!pv) { el.dataset.state = "empty"; return; }
+  if (pv.failed) {
+    el.dataset.state = "failed";
+    el.append(h("span", { class: "muted small" }, `${t("ex.preview.failed")}: ${errorMessage(pv.failed)}`));
+    return;
+  }
+  if (pv.ok) {
+    el.dataset.state = "ok";
+    el.append(h("span", { class: "preview-label muted small" }, t("ex.preview.label")));
+    if (pv.tex) el.append(texNode(pv.tex, true, "preview-tex"));
+    else el.append(h("code", { class: "preview-canonical" }, pv.canonical || pv.text));
+    return;
+  }
+  el.dataset.state = "error";
+  el.append(...parseErrorView(pv, pv.text));
+}
+
+// ---------------------------------------------------------------- submit
+
+async function submit(ev) {
+  ev.preventDefault();
+  if (state.submitting) return;
+  const answers = {};
+  for (const [pid, p] of state.parts) {
+    if (p.input.value.trim()) answers[pid] = p.input.value;
+  }
+  if (!Object.keys(answers).length) {
+    state.message = { key: "ex.submit.empty", kind: "error" };
+    paintStatus();
+    return;
+  }
+  state.submitting = true;
+  state.message = { key: "ex.submit.grading", kind: "info" };
+  paintStatus();
+  try {
+    const res = await api(`/api/exercises/${encodeURIComponent(exerciseId)}/submit`, { method: "POST", body: { answers } });
+    state.last = res;
+    for (const [pid, r] of Object.entries(res.results)) {
+      const p = state.parts.get(pid);
+      if (p) p.result = { ...r, answer: answers[pid] };
+    }
+    state.message = { key: res.score === null || res.score === undefined ? "ex.submit.stored" : "ex.submit.done", vars: { score: fmtScore(res.score), max: fmtScore(res.max_score), n: res.attempts_used }, kind: "info" };
+    try {
+      const detail = await api(`/api/exercises/${encodeURIComponent(exerciseId)}`);
+      state.ex = detail;
+    } catch (_) { /* the verdicts are shown anyway */ }
+  } catch (e) {
+    if (e instanceof ApiError && e.status === 401) { toLogin(); return; }
+    state.message = { text: `${t("ex.submit.failed")}: ${errorMessage(e)}`, kind: "error" };
+  } finally {
+    state.submitting = false;
+  }
+  paintAll();
+}
+
+// ---------------------------------------------------------------- painting
+
+function feedbackText(fb) {
+  if (!fb) return "";
+  return tr(fb);
+}
+
+function paintVerdict(pid) {
+  const p = state.parts.get(pid);
+  const el = p.verdictEl;
+  el.replaceChildren();
+  const r = p.result;
+  el.hidden = !r;
+  if (!r) return;
+  const row = h("div", { class: "verdict-row" },
+    verdictBadge(r.verdict, { "data-testid": `verdict-${pid}` }),
+    h("span", { class: "verdict-score", "data-testid": `score-${pid}` }, scoreOf(r.score, r.max_score)),
+    r.tex ? h("span", { class: "verdict-tex" }, texNode(r.tex)) : null);
+  el.append(row, h("p", { class: "feedback", "data-testid": `feedback-${pid}` }, ...mathText(feedbackText(r.feedback))));
+  if (r.verdict === "invalid" && typeof r.position === "number") {
+    const cv = caretView(r.answer || "", r.position);
+    if (cv) el.append(cv);
+  }
+}
+
+function modelAnswerFor(pid) {
+  const ex = state.ex;
+  if (ex && ex.model_answers && ex.model_answers[pid]) return ex.model_answers[pid];
+  const p = state.parts.get(pid);
+  if (p.result && p.result.model_answer) return p.result.model_answer;
+  if (state.last && state.last.model_answers && state.last.model_answers[pid]) return state.last.model_answers[pid];
+  return null;
+}
+
+function paintModel(pid) {
+  const p = state.parts.get(pid);
+  const el = p.modelEl;
+  el.replaceChildren();
+  const m = modelAnswerFor(pid);
+  el.hidden = !m;
+  if (!m) return;
+  el.append(h("div", { class: "model-head" }, t("ex.model")));
+  // inline mode: KaTeX may break a long model answer after = and + (display math cannot)
+  if (m.tex) el.append(h("div", { class: "model-tex" }, texNode(m.tex)));
+  if (m.text) el.append(mathEl("p", { class: "model-text" }, tr(m.text)));
+}
+
+function paintPart(pid) {
+  const p = state.parts.get(pid);
+  const prompt = tr(p.part.prompt);
+  const numbered = prompt.trimStart().startsWith(`(${pid})`); // "(1) P 制御" carries its id
+  p.labelEl.replaceChildren(
+    numbered ? null : h("span", { class: "part-id" }, t("ex.part", { id: pid })),
+    ...mathText(prompt),
+    h("span", { class: "part-max muted small" }, ` (${t("ex.points", { n: fmtScore(p.part.max_score) })})`));
+  p.hintEl.textContent = t(hintKey(p.part.kind));
+  p.input.setAttribute("placeholder", t(placeholderKey(p.part.kind)));
+  paintPreview(pid);
+  paintVerdict(pid);
+  paintModel(pid);
+}
+
+function hintKey(kind) {
+  if (kind === "FreeTextAnswer") return "ex.hint.free";
+  if (kind === "SelfCheckAnswer") return "ex.hint.self";
+  if (kind === "TrueFalseAnswer") return "ex.hint.tf";
+  if (kind === "ChoiceAnswer") return "ex.hint.choice";
+  if (kind === "MatrixAnswer") return "ex.hint.matrix";
+  if (kind === "NumberSetAnswer") return "ex.hint.set";
+  if (kind === "EquationAnswer") return "ex.hint.equation";
+  if (kind === "NumberAnswer") return "ex.hint.number";
+  if (kind === "FunctionOfTAnswer") return "ex.hint.time";
+  return "ex.hint.expr";
+}
+
+function placeholderKey(kind) {
+  if (TEXT_KINDS.has(kind)) return "ex.placeholder.text";
+  if (kind === "TrueFalseAnswer") return "ex.placeholder.tf";
+  if (kind === "ChoiceAnswer") return "ex.placeholder.choice";
+  if (kind === "MatrixAnswer") return "ex.placeholder.matrix";
+  return "ex.placeholder.expr";
+}
+
+function paintStatus() {
+  const el = document.getElementById("submit-status");
+  const btn = document.querySelector("[data-testid=submit]");
+  if (btn) {
+    btn.disabled = state.submitting;
+    btn.textContent = t(state.submitting ? "ex.submit.grading" : "ex.submit");
+  }
+  if (!el) return;
+  el.replaceChildren();
+  const m = state.message;
+  if (!m) return;
+  el.append(h("span", { class: m.kind === "error" ? "status-error-text" : "status-info-text", "data-testid": "submit-message" },
+    m.key ? t(m.key, m.vars || {}) : m.text));
+}
+
+function policyText(ex) {
+  if (ex.model_answer_available) return t("ex.policy.open");
+  const pol = ex.policy || {};
+  const parts = [];
+  if (pol.show_after_attempts !== null && pol.show_after_attempts !== undefined) {
+    parts.push(t("ex.policy.after", { n: pol.show_after_attempts, used: ex.attempts_used }));
+  }
+  if (pol.due_at) parts.push(t("ex.policy.due", { due: fmtTime(pol.due_at) }));
+  if (!parts.length) return t("ex.policy.never");
+  return parts.join(t("ex.policy.or"));
+}
+
+function paintHeader() {
+  const ex = state.ex;
+  const head = document.getElementById("ex-head");
+  head.replaceChildren(
+    h("h1", { "data-testid": "title" }, h("span", { class: "fig-id" }, exerciseLabel(ex)), " ", ...mathText(tr(ex.title))),
+    h("p", { class: "muted small source" }, `${t("ex.source")}: ${ex.source}`),
+    h("p", { class: "ex-best", "data-testid": "best" },
+      t("ex.best"), ": ", h("strong", {}, scoreOf(ex.best_score, ex.max_score)),
+      h("span", { class: "muted" }, ` · ${t("ex.attemptsN", { n: ex.attempts_used })}`)));
+  document.title = `Control Lab — ${exerciseLabel(ex)} ${tr(ex.title).replace(/\$/g, "")}`;
+  const st = document.getElementById("statement");
+  st.replaceChildren(h("h2", {}, t("ex.statement")), mathEl("p", { class: "statement-text", "data-testid": "statement" }, tr(ex.statement)));
+  const vars = Object.entries(ex.variant || {});
+  const vb = document.getElementById("variant");
+  vb.hidden = !vars.length;
+  vb.replaceChildren();
+  if (vars.length) {
+    vb.append(h("h2", {}, t("ex.variant")), h("p", { class: "muted small" }, t("ex.variant.intro")),
+      h("ul", { class: "variant-list", "data-testid": "variant" },
+        ...vars.map(([k, v]) => h("li", { "data-name": k }, texNode(`${nameTex(k)} = ${typeof v === "number" ? numberTex(v) : String(v)}`)))));
+  }
+  document.getElementById("hints").replaceChildren(
+    h("summary", {}, t("ex.hints")),
+    h("p", { class: "small" }, t("ex.hints.intro")),
+    h("table", { class: "data-table hint-table", "data-testid": "hints" },
+      h("thead", {}, h("tr", {}, h("th", {}, t("ex.hints.input")), h("th", {}, t("ex.hints.meaning")))),
+      h("tbody", {}, ...HINTS.map(([input, tex, key]) => h("tr", {},
+        h("td", {}, h("code", {}, input)),
+        h("td", {}, texNode(tex), key ? h("span", { class: "muted small" }, ` ${t(key)}`) : null))))));
+  document.getElementById("policy").textContent = policyText(ex);
+}
+
+const HINTS = [
+  ["omega_n^2", "\\omega_n^2", null],
+  ["ω_n²", "\\omega_n^2", "ex.hints.unicode"],
+  ["2wn", "2\\omega_n", "ex.hints.short"],
+  ["K/(T*s + 1)", "\\frac{K}{Ts+1}", null],
+  ["exp(-t/T)", "e^{-t/T}", null],
+  ["[a; b]", "\\begin{bmatrix} a \\\\ b \\end{bmatrix}", "ex.hints.column"],
+  ["[a, b]", "\\begin{bmatrix} a & b \\end{bmatrix}", "ex.hints.row"],
+  ["[[1,0],[0,1]]", "\\begin{bmatrix} 1 & 0 \\\\ 0 & 1 \\end{bmatrix}", "ex.hints.matrix"],
+];
+
+function paintAttempts() {
+  const el = document.getElementById("attempts");
+  el.replaceChildren(h("h2", {}, t("ex.attempts")));
+  const list = [...(state.ex.attempts || [])].sort((a, b) => b.attempt_id - a.attempt_id);
+  if (!list.length) {
+    el.append(h("p", { class: "muted", "data-testid": "attempts-empty" }, t("ex.attempts.none")));
+    return;
+  }
+  const rows = list.map((a) => h("tr", { "data-testid": `attempt-${a.attempt_id}`, "data-verdict": a.verdict },
+    h("td", { class: "attempt-time small" }, fmtTime(a.created_at)),
+    h("td", {}, a.part),
+    h("td", { class: "attempt-answer" }, h("code", {}, a.answer), a.tex ? h("div", {}, texNode(a.tex)) : null),
+    h("td", {}, verdictBadge(a.verdict)),
+    h("td", { class: "attempt-score" }, scoreOf(a.score, a.max_score)),
+    h("td", { class: "small" }, ...mathText(feedbackText(a.feedback)))));
+  el.append(h("table", { class: "data-table attempts-table" },
+    h("thead", {}, h("tr", {}, ...["ex.col.time", "ex.col.part", "ex.col.answer", "ex.col.verdict", "ex.col.score", "ex.col.feedback"]
+      .map((k) => h("th", {}, t(k))))),
+    h("tbody", {}, ...rows)));
+}
+
+function paintAll() {
+  renderUserBox();
+  const main = document.getElementById("exercise");
+  if (state.loadError) {
+    main.replaceChildren(h("p", {}, h("a", { href: "exercises.html" }, t("ex.back"))), messageBox(state.loadError));
+    return;
+  }
+  if (!state.ex) return;
+  paintHeader();
+  for (const pid of state.parts.keys()) paintPart(pid);
+  paintStatus();
+  paintAttempts();
+}
+
+/** The page skeleton and one persistent answer box per part (kept across repaints). */
+function build() {
+  const ex = state.ex;
+  const main = document.getElementById("exercise");
+  const form = h("form", { id: "answer-form", class: "answer-form", novalidate: true, "data-testid": "answer-form" });
+  form.addEventListener("submit", submit);
+  for (const part of ex.parts) {
+    const pid = part.id;
+    const textKind = TEXT_KINDS.has(part.kind);
+    const inputId = `answer-input-${pid}`;
+    const input = textKind
+      ? h("textarea", { id: inputId, class: "answer-input answer-text", rows: "4", maxlength: "5000", "data-testid": `answer-${pid}`,
+        "data-kind": part.kind })
+      : h("input", { id: inputId, class: "answer-input", type: "text", maxlength: "2000", autocomplete: "off", autocapitalize: "off",
+        spellcheck: "false", "data-testid": `answer-${pid}`, "data-kind": part.kind });
+    const p = {
+      part, input, timer: null, previewSeq: 0, preview: null, result: null,
+      labelEl: h("label", { for: inputId, class: "part-label", "data-testid": `prompt-${pid}` }),
+      hintEl: h("span", { class: "field-hint" }),
+      previewEl: h("div", { class: "preview", "data-testid": `preview-${pid}`, "data-state": "empty", "aria-live": "polite" }),
+      verdictEl: h("div", { class: "verdict", "data-testid": `result-${pid}`, hidden: true, "aria-live": "polite" }),
+      modelEl: h("div", { class: "model-answer", "data-testid": `model-${pid}`, hidden: true }),
+    };
+    if (!textKind) input.addEventListener("input", () => schedulePreview(pid));
+    state.parts.set(pid, p);
+    form.append(h("section", { class: "panel part", "data-testid": `part-${pid}` },
+      p.labelEl, input, p.hintEl, textKind ? null : p.previewEl, p.verdictEl, p.modelEl));
+  }
+  form.append(h("div", { class: "submit-row" },
+    h("button", { type: "submit", class: "primary-btn", "data-testid": "submit" }, t("ex.submit")),
+    h("span", { id: "submit-status", class: "submit-status", "aria-live": "polite" })));
+  main.replaceChildren(
+    h("div", { id: "ex-head", class: "title-block" }),
+    h("section", { id: "statement", class: "panel statement" }),
+    h("section", { id: "variant", class: "panel variant", hidden: true }),
+    h("details", { id: "hints", class: "panel hints" }),
+    form,
+    h("p", { id: "policy", class: "muted small policy", "data-testid": "policy" }),
+    h("section", { id: "attempts", class: "panel", "data-testid": "attempts" }));
+}
+
+async function main() {
+  setupLang(paintAll);
+  const main_ = document.getElementById("exercise");
+  try {
+    const user = await requireUser();
+    if (!user) return;
+    if (!exerciseId) throw new Error(t("ex.missingId"));
+    state.ex = await api(`/api/exercises/${encodeURIComponent(exerciseId)}`);
+    build();
+  } catch (e) {
+    state.loadError = e instanceof ApiError && e.status === 404
+      ? t("ex.notFound", { id: exerciseId }) : `${t("ex.loadError")}: ${errorMessage(e)}`;
+  }
+  main_.setAttribute("aria-busy", "false");
+  paintAll();
+}
+
+main();

@@ -1,0 +1,251 @@
+"""Browser test of the exercise pages: real server, Debian Chromium, Playwright (sync API).
+
+A student registers in the course DEMO, opens ex7.4 (observer gain K = [2ω_n, 2ω_n²]),
+sees the live preview of a wrong answer rendered by KaTeX, submits it (incorrect, with
+feedback), then the right one (correct); the attempts list shows both. An instructor, made
+with ``python -m app.cli create-instructor`` before the server starts, logs in in a new
+context, sees the student's best score in the gradebook and downloads ``attempts.csv``.
+Saves ``tests/artifacts/exercise_ex7_4.png`` and ``tests/artifacts/gradebook.png``.
+
+The module starts its own server (the shared ``server`` fixture does not expose its data
+dir, and the instructor must be created in that database).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import subprocess
+import sys
+import time
+import urllib.request
+from itertools import count
+
+import pytest
+from browser_support import (
+    ARTIFACTS,
+    BROWSER_MARKS,
+    RESULT_TIMEOUT,
+    ROOT,
+    STARTUP_TIMEOUT,
+    VIEWPORT,
+)
+from browser_support import _free_port as free_port
+
+pytestmark = BROWSER_MARKS
+
+INSTRUCTOR = "sensei"
+INSTRUCTOR_PW = "instructor pass 1"
+STUDENT_PW = "student pass 1"
+WRONG = "[omega_n; omega_n^2]"
+RIGHT = "[2wn, 2wn^2]"
+_ids = count(1)
+
+
+@pytest.fixture(scope="module")
+def ex_server(tmp_path_factory):
+    """Base URL of ``python -m app`` on a data dir that already holds an instructor."""
+    data = tmp_path_factory.mktemp("exercise_data")
+    pw = data / "instructor.txt"
+    pw.write_text(INSTRUCTOR_PW + "\n", encoding="utf-8")
+    subprocess.run([sys.executable, "-m", "app.cli", "--data-dir", str(data), "create-instructor",
+                    "--username", INSTRUCTOR, "--password-file", str(pw)],
+                   cwd=ROOT, check=True, capture_output=True, timeout=120)
+    port = free_port()
+    log_path = data / "server.log"
+    log = open(log_path, "wb")
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app", "--host", "127.0.0.1", "--port", str(port),
+         "--data-dir", str(data)],
+        cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + STARTUP_TIMEOUT
+        while True:
+            if proc.poll() is not None:
+                pytest.fail(f"server exited with {proc.returncode}:\n{log_path.read_text()}")
+            try:
+                with urllib.request.urlopen(f"{base}/api/health", timeout=2) as r:
+                    if r.status == 200 and json.loads(r.read()).get("warm", True):
+                        break
+            except (OSError, ValueError):
+                pass
+            if time.monotonic() > deadline:
+                pytest.fail(f"server not healthy after {STARTUP_TIMEOUT} s:\n"
+                            f"{log_path.read_text()}")
+            time.sleep(0.2)
+        yield base
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(timeout=10)
+        log.close()
+
+
+def _new_page(browser):
+    context = browser.new_context(viewport=VIEWPORT, locale="ja-JP", accept_downloads=True)
+    pg = context.new_page()
+    pg.js_errors = []
+    pg.on("console", lambda m: pg.js_errors.append(f"console.{m.type}: {m.text}")
+          if m.type == "error" else None)
+    pg.on("pageerror", lambda e: pg.js_errors.append(f"pageerror: {e}"))
+    return pg
+
+
+def _register(pg, base: str, student_id: str) -> None:
+    pg.goto(f"{base}/login.html")
+    form = pg.locator("[data-testid=register-form]")
+    form.locator("[data-testid=register-course]").fill("DEMO")
+    form.locator("[data-testid=register-id]").fill(student_id)
+    form.locator("[data-testid=register-password]").fill(STUDENT_PW)
+    form.locator("[data-testid=register-password2]").fill(STUDENT_PW)
+    form.locator("[data-testid=register-submit]").click()
+    pg.wait_for_url("**/exercises.html")
+
+
+def _type_answer(pg, part: str, text: str) -> None:
+    box = pg.locator(f"[data-testid=answer-{part}]")
+    box.fill(text)
+    pg.wait_for_selector(f"[data-testid=preview-{part}][data-state=ok] .katex",
+                         timeout=RESULT_TIMEOUT)
+
+
+def _submit(pg, part: str, previous: int) -> str:
+    pg.click("[data-testid=submit]")
+    pg.wait_for_function(
+        "(n) => document.querySelectorAll('[data-testid=attempts] tbody tr').length > n",
+        arg=previous, timeout=RESULT_TIMEOUT)
+    return pg.get_attribute(f"[data-testid=verdict-{part}]", "data-verdict")
+
+
+def test_login_errors(ex_server, page):
+    sid = f"24e{next(_ids):04d}"
+    _register(page, ex_server, sid)
+    assert sid in page.inner_text("[data-testid=whoami]")
+    assert "学生" in page.inner_text("[data-testid=role]")
+    # the list: chapters with their names, ex7.4 with its part count and no score yet
+    assert "第7章" in page.inner_text("[data-testid=chapter-7] h2")
+    link = page.locator("[data-testid=exercise-link-ex7\\.4]")
+    assert "7.4" in link.inner_text() and link.locator(".katex").count() >= 1
+    assert page.inner_text("[data-testid=best-ex7\\.4]").startswith("—")
+    page.click("[data-testid=logout]")
+    page.wait_for_url("**/login.html")
+    # the same id again: 409
+    form = page.locator("[data-testid=register-form]")
+    form.locator("[data-testid=register-id]").fill(sid)
+    form.locator("[data-testid=register-password]").fill(STUDENT_PW)
+    form.locator("[data-testid=register-password2]").fill(STUDENT_PW)
+    form.locator("[data-testid=register-submit]").click()
+    err = page.locator("[data-testid=register-error]")
+    err.wait_for(state="visible")
+    assert "登録されています" in err.inner_text()
+    # wrong password: 401, said plainly
+    login = page.locator("[data-testid=login-form]")
+    login.locator("[data-testid=login-name]").fill(sid)
+    login.locator("[data-testid=login-password]").fill("not the password")
+    login.locator("[data-testid=login-submit]").click()
+    lerr = page.locator("[data-testid=login-error]")
+    lerr.wait_for(state="visible")
+    assert "パスワードが違います" in lerr.inner_text()
+    # a 429 shows the Retry-After wait
+    page.route("**/api/auth/login", lambda route: route.fulfill(
+        status=429, headers={"Retry-After": "42"}, content_type="application/json",
+        body='{"detail": "too many requests; try again later"}'))
+    login.locator("[data-testid=login-submit]").click()
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=login-error]').innerText.includes('42')")
+    page.unroute("**/api/auth/login")
+    login.locator("[data-testid=login-password]").fill(STUDENT_PW)
+    login.locator("[data-testid=login-submit]").click()
+    page.wait_for_url("**/exercises.html")
+    # the refused requests (409, 401, 429) are logged by Chromium; nothing else may be
+    assert [e for e in page.js_errors if "Failed to load resource" not in e] == []
+
+
+def test_ex7_4_and_gradebook(ex_server, page, browser):
+    sid = f"24t{next(_ids):04d}"
+    _register(page, ex_server, sid)
+    page.click("[data-testid=exercise-link-ex7\\.4]")
+    page.wait_for_url("**/exercise.html?id=ex7.4")
+    page.wait_for_selector("[data-testid=answer-1]")
+    # the statement and the prompt are rendered by KaTeX (no raw $…$ left)
+    statement = page.locator("[data-testid=statement]")
+    assert statement.locator(".katex").count() >= 2
+    assert "$" not in statement.inner_text() and "固有値" in statement.inner_text()
+    assert page.locator("[data-testid=prompt-1] .katex").count() >= 1
+
+    # a parse error: message and a caret under the position
+    page.fill("[data-testid=answer-1]", "[omega_n; omega_n^")
+    page.wait_for_selector("[data-testid=preview-1][data-state=error] [data-testid=caret]",
+                           timeout=RESULT_TIMEOUT)
+    assert "途中で終わ" in page.inner_text("[data-testid=preview-1]")
+
+    # wrong answer: the preview renders the column vector, submit → incorrect + feedback
+    _type_answer(page, "1", WRONG)
+    assert page.locator("[data-testid=preview-1] .katex .mtable").count() == 1  # a matrix
+    assert _submit(page, "1", 0) == "incorrect"
+    assert "不正解" in page.inner_text("[data-testid=verdict-1]")
+    assert page.inner_text("[data-testid=feedback-1]").strip()
+    assert page.inner_text("[data-testid=score-1]").startswith("0 /")
+
+    # right answer (row vector, short-hand wn): correct
+    _type_answer(page, "1", RIGHT)
+    assert _submit(page, "1", 1) == "correct"
+    assert "正解" in page.inner_text("[data-testid=verdict-1]")
+    assert "正解です" in page.inner_text("[data-testid=feedback-1]")
+    rows = page.locator("[data-testid=attempts] tbody tr")
+    assert rows.count() == 2
+    assert rows.nth(0).get_attribute("data-verdict") == "correct"  # newest first
+    assert rows.nth(1).get_attribute("data-verdict") == "incorrect"
+    assert page.inner_text("[data-testid=best]").count("1 / 1") == 1
+
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    page.locator("[data-testid=answer-1]").blur()
+    page.mouse.move(0, 0)
+    page.screenshot(path=str(ARTIFACTS / "exercise_ex7_4.png"), full_page=True)
+
+    # English: feedback and badges follow the toggle
+    page.click("[data-testid=lang-toggle]")
+    assert page.inner_text("[data-testid=verdict-1]").strip() == "correct"
+    assert "correct" in page.inner_text("[data-testid=feedback-1]")
+    page.click("[data-testid=lang-toggle]")
+    assert page.js_errors == []
+
+    # the instructor, in a new context
+    prof = _new_page(browser)
+    try:
+        prof.goto(f"{ex_server}/gradebook.html")
+        prof.wait_for_url("**/login.html?next=*")
+        login = prof.locator("[data-testid=login-form]")
+        login.locator("[data-testid=login-name]").fill(INSTRUCTOR)
+        login.locator("[data-testid=login-password]").fill(INSTRUCTOR_PW)
+        login.locator("[data-testid=login-submit]").click()
+        prof.wait_for_url("**/gradebook.html")
+        assert "教員" in prof.inner_text("[data-testid=role]")
+        cell = prof.locator(f"[data-testid=gb-cell-{sid}-ex7\\.4]")
+        cell.wait_for(timeout=RESULT_TIMEOUT)
+        assert cell.inner_text().strip() == "1"
+        assert prof.locator("[data-testid=gradebook-table]").is_visible()
+        # stats of ex7.4: two answers, one wrong canonical form
+        prof.wait_for_selector("[data-testid=stats-table]", timeout=RESULT_TIMEOUT)
+        stats = prof.inner_text("[data-testid=stats-1]")
+        assert "omega_n" in stats
+        assert prof.get_attribute("[data-testid=export-attempts]", "href") == "/api/attempts.csv"
+        with prof.expect_download() as dl_info:
+            prof.click("[data-testid=export-attempts]")
+        text = open(dl_info.value.path(), encoding="utf-8").read()
+        mine = [r for r in csv.DictReader(io.StringIO(text))
+                if r["student_id"] == sid and r["exercise"] == "ex7.4"]
+        assert [r["raw_input"] for r in mine] == [WRONG, RIGHT]
+        assert [r["verdict"] for r in mine] == ["incorrect", "correct"]
+        book = prof.request.get(f"{ex_server}/api/gradebook.csv")
+        assert book.ok and sid in book.text()
+        prof.mouse.move(0, 0)
+        prof.screenshot(path=str(ARTIFACTS / "gradebook.png"))
+        assert prof.js_errors == []
+    finally:
+        prof.context.close()
