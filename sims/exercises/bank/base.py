@@ -107,15 +107,24 @@ class Exercise:
             "title": self.title.to_dict(), "source": self.source,
             "statement": _fill(self.statement, variant),
             "variant": dict(variant),
-            "parts": [{"id": p.id, "prompt": _fill(p.prompt, variant),
-                       "kind": type(p.kind).__name__, "max_score": p.kind.max_score}
-                      for p in self.parts],
+            "parts": [_render_part(p, variant) for p in self.parts],
         }
 
     def grade(self, part_id: str, answer: str, variant: Variant) -> GradeResult:
         """Grade one part's answer against the key computed for ``variant``."""
         part = self.part(part_id)
         return grade(answer, part.kind, part.key(variant))
+
+
+def _render_part(part: Part, variant: Variant) -> dict[str, Any]:
+    out: dict[str, Any] = {"id": part.id, "prompt": _fill(part.prompt, variant),
+                           "kind": type(part.kind).__name__,
+                           "max_score": part.kind.max_score}
+    choices = getattr(part.kind, "choices", None)
+    if choices:  # the options of a choice part are part of the question, not the key
+        out["choices"] = list(choices)
+        out["multiple"] = bool(getattr(part.kind, "multiple", False))
+    return out
 
 
 def variant_seed(student: str, exercise_id: str) -> int:
