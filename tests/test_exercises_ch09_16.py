@@ -443,4 +443,9 @@ def test_render_never_contains_a_key() -> None:
         out = ex.render(ex.variant_for(None))
         assert set(out) == {"id", "chapter", "number", "title", "source", "statement",
                             "variant", "parts"}
-        assert all(set(p) == {"id", "prompt", "kind", "max_score"} for p in out["parts"])
+        for part, rendered in zip(ex.parts, out["parts"], strict=True):
+            extra = set(rendered) - {"id", "prompt", "kind", "max_score"}
+            # a choice part shows its options (the question), never which are right
+            assert extra <= {"choices", "multiple"}
+            if extra:
+                assert rendered["choices"] == list(part.kind.choices)
