@@ -1,0 +1,166 @@
+// Recorded runs of the hardware page: the list (newest first) and one run drawn as the
+// lecture's figures draw an experiment: recording solid, simulation of the same scenario
+// and parameters dashed. The figure itself is plots.js's Plots (recording = "current",
+// simulation = "reference"), relabelled.
+import { t, tr } from "./i18n.js";
+import { h, fmt, fetchJSON } from "./common.js";
+import { Plots } from "./plots.js";
+
+const RUN_POINTS = 4000;
+
+/** Plots with the recording as the solid curve and the simulation as the dashed one. */
+export class RunPlots extends Plots {
+  traces(result, panel) {
+    return super.traces(result, panel).map((tr_) => {
+      const m = tr_.meta || {};
+      const label = this.label(m.signal);
+      if (m.role === "reference") {
+        return { ...tr_, name: `${label}${t("hw.run.simSuffix")}`, showlegend: true, opacity: 0.8,
+          meta: { ...m, role: "simulation" },
+          hovertemplate: `${label}${t("hw.run.simSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>` };
+      }
+      return { ...tr_, name: `${label}${t("hw.run.recSuffix")}`, meta: { ...m, role: "recorded" },
+        hovertemplate: `${label}${t("hw.run.recSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>` };
+    });
+  }
+}
+
+/** The run detail (GET /api/hardware/runs/{run}) as a Plots result. */
+export function overlayResult(detail) {
+  const map = detail.signal_map || { y: "y", u: "u", r: "r" };
+  const signals = {};
+  for (const [dev, values] of Object.entries(detail.signals || {})) signals[map[dev] || dev] = values;
+  const sim = detail.simulation;
+  let reference = null;
+  if (sim && sim.signals) {
+    const refSig = {};
+    for (const [dev, name] of Object.entries(map)) {
+      if (dev === "r") continue; // the reference is the same generator: drawn once
+      if (sim.signals[name]) refSig[name] = sim.signals[name];
+    }
+    reference = { t: sim.t, signals: refSig };
+  }
+  return { t: detail.t, signals, reference, diverged_at: null };
+}
+
+function when(iso) {
+  if (!iso) return "";
+  const d = new Date(iso);
+  if (Number.isNaN(d.getTime())) return iso;
+  const p = (n) => String(n).padStart(2, "0");
+  return `${d.getFullYear()}-${p(d.getMonth() + 1)}-${p(d.getDate())} ${p(d.getHours())}:${p(d.getMinutes())}:${p(d.getSeconds())}`;
+}
+
+export function statusWord(status) {
+  const k = `hw.runStatus.${status}`;
+  const s = t(k);
+  return s === k ? status : s;
+}
+
+export function reasonWord(reason) {
+  if (!reason) return "";
+  const [head, code] = reason.split(":");
+  if (head === "fault" && code) {
+    const fk = `hw.faultCode.${code}`;
+    return `${t("hw.reason.fault")}: ${t(fk) === fk ? code : t(fk)}`;
+  }
+  const k = `hw.reason.${reason}`;
+  return t(k) === k ? reason : t(k);
+}
+
+export class RunsView {
+  /** els: {list, plot, info, csv, empty, error}; scenarioDetail(id) → Promise<detail>. */
+  constructor(els, scenarioDetail) {
+    this.els = els;
+    this.scenarioDetail = scenarioDetail;
+    this.runs = [];
+    this.selected = null;
+    this.detail = null;
+    this.plots = null;
+    this.plotsFor = null;
+    this.loadSeq = 0;
+  }
+
+  async refresh() {
+    try {
+      this.runs = await fetchJSON("/api/hardware/runs?limit=50");
+      this.els.error.hidden = true;
+    } catch (e) {
+      this.els.error.textContent = `${t("hw.runs.loadError")} (${e.message})`;
+      this.els.error.hidden = false;
+      return;
+    }
+    this.renderList();
+  }
+
+  renderList() {
+    const ul = this.els.list;
+    ul.replaceChildren();
+    this.els.empty.hidden = this.runs.length > 0;
+    for (const r of this.runs) {
+      const sel = r.run === this.selected;
+      const btn = h("button", { type: "button", class: `run-item${sel ? " selected" : ""}`,
+        "data-testid": `run-item-${r.run}`, "data-run": r.run, "data-status": r.status,
+        "aria-pressed": sel ? "true" : "false" },
+      h("span", { class: "run-when" }, when(r.created_at)),
+      h("span", { class: "run-scn" }, /^fig/.test(r.scenario) ? t("figure", { id: r.scenario.slice(3) }) : r.scenario),
+      h("span", { class: `badge run-status run-${r.status}` }, statusWord(r.status)),
+      h("span", { class: "run-meta muted" }, [
+        r.end_reason && r.end_reason !== r.status ? reasonWord(r.end_reason) : null,
+        t("hw.runs.samples", { n: r.n_samples }),
+        r.virtual ? t("hw.virtualShort") : r.port,
+      ].filter(Boolean).join(" · ")));
+      btn.addEventListener("click", () => this.open(r.run));
+      ul.append(h("li", {}, btn));
+    }
+  }
+
+  async open(runId) {
+    const seq = ++this.loadSeq;
+    this.selected = runId;
+    this.renderList();
+    this.els.info.textContent = t("hw.runs.loading");
+    this.els.plot.dataset.run = "";
+    let detail;
+    try {
+      detail = await fetchJSON(`/api/hardware/runs/${encodeURIComponent(runId)}?max_points=${RUN_POINTS}`);
+    } catch (e) {
+      if (seq === this.loadSeq) this.els.info.textContent = `${t("hw.runs.loadError")} (${e.message})`;
+      return;
+    }
+    if (seq !== this.loadSeq) return;
+    this.detail = detail;
+    await this.draw();
+  }
+
+  async draw() {
+    const d = this.detail;
+    if (!d) return;
+    const run = d.run;
+    const scn = await this.scenarioDetail(run.scenario);
+    if (!this.plots || this.plotsFor !== run.scenario) {
+      this.plots = new RunPlots(this.els.plot, scn);
+      this.plotsFor = run.scenario;
+    }
+    const parts = [
+      `${/^fig/.test(run.scenario) ? t("figure", { id: run.scenario.slice(3) }) : run.scenario} ${tr(scn.title)}`,
+      `${statusWord(run.status)}${run.end_reason && run.end_reason !== run.status ? ` (${reasonWord(run.end_reason)})` : ""}`,
+      t("hw.runs.samples", { n: d.n_samples }),
+      `Δt ${fmt(run.dt * 1000)} ms`,
+      `${t("hw.runs.lost")} ${run.lost_frames ?? 0}`,
+    ];
+    if (run.clamped) parts.push(`${t("hw.runs.clamped")} ${run.clamped}`);
+    this.els.info.textContent = parts.join(" · ");
+    this.els.simNote.hidden = !!d.simulation;
+    if (!d.simulation) this.els.simNote.textContent = `${t("hw.run.noSim")}${d.simulation_error ? ` (${d.simulation_error})` : ""}`;
+    this.els.csv.href = `/api/hardware/runs/${encodeURIComponent(run.run)}.csv`;
+    this.els.csv.hidden = false;
+    await this.plots.draw(overlayResult(d), 0);
+    this.els.plot.dataset.run = run.run;
+  }
+
+  repaint() {
+    this.renderList();
+    if (this.detail) this.draw().catch(() => {});
+  }
+}

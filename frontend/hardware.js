@@ -1,0 +1,662 @@
+// Hardware page: connect a device (Arduino Due or virtual:cart|rc|tank), run a lecture
+// scenario on its firmware, watch the telemetry live, e-stop, and compare each recorded
+// run with the simulation of the same scenario. Contract: docs/hardware-api.md.
+import { t, tr } from "./i18n.js";
+import { h, fmt, fetchJSON, setupLang } from "./common.js";
+import { makeControl } from "./controls.js";
+import { LivePlot } from "./hardware-live.js";
+import { RunsView, reasonWord } from "./hardware-runs.js";
+
+const LEASE_KEY = "controlLab.hwLease";
+const RUNNABLE_PLANTS = new Set(["cart", "rc2_delay", "tank"]); // upload.py PLANT_KINDS
+const MAX_DEFAULT_DURATION = 60;
+
+const $ = (id) => document.getElementById(id);
+
+const state = {
+  ports: [],
+  device: null,        // connect answer (or, watching, the device object)
+  lease: null,         // null: watching only
+  dev: null,           // last device object (GET /api/hardware/{device} / ws state)
+  ws: null,
+  wsDevice: null,
+  scenarios: null,     // /api/scenarios
+  details: new Map(),  // id → Promise<detail>
+  scenario: null,      // detail of the picked scenario
+  controls: [],
+  refused: new Map(),  // scenario id → reason (422) on this device
+  run: null,           // {run, dt, ...} of the run the telemetry belongs to
+  samples: 0,
+  gaps: 0,
+  nextSeq: null,
+  lastU: null,
+  busy: false,
+  live: null,
+  runs: null,
+};
+
+// ---------------------------------------------------------------- helpers
+
+function scenarioDetail(id) {
+  if (!state.details.has(id)) {
+    const p = fetchJSON(`/api/scenarios/${encodeURIComponent(id)}`);
+    p.catch(() => state.details.delete(id));
+    state.details.set(id, p);
+  }
+  return state.details.get(id);
+}
+
+function errDetail(e) {
+  const d = e && e.body && e.body.detail;
+  if (d === undefined || d === null) return e ? e.message : "";
+  return d;
+}
+
+function detailText(d) {
+  if (typeof d === "string") return d;
+  if (Array.isArray(d)) return d.map((x) => (x && typeof x === "object" ? (x.msg || JSON.stringify(x)) : String(x))).join("; ");
+  return JSON.stringify(d);
+}
+
+async function api(path, { method = "POST", body, lease = false } = {}) {
+  const headers = { "Content-Type": "application/json" };
+  if (lease && state.lease) headers["X-Lease"] = state.lease;
+  return fetchJSON(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+}
+
+function showBox(id, content) {
+  const box = $(id);
+  if (content === null || content === undefined || content === "") { box.hidden = true; box.replaceChildren(); return; }
+  box.replaceChildren(...(Array.isArray(content) ? content : [content]));
+  box.hidden = false;
+}
+
+function figName(id) {
+  return /^fig/.test(id) ? t("figure", { id: id.slice(3) }) : id;
+}
+
+function portLabel(p) {
+  if (p.kind === "virtual") return `${p.port} — ${t("hw.virtual")}: ${tr(p.description)}`;
+  const tag = p.kind === "arduino_due_native" ? ` — ${t("hw.kind.due")}`
+    : p.kind === "arduino_due_programming" ? ` — ${t("hw.kind.dueProg")}` : "";
+  const desc = p.description && p.description !== "n/a" ? ` (${p.description})` : "";
+  return `${p.port}${desc}${tag}`;
+}
+
+// ---------------------------------------------------------------- ports
+
+async function loadPorts() {
+  try {
+    state.ports = await fetchJSON("/api/hardware/ports");
+  } catch (e) {
+    showBox("conn-error", `${t("hw.ports.error")} (${e.message})`);
+    return;
+  }
+  renderPorts();
+}
+
+function renderPorts() {
+  const sel = $("port-select");
+  const keep = sel.value || (state.device && state.device.port);
+  sel.replaceChildren();
+  const real = state.ports.filter((p) => p.kind !== "virtual");
+  const virt = state.ports.filter((p) => p.kind === "virtual");
+  const group = (label, items) => {
+    if (!items.length) return;
+    const g = h("optgroup", { label });
+    for (const p of items) {
+      g.append(h("option", { value: p.port, "data-kind": p.kind, "data-in-use": p.in_use || "" },
+        portLabel(p) + (p.in_use ? ` [${t("hw.inUse")}]` : "")));
+    }
+    sel.append(g);
+  };
+  // the recommended Due first, then the other real ports, then the virtual devices
+  real.sort((a, b) => Number(!!b.recommended) - Number(!!a.recommended));
+  group(t("hw.ports.real"), real);
+  group(t("hw.ports.virtual"), virt);
+  if (!real.length) sel.prepend(h("option", { disabled: true, value: "" }, t("hw.ports.noReal")));
+  const pick = state.ports.find((p) => p.port === keep) || real.find((p) => p.recommended) || virt[0] || real[0];
+  if (pick) sel.value = pick.port;
+  renderPortNote();
+}
+
+function selectedPort() {
+  return state.ports.find((p) => p.port === $("port-select").value) || null;
+}
+
+function renderPortNote() {
+  const p = selectedPort();
+  const note = [];
+  if (p) {
+    if (p.note) note.push(tr(p.note));
+    if (p.kind === "arduino_due_programming") note.push(t("hw.kind.dueProgNote"));
+    if (p.in_use && !(state.device && state.device.device === p.in_use)) note.push(t("hw.inUseNote", { device: p.in_use }));
+  }
+  $("port-note").textContent = note.join(" ");
+  $("speed-row").hidden = !(p && p.kind === "virtual");
+}
+
+// ---------------------------------------------------------------- connect
+
+async function connect() {
+  showBox("conn-error", null);
+  setBusy(true);
+  await loadPorts(); // fresh in_use
+  const p = selectedPort();
+  if (!p) { setBusy(false); return; }
+  if (p.in_use) {
+    // another client holds it: watch only (connect would answer 409)
+    try { await watch(p.in_use, p); } finally { setBusy(false); }
+    return;
+  }
+  try {
+    const body = { port: p.port };
+    if (p.kind === "virtual") body.speed = Number($("speed").value) || 1;
+    const res = await api("/api/hardware/connect", { body });
+    state.lease = res.lease;
+    try { sessionStorage.setItem(LEASE_KEY, JSON.stringify({ device: res.device, lease: res.lease, port: res.port })); } catch (_) { /* ignore */ }
+    await attach(res, p);
+  } catch (e) {
+    const d = errDetail(e);
+    const m = e.status === 409 && /device ([0-9a-f]+)/.exec(String(d));
+    if (m) {
+      // somebody else controls it: watch only
+      await watch(m[1], p);
+    } else {
+      showBox("conn-error", [h("strong", {}, `${t("hw.connect.error")} (${e.status || ""}): `), detailText(d)]);
+    }
+  } finally {
+    setBusy(false);
+    loadPorts();
+  }
+}
+
+async function watch(deviceId, port) {
+  let dev;
+  try {
+    dev = await fetchJSON(`/api/hardware/${deviceId}`);
+  } catch (e) {
+    showBox("conn-error", `${t("hw.connect.error")}: ${e.message}`);
+    return;
+  }
+  state.lease = null;
+  await attach({ device: dev.device, port: dev.port, firmware: dev.firmware, virtual: dev.virtual, plant: dev.plant, controllers: null }, port);
+  state.dev = dev;
+  paintDevice();
+}
+
+async function attach(info, port) {
+  state.device = info;
+  state.refused.clear();
+  state.portInfo = port || state.ports.find((p) => p.port === info.port) || null;
+  $("device-info").hidden = false;
+  $("firmware").textContent = `${info.firmware || "—"}${info.protocol ? ` (${t("hw.protocol")} v${info.protocol})` : ""}`;
+  $("controllers").textContent = info.controllers ? info.controllers.map((c) => c.name).join(", ") : t("hw.controllers.unknown");
+  $("dt-range").textContent = info.dt_min_us ? `${fmt(info.dt_min_us / 1000)} – ${fmt(info.dt_max_us / 1000)} ms` : "—";
+  $("device-name").textContent = `${info.port}${info.virtual ? ` (${t("hw.virtual")})` : ""} · ${info.device}`;
+  openSocket(info.device);
+  await fillScenarios();
+  paintDevice();
+}
+
+function detach() {
+  if (state.ws) { state.ws.onclose = null; state.ws.close(); }
+  state.ws = null;
+  state.device = null;
+  state.lease = null;
+  state.dev = null;
+  try { sessionStorage.removeItem(LEASE_KEY); } catch (_) { /* ignore */ }
+  $("device-info").hidden = true;
+  $("device-name").textContent = "";
+  $("scenario-select").disabled = true;
+  paintDevice();
+}
+
+async function disconnect() {
+  if (!state.device) return;
+  setBusy(true);
+  try {
+    if (state.lease) await api(`/api/hardware/${state.device.device}/disconnect`, { lease: true, body: {} });
+  } catch (e) {
+    if (e.status !== 404) showBox("conn-error", `${t("hw.disconnect.error")}: ${detailText(errDetail(e))}`);
+  } finally {
+    setBusy(false);
+    detach();
+    loadPorts();
+  }
+}
+
+async function resume() {
+  let saved = null;
+  try { saved = JSON.parse(sessionStorage.getItem(LEASE_KEY) || "null"); } catch (_) { saved = null; }
+  if (!saved) return;
+  const port = state.ports.find((p) => p.in_use === saved.device);
+  if (!port) { try { sessionStorage.removeItem(LEASE_KEY); } catch (_) { /* ignore */ } return; }
+  $("port-select").value = port.port;
+  await watch(saved.device, port);
+  state.lease = saved.lease; // ours again: the lease survives a reload of the page
+  paintDevice();
+}
+
+// ---------------------------------------------------------------- websocket
+
+function openSocket(deviceId) {
+  if (state.ws) { state.ws.onclose = null; state.ws.close(); }
+  const proto = location.protocol === "https:" ? "wss" : "ws";
+  const ws = new WebSocket(`${proto}://${location.host}/ws/hardware/${deviceId}`);
+  state.ws = ws;
+  state.wsDevice = deviceId;
+  ws.onmessage = (ev) => {
+    let msg;
+    try { msg = JSON.parse(ev.data); } catch (_) { return; }
+    onMessage(msg);
+  };
+  ws.onclose = () => {
+    if (state.ws !== ws || !state.device) return;
+    // reconnect while the device is ours to watch (server restart, slow client dropped)
+    setTimeout(() => { if (state.device && state.device.device === deviceId && state.ws === ws) openSocket(deviceId); }, 1000);
+  };
+}
+
+function onMessage(msg) {
+  switch (msg.type) {
+    case "telemetry": onTelemetry(msg); break;
+    case "state": state.dev = msg; paintDevice(); break;
+    case "fault": addFault(msg); break;
+    case "run_end": onRunEnd(msg); break;
+    case "error":
+      showBox("conn-error", detailText(msg.detail));
+      detach();
+      break;
+    default: break;
+  }
+}
+
+function deviceLabels(scn, cascade) {
+  const map = { y: scn.output_signal || "y", r: scn.reference_signal || "r", u: cascade ? "u" : (scn.input_signal || "u") };
+  const info = new Map((scn.signal_info || []).map((s) => [s.name, s]));
+  const labels = {}; const units = {};
+  for (const [k, name] of Object.entries(map)) {
+    const s = info.get(name);
+    labels[k] = s ? tr(s.label) : name;
+    units[k] = s ? s.unit : "";
+  }
+  return { labels, units };
+}
+
+/** The telemetry of run runId starts: fresh plot and counters (once per run). */
+function ensureRun(runId, info) {
+  if (state.run && state.run.run === runId) return state.run.ready;
+  const r = { run: runId, ...info, ended: false, queue: [], isReady: false };
+  state.run = r;
+  state.samples = 0;
+  state.gaps = 0;
+  state.nextSeq = null;
+  state.lastU = null;
+  paintCounters();
+  r.ready = (async () => {
+    let lab = { labels: { y: "y", r: "r", u: "u" }, units: { y: "", u: "" } };
+    if (r.scenario) {
+      try {
+        const scn = await scenarioDetail(r.scenario);
+        lab = deviceLabels(scn, r.cascade);
+        if (!r.dt) r.dt = scn.dt;
+        if (!r.duration) r.duration = r.n_samples ? (r.n_samples - 1) * r.dt : scn.duration;
+      } catch (_) { /* plain labels */ }
+    }
+    if (state.run !== r) return;
+    await state.live.reset({ dt: r.dt || 0.001, duration: r.duration || 20, ...lab });
+    $("live-info").textContent = `${r.scenario ? figName(r.scenario) : ""} · ${t("hw.live.window")}`;
+    r.isReady = true;
+    const q = r.queue;
+    r.queue = [];
+    for (const m of q) consume(m);
+  })();
+  return r.ready;
+}
+
+function runContext(runId) {
+  if (state.expecting) return { ...state.expecting };
+  const cur = state.dev && state.dev.run && state.dev.run.run === runId ? state.dev.run : null;
+  if (cur) return { scenario: cur.scenario, n_samples: cur.n_target };
+  return { scenario: state.scenario ? state.scenario.id : null };
+}
+
+function onTelemetry(msg) {
+  if (!state.run || state.run.run !== msg.run) ensureRun(msg.run, runContext(msg.run));
+  if (!state.run.isReady) { state.run.queue.push(msg); return; }
+  consume(msg);
+}
+
+function consume(msg) {
+  if (state.nextSeq !== null && msg.seq_first !== state.nextSeq) state.gaps += 1;
+  state.nextSeq = msg.seq_first + msg.n;
+  state.samples += msg.n;
+  if (msg.signals.u.length) state.lastU = msg.signals.u[msg.signals.u.length - 1];
+  state.live.push(msg);
+  paintCountersSoon();
+}
+
+let countersFrame = 0;
+function paintCountersSoon() {
+  if (!countersFrame) countersFrame = requestAnimationFrame(() => { countersFrame = 0; paintCounters(); });
+}
+
+function paintCounters() {
+  $("samples-received").textContent = String(state.samples);
+  $("samples-received").dataset.value = String(state.samples);
+  const gaps = $("seq-gaps");
+  gaps.textContent = String(state.gaps);
+  gaps.dataset.value = String(state.gaps);
+  gaps.classList.toggle("bad", state.gaps > 0);
+  const running = state.dev && state.dev.state === "running";
+  const out = $("output-now");
+  // the firmware's output is 0 in every state but RUNNING
+  const u = running ? state.lastU : (state.device ? 0 : null);
+  const unit = state.live && state.live.units ? state.live.units.u : "";
+  out.textContent = u === null || u === undefined ? "—" : `${fmt(u)}${unit ? ` ${unit}` : ""}`;
+  out.dataset.value = u === null || u === undefined ? "" : String(u);
+}
+
+async function onRunEnd(msg) {
+  const mine = state.run && state.run.run === msg.run;
+  if (mine && !state.run.ended) {
+    state.run.ended = true;
+    await state.run.ready;
+    const key = msg.reason === "estop" ? "hw.mark.estop" : msg.status === "completed" ? "hw.mark.end" : "hw.mark.stop";
+    await state.live.end(key, state.run.dt || 0.001);
+    $("live-info").textContent = `${figName(state.run.scenario)} · ${t(`hw.runStatus.${msg.status}`)}${msg.reason && msg.reason !== msg.status ? ` (${reasonWord(msg.reason)})` : ""}`;
+  }
+  state.lastU = 0;
+  paintCounters();
+  await state.runs.refresh();
+  if (mine && msg.samples > 0) await state.runs.open(msg.run).catch(() => {});
+}
+
+// ---------------------------------------------------------------- device state
+
+function addFault(msg) {
+  if (!state.dev) return;
+  state.dev.faults = [...(state.dev.faults || []), msg].slice(-10);
+  paintFaults();
+}
+
+function paintFaults() {
+  const faults = (state.dev && state.dev.faults) || [];
+  const box = $("fault");
+  if (!faults.length) { box.hidden = true; box.replaceChildren(); return; }
+  const items = faults.slice(-4).reverse().map((f, i) => h("li", { class: i === 0 ? "latest" : "", "data-code": f.code },
+    h("strong", {}, f.message ? tr(f.message) : f.code),
+    h("span", { class: "muted small" }, ` (${f.code}${typeof f.sample === "number" ? `, ${t("hw.fault.sample", { n: f.sample })}` : ""})`)));
+  box.replaceChildren(h("div", { class: "fault-title" }, t("hw.fault.heading")), h("ul", {}, ...items));
+  box.dataset.code = faults[faults.length - 1].code;
+  box.hidden = false;
+}
+
+function paintDevice() {
+  const el = $("device-state");
+  const dev = state.dev;
+  const s = dev ? dev.state : state.device ? "connecting" : "none";
+  el.dataset.state = s;
+  el.className = `hw-state hw-state-${s}`;
+  el.textContent = dev && dev.state_words ? tr(dev.state_words) : state.device ? t("hw.state.connecting") : t("hw.state.none");
+  const connected = !!state.device;
+  const ours = connected && !!state.lease;
+  const busy = state.busy;
+  $("connect").disabled = connected || busy;
+  $("port-select").disabled = connected || busy;
+  $("speed").disabled = connected || busy;
+  $("disconnect").disabled = !connected || busy;
+  $("disconnect").textContent = ours || !connected ? t("hw.disconnect") : t("hw.unwatch");
+  $("estop").disabled = !connected || ["closed", "lost"].includes(s);
+  const startable = ours && !busy && ["disarmed", "armed", "fault"].includes(s) && !!state.scenario;
+  $("start").disabled = !startable;
+  $("stop").disabled = !ours || busy || s !== "running";
+  $("rearm").disabled = !ours || busy || !["estopped", "fault"].includes(s);
+  $("rearm-hint").hidden = s !== "estopped";
+  $("scenario-select").disabled = !ours || s === "running";
+  for (const c of state.controls) { if (c.input) c.input.disabled = !ours; if (c.slider) c.slider.disabled = !ours; }
+  document.body.classList.toggle("hw-estopped", s === "estopped");
+  document.body.classList.toggle("hw-running", s === "running");
+  const warn = connected && !ours ? [h("strong", {}, t("hw.watching.title")), " ", t("hw.watching.text", { device: state.device.device })] : null;
+  showBox("watch-warning", warn);
+  paintFaults();
+  paintCounters();
+}
+
+function setBusy(b) {
+  state.busy = b;
+  paintDevice();
+}
+
+// ---------------------------------------------------------------- scenarios and parameters
+
+async function fillScenarios() {
+  if (!state.scenarios) {
+    try { state.scenarios = await fetchJSON("/api/scenarios"); } catch (e) { showBox("run-error", `${t("error.load")} (${e.message})`); return; }
+  }
+  const port = state.portInfo;
+  let plant = null;
+  if (port && port.kind === "virtual" && port.scenario) {
+    const own = state.scenarios.find((s) => s.id === port.scenario);
+    plant = own ? own.plant : null;
+  }
+  const list = state.scenarios.filter((s) => s.kind !== "frequency" && (plant ? s.plant === plant : RUNNABLE_PLANTS.has(s.plant)));
+  const sel = $("scenario-select");
+  const keep = state.scenario ? state.scenario.id : (port && port.scenario) || null;
+  sel.replaceChildren(...list.map((s) => h("option", { value: s.id, "data-refused": state.refused.has(s.id) ? "1" : null },
+    `${figName(s.id)} ${tr(s.title)}${state.refused.has(s.id) ? ` — ${t("hw.scenario.refused")}` : ""}`)));
+  if (list.some((s) => s.id === keep)) sel.value = keep;
+  if (!list.length) { $("scenario-note").textContent = t("hw.scenario.none"); return; }
+  await pickScenario(sel.value);
+}
+
+async function pickScenario(id) {
+  let d;
+  try { d = await scenarioDetail(id); } catch (e) { showBox("run-error", `${t("error.load")} (${e.message})`); return; }
+  state.scenario = d;
+  const box = $("params");
+  state.controls = (d.params || []).map((spec) => makeControl(spec, "params", () => {}));
+  box.replaceChildren(...state.controls.map((c) => c.el));
+  const dur = $("duration");
+  const max = d.max_duration || d.duration;
+  dur.max = String(max);
+  dur.value = String(Math.min(d.duration, MAX_DEFAULT_DURATION));
+  $("duration-hint").textContent = `${t("hw.duration.hint", { lecture: fmt(d.duration, 4, true), max: fmt(max, 4, true) })}`;
+  paintScenarioNote();
+  showBox("run-error", null);
+  paintDevice();
+}
+
+function paintScenarioNote() {
+  const d = state.scenario;
+  if (!d) return;
+  const why = state.refused.get(d.id);
+  const desc = tr(d.description);
+  $("scenario-note").textContent = why ? `${t("hw.scenario.refusedWhy")}: ${why}`
+    : desc.length > 150 ? `${desc.slice(0, 150)}…` : desc;
+  $("scenario-note").title = why ? "" : desc;
+  $("scenario-note").classList.toggle("param-error", !!why);
+}
+
+function controlFor(loc, field) {
+  const name = field ?? (Array.isArray(loc) ? loc[loc.length - 1] : null);
+  return state.controls.find((c) => c.name === name) || null;
+}
+
+function showRunError(status, detail) {
+  for (const c of state.controls) c.setError(null);
+  const general = [];
+  for (const d of Array.isArray(detail) ? detail : [detail]) {
+    if (d && typeof d === "object") {
+      const ctl = controlFor(d.loc, d.field);
+      const a = d.allowed || {};
+      const range = a.min !== undefined && a.max !== undefined ? ` (${fmt(a.min, 4, true)} – ${fmt(a.max, 4, true)})` : "";
+      if (ctl) ctl.setError(`${d.msg || ""}${range}`);
+      else general.push(`${d.msg || JSON.stringify(d)}${range}`);
+    } else general.push(String(d));
+  }
+  if (!general.length) general.push(t("hw.run.badParams"));
+  showBox("run-error", [h("strong", {}, `${t("hw.run.refused")} (${status}): `), ...general.map((g) => h("div", {}, g))]);
+}
+
+// ---------------------------------------------------------------- run control
+
+async function start() {
+  if (!state.device || !state.scenario || !state.lease) return;
+  const dur = Number($("duration").value);
+  if (!Number.isFinite(dur) || dur <= 0) { showRunError(422, t("hw.duration.bad")); return; }
+  const params = {};
+  let bad = false;
+  for (const c of state.controls) {
+    if (!c.err.hidden) bad = true;
+    if (c.isChanged()) params[c.name] = c.value;
+  }
+  if (bad) { showRunError(422, t("hw.run.badParams")); return; }
+  showBox("run-error", null);
+  setBusy(true);
+  const scenario = state.scenario.id;
+  state.expecting = { scenario, duration: dur };
+  try {
+    const res = await api(`/api/hardware/${state.device.device}/run`, { lease: true, body: { scenario, params, duration: dur } });
+    state.refused.delete(scenario);
+    state.runs.refresh(); // the new run is listed (running) at once
+    const had = state.run && state.run.run === res.run; // its telemetry came first
+    await ensureRun(res.run, { scenario, duration: dur, dt: res.dt, cascade: res.cascade, n_samples: res.n_samples });
+    if (had && res.cascade) {
+      state.run.cascade = res.cascade;
+      const scn = await scenarioDetail(scenario);
+      state.live.relabel(deviceLabels(scn, res.cascade).labels);
+    }
+  } catch (e) {
+    const d = errDetail(e);
+    if (e.status === 422 && typeof d === "string") {
+      state.refused.set(scenario, d);
+      const opt = $("scenario-select").querySelector(`option[value="${CSS.escape(scenario)}"]`);
+      if (opt && !opt.dataset.refused) { opt.dataset.refused = "1"; opt.textContent += ` — ${t("hw.scenario.refused")}`; }
+      paintScenarioNote();
+    }
+    if (e.status === 403) state.lease = null;
+    showRunError(e.status || "", d);
+  } finally {
+    state.expecting = null;
+    setBusy(false);
+  }
+}
+
+async function control(action) {
+  if (!state.device) return;
+  setBusy(true);
+  try {
+    state.dev = await api(`/api/hardware/${state.device.device}/${action}`, { lease: action !== "estop", body: action === "estop" ? undefined : {} });
+    showBox("run-error", null);
+  } catch (e) {
+    showBox("run-error", [h("strong", {}, `${t(`hw.${action}.error`)} (${e.status || ""}): `), detailText(errDetail(e))]);
+  } finally {
+    setBusy(false);
+  }
+}
+
+function estop() {
+  if (!state.device) return;
+  // no busy gate: the e-stop goes out whatever else is pending
+  const btn = $("estop");
+  btn.classList.add("pressed");
+  fetchJSON(`/api/hardware/${state.device.device}/estop`, { method: "POST" })
+    .then((dev) => { state.dev = dev; paintDevice(); })
+    .catch((e) => showBox("run-error", [h("strong", {}, `${t("hw.estop.error")} (${e.status || ""}): `), detailText(errDetail(e))]))
+    .finally(() => setTimeout(() => btn.classList.remove("pressed"), 300));
+}
+
+function isTyping(el) {
+  if (!el) return false;
+  if (el.isContentEditable || el.tagName === "TEXTAREA") return true;
+  return el.tagName === "INPUT" && ["text", "search", "email", "password", "url"].includes(el.type);
+}
+
+function hookKeys() {
+  // Esc always, Space unless typing text: the e-stop. Captured before any focused button
+  // (a focused Start must not be "clicked" by the Space that means stop).
+  window.addEventListener("keydown", (ev) => {
+    const space = ev.key === " " || ev.code === "Space";
+    if (ev.key !== "Escape" && !(space && !isTyping(document.activeElement))) return;
+    if (!state.device) return;
+    ev.preventDefault();
+    ev.stopPropagation();
+    if (!ev.repeat) estop();
+  }, true);
+  window.addEventListener("keyup", (ev) => {
+    if ((ev.key === " " || ev.code === "Space") && state.device && !isTyping(document.activeElement)) {
+      ev.preventDefault();
+      ev.stopPropagation();
+    }
+  }, true);
+}
+
+// ---------------------------------------------------------------- language
+
+function labelsNow() {
+  if (!state.run || !state.scenario) return null;
+  const cached = state.details.get(state.run.scenario);
+  return cached || null;
+}
+
+async function repaintLanguage() {
+  renderPorts();
+  if (state.scenarios && state.device) {
+    const sel = $("scenario-select");
+    for (const opt of sel.options) {
+      const s = state.scenarios.find((x) => x.id === opt.value);
+      if (s) opt.textContent = `${figName(s.id)} ${tr(s.title)}${state.refused.has(s.id) ? ` — ${t("hw.scenario.refused")}` : ""}`;
+    }
+  }
+  for (const c of state.controls) c.refreshLang();
+  if (state.scenario) {
+    const d = state.scenario;
+    $("duration-hint").textContent = t("hw.duration.hint", { lecture: fmt(d.duration, 4, true), max: fmt(d.max_duration || d.duration, 4, true) });
+    paintScenarioNote();
+  }
+  if (state.device) {
+    const info = state.device;
+    $("device-name").textContent = `${info.port}${info.virtual ? ` (${t("hw.virtual")})` : ""} · ${info.device}`;
+    if (!info.controllers) $("controllers").textContent = t("hw.controllers.unknown");
+  }
+  const p = labelsNow();
+  if (p) {
+    const scn = await p;
+    state.live.relabel(deviceLabels(scn, state.run.cascade).labels);
+  } else state.live.relabel();
+  paintDevice();
+  state.runs.repaint();
+}
+
+// ---------------------------------------------------------------- main
+
+async function main() {
+  setupLang(() => { repaintLanguage().catch(() => {}); });
+  if (!window.Plotly) {
+    showBox("fatal", "plotly.js could not be loaded (/vendor/plotly.min.js)");
+    return;
+  }
+  state.live = new LivePlot($("plot-live"));
+  await state.live.reset({ duration: 20 });
+  state.runs = new RunsView({ list: $("runs-list"), plot: $("plot-run"), info: $("run-info"), csv: $("run-csv"),
+    empty: $("runs-empty"), error: $("runs-error"), simNote: $("sim-note") }, scenarioDetail);
+  hookKeys();
+  $("port-select").addEventListener("change", renderPortNote);
+  $("refresh-ports").addEventListener("click", loadPorts);
+  $("connect").addEventListener("click", connect);
+  $("disconnect").addEventListener("click", disconnect);
+  $("scenario-select").addEventListener("change", () => pickScenario($("scenario-select").value));
+  $("reset-all").addEventListener("click", () => { for (const c of state.controls) c.set(c.lecture); });
+  $("start").addEventListener("click", start);
+  $("stop").addEventListener("click", () => control("stop"));
+  $("rearm").addEventListener("click", () => control("arm"));
+  $("estop").addEventListener("click", estop);
+  $("refresh-runs").addEventListener("click", () => state.runs.refresh());
+  paintDevice();
+  await Promise.all([loadPorts(), state.runs.refresh()]);
+  await resume();
+}
+
+main().catch((e) => showBox("fatal", `${t("error.heading")}: ${e && e.message ? e.message : e}`));

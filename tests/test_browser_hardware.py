@@ -1,0 +1,171 @@
+"""Browser test of the hardware page: virtual:cart, fig. 5.14 live, e-stop, recorded overlay.
+
+Opens ``hardware.html``, connects ``virtual:cart`` (real time), starts fig. 5.14 for 8 s,
+waits for live telemetry (more than 1000 samples, the live plot drawn with
+``extendTraces``), presses the e-stop, checks the state (非常停止中), the output trace down
+to 0 and Start disabled, finds the recorded run in the list with its recording (solid)
+and simulation (dashed) overlaid and a CSV link, and re-arms. No JavaScript errors.
+Saves ``tests/artifacts/hardware_live.png`` and ``tests/artifacts/hardware_run.png``.
+"""
+
+from __future__ import annotations
+
+import json
+import urllib.request
+
+from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT, VIEWPORT
+
+pytestmark = BROWSER_MARKS
+
+LIVE_JS = """() => {
+  const div = document.querySelector('[data-testid=plot-live]');
+  const out = {};
+  for (const tr of div.data || []) out[tr.meta.signal] = {x: Array.from(tr.x), y: Array.from(tr.y)};
+  return out;
+}"""
+
+RUN_JS = """() => {
+  const out = [];
+  for (const div of document.querySelectorAll('[data-testid=plot-run] .js-plotly-plot')) {
+    for (const tr of div.data || []) {
+      out.push({signal: tr.meta.signal, role: tr.meta.role, n: tr.y.length,
+                dash: (tr.line || {}).dash || 'solid'});
+    }
+  }
+  return out;
+}"""
+
+
+def _int(page, testid: str) -> int:
+    return int(page.get_attribute(f"[data-testid={testid}]", "data-value") or "0")
+
+
+def _wait_state(page, name: str) -> None:
+    page.wait_for_selector(f"[data-testid=device-state][data-state={name}]",
+                           timeout=RESULT_TIMEOUT)
+
+
+def _wait_option(page, testid: str, value: str) -> None:
+    page.wait_for_selector(f"[data-testid={testid}] option[value='{value}']", state="attached",
+                           timeout=RESULT_TIMEOUT)
+
+
+def test_hardware_live_estop_and_overlay(server, browser, page):
+    page.goto(f"{server}/hardware.html")
+    _wait_option(page, "port-select", "virtual:cart")
+    assert "仮想デバイス" in page.inner_text("[data-testid=port-select]")
+    assert "Space" in page.inner_text("[data-testid=estop]")
+    assert page.is_disabled("[data-testid=start]")
+
+    page.select_option("[data-testid=port-select]", "virtual:cart")
+    page.click("[data-testid=connect]")
+    _wait_state(page, "disarmed")
+    assert "control-lab-fw" in page.inner_text("[data-testid=firmware]")
+    assert "imc_p" in page.inner_text("[data-testid=controllers]")
+    assert page.is_hidden("[data-testid=watch-warning]")
+
+    # a second client finds the port in use and may only watch (the e-stop works for anyone)
+    ctx = browser.new_context(viewport=VIEWPORT, locale="ja-JP")
+    other = ctx.new_page()
+    other_errors: list[str] = []
+    other.on("console", lambda m: other_errors.append(m.text) if m.type == "error" else None)
+    other.on("pageerror", lambda e: other_errors.append(str(e)))
+    other.goto(f"{server}/hardware.html")
+    _wait_option(other, "port-select", "virtual:cart")
+    other.select_option("[data-testid=port-select]", "virtual:cart")
+    other.click("[data-testid=connect]")
+    other.wait_for_selector("[data-testid=watch-warning]", state="visible")
+    _wait_state(other, "disarmed")
+    assert other.is_disabled("[data-testid=start]") and other.is_enabled("[data-testid=estop]")
+    ctx.close()
+    assert other_errors == []
+
+    _wait_option(page, "scenario-select", "fig5.14")
+    page.select_option("[data-testid=scenario-select]", "fig5.14")
+    page.wait_for_selector("[data-testid=param-T_f]")
+    page.fill("[data-testid=duration]", "8")
+    page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
+    page.click("[data-testid=start]")
+
+    _wait_state(page, "running")
+    page.wait_for_function(
+        "() => Number(document.querySelector('[data-testid=samples-received]').dataset.value)"
+        " > 1000 && Number(document.querySelector('[data-testid=plot-live]').dataset.points) > 100",
+        timeout=RESULT_TIMEOUT)
+    live = page.evaluate(LIVE_JS)
+    assert set(live) == {"r", "y", "u"}
+    assert len(live["y"]["y"]) > 100 and max(abs(v) for v in live["u"]["y"]) > 0
+    assert _int(page, "seq-gaps") == 0
+    assert page.is_enabled("[data-testid=stop]") and page.is_disabled("[data-testid=start]")
+    page.screenshot(path=str(ARTIFACTS / "hardware_live.png"))
+
+    page.click("[data-testid=estop]")
+    _wait_state(page, "estopped")
+    assert "非常停止中" in page.inner_text("[data-testid=device-state]")
+    assert page.is_disabled("[data-testid=start]") and page.is_enabled("[data-testid=rearm]")
+    page.wait_for_selector("[data-testid=fault][data-code=estop]", timeout=RESULT_TIMEOUT)
+
+    # the run ended: the recorded run is opened, the live u trace ends at 0 and no more samples
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=plot-run]').dataset.run",
+        timeout=RESULT_TIMEOUT)
+    run_id = page.get_attribute("[data-testid=plot-run]", "data-run")
+    live = page.evaluate(LIVE_JS)
+    assert live["u"]["y"][-1] == 0
+    assert float(page.get_attribute("[data-testid=output-now]", "data-value")) == 0
+    n = _int(page, "samples-received")
+    assert 1000 < n < 8001
+    page.wait_for_timeout(500)
+    assert _int(page, "samples-received") == n
+    assert _int(page, "seq-gaps") == 0
+
+    assert page.get_attribute("[data-testid=runs-list] li:first-child button", "data-run") == run_id
+    item = page.inner_text(f"[data-testid=run-item-{run_id}]")
+    assert "中断" in item and "非常停止" in item
+
+    with urllib.request.urlopen(f"{server}/api/hardware/runs?limit=5") as r:
+        meta = next(x for x in json.loads(r.read()) if x["run"] == run_id)
+    assert (meta["status"], meta["end_reason"]) == ("aborted", "estop")
+    assert meta["n_samples"] == n
+
+    # open it again from the list: recording solid, simulation dashed, both for y
+    page.click(f"[data-testid=run-item-{run_id}]")
+    page.wait_for_function(
+        "(id) => document.querySelector('[data-testid=plot-run]').dataset.run === id",
+        arg=run_id, timeout=RESULT_TIMEOUT)
+    traces = page.evaluate(RUN_JS)
+    rec_y = [tr for tr in traces if (tr["signal"], tr["role"]) == ("y", "recorded")]
+    sim_y = [tr for tr in traces if (tr["signal"], tr["role"]) == ("y", "simulation")]
+    assert rec_y and sim_y, traces
+    assert rec_y[0]["dash"] == "solid" and sim_y[0]["dash"] == "dash"
+    assert rec_y[0]["n"] > 100 and sim_y[0]["n"] > rec_y[0]["n"]  # simulation: the full 8 s
+    assert any(tr["role"] == "recorded" and tr["signal"] == "v" for tr in traces)
+    href = page.get_attribute("[data-testid=run-csv]", "href")
+    assert href.endswith(f"/api/hardware/runs/{run_id}.csv")
+    page.locator("[data-testid=plot-run]").scroll_into_view_if_needed()
+    page.screenshot(path=str(ARTIFACTS / "hardware_run.png"))
+
+    # re-arm: Start is possible again
+    page.click("[data-testid=rearm]")
+    _wait_state(page, "armed")
+    assert page.is_enabled("[data-testid=start]")
+    assert page.is_hidden("[data-testid=rearm-hint]")
+
+    # Space is the e-stop shortcut, even with the focus on a button (Stop is not clicked)
+    page.click("[data-testid=start]")
+    _wait_state(page, "running")
+    page.wait_for_function(
+        "() => Number(document.querySelector('[data-testid=samples-received]').dataset.value)"
+        " > 200", timeout=RESULT_TIMEOUT)
+    page.focus("[data-testid=stop]")
+    page.keyboard.press("Space")
+    _wait_state(page, "estopped")
+    page.click("[data-testid=rearm]")
+    _wait_state(page, "armed")
+
+    page.click("[data-testid=lang-toggle]")
+    assert "EMERGENCY STOP" in page.inner_text("[data-testid=estop]")
+    assert "armed" in page.inner_text("[data-testid=device-state]")
+    page.click("[data-testid=disconnect]")
+    _wait_state(page, "none")
+    assert page.js_errors == []
