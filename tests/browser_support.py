@@ -8,6 +8,7 @@ browser download is not reachable here); ``page`` records console and page error
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import socket
@@ -15,6 +16,7 @@ import subprocess
 import sys
 import time
 import urllib.request
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -52,11 +54,13 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
-    """Base URL of a running ``python -m app``; the process is killed afterwards."""
+@contextlib.contextmanager
+def running_server(data: Path) -> Iterator[str]:
+    """Run ``python -m app`` on a free port with ``data`` as its data dir; yield its URL.
+
+    Waits until ``/api/health`` says the workers are warm; the process is killed on exit.
+    """
     port = _free_port()
-    data = tmp_path_factory.mktemp("data")
     log_path = data / "server.log"
     log = open(log_path, "wb")
     proc = subprocess.Popen(
@@ -90,6 +94,13 @@ def server(tmp_path_factory):
             proc.kill()
             proc.wait(timeout=10)
         log.close()
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    """Base URL of a running ``python -m app`` on a fresh temporary data dir."""
+    with running_server(tmp_path_factory.mktemp("data")) as base:
+        yield base
 
 
 @pytest.fixture(scope="session")

@@ -15,11 +15,8 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import subprocess
 import sys
-import time
-import urllib.request
 from itertools import count
 
 import pytest
@@ -28,10 +25,9 @@ from browser_support import (
     BROWSER_MARKS,
     RESULT_TIMEOUT,
     ROOT,
-    STARTUP_TIMEOUT,
     VIEWPORT,
+    running_server,
 )
-from browser_support import _free_port as free_port
 
 pytestmark = BROWSER_MARKS
 
@@ -52,38 +48,8 @@ def ex_server(tmp_path_factory):
     subprocess.run([sys.executable, "-m", "app.cli", "--data-dir", str(data), "create-instructor",
                     "--username", INSTRUCTOR, "--password-file", str(pw)],
                    cwd=ROOT, check=True, capture_output=True, timeout=120)
-    port = free_port()
-    log_path = data / "server.log"
-    log = open(log_path, "wb")
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "app", "--host", "127.0.0.1", "--port", str(port),
-         "--data-dir", str(data)],
-        cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-    base = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + STARTUP_TIMEOUT
-        while True:
-            if proc.poll() is not None:
-                pytest.fail(f"server exited with {proc.returncode}:\n{log_path.read_text()}")
-            try:
-                with urllib.request.urlopen(f"{base}/api/health", timeout=2) as r:
-                    if r.status == 200 and json.loads(r.read()).get("warm", True):
-                        break
-            except (OSError, ValueError):
-                pass
-            if time.monotonic() > deadline:
-                pytest.fail(f"server not healthy after {STARTUP_TIMEOUT} s:\n"
-                            f"{log_path.read_text()}")
-            time.sleep(0.2)
+    with running_server(data) as base:
         yield base
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait(timeout=10)
-        log.close()
 
 
 def _new_page(browser):
