@@ -73,6 +73,8 @@ def mode_decomposition(A: np.ndarray, B: np.ndarray, C: np.ndarray, p1: float,
     S[:n1, n1:] = X
     S_inv = np.linalg.inv(S)
     A_t = S @ A @ S_inv  # block diagonal: (2.8), (6.10), (13.12)
+    # the off-diagonal block is zero by construction; drop its rounding residue
+    A_t[:n1, n1:][np.abs(A_t[:n1, n1:]) < 1e-12 * max(1.0, float(np.max(np.abs(A))))] = 0.0
     B_t = S @ B
     C_t = C @ S_inv  # (2.9), (6.11), (13.15)
     b1 = float(B_t[0, 0])
