@@ -9,7 +9,11 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     NUMBA_CACHE_DIR=/var/cache/numba \
     CONTROL_LAB_FRONTEND=/opt/control-lab/frontend
 
-# g++ stays out: numba's kernels compile through llvmlite, which ships its own LLVM.
+# numba's kernels compile through llvmlite (its own LLVM); g++ and make build the firmware
+# core the virtual device runs (hardware/build/libcontrol_core.so).
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends g++ make \
+    && rm -rf /var/lib/apt/lists/*
 WORKDIR /opt/control-lab
 
 # Dependencies first (read from pyproject.toml), so a code change does not re-download them.
@@ -22,7 +26,8 @@ RUN python -c "import tomllib; print('\n'.join(tomllib.load(open('pyproject.toml
 # `python -m app` runs from this directory, so app/ finds frontend/ beside it; the
 # installed copy in site-packages is the same code.
 COPY . .
-RUN pip install --no-deps . && rm -rf build *.egg-info
+RUN pip install --no-deps . && rm -rf build *.egg-info \
+    && make -C hardware lib
 
 RUN useradd --system --create-home --uid 10001 lab \
     && mkdir -p /data "$NUMBA_CACHE_DIR" \
