@@ -3,21 +3,32 @@
 Each plant is the plant of a lecture scenario, built by that scenario exactly as sims
 builds it (``get_scenario(id).build``), so the virtual device closes the loop around the
 same model the simulation uses. The per-sample integration follows ``sims.engine``: the
-held input goes through the input delay line, the plant is integrated over ``[t, t+Δt]``
-exactly (ZOH, ``sims.blocks.zoh``) when linear, by RK4 substeps otherwise; the output goes
-through the output delay line and the sensor (offset, noise, quantization).
+plant is integrated over ``[t, t+Δt]`` with the actuator value held, exactly (ZOH,
+``sims.blocks.zoh``) when linear, by RK4 substeps otherwise; the output goes through the
+output delay line and the sensor (offset, noise, quantization).
 
-=========  ==========================  ===============================================
-kind       scenario the plant is from  what
-=========  ==========================  ===============================================
-``cart``   ``fig5.14`` (ch. 5)         fig. 4.11 compensated cart ``v_0 → y`` (5.1);
-                                       optional drive dead zone [V] and encoder
-                                       quantization; end stops at ±``TRACK_END``
-``rc``     ``fig2.4`` (ch. 1–3)        RC circuit ``k e^{−L_0 s}/((T_1 s+1)(T_2 s+1))``
-                                       with the true ``L_0 = NΔt`` dead time
-``tank``   ``fig13.5`` (ch. 12/13)     closed (integrating) tank with the dead time and
-                                       the physical level limits ``[0, H]``
-=========  ==========================  ===============================================
+The scenario's *input* dead time ``L = NΔt`` is not here: as in the lecture ("むだ時間は …
+入力 v(t) を Arduino プログラムで遅延させることで作った") the program makes it, i.e. the
+firmware's output delay line (SET_CONTROLLER ``output_delay_samples``, sent by the app from
+``Setup.in_delay``). The virtual plant is the physical plant; ``dead_time_samples`` only
+records the N the scenario's default parameters would ask the firmware for.
+
+==============  ==========================  ==========================================
+kind            scenario the plant is from  what
+==============  ==========================  ==========================================
+``cart``        ``fig5.14`` (ch. 5)         fig. 4.11 compensated cart ``v_0 → y``
+                                            (5.1); optional drive dead zone [V] and
+                                            encoder quantization; end stops at
+                                            ±``TRACK_END``
+``cart_delay``  ``fig6.5`` (ch. 6)          cart ``k/s`` driven by ``v`` [V] (6.24);
+                                            end stops; the dead time L is the
+                                            firmware's delay line
+``rc``          ``fig2.4`` (ch. 1–3)        RC circuit ``k/((T_1 s+1)(T_2 s+1))``; the
+                                            dead time ``L_0 = NΔt`` is the firmware's
+``tank``        ``fig13.5`` (ch. 12/13)     closed (integrating) tank with the physical
+                                            level limits ``[0, H]``; the dead time is
+                                            the firmware's
+==============  ==========================  ==========================================
 """
 
 from __future__ import annotations
@@ -55,6 +66,11 @@ KINDS: dict[str, PlantKind] = {
     "cart": PlantKind("cart", "fig5.14", {}, (-TRACK_END, TRACK_END), 0.1, "m", "m/s", {
         "ja": "図 4.11 の速度フィードバック補償された台車 (第 5 章、v_0 → y)",
         "en": "cart compensated by the velocity loop of fig. 4.11 (ch. 5, v_0 → y)"}),
+    "cart_delay": PlantKind(
+        "cart_delay", "fig6.5", {}, (-TRACK_END, TRACK_END), 3.3, "m", "V", {
+            "ja": "駆動電圧 v で動く台車 k/s (第 6 章、むだ時間はファームウェアが作る)",
+            "en": "cart k/s driven by the voltage v (ch. 6; the firmware makes the dead "
+                  "time)"}),
     "rc": PlantKind("rc", "fig2.4", {}, (-1.0, 6.0), 10.0, "V", "V", {
         "ja": "むだ時間のある RC 回路 2 次遅れ系 (第 1〜3 章)",
         "en": "second-order RC circuit with dead time (ch. 1–3)"}),
@@ -104,7 +120,9 @@ class VirtualPlant:
             Ad, Bd = zoh(p.A, p.B, dt)
             self.Ad, self.Bd = np.ascontiguousarray(Ad), np.ascontiguousarray(Bd)
         self.n_sub = int(p.substeps)
-        self.in_delay, self.out_delay = int(setup.in_delay), int(setup.out_delay)
+        # the input dead time is the firmware's (output delay line), not the plant's
+        self.dead_time_samples = int(setup.in_delay)
+        self.out_delay = int(setup.out_delay)
         s = setup.sensor
         ny = p.ny
         self.offset = float(np.asarray(s.offset, float)[0]) if s is not None else 0.0
@@ -124,9 +142,8 @@ class VirtualPlant:
         self.x = np.ascontiguousarray(np.array(p.x0, float, copy=True))
         self.ua = np.zeros(p.nu)
         self.y = np.zeros(self.ny)
-        self.ubuf = np.zeros(max(self.in_delay, 1))
         self.ybuf = np.zeros(max(self.out_delay, 1))
-        self.ui = self.yi = 0
+        self.yi = 0
         self.rng = np.random.default_rng(self.noise_seed) if np.any(self.noise_std > 0) \
             else None
         self.k = 0
@@ -148,21 +165,20 @@ class VirtualPlant:
         return float(quantize(yv + self.offset + noise, self.quant))
 
     def advance(self, u: float) -> None:
-        """Integrate over one Δt with the actuator value ``u`` held (after the delay)."""
-        uv = u
-        if self.in_delay > 0:
-            old = float(self.ubuf[self.ui])
-            self.ubuf[self.ui] = u
-            self.ui = (self.ui + 1) % self.in_delay
-            uv = old
-        self.ua[0] = uv
+        """Integrate over one Δt with the actuator value ``u`` held (the firmware's output,
+        already delayed by its output delay line)."""
+        self.ua[0] = u
         if self.linear:
             self.x = self.Ad @ self.x + self.Bd @ self.ua
         else:
             _rk4(self.model.rhs, self.x, self.ua, self.pp, self.dt, self.n_sub)
-        if self.kind.name == "cart":  # mechanical end stops
-            stop = TRACK_END + _STOP_MARGIN
+        stop = TRACK_END + _STOP_MARGIN
+        if self.kind.name == "cart":  # mechanical end stops (x[0] is the position)
             self.x[0] = min(max(self.x[0], -stop), stop)
+        elif self.kind.name == "cart_delay":  # k/s: the position is y = k x[0]
+            y = self.position()
+            if abs(y) > stop:
+                self.x[0] *= stop / abs(y)
         self.k += 1
 
     def position(self) -> float:

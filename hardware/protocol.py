@@ -1,4 +1,4 @@
-"""Host side of the Control Lab serial protocol v1 (``hardware/PROTOCOL.md``).
+"""Host side of the Control Lab serial protocol v2 (``hardware/PROTOCOL.md``).
 
 Framing (COBS + CRC-16/CCITT-FALSE, 0x00 delimiter), message builders for the host →
 device commands and decoders for the device → host replies. The firmware core
@@ -13,8 +13,13 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION = 2
 MAX_PAYLOAD = 512
+#: longest output delay line N of firmware 0.2 (samples of f64: 32 KB of the Due's SRAM)
+MAX_OUTPUT_DELAY = 4096
+#: TELEMETRY sample: t_us:u32 y:f32 v:f32 u:f32 r:f32 flags:u8
+TELEMETRY_SAMPLE = struct.Struct("<IffffB")
+TELEMETRY_HEADER = 9
 MAX_DECODED = MAX_PAYLOAD + 4
 MAX_ENCODED = MAX_DECODED + MAX_DECODED // 254 + 1
 
@@ -80,6 +85,7 @@ class Nak(IntEnum):
     NOT_ARMED = 11
     BAD_LIMITS = 12
     BAD_REFERENCE = 13
+    BAD_DELAY = 14
 
 
 class Controller(IntEnum):
@@ -222,10 +228,18 @@ def hello(version: int = PROTOCOL_VERSION) -> bytes:
 
 
 def set_controller(controller: int, dt_us: int, params: Sequence[float],
-                   cascade: tuple[float, float] | None = None) -> bytes:
-    """SET_CONTROLLER payload; ``cascade=(F_v, K_a)`` routes the output through fig. 4.11."""
+                   cascade: tuple[float, float] | None = None,
+                   output_delay: int = 0) -> bytes:
+    """SET_CONTROLLER payload (v2).
+
+    ``cascade=(F_v, K_a)`` routes the output through fig. 4.11; ``output_delay`` is N, the
+    samples the controller output is delayed by before it reaches the actuator (the plant's
+    dead time ``L = NΔt`` made by the program), ``0 ≤ N ≤ MAX_OUTPUT_DELAY``.
+    """
+    if not 0 <= int(output_delay) <= 0xFFFF:
+        raise ValueError(f"output_delay {output_delay} does not fit u16")
     flags = FLAG_CASCADE_VELOCITY_LOOP if cascade else 0
-    out = struct.pack("<BBIB", controller, flags, dt_us, len(params))
+    out = struct.pack("<BBIHB", controller, flags, dt_us, int(output_delay), len(params))
     out += struct.pack(f"<{len(params)}d", *params)
     if cascade:
         out += struct.pack("<2d", *cascade)
@@ -249,10 +263,12 @@ def set_reference(kind: int, a: float, b: float = 0.0) -> bytes:
 
 @dataclass(frozen=True)
 class Sample:
-    """One telemetry sample."""
+    """One telemetry sample: ``v`` the controller output, ``u`` the actuator value (``v``
+    delayed by the output delay N, then clamped)."""
 
     t_us: int
     y: float
+    v: float
     u: float
     r: float
     flags: int
@@ -270,9 +286,10 @@ class Telemetry:
 def parse_telemetry(payload: bytes) -> Telemetry:
     """Decode a TELEMETRY payload."""
     seq, first, n = struct.unpack_from("<IIB", payload)
-    if len(payload) != 9 + 17 * n:
+    size = TELEMETRY_SAMPLE.size
+    if len(payload) != TELEMETRY_HEADER + size * n:
         raise ValueError("bad TELEMETRY length")
-    samples = tuple(Sample(*struct.unpack_from("<IfffB", payload, 9 + 17 * i))
+    samples = tuple(Sample(*TELEMETRY_SAMPLE.unpack_from(payload, TELEMETRY_HEADER + size * i))
                     for i in range(n))
     return Telemetry(seq, first, samples)
 
@@ -288,6 +305,7 @@ class HelloReply:
     max_payload: int
     state: State
     controllers: dict[str, tuple[int, int, int, int]]  # name -> (id, min, max, dt index)
+    max_output_delay: int = 0  # v2: longest output delay N (0 from a v1 device)
 
 
 def parse_hello_reply(payload: bytes) -> HelloReply:
@@ -303,8 +321,9 @@ def parse_hello_reply(payload: bytes) -> HelloReply:
         i += 5
         controllers[payload[i:i + name_len].decode()] = (cid, lo, hi, dt_index)
         i += name_len
+    max_delay = struct.unpack_from("<H", payload, i)[0] if len(payload) >= i + 2 else 0
     return HelloReply(version, firmware, dt_min, dt_max, max_payload, State(state),
-                      controllers)
+                      controllers, max_delay)
 
 
 @dataclass(frozen=True)

@@ -5,7 +5,9 @@ The control core (``hardware/build/libcontrol_core.so``, built on demand with
 every received byte goes to ``cl_device_feed``, every Δt ``cl_device_tick`` gets the
 sensor reading of the plant (:mod:`hardware.plants`) and returns the actuator value, and
 the transmit buffer is drained to the host. The host side opens the pty's slave path with
-pyserial exactly like ``/dev/ttyACM0``.
+pyserial exactly like ``/dev/ttyACM0``. The plant is the physical plant: a scenario's dead
+time is made by the firmware's output delay line (SET_CONTROLLER ``output_delay_samples``),
+as the lecture's Arduino program makes it.
 
 Time: the device clock (``t_us`` of the telemetry, the watchdog, the overrun check) advances
 by Δt per tick; ticks follow the wall clock scaled by ``speed`` (1 = real time, 20 = twenty
@@ -79,6 +81,10 @@ def load_core(build: bool = True) -> ctypes.CDLL:
         so.cl_device_dt_us.argtypes = [vp]
         so.cl_device_dt_us.restype = ctypes.c_uint32
         so.cl_device_estop_input.argtypes = [vp]
+        so.cl_device_output_delay.argtypes = [vp]
+        so.cl_device_output_delay.restype = ctypes.c_uint32
+        so.cl_device_controller_output.argtypes = [vp]
+        so.cl_device_controller_output.restype = ctypes.c_double
         so.cl_firmware_version.restype = ctypes.c_char_p
         _lib = so
         return so
@@ -239,6 +245,11 @@ class VirtualDevice:
     def output(self) -> float:
         with self._lock:
             return float(self.so.cl_device_output(self.dev)) if self.dev else 0.0
+
+    def output_delay(self) -> int:
+        """N of the configured controller (firmware output delay line)."""
+        with self._lock:
+            return int(self.so.cl_device_output_delay(self.dev)) if self.dev else 0
 
     # ------------------------------------------------------------------ loop
 

@@ -41,8 +41,9 @@ def _svc(client: TestClient):
     return client.app.state.hardware
 
 
-def _connect(client: TestClient, speed: float = SPEED, **options: Any) -> tuple[str, str]:
-    body: dict[str, Any] = {"port": "virtual:cart", "speed": speed}
+def _connect(client: TestClient, speed: float = SPEED, port: str = "virtual:cart",
+             **options: Any) -> tuple[str, str]:
+    body: dict[str, Any] = {"port": port, "speed": speed}
     if options:
         body["options"] = options
     r = client.post("/api/hardware/connect", json=body)
@@ -138,10 +139,39 @@ def test_run_watch_estop_record_overlay(client: TestClient) -> None:
         y_sim = np.interp(detail["t"], sim["t"], sim["signals"]["y"])
         np.testing.assert_allclose(detail["signals"]["y"], y_sim, atol=1e-6)
         assert detail["signal_map"] == {"y": "y", "u": "v", "r": "r"}
+        assert detail["run"]["output_delay_samples"] == 0  # ch. 5: no dead time
         csv = client.get(f"/api/hardware/runs/{run2}.csv")
         assert csv.status_code == 200
         lines = csv.text.strip().splitlines()
         assert lines[1] == "k,t,t_device,y,u,r,flags" and len(lines) == 1001 + 2
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_fig65_dead_time_in_firmware(client: TestClient) -> None:
+    """Fig. 6.5 on virtual:cart_delay: the app sends N = setup.in_delay = 100 in
+    SET_CONTROLLER, the firmware delays v, the virtual plant has no delay; the recorded y
+    equals the sims closed loop (the overlay) sample for sample."""
+    dev, lease = _connect(client, port="virtual:cart_delay")
+    try:
+        r = client.post(f"/api/hardware/{dev}/run", json={
+            "scenario": "fig6.5", "duration": 10.0, "lease": lease})
+        assert r.status_code == 200, r.text
+        run = r.json()["run"]
+        assert _svc(client).devices[dev].virtual.output_delay() == 100
+        meta = _wait(lambda: _ended(client, run), timeout=30)
+        assert meta["status"] == "completed" and meta["n_samples"] == 1001
+        assert meta["output_delay_samples"] == 100
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=2000").json()
+        sim = detail["simulation"]
+        assert sim is not None
+        y_sim = np.interp(detail["t"], sim["t"], sim["signals"]["y"])
+        np.testing.assert_allclose(detail["signals"]["y"], y_sim, atol=1e-6)
+        u = np.array(detail["signals"]["u"])  # the actuator: v delayed by L = 1 s
+        assert np.all(u[:100] == 0.0)
+        v_sim = np.interp(detail["t"], sim["t"], sim["signals"]["v"])
+        np.testing.assert_allclose(u[100:], v_sim[:-100], atol=1e-6)
+        assert max(detail["signals"]["y"]) > 0.1
     finally:
         _disconnect(client, dev, lease)
 
@@ -190,11 +220,11 @@ def test_refused_runs_422(client: TestClient) -> None:
 def test_protocol_mismatch_refused(client: TestClient, monkeypatch) -> None:
     from hardware.virtual import VirtualDevice
 
-    monkeypatch.setattr(VirtualDevice, "hello_version", 2)
+    monkeypatch.setattr(VirtualDevice, "hello_version", 1)  # a v1 firmware (no delay line)
     r = client.post("/api/hardware/connect", json={"port": "virtual:cart"})
     assert r.status_code == 502
     assert "protocol version mismatch" in r.json()["detail"]
-    assert "v2" in r.json()["detail"]
+    assert "v1" in r.json()["detail"] and "v2" in r.json()["detail"]
 
 
 def _fault_case(client: TestClient, inject: Callable[[Any], None], expect_state: str,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import struct
 import subprocess
 from collections.abc import Iterator
 from pathlib import Path
@@ -52,12 +53,31 @@ def test_vectors_follow_sims(case: mv.Case) -> None:
     u, log, _ = mv.expected(case, ctrl, params, y, r, info["scenario"].dt)
     assert np.array_equal(u, data[:n, 2]), "sims' step arithmetic changed"
     assert np.array_equal(log, data[:n, 3:3 + log.shape[1]])
+    if case.delay:  # the actuator column is the controller output through sims' delay line
+        n_delay = int(meta["output_delay"])
+        assert n_delay == info["setup"].in_delay > 0
+        assert np.array_equal(mv.delayed(data[:, 2], n_delay), data[:, -1])
+        assert np.all(data[:n_delay, -1] == 0.0) and np.any(data[n_delay:, -1] != 0.0)
+
+
+def test_delay_vectors_exist() -> None:
+    """fig. 6.5 (and fig. 13.5) with their true dead time N = 100 are replayed on the Device."""
+    delay_cases = {c.scenario for c in mv.CASES if c.delay}
+    assert {"fig6.5", "fig13.5"} <= delay_cases
 
 
 def test_python_codec_roundtrip() -> None:
     """COBS/CRC of the host codec, including resync after garbage."""
     assert pr.crc16(b"123456789") == 0x29B1
-    assert pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()) == bytes.fromhex("06010101bcd800")
+    assert pr.PROTOCOL_VERSION == 2
+    assert pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()) == bytes.fromhex("06010102dfe800")
+    # PROTOCOL.md §6: SET_CONTROLLER v2 with output_delay_samples = 100 (u16 after dt_us)
+    sc = pr.set_controller(pr.Controller.PI_AW, 10000, [1.0, 4.0, 0.2, 0.0, 0.01],
+                           output_delay=100)
+    assert sc[:9] == bytes.fromhex("06001027000064" "0005")
+    assert pr.encode_frame(pr.Msg.SET_CONTROLLER, 3, sc).hex().endswith("7b2600")
+    with pytest.raises(ValueError):
+        pr.set_controller(pr.Controller.P, 1000, [1.0, 0.0, 1.0, 0.001], output_delay=70000)
     for payload in (b"", b"\x00" * 300, bytes(range(256)) * 2):
         parser = pr.FrameParser()
         frames = list(parser.feed(b"\x13\x37\x00" + pr.encode_frame(0x02, 5, payload)))
@@ -93,6 +113,10 @@ def lib() -> ctypes.CDLL:
     so.cl_encode_frame.argtypes = [ctypes.c_uint8, ctypes.c_uint8, ctypes.c_char_p,
                                    ctypes.c_size_t, ctypes.c_char_p, ctypes.c_size_t]
     so.cl_encode_frame.restype = ctypes.c_size_t
+    so.cl_device_output_delay.argtypes = [ctypes.c_void_p]
+    so.cl_device_output_delay.restype = ctypes.c_uint32
+    so.cl_device_controller_output.argtypes = [ctypes.c_void_p]
+    so.cl_device_controller_output.restype = ctypes.c_double
     return so
 
 
@@ -159,7 +183,8 @@ def host(lib: ctypes.CDLL) -> Iterator[VirtualHost]:
 
 def test_codec_matches_firmware(lib: ctypes.CDLL) -> None:
     """The Python codec and the firmware produce the same bytes."""
-    payload = pr.set_controller(pr.Controller.P, 1000, [1.0, 0.0, float("inf"), 0.001])
+    payload = pr.set_controller(pr.Controller.P, 1000, [1.0, 0.0, float("inf"), 0.001],
+                                output_delay=100)
     buf = ctypes.create_string_buffer(pr.MAX_ENCODED + 1)
     n = lib.cl_encode_frame(pr.Msg.SET_CONTROLLER, 9, payload, len(payload), buf, len(buf))
     assert buf.raw[:n] == pr.encode_frame(pr.Msg.SET_CONTROLLER, 9, payload)
@@ -175,6 +200,59 @@ def test_handshake(host: VirtualHost) -> None:
     assert hello.controllers["imc_p"] == (pr.Controller.IMC_P, 4, 4, 3)
     assert hello.controllers["mode_imc"][0] == pr.Controller.MODE_IMC
     assert set(hello.controllers) == {c.name.lower() for c in pr.Controller}
+    assert hello.max_output_delay == pr.MAX_OUTPUT_DELAY == 4096
+
+
+def test_fig65_dead_time_through_c_abi(host: VirtualHost) -> None:
+    """Fig. 6.5 with its true L = 1 s: N = 100 in SET_CONTROLLER; the device's controller
+    output v and its actuator value u (v 100 samples later) equal sims; telemetry both."""
+    case = next(c for c in mv.CASES if c.name == "mode_imc_delay_fig6.5")
+    meta, data = mv.load_csv(HW / "vectors" / f"{case.name}.csv")
+    n_delay, dt_us = int(meta["output_delay"]), int(meta["dt_us"])
+    assert n_delay == 100 and dt_us == 10000
+    params = [float(p) for p in meta["params"].split()]
+    assert _acked(host, host.send(pr.Msg.SET_CONTROLLER, pr.set_controller(
+        pr.Controller.MODE_IMC, dt_us, params, output_delay=n_delay)))
+    assert host.so.cl_device_output_delay(host.dev) == 100
+    assert _acked(host, host.send(pr.Msg.SET_LIMITS, pr.set_limits(3.3, -0.3, 0.3)))
+    assert _acked(host, host.send(pr.Msg.SET_REFERENCE,
+                                  pr.set_reference(pr.Ref.CONSTANT, float(data[0, 1]))))
+    assert _acked(host, host.send(pr.Msg.ARM))
+    assert _acked(host, host.send(pr.Msg.START))
+    n = len(data)
+    u, v = np.empty(n), np.empty(n)
+    for k in range(n):
+        if k % 5 == 0:
+            host.send(pr.Msg.HEARTBEAT)
+        u[k] = host.tick(data[k, 0], dt_us)
+        v[k] = host.so.cl_device_controller_output(host.dev)
+    host.drain()
+    np.testing.assert_allclose(v, data[:, 2], rtol=mv.RTOL, atol=mv.ATOL)
+    np.testing.assert_allclose(u, data[:, -1], rtol=mv.RTOL, atol=mv.ATOL)
+    assert np.all(u[:100] == 0.0) and np.array_equal(u[100:], v[:-100])
+    samples = [s for f in host.frames if f.type == pr.Msg.TELEMETRY
+               for s in pr.parse_telemetry(f.payload).samples]
+    assert len(samples) == n
+    np.testing.assert_array_equal([s.v for s in samples], data[:, 2].astype(np.float32))
+    np.testing.assert_array_equal([s.u for s in samples], data[:, -1].astype(np.float32))
+    # e-stop with a full line: actuator 0 at once, nothing stale after the re-arm
+    host.send(pr.Msg.ESTOP)
+    assert host.output() == 0.0
+    assert _acked(host, host.send(pr.Msg.ARM))
+    assert _acked(host, host.send(pr.Msg.START))
+    after = [host.tick(data[k, 0], dt_us) for k in range(100)]
+    assert after == [0.0] * 100
+
+
+def test_delay_refused_beyond_max(host: VirtualHost) -> None:
+    payload = pr.set_controller(pr.Controller.P, 1000, [1.0, 0.0, 1.0, 0.001],
+                                output_delay=pr.MAX_OUTPUT_DELAY + 1)
+    nak = _reply(host.send(pr.Msg.SET_CONTROLLER, payload), host.tag)
+    assert nak.type == pr.Msg.NAK and nak.payload[1] == pr.Nak.BAD_DELAY
+    # a v1 SET_CONTROLLER (no delay field) is refused with BAD_LENGTH, never misread
+    v1 = struct.pack("<BBIB4d", pr.Controller.P, 0, 1000, 4, 1.0, 0.0, 1.0, 0.001)
+    nak = _reply(host.send(pr.Msg.SET_CONTROLLER, v1), host.tag)
+    assert nak.type == pr.Msg.NAK and nak.payload[1] == pr.Nak.BAD_LENGTH
 
 
 def test_run_matches_sims_then_watchdog(host: VirtualHost) -> None:

@@ -1,7 +1,9 @@
 """The virtual device on a pty, driven through pyserial like a Due on /dev/ttyACM0.
 
 Handshake; a short fig. 5.14 run whose telemetry is contiguous and equals the sims closed
-loop (same controller, same plant); watchdog; e-stop while the output is clamped.
+loop (same controller, same plant); a fig. 6.5 run whose dead time L = 1 s is made by the
+firmware's output delay line (N = 100), not by the virtual plant; watchdog; e-stop while
+the output is clamped.
 Accelerated where the property does not depend on wall time.
 """
 
@@ -176,6 +178,63 @@ def test_fig514_run_matches_sims(device) -> None:
     assert np.max(np.abs(y)) > 0.01  # the cart actually moved
     dt_us = [b.t_us - a.t_us for a, b in zip(samples, samples[1:], strict=False)]
     assert set(dt_us) == {1000}  # device clock: one Δt per sample
+
+
+def test_virtual_plant_has_no_input_delay() -> None:
+    """The virtual plant is the physical plant: the dead time is the firmware's."""
+    from hardware.plants import VirtualPlant
+
+    for kind, n in (("cart_delay", 100), ("rc", 10), ("tank", 100)):
+        plant = VirtualPlant(kind)
+        assert plant.dead_time_samples == n  # what the scenario asks the firmware for
+        x0 = plant.x.copy()
+        plant.measure()
+        plant.advance(1.0)
+        assert not np.array_equal(plant.x, x0), kind  # the input acts at once
+
+
+def test_fig65_dead_time_made_by_firmware() -> None:
+    """Fig. 6.5 on ``virtual:cart_delay``: SET_CONTROLLER carries N = 100 (L = 1 s at
+    Δt = 10 ms); telemetry y, v (controller output) and u (actuator, v delayed) equal the
+    sims closed loop with its in_delay = 100."""
+    from hardware.virtual import VirtualDevice
+
+    sc = get_scenario("fig6.5")
+    duration = 12.0
+    values = {p.name: p.value for p in sc.params}
+    setup = sc.build(values, resolve_plant(sc, {}), sc.dt, duration)
+    n, dt_us = int(round(duration / sc.dt)) + 1, int(round(sc.dt * 1e6))
+    assert setup.in_delay == 100 and dt_us == 10000
+    dev = VirtualDevice("cart_delay", speed=10.0).start()
+    host = Host(dev.port, heartbeat_s=0.05 / dev.speed)
+    try:
+        host.ack(pr.Msg.SET_LIMITS, pr.set_limits(3.3, -0.3, 0.3))
+        host.ack(pr.Msg.SET_CONTROLLER, pr.set_controller(
+            pr.Controller.MODE_IMC, dt_us, list(setup.controller.params),
+            output_delay=setup.in_delay))
+        assert dev.output_delay() == 100
+        host.ack(pr.Msg.SET_REFERENCE, pr.set_reference(pr.Ref.CONSTANT, values["r_f"]))
+        host.ack(pr.Msg.ARM)
+        frames = host.ack(pr.Msg.START)
+        frames += host.collect(lambda f, out: sum(len(t.samples) for t in _telemetry(out))
+                               + sum(len(t.samples) for t in _telemetry(frames)) >= n,
+                               timeout=20)
+        frames += host.ack(pr.Msg.STOP)
+    finally:
+        host.close()
+        dev.stop()
+    tel = _telemetry(frames)
+    assert [t.seq for t in tel] == list(range(len(tel)))
+    samples = [s for t in tel for s in t.samples][:n]
+    assert len(samples) == n
+    y, v, u = (np.array([getattr(s, a) for s in samples]) for a in ("y", "v", "u"))
+    sim = simulate(setup.plant, setup.controller, setup.ref, sc.dt, sensor=setup.sensor,
+                   in_delay=setup.in_delay, out_delay=setup.out_delay)
+    np.testing.assert_allclose(y, sim.y_meas[:n, 0], rtol=0, atol=1e-7)
+    np.testing.assert_allclose(v, sim.u[:n, 0], rtol=0, atol=1e-7)  # controller output
+    np.testing.assert_allclose(u, sim.u_applied[:n, 0], rtol=0, atol=1e-7)  # delayed
+    assert np.all(u[:100] == 0.0) and np.any(v[:100] != 0.0)
+    assert np.max(y) > 0.1  # the cart went to r_f = 0.2 m
 
 
 def test_watchdog_zeroes_output(device) -> None:

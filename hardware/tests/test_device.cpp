@@ -56,12 +56,14 @@ struct Host {
 };
 
 std::vector<uint8_t> set_controller(uint8_t id, uint32_t dt_us, const std::vector<double>& p,
-                                    bool cascade = false, double F_v = 0, double K_a = 0) {
-  std::vector<uint8_t> b(7 + 8 * p.size() + (cascade ? 16 : 0));
+                                    bool cascade = false, double F_v = 0, double K_a = 0,
+                                    uint16_t delay = 0) {
+  std::vector<uint8_t> b(kSetControllerHeaderBytes + 8 * p.size() + (cascade ? 16 : 0));
   Writer w(b.data(), b.size());
   w.u8(id);
   w.u8(cascade ? kFlagCascadeVelocityLoop : 0);
   w.u32(dt_us);
+  w.u16(delay);
   w.u8(uint8_t(p.size()));
   for (double x : p) w.f64(x);
   if (cascade) { w.f64(F_v); w.f64(K_a); }
@@ -85,7 +87,223 @@ std::vector<uint8_t> set_reference(uint8_t kind, double a, double b_) {
 
 const double kInf = INFINITY;
 
+struct Sample {
+  double y, v, u, r;
+  uint8_t flags;
+};
+
+// every telemetry sample the host received, in order
+std::vector<Sample> samples(const Host& h) {
+  std::vector<Sample> out;
+  for (const Frame& f : h.got) {
+    if (f.type != kTelemetry) continue;
+    Reader rd(f.payload, f.len);
+    rd.u32();
+    rd.u32();
+    uint8_t n = rd.u8();
+    for (uint8_t i = 0; i < n; ++i) {
+      Sample s;
+      rd.u32();
+      s.y = rd.f32();
+      s.v = rd.f32();
+      s.u = rd.f32();
+      s.r = rd.f32();
+      s.flags = rd.u8();
+      out.push_back(s);
+    }
+  }
+  return out;
+}
+
+// P controller (5.2) u = 2 (0.1 − y) without saturation, Δt = 1 ms, output delay n
+void start_p(Host& h, uint16_t n, double u_max = 10.0, double u_fault = 0.0) {
+  h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}, false, 0, 0, n));
+  CHECK(h.acked());
+  h.send(kSetLimits, set_limits(u_max, u_fault, -1, 1, 200));
+  h.send(kSetReference, set_reference(kRefConstant, 0.1, 0));
+  h.send(kArm);
+  h.send(kStart);
+  CHECK(h.dev.state() == State::kRunning);
+}
+
+double y_at(int k) { return 0.001 * double(k % 37) - 0.01; }  // any varying measurement
+double v_at(int k) { return 2.0 * (0.1 - y_at(k)); }
+
+// Feed k ticks of y_at, heartbeats every 50; returns the actuator outputs.
+std::vector<double> run(Host& h, int n, int k0 = 0) {
+  std::vector<double> u;
+  for (int k = k0; k < k0 + n; ++k) {
+    if (k % 50 == 0) h.send(kHeartbeat);
+    u.push_back(h.tick(y_at(k)));
+  }
+  return u;
+}
+
 }  // namespace
+
+// Output delay line: the controller output v reaches the actuator N samples later
+// (sims.blocks.delay_step), safety acts on the actuator at once and clears the line.
+void test_output_delay() {
+  // N = 0, 1, 100: u[k] = v[k − N], 0 for k < N; telemetry carries v and the delayed u
+  for (uint16_t n : {uint16_t(0), uint16_t(1), uint16_t(100)}) {
+    Host h;
+    start_p(h, n);
+    CHECK_EQ(h.dev.output_delay(), size_t(n));
+    std::vector<double> u = run(h, 250);
+    h.send(kStop);
+    bool exact = true;
+    for (int k = 0; k < 250; ++k) exact = exact && u[k] == (k < n ? 0.0 : v_at(k - n));
+    CHECK(exact);
+    std::vector<Sample> s = samples(h);
+    CHECK_EQ(s.size(), size_t(250));
+    bool tel = s.size() == 250;
+    for (size_t k = 0; tel && k < s.size(); ++k)
+      tel = s[k].v == float(v_at(int(k))) && s[k].u == float(u[k]) &&
+            s[k].y == float(y_at(int(k)));
+    CHECK(tel);
+  }
+
+  // e-stop with a full line: actuator 0 at once, line cleared, nothing stale after re-arm
+  {
+    Host h;
+    start_p(h, 100);
+    std::vector<double> u = run(h, 150);
+    CHECK(u.back() != 0.0);
+    CHECK(!h.dev.delay_line().empty());
+    h.send(kEstop);
+    CHECK_EQ(h.dev.output(), 0.0);
+    CHECK(h.dev.delay_line().empty());
+    CHECK_EQ(h.tick(0.0), 0.0);
+    h.send(kArm);
+    h.send(kStart);
+    std::vector<double> again = run(h, 150);
+    bool fresh = true;
+    for (int k = 0; k < 150; ++k) fresh = fresh && again[k] == (k < 100 ? 0.0 : v_at(k - 100));
+    CHECK(fresh);
+    h.dev.estop_input();  // the button: the same
+    CHECK_EQ(h.dev.output(), 0.0);
+    CHECK(h.dev.delay_line().empty());
+  }
+
+  // watchdog with a full line: the fault tick outputs 0 (not N samples later), line cleared
+  {
+    Host h;
+    start_p(h, 100);
+    run(h, 150);
+    int ticks = 0;
+    double u = 1.0;
+    while ((u = h.tick(0.0)) != 0.0 && ticks < 1000) ++ticks;
+    CHECK(h.dev.last_fault() == FaultCode::kWatchdog);
+    CHECK(ticks < 250);
+    CHECK(h.dev.delay_line().empty());
+    h.send(kArm);
+    h.send(kStart);
+    CHECK_EQ(h.tick(0.0), 0.0);  // the first sample after re-arm: a zero, not a stale v
+  }
+
+  // STOP and state-limit faults clear the line too
+  {
+    Host h;
+    start_p(h, 10);
+    run(h, 20);
+    h.send(kStop);
+    CHECK(h.dev.delay_line().empty());
+    CHECK_EQ(h.dev.output(), 0.0);
+    h.send(kArm);
+    h.send(kStart);
+    run(h, 20);
+    CHECK_EQ(h.tick(2.0), 0.0);  // y outside [-1, 1]
+    CHECK(h.dev.last_fault() == FaultCode::kStateLimit);
+    CHECK(h.dev.delay_line().empty());
+  }
+
+  // the clamp acts on the actuator value (delayed), telemetry v is the unclamped output
+  {
+    Host h;
+    start_p(h, 2, 0.15);
+    double u0 = h.tick(0.0), u1 = h.tick(0.0), u2 = h.tick(0.0);
+    CHECK_EQ(u0, 0.0);
+    CHECK_EQ(u1, 0.0);
+    CHECK_EQ(u2, 0.15);  // v = 0.2 clamped to u_max when it reaches the actuator
+    h.send(kStop);
+    std::vector<Sample> s = samples(h);
+    CHECK_EQ(s.size(), size_t(3));
+    if (s.size() == 3) {
+      CHECK(!(s[0].flags & kSampleClamped) && !(s[1].flags & kSampleClamped));
+      CHECK(s[2].flags & kSampleClamped);
+      CHECK_EQ(s[0].v, float(0.2));
+      CHECK_EQ(s[2].u, float(0.15));
+    }
+  }
+
+  // the hard limit u_fault refuses v before it enters the line (never reaches the actuator)
+  {
+    Host h;
+    start_p(h, 100, 10.0, 0.15);
+    CHECK_EQ(h.tick(0.0), 0.0);  // v = 0.2 > u_fault at sample 0
+    CHECK(h.dev.last_fault() == FaultCode::kOutputLimit);
+    CHECK(h.dev.delay_line().empty());
+  }
+
+  // cascade: the delayed v_0 drives the fig. 4.11 velocity loop, which runs every sample
+  {
+    Host h;
+    const double F_v = 35.0, K_a = 35.0 * 0.083 / (1.0 + 35.0 * 0.083);
+    const std::vector<double> p = {4.0, 4.0, 0.015, 0.001};
+    h.send(kSetController, set_controller(kCtrlIP, 1000, p, true, F_v, K_a, 3));
+    CHECK(h.acked());
+    h.send(kSetLimits, set_limits(1e3, 0, -1, 1, 200));
+    h.send(kSetReference, set_reference(kRefConstant, 0.02, 0));
+    h.send(kArm);
+    h.send(kStart);
+    Controller outer;
+    outer.configure(kCtrlIP, 1000, p.data(), p.size(), false, 0, 0);
+    CartVelocityLoop inner;
+    inner.F_v = F_v;
+    inner.K_a = K_a;
+    inner.dt = 0.001;
+    std::vector<double> v;
+    bool same = true;
+    for (int k = 0; k < 20; ++k) {
+      double y = 1e-4 * k * k;
+      v.push_back(outer.step(y, 0.02, k * 0.001));
+      double want = inner.step(y, k < 3 ? 0.0 : v[size_t(k - 3)]);
+      same = same && h.tick(y) == want;
+    }
+    CHECK(same);
+  }
+
+  // validation: N ≤ 4096, refused with BAD_DELAY (the previous N stays); v1 layout refused
+  {
+    Host h;
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}, false, 0, 0,
+                                          kMaxOutputDelay));
+    CHECK(h.acked());
+    CHECK_EQ(h.dev.output_delay(), size_t(kMaxOutputDelay));
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}, false, 0, 0,
+                                          kMaxOutputDelay + 1));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadDelay);
+    CHECK_EQ(h.dev.output_delay(), size_t(kMaxOutputDelay));
+    // the v1 SET_CONTROLLER (no delay field): 7 + 8n bytes
+    std::vector<uint8_t> v1(7 + 8 * 4);
+    Writer w(v1.data(), v1.size());
+    w.u8(kCtrlP); w.u8(0); w.u32(1000); w.u8(4);
+    for (double x : {2.0, 0.0, 1.0, 0.001}) w.f64(x);
+    h.send(kSetController, v1);
+    CHECK_EQ(h.nak_reason(), NakReason::kBadLength);
+    // full line at N = 4096 (Δt = 1 ms: L = 4.096 s)
+    h.send(kSetReference, set_reference(kRefConstant, 0.1, 0));
+    h.send(kArm);
+    h.send(kStart);
+    std::vector<double> u = run(h, 4200);
+    bool exact = true;
+    for (int k = 0; k < 4200; ++k)
+      exact = exact && u[size_t(k)] == (k < 4096 ? 0.0 : v_at(k - 4096));
+    CHECK(exact);
+  }
+}
+
+void test_output_delay();
 
 void test_device() {
   // handshake
@@ -100,6 +318,9 @@ void test_device() {
       uint8_t len = rd.u8();
       CHECK_EQ(std::string(reinterpret_cast<const char*>(f->payload + 2), len),
                std::string(kFirmwareVersion));
+      // v2: the maximum output delay is appended after the controller list
+      CHECK_EQ(uint16_t(f->payload[f->len - 2] | (f->payload[f->len - 1] << 8)),
+               kMaxOutputDelay);
     }
     h.send(kHello, {});
     CHECK_EQ(h.nak_reason(), NakReason::kBadLength);
@@ -166,7 +387,8 @@ void test_device() {
       CHECK_EQ(rd.u32(), 0u);   // first sample
       CHECK_EQ(rd.u8(), 10);
       CHECK_EQ(tf->len, kTelemetryHeaderBytes + 10 * kTelemetrySampleBytes);
-      uint8_t flags1 = tf->payload[kTelemetryHeaderBytes + kTelemetrySampleBytes + 16];
+      uint8_t flags1 = tf->payload[kTelemetryHeaderBytes + kTelemetrySampleBytes +
+                                   kSampleFlagsOffset];
       CHECK(flags1 & kSampleClamped);
     }
     h.tick(0.0);
@@ -308,4 +530,6 @@ void test_device() {
     CHECK(frames > 0);
     CHECK_EQ(rx.stats().errors(), 0u);
   }
+
+  test_output_delay();
 }

@@ -1,4 +1,7 @@
-// Replays the sims vectors (hardware/vectors/*.csv) through the C++ controllers.
+// Replays the sims vectors (hardware/vectors/*.csv) through the C++ controllers; vectors
+// with an output delay (header output_delay=N, last column u_act) also through the whole
+// Device: SET_CONTROLLER with N, ARM, START, one tick per sample, comparing the controller
+// output v and the delayed actuator value u (returned by tick and in the telemetry).
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -8,6 +11,7 @@
 #include <vector>
 
 #include "controllers.hpp"
+#include "device.hpp"
 #include "test_util.hpp"
 
 using namespace cl;
@@ -21,7 +25,9 @@ struct Vector {
   double rtol = 0, atol = 0;
   std::vector<double> params;
   size_t n_log = 0;
-  std::vector<std::vector<double>> rows;  // y, r, u, log...
+  int output_delay = -1;         // >= 0: the rows end with u_act (device replay)
+  std::vector<double> reference;  // kind a b (SET_REFERENCE) of a delay vector
+  std::vector<std::vector<double>> rows;  // y, r, u, log..., [u_act]
 };
 
 std::vector<double> split_doubles(const std::string& s, char sep) {
@@ -50,6 +56,8 @@ bool load(const std::string& path, Vector& v) {
       else if (key == "atol") v.atol = std::strtod(value.c_str(), nullptr);
       else if (key == "params") v.params = split_doubles(value, ' ');
       else if (key == "n_log") v.n_log = size_t(std::atoi(value.c_str()));
+      else if (key == "output_delay") v.output_delay = std::atoi(value.c_str());
+      else if (key == "reference") v.reference = split_doubles(value, ' ');
     } else if (std::isalpha(static_cast<unsigned char>(line[0]))) {
       continue;  // column names
     } else {
@@ -57,6 +65,99 @@ bool load(const std::string& path, Vector& v) {
     }
   }
   return v.controller >= 0 && !v.params.empty() && !v.rows.empty();
+}
+
+struct Tolerance {
+  double rtol, atol, max_err = 0.0;
+  size_t bad = 0, first_bad = 0;
+  void compare(double got, double want, size_t k) {
+    double err = std::fabs(got - want);
+    if (got == want) err = 0.0;  // equal infinities
+    max_err = std::fmax(max_err, err);
+    if (!(err <= rtol * std::fabs(want) + atol) && got != want) {
+      if (bad++ == 0) first_bad = k;
+    }
+  }
+};
+
+void send(Device& d, uint8_t type, const uint8_t* payload, size_t len) {
+  static uint8_t tag = 0;
+  uint8_t w[kMaxEncoded + 1];
+  d.feed(w, encode_frame(type, ++tag, payload, len, w, sizeof w));
+}
+
+// The delay vector through the Device: tick() returns u_act, telemetry carries v and u_act.
+void replay_device(const Vector& v) {
+  const size_t n = v.params.size();
+  std::vector<uint8_t> p(kSetControllerHeaderBytes + 8 * n);
+  Writer w(p.data(), p.size());
+  w.u8(uint8_t(v.controller));
+  w.u8(0);
+  w.u32(v.dt_us);
+  w.u16(uint16_t(v.output_delay));
+  w.u8(uint8_t(n));
+  for (double x : v.params) w.f64(x);
+  uint8_t lim[34], ref[17];
+  Writer wl(lim, sizeof lim);
+  wl.f64(1e300); wl.f64(0.0); wl.f64(-1e300); wl.f64(1e300); wl.u16(200);
+  Writer wr(ref, sizeof ref);
+  wr.u8(uint8_t(v.reference.at(0))); wr.f64(v.reference.at(1)); wr.f64(v.reference.at(2));
+  Device d;  // 40 KB: fine on the host stack, a global on the Due
+  send(d, kSetController, p.data(), p.size());
+  send(d, kSetLimits, lim, sizeof lim);
+  send(d, kSetReference, ref, sizeof ref);
+  send(d, kArm, nullptr, 0);
+  send(d, kStart, nullptr, 0);
+  CHECK(d.state() == State::kRunning);
+  CHECK_EQ(d.output_delay(), size_t(v.output_delay));
+  Tolerance tv{v.rtol, v.atol}, tu{v.rtol, v.atol};
+  std::vector<float> tel_v, tel_u;
+  FrameParser rx;
+  uint8_t buf[512];
+  const size_t col_act = 3 + v.n_log;
+  uint32_t now = 0;
+  for (size_t k = 0; k < v.rows.size(); ++k) {
+    const std::vector<double>& row = v.rows[k];
+    send(d, kHeartbeat, nullptr, 0);
+    double y = row[0];
+    double u = d.tick(now, &y, 1);
+    now += v.dt_us;
+    tv.compare(d.controller_output(), row[2], k);
+    tu.compare(u, row[col_act], k);
+    size_t m;
+    while ((m = d.read_tx(buf, sizeof buf)) > 0) {
+      for (size_t i = 0; i < m; ++i) {
+        if (!rx.push(buf[i]) || rx.frame().type != kTelemetry) continue;
+        const Frame& f = rx.frame();
+        Reader rd(f.payload, f.len);
+        rd.u32(); rd.u32();
+        uint8_t cnt = rd.u8();
+        for (uint8_t j = 0; j < cnt; ++j) {
+          rd.u32(); rd.f32();
+          tel_v.push_back(rd.f32());
+          tel_u.push_back(rd.f32());
+          rd.f32(); rd.u8();
+        }
+      }
+    }
+  }
+  CHECK(d.state() == State::kRunning);
+  CHECK_EQ(tv.bad, size_t(0));
+  CHECK_EQ(tu.bad, size_t(0));
+  // telemetry: float32 of exactly those values (the last partial batch is still queued)
+  size_t tel_bad = 0;
+  for (size_t k = 0; k < tel_v.size(); ++k) {
+    tel_bad += tel_v[k] != float(v.rows[k][2]);
+    tel_bad += tel_u[k] != float(v.rows[k][col_act]);
+  }
+  CHECK(tel_v.size() + kMaxBatch >= v.rows.size());
+  CHECK_EQ(tel_bad, size_t(0));
+  size_t nonzero = 0;
+  for (const std::vector<double>& row : v.rows) nonzero += row[col_act] != 0.0;
+  std::printf("device %-26s %5zu samples  N = %d  v max|err| %.3g  u max|err| %.3g  "
+              "(%zu actuator samples non-zero, telemetry %zu)  %s\n", v.name.c_str(),
+              v.rows.size(), v.output_delay, tv.max_err, tu.max_err, nonzero, tel_v.size(),
+              tv.bad || tu.bad || tel_bad ? "FAIL" : "ok");
 }
 
 }  // namespace
@@ -87,7 +188,7 @@ int test_vectors(const std::vector<std::string>& files) {
     size_t bad = 0, first_bad = 0;
     for (size_t k = 0; k < v.rows.size(); ++k) {
       const std::vector<double>& row = v.rows[k];
-      if (row.size() != 3 + v.n_log) { ++bad; continue; }
+      if (row.size() != 3 + v.n_log + (v.output_delay >= 0 ? 1 : 0)) { ++bad; continue; }
       double u = c.step(row[0], row[1], double(k) * dt);
       auto compare = [&](double got, double want) {
         double err = std::fabs(got - want);
@@ -106,6 +207,7 @@ int test_vectors(const std::vector<std::string>& files) {
                 v.rows.size(), max_err, max_rel, bad ? "FAIL" : "ok");
     if (bad) std::printf(" (%zu mismatches, first at sample %zu)", bad, first_bad);
     std::printf("\n");
+    if (v.output_delay >= 0 && bad == 0) replay_device(v);
   }
   return n_files;
 }

@@ -6,6 +6,13 @@ recorded, and the scenario's controller step (the njit ``_..._step`` of
 ``sims/controllers/``) is replayed on them sample by sample from Python. The vector holds
 the packed parameters, the inputs and the expected output ``u`` and logged signals.
 
+Cases with ``delay=True`` also drive the firmware's output delay line: the vector header
+gets ``output_delay=N`` (the scenario's ``in_delay``, the dead time the Arduino program
+makes) and ``reference=kind a b`` (SET_REFERENCE), and a last column ``u_act``, the
+controller output ``u`` through sims' delay line (``sims.blocks.delay_step``): the value that
+reaches the actuator. The host test replays these through the whole ``Device``
+(SET_CONTROLLER with N, ARM, START, ticks) and compares both sequences.
+
 The cart velocity loop of fig. 4.11 has no sims controller step (sims solves it as the
 lecture's algebraic loop, see ``sims/plants/cart.py``); its expected outputs come from
 :func:`velocity_loop_reference`, the discrete program (4.6)/(4.9)/(4.16) written here in
@@ -58,6 +65,8 @@ class Case:
     # rebuild the controller from the setup (synthetic variants of the lecture's one)
     variant: str | None = None
     note: str = ""
+    # also replay through the Device with the scenario's true input delay N (u_act column)
+    delay: bool = False
 
 
 CASES: tuple[Case, ...] = (
@@ -79,6 +88,12 @@ CASES: tuple[Case, ...] = (
          note="modified IMC (fig. 13.4) on the fig. 6.5 design, e_max = 0.02 m"),
     Case("mode_imc_fig2.4", "fig2.4", "mode_imc", plant={},
          note="RC circuit with dead time, ch. 2 (n = 2)"),
+    Case("mode_imc_delay_fig6.5", "fig6.5", "mode_imc", duration=30.0, delay=True,
+         note="fig. 6.5 with its true dead time L = 1 s: N = 100 samples at Δt = 0.01 s "
+              "made by the firmware's output delay line"),
+    Case("mode_imc_delay_fig13.5", "fig13.5", "mode_imc", delay=True,
+         note="modified IMC on the tank with L = N Δt (N = 100 at Δt = 0.1 s), noise and "
+              "the input disturbance of fig. 13.5"),
     Case("pi_aw_fig6.8", "fig6.8", "pi_aw", duration=40.0,
          note="SIMC PI (6.27), plain (T_t = inf)"),
     Case("pi_aw_bc_fig6.8", "fig6.8", "pi_aw", duration=30.0, variant="back_calculation",
@@ -170,6 +185,21 @@ def record_inputs(info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndar
             np.ascontiguousarray(sim.u[:, 0]))
 
 
+def delayed(u: np.ndarray, n: int) -> np.ndarray:
+    """``u`` through sims' N-sample delay line (``sims.blocks.delay_step``): the actuator."""
+    from sims.blocks import delay_step
+
+    buf = np.zeros(n + 1)
+    return np.array([delay_step(buf, 0, n, float(v)) for v in u])
+
+
+def reference_generator(r: np.ndarray) -> tuple[int, float, float]:
+    """SET_REFERENCE ``(kind, a, b)`` of a delay case: a constant or a step at ``b``."""
+    if np.all(r == r[0]):
+        return 0, float(r[0]), 0.0
+    raise ValueError("delay vectors need a constant reference")
+
+
 def replay(ctrl: ControllerModel, y: np.ndarray, r: np.ndarray, dt: float
            ) -> tuple[np.ndarray, np.ndarray]:
     """Call the sims step ``ctrl.step(state, params, y, r, t, u, log)`` sample by sample.
@@ -219,6 +249,29 @@ def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
         raise RuntimeError(f"{case.name}: replay differs from the closed-loop run")
     dt_us = int(round(dt * 1e6))
     cols = ("y", "r", "u", *log_names)
+    extra_meta: list[str] = []
+    columns = [y, r, u, log] if log.shape[1] else [y, r, u]
+    n_delay = 0
+    if case.delay:
+        setup = info["setup"]
+        n_delay = int(setup.in_delay)
+        if n_delay <= 0 or setup.out_delay:
+            raise RuntimeError(f"{case.name}: needs an input delay and no output delay")
+        u_act = delayed(u, n_delay)
+        sim = simulate(setup.plant, setup.controller, setup.ref, dt, sensor=setup.sensor,
+                       d_in=setup.d_in, d_out=setup.d_out, in_delay=n_delay)
+        applied = sim.u_applied[:, 0]
+        if setup.d_in is not None:
+            applied = applied - np.asarray(setup.d_in, float).reshape(len(applied), -1)[:, 0]
+            ok = np.allclose(u_act, applied, rtol=0.0, atol=1e-12)
+        else:
+            ok = np.array_equal(u_act, applied)
+        if not ok:
+            raise RuntimeError(f"{case.name}: delayed u differs from sims' applied input")
+        kind, a, b = reference_generator(r)
+        extra_meta = [f"# output_delay={n_delay}", f"# reference={kind} {_fmt(a)} {_fmt(b)}"]
+        cols = (*cols, "u_act")
+        columns.append(u_act)
     lines = [
         f"# {FORMAT}",
         f"# name={case.name}",
@@ -228,9 +281,10 @@ def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
         f"# atol={ATOL!r}",
         "# params=" + " ".join(_fmt(p) for p in params),
         f"# n_log={len(log_names)}",
+        *extra_meta,
         ",".join(cols),
     ]
-    data = np.column_stack([y, r, u, log]) if log.shape[1] else np.column_stack([y, r, u])
+    data = np.column_stack(columns)
     lines += [",".join(_fmt(v) for v in row) for row in data]
     (directory / f"{case.name}.csv").write_text("\n".join(lines) + "\n")
     return {
@@ -238,7 +292,7 @@ def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
         "controller": case.controller, "controller_id": CONTROLLER_IDS[case.controller],
         "params_override": case.params, "plant": case.plant, "duration": info["duration"],
         "variant": case.variant, "note": case.note, "dt_us": dt_us, "n_samples": len(y),
-        "columns": list(cols), "rtol": RTOL, "atol": ATOL,
+        "columns": list(cols), "rtol": RTOL, "atol": ATOL, "output_delay": n_delay,
         "packed_params": [p if math.isfinite(p) else str(p) for p in map(float, params)],
     }
 

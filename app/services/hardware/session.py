@@ -40,8 +40,11 @@ PUMP_S = 0.02  # websocket batches: <= 50 messages/s
 FLUSH_S = 0.5  # storage chunks: at least twice per second
 SUBSCRIBER_QUEUE = 2000
 
-SAMPLE_DTYPE = np.dtype([("t", "<u4"), ("y", "<f4"), ("u", "<f4"), ("r", "<f4"),
-                         ("flags", "u1")])
+#: protocol v2 TELEMETRY sample: v = controller output, u = actuator value (v delayed by the
+#: firmware's output delay N, then clamped); the recording keeps y, u (actuator), r, flags
+SAMPLE_DTYPE = np.dtype([("t", "<u4"), ("y", "<f4"), ("v", "<f4"), ("u", "<f4"),
+                         ("r", "<f4"), ("flags", "u1")])
+assert SAMPLE_DTYPE.itemsize == pr.TELEMETRY_SAMPLE.size
 
 STATE_WORDS: dict[str, dict[str, str]] = {
     "connecting": {"ja": "接続中", "en": "connecting"},
@@ -295,7 +298,7 @@ class DeviceSession:
 
     def _on_telemetry(self, payload: bytes) -> None:
         seq, first, n = struct.unpack_from("<IIB", payload)
-        if len(payload) != 9 + 17 * n:
+        if len(payload) != pr.TELEMETRY_HEADER + SAMPLE_DTYPE.itemsize * n:
             self.parse_errors += 1
             return
         if self.telemetry_seq is not None and seq != self.telemetry_seq and seq != 0:
@@ -307,7 +310,7 @@ class DeviceSession:
         run = self.run
         if run is None or run.ended:
             return
-        s = np.frombuffer(payload, SAMPLE_DTYPE, count=n, offset=9)
+        s = np.frombuffer(payload, SAMPLE_DTYPE, count=n, offset=pr.TELEMETRY_HEADER)
         k = first + np.arange(n, dtype=np.int64)
         keep = k < run.upload.n_samples
         if not np.all(keep):
@@ -576,7 +579,8 @@ class DeviceSession:
                 lim["u_max"], lim["y_min"], lim["y_max"], lim["u_fault"],
                 int(lim["watchdog_ms"])))
             await self.command(pr.Msg.SET_CONTROLLER, pr.set_controller(
-                upload.controller_id, upload.dt_us, upload.params, upload.cascade))
+                upload.controller_id, upload.dt_us, upload.params, upload.cascade,
+                upload.output_delay))
             kind, a, b = upload.reference
             await self.command(pr.Msg.SET_REFERENCE, pr.set_reference(kind, a, b))
             run_id = uuid.uuid4().hex[:16]

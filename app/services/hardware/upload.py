@@ -2,6 +2,8 @@
 
 ``get_scenario(id).build(values, plant, dt, duration)`` gives the Setup; its
 ``controller.params`` are the packed parameters of SET_CONTROLLER (PROTOCOL.md §5), its
+``in_delay`` is SET_CONTROLLER's ``output_delay_samples`` N (the plant's dead time
+``L = NΔt`` is made by the firmware, as the lecture's Arduino program makes it), its
 step function names the firmware controller, its reference samples become one
 SET_REFERENCE generator, and the plant kind gives the default SET_LIMITS. The app never
 clamps or changes an output itself: it asks the firmware for limits and reports what the
@@ -29,7 +31,7 @@ STEP_NAMES = {
 }
 
 #: sims scenario plant -> virtual plant kind (default limits)
-PLANT_KINDS = {"cart": "cart", "rc2_delay": "rc", "tank": "tank"}
+PLANT_KINDS = {"cart": "cart", "cart_delay": "cart_delay", "rc2_delay": "rc", "tank": "tank"}
 
 LIMIT_KEYS = ("u_max", "u_fault", "y_min", "y_max", "watchdog_ms")
 
@@ -56,6 +58,7 @@ class Upload:
     limits: dict[str, float]
     n_samples: int
     signal_map: dict[str, str] = field(default_factory=dict)
+    output_delay: int = 0  # N: controller output -> actuator delay of the firmware
 
     def meta(self) -> dict[str, Any]:
         kind, a, b = self.reference
@@ -64,6 +67,7 @@ class Upload:
             "dt_us": self.dt_us, "controller": self.controller,
             "controller_params": [p if math.isfinite(p) else str(p) for p in self.params],
             "cascade": list(self.cascade) if self.cascade else None,
+            "output_delay_samples": self.output_delay,
             "reference": {"kind": pr.Ref(kind).name.lower(), "a": a, "b": b},
             "limits": {k: (v if math.isfinite(v) else str(v)) for k, v in self.limits.items()},
             "n_target": self.n_samples, "signal_map": self.signal_map,
@@ -150,6 +154,15 @@ def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[st
     if not hello.dt_min_us <= dt_us <= hello.dt_max_us:
         raise UploadError(f"Δt = {dt_us} µs is outside the firmware's "
                           f"{hello.dt_min_us}…{hello.dt_max_us} µs")
+    n_delay = int(setup.in_delay)
+    if setup.out_delay:
+        raise UploadError(f"{sc.id} delays the measurement ({setup.out_delay} samples); the "
+                          "firmware only delays its output (SET_CONTROLLER)")
+    max_delay = hello.max_output_delay
+    if n_delay > max_delay:
+        raise UploadError(f"the dead time of {sc.id} is N = {n_delay} samples; firmware "
+                          f"{hello.firmware!r} delays its output by at most {max_delay} "
+                          f"(L ≤ {max_delay * dt:g} s at Δt = {dt:g} s)")
     kind, a, b = _reference(setup.ref, dt, values)
     use_cascade = cascade
     if use_cascade is None:
@@ -173,4 +186,4 @@ def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[st
     u_signal = "u" if casc else sc.input_signal
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
                   (kind, a, b), lim, n, {"y": sc.output_signal, "u": u_signal,
-                                         "r": sc.reference_signal})
+                                         "r": sc.reference_signal}, n_delay)

@@ -14,6 +14,11 @@
 // device inside short critical sections. Arithmetic is IEEE double (soft-float on the
 // Cortex-M3, no FPU): the worst step (mode_imc, n = 4) is a few hundred double operations,
 // well under 1 ms at 84 MHz; an ISR overrun is reported as FAULT overrun.
+//
+// Dead time: the plant's L = N Δt is made here, as in the lecture ("入力 v(t) を Arduino
+// プログラムで遅延させることで作った"): Device::tick() returns the controller output delayed
+// by N samples (SET_CONTROLLER output_delay_samples, N <= 4096, a 32 KB double ring buffer
+// inside `device`); e-stop, STOP and faults zero the output at once and clear the buffer.
 
 #include <Arduino.h>
 
@@ -32,7 +37,7 @@ cl::Device device;
 volatile bool in_tick = false;
 volatile uint32_t timer_dt_us = 0;  // the period the timer is programmed for
 // sensor of the apparatus this board is wired to: the cart's encoder, or A0 (RC circuit,
-// water level). A build-time choice: the protocol carries no sensor selection in v1.
+// water level). A build-time choice: the protocol carries no sensor selection (v2).
 constexpr bool kUseEncoder = true;
 
 // ------------------------------------------------------------ encoder: TC0 in QDEC mode

@@ -33,6 +33,11 @@ size_t cl_device_tx_pending(const cl_device* d) { return d->dev.tx_pending(); }
 int cl_device_state(const cl_device* d) { return int(d->dev.state()); }
 int cl_device_last_fault(const cl_device* d) { return int(d->dev.last_fault()); }
 uint32_t cl_device_dt_us(const cl_device* d) { return d->dev.dt_us(); }
+uint32_t cl_device_output_delay(const cl_device* d) {
+  return uint32_t(d->dev.output_delay());
+}
+double cl_device_controller_output(const cl_device* d) { return d->dev.controller_output(); }
+int cl_max_output_delay(void) { return cl::kMaxOutputDelay; }
 void cl_device_estop_input(cl_device* d) { d->dev.estop_input(); }
 void cl_device_report_overrun(cl_device* d) { d->dev.report_overrun(); }
 

@@ -28,6 +28,11 @@ size_t cl_device_tx_pending(const cl_device* dev);
 int cl_device_state(const cl_device* dev);      /* cl::State */
 int cl_device_last_fault(const cl_device* dev); /* cl::FaultCode */
 uint32_t cl_device_dt_us(const cl_device* dev);
+/* Output delay N (samples) of the configured controller; the controller output v of the
+ * last sample (the actuator output is v delayed by N, then clamped). */
+uint32_t cl_device_output_delay(const cl_device* dev);
+double cl_device_controller_output(const cl_device* dev);
+int cl_max_output_delay(void);
 void cl_device_estop_input(cl_device* dev);
 void cl_device_report_overrun(cl_device* dev);
 

@@ -187,9 +187,16 @@ void Controller::reset() {
 }
 
 double Controller::step(double y, double r, double /*t*/) {
+  return actuate(y, output(y, r));
+}
+
+double Controller::output(double y, double r) {
   if (id_ == kCtrlCartVelocity) return inner_.step(y, r);  // r is v_0 (fig. 4.11)
-  double u = step_outer(y, r);
-  return cascade_ ? inner_.step(y, u) : u;
+  return step_outer(y, r);
+}
+
+double Controller::actuate(double y, double w) {
+  return cascade_ ? inner_.step(y, w) : w;
 }
 
 double Controller::step_outer(double y, double r) {

@@ -62,7 +62,16 @@ class Controller {
   void configure(uint8_t id, uint32_t dt_us, const double* params, size_t n,
                  bool cascade, double F_v, double K_a);
   void reset();                                // state to zero (sims' state0)
-  double step(double y, double r, double t);   // one sample: returns the actuator value
+  // One sample without an output delay: actuate(y, output(y, r)).
+  double step(double y, double r, double t);
+  // The controller output v of this sample (after the controller's own saturation): the
+  // outer loop's v_0 when cascaded, the driver voltage of the cart_velocity controller.
+  double output(double y, double r);
+  // What goes to the actuator for the (possibly delayed) controller output w: the fig. 4.11
+  // velocity loop u = F_v (w/K_a − ẏ) when cascaded (it runs every sample, it is part of
+  // the compensated plant), else w itself.
+  double actuate(double y, double w);
+  bool cascade() const { return cascade_; }
   bool configured() const { return configured_; }
   uint8_t id() const { return id_; }
   const double* state() const { return s_; }

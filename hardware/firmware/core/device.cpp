@@ -72,6 +72,7 @@ void Device::on_hello(const Frame& f) {
     w.u8(info->dt_index);
     w.str(info->name);
   }
+  w.u16(kMaxOutputDelay);  // v2: appended, so the v1 prefix still parses
   send(kHelloReply, f.tag, buf, w.size());
 }
 
@@ -81,16 +82,20 @@ static bool configurable(State s) {
 
 void Device::on_set_controller(const Frame& f) {
   if (!configurable(state_)) return nak(f, NakReason::kBadState);
-  if (f.len < 7) return nak(f, NakReason::kBadLength);
+  // v2: id:u8 flags:u8 dt_us:u32 output_delay_samples:u16 n:u8 params:f64[n] [F_v K_a].
+  // A v1 frame (no delay field) has length 7 + 8n (+16), never 9 + 8n' (+16): BAD_LENGTH.
+  if (f.len < kSetControllerHeaderBytes) return nak(f, NakReason::kBadLength);
   Reader rd(f.payload, f.len);
   uint8_t id = rd.u8(), flags = rd.u8();
   uint32_t dt_us = rd.u32();
+  uint16_t delay = rd.u16();
   uint8_t n = rd.u8();
   bool cascade = (flags & kFlagCascadeVelocityLoop) != 0;
-  size_t expect = 7 + 8 * size_t(n) + (cascade ? 16 : 0);
+  size_t expect = kSetControllerHeaderBytes + 8 * size_t(n) + (cascade ? 16 : 0);
   if (f.len != expect) return nak(f, NakReason::kBadLength);
   if (flags & ~kFlagCascadeVelocityLoop) return nak(f, NakReason::kBadParamValue);
   if (n > kMaxParams) return nak(f, NakReason::kBadParamCount);
+  if (delay > kMaxOutputDelay) return nak(f, NakReason::kBadDelay);
   double p[kMaxParams];
   for (size_t i = 0; i < n; ++i) p[i] = rd.f64();
   double F_v = 0.0, K_a = 1.0;
@@ -104,6 +109,7 @@ void Device::on_set_controller(const Frame& f) {
   Validation v = validate_controller(id, dt_us, p, n);
   if (!v.ok()) return nak(f, v.reason, v.detail);
   ctrl_.configure(id, dt_us, p, n, cascade, F_v, K_a);
+  delay_.set_length(delay);  // validated above: always succeeds
   dt_us_ = dt_us;
   size_t b = 10000 / dt_us;  // one telemetry frame per ~10 ms
   batch_size_ = b < 1 ? 1 : (b > kMaxBatch ? kMaxBatch : b);
@@ -168,6 +174,8 @@ void Device::on_start(const Frame& f) {
     default: return nak(f, NakReason::kBadState);
   }
   ctrl_.reset();  // sims' state0: zeros
+  delay_.clear();  // sims' delay line starts with zeros
+  v_ = 0.0;
   k_ = 0;
   batch_n_ = 0;
   telemetry_seq_ = 0;
@@ -181,7 +189,7 @@ void Device::on_start(const Frame& f) {
 void Device::on_stop(const Frame& f) {
   if (f.len != 0) return nak(f, NakReason::kBadLength);
   if (state_ == State::kEstopped) return nak(f, NakReason::kEstopLatched);
-  output_ = 0.0;
+  zero_output();
   if (state_ == State::kRunning) flush_telemetry();
   ack(f);
   if (state_ != State::kDisarmed) set_state(State::kDisarmed);
@@ -194,7 +202,7 @@ void Device::on_estop(const Frame& f) {
 }
 
 void Device::estop_input() {
-  output_ = 0.0;  // at once, not at the next tick
+  zero_output();  // at once, not at the next tick, and not N samples later
   State prev = state_;
   if (prev == State::kRunning) flush_telemetry();
   fault_ = FaultCode::kEstop;
@@ -225,7 +233,7 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
     if (quiet_us >= timeout_us) fault(FaultCode::kWatchdog, quiet_us * 1e-3);
   }
   if (state_ != State::kRunning) {
-    output_ = 0.0;
+    zero_output();
     return output_;
   }
   // overrun: a late tick (ISR blocked) or one the sketch reported
@@ -257,24 +265,43 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
   const double dt = double(dt_us_) / 1e6;
   const double t = double(k_) * dt;  // sims: t = arange(n) * dt
   const double r = ref_.at(t);
-  double u = ctrl_.step(y, r, t);
-  if (!finite(u) || (limits_.u_fault > 0.0 && std::fabs(u) > limits_.u_fault)) {
+  // controller output v (after its own saturation); the controller sees its own undelayed v
+  const double v = ctrl_.output(y, r);
+  const bool hard_limit = limits_.u_fault > 0.0;
+  // Checked before v enters the delay line (so a bad value never reaches the actuator).
+  // Without the cascade v is the future actuator value: the hard limit applies to it now.
+  if (!finite(v) ||
+      (!ctrl_.cascade() && hard_limit && std::fabs(v) > limits_.u_fault)) {
+    fault(FaultCode::kOutputLimit, v);
+    return output_;
+  }
+  // dead time made by the program: v of N samples ago (0 for the first N samples)
+  const double w = delay_.step(v);
+  double u = ctrl_.actuate(y, w);  // cascade: fig. 4.11 velocity loop on the delayed v_0
+  if (!finite(u) || (hard_limit && std::fabs(u) > limits_.u_fault)) {
     fault(FaultCode::kOutputLimit, u);
     return output_;
   }
-  if (u > limits_.u_max || u < -limits_.u_max) {
+  if (u > limits_.u_max || u < -limits_.u_max) {  // the clamp acts on the actuator value
     u = saturation(u, limits_.u_max);
     flags |= kSampleClamped;
   }
+  v_ = v;
   output_ = u;
-  push_sample(now_us, y, u, r, flags);
+  push_sample(now_us, y, v, u, r, flags);
   ++k_;
   return output_;
 }
 
+void Device::zero_output() {
+  output_ = 0.0;
+  v_ = 0.0;
+  delay_.clear();  // nothing stale comes out after a re-arm
+}
+
 void Device::fault(FaultCode code, double value) {
   State prev = state_;
-  output_ = 0.0;
+  zero_output();
   if (prev == State::kRunning) flush_telemetry();
   fault_ = code;
   uint8_t buf[18];
@@ -290,7 +317,7 @@ void Device::fault(FaultCode code, double value) {
 
 void Device::set_state(State s) {
   state_ = s;
-  if (s != State::kRunning) output_ = 0.0;
+  if (s != State::kRunning) zero_output();
   send_status(0);
 }
 
@@ -320,7 +347,8 @@ void Device::send_status(uint8_t tag) {
   send(kStatus, tag, buf, w.size());
 }
 
-void Device::push_sample(uint32_t t_us, double y, double u, double r, uint8_t flags) {
+void Device::push_sample(uint32_t t_us, double y, double v, double u, double r,
+                         uint8_t flags) {
   if (batch_n_ == 0) batch_first_ = k_;
   if (gap_) {
     flags |= kSampleGap;
@@ -330,6 +358,7 @@ void Device::push_sample(uint32_t t_us, double y, double u, double r, uint8_t fl
            kTelemetrySampleBytes);
   w.u32(t_us);
   w.f32(float(y));
+  w.f32(float(v));
   w.f32(float(u));
   w.f32(float(r));
   w.u8(flags);

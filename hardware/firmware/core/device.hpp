@@ -4,16 +4,20 @@
 //   feed(bytes)                  every byte received from the host
 //   tick(now_us, sensors)        at every Δt with the sensor readings in SI units;
 //                                returns the actuator value to write (0 unless RUNNING)
+//                                = the controller output v delayed by N samples (the
+//                                plant's dead time made by the program), then clamped
 //   output()                     the actuator value now (0 at once after ESTOP/fault)
 //   read_tx(buf)                 bytes to send to the host
 // Safety (output clamp, state window, watchdog, e-stop latch, overrun) lives here so it is
-// tested on the host.
+// tested on the host; it acts on what reaches the actuator: e-stop, STOP and every fault
+// zero the actuator at once (not N samples later) and clear the delay line.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
 #include "controllers.hpp"
+#include "delay_line.hpp"
 #include "framing.hpp"
 #include "protocol.hpp"
 
@@ -54,6 +58,9 @@ class Device {
   const ParserStats& rx_stats() const { return parser_.stats(); }
   uint32_t tx_dropped() const { return tx_dropped_; }
   const Controller& controller() const { return ctrl_; }
+  const DelayLine& delay_line() const { return delay_; }
+  size_t output_delay() const { return delay_.length(); }
+  double controller_output() const { return v_; }  // v of the last sample (0 if none)
 
  private:
   void handle(const Frame& f);
@@ -71,11 +78,14 @@ class Device {
   void set_state(State s);
   void send(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len);
   void send_status(uint8_t tag);
-  void push_sample(uint32_t t_us, double y, double u, double r, uint8_t flags);
+  void push_sample(uint32_t t_us, double y, double v, double u, double r, uint8_t flags);
+  void zero_output();  // actuator 0 and the delay line cleared, at once
   void flush_telemetry();
 
   FrameParser parser_;
   Controller ctrl_;
+  DelayLine delay_;  // controller output -> actuator, N = output_delay_samples
+  double v_ = 0.0;
   Limits limits_;
   Reference ref_, pending_ref_;
   bool ref_pending_ = false;

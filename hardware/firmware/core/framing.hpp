@@ -104,6 +104,7 @@ class Reader {
     return v;
   }
   double f64() { uint64_t b = u64(); double v; std::memcpy(&v, &b, 8); return v; }
+  float f32() { uint32_t b = u32(); float v; std::memcpy(&v, &b, 4); return v; }
   size_t remaining() const { return i_ <= n_ ? n_ - i_ : 0; }
   bool ok() const { return ok_; }
 

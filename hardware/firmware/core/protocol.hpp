@@ -1,4 +1,4 @@
-// Control Lab serial protocol v1: message types, codes and sizes (hardware/PROTOCOL.md).
+// Control Lab serial protocol v2: message types, codes and sizes (hardware/PROTOCOL.md).
 // Portable C++17, no Arduino headers: the same file builds for the Due and the host.
 #pragma once
 
@@ -7,8 +7,10 @@
 
 namespace cl {
 
-constexpr uint8_t kProtocolVersion = 1;
-constexpr const char* kFirmwareVersion = "control-lab-fw 0.1.0";
+// v2 (firmware 0.2): SET_CONTROLLER carries the output delay N, HELLO_REPLY reports its
+// maximum, TELEMETRY samples carry the controller output v next to the actuator value u.
+constexpr uint8_t kProtocolVersion = 2;
+constexpr const char* kFirmwareVersion = "control-lab-fw 0.2.0";
 
 // Decoded frame: [type u8][tag u8][payload 0..kMaxPayload][crc16 u16 LE].
 constexpr size_t kMaxPayload = 512;
@@ -72,6 +74,7 @@ enum class NakReason : uint8_t {
   kNotArmed = 11,         // START in DISARMED
   kBadLimits = 12,        // detail = index of the offending field
   kBadReference = 13,
+  kBadDelay = 14,         // output_delay_samples > kMaxOutputDelay
 };
 
 enum ControllerId : uint8_t {
@@ -101,8 +104,17 @@ constexpr uint32_t kDtMaxUs = 100000;
 constexpr uint32_t kWatchdogDefaultMs = 200;
 constexpr uint32_t kWatchdogMaxMs = 250;
 constexpr uint32_t kWatchdogMinMs = 20;
-constexpr size_t kTelemetrySampleBytes = 17;  // u32 t_us, f32 y, f32 u, f32 r, u8 flags
+// u32 t_us, f32 y, f32 v (controller output), f32 u (actuator), f32 r, u8 flags
+constexpr size_t kTelemetrySampleBytes = 21;
+constexpr size_t kSampleFlagsOffset = 20;
 constexpr size_t kTelemetryHeaderBytes = 9;   // u32 seq, u32 first_sample, u8 n
 constexpr size_t kMaxBatch = 16;
+
+// Dead time made by the program (lecture ch. 2, 6, 13, 14: "入力 v(t) を Arduino プログラム
+// で遅延させることで作った"): the controller output is delayed by N = L/Δt samples before it
+// reaches the actuator. Stored as IEEE double (bit-exact with sims' delay line):
+// 4096 × 8 B = 32 KB of the Due's 96 KB SRAM; L up to 4.096 s at Δt = 1 ms, 40.96 s at 10 ms.
+constexpr uint16_t kMaxOutputDelay = 4096;
+constexpr size_t kSetControllerHeaderBytes = 9;  // id, flags, dt_us, output_delay, n
 
 }  // namespace cl
