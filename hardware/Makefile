@@ -13,7 +13,7 @@ BUILD := build
 CORE_SRC := $(CORE_DIR)/framing.cpp $(CORE_DIR)/controllers.cpp $(CORE_DIR)/device.cpp
 CORE_HDR := $(wildcard $(CORE_DIR)/*.hpp) $(CORE_DIR)/c_api.h
 TEST_SRC := tests/test_main.cpp tests/test_framing.cpp tests/test_device.cpp \
-            tests/test_vectors.cpp
+            tests/test_vectors.cpp tests/test_sensors.cpp
 VECTORS := $(wildcard vectors/*.csv)
 
 .PHONY: all test lib vectors sketch-sources clean

@@ -6,6 +6,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> files(argv + 1, argv + argc);
   test_framing();
   test_device();
+  test_sensors();
   int n_vectors = test_vectors(files);
   std::printf("%d checks, %d failures, %d vector files\n", t::checks(), t::failures(),
               n_vectors);

@@ -25,4 +25,5 @@ inline void check(bool ok, const char* expr, const char* file, int line) {
 
 void test_framing();
 void test_device();
+void test_sensors();
 int test_vectors(const std::vector<std::string>& files);

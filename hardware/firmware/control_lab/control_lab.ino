@@ -23,22 +23,24 @@
 #include <Arduino.h>
 
 #include "src/core/device.hpp"
+#include "src/core/sensors.hpp"
 
 namespace {
 
 constexpr int kPinDir = 7;
 constexpr int kPinEstop = 8;
 constexpr int kPinAnalog = A0;
-constexpr double kMetersPerCount = 0.00171e-3;  // exercise 4.3: π·54.5 mm / (2000 · 50)
 constexpr double kDacFullScaleV = 3.3;          // DAC0 0..4095 ~ 0..3.3 V at the driver input
-constexpr double kAdcFullScaleV = 3.3;          // 12-bit ADC, 3.3 V reference
+constexpr int kAdcBits = 12;  // analogReadResolution(kAdcBits) in setup(), 3.3 V reference
 
 cl::Device device;
 volatile bool in_tick = false;
 volatile uint32_t timer_dt_us = 0;  // the period the timer is programmed for
-// sensor of the apparatus this board is wired to: the cart's encoder, or A0 (RC circuit,
-// water level). A build-time choice: the protocol carries no sensor selection (v2).
-constexpr bool kUseEncoder = true;
+// sensor of the apparatus this board is wired to, a build-time choice (the protocol
+// carries no sensor selection, v2): the cart's encoder (ch. 4-6), A0 in volts (RC
+// circuit, ch. 1-3), or A0 through the level calibration (12.2) (water tanks, ch. 12-14)
+enum class Sensor { kCartEncoder, kAdcVolts, kTankLevel };
+constexpr Sensor kSensor = Sensor::kCartEncoder;
 
 // ------------------------------------------------------------ encoder: TC0 in QDEC mode
 void encoder_begin() {
@@ -90,10 +92,17 @@ void TC3_Handler() {
   }
   in_tick = true;
   double sensors[1];
-  if (kUseEncoder) {
-    sensors[0] = double(encoder_counts()) * kMetersPerCount;   // y [m]
-  } else {
-    sensors[0] = double(analogRead(kPinAnalog)) * (kAdcFullScaleV / 4095.0);  // y [V]
+  switch (kSensor) {
+    case Sensor::kCartEncoder:  // y [m], ex. 4.3
+      sensors[0] = cl::sensors::cart_position_m(encoder_counts());
+      break;
+    case Sensor::kAdcVolts:  // y [V]
+      sensors[0] = cl::sensors::adc_volts(analogRead(kPinAnalog), kAdcBits);
+      break;
+    case Sensor::kTankLevel:  // y [m], (12.2)
+      sensors[0] = cl::sensors::tank_level_m(
+          cl::sensors::a0_10bit_from_12bit(analogRead(kPinAnalog)));
+      break;
   }
   double u = device.tick(micros(), sensors, 1);
   write_output(u);
@@ -104,7 +113,7 @@ void setup() {
   pinMode(kPinDir, OUTPUT);
   pinMode(kPinEstop, INPUT_PULLUP);
   analogWriteResolution(12);
-  analogReadResolution(12);
+  analogReadResolution(kAdcBits);
   write_output(0.0);
   encoder_begin();
   SerialUSB.begin(0);  // native USB CDC: the baud rate is ignored
