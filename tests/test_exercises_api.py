@@ -106,7 +106,8 @@ def test_list(app: FastAPI) -> None:
     assert r.status_code == 200
     items = r.json()
     fake = next(e for e in items if e["id"] == FAKE_ID)
-    assert fake["parts"] == 3 and fake["max_score"] == 4.0 and fake["best_score"] is None
+    # the self-check part is worth no points: 1 (rational function) + 2 (free text)
+    assert fake["parts"] == 3 and fake["max_score"] == 3.0 and fake["best_score"] is None
     assert [(e["chapter"], e["number"]) for e in items] == sorted(
         (e["chapter"], e["number"]) for e in items)
     submit(c, {"a": key_for(c)})

@@ -307,8 +307,12 @@ class FreeTextAnswer(AnswerKind):
 
 @dataclass(frozen=True, kw_only=True)
 class SelfCheckAnswer(AnswerKind):
-    """Self-check: verdict ``"self_check"``; the model answer is shown after an attempt."""
+    """Self-check: verdict ``"self_check"``; the model answer is shown after an attempt.
 
+    Worth no points (``max_score = 0``): the student judges it, so it never lowers a score.
+    """
+
+    max_score: float = 0.0
     max_length: int = 5000
 
 
