@@ -184,6 +184,10 @@ def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[st
         lim[key] = float(value)
     n = int(round(duration / dt)) + 1
     u_signal = "u" if casc else sc.input_signal
+    # the firmware records the actuator, i.e. the controller output after the dead time:
+    # compare it with the simulation's delayed input where the scenario draws one
+    if n_delay > 0 and f"{u_signal}_delayed" in {sig.name for sig in sc.signals}:
+        u_signal = f"{u_signal}_delayed"
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
                   (kind, a, b), lim, n, {"y": sc.output_signal, "u": u_signal,
                                          "r": sc.reference_signal}, n_delay)
