@@ -171,6 +171,10 @@ def test_fig65_dead_time_in_firmware(client: TestClient) -> None:
         assert np.all(u[:100] == 0.0)
         v_sim = np.interp(detail["t"], sim["t"], sim["signals"]["v"])
         np.testing.assert_allclose(u[100:], v_sim[:-100], atol=1e-6)
+        # the overlay pairs the actuator with the simulation's delayed input
+        assert detail["signal_map"]["u"] == "v_delayed"
+        v_delayed = np.interp(detail["t"], sim["t"], sim["signals"]["v_delayed"])
+        np.testing.assert_allclose(u, v_delayed, atol=1e-6)
         assert max(detail["signals"]["y"]) > 0.1
     finally:
         _disconnect(client, dev, lease)
