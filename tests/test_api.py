@@ -59,9 +59,9 @@ def test_scenario_detail(client: TestClient) -> None:
 
 def test_figure_alias_resolves(client: TestClient) -> None:
     multi = [s for s in client.get("/api/scenarios").json() if len(s["figures"]) > 1]
-    if not multi:
-        pytest.skip("no scenario draws several figures yet")
+    assert multi, "fig4.12 draws figs. 4.12 and 4.13"
     sc = multi[0]
+    assert client.get("/api/scenarios/fig4.13").json()["id"] == "fig4.12"
     alias = f"fig{sc['figures'][-1]}"
     assert alias != sc["id"]
     assert client.get(f"/api/scenarios/{alias}").json()["id"] == sc["id"]
@@ -152,8 +152,7 @@ def test_vendor_plotly_served_locally(client: TestClient) -> None:
 
 
 def test_frontend_mounted_after_api(client: TestClient, app_settings: Settings) -> None:
-    if not (app_settings.frontend_dir / "index.html").is_file():
-        pytest.skip("frontend/index.html not written yet")
+    assert (app_settings.frontend_dir / "index.html").is_file()
     resp = client.get("/")
     assert resp.status_code == 200 and "html" in resp.headers["content-type"]
     assert client.get("/api/health").json()["status"] == "ok"

@@ -3,8 +3,7 @@
 Real server (``python -m app`` on a free port, temporary data dir), Debian Chromium through
 Playwright. A time-kind scenario whose run returns ``frequency`` (open loop of a PI design)
 shows a Bode and a Nyquist plot with the margins marked, and a margins table (current vs
-lecture). Scenarios that other work adds later (fig3.4, fig13.7) are skipped until the
-server lists them. Screenshots go to ``tests/artifacts/``.
+lecture). Screenshots go to ``tests/artifacts/``.
 
 Needs ``/usr/bin/chromium``; skipped without it.
 """
@@ -17,7 +16,6 @@ import re
 import urllib.error
 import urllib.request
 
-import pytest
 from browser_support import (
     ARTIFACTS,
     BROWSER_MARKS,
@@ -36,10 +34,9 @@ def _get_json(url: str):
         return e.code, None
 
 
-def _detail_or_skip(server: str, sid: str) -> dict:
+def _detail(server: str, sid: str) -> dict:
     status, detail = _get_json(f"{server}/api/scenarios/{sid}")
-    if status != 200:
-        pytest.skip(f"{sid} not available yet (GET /api/scenarios/{sid} → {status})")
+    assert status == 200, f"GET /api/scenarios/{sid} → {status}"
     return detail
 
 
@@ -160,9 +157,8 @@ def _tune_t_c(pg, value: float, lecture_pm: float | None = None,
 
 def test_fig3_4_frequency_view(server, page):
     """Test A: RC circuit with SIMC PI; lecture margins (3.18) φ_M = 61.9°, G_M = 4."""
-    detail = _detail_or_skip(server, "fig3.4")
-    if "T_c" not in {p["name"] for p in detail.get("params", [])}:
-        pytest.skip("fig3.4 has no T_c parameter yet")
+    detail = _detail(server, "fig3.4")
+    assert "T_c" in {p["name"] for p in detail.get("params", [])}
     page.goto(f"{server}/scenario.html?id=fig3.4")
     _wait_drawn(page, "[data-testid=plot-bode]")
     _wait_drawn(page, "[data-testid=plot-nyquist]")
@@ -176,7 +172,7 @@ def test_fig3_4_frequency_view(server, page):
 
 def test_fig13_7_modified_imc(server, page):
     """Test B: disturbance response of modified IMC vs plain IMC; a parameter moves it."""
-    detail = _detail_or_skip(server, "fig13.7")
+    detail = _detail(server, "fig13.7")
     info = {s["name"]: s for s in detail.get("signal_info", [])}
     out = detail.get("output_signal") or "y"
     assert out in info, list(info)
@@ -187,11 +183,8 @@ def test_fig13_7_modified_imc(server, page):
     compare = [n for n in others if n.startswith(f"{out}_")] or others
     assert compare, f"no comparison signal next to {out} in {list(info)}"
     params = {p["name"]: p for p in detail.get("params", [])}
-    name = next((n for n in ("e_max", "T_f") if n in params), None)
-    if name is None:
-        name = next((n for n, p in params.items() if p["kind"] == "float"), None)
-    if name is None:
-        pytest.skip("fig13.7 has no float parameter to move")
+    assert "e_max" in params, "fig13.7 tunes the modified IMC's feedback saturation"
+    name = "e_max"
     spec = params[name]
 
     sel = f"[data-testid=plot-{panel}]"
@@ -225,7 +218,7 @@ def test_fig13_7_modified_imc(server, page):
 
 def test_fig6_8_frequency_and_choice(server, page):
     """Test C: fig6.8 shows the frequency section, finite G_M > 1; choices run live."""
-    _detail_or_skip(server, "fig6.8")
+    _detail(server, "fig6.8")
     page.goto(f"{server}/scenario.html?id=fig6.8")
     seq0 = _wait_drawn(page, "[data-testid=plot-bode]")
     _wait_drawn(page, "[data-testid=plot-nyquist]")
