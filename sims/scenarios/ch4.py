@@ -18,6 +18,8 @@ from ..references import constant, sine, times
 from .base import Fact, Scenario, Setup, Signal, float_param
 
 DT = cart.CartParams.dt  # 1 ms (4.6)
+# fig. 4.16 defaults: the bandwidth of the constant F_v, ω_b = F_v k (text under (4.14))
+OMEGA_B = cart_design.velocity_feedback(cart.CartParams.F_v, cart.CartParams.k).gains["omega_b"]
 SINE_DURATION = 4 * math.pi / 0.3  # two periods of 0.3 rad/s (4.5), (4.20)
 
 
@@ -241,11 +243,11 @@ FIG_4_16 = Scenario(
         "The lecture gives no numbers; the defaults take ω_b = F_v k (the bandwidth of the "
         "constant F_v = 35), T_1 = 10/ω_b and T_2 = 1/(10 ω_b)."),
     params=(
-        float_param("omega_b", 35.0 * 0.083, 0.01, 100.0, "rad/s", "バンド幅 ω_b",
+        float_param("omega_b", OMEGA_B, 0.01, 100.0, "rad/s", "バンド幅 ω_b",
                     "bandwidth ω_b", "(4.23)", log=True),
-        float_param("T_1", 10.0 / (35.0 * 0.083), 0.001, 100.0, "s", "PI の時定数 T_1",
+        float_param("T_1", 10.0 / OMEGA_B, 0.001, 100.0, "s", "PI の時定数 T_1",
                     "PI time constant T_1", "(4.22)", log=True),
-        float_param("T_2", 1.0 / (10.0 * 35.0 * 0.083), 0.0001, 10.0, "s",
+        float_param("T_2", 1.0 / (10.0 * OMEGA_B), 0.0001, 10.0, "s",
                     "ローパスフィルタ時定数 T_2", "low-pass time constant T_2", "(4.22)",
                     log=True),
         *_LOOP_PARAMS,

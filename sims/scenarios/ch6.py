@@ -18,7 +18,7 @@ from ..design.mode_decomposition import mode_decomposition
 from ..design.result import Design
 from ..design.simc import simc_pi
 from ..engine import SimResult
-from ..params import Param, Text
+from ..params import Param, ParamError, Text
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..plants.cart import NOISE_STD, QUANTIZATION, SENSOR_OFFSET, encoder_resolution
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf, with_input_pade
@@ -58,7 +58,13 @@ def _cart_plant(k: float, L: float, model: str, dead_zone_V: float, dt: float):
 
         base = drive(k, dead_zone_V)
         if model != "true":
-            raise ValueError("the dead zone is simulated with the true delay only")
+            # the dead zone sits at the drive, after the delay the Arduino program makes
+            raise ParamError([{
+                "loc": ["plant", "dead_zone"], "field": "dead_zone", "value": dead_zone_V,
+                "msg": f"plant.dead_zone: {dead_zone_V!r} needs params.dead_time = 'true' "
+                       f"(got {model!r}); with a Padé model set the dead zone to 0",
+                "allowed": {"min": 0.0, "max": 0.0, "unit": "V",
+                            "when": "dead_time is pade1 or pade2"}}])
         return base, delay_samples(L, dt)
     if model == "true":
         return lti([[0.0]], [[1.0]], [[k]], name="cart_delay", output_names=("y",),
