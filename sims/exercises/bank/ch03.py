@@ -13,6 +13,7 @@ import math
 import numpy as np
 import sympy as sp
 
+from ...design.simc import half_rule, simc_pi
 from ...params import Text
 from ..kinds import ExpressionAnswer, NumberAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part, Variant
@@ -86,6 +87,9 @@ def margins(v: Variant) -> tuple[float, float, float, float]:
                     float(v["T_I"]))
 
 
+_HALF_RULE = half_rule(2.21, 2.13, 1.0)  # (3.14)-(3.16): T = 3.275 s, L = 2.065 s
+
+
 def _ex33_variants(rng: np.random.Generator) -> dict[str, float]:
     """k, T, L of the FOPDT model; K_P, T_I by SIMC (3.12), 3 digits.
 
@@ -97,8 +101,8 @@ def _ex33_variants(rng: np.random.Generator) -> dict[str, float]:
         TT = round(float(rng.uniform(2.0, 5.0)), 3)
         LL = round(float(rng.uniform(0.8, 2.5)), 3)
         Tc = float(rng.uniform(0.5, 1.5)) * LL
-        KP = _round3(TT / (kk * (Tc + LL)))
-        TI = _round3(min(TT, 4 * (Tc + LL)))
+        simc = simc_pi(kk, TT, LL, Tc)  # (3.12)
+        KP, TI = _round3(simc.gains["K_P"]), _round3(simc.gains["T_I"])
         v = {"k": kk, "T": TT, "L": LL, "K_P": KP, "T_I": TI}
         if all(math.isfinite(x) and x > 0 for x in margins(v)):
             return v
@@ -183,7 +187,10 @@ EX3_3 = Exercise(
     ),
     source="ch. 3.4, exercise 3*; A.3 (text (3.17), (3.18))",
     variants=_ex33_variants,
-    lecture_variant={"k": 0.983, "T": 3.275, "L": 2.065, "K_P": 0.807, "T_I": 3.28},
+    # the lecture's numbers: the half-rule model (3.16) and, as the exercise's givens, the
+    # gains printed in (3.17) (the statement shows them; SIMC computes 0.8067 and 3.275)
+    lecture_variant={"k": 0.983, "T": _HALF_RULE[0], "L": _HALF_RULE[1], "K_P": 0.807,
+                     "T_I": 3.28},
 )
 
 EXERCISES: tuple[Exercise, ...] = (EX3_1, EX3_2, EX3_3)
