@@ -828,10 +828,14 @@ class _Parser:
         return left
 
     def parse_unary(self) -> Node:
+        return self.parse_signed(self.parse_unary, self.parse_implicit)
+
+    def parse_signed(self, again: Callable[[], Node], otherwise: Callable[[], Node]) -> Node:
+        """A leading ``+``/``-`` (then ``again``), or ``otherwise``: unary minus/exponents."""
         if self.is_op("-", "+"):
             op = self.advance()
             self.enter(op.pos)
-            operand = self.parse_unary()
+            operand = again()
             self.leave()
             if op.value == "+":
                 return operand
@@ -839,7 +843,7 @@ class _Parser:
             return self.keep(Neg(op.pos, operand),
                              _Info(-inf.const if inf.const is not None else None, inf.tower,
                                    inf.pprod))
-        return self.parse_implicit()
+        return otherwise()
 
     def starts_atom(self) -> bool:
         t = self.tok
@@ -871,18 +875,7 @@ class _Parser:
         return base
 
     def parse_exponent(self) -> Node:
-        if self.is_op("-", "+"):
-            op = self.advance()
-            self.enter(op.pos)
-            operand = self.parse_exponent()
-            self.leave()
-            if op.value == "+":
-                return operand
-            inf = self.inf(operand)
-            return self.keep(Neg(op.pos, operand),
-                             _Info(-inf.const if inf.const is not None else None, inf.tower,
-                                   inf.pprod))
-        return self.parse_power()
+        return self.parse_signed(self.parse_exponent, self.parse_power)
 
     def parse_atom(self) -> Node:
         t = self.tok
