@@ -93,9 +93,9 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
 
 def _disturbance_metrics(m: Metrics, t: np.ndarray, e: np.ndarray, t_d: float) -> None:
     if len(e) < 2:
-        m.values["disturbance_peak"] = m.values["recovery_time"] = math.nan
-        m.values["final_error"] = math.nan
-        m.notes["disturbance_peak"] = "the run ends before the disturbance"
+        for key in ("disturbance_peak", "recovery_time", "final_error"):
+            m.values[key] = math.nan
+            m.notes[key] = "the run ends before the disturbance"
         return
     i = int(np.argmax(np.abs(e)))
     peak = float(abs(e[i]))
@@ -162,7 +162,10 @@ def compute(
         m.notes["iae"] = "fewer than two samples"
     if u is not None and len(u):
         ua = np.abs(np.asarray(u, float)[:n])
-        v["max_abs_u"] = float(np.max(ua))
+        finite = ua[np.isfinite(ua)]  # a diverged run ends in inf/NaN: measure up to there
+        v["max_abs_u"] = float(np.max(finite)) if len(finite) else math.nan
+        if not len(finite):
+            m.notes["max_abs_u"] = "the input has no finite sample"
         if saturation_limit is not None and math.isfinite(saturation_limit):
             v["saturated_fraction"] = float(np.mean(ua >= saturation_limit * (1 - 1e-9)))
         else:
@@ -175,9 +178,11 @@ def compute(
     keys = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
             "steady_state_error")
     if segs is None:
+        why = ("the disturbance enters before any reference step can be measured"
+               if n_steps < 2 and n >= 2 else "reference is not piecewise constant")
         for k in keys:
             v[k] = math.nan
-            m.notes[k] = "reference is not piecewise constant"
+            m.notes[k] = why
     else:
         prev = float(y[0])
         lengths = [b - a for a, b in segs]

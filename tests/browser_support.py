@@ -31,18 +31,19 @@ VIEWPORT = {"width": 1366, "height": 768}
 STARTUP_TIMEOUT = 90.0  # s
 RESULT_TIMEOUT = 60_000  # ms
 
+# In CI (CI=true) a missing Chromium is a failure, not a skip: .ci/run installs it.
+_NO_CHROMIUM = not os.path.exists(CHROMIUM) and os.environ.get("CI") != "true"
 BROWSER_MARKS = [
     pytest.mark.browser,
-    pytest.mark.skipif(not os.path.exists(CHROMIUM),
-                       reason=f"{CHROMIUM} not found (apt-get install chromium)"),
+    pytest.mark.skipif(_NO_CHROMIUM, reason=f"{CHROMIUM} not found (apt-get install chromium)"),
 ]
 
 
-
-
-
 def _sync_api():
-    return pytest.importorskip("playwright.sync_api")
+    # playwright is a declared test dependency (pyproject.toml): a missing one is an error
+    import playwright.sync_api
+
+    return playwright.sync_api
 
 
 # ---------------------------------------------------------------- fixtures

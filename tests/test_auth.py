@@ -13,6 +13,7 @@ from fastapi.testclient import TestClient
 from app import cli
 from app.config import Settings
 from app.main import create_app
+from app.routers.auth import CSRF_COOKIE, SESSION_COOKIE
 from app.services.accounts import RateLimiter
 
 PASSWORD = "correct horse 1"
@@ -107,6 +108,27 @@ def test_csrf_required_on_cookie_writes(app: FastAPI) -> None:
     r = c.post("/api/auth/logout", headers={"X-CSRF-Token": "forged"})
     assert r.status_code == 403
     assert c.get("/api/auth/me").status_code == 200  # still logged in
+    assert c.post("/api/auth/logout", headers=csrf(c)).status_code == 200
+
+
+def test_csrf_token_is_bound_to_the_session(app: FastAPI) -> None:
+    """Kills «CSRF compares header to cookie only»: an attacker who can plant a cookie
+    (a sibling subdomain, plain http) sends a matching forged cookie + header; the token
+    must equal the one stored with *this* session."""
+    c = new_client(app)
+    register(c, "s1010")
+    forged = TestClient(app)
+    forged.cookies.set(SESSION_COOKIE, c.cookies.get(SESSION_COOKIE) or "")
+    forged.cookies.set(CSRF_COOKIE, "forged-but-matching")
+    r = forged.post("/api/auth/logout", headers={"X-CSRF-Token": "forged-but-matching"})
+    assert r.status_code == 403 and "CSRF" in r.json()["detail"]
+    # another live session's genuine token does not unlock this one either
+    other = new_client(app)
+    register(other, "s1011")
+    token = other.cookies.get(CSRF_COOKIE) or ""
+    forged.cookies.set(CSRF_COOKIE, token)
+    assert forged.post("/api/auth/logout", headers={"X-CSRF-Token": token}).status_code == 403
+    assert c.get("/api/auth/me").status_code == 200  # the victim is still logged in
     assert c.post("/api/auth/logout", headers=csrf(c)).status_code == 200
 
 

@@ -284,15 +284,13 @@ def test_students_see_only_their_attempts(app: FastAPI) -> None:
     assert b.get("/api/attempts.csv").status_code == 403
 
 
-def _bank_has(exercise_id: str) -> bool:
-    try:
-        bank_mod.get_exercise(exercise_id)
-    except Exception:  # noqa: BLE001
-        return False
-    return True
-
-
 def _key_strings(key: Any) -> list[str]:
+    """Texts by which a key could show up in a response: whole and element by element."""
+    if isinstance(key, sympy.MatrixBase):
+        out = [str(key), sympy.latex(key)]
+        for e in key:
+            out += _key_strings(e)
+        return out
     if isinstance(key, sympy.Basic) and not key.is_number:
         return [str(key), sympy.latex(key)]
     if isinstance(key, np.ndarray):
@@ -300,7 +298,13 @@ def _key_strings(key: Any) -> list[str]:
     return []
 
 
-@pytest.mark.skipif(not _bank_has("ex7.4"), reason="ex7.4 not in the bank yet")
+def test_key_strings_cover_matrices() -> None:
+    # the leak check below must look inside a Matrix (a Matrix is not a sympy.Basic)
+    w = sympy.Symbol("omega_n", positive=True)
+    found = _key_strings(sympy.Matrix([[2 * w], [2 * w**2]]))
+    assert "2*omega_n**2" in found and "2 \\omega_{n}^{2}" in found
+
+
 def test_ex7_4(app: FastAPI) -> None:
     ex = bank_mod.get_exercise("ex7.4")
     c = student(app)
@@ -308,18 +312,18 @@ def test_ex7_4(app: FastAPI) -> None:
     assert r.status_code == 200
     body = r.json()
     assert [p["id"] for p in body["parts"]] == [p.id for p in ex.parts]
-    for p in ex.parts:
-        for s in _key_strings(p.key(body["variant"])):
-            if len(s) > 6:
-                assert s not in r.text, f"key of part {p.id} leaked"
-    answers = {}
-    for p in ex.parts:
-        k = p.key(body["variant"])
-        if isinstance(k, sympy.Expr) and not isinstance(p.kind, FreeTextAnswer):
-            answers[p.id] = str(k)
-    if not answers:
-        answers = {ex.parts[0].id: "1"}
-    r = submit(c, answers, ex="ex7.4")
+    (part,) = ex.parts
+    key = part.key(body["variant"])
+    leaks = [s for s in _key_strings(key) if len(s) > 6]
+    assert leaks, "the leak check has nothing to look for"
+    for s in leaks:
+        assert s not in r.text, f"key of part {part.id} leaked: {s}"
+    # wrong first (an observer gain with the poles at -2 omega_n), then the appendix's K
+    r = submit(c, {part.id: "[4*omega_n; 4*omega_n^2]"}, ex="ex7.4")
     assert r.status_code == 200, r.text
-    for pid, res in r.json()["results"].items():
-        assert res["verdict"] != "error", (pid, res)
+    assert r.json()["results"][part.id]["verdict"] == "incorrect"
+    r = submit(c, {part.id: "[2*omega_n; 2*omega_n^2]"}, ex="ex7.4")
+    assert r.status_code == 200, r.text
+    res = r.json()["results"][part.id]
+    assert res["verdict"] == "correct", res
+    assert res["score"] == res["max_score"] > 0

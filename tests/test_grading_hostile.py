@@ -96,7 +96,12 @@ def test_process_still_healthy() -> None:
         except ParseError:
             pass
     assert parse("omega_n^2/(s^2+1)", SPECS).canonical == "omega_n**2/(s**2 + 1)"
-    assert sp.Integer(2) ** 10 == 1024
+    # after every hostile input the grader still tells a right answer from a wrong one
+    s, w = sp.symbols("s omega_n", positive=True)
+    key = w**2 / (s**2 + 2 * w * s + w**2)
+    kind = RationalFunctionAnswer(symbols=SPECS)
+    assert grade("omega_n^2/(s+omega_n)^2", kind, key).verdict == "correct"
+    assert grade("omega_n/(s+omega_n)^2", kind, key).verdict == "incorrect"
 
 
 def _sources() -> dict[str, str]:

@@ -199,6 +199,32 @@ def test_lease_second_client_watches(client: TestClient) -> None:
         _disconnect(client, dev, lease)
 
 
+@pytest.mark.parametrize("action", ["arm", "stop", "disconnect"])
+def test_control_endpoints_need_the_lease(client: TestClient, action: str) -> None:
+    """Kills «no lease check on disconnect / arm»: a watcher without the lease, or with a
+    wrong one, cannot close, stop or re-arm another client's device; the holder can."""
+    dev, lease = _connect(client)
+    try:
+        url = f"/api/hardware/{dev}/{action}"
+        assert client.post(url, json={}).status_code == 401
+        r = client.post(url, json={"lease": "not-the-lease"})
+        assert r.status_code == 403 and "another client" in r.json()["detail"]
+        r = client.post(url, json={}, headers={"X-Lease": lease[:-1] + "x"})
+        assert r.status_code == 403
+        if action == "arm":  # an e-stopped device (with a controller loaded) is what ARM is for
+            _run(client, dev, lease, duration=5.0)
+            assert client.post(f"/api/hardware/{dev}/estop").json()["state"] == "estopped"
+        assert client.get(f"/api/hardware/{dev}").status_code == 200  # still open
+        r = client.post(url, json={"lease": lease})
+        assert r.status_code == 200, r.text
+        if action == "disconnect":
+            assert client.get(f"/api/hardware/{dev}").status_code == 404
+        if action == "arm":
+            assert r.json()["state"] == "armed"
+    finally:
+        _disconnect(client, dev, lease)
+
+
 def test_refused_runs_422(client: TestClient) -> None:
     dev, lease = _connect(client)
     try:

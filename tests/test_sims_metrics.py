@@ -95,3 +95,47 @@ def test_disturbance_response_is_not_an_overshoot():
     assert abs(m.values["final_error"]) < 1e-3
     plain = metrics.compute(t, np.ones_like(t), y + bump)
     assert plain.values["overshoot_pct"] > 40  # without the hint the bump reads as overshoot
+
+
+def test_iae_ise_of_a_signed_error_match_closed_forms():
+    """Kills «IAE without abs»: e = r − y changes sign, so ∫|e| ≠ |∫e|."""
+    t = np.linspace(0, 2 * math.pi, 200001)
+    r = np.zeros_like(t)
+    y = np.sin(t)  # e = −sin t: ∫e = 0, ∫|e| = 4, ∫e² = π
+    m = metrics.compute(t, r, y)
+    assert m.values["iae"] == pytest.approx(4.0, rel=1e-4)
+    assert m.values["ise"] == pytest.approx(math.pi, rel=1e-4)
+    assert m.values["max_abs_error"] == pytest.approx(1.0, rel=1e-6)
+
+
+def test_undershoot_of_an_inverse_response():
+    """A response that first goes the wrong way: the undershoot is its dip, in % of the step."""
+    t = np.linspace(0, 10, 10001)
+    y = 1 - np.exp(-t) - 1.5 * np.sin(math.pi * t / 2) * (t < 2)
+    m = metrics.compute(t, np.ones_like(t), y)
+    dip = -float(np.min(y))
+    assert dip > 0.1
+    assert m.values["undershoot_pct"] == pytest.approx(100 * dip, rel=1e-9)
+    down = metrics.compute(t, -np.ones_like(t), -y)  # the mirrored step: the same number
+    assert down.values["undershoot_pct"] == pytest.approx(100 * dip, rel=1e-9)
+
+
+def test_diverged_input_measured_up_to_the_divergence():
+    t = np.linspace(0, 1, 11)
+    u = np.array([0.1, -0.3, 0.2, 0.5, -0.4, 0.1, 0.2, 0.3, 0.1, 0.2, math.nan])
+    m = metrics.compute(t, np.ones_like(t), np.ones_like(t), u, diverged_at=1.0)
+    assert m.values["max_abs_u"] == 0.5
+    m = metrics.compute(t, np.ones_like(t), np.ones_like(t), np.full(11, math.nan))
+    assert math.isnan(m.values["max_abs_u"]) and m.notes["max_abs_u"]
+
+
+def test_every_nan_metric_has_a_reason():
+    t = np.linspace(0, 10, 1001)
+    # a disturbance at t = 0 leaves no step to measure; one after the end leaves no
+    # disturbance response: both say so
+    for t_d in (0.0, 20.0):
+        m = metrics.compute(t, np.ones_like(t), _first_order(t, 1.0), disturbance_at=t_d)
+        nan = [k for k, v in m.values.items() if isinstance(v, float) and math.isnan(v)]
+        assert nan and all(m.notes.get(k) for k in nan), (t_d, nan, m.notes)
+    m = metrics.compute(t, np.ones_like(t), _first_order(t, 1.0), disturbance_at=0.0)
+    assert "disturbance" in m.notes["overshoot_pct"]

@@ -1,10 +1,16 @@
 """Any value inside a scenario's declared ranges runs or is refused with a ParamError.
 
-Random parameter sets (log-uniform where the slider is logarithmic) for every scenario:
-a simulation may diverge (``stable: false``), but it never raises anything else.
+Parameter sets for every scenario — all at their minimum, all at their maximum, then
+random ones (log-uniform where the slider is logarithmic), seeded from the scenario id so a
+failure reproduces on every machine: a simulation may diverge (``stable: false``), but it
+never raises anything else, never warns, and every value it does not give (NaN) says why.
+A refusal of in-range values must name a combination rule (``allowed.when``), since each
+value alone is allowed.
 """
 
 import math
+import warnings
+import zlib
 
 import numpy as np
 import pytest
@@ -13,15 +19,20 @@ from sims import ParamError, list_scenarios, run
 from sims.runner import preset_param
 
 SCENARIOS = [sc.id for sc in list_scenarios()]
+DRAWS = 6
 
 
-def _draw(spec, rng):
+def _draw(spec, rng, where: str = "random"):
     if spec.kind == "bool":
         return bool(rng.integers(2))
     if spec.kind == "choice":
         return str(rng.choice(spec.choices))
     lo, hi = spec.min, spec.max
-    if spec.log and lo > 0:
+    if where == "min":
+        v = lo
+    elif where == "max":
+        v = hi
+    elif spec.log and lo > 0:
         v = math.exp(rng.uniform(math.log(lo), math.log(hi)))
     else:
         v = rng.uniform(lo, hi)
@@ -29,19 +40,45 @@ def _draw(spec, rng):
     return int(round(v)) if spec.kind == "int" else v
 
 
+def _nonfinite(x, path=""):
+    """Paths of every NaN/inf inside a (nested) result."""
+    if isinstance(x, float):
+        return [] if math.isfinite(x) else [path]
+    if isinstance(x, dict):
+        return [p for k, v in x.items() for p in _nonfinite(v, f"{path}.{k}")]
+    if isinstance(x, (list, tuple)):
+        return [p for i, v in enumerate(x) for p in _nonfinite(v, f"{path}[{i}]")]
+    return []
+
+
+def test_seed_is_stable_across_processes():
+    # hash() of a str is salted per process; the seed must not be
+    assert zlib.crc32(b"fig5.14") == 1663877904
+
+
 @pytest.mark.parametrize("sid", SCENARIOS)
 def test_random_valid_inputs_never_crash(sid):
     sc = next(s for s in list_scenarios() if s.id == sid)
-    rng = np.random.default_rng(abs(hash(sid)) % 2**32)
-    for _ in range(6):
-        params = {p.name: _draw(p, rng) for p in sc.params}
-        plant = {p.name: _draw(p, rng) for p in sc.plant_params}
+    rng = np.random.default_rng(zlib.crc32(sid.encode()))
+    for i in range(DRAWS):
+        where = {0: "min", 1: "max"}.get(i, "random")
+        params = {p.name: _draw(p, rng, where) for p in sc.params}
+        plant = {p.name: _draw(p, rng, where) for p in sc.plant_params}
         plant["preset"] = str(rng.choice(preset_param(sc).choices))
         duration = None if sc.kind != "time" else min(sc.duration, 20 * sc.dt + sc.duration / 4)
-        try:
-            r = run(sid, params=params, plant=plant, duration=duration, max_points=50)
-        except ParamError as exc:  # a combination the design cannot take: named, not a crash
-            assert all(e["field"] and e["msg"] for e in exc.errors)
-            continue
+        case = f"{sid} draw {i}: params={params} plant={plant}"
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # a numpy RuntimeWarning hides a NaN: fail on it
+            try:
+                r = run(sid, params=params, plant=plant, duration=duration, max_points=50)
+            except ParamError as exc:  # a combination the design cannot take: named
+                for e in exc.errors:
+                    assert e["field"] and e["msg"], case
+                    assert "when" in e.get("allowed", {}), (case, e)
+                continue
         d = r.to_dict()
-        assert isinstance(d["metrics"]["stable"], bool)
+        assert isinstance(d["metrics"]["stable"], bool), case
+        unexplained = [k for k, v in d["metrics"].items()
+                       if v is None and k not in d["metric_notes"]]
+        assert not unexplained, (case, unexplained)
+        assert not _nonfinite(r.design, "design"), case
