@@ -6,7 +6,7 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_NO_CACHE_DIR=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
-    NUMBA_CACHE_DIR=/var/cache/numba \
+    CONTROL_LAB_CACHE_DIR=/var/cache/control-lab \
     CONTROL_LAB_FRONTEND=/opt/control-lab/frontend
 
 # numba's kernels compile through llvmlite (its own LLVM); g++ and make build the firmware
@@ -30,8 +30,8 @@ RUN pip install --no-deps . && rm -rf build *.egg-info \
     && make -C hardware lib
 
 RUN useradd --system --create-home --uid 10001 lab \
-    && mkdir -p /data "$NUMBA_CACHE_DIR" \
-    && chown lab:lab /data "$NUMBA_CACHE_DIR"
+    && mkdir -p /data "$CONTROL_LAB_CACHE_DIR" \
+    && chown lab:lab /data "$CONTROL_LAB_CACHE_DIR"
 USER lab
 
 # Compile the numba kernels once into the image's cache, and smoke-test every scenario.

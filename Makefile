@@ -57,5 +57,9 @@ test: setup chromium lint
 bench: setup
 	$(PY) bench/bench_scenarios.py $(ARGS)
 
+# the numba kernel cache (per user, keyed by the sims sources: sims/_numba_cache.py) and
+# any in-tree cache an older version left behind
 clean:
 	rm -rf .pytest_cache .ruff_cache *.egg-info build
+	rm -rf "$${CONTROL_LAB_CACHE_DIR:-$${NUMBA_CACHE_DIR:-$${XDG_CACHE_HOME:-$$HOME/.cache}/control-lab}}/numba"
+	find sims -name '*.nbi' -delete -o -name '*.nbc' -delete

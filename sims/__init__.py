@@ -7,6 +7,8 @@ Runs without the web app::
     r.metrics["overshoot_pct"]
 """
 
+# first: numba's kernel cache is keyed by these sources before any kernel is defined
+from . import _numba_cache  # noqa: F401, I001
 from .params import ParamError
 from .runner import RunResult, run
 from .scenarios import get_scenario, list_scenarios
