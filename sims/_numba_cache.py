@@ -3,9 +3,11 @@
 numba invalidates a cached function only when *its own* file changes, but a controller
 kernel embeds the blocks it calls (``sims/blocks.py``): after an edit of a block the old
 kernel would still be loaded, and a green test run would reflect old code. So the cache
-lives in a directory named by a hash of every ``sims`` source file (plus the Python and
-numba versions): any change to any kernel's dependency selects a fresh, empty directory and
-everything recompiles. The directory is per user, outside the source tree:
+lives in a directory named by a hash of every ``sims`` source a kernel can depend on (the
+modules that import numba and everything of sims they import; plus the Python and numba
+versions): any change to a kernel's dependency selects a fresh, empty directory and
+everything recompiles, while an edit of a design formula or a scenario recompiles
+nothing. The directory is per user, outside the source tree:
 
 ``$CONTROL_LAB_CACHE_DIR`` (or ``$NUMBA_CACHE_DIR``, or ``$XDG_CACHE_HOME/control-lab``,
 or ``~/.cache/control-lab``) ``/numba/<py>-<numba>-<hash>/``
@@ -17,6 +19,7 @@ This module must be imported before any ``@njit(cache=True)`` decorator runs: nu
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
 import shutil
@@ -31,12 +34,71 @@ KEEP = 4  # versions of the sources whose kernels stay cached
 PACKAGE = Path(__file__).resolve().parent
 
 
-def sources_digest(package: Path = PACKAGE) -> str:
-    """SHA-256 over the relative path and bytes of every ``.py`` file under ``package``."""
-    h = hashlib.sha256()
-    for path in sorted(package.rglob("*.py")):
-        if "__pycache__" in path.parts:
+def _imports(path: Path, package: Path) -> set[Path]:
+    """The files of ``package`` that ``path`` imports (relative or ``sims.``-absolute)."""
+    tree = ast.parse(path.read_bytes())
+    here = path.parent.relative_to(package).parts
+    out: set[Path] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = list(here[: len(here) - node.level + 1])
+            elif (node.module or "").split(".")[0] == package.name:
+                base = []
+                node = ast.ImportFrom(module=".".join((node.module or "").split(".")[1:]),
+                                      names=node.names, level=0)
+            else:
+                continue
+            parts = base + [p for p in (node.module or "").split(".") if p]
+            candidates = [parts] + [parts + [a.name] for a in node.names]
+        elif isinstance(node, ast.Import):
+            candidates = [a.name.split(".")[1:] for a in node.names
+                          if a.name.split(".")[0] == package.name]
+        else:
             continue
+        for parts in candidates:
+            for i in range(len(parts) + 1):  # the packages on the way run their __init__
+                stem = package.joinpath(*parts[:i])
+                for f in (stem / "__init__.py", stem.with_suffix(".py")):
+                    if i and f.is_file():
+                        out.add(f)
+    return out
+
+
+def _imports_numba(path: Path) -> bool:
+    src = path.read_bytes()
+    if b"numba" not in src:  # cheap first: most modules never mention it
+        return False
+    for node in ast.walk(ast.parse(src)):
+        if isinstance(node, ast.Import) and any(a.name.split(".")[0] == "numba"
+                                                for a in node.names):
+            return True
+        if isinstance(node, ast.ImportFrom) and not node.level and (
+                (node.module or "").split(".")[0] == "numba"):
+            return True
+    return False
+
+
+def kernel_sources(package: Path = PACKAGE) -> list[Path]:
+    """Files a compiled kernel can depend on: every module that imports numba, and the
+    sims modules those import, transitively (a kernel freezes the globals it reads, so a
+    constant in an imported module counts too)."""
+    files = [p for p in package.rglob("*.py") if "__pycache__" not in p.parts]
+    todo = [p for p in files if p.name != "_numba_cache.py" and _imports_numba(p)]
+    seen: set[Path] = set()
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        todo.extend(_imports(f, package) - seen)
+    return sorted(seen)
+
+
+def sources_digest(package: Path = PACKAGE) -> str:
+    """SHA-256 over the relative path and bytes of every file of :func:`kernel_sources`."""
+    h = hashlib.sha256()
+    for path in kernel_sources(package):
         h.update(path.relative_to(package).as_posix().encode())
         h.update(b"\0")
         h.update(path.read_bytes())

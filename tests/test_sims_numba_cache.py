@@ -2,9 +2,9 @@
 
 numba alone would reuse a cached controller kernel after a change to a block it embeds
 (its own file did not change), so a green run could reflect old code. ``sims._numba_cache``
-keys the cache directory by a hash of every sims source; this test edits the saturation
-block in a temporary copy of the package and shows that fig5.10 (IP control with v_0
-saturated at v_max, (5.17)) changes, with the cache left as it is.
+keys the cache directory by a hash of every sims source a kernel can depend on; this test
+edits the saturation block in a temporary copy of the package and shows that fig5.10 (IP
+control with v_0 saturated at v_max, (5.17)) changes, with the cache left as it is.
 """
 
 from __future__ import annotations
@@ -40,11 +40,20 @@ def _probe(pkg_root: Path, cache_root: Path) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_digest_changes_with_any_source(tmp_path: Path) -> None:
+def test_digest_follows_what_kernels_can_depend_on(tmp_path: Path) -> None:
     pkg = tmp_path / "sims"
     shutil.copytree(ROOT / "sims", pkg, ignore=shutil.ignore_patterns("__pycache__"))
     before = _numba_cache.sources_digest(pkg)
     assert before == _numba_cache.sources_digest(ROOT / "sims")
+    names = {p.relative_to(pkg).as_posix() for p in _numba_cache.kernel_sources(pkg)}
+    # the kernels' own modules and the plain modules whose globals they freeze
+    assert {"blocks.py", "engine.py", "controllers/imc.py", "params.py"} <= names
+    assert "metrics.py" not in names and "scenarios/ch5.py" not in names
+    # a design-formula edit recompiles nothing ...
+    simc = pkg / "design" / "simc.py"
+    simc.write_text(simc.read_text() + "\n# not a kernel\n")
+    assert _numba_cache.sources_digest(pkg) == before
+    # ... any edit of a kernel's dependency, a comment included, recompiles
     blocks = pkg / "blocks.py"
     blocks.write_text(blocks.read_text() + "\n# a comment is a change too\n")
     assert _numba_cache.sources_digest(pkg) != before
