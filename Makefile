@@ -9,7 +9,7 @@ PY     := $(BIN)/python
 STAMP  := $(VENV)/.control-lab-installed
 ARGS   ?=
 
-.PHONY: help setup chromium run test lint bench clean
+.PHONY: help setup chromium run test lint bench mutation clean
 
 help:
 	@echo "make run       set up .venv and start the dashboard on http://127.0.0.1:8000"
@@ -18,6 +18,7 @@ help:
 	@echo "make chromium  apt-get install Debian's chromium if /usr/bin/chromium is missing"
 	@echo "make lint      ruff check ."
 	@echo "make bench     run bench/bench_scenarios.py, write bench/results/"
+	@echo "make mutation  mutation-test the core (bench/mutation.py), write bench/results/"
 
 $(PY):
 	$(PYTHON) -c 'import sys; sys.exit(sys.version_info < (3, 11) and "Python >= 3.11 needed, found " + sys.version.split()[0])'
@@ -56,6 +57,10 @@ test: setup chromium lint
 
 bench: setup
 	$(PY) bench/bench_scenarios.py $(ARGS)
+
+# hours, not minutes: not part of `make test` (ARGS="--only metrics" for one target)
+mutation: setup
+	$(PY) bench/mutation.py $(ARGS)
 
 # the numba kernel cache (per user, keyed by the sims sources: sims/_numba_cache.py) and
 # any in-tree cache an older version left behind

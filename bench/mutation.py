@@ -1,0 +1,553 @@
+"""Mutation testing of the core: does the suite notice a small deliberate bug?
+
+Run with ``make mutation`` (or ``.venv/bin/python bench/mutation.py --jobs 2``). Each
+*mutant* is the project with one small change in one core module — an operator swapped, a
+comparison loosened, a constant moved, an ``abs`` dropped — and it is *killed* when the
+tests of that module fail. Writes ``bench/results/mutation-<date>.json``:
+``{"killed": n, "total": m, "survivors": [...], ...}``.
+
+How it works
+------------
+* Targets (:data:`TARGETS`) name a file, optionally the functions to mutate, and the
+  tests that must notice. Python files are mutated on the AST (one node per mutant, the
+  file re-written by ``ast.unparse``); C++ files token by token.
+* Every worker has its own copy of the committed tree (``git archive HEAD``, or ``--rev``:
+  work in progress is not what is measured) in a temporary directory and its own numba
+  cache root, runs ``pytest -x`` (or ``make``) there with ``PYTHONPATH`` pointing at the
+  copy, and puts the original file back after each mutant.
+* A mutant is killed when the tests fail or exceed ``--timeout-factor`` × the baseline
+  time; it survives when they pass.
+* Survivors that cannot be killed (equivalent mutants: a change no observable behaviour
+  can show) are explained in ``bench/mutation_explained.json`` by mutant id; the report
+  lists every survivor with its explanation or ``null``.
+
+Mutant ids are ``<file>::<function>::<operator>::<source of the node>#<n>`` (``n`` counts
+equal ids in that function), so they survive edits elsewhere in the file.
+
+Benchmarks and mutation runs are never part of ``make test``; this script only reports.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import concurrent.futures as cf
+import copy
+import datetime as dt
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPLAINED = ROOT / "bench" / "mutation_explained.json"
+RESULTS = ROOT / "bench" / "results"
+
+# ------------------------------------------------------------------ what is mutated
+
+LECTURE_TESTS = ["tests/test_sims_facts.py"] + sorted(
+    str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_sims_lecture_ch*.py"))
+GRADING_TESTS = ["tests/test_grading_parser.py", "tests/test_grading_compare.py",
+                 "tests/test_grading_hostile.py", "tests/test_exercises_ch01_08.py",
+                 "tests/test_exercises_ch09_16.py"]
+
+
+@dataclass(frozen=True)
+class Target:
+    """One file to mutate and the tests that must notice."""
+
+    name: str
+    path: str
+    tests: tuple[str, ...]
+    functions: tuple[str, ...] = ()  # qualified names; empty: every function in the file
+    kind: str = "python"  # "python" or "cpp"
+
+
+TARGETS: tuple[Target, ...] = (
+    # design formulas
+    *(Target(f"design.{p.stem}", str(p.relative_to(ROOT)),
+             ("tests/test_sims_design.py", *LECTURE_TESTS))
+      for p in sorted((ROOT / "sims" / "design").glob("*.py")) if p.stem != "__init__"),
+    # controller steps and blocks
+    *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)),
+             ("tests/test_sims_controllers.py", "tests/test_sims_blocks.py", *LECTURE_TESTS))
+      for p in sorted((ROOT / "sims" / "controllers").glob("*.py")) if p.stem != "__init__"),
+    Target("blocks", "sims/blocks.py", ("tests/test_sims_blocks.py", *LECTURE_TESTS)),
+    Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS)),
+    # parser and grader
+    Target("parser", "sims/exercises/parser.py", tuple(GRADING_TESTS)),
+    Target("grading", "sims/exercises/grading.py", tuple(GRADING_TESTS)),
+    # auth / CSRF
+    Target("accounts", "app/services/accounts.py",
+           ("tests/test_auth.py", "tests/test_exercises_api.py")),
+    Target("auth_router", "app/routers/auth.py",
+           ("tests/test_auth.py", "tests/test_exercises_api.py"),
+           functions=("client_ip", "rate_limit", "current_user", "instructor",
+                      "check_origin", "_login_session", "register", "login", "logout")),
+    # leases
+    Target("leases", "app/routers/hardware.py", ("tests/test_hardware_api.py",),
+           functions=("_check_lease", "_control", "disconnect", "run", "stop", "arm",
+                      "estop")),
+    # framing: the Python side and the firmware core
+    Target("framing.py", "hardware/protocol.py",
+           ("tests/test_hardware_core.py", "tests/test_virtual_device.py"),
+           functions=("crc16", "cobs_encode", "cobs_decode", "encode_frame",
+                      "FrameParser.feed", "FrameParser._decode")),
+    Target("framing.cpp", "hardware/firmware/core/framing.cpp", ("make:hardware test",),
+           kind="cpp"),
+)
+
+# ------------------------------------------------------------------ mutation operators
+
+BINOP_SWAPS: dict[type, type] = {
+    ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div, ast.Div: ast.Mult,
+    ast.FloorDiv: ast.Div, ast.Mod: ast.FloorDiv, ast.Pow: ast.Mult,
+    ast.BitAnd: ast.BitOr, ast.BitOr: ast.BitAnd, ast.BitXor: ast.BitOr,
+    ast.LShift: ast.RShift, ast.RShift: ast.LShift,
+}
+CMP_SWAPS: dict[type, type] = {
+    ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt,
+    ast.Eq: ast.NotEq, ast.NotEq: ast.Eq, ast.Is: ast.IsNot, ast.IsNot: ast.Is,
+    ast.In: ast.NotIn, ast.NotIn: ast.In,
+}
+CALL_SWAPS = {"min": "max", "max": "min", "floor": "ceil", "ceil": "floor",
+              "any": "all", "all": "any", "amin": "amax", "amax": "amin",
+              "argmin": "argmax", "argmax": "argmin", "nanmax": "nanmin",
+              "nanmin": "nanmax", "isclose": None}
+DROP_CALLS = {"abs", "fabs", "round"}  # f(x) -> x
+
+
+@dataclass
+class Mutant:
+    """One change: where, what, and how it ended."""
+
+    id: str
+    target: str
+    path: str
+    line: int
+    operator: str
+    original: str
+    mutated: str
+    status: str = "pending"  # killed | survived | timeout | error
+    seconds: float = 0.0
+    detail: str = ""
+    explanation: str | None = None
+    source: str = field(default="", repr=False)  # the whole mutated file
+
+
+def _skip_ids(tree: ast.AST) -> set[int]:
+    """Nodes never mutated: docstrings, annotations, decorators, f-strings, messages."""
+    skip: set[int] = set()
+
+    def mark(node: ast.AST | None) -> None:
+        if node is not None:
+            for n in ast.walk(node):
+                skip.add(id(n))
+
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            for d in node.decorator_list:
+                mark(d)
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                mark(node.returns)
+                for a in [*node.args.args, *node.args.kwonlyargs, *node.args.posonlyargs,
+                          node.args.vararg, node.args.kwarg]:
+                    if a is not None:
+                        mark(a.annotation)
+        if isinstance(node, ast.AnnAssign):
+            mark(node.annotation)
+        if isinstance(node, ast.JoinedStr):
+            mark(node)
+        if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant):
+            mark(node)  # docstrings and bare strings
+        if isinstance(node, ast.Raise):
+            mark(node)  # which exception is raised is tested; its message text is not
+    return skip
+
+
+def _functions(tree: ast.Module) -> list[tuple[str, ast.AST]]:
+    """(qualified name, node) of every function, methods as ``Class.method``."""
+    out: list[tuple[str, ast.AST]] = []
+
+    def visit(body: list[ast.stmt], prefix: str) -> None:
+        for node in body:
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                out.append((prefix + node.name, node))
+                visit(node.body, prefix + node.name + ".")
+            elif isinstance(node, ast.ClassDef):
+                visit(node.body, prefix + node.name + ".")
+
+    visit(tree.body, "")
+    return out
+
+
+def _sites(node: ast.AST) -> list[tuple[str, Any]]:
+    """The mutations possible at one node: ``(operator name, how)``."""
+    out: list[tuple[str, Any]] = []
+    if isinstance(node, (ast.BinOp, ast.AugAssign)) and type(node.op) in BINOP_SWAPS:
+        out.append((f"{type(node.op).__name__}->{BINOP_SWAPS[type(node.op)].__name__}",
+                    ("op", BINOP_SWAPS[type(node.op)])))
+    elif isinstance(node, ast.Compare):
+        for i, op in enumerate(node.ops):
+            if type(op) in CMP_SWAPS:
+                out.append((f"{type(op).__name__}->{CMP_SWAPS[type(op)].__name__}",
+                            ("cmp", i, CMP_SWAPS[type(op)])))
+    elif isinstance(node, ast.BoolOp):
+        new = ast.Or if isinstance(node.op, ast.And) else ast.And
+        out.append((f"{type(node.op).__name__}->{new.__name__}", ("bool", new)))
+    elif isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.Not, ast.USub)):
+        out.append((f"drop {type(node.op).__name__}", ("unary",)))
+    elif isinstance(node, ast.Constant) and type(node.value) in (int, float):
+        out.append(("number+1", ("const", node.value + 1)))
+    elif isinstance(node, ast.Constant) and isinstance(node.value, bool):
+        out.append(("not bool", ("const", not node.value)))
+    elif isinstance(node, ast.Call):
+        name = (node.func.attr if isinstance(node.func, ast.Attribute)
+                else node.func.id if isinstance(node.func, ast.Name) else "")
+        if CALL_SWAPS.get(name):
+            out.append((f"{name}->{CALL_SWAPS[name]}", ("call", CALL_SWAPS[name])))
+        if name in DROP_CALLS and len(node.args) == 1 and not node.keywords:
+            out.append((f"drop {name}()", ("dropcall",)))
+    elif isinstance(node, ast.Break):
+        out.append(("break->continue", ("stmt", ast.Continue)))
+    elif isinstance(node, ast.Continue):
+        out.append(("continue->break", ("stmt", ast.Break)))
+    return out
+
+
+def _apply(node: ast.AST, how: Any) -> ast.AST:
+    """A mutated copy of ``node`` (returned; the caller puts it in place)."""
+    kind = how[0]
+    new = copy.copy(node)
+    if kind == "op":
+        new.op = how[1]()
+    elif kind == "cmp":
+        new.ops = list(node.ops)
+        new.ops[how[1]] = how[2]()
+    elif kind == "bool":
+        new.op = how[1]()
+    elif kind == "unary":
+        return node.operand
+    elif kind == "const":
+        new.value = how[1]
+    elif kind == "call":
+        new.func = copy.copy(node.func)
+        if isinstance(new.func, ast.Attribute):
+            new.func.attr = how[1]
+        else:
+            new.func.id = how[1]
+    elif kind == "dropcall":
+        return node.args[0]
+    elif kind == "stmt":
+        return ast.copy_location(how[1](), node)
+    return new
+
+
+def python_mutants(target: Target, src: str) -> list[Mutant]:
+    """Every mutant of one Python target (its source ``src``), in file order."""
+    tree = ast.parse(src)
+    skip = _skip_ids(tree)
+    funcs = _functions(tree)
+    wanted = [(q, f) for q, f in funcs if not target.functions or q in target.functions]
+    if target.functions:
+        missing = set(target.functions) - {q for q, _ in funcs}
+        if missing:
+            raise SystemExit(f"{target.name}: no function(s) {sorted(missing)} in "
+                             f"{target.path}")
+    inner = {id(n) for q, f in funcs for n in ast.walk(f) if n is not f}
+    out: list[Mutant] = []
+    seen: dict[str, int] = {}
+    for qual, func in wanted:
+        # a nested function is mutated as its own entry, not twice
+        nested = {id(n) for q, f in funcs if q.startswith(qual + ".") for n in ast.walk(f)}
+        for node in ast.walk(func):
+            if id(node) in skip or id(node) in nested or (node is func):
+                continue
+            if id(node) not in inner:
+                continue
+            for opname, how in _sites(node):
+                segment = ast.get_source_segment(src, node) or ast.unparse(node)
+                segment = " ".join(segment.split())[:80]
+                base = f"{target.path}::{qual}::{opname}::{segment}"
+                seen[base] = seen.get(base, 0) + 1
+                mutated_node = _apply(node, how)
+                out.append(Mutant(
+                    id=f"{base}#{seen[base]}", target=target.name, path=target.path,
+                    line=getattr(node, "lineno", 0), operator=opname, original=segment,
+                    mutated=" ".join(ast.unparse(mutated_node).split())[:80],
+                    source=_mutated_source(tree, node, mutated_node)))
+    return out
+
+
+def _mutated_source(tree: ast.Module, node: ast.AST, replacement: ast.AST) -> str:
+    """The module's source with ``node`` replaced (the tree itself is left unchanged)."""
+    # swap the node in its parent, unparse, swap it back
+    parents = [(p, f, v) for p in ast.walk(tree) for f, v in ast.iter_fields(p)
+               if v is node or (isinstance(v, list) and any(x is node for x in v))]
+    for parent, fname, value in parents:
+        if value is node:
+            setattr(parent, fname, replacement)
+        else:
+            setattr(parent, fname, [replacement if x is node else x for x in value])
+    try:
+        text = ast.unparse(ast.fix_missing_locations(tree))
+    finally:
+        for parent, fname, value in parents:
+            setattr(parent, fname, value)
+    return text + "\n"
+
+
+# C++: token-level mutations outside comments and preprocessor lines
+_CPP_TOKEN = re.compile(r"==|!=|<=|>=|&&|\|\||\+\+|--|<<=|>>=|<<|>>|\+=|-=|\^=|&=|\|="
+                        r"|(?<![\w.])\d+[uU]?(?![\w.])|[-+*/%<>&|^]")
+_CPP_SWAPS = {"==": "!=", "!=": "==", "<=": "<", ">=": ">", "&&": "||", "||": "&&",
+              "++": "--", "--": "++", "<<": ">>", ">>": "<<", "+=": "-=", "-=": "+=",
+              "^=": "|=", "&=": "|=", "|=": "&=", "+": "-", "-": "+", "*": "/", "/": "*",
+              "%": "/", "&": "|", "|": "&", "^": "|"}
+
+
+def _blank_comments(text: str) -> str:
+    """``text`` with comments and preprocessor lines replaced by spaces (same offsets)."""
+    out = list(text)
+    i, n = 0, len(text)
+    while i < n:
+        if text.startswith("//", i) or (text[i] == "#" and (i == 0 or text[i - 1] == "\n")):
+            j = text.find("\n", i)
+            j = n if j < 0 else j
+        elif text.startswith("/*", i):
+            j = text.find("*/", i)
+            j = n if j < 0 else j + 2
+        elif text[i] in "\"'":  # string and char literals
+            j = i + 1
+            while j < n and text[j] != text[i]:
+                j += 2 if text[j] == "\\" else 1
+            j += 1
+        else:
+            i += 1
+            continue
+        for k in range(i, min(j, n)):
+            if out[k] != "\n":
+                out[k] = " "
+        i = j
+    return "".join(out)
+
+
+def cpp_mutants(target: Target, text: str) -> list[Mutant]:
+    """Token mutants of a C++ file (``<``/``>`` only where they are not template brackets)."""
+    code = _blank_comments(text)
+    out: list[Mutant] = []
+    seen: dict[str, int] = {}
+    for m in _CPP_TOKEN.finditer(code):
+        tok = m.group()
+        line_start = code.rfind("\n", 0, m.start()) + 1
+        line_end = code.find("\n", m.end())
+        line = code[line_start:line_end if line_end >= 0 else len(code)]
+        if tok.rstrip("uU").isdigit():
+            digits = tok.rstrip("uU")
+            new = str(int(digits) + 1) + tok[len(digits):]
+        elif tok in ("<", ">"):
+            if re.search(r"(template|_cast|std::\w+|array|span)\s*<", line):
+                continue  # template brackets on this line: too easy to mistake
+            new = tok + "="
+        elif tok in _CPP_SWAPS:
+            new = _CPP_SWAPS[tok]
+        else:
+            continue
+        src = text[:m.start()] + new + text[m.end():]
+        lineno = text.count("\n", 0, m.start()) + 1
+        segment = " ".join(line.split())[:80]
+        base = f"{target.path}::L{lineno}::{tok}->{new}::{segment}"
+        seen[base] = seen.get(base, 0) + 1
+        mutated_line = src[line_start:src.find("\n", line_start)]
+        out.append(Mutant(id=f"{base}#{seen[base]}", target=target.name, path=target.path,
+                          line=lineno, operator=f"{tok}->{new}", original=segment,
+                          mutated=" ".join(mutated_line.split())[:80], source=src))
+    return out
+
+
+# ------------------------------------------------------------------ running them
+
+
+def _copy_tree(dest: Path, rev: str) -> None:
+    """The committed tree at ``rev`` (not the work tree: work in progress is not tested)."""
+    archive = subprocess.run(["git", "archive", "--format=tar", rev], cwd=ROOT, check=True,
+                             capture_output=True).stdout
+    subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
+
+
+def _command(target: Target, workdir: Path) -> list[str]:
+    if target.tests[0].startswith("make:"):
+        return ["make", "-s", "-C", target.tests[0][5:].split()[0],
+                *target.tests[0][5:].split()[1:]]
+    tests = [t for t in target.tests if (workdir / t).exists()]
+    return [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+            "--no-header", "-W", "ignore::DeprecationWarning", *tests]
+
+
+def _env(workdir: Path) -> dict[str, str]:
+    env = {**os.environ, "PYTHONPATH": str(workdir),
+           "CONTROL_LAB_CACHE_DIR": str(workdir / ".mutation-cache"),
+           "PYTHONDONTWRITEBYTECODE": "1"}
+    env.pop("NUMBA_CACHE_DIR", None)
+    return env
+
+
+def _run(cmd: list[str], workdir: Path, timeout: float) -> tuple[str, float, str]:
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.run(cmd, cwd=workdir, env=_env(workdir), capture_output=True,
+                           text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return "timeout", time.perf_counter() - t0, ""
+    took = time.perf_counter() - t0
+    tail = (p.stdout + p.stderr).strip().splitlines()[-3:]
+    if p.returncode == 0:
+        return "survived", took, ""
+    if p.returncode in (4, 5):  # usage error / no tests collected: the harness, not a kill
+        return "error", took, " | ".join(tail)
+    return "killed", took, " | ".join(tail)
+
+
+class Worker:
+    """A private copy of the project where mutants are applied one at a time."""
+
+    def __init__(self, index: int, base: Path, rev: str) -> None:
+        self.dir = base / f"w{index}"
+        self.dir.mkdir(parents=True)
+        _copy_tree(self.dir, rev)
+
+    def baseline(self, target: Target) -> float:
+        status, took, detail = _run(_command(target, self.dir), self.dir, 3600)
+        if status != "survived":
+            raise SystemExit(f"baseline of {target.name} fails in the copy: {detail}")
+        return took
+
+    def run(self, target: Target, mutant: Mutant, timeout: float) -> Mutant:
+        path = self.dir / mutant.path
+        original = path.read_bytes()
+        try:
+            path.write_text(mutant.source)
+            mutant.status, mutant.seconds, mutant.detail = _run(
+                _command(target, self.dir), self.dir, timeout)
+        finally:
+            path.write_bytes(original)
+        return mutant
+
+
+def collect(names: list[str] | None, rev: str) -> list[tuple[Target, list[Mutant]]]:
+    """The targets selected by ``names`` and their mutants, from the tree at ``rev``."""
+    out = []
+    for t in TARGETS:
+        if names and t.name not in names and not any(t.name.startswith(n + ".")
+                                                     for n in names):
+            continue
+        src = subprocess.run(["git", "show", f"{rev}:{t.path}"], cwd=ROOT, check=True,
+                             capture_output=True, text=True).stdout
+        out.append((t, cpp_mutants(t, src) if t.kind == "cpp" else python_mutants(t, src)))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--jobs", type=int, default=max(1, (os.cpu_count() or 2)))
+    ap.add_argument("--only", nargs="*", help="target names (prefixes: design, controllers)")
+    ap.add_argument("--list", action="store_true", help="list the mutants and exit")
+    ap.add_argument("--timeout-factor", type=float, default=4.0)
+    ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--rev", default="HEAD", help="the commit whose tree is mutated")
+    args = ap.parse_args()
+
+    plan = collect(args.only, args.rev)
+    if args.list:
+        for t, ms in plan:
+            print(f"{t.name}: {len(ms)} mutants")
+            for m in ms:
+                print(f"  L{m.line:<5} {m.operator:<16} {m.original}  ->  {m.mutated}")
+        print(f"total {sum(len(ms) for _, ms in plan)}")
+        return
+    explained: dict[str, str] = json.loads(EXPLAINED.read_text()) if EXPLAINED.exists() else {}
+    started = time.time()
+    base = Path(tempfile.mkdtemp(prefix="control-lab-mutation-"))
+    results: list[Mutant] = []
+    try:
+        workers = [Worker(i, base, args.rev) for i in range(args.jobs)]
+        for target, mutants in plan:
+            t_base = workers[0].baseline(target)  # also warms the copy's numba cache
+            for w in workers[1:]:
+                w.baseline(target)
+            timeout = max(30.0, args.timeout_factor * t_base)
+            print(f"{target.name}: {len(mutants)} mutants, baseline {t_base:.1f} s",
+                  flush=True)
+            free = list(workers)
+            with cf.ThreadPoolExecutor(len(workers)) as pool:
+                pending: dict[cf.Future[Mutant], Worker] = {}
+                queue = list(mutants)
+                while queue or pending:
+                    while queue and free:
+                        w = free.pop()
+                        pending[pool.submit(w.run, target, queue.pop(0), timeout)] = w
+                    done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                    for fut in done:
+                        m = fut.result()
+                        free.append(pending.pop(fut))
+                        m.explanation = explained.get(m.id)
+                        results.append(m)
+                        mark = {"killed": ".", "timeout": "t", "survived": "S",
+                                "error": "E"}[m.status]
+                        print(mark, end="", flush=True)
+            print(flush=True)
+    finally:
+        shutil.rmtree(base, ignore_errors=True)
+    report(results, explained, time.time() - started, args.out)
+
+
+def report(results: list[Mutant], explained: dict[str, str], seconds: float,
+           out: Path | None) -> None:
+    killed = [m for m in results if m.status in ("killed", "timeout")]
+    survivors = [m for m in results if m.status == "survived"]
+    errors = [m for m in results if m.status == "error"]
+    total = len(killed) + len(survivors)
+    by_target: dict[str, dict[str, int]] = {}
+    for m in results:
+        d = by_target.setdefault(m.target, {"killed": 0, "total": 0, "survived": 0})
+        if m.status != "error":
+            d["total"] += 1
+        d["killed"] += m.status in ("killed", "timeout")
+        d["survived"] += m.status == "survived"
+    body: dict[str, Any] = {
+        "date": dt.datetime.now().isoformat(timespec="seconds"),
+        "tool": "bench/mutation.py (AST mutants of Python, token mutants of C++)",
+        "machine": {"cpu": platform.processor() or platform.machine(),
+                    "cores": os.cpu_count(), "python": platform.python_version(),
+                    "platform": platform.platform()},
+        "killed": len(killed),
+        "total": total,
+        "kill_rate": round(len(killed) / total, 4) if total else None,
+        "timeouts": sum(m.status == "timeout" for m in results),
+        "errors": [asdict(m) | {"source": None} for m in errors],
+        "duration_s": round(seconds, 1),
+        "by_target": by_target,
+        "survivors": [{k: v for k, v in asdict(m).items() if k not in ("source", "status",
+                                                                        "detail")}
+                      for m in survivors],
+        "unexplained_survivors": sum(m.explanation is None for m in survivors),
+        "stale_explanations": sorted(set(explained) - {m.id for m in results}),
+    }
+    out = out or RESULTS / f"mutation-{dt.date.today().isoformat()}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(body, indent=1, ensure_ascii=False) + "\n")
+    print(f"killed {len(killed)}/{total} ({100 * len(killed) / max(total, 1):.1f} %), "
+          f"{len(survivors)} survivors ({body['unexplained_survivors']} unexplained), "
+          f"{len(errors)} errors -> {out}")
+
+
+if __name__ == "__main__":
+    main()
