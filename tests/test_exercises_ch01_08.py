@@ -14,6 +14,7 @@ import pytest
 import sympy as sp
 from scipy.linalg import solve_continuous_are
 
+from sims import run
 from sims.exercises import FreeTextAnswer, SelfCheckAnswer, grade
 from sims.exercises.bank import Exercise, ch02, ch06, ch07, ch08, get_exercise, list_exercises
 
@@ -343,3 +344,22 @@ def test_determinant_relates_to_dc_gain() -> None:
     g0 = (-C * A.inv() * B)[0, 0]  # G(0) = 1: no zero at the origin
     assert sp.simplify(g0) == 1
     assert sp.simplify(ch08.servo_determinant() + A.det() * g0) == 0
+
+
+def test_ex3_3_key_is_the_fig3_4_design() -> None:
+    """One implementation of (3.18): the exercise's lecture key is the scenario's value."""
+    ex = _ex("ex3.3")
+    v = ex.lecture_variant
+    d = run("fig3.4", max_points=10).design
+    # the exercise's givens are the scenario's model and gains
+    assert (v["k"], v["T"], v["L"]) == (d["k"], d["T"], d["L"])
+    assert (v["K_P"], v["T_I"]) == (d["K_P"], d["T_I"])
+    keys = {p.id: float(p.key(v)) for p in ex.parts}
+    assert keys["a"] == d["omega_P"]
+    assert keys["b"] == d["phi_M_deg"]
+    assert keys["c"] == d["omega_Q"]
+    assert keys["d"] == d["G_M"]
+    # (3.18) prints φ_M = 61.9°: the unrounded gains give it, the rounded 0.807/3.28 do not
+    assert round(keys["b"], 1) == 61.9
+    rounded = {**v, "K_P": 0.807, "T_I": 3.28}
+    assert round(float(ex.part("b").key(rounded)), 1) != 61.9

@@ -156,3 +156,24 @@ def test_input_limit_clips_the_applied_voltage():
     assert r.signals["y"][-1] == pytest.approx(0.983 * 0.5, rel=1e-3)
     assert run("fig1.5", duration=40.0, **FAST).signals["y"][-1] == pytest.approx(0.983,
                                                                                   rel=1e-3)
+
+
+def test_fig_1_2_identification_reads_1_2_off_the_apparatus_record():  # (1.2)
+    r = run("fig1.2", plant={"preset": "apparatus"}, **FAST)
+    # final value and 63 % time of the ADC record (counts taken at their midpoint)
+    assert round(r.design["k_identified"], 3) == 0.986
+    assert round(r.design["T_identified"], 1) == 2.2
+    # the ideal circuit is the nominal 1/(2s+1): its record reads k = 1, T = 2
+    ideal = run("fig1.2", **FAST)
+    assert ideal.design["k_identified"] == pytest.approx(1 - math.exp(-10), abs=1e-3)
+    assert ideal.design["T_identified"] == pytest.approx(2.0, abs=0.02)
+    # without the half-count correction the truncating ADC reads one count low
+    y = r.signals["e_o_meas"]
+    assert np.mean(y[-len(y) // 50:]) < r.design["k_identified"] - 0.4 * rc.ADC_LSB
+
+
+def test_fig_1_5_overlap_is_measured():
+    r = run("fig1.5", **FAST)
+    gap = np.max(np.abs(r.signals["y"] - r.signals["y_pade1"]))
+    assert r.design["max_gap_pade1"] == pytest.approx(gap)
+    assert run("fig1.5", dead_time="pade1", **FAST).design["max_gap_pade1"] < 1e-12

@@ -101,3 +101,44 @@ def test_exercise_12_1_time_constant():
 def test_identification_formulas():
     assert cal.integrator_gain(0.045, 0.160, 120, 0.8) == pytest.approx(0.0012, abs=1e-5)
     assert cal.static_gain(0.07, 0.104, 0.15) == pytest.approx(0.2267, abs=1e-4)
+
+
+KNOWN_SENSOR = (0.12, 0.45, -0.70, 0.21)  # a monotone cubic unlike (12.2), ascending powers
+
+
+def test_least_squares_recovers_a_known_sensor_from_41_samples():  # (12.1), (12.2)
+    x = np.linspace(0.66, 1.02, cal.N_SAMPLES)
+    xx = np.linspace(0.66, 1.02, 400)
+
+    def g(v):
+        return np.polyval(np.asarray(KNOWN_SENSOR)[::-1], v)
+
+    # without noise the procedure returns the sensor's coefficients
+    exact = cal.fit_cubic(x, g(x))
+    assert exact.coefficients == pytest.approx(KNOWN_SENSOR, abs=1e-9)
+    # with 1 mm of level noise the coefficients wander (the cubic is ill-conditioned on a
+    # 0.36 V range: why the lecture's 3-digit coefficients are quoted, not verified) but the
+    # fitted curve stays within the noise of the true sensor
+    sigma = 0.001
+    curve_errors, coefficient_errors = [], []
+    for seed in range(20):
+        y = g(x) + np.random.default_rng(seed).normal(0.0, sigma, len(x))
+        fit = cal.fit_cubic(x, y)
+        curve_errors.append(np.max(np.abs(fit(xx) - g(xx))))
+        coefficient_errors.append(np.max(np.abs(np.subtract(fit.coefficients,
+                                                            KNOWN_SENSOR))))
+        assert 0.6 * sigma < np.sqrt(np.mean(fit.residuals**2)) < 1.4 * sigma
+    # 41 samples for 4 coefficients: the curve's error is below the noise of one sample
+    assert np.median(curve_errors) < sigma
+    assert max(curve_errors) < 2.0 * sigma
+    assert max(coefficient_errors) > 0.05  # far beyond the printed third digit
+
+
+def test_fig12_5_lecture_coefficients_are_quoted_not_verified():
+    from sims import get_scenario
+
+    facts = {f.id: f for f in get_scenario("fig12.5").facts}
+    assert not {"c0", "c1", "c2", "c3"} & set(facts)
+    assert facts["cubic"].value is None and not facts["cubic"].key
+    # the sensor model still is (12.2): what the design and the plant use
+    assert list(tank.P.calibration) == LECTURE_CUBIC

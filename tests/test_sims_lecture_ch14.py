@@ -3,11 +3,13 @@
 behind (12.5) and exercise 12.1."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
 
 from sims import run
+from sims.design import calibration as cal
 from sims.plants import tank
 
 FAST = {"max_points": None}
@@ -141,3 +143,27 @@ def test_true_dead_time_holds_the_level_for_L():
     t, y = np.asarray(r.t), np.asarray(r.signals["y"])
     assert np.all(np.abs(y[t <= 50.0 + 1e-9]) < 1e-12)
     assert y[-1] > 1e-4
+
+
+def test_fig14_5_step_test_without_a_step_is_nan_with_a_reason():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy warning on the way
+        r = run("fig14.5", du=0.0, duration=200.0, **FAST)
+        small = run("fig14.5", du=1e-6, duration=20.0, **FAST)
+    d = r.design
+    assert d["k"] is None and d["T_63"] is None
+    assert "Δu = 0" in d["identification_notes"]["k"]
+    assert "no level change" in d["identification_notes"]["T_63"]
+    assert small.design["k"] is not None  # a tiny step is still a step
+
+
+def test_step_fit_reads_k_and_the_63_percent_time():
+    t = np.linspace(0.0, 2000.0, 2001)
+    y = 0.07 + 0.034 * (1 - np.exp(-t / 230.0))
+    fit = cal.step_fit(t, y, 0.15, tail=0.0)
+    assert fit.k == pytest.approx(0.034 / 0.15, rel=1e-3)
+    assert fit.T == pytest.approx(230.0, abs=0.5)
+    assert not fit.notes
+    flat = cal.step_fit(t, np.full_like(t, 0.07), 0.15)
+    assert flat.k == 0.0 and math.isnan(flat.T) and "no level change" in flat.notes["T"]
+    assert math.isnan(cal.step_fit(t, y, 0.0).k)

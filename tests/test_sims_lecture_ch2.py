@@ -85,6 +85,21 @@ def test_z1_pole_moves_to_p1_and_the_pade_pole_stays(p1):  # (2.10)
 
 
 @pytest.mark.parametrize("p1", [-0.2, -0.4, -1.0])
+def test_state_feedback_in_plant_coordinates_places_p1_and_keeps_the_pade_pole(p1):
+    # u = F_1 z_1 = F_1 (x_1 + X x_2) (2.7), (2.10) on (2.5): eig(A + B F_x), independent of
+    # the z coordinates the design solves in
+    r = run("fig2.4", p1=p1, max_points=10)
+    k, T, L = r.design["k"], r.design["T"], r.design["L"]
+    A, B, _C = rc.design_model(k, T, L)
+    F_x = r.design["F_1"] * np.array([[1.0, r.design["X"][0]]])
+    expected = np.sort(np.linalg.eigvals(A + B @ F_x).real)
+    assert expected == pytest.approx(sorted([p1, -2 / L]))
+    assert sorted(_poles(r.design, "state_feedback_poles").real) == pytest.approx(expected)
+    assert r.design["pade_pole_open_loop"] == pytest.approx(-2 / L)
+    assert r.design["pade_pole_shift"] < 1e-9
+
+
+@pytest.mark.parametrize("p1", [-0.2, -0.4, -1.0])
 def test_simulation_follows_the_linear_closed_loop(p1):  # figs. 2.2, 2.3
     r = run("fig2.4", p1=p1, duration=60.0, **DESIGN_PLANT, **FAST)
     d = r.design

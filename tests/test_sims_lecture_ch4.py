@@ -63,3 +63,17 @@ def test_fig4_16_crossover_is_the_bandwidth():
     pi_lpf, const = mag["F_v(s)k/s"], mag["F_v k/s (F_v const)"]
     assert pi_lpf[0] > const[0] + 10  # more gain at low frequency
     assert pi_lpf[-1] < const[-1] - 10  # less at high frequency
+
+
+def test_fig4_7_identifies_k_and_the_dead_zone_from_the_record():  # (4.6), (4.7)
+    ideal = run("fig4.7", max_points=10)
+    assert ideal.design["k_identified"] == pytest.approx(0.083, rel=1e-4)
+    assert ideal.design["dead_zone_identified"] < 0.01  # the motor never stands still
+    app = run("fig4.7", plant={"preset": "apparatus"}, max_points=10)
+    # the encoder (0.00171 mm) does not tick for the first ≈20 ms after the motor starts:
+    # the stop reads a few mV above the dead zone
+    assert 0.1 <= app.design["dead_zone_identified"] < 0.1 + 5e-3
+    # the twin's dead zone shifts the characteristic, so the least-squares k drops
+    assert app.design["k_identified"] < 0.075
+    wide = run("fig4.7", plant={"dead_zone": 0.2}, max_points=10)
+    assert wide.design["dead_zone_identified"] == pytest.approx(0.2, abs=2e-4)  # no encoder

@@ -1,7 +1,13 @@
-"""Level-sensor calibration (12.1)/(12.2) and the step-response identifications (12.4), (14.28)."""
+"""Level-sensor calibration (12.1)/(12.2) and the identifications of the lecture: first-order
+step response (1.2), (14.28), integrator slope (12.4), drive gain and dead zone (4.7).
+
+An identification that cannot be done on the given record returns NaN (with the reason in
+:class:`StepFit`), never a numpy warning.
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,25 +69,139 @@ def integrator_gain(y0: float, y1: float, t1: float, u: float) -> float:
 
 
 def static_gain(y_before: float, y_after: float, du: float) -> float:
-    """``k = Δy(∞) / Δu`` (14.28).
+    """``k = Δy(∞) / Δu`` (14.28); NaN for ``Δu = 0`` (see :func:`step_fit` for why).
 
     Examples
     --------
     >>> round(static_gain(0.07, 0.104, 0.15), 4)
     0.2267
     """
+    if du == 0.0 or not math.isfinite(du):
+        return math.nan
     return (y_after - y_before) / du
 
 
+#: relative level change below which a step test shows "no change" (rounding only)
+_NO_CHANGE = 1e-9
+
+
+def no_change(y_before: float, y_after: float) -> bool:
+    """Whether a step test moved the level by nothing but rounding (or not finitely)."""
+    span = y_after - y_before
+    if not (math.isfinite(span) and math.isfinite(y_before)):
+        return True
+    return abs(span) <= _NO_CHANGE * max(abs(y_before), abs(y_after)) or span == 0.0
+
+
 def time_constant_63(t: np.ndarray, y: np.ndarray, y_before: float, y_after: float) -> float:
-    """Time for the step response to cover 63.2 % of ``y_after − y_before``."""
+    """Time for the step response to cover 63.2 % of ``y_after − y_before``.
+
+    NaN when there is no level change to cover (``y_after = y_before``) or the response
+    never gets there; :func:`step_fit` says which.
+    """
+    if no_change(y_before, y_after):
+        return math.nan
     z = (np.asarray(y, float) - y_before) / (y_after - y_before)
-    idx = np.flatnonzero(z >= 1.0 - np.exp(-1.0))
+    target = 1.0 - math.exp(-1.0)
+    idx = np.flatnonzero(z >= target)
     if not len(idx):
-        return float("nan")
+        return math.nan
     i = int(idx[0])
     if i == 0:
         return float(t[0])
     # linear interpolation between the samples around the crossing
     z0, z1 = z[i - 1], z[i]
-    return float(t[i - 1] + (t[i] - t[i - 1]) * ((1.0 - np.exp(-1.0)) - z0) / (z1 - z0))
+    return float(t[i - 1] + (t[i] - t[i - 1]) * (target - z0) / (z1 - z0))
+
+
+@dataclass(frozen=True)
+class StepFit:
+    """First-order model ``k/(Ts+1)`` read off a step response.
+
+    ``k = Δy(∞)/Δu`` ((1.2), (14.28): "the final value"), ``T`` the time to 63.2 % of
+    ``Δy(∞)``; ``notes`` says why a value is NaN (``{"k": "...", "T": "..."}``).
+    """
+
+    k: float
+    T: float
+    y_before: float
+    y_final: float
+    notes: dict[str, str]
+
+
+def step_fit(t: np.ndarray, y: np.ndarray, du: float, y_before: float | None = None,
+             tail: float = 0.02) -> StepFit:
+    """Identify ``k, T`` from a recorded step response the way ch. 1 and ch. 14 do.
+
+    Parameters
+    ----------
+    t, y : ndarray
+        The record, the step applied at ``t[0]``.
+    du : float
+        Size of the input step.
+    y_before : float, optional
+        Level before the step (``y[0]`` by default).
+    tail : float
+        Fraction of the record averaged for the final value (the last 2 %).
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(y, float)
+    notes: dict[str, str] = {}
+    if len(y) < 2:
+        return StepFit(math.nan, math.nan, math.nan, math.nan,
+                       {"k": "fewer than two samples", "T": "fewer than two samples"})
+    y0 = float(y[0]) if y_before is None else float(y_before)
+    n_tail = max(1, int(len(y) * tail))
+    y_end = float(np.mean(y[-n_tail:]))
+    k = static_gain(y0, y_end, du)
+    if math.isnan(k):
+        notes["k"] = "no input step (Δu = 0): k = Δy/Δu is undefined"
+    T = time_constant_63(t, y, y0, y_end)
+    if math.isnan(T):
+        if no_change(y0, y_end):
+            notes["T"] = "no level change in the record: no 63 % point to read"
+        else:
+            notes["T"] = "the response never reaches 63 % of its final change"
+    return StepFit(k, T, y0, y_end, notes)
+
+
+def floor_adc_midpoint(y_meas: np.ndarray, q: float) -> np.ndarray:
+    """Best estimate of a voltage read by a truncating ADC of step ``q``.
+
+    A reading ``n q`` of the floor quantizer means the voltage lies in ``[n q, (n+1) q)``;
+    the midpoint ``n q + q/2`` is the unbiased estimate. ``q = 0``: the reading itself.
+    """
+    y = np.asarray(y_meas, float)
+    return y + 0.5 * q if q > 0.0 else y
+
+
+def least_squares_gain(x: np.ndarray, y: np.ndarray) -> float:
+    """``k`` minimizing ``Σ (y − k x)²``: "adjust k until k u lies on ẏ" (ch. 4, (4.7)).
+
+    NaN when ``x`` is identically zero (no input, nothing to fit).
+    """
+    x = np.asarray(x, float)
+    y = np.asarray(y, float)
+    xx = float(np.dot(x, x))
+    if xx == 0.0 or not math.isfinite(xx):
+        return math.nan
+    return float(np.dot(x, y)) / xx
+
+
+def dead_zone_from_stops(u: np.ndarray, y: np.ndarray, window: int) -> float:
+    """Largest ``|u|`` at which the measured position stands still (fig. 4.7).
+
+    "|u| < 0.1 V でモータが止まる": the motor counts as stopped over ``2 window + 1``
+    samples whose first and last recorded positions are equal (long enough that a
+    quantized encoder that just has not ticked yet is not mistaken for a stop unless the
+    motor barely moves). Returns 0 when the record never stands still (no dead zone seen),
+    NaN when it is too short to tell.
+    """
+    u = np.asarray(u, float)
+    y = np.asarray(y, float)
+    if len(y) <= 2 * window:
+        return math.nan
+    still = (y[2 * window:] == y[:-2 * window]).astype(float)  # window i..i+2w stands still
+    # every sample inside a still window saw the motor stopped
+    covered = np.convolve(still, np.ones(2 * window + 1))[: len(u)] > 0.0
+    return float(np.max(np.abs(u[covered]))) if np.any(covered) else 0.0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from ..plants.delay import pade_tf
+from .frequency import margins, series
 from .result import Design, tf_dict
 
 
@@ -38,3 +40,21 @@ def simc_pi(k: float, T: float | None, L: float, T_c: float, rule: str = "simc")
         T_I = T if rule == "imc" else min(T, 4.0 * (T_c + L))
     return Design(gains={"K_P": K_P, "T_I": T_I, "T_c": T_c},
                   extra={"controller": tf_dict([K_P * T_I, K_P], [T_I, 0.0])})
+
+
+def pi_fopdt_open_loop(K_P: float, T_I: float, k: float, T: float, L: float
+                       ) -> tuple[list[float], list[float]]:
+    """``L(s) = C(s) G(s)`` of exercise 3.3: the PI (3.10) times ``k/(Ts+1)`` times the
+    1st-order Padé ``(1 − Ls/2)/(1 + Ls/2)`` (1.11) of the dead time."""
+    return series(([K_P * T_I, K_P], [T_I, 0.0]), ([k], [T, 1.0]), pade_tf(L, 1))
+
+
+def pi_fopdt_margins(K_P: float, T_I: float, k: float, T: float, L: float
+                     ) -> dict[str, float]:
+    """``ω_P``, ``φ_M``, ``ω_Q``, ``G_M`` of (3.18) for :func:`pi_fopdt_open_loop`.
+
+    The one implementation used by the fig. 3.4 scenario and the key of exercise 3.3.
+    Keys as :func:`~sims.design.frequency.margins`: ``w_gain_crossover`` (ω_P),
+    ``phase_margin_deg`` (φ_M), ``w_phase_crossover`` (ω_Q), ``gain_margin`` (G_M, a ratio).
+    """
+    return margins(*pi_fopdt_open_loop(K_P, T_I, k, T, L))

@@ -19,16 +19,19 @@ from typing import Any
 import numpy as np
 
 from ..controllers import feedforward
+from ..design import calibration as cal
 from ..design.result import Design, tf_dict
 from ..engine import SimResult, simulate
 from ..params import Param, Text
 from ..plants import rc
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf
 from ..references import constant, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import Criterion, Fact, Scenario, Setup, Signal, float_param
 
 DT = rc.DT  # 0.1 s: stated for fig. 1.5 (ch. 1.3); assumed for figs. 1.2 and 1.4
 DURATION = 20.0
+#: "ほぼ重なる" (fig. 1.5): the curves differ by less than about a line width of the figure
+OVERLAP_FRACTION = 0.02
 
 
 def open_loop_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, u: np.ndarray,
@@ -84,8 +87,20 @@ def _build_1_2(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     design = Design(gains={"T": T, "k": 1.0, "k_fit": k_fit, "T_fit": T_fit},
                     extra={"nominal": tf_dict([1.0], [T, 1.0]),
                            "fitted": tf_dict([k_fit], [T_fit, 1.0])})
+    q = plant_values["quantization"]
+
+    def identify(sim: SimResult) -> dict[str, Any]:
+        # the lecture's reading of (1.2) off the recorded response: final value and the
+        # 63 % time, from the ADC samples (each count taken at the middle of its step)
+        y = cal.floor_adc_midpoint(sim.y_meas[:, 0], q)
+        step = cal.step_fit(sim.t, y, values["e_i"], y_before=0.0)
+        out: dict[str, Any] = {"k_identified": step.k, "T_identified": step.T}
+        if step.notes:
+            out["identification_notes"] = step.notes
+        return out
+
     return Setup(model, feedforward.controller(), u, design, _circuit_signals(fit),
-                 rc.sensor(plant_values))
+                 rc.sensor(plant_values), derived=identify)
 
 
 FIG_1_2 = Scenario(
@@ -98,7 +113,10 @@ FIG_1_2 = Scenario(
         "0.986/(2.2s+1) (1.2)。本文の図では実線が実験、破線が公称モデルのシミュレーション。"
         "仮定: Δt = 0.1 s (図 1.2 には記載なし、1.3 節の値)。「実機条件」プリセットは Arduino "
         "の入力抵抗 R_in ≈ 141 kΩ (ゲイン 0.986 を説明) と C の +11.6 % の誤差 (T = 2.2 s、"
-        "±20 % 以内) と 12 bit AD を加え、公称回路を (1.2) に一致させる (一つの説明例)。",
+        "±20 % 以内) と 12 bit AD を加え、公称回路を (1.2) に一致させる (一つの説明例)。"
+        "design.k_identified / T_identified はこの応答の AD 変換後の記録から本文の読み方で"
+        "求めた値: 最終値 (最後の 2 % の平均) と 63 % に達する時間。仮定: AD は切り捨て"
+        "なので各カウントをその幅の中央 (+1/2 LSB) の電圧とみなす。",
         "The RC circuit of fig. 1.1 (E_o/E_i = 1/(Ts+1), T = RC (1.1)) under the step "
         "e_i = 1 V. Solid: the circuit with the nominal R = 2 kΩ, C = 1000 µF (T = 2 s); "
         "dashed: the fitted 0.986/(2.2s+1) (1.2). (In the lecture's figure the solid line is "
@@ -106,7 +124,10 @@ FIG_1_2 = Scenario(
         "for fig. 1.2; the value of section 1.3). The 'apparatus' preset adds an Arduino "
         "input resistance R_in ≈ 141 kΩ (explains the gain 0.986), a capacitor 11.6 % above "
         "nominal (T = 2.2 s, within ±20 %) and the 12-bit ADC, which turns the nominal "
-        "circuit into (1.2) — one possible explanation."),
+        "circuit into (1.2) — one possible explanation. design.k_identified / T_identified "
+        "are read off that response's ADC record the way the text reads (1.2): the final "
+        "value (mean of the last 2 %) and the time to 63 % of it. Assumed: the ADC "
+        "truncates, so each count is taken at the middle of its step (+1/2 LSB)."),
     params=(
         float_param("R", rc.R_NOMINAL, 0.1, 100.0, "kΩ", "抵抗 R", "resistance R", "ch. 1.1",
                     log=True),
@@ -121,11 +142,15 @@ FIG_1_2 = Scenario(
     build=_build_1_2,
     facts=(
         Fact("T", Text("時定数の公称値 T = RC = 2 s", "nominal time constant T = RC = 2 s"),
-             "(1.1), ch. 1.1", "design.T", 2.0, "s", 1e-12),
-        Fact("k_fit", Text("ステップ応答の最終値 0.986", "final value of the step response "
-                           "0.986"), "(1.2)", "design.k_fit", 0.986, "", 1e-12),
-        Fact("T_fit", Text("回路系の時定数 2.2 s", "time constant of the circuit 2.2 s"),
-             "(1.2)", "design.T_fit", 2.2, "s", 1e-12),
+             "(1.1), ch. 1.1", "design.T", "2", "s", 1e-12),  # (1.1), exact
+        Fact("k_fit", Text("ステップ応答の最終値 0.986 (実機条件の応答から読む)",
+                           "final value of the step response 0.986 (read off the "
+                           "'apparatus' response)"), "(1.2)",
+             "design.k_identified@apparatus", "0.986", ""),
+        Fact("T_fit", Text("回路系の時定数 2.2 s (実機条件の応答の 63 % 時間)",
+                           "time constant of the circuit 2.2 s (63 % time of the "
+                           "'apparatus' response)"), "(1.2)",
+             "design.T_identified@apparatus", "2.2", "s"),
     ),
     presets={"apparatus": rc.apparatus_preset_first_order},
     output_signal="e_o", reference_signal="e_i", input_signal="e_i",
@@ -209,9 +234,9 @@ FIG_1_4 = Scenario(
     build=_build_1_4,
     facts=(
         Fact("T1", Text("時定数の公称値 T_1 = 2.21 s", "nominal time constant T_1 = 2.21 s"),
-             "(1.5)–(1.8), ch. 1.2", "design.T1", 2.21, "s", 5e-3),
+             "(1.5)–(1.8), ch. 1.2", "design.T1", "2.21", "s"),
         Fact("T2", Text("時定数の公称値 T_2 = 1.81 s", "nominal time constant T_2 = 1.81 s"),
-             "(1.5)–(1.8), ch. 1.2", "design.T2", 1.81, "s", 5e-3),
+             "(1.5)–(1.8), ch. 1.2", "design.T2", "1.81", "s"),
     ),
     presets={"apparatus": _preset_adc},
     output_signal="e_o", reference_signal="e_i", input_signal="e_i",
@@ -239,8 +264,14 @@ def _build_1_5(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
         return {"u": sim.ref[:, 0], "y": sim.y[:, 0], "y_meas": sim.y_meas[:, 0],
                 "y_pade1": y_pade[:n]}
 
+    def compare(sim: SimResult) -> dict[str, float]:
+        # how far the selected dead time is from the lecture's Padé curve, per volt of step
+        n = len(sim.t)
+        gap = float(np.max(np.abs(sim.y[:, 0] - y_pade[:n])))
+        return {"max_gap_pade1": gap / abs(values["u0"])}
+
     return Setup(model, feedforward.controller(), u, design, signals,
-                 rc.sensor(plant_values), in_delay=n_delay)
+                 rc.sensor(plant_values), in_delay=n_delay, derived=compare)
 
 
 FIG_1_5 = Scenario(
@@ -286,10 +317,14 @@ FIG_1_5 = Scenario(
     dt=DT, duration=DURATION, build=_build_1_5,
     facts=(
         Fact("N", Text("L = NΔt, Δt = 0.1 s より N = 10", "L = NΔt with Δt = 0.1 s: N = 10"),
-             "ch. 1.3", "design.N", 10, "", 0.0),
+             "ch. 1.3", "design.N", "10", "", 0.0),
         Fact("overlap", Text("真の遅延と 1 次パデ近似の応答はほぼ重なる",
                              "the true delay and the 1st-order Padé responses almost "
-                             "coincide"), "fig. 1.5"),
+                             "coincide"), "fig. 1.5", "design.max_gap_pade1", unit="",
+             criterion=Criterion("<=", OVERLAP_FRACTION, Text(
+                 f"基準: 2 つの応答の差の最大値 ≤ ステップの {100 * OVERLAP_FRACTION:g} %",
+                 f"criterion: the largest difference of the two responses ≤ "
+                 f"{100 * OVERLAP_FRACTION:g} % of the step"))),
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
     output_signal="y", reference_signal="u", input_signal="u",

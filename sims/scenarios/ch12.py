@@ -102,7 +102,8 @@ FIG_12_5 = Scenario(
         "実線は近似曲線で較正したセンサの水位、破線は真の水位、下段はセンサ電圧 (図 12.4)。"
         "近似係数と残差は設計値の表 (calibration_coefficients, max_fit_error) に示す。"
         "仮定: 生のセンサ値は本文にないので、(12.2) の逆関数 (g が減少する枝) で真の水位から"
-        "生成した (このため理想条件では (12.2) の係数がそのまま戻る)。「実機条件」で "
+        "生成した (このため理想条件では (12.2) の係数がそのまま戻り、係数は検証する事実"
+        "ではなく引用として示す)。「実機条件」で "
         "A_0/500 の量子化 0.002 と電圧ノイズ (σ = 0.005 V、最大誤差 ≈ 5 mm 相当) を加える。"
         "サンプル周期 0.1 s (仮定)、ポンプは角速度フィードバックで吐出量が電圧に比例。",
         "The tank is drained at constant flow for 120 s; the level is interpolated linearly "
@@ -113,7 +114,8 @@ FIG_12_5 = Scenario(
         "sensor voltage (fig. 12.4). Coefficients and residuals are in design "
         "(calibration_coefficients, max_fit_error, samples). Assumptions: the raw sensor "
         "values are not printed, so they are generated from the true level by the inverse of "
-        "(12.2) on its decreasing branch (ideally the fit therefore returns (12.2)); the "
+        "(12.2) on its decreasing branch (ideally the fit therefore returns (12.2), so the "
+        "coefficients are quoted, not verified facts); the "
         "'apparatus' preset adds the A_0/500 quantization 0.002 and voltage noise "
         "(σ = 0.005 V, about the 5 mm max error). Sample period 0.1 s (assumed); the pump "
         "flow is proportional to the voltage (angular-velocity feedback)."),
@@ -136,17 +138,25 @@ FIG_12_5 = Scenario(
     ),
     dt=DT, duration=DURATION, build=_build_12_5,
     facts=(
-        Fact("c0", Text("(12.2) の定数項 0.160", "constant term of (12.2): 0.160"), "(12.2)",
-             "design.c0", 0.160, "m", 0.0015),
-        Fact("c1", Text("x の係数 0.369", "coefficient of x: 0.369"), "(12.2)", "design.c1",
-             0.369, "m/V", 0.005),
-        Fact("c2", Text("x² の係数 −0.664", "coefficient of x²: −0.664"), "(12.2)",
-             "design.c2", -0.664, "m/V²", 0.005),
-        Fact("c3", Text("x³ の係数 0.190", "coefficient of x³: 0.190"), "(12.2)", "design.c3",
-             0.190, "m/V³", 0.005),
+        # (12.2) is quoted, not verified: the lecture does not print its raw samples, and
+        # the scenario's samples come from (12.2) itself, so a fit could only return it
+        Fact("cubic", Text("41 組のデータの 3 次の最小二乗近似が "
+                           "y = 0.160 + 0.369x − 0.664x² + 0.190x³ (12.2)",
+                           "the least-squares cubic of the 41 samples is "
+                           "y = 0.160 + 0.369x − 0.664x² + 0.190x³ (12.2)"), "(12.2)"),
         Fact("max_error", Text("センサの最大測定誤差は 5 mm 程度",
                                "the sensor's maximum error is about 5 mm"), "ch. 12",
-             "metrics.max_abs_error@apparatus", 0.005, "m", 0.0025),
+             "metrics.max_abs_error@apparatus", "5", "m", printed_unit="mm",
+             known_gap=Text(
+                 "講義は実機のセンサの最大誤差を 5 mm 程度としている (測り方は書かれて"
+                 "いない)。双子の「実機条件」のセンサはガウスノイズ (σ = 0.005 V、±3σ が"
+                 "約 5 mm) と量子化で、120 s の記録全体の最大誤差はノイズの最大値で決まり "
+                 "5 mm より大きくなる (最大値はサンプル数とともに増える)。",
+                 "The lecture puts the real sensor's maximum error at about 5 mm (without "
+                 "saying how it was measured). The twin's 'apparatus' sensor has Gaussian "
+                 "noise (σ = 0.005 V, ±3σ about 5 mm) and quantization; the maximum error "
+                 "over the whole 120 s record is set by the largest noise sample and comes "
+                 "out above 5 mm (the maximum grows with the number of samples).")),
     ),
     presets={"apparatus": _apparatus_sensor},
     output_signal="y_cal", reference_signal="y", input_signal="u",
@@ -217,12 +227,12 @@ FIG_12_6 = Scenario(
     dt=DT, duration=DURATION, build=_build_12_6,
     facts=(
         Fact("k", Text("k = 0.0012 m/(V·s)", "k = 0.0012 m/(V·s)"), "(12.4)", "design.k",
-             0.0012, "m/(V·s)", 0.00005),
+             "0.0012", "m/(V·s)"),
         Fact("y120", Text("120 s 後の水位 0.160 m", "level after 120 s: 0.160 m"),
-             "fig. 12.6", "design.y_120", 0.160, "m", 0.001),
+             "fig. 12.6", "design.y_120", "0.160", "m"),
         Fact("k_apparatus", Text("不感帯補償ありでも k ≈ 0.0012", "with the dead-zone "
                                  "compensation k ≈ 0.0012 still"), "(12.4)",
-             "design.k@apparatus", 0.0012, "m/(V·s)", 0.0001),
+             "design.k@apparatus", "0.0012", "m/(V·s)"),
     ),
     presets={"apparatus": _apparatus_pump},
     output_signal="y", reference_signal="y_model", input_signal="u",

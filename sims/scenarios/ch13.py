@@ -29,10 +29,46 @@ from ..plants.base import PlantModel, Sensor
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf, with_input_pade
 from ..plants.lti import lti
 from ..references import step, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import (
+    Criterion,
+    Fact,
+    Scenario,
+    Setup,
+    Signal,
+    converges,
+    float_param,
+    no_overshoot,
+    saturates,
+    visible_overshoot,
+)
 
 DT = 0.1  # s (13.29) ff., note 2
 DESIGN_PADE_ORDER = 2  # (13.2): the design model uses the 2nd-order Padé approximation
+
+
+# ----------------------------------------------------------------- claims in words
+
+#: "修正 IMC ではこのピーク値が抑制されている": at most 0.8 times the plain IMC's undershoot
+SUPPRESSED_RATIO = 0.8
+#: "アンダーシュートが発生する": the dip is at least 5 % of the injected level rise
+UNDERSHOOT_FRACTION = 0.05
+
+
+def smaller_undershoot() -> Criterion:
+    """Undershoot of the modified IMC over the plain IMC's ≤ :data:`SUPPRESSED_RATIO`."""
+    b = SUPPRESSED_RATIO
+    return Criterion("<=", b, Text(f"基準: 修正 IMC のアンダーシュート ≤ IMC の {b:g} 倍",
+                                   f"criterion: modified-IMC undershoot ≤ {b:g} × the "
+                                   "IMC's"))
+
+
+def undershoot_occurs() -> Criterion:
+    """Undershoot over the injection size ≥ :data:`UNDERSHOOT_FRACTION`."""
+    b = UNDERSHOOT_FRACTION
+    return Criterion(">=", b, Text(f"基準: アンダーシュート ≥ 注水による水位上昇の "
+                                   f"{100 * b:g} %",
+                                   f"criterion: undershoot ≥ {100 * b:g} % of the level rise "
+                                   "the injection causes"))
 
 
 # ----------------------------------------------------------------- loop description
@@ -372,20 +408,22 @@ FIG_13_5 = Scenario(
     plant_params=PLANT_PARAMS, signals=IMC_SIGNALS, dt=DT, duration=DURATION,
     build=build_mode_imc(CLOSED_TANK, compare_plain=False),
     facts=(
-        Fact("X1", Text("X = [12/L, 0] の第 1 要素 (L = 10 s で 1.2)",
-                        "first element of X = [12/L, 0] (1.2 at L = 10 s)"), "(13.11)",
-             "design.X1", 1.2, "", 1e-9),
+        # X_1 = 12/L is a formula (13.11), not a printed number: shown, checked by the
+        # chapter tests against the Sylvester solution; the 0 of X_2 is printed
+        Fact("X1", Text("X = [12/L, 0] の第 1 要素 12/L", "first element 12/L of "
+                        "X = [12/L, 0]"), "(13.11)", "design.X1"),
         Fact("X2", Text("X の第 2 要素は 0", "second element of X is 0"), "(13.11)",
-             "design.X2", 0.0, "", 1e-9),
-        Fact("F1", Text("F_1 = p_1 = −0.05", "F_1 = p_1 = −0.05"), "(13.16)", "design.F_1",
-             -0.05, "", 1e-9),
+             "design.X2", "0", "", 1e-9),
+        # (13.16) F_1 = p_1 with p_1 = −0.05 of (13.29); the design solves it from the matrices
+        Fact("F1", Text("F_1 = p_1 = −0.05", "F_1 = p_1 = −0.05"), "(13.16), (13.29)",
+             "design.F_1", "−0.05", "", 1e-9),
         Fact("no_overshoot", Text("v が飽和してもオーバーシュートしない",
                                   "no overshoot although v saturates"), "fig. 13.5",
-             "metrics.overshoot_pct", 0.0, "%", 0.5),
+             "metrics.overshoot_pct", unit="%", criterion=no_overshoot()),
         Fact("converges", Text("ほぼ目標値に収束する", "converges to the target"), "fig. 13.5",
-             "metrics.steady_state_error", 0.0, "m", 0.0005),
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
         Fact("saturates", Text("入力 v は飽和している", "the input v saturates"), "fig. 13.6",
-             "metrics.saturated_fraction"),
+             "metrics.saturated_fraction", criterion=saturates()),
         Fact("poles", Text("z_1 の極は p_1、パデ近似の極は動かない",
                            "the z_1 pole lands at p_1, the Padé poles stay"), "(13.16)",
              "design.closed_loop_poles"),
@@ -415,10 +453,12 @@ FIG_13_7 = Scenario(
     facts=(
         Fact("smaller_undershoot", Text("修正 IMC ではアンダーシュートのピークが抑制される",
                                         "the modified IMC keeps the undershoot peak smaller"),
-             "figs. 13.7, 13.8", "design.undershoot_modified"),
+             "figs. 13.7, 13.8", "design.undershoot_modified/design.undershoot_imc",
+             criterion=smaller_undershoot()),
         Fact("undershoot", Text("外乱が P_M に入らないためアンダーシュートが発生する",
                                 "the disturbance does not enter P_M: the level undershoots"),
-             "fig. 13.7", "design.undershoot_imc"),
+             "fig. 13.7", "design.undershoot_imc/params.d_size",
+             criterion=undershoot_occurs()),
     ),
     presets=_PRESETS, input_signal="v", max_duration=3000.0,
 )
@@ -448,15 +488,15 @@ FIG_13_10 = Scenario(
     plant_params=PLANT_PARAMS, signals=PI_SIGNALS, dt=DT, duration=DURATION,
     build=build_pi(CLOSED_TANK, None),
     facts=(
-        Fact("K_P", Text("K_P = 1/(k(T_c + L)) = 41.67", "K_P = 1/(k(T_c + L)) = 41.67"),
-             "(13.31)", "design.K_P", 1 / (0.0012 * 20), "V/m", 1e-6),
-        Fact("T_I", Text("T_I = 4(T_c + L) = 80 s", "T_I = 4(T_c + L) = 80 s"), "(13.31)",
-             "design.T_I", 80.0, "s", 1e-9),
+        # (13.31) prints the formulas, not their values: shown, not compared
+        Fact("K_P", Text("K_P = 1/(k(T_c + L)), T_c = L", "K_P = 1/(k(T_c + L)), T_c = L"),
+             "(13.31)", "design.K_P"),
+        Fact("T_I", Text("T_I = 4(T_c + L)", "T_I = 4(T_c + L)"), "(13.31)", "design.T_I"),
         Fact("no_overshoot", Text("オーバーシュートがない (ワインドアップ回避)",
                                   "no overshoot (windup avoided)"), "fig. 13.10",
-             "metrics.overshoot_pct", 0.0, "%", 1.0),
+             "metrics.overshoot_pct", unit="%", criterion=no_overshoot()),
         Fact("converges", Text("ほぼ目標値に収束する", "converges to the target"), "fig. 13.10",
-             "metrics.steady_state_error", 0.0, "m", 0.001),
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
     ),
     presets=_PRESETS, input_signal="v",
 )
@@ -482,10 +522,11 @@ FIG_13_12 = Scenario(
     facts=(
         Fact("aw_no_overshoot", Text("自動整合ありではオーバーシュートがない",
                                      "with anti-windup there is no overshoot"),
-             "figs. 13.10, 13.12", "design.overshoot_aw", 0.0, "%", 1.0),
+             "figs. 13.10, 13.12", "design.overshoot_aw", unit="%", criterion=no_overshoot()),
         Fact("windup", Text("自動整合なしではワインドアップでオーバーシュートする",
                             "without anti-windup the PI overshoots from windup"),
-             "figs. 13.12, 13.13", "design.overshoot_noaw"),
+             "figs. 13.12, 13.13", "design.overshoot_noaw", unit="%",
+             criterion=visible_overshoot()),
     ),
     presets=_PRESETS, input_signal="v", max_duration=3000.0,
 )

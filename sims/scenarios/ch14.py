@@ -21,7 +21,18 @@ from ..params import Param, Text
 from ..plants import tank
 from ..plants.base import NOISE_SEED, PlantModel
 from ..references import times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import (
+    Criterion,
+    Fact,
+    Scenario,
+    Setup,
+    Signal,
+    converges,
+    float_param,
+    no_overshoot,
+    saturates,
+    small_overshoot,
+)
 from .ch13 import (
     IMC_CMP_SIGNALS,
     IMC_SIGNALS,
@@ -32,6 +43,7 @@ from .ch13 import (
     common_params,
     imc_params,
     pi_params,
+    smaller_undershoot,
 )
 
 DT = 1.0  # s (ch. 14.3)
@@ -76,6 +88,8 @@ LEAKY_TANK = TankLoop(g1=_g1, g1_tf=lambda v: ([v["k"]], [v["T"], 1.0]),
 T_D = 800.0  # s; ASSUMED disturbance time of figs. 14.8/14.13 (after the step settles)
 DURATION = 1000.0
 DIST_DURATION = 1600.0
+#: "修正 IMC よりもアンダーシュートが少し大きく": "a little" read as at most 1.5 times
+A_LITTLE_RATIO = 1.5
 
 
 def _params(d_size: float, tail: tuple[Param, ...]) -> tuple[Param, ...]:
@@ -122,17 +136,29 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     ctrl = feedforward.controller()
     sim = simulate(model, ctrl, ref, dt)
     y = sim.y[:, 0]
-    k_id = cal.static_gain(float(y[0]), float(y[-1]), du)  # (14.28) from the simulated data
-    T_63 = cal.time_constant_63(sim.t, y, float(y[0]), float(y[-1]))
+    # (14.28) from the simulated record: k = Δy(∞)/Δu with y(∞) the last sample, and T
+    # read as the time to 63 % of Δy(∞) (ASSUMED: the text does not say how it read T)
+    step = cal.step_fit(sim.t, y, du, tail=0.0)
+    notes = {"T_63" if name == "T" else name: why for name, why in step.notes.items()}
     T_local = 2 * P.area * math.sqrt(h_start) / c if h_start > 0 else math.nan
-    design = Design(
-        gains={"k": k_id, "T": values["T"]},
-        extra={"T_orifice": tank.orifice_time_constant(values["h0_ex"], f=f),  # ex. 12.1
-               "T_local": T_local, "T_63": T_63, "k_pump": k_p, "u_d": u_d,
-               "k_pump_per_area": k_p / P.area, "h_start": h_start, "h_end": float(y[-1]),
-               # f for which the orifice model's T at h_start equals the identified T
-               "f_for_T": f * T_local / values["T"]},
-    )
+    if math.isnan(T_local):
+        notes["T_local"] = notes["f_for_T"] = (
+            "no level at u_before: the pump is inside its dead zone, so there is no "
+            "equilibrium to linearize at")
+    extra: dict[str, Any] = {
+        "T_orifice": tank.orifice_time_constant(values["h0_ex"], f=f),  # ex. 12.1
+        "T_local": T_local, "T_63": step.T, "k_pump": k_p, "u_d": u_d,
+        "k_pump_per_area": k_p / P.area, "h_start": h_start, "h_end": float(y[-1]),
+        # f for which the orifice model's T at h_start equals the linear model's T
+        "f_for_T": f * T_local / values["T"]}
+    gains: dict[str, Any] = {"k": step.k, "T": values["T"]}
+    for table in (gains, extra):  # what cannot be identified is null, with its reason
+        for name, v in table.items():
+            if isinstance(v, float) and math.isnan(v):
+                table[name] = None
+    if notes:
+        extra["identification_notes"] = notes
+    design = Design(gains=gains, extra=extra)
     k_lin, T_lin = values["k"], values["T"]
 
     def signals(s: SimResult) -> dict[str, np.ndarray]:
@@ -189,13 +215,25 @@ FIG_14_5 = Scenario(
     dt=DT, duration=2000.0, build=_build_14_5, max_duration=10000.0,
     facts=(
         Fact("k", Text("k = (0.104 − 0.07)/0.15 = 0.2267 m/V", "k = (0.104 − 0.07)/0.15 = "
-                       "0.2267 m/V"), "(14.28)", "design.k", 0.2267, "m/V", 0.0005),
-        Fact("T", Text("T = 230 s", "T = 230 s"), "(14.28)", "params.T", 230.0, "s", 1e-9),
+                       "0.2267 m/V"), "(14.28)", "design.k", "0.2267", "m/V"),
+        Fact("T", Text("T = 230 s (シミュレーションの応答が 63 % に達する時間)",
+                       "T = 230 s (time the simulated response takes to reach 63 %)"),
+             "(14.28)", "design.T_63", "230", "s",
+             known_gap=Text(
+                 "講義の実験の水槽は T = 230 s。双子のトリチェリモデル (穴径 1.6 mm、f = 0.9、"
+                 "ポンプは 2 つの平衡水位に合わせた) は 0.07 m 付近で流出が速く、応答は "
+                 "230 s より早く 63 % に達する。T に合う流量係数は design.f_for_T (線形化"
+                 "の時定数で見積もったもの)。双子の較正は別の課題。",
+                 "The lecture's tank has T = 230 s. The twin's Torricelli model (1.6 mm "
+                 "hole, f = 0.9, pump fitted to the two equilibrium levels) drains faster "
+                 "around 0.07 m and reaches 63 % sooner than 230 s. The flow coefficient "
+                 "that would match T is design.f_for_T (estimated from the linearization's "
+                 "time constant); fitting the twin is another issue.")),
         Fact("T_ex12_1", Text("演習 12.1: h_0 = 0.12 m, f = 0.9 で T = 216.2 s",
                               "exercise 12.1: T = 216.2 s for h_0 = 0.12 m, f = 0.9"),
-             "(12.5), (12.6), ex. 12.1", "design.T_orifice", 216.2, "s", 0.05),
+             "(12.5), (12.6), A.12", "design.T_orifice", "216.2", "s"),
         Fact("h_end", Text("0.95 V の平衡水位は 0.104 m", "the equilibrium at 0.95 V is "
-                           "0.104 m"), "fig. 14.5", "design.h_end", 0.104, "m", 0.0002),
+                           "0.104 m"), "fig. 14.5", "design.h_end", "0.104", "m"),
     ),
     output_signal="y", reference_signal="y_lin", input_signal="u",
 )
@@ -226,11 +264,11 @@ FIG_14_6 = Scenario(
     facts=(
         Fact("no_overshoot", Text("v が飽和してもオーバーシュートしない",
                                   "no overshoot although v saturates"), "fig. 14.6",
-             "metrics.overshoot_pct", 0.0, "%", 0.5),
+             "metrics.overshoot_pct", unit="%", criterion=no_overshoot()),
         Fact("converges", Text("ほぼ目標値に収束する", "converges to the target"), "fig. 14.6",
-             "metrics.steady_state_error", 0.0, "m", 0.0005),
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
         Fact("saturates", Text("入力 v は飽和している", "the input v saturates"), "fig. 14.7",
-             "metrics.saturated_fraction"),
+             "metrics.saturated_fraction", criterion=saturates()),
         Fact("X", Text("X は (14.11) の閉じた式に一致", "X matches the closed form (14.11)"),
              "(14.11)", "design.X"),
         Fact("F1", Text("F_1 = (1 + T p_1)/(1 + T X_2)", "F_1 = (1 + T p_1)/(1 + T X_2)"),
@@ -258,7 +296,8 @@ FIG_14_8 = Scenario(
     facts=(
         Fact("smaller_undershoot", Text("修正 IMC ではアンダーシュートのピークが抑制される",
                                         "the modified IMC keeps the undershoot peak smaller"),
-             "figs. 14.8, 14.9", "design.undershoot_modified"),
+             "figs. 14.8, 14.9", "design.undershoot_modified/design.undershoot_imc",
+             criterion=smaller_undershoot()),
     ),
     presets=_PRESETS, input_signal="v",
 )
@@ -280,12 +319,15 @@ FIG_14_11 = Scenario(
     plant_params=PLANT_PARAMS, signals=PI_SIGNALS, dt=DT, duration=DURATION,
     build=build_pi(LEAKY_TANK, None), max_duration=10000.0,
     facts=(
-        Fact("K_P", Text("K_P = T/(k(T_c + L)) = 10.15", "K_P = T/(k(T_c + L)) = 10.15"),
-             "(14.31)", "design.K_P", 230 / (0.2267 * 100), "V/m", 1e-6),
-        Fact("T_I", Text("T_I = min{T, 4(T_c + L)} = 230 s", "T_I = min{T, 4(T_c + L)} = "
-                         "230 s"), "(14.31)", "design.T_I", 230.0, "s", 1e-9),
+        # (14.31) prints the formulas, not their values: shown, not compared
+        Fact("K_P", Text("K_P = T/(k(T_c + L)), T_c = L", "K_P = T/(k(T_c + L)), T_c = L"),
+             "(14.31)", "design.K_P"),
+        Fact("T_I", Text("T_I = min{T, 4(T_c + L)}", "T_I = min{T, 4(T_c + L)}"), "(14.31)",
+             "design.T_I"),
         Fact("small_overshoot", Text("オーバーシュートが小さい", "small overshoot"),
-             "fig. 14.11", "metrics.overshoot_pct", 0.0, "%", 5.0),
+             "fig. 14.11", "metrics.overshoot_pct", unit="%", criterion=small_overshoot()),
+        Fact("converges", Text("ほぼ目標値に収束する", "converges to the target"), "fig. 14.11",
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
     ),
     presets=_PRESETS, input_signal="v",
 )
@@ -319,9 +361,26 @@ FIG_14_13 = Scenario(
     ),
     dt=DT, duration=DIST_DURATION, build=build_pi(LEAKY_TANK, "imc"), max_duration=10000.0,
     facts=(
-        Fact("pi_undershoot", Text("修正 IMC よりアンダーシュートが少し大きい",
-                                   "the undershoot is a little larger than the modified "
-                                   "IMC's"), "figs. 14.13, 14.14", "design.undershoot_main"),
+        Fact("pi_undershoot", Text("修正 IMC よりアンダーシュートが大きい",
+                                   "the undershoot is larger than the modified IMC's"),
+             "figs. 14.13, 14.14", "design.undershoot_main/design.undershoot_imc",
+             criterion=Criterion(">", 1.0, Text(
+                 "基準: PI のアンダーシュート > 修正 IMC のもの",
+                 "criterion: PI undershoot > the modified IMC's"))),
+        Fact("pi_undershoot_little", Text("その差は少しである",
+                                          "only a little larger"),
+             "figs. 14.13, 14.14", "design.undershoot_main/design.undershoot_imc",
+             criterion=Criterion("<=", A_LITTLE_RATIO, Text(
+                 f"基準: PI のアンダーシュート ≤ 修正 IMC の {A_LITTLE_RATIO:g} 倍",
+                 f"criterion: PI undershoot ≤ {A_LITTLE_RATIO:g} × the modified IMC's")),
+             known_gap=Text(
+                 "講義の実験では PI のアンダーシュートは修正 IMC より「少し」大きいだけ。"
+                 "双子では約 2 倍になる。注水外乱は 1 サンプルの流入パルスで、その時刻 "
+                 "(800 s) も仮定なので、実験の注水 (量・時間) と同じではない。",
+                 "In the lecture's experiment the PI undershoots only 'a little' more than "
+                 "the modified IMC; in the twin it is about twice as much. The twin's "
+                 "injection is a one-sample inflow pulse at an assumed time (800 s), not "
+                 "the experiment's pouring.")),
     ),
     presets=_PRESETS, input_signal="v",
 )

@@ -27,9 +27,20 @@ from ..plants import rc
 from ..plants.base import PlantModel
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples
 from ..references import constant, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import (
+    Criterion,
+    Fact,
+    Scenario,
+    Setup,
+    Signal,
+    converges,
+    float_param,
+    small_overshoot,
+)
 
 DT = rc.DT  # 0.1 s: ch. 1.3 (the text of ch. 2/3 does not restate it)
+#: "the Padé pole is not moved": unchanged up to rounding of the eigenvalue solver
+POLE_KEPT = 1e-9
 PLANT_MODELS = ("second_order", "half_rule")
 
 
@@ -122,12 +133,20 @@ def design_mode_imc(values: dict[str, Any]) -> tuple[Design, tuple[np.ndarray, .
     T0 = md.extra["T_y_v0_0"]
     closed = first_order_closed_forms(k, T, L, values["p1"])
     poles = (*md.closed_loop_poles, complex(-1.0 / values["T_f"]))
+    # the state feedback in the plant's own coordinates: u = F_1 z_1 = F_1 (x_1 + X x_2)
+    # (2.7), (2.10); its closed loop A + B F_x and the open-loop Padé pole eig(A_22) (2.5)
+    F_x = md.gains["F_1"] * np.array(md.gains["S"])[:1, :]
+    state_feedback = np.linalg.eigvals(A + B @ F_x)
+    pade_open = np.linalg.eigvals(A[1:, 1:])
+    shift = max(float(np.min(np.abs(state_feedback - p))) for p in pade_open)
     design = Design(
         gains={**md.gains, "u_0": values["r_f"] / T0, "T_f": values["T_f"]},  # (2.15)
         closed_loop_poles=poles,
         extra={**md.extra, "T_y_u0_0": T0, "T": T, "L": L, "k": k,
-               "pade_pole": -2.0 / L, "X_closed_form": closed["X"],
-               "F_1_closed_form": closed["F_1"]},
+               "state_feedback_poles": [complex(p) for p in state_feedback],
+               "pade_pole_open_loop": float(pade_open[0].real),
+               "pade_pole_shift": shift,
+               "X_closed_form": closed["X"], "F_1_closed_form": closed["F_1"]},
     )
     return design, (A, B, C)
 
@@ -208,23 +227,31 @@ FIG_2_4 = Scenario(
     dt=DT, duration=30.0, build=_build_2_4,
     facts=(
         Fact("T", Text("ハーフルール T = T_1 + T_2/2 = 3.275 s",
-                       "half rule T = T_1 + T_2/2 = 3.275 s"), "(2.22)", "design.T", 3.275,
-             "s", 1e-9),
+                       "half rule T = T_1 + T_2/2 = 3.275 s"), "(2.22)", "design.T", "3.275",
+             "s", 1e-9),  # exact: (2.22) is arithmetic on the printed T_1, T_2
         Fact("L", Text("ハーフルール L = L_0 + T_2/2 = 2.065 s",
-                       "half rule L = L_0 + T_2/2 = 2.065 s"), "(2.22)", "design.L", 2.065,
+                       "half rule L = L_0 + T_2/2 = 2.065 s"), "(2.22)", "design.L", "2.065",
              "s", 1e-9),
-        Fact("p1", Text("z_1 部分系の極は p_1 = −0.4 に配置される",
-                        "the z_1 subsystem pole is placed at p_1 = −0.4"), "(2.10)",
-             "design.p1", -0.4, "1/s", 1e-12),
-        Fact("pade_pole", Text("パデ近似の極 −2/L は移動しない",
-                               "the Padé pole −2/L is not moved"), "(2.5), ch. 2.1",
-             "design.pade_pole", -2.0 / 2.065, "1/s", 1e-9),
+        Fact("p1", Text("状態フィードバック A + BF の固有値に p_1 = −0.4 が含まれる "
+                        "(z_1 部分系の極を p_1 に配置)",
+                        "the eigenvalues of the state feedback A + BF contain p_1 = −0.4 "
+                        "(the z_1 subsystem pole is placed at p_1)"), "(2.10)",
+             "design.state_feedback_poles", "−0.4", "1/s", 1e-9, relation="∋"),
+        Fact("pade_pole", Text("パデ近似の極 −2/L は移動しない (A + BF の固有値に開ループの"
+                               "パデ近似の極が残る)",
+                               "the Padé pole −2/L is not moved (the eigenvalues of A + BF "
+                               "keep the open-loop Padé pole)"), "(2.5), ch. 2.1",
+             "design.pade_pole_shift", unit="1/s",
+             criterion=Criterion("<=", POLE_KEPT, Text(
+                 f"基準: 開ループのパデ近似の極と A + BF の最も近い固有値の差 ≤ {POLE_KEPT:g}",
+                 f"criterion: the eigenvalue of A + BF nearest the open-loop Padé pole is "
+                 f"within {POLE_KEPT:g} of it"))),
         Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
-                               "reference"), "fig. 2.4", "metrics.steady_state_error", 0.0,
-             "V", 1e-3),
+                               "reference"), "fig. 2.4",
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
         Fact("small_overshoot", Text("オーバーシュートが小さく抑えられる",
                                      "overshoot is kept small"), "fig. 2.4",
-             "metrics.overshoot_pct", 0.0, "%", 5.0),
+             "metrics.overshoot_pct", unit="%", criterion=small_overshoot()),
         Fact("integral", Text("C_0(0) P_M(0) = 1 なので C(s) は 0 に極を持つ (積分特性)",
                               "C_0(0) P_M(0) = 1, so C(s) has a pole at 0 (integral action)"),
              "(2.19)"),

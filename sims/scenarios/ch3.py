@@ -15,15 +15,14 @@ from typing import Any
 import numpy as np
 
 from ..controllers import pi_aw
-from ..design.frequency import bode_nyquist, margins, series
+from ..design.frequency import bode_nyquist
 from ..design.result import Design
-from ..design.simc import simc_pi
+from ..design.simc import pi_fopdt_margins, pi_fopdt_open_loop, simc_pi
 from ..engine import SimResult
 from ..params import Param, Text
 from ..plants import rc
-from ..plants.delay import pade_tf
 from ..references import constant, step, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import Fact, Scenario, Setup, Signal, converges, float_param, small_overshoot
 from .ch2 import (
     DT,
     LOOP_SIGNALS,
@@ -35,12 +34,6 @@ from .ch2 import (
 )
 
 T_I_RULES = ("simc", "imc")
-
-
-def open_loop_tf(K_P: float, T_I: float, k: float, T: float, L: float
-                 ) -> tuple[list[float], list[float]]:
-    """``L(s) = C(s) G(s)`` of exercise 3: PI (3.10) times ``k/(Ts+1)`` times (1.11)."""
-    return series(([K_P * T_I, K_P], [T_I, 0.0]), ([k], [T, 1.0]), pade_tf(L, 1))
 
 
 def closed_loop_poles(num: list[float], den: list[float]) -> tuple[complex, ...]:
@@ -55,8 +48,8 @@ def design_simc(values: dict[str, Any]) -> Design:
     k, T, L = half_rule_model(values)
     simc = simc_pi(k, T, L, values["T_c"], rule=values["T_I_rule"])
     K_P, T_I = simc.gains["K_P"], simc.gains["T_I"]
-    num, den = open_loop_tf(K_P, T_I, k, T, L)
-    m = margins(num, den)
+    num, den = pi_fopdt_open_loop(K_P, T_I, k, T, L)  # exercise 3.3
+    m = pi_fopdt_margins(K_P, T_I, k, T, L)  # (3.18)
     return Design(
         gains={**simc.gains},
         closed_loop_poles=closed_loop_poles(num, den),
@@ -163,9 +156,8 @@ _COMMON_EN = (
 )
 
 _GAIN_FACTS = (
-    Fact("K_P", Text("K_P = 0.807", "K_P = 0.807"), "(3.17)", "design.K_P", 0.807, "", 5e-4),
-    Fact("T_I", Text("T_I = 3.28 s", "T_I = 3.28 s"), "(3.17)", "design.T_I", 3.28, "s",
-         6e-3),
+    Fact("K_P", Text("K_P = 0.807", "K_P = 0.807"), "(3.17)", "design.K_P", "0.807", ""),
+    Fact("T_I", Text("T_I = 3.28 s", "T_I = 3.28 s"), "(3.17)", "design.T_I", "3.28", "s"),
 )
 
 FIG_3_4 = Scenario(
@@ -182,20 +174,20 @@ FIG_3_4 = Scenario(
         *_GAIN_FACTS,
         Fact("omega_P", Text("ゲイン交差周波数 ω_P = 0.242 rad/s",
                              "gain crossover ω_P = 0.242 rad/s"), "(3.18)", "design.omega_P",
-             0.242, "rad/s", 5e-4),
+             "0.242", "rad/s"),
         Fact("phi_M", Text("位相余裕 φ_M = 61.9°", "phase margin φ_M = 61.9°"), "(3.18)",
-             "design.phi_M_deg", 61.9, "deg", 0.05),
+             "design.phi_M_deg", "61.9", "deg"),
         Fact("omega_Q", Text("位相交差周波数 ω_Q = 0.969 rad/s",
                              "phase crossover ω_Q = 0.969 rad/s"), "(3.18)", "design.omega_Q",
-             0.969, "rad/s", 1e-3),
+             "0.969", "rad/s"),
         Fact("G_M", Text("ゲイン余裕 G_M = 4", "gain margin G_M = 4"), "(3.18)", "design.G_M",
-             4.0, "", 5e-3),
+             "4", ""),
         Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
-                               "reference"), "fig. 3.4", "metrics.steady_state_error", 0.0,
-             "V", 1e-3),
+                               "reference"), "fig. 3.4",
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
         Fact("small_overshoot", Text("オーバーシュートは比較的小さく抑えられる",
                                      "overshoot is kept relatively small"), "fig. 3.4",
-             "metrics.overshoot_pct", 0.0, "%", 12.0),
+             "metrics.overshoot_pct", unit="%", criterion=small_overshoot()),
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
 )
@@ -223,7 +215,7 @@ FIG_3_7 = Scenario(
         Fact("rejects", Text("積分特性により外乱印加後も出力は目標値に収束する",
                              "thanks to integral action the output returns to the reference "
                              "after the disturbance"), "fig. 3.7",
-             "metrics.final_error", 0.0, "V", 2e-3),
+             "abs(metrics.final_error/params.r_f)", criterion=converges()),
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
 )

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..controllers import feedforward
+from ..design import calibration as cal
 from ..design import cart as cart_design
 from ..design.result import Design
 from ..engine import SimResult
@@ -21,6 +22,8 @@ DT = cart.CartParams.dt  # 1 ms (4.6)
 # fig. 4.16 defaults: the bandwidth of the constant F_v, ω_b = F_v k (text under (4.14))
 OMEGA_B = cart_design.velocity_feedback(cart.CartParams.F_v, cart.CartParams.k).gains["omega_b"]
 SINE_DURATION = 4 * math.pi / 0.3  # two periods of 0.3 rad/s (4.5), (4.20)
+#: samples (20 ms) the position must stand still on either side to count as stopped
+STOP_WINDOW = 20
 
 
 def _difference_velocity(y: np.ndarray, dt: float) -> np.ndarray:
@@ -58,9 +61,29 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
                 "ydot": _difference_velocity(sim.y_meas[:, 0], dt),
                 "ku": k * sim.u_applied[:, 0]}
 
+    def identify(sim: SimResult) -> dict[str, float]:
+        # the text's identification from the recorded data: k so that k u lies on the
+        # difference-quotient ẏ (4.6), (4.7) (least squares), and the |u| below which the
+        # measured position stands still (fig. 4.7)
+        u_rec = sim.u_applied[:, 0]
+        ydot = _difference_velocity(sim.y_meas[:, 0], dt)
+        out: dict[str, Any] = {
+            "k_identified": cal.least_squares_gain(u_rec, ydot),
+            "dead_zone_identified": cal.dead_zone_from_stops(u_rec, sim.y_meas[:, 0],
+                                                             STOP_WINDOW)}
+        notes = {}
+        if math.isnan(out["k_identified"]):
+            notes["k_identified"] = "no input in the record: nothing to fit"
+        if math.isnan(out["dead_zone_identified"]):
+            notes["dead_zone_identified"] = (f"the run is shorter than the {2 * STOP_WINDOW} "
+                                             "samples a stop needs")
+        if notes:
+            out["identification_notes"] = notes
+        return out
+
     return Setup(model, feedforward.controller(), u,
                  Design(gains={"k": k}),
-                 signals, _sensor(plant, 1))
+                 signals, _sensor(plant, 1), derived=identify)
 
 
 FIG_4_7 = Scenario(
@@ -68,10 +91,16 @@ FIG_4_7 = Scenario(
     title=Text("u(t) = 0.4 sin 0.3t に対する ẏ(t)", "ẏ(t) for u(t) = 0.4 sin 0.3t"),
     description=Text(
         "駆動系 ẏ = k u (4.1) に u = 0.4 sin 0.3t (4.5) を与え、差分近似 (4.6) の ẏ と k u を"
-        "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」で不感帯 |u| < 0.1 V を加える。",
+        "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」で不感帯 |u| < 0.1 V を加える。"
+        "design.k_identified は記録した u と差分の ẏ に k u を最小二乗で合わせた k (仮定: "
+        "本文の「グラフを合わせる」を最小二乗とした)、design.dead_zone_identified は位置の"
+        "記録が前後 20 ms 変わらない (止まっている) ときの |u| の最大値 (仮定)。",
         "Drive ẏ = k u (4.1) under u = 0.4 sin 0.3t (4.5): compare ẏ from the difference "
         "(4.6) with k u to identify k = 0.083 m/s/V (4.7). The 'apparatus' preset adds the "
-        "dead zone |u| < 0.1 V seen in fig. 4.7."),
+        "dead zone |u| < 0.1 V seen in fig. 4.7. design.k_identified is the least-squares k "
+        "of k u against the recorded u and difference ẏ (assumed: the text's 'match the "
+        "graphs' read as least squares); design.dead_zone_identified is the largest |u| "
+        "while the recorded position stands still for 20 ms on either side (assumed)."),
     params=(
         float_param("a0", 0.4, 0.01, 3.3, "V", "入力の振幅", "input amplitude", "(4.5)"),
         float_param("omega", 0.3, 0.01, 10.0, "rad/s", "入力の角周波数 ω", "input frequency ω",
@@ -87,11 +116,23 @@ FIG_4_7 = Scenario(
     ),
     dt=DT, duration=SINE_DURATION, build=_build_4_7,
     facts=(
-        Fact("k", Text("k = 0.083 m/s/V", "k = 0.083 m/s/V"), "(4.7)", "params.k", 0.083,
-             "m/(s·V)", 1e-9),
-        Fact("dead_zone", Text("|u| < 0.1 V でモータが止まる (不感帯)",
-                               "the motor stops for |u| < 0.1 V (dead zone)"), "fig. 4.7",
-             "presets.apparatus.dead_zone", 0.1, "V", 1e-9),
+        Fact("k", Text("k = 0.083 m/s/V (実機条件の記録から最小二乗で同定)",
+                       "k = 0.083 m/s/V (least squares on the 'apparatus' record)"), "(4.7)",
+             "design.k_identified@apparatus", "0.083", "m/(s·V)",
+             known_gap=Text(
+                 "講義の実験では不感帯のある駆動系に対して k u を ẏ に合わせて k = 0.083 を"
+                 "得ている。双子の「実機条件」は不感帯の外で ẏ = 0.083 (|u| − 0.1) とするので、"
+                 "その記録に最小二乗で合わせた k はこれより小さくなる (実験の k に合わせるには"
+                 "不感帯の外のゲインを大きくする必要があるが、双子はまだそうしていない)。",
+                 "The lecture fits k u to the ẏ of a drive with a dead zone and gets "
+                 "k = 0.083. The twin's 'apparatus' drive is ẏ = 0.083 (|u| − 0.1) outside "
+                 "the dead zone, so a least-squares fit to its record gives a smaller k "
+                 "(reproducing the experiment's fit needs a larger gain outside the dead "
+                 "zone, which the twin does not have yet).")),
+        Fact("dead_zone", Text("|u| < 0.1 V でモータが止まる (不感帯、実機条件の記録から)",
+                               "the motor stops for |u| < 0.1 V (dead zone, read off the "
+                               "'apparatus' record)"), "fig. 4.7",
+             "design.dead_zone_identified@apparatus", "0.1", "V"),
     ),
     presets={"apparatus": cart.apparatus_preset_drive},
     output_signal="ydot", reference_signal="ku", input_signal="u",
@@ -148,7 +189,7 @@ _LOOP_PARAMS = (
 )
 
 _K_A_FACT = Fact("K_a", Text("K_a = F_v k/(1 + F_v k) = 0.744", "K_a = F_v k/(1 + F_v k) = 0.744"),
-                 "(4.15)", "design.K_a", 0.744, "", 5e-4)
+                 "(4.15)", "design.K_a", "0.744", "")
 
 FIG_4_12 = Scenario(
     id="fig4.12", figures=("4.12", "4.13"), chapter=4, plant="cart_velocity_loop",

@@ -18,7 +18,18 @@ from ..params import Param, Text
 from ..plants import cart
 from ..plants.base import Sensor
 from ..references import square_wave, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import (
+    CONVERGED_FRACTION,
+    Criterion,
+    Fact,
+    Scenario,
+    Setup,
+    Signal,
+    converges,
+    float_param,
+    no_overshoot,
+    visible_overshoot,
+)
 
 DT = cart.CartParams.dt  # 1 ms, (4.6)
 DURATION = 50.3  # s: four periods at ω = 0.5 (fig. 5.3), two at ω = 0.25 (fig. 5.10)
@@ -149,6 +160,26 @@ def _desc(ja: str, en: str) -> Text:
     return Text(ja + " " + _PLANT_NOTE.ja, en + " " + _PLANT_NOTE.en)
 
 
+_OFFSET_GAP = Text(
+    "講義の実験では積分動作があっても 0.1 mm 程度の偏差が残る。双子の「実機条件」の不完全さは"
+    "駆動系の不感帯とエンコーダの分解能 (0.00171 mm) だけで、積分器は不感帯を押し切るので、"
+    "偏差はエンコーダの数カウント分まで小さくなる。実機で 0.1 mm を残す原因 (静止摩擦、"
+    "バックラッシ、リミットサイクルなど) は双子にはまだない。",
+    "The lecture's experiment keeps about 0.1 mm of offset despite the integral action. "
+    "The twin's 'apparatus' imperfections are only the drive dead zone and the encoder "
+    "resolution (0.00171 mm); the integrator pushes through the dead zone, so the offset "
+    "shrinks to a few encoder counts. Whatever leaves 0.1 mm on the real cart (static "
+    "friction, backlash, a limit cycle) is not in the twin yet.")
+
+
+def _not_converged() -> Criterion:
+    """"目標値に収束しない": more offset than :func:`~.base.converges` allows."""
+    b = CONVERGED_FRACTION
+    return Criterion(">", b, Text(f"基準: 残る偏差 > a_0 の {100 * b:g} % (収束の基準の逆)",
+                                  f"criterion: remaining error > {100 * b:g} % of a_0 (the "
+                                  "converse of the convergence criterion)"))
+
+
 SCENARIOS = (
     _scenario(
         "5.3", "p",
@@ -164,7 +195,8 @@ SCENARIOS = (
             Fact("exp_offset", Text("実験では 1.3 mm 程度の定常偏差が残る (不感帯)",
                                     "the experiment keeps an offset of about 1.3 mm "
                                     "(dead zone)"),
-                 "fig. 5.3", "metrics.steady_state_error@apparatus", 0.0013, "m", 0.0003),
+                 "fig. 5.3", "abs(metrics.steady_state_error@apparatus)", "1.3", "m",
+                 printed_unit="mm"),
         ),
     ),
     _scenario(
@@ -178,9 +210,10 @@ SCENARIOS = (
         (
             Fact("overshoot", Text("零点 −1/(2T) によりオーバーシュートが現れる",
                                    "the zero −1/(2T) causes overshoot"), "(5.12), fig. 5.6",
-                 "metrics.overshoot_pct"),
+                 "metrics.overshoot_pct", unit="%", criterion=visible_overshoot()),
             Fact("exp_offset", Text("偏差は 0.1 mm 程度", "offset about 0.1 mm"), "fig. 5.6",
-                 "metrics.steady_state_error@apparatus", 0.0001, "m", 0.0002),
+                 "abs(metrics.steady_state_error@apparatus)", "0.1", "m", printed_unit="mm",
+                 known_gap=_OFFSET_GAP),
         ),
     ),
     _scenario(
@@ -192,9 +225,11 @@ SCENARIOS = (
         0.5, False, _build_pid("ip"),
         (
             Fact("no_overshoot", Text("オーバーシュートは見られない", "no overshoot"),
-                 "(5.16), fig. 5.8", "metrics.overshoot_pct", 0.0, "%", 0.5),
+                 "(5.16), fig. 5.8", "metrics.overshoot_pct", unit="%",
+                 criterion=no_overshoot()),
             Fact("exp_offset", Text("定常偏差は 0.1 mm 程度", "offset about 0.1 mm"),
-                 "fig. 5.8", "metrics.steady_state_error@apparatus", 0.0001, "m", 0.0002),
+                 "fig. 5.8", "abs(metrics.steady_state_error@apparatus)", "0.1", "m",
+                 printed_unit="mm", known_gap=_OFFSET_GAP),
         ),
     ),
     _scenario(
@@ -209,7 +244,7 @@ SCENARIOS = (
         (
             Fact("windup", Text("リセットワインドアップでオーバーシュートが現れる",
                                 "reset windup makes the response overshoot"), "fig. 5.10",
-                 "metrics.overshoot_pct"),
+                 "metrics.overshoot_pct", unit="%", criterion=visible_overshoot()),
         ),
     ),
     _scenario(
@@ -222,10 +257,11 @@ SCENARIOS = (
         0.25, True, _build_pid("p"),
         (
             Fact("no_overshoot", Text("オーバーシュートは現れない", "no overshoot"), "fig. 5.12",
-                 "metrics.overshoot_pct", 0.0, "%", 0.5),
+                 "metrics.overshoot_pct", unit="%", criterion=no_overshoot()),
             Fact("exp_offset", Text("実験では目標値に収束しない", "the experiment does not reach "
                                     "the target"), "fig. 5.12",
-                 "metrics.steady_state_error@apparatus", 0.0013, "m", 0.0003),
+                 "abs(metrics.steady_state_error/params.a0@apparatus)",
+                 criterion=_not_converged()),
         ),
     ),
     _scenario(
@@ -238,11 +274,11 @@ SCENARIOS = (
         0.25, True, _build_imc,
         (
             Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
-                                   "reference"), "fig. 5.14", "metrics.steady_state_error",
-                 0.0, "m", 1e-4),
+                                   "reference"), "fig. 5.14",
+                 "abs(metrics.steady_state_error/params.a0)", criterion=converges("a_0")),
             Fact("no_overshoot", Text("オーバーシュートも抑えられている", "overshoot is "
                                       "suppressed"), "fig. 5.14", "metrics.overshoot_pct",
-                 0.0, "%", 0.5),
+                 unit="%", criterion=no_overshoot()),
             Fact("integral", Text("C(s) (5.23) は 0 に極を持つ (C_0(0) = 1, (5.22))",
                                   "C(s) of (5.23) has a pole at 0 (C_0(0) = 1, (5.22))"),
                  "(5.22), (5.23)"),

@@ -24,7 +24,16 @@ from ..plants.cart import NOISE_STD, QUANTIZATION, SENSOR_OFFSET, encoder_resolu
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf, with_input_pade
 from ..plants.lti import lti
 from ..references import step, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import (
+    Fact,
+    Scenario,
+    Setup,
+    Signal,
+    converges,
+    float_param,
+    large_overshoot,
+    no_overshoot,
+)
 
 DT = 0.01  # s (text under (6.24), note 3)
 K_STEP = 0.518 / (10 * 0.4)  # m/(s·V): 0.518 m in 10 s at u = 0.4 V (6.24), ≈ 0.13
@@ -131,11 +140,12 @@ def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         y_model = np.concatenate([[0.0], np.cumsum(k * sim.u_applied[:-1, 0]) * dt])
         return {"y": sim.y_meas[:, 0], "y_model": y_model, "u": sim.u_applied[:, 0]}
 
-    def identify(sim: SimResult) -> dict[str, float]:
+    def identify(sim: SimResult) -> dict[str, Any]:
         # the text's identification: distance in 10 s divided by 10 s × u (6.24)
         i10 = int(np.searchsorted(sim.t, 10.0 - 1e-9))
         if i10 >= len(sim.t):
-            return {"k_identified": float("nan")}
+            return {"k_identified": float("nan"), "identification_notes": {
+                "k_identified": "the run ends before the 10 s that (6.24) reads"}}
         y_10 = float(sim.y_meas[i10, 0] - sim.y_meas[0, 0])
         return {"y_10": y_10, "k_identified": y_10 / (10.0 * u0)}
 
@@ -165,7 +175,7 @@ FIG_6_4 = Scenario(
     ),
     dt=DT, duration=10.0, build=_build_6_4,
     facts=(Fact("k", Text("k ≃ 0.13 m/(s·V)", "k ≃ 0.13 m/(s·V)"), "(6.24)",
-                "design.k_identified", 0.13, "m/(s·V)", 0.001),),
+                "design.k_identified", "0.13", "m/(s·V)"),),
     presets={"apparatus": _apparatus}, output_signal="y", reference_signal="y_model",
     input_signal="u",
 )
@@ -213,12 +223,15 @@ FIG_6_5 = Scenario(
     params=_params(with_imc=True), plant_params=REALISM, signals=SIGNALS, dt=DT,
     duration=30.0, build=_build_6_5,
     facts=(
-        Fact("F_1", Text("F_1 = p_1", "F_1 = p_1"), "(6.12)", "design.F_1", -0.6, "1/s", 1e-9),
+        # (6.12) F_1 = p_1 with p_1 = −0.6 of (6.25); the design solves it from the matrices
+        Fact("F_1", Text("F_1 = p_1 = −0.6", "F_1 = p_1 = −0.6"), "(6.12), (6.25)",
+             "design.F_1", "−0.6", "1/s", 1e-9),
         Fact("no_overshoot", Text("v が飽和してもオーバーシュートなく目標値に収束する",
                                   "no overshoot although v saturates"), "fig. 6.5",
-             "metrics.overshoot_pct", 0.0, "%", 1.0),
-        Fact("offset", Text("定常偏差は 1 mm 以下", "offset below 1 mm"), "fig. 6.5",
-             "metrics.steady_state_error@apparatus", 0.0, "m", 0.001),
+             "metrics.overshoot_pct", unit="%", criterion=no_overshoot()),
+        Fact("offset", Text("定常偏差は 1 mm 以下", "offset of 1 mm or less"), "fig. 6.5",
+             "abs(metrics.steady_state_error@apparatus)", "1", "m", relation="<=",
+             printed_unit="mm"),
     ),
     presets={"apparatus": _apparatus}, input_signal="v",
 )
@@ -263,9 +276,12 @@ FIG_6_8 = Scenario(
     facts=(
         Fact("K_P", Text("K_P = 1/(k(T_c + L))、T_I = 4(T_c + L)",
                          "K_P = 1/(k(T_c + L)), T_I = 4(T_c + L)"), "(6.27)", "design.K_P"),
+        Fact("converges", Text("積分作用によってほぼ目標値に収束する",
+                               "integral action brings y close to the target"), "fig. 6.8",
+             "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),
         Fact("windup", Text("リセットワインドアップによる大きなオーバーシュート",
                             "large overshoot from reset windup"), "fig. 6.8",
-             "metrics.overshoot_pct"),
+             "metrics.overshoot_pct", unit="%", criterion=large_overshoot()),
     ),
     presets={"apparatus": _apparatus}, input_signal="v",
 )

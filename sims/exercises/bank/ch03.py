@@ -1,8 +1,9 @@
 """Chapter 3 exercises (inverse-based design, IMC/SIMC PI, 3.4 演習問題; answers A.3).
 
 :math:`K(s)` (3.5) is solved from (3.1)–(3.4); :math:`C(s)` (3.9) from (3.6) with the Taylor
-approximation (3.8); the open-loop margins (3.18) are computed with python-control on the
-exercise's :math:`L(s) = C(s)G(s)` (first-order Padé delay).
+approximation (3.8); the open-loop margins (3.18) are those of the exercise's
+:math:`L(s) = C(s)G(s)` (first-order Padé delay), computed by the same design function as
+the fig. 3.4 scenario (:func:`sims.design.simc.pi_fopdt_margins`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from ...design.simc import half_rule, simc_pi
+from ...design.simc import half_rule, pi_fopdt_margins, simc_pi
 from ...params import Text
 from ..kinds import ExpressionAnswer, NumberAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part, Variant
@@ -60,13 +61,10 @@ def _round3(x: float) -> float:
 @functools.cache
 def _margins(kk: float, TT: float, LL: float, KP: float, TI: float
              ) -> tuple[float, float, float, float]:
-    """python-control's ``margin`` of :math:`L(s) = C(s)G(s)` (cached per variant)."""
-    import control as ct  # local: python-control is only needed for this key
-
-    sv = ct.tf("s")
-    Lo = KP * (1 + 1 / (TI * sv)) * kk / (TT * sv + 1) * (1 - LL / 2 * sv) / (1 + LL / 2 * sv)
-    gm, pm, wcg, wcp = ct.margin(Lo)
-    return float(wcp), float(pm), float(wcg), float(gm)
+    """(3.18) of :math:`L(s) = C(s)G(s)` by the scenario's design function (cached)."""
+    m = pi_fopdt_margins(KP, TI, kk, TT, LL)  # the same code as fig. 3.4's design
+    return (m["w_gain_crossover"], m["phase_margin_deg"], m["w_phase_crossover"],
+            m["gain_margin"])
 
 
 def margins(v: Variant) -> tuple[float, float, float, float]:
@@ -88,6 +86,10 @@ def margins(v: Variant) -> tuple[float, float, float, float]:
 
 
 _HALF_RULE = half_rule(2.21, 2.13, 1.0)  # (3.14)-(3.16): T = 3.275 s, L = 2.065 s
+# (3.17) as the design computes it (T_c = L (3.13)): 0.8067 and 3.275 s, which (3.17)
+# prints rounded as 0.807 and 3.28. (3.18) is reproduced by these gains (φ_M = 61.93°),
+# not by the rounded ones (61.99°, which would print as 62.0°).
+_LECTURE_PI = simc_pi(0.983, _HALF_RULE[0], _HALF_RULE[1], _HALF_RULE[1]).gains
 
 
 def _ex33_variants(rng: np.random.Generator) -> dict[str, float]:
@@ -187,10 +189,10 @@ EX3_3 = Exercise(
     ),
     source="ch. 3.4, exercise 3*; A.3 (text (3.17), (3.18))",
     variants=_ex33_variants,
-    # the lecture's numbers: the half-rule model (3.16) and, as the exercise's givens, the
-    # gains printed in (3.17) (the statement shows them; SIMC computes 0.8067 and 3.275)
-    lecture_variant={"k": 0.983, "T": _HALF_RULE[0], "L": _HALF_RULE[1], "K_P": 0.807,
-                     "T_I": 3.28},
+    # the lecture's numbers: the half-rule model (3.16) and the SIMC gains (3.17) of the
+    # fig. 3.4 design, unrounded (see _LECTURE_PI)
+    lecture_variant={"k": 0.983, "T": _HALF_RULE[0], "L": _HALF_RULE[1],
+                     "K_P": _LECTURE_PI["K_P"], "T_I": _LECTURE_PI["T_I"]},
 )
 
 EXERCISES: tuple[Exercise, ...] = (EX3_1, EX3_2, EX3_3)
