@@ -463,8 +463,24 @@ def main() -> None:
     ap.add_argument("--timeout-factor", type=float, default=4.0)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--rev", default="HEAD", help="the commit whose tree is mutated")
+    ap.add_argument("--merge", nargs="+", type=Path,
+                    help="combine the reports of partial runs into one (no mutants run)")
     args = ap.parse_args()
 
+    if args.merge:
+        explained = json.loads(EXPLAINED.read_text()) if EXPLAINED.exists() else {}
+        merged: dict[str, Mutant] = {}
+        commits, seconds = set(), 0.0
+        for f in args.merge:
+            part = json.loads(f.read_text())
+            commits.add(part["commit"])
+            seconds += part["duration_s"]
+            for m in part["mutants"]:
+                merged[m["id"]] = Mutant(**{**m, "explanation": explained.get(m["id"])})
+        if len(commits) != 1:
+            raise SystemExit(f"partial reports of different commits: {sorted(commits)}")
+        report(list(merged.values()), explained, seconds, args.out, commits.pop())
+        return
     plan = collect(args.only, args.rev)
     if args.list:
         for t, ms in plan:
@@ -506,11 +522,13 @@ def main() -> None:
             print(flush=True)
     finally:
         shutil.rmtree(base, ignore_errors=True)
-    report(results, explained, time.time() - started, args.out)
+    commit = subprocess.run(["git", "rev-parse", args.rev], cwd=ROOT, check=True,
+                            capture_output=True, text=True).stdout.strip()
+    report(results, explained, time.time() - started, args.out, commit)
 
 
 def report(results: list[Mutant], explained: dict[str, str], seconds: float,
-           out: Path | None) -> None:
+           out: Path | None, commit: str) -> None:
     killed = [m for m in results if m.status in ("killed", "timeout")]
     survivors = [m for m in results if m.status == "survived"]
     errors = [m for m in results if m.status == "error"]
@@ -525,6 +543,7 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
     body: dict[str, Any] = {
         "date": dt.datetime.now().isoformat(timespec="seconds"),
         "tool": "bench/mutation.py (AST mutants of Python, token mutants of C++)",
+        "commit": commit,
         "machine": {"cpu": platform.processor() or platform.machine(),
                     "cores": os.cpu_count(), "python": platform.python_version(),
                     "platform": platform.platform()},
@@ -540,6 +559,9 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
                       for m in survivors],
         "unexplained_survivors": sum(m.explanation is None for m in survivors),
         "stale_explanations": sorted(set(explained) - {m.id for m in results}),
+        # every mutant, so partial runs (--only) can be merged (--merge)
+        "mutants": [{k: v for k, v in asdict(m).items() if k not in ("source", "detail")}
+                    for m in results],
     }
     out = out or RESULTS / f"mutation-{dt.date.today().isoformat()}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
