@@ -1,5 +1,5 @@
 // Scenario page: parameters → live simulation → plots, metrics, design, lecture facts.
-import { t, tr } from "./i18n.js";
+import { getLang, t, tr } from "./i18n.js";
 import { h, fmt, fmtPoles, fmtPoly, fmtValue, fetchJSON, setupLang } from "./common.js";
 import { makeControl } from "./controls.js";
 import { Plots } from "./plots.js";
@@ -316,6 +316,76 @@ function lookup(obj, path) {
   return path.split(".").reduce((o, k) => (o && typeof o === "object" ? o[k] : undefined), obj);
 }
 
+// fact keys (sims/facts.py): abs(inner) | inner; inner = path[/path][@preset]
+function parseFactKey(key) {
+  let inner = (key || "").trim();
+  let absolute = false;
+  if (inner.startsWith("abs(") && inner.endsWith(")")) { inner = inner.slice(4, -1); absolute = true; }
+  const [body, preset] = inner.split("@");
+  return { paths: body.split("/").map((p) => p.trim()).filter(Boolean), preset: (preset || "").trim(), absolute };
+}
+
+function factComputed(r, parsed) {
+  const values = parsed.paths.map((p) => lookup(r, p));
+  if (values.some((v) => v === undefined)) return undefined;
+  let v = values[0];
+  if (values.length === 2) {
+    if (values.some((x) => typeof x !== "number")) return null;
+    v = values[1] !== 0 ? values[0] / values[1] : null;
+  }
+  if (parsed.absolute) v = typeof v === "number" ? Math.abs(v) : null;
+  return v;
+}
+
+const FACT_EDGE = 1e-12; // as sims/facts.py: a float at the very edge of its tolerance holds
+
+function factHolds(f, now) {
+  const tol = typeof f.tolerance === "number" ? f.tolerance : 0;
+  const slack = tol + FACT_EDGE * Math.max(1, Math.abs(f.value));
+  if (f.relation === "\u220b") {
+    if (!Array.isArray(now)) return false;
+    return now.some((z) => {
+      const [re, im] = Array.isArray(z) ? z : [z, 0];
+      return typeof re === "number" && Math.hypot(re - f.value, (im || 0)) <= slack;
+    });
+  }
+  if (typeof now !== "number" || !Number.isFinite(now)) return false;
+  switch (f.relation) {
+    case "<=": return now <= f.value;
+    case ">=": return now >= f.value;
+    case "<": return now < f.value;
+    case ">": return now > f.value;
+    default: return Math.abs(now - f.value) <= slack;
+  }
+}
+
+function factShown(now) {
+  if (Array.isArray(now) && now.length && now.every((z) => Array.isArray(z) && z.length === 2)) {
+    return `{${fmtPoles(now).join(", ")}}`;
+  }
+  return typeof now === "number" ? fmt(now) : fmtValue(now);
+}
+
+// one digit more than the lecture prints, at least the usual three
+function factDigits(printed) {
+  if (typeof printed !== "string") return 3;
+  const digits = printed.replace(/[^0-9]/g, "").replace(/^0+/, "");
+  return Math.min(8, Math.max(3, digits.length + 1));
+}
+
+const UNIT_SHOWN = { deg: "\u00b0" };
+
+// a source such as "(5.12), fig. 5.6" in the page's language
+function factSource(src) {
+  if (getLang() !== "ja") return src;
+  return src.replace(/\bfigs?\. /g, "\u56f3 ")
+    .replace(/\bch\. (\d+)\.(\d+)/g, "$1.$2 \u7bc0")
+    .replace(/\bch\. (\d+)/g, "\u7b2c $1 \u7ae0")
+    .replace(/\bA\.(\d+)/g, "\u4ed8\u9332 A.$1");
+}
+
+const REL_KEY = { "\u2248": "approx", "<=": "le", ">=": "ge", "<": "lt", ">": "gt", "\u220b": "contains" };
+
 function renderFacts(r) {
   const ul = $("facts");
   ul.replaceChildren();
@@ -323,28 +393,47 @@ function renderFacts(r) {
     const li = h("li", { "data-fact": f.id });
     li.append(h("span", { class: "fact-text" }, tr(f.text)));
     if (f.value !== undefined && f.value !== null) {
-      const unit = f.unit ? ` ${f.unit}` : "";
-      const tol = typeof f.tolerance === "number" ? ` (\u00b1${fmt(f.tolerance)})` : "";
-      li.append(h("span", { class: "fact-value" }, `${t("facts.lecture")}: ${typeof f.value === "number" ? fmt(f.value) : fmtValue(f.value)}${unit}${tol}`));
-      const [path, needPreset] = (f.key || "").split("@");
-      if (r && path && needPreset && needPreset !== state.preset) {
-        const pk = `preset.${needPreset}`;
-        li.append(h("span", { class: "fact-hint" }, t("facts.withPreset", { preset: t(pk) === pk ? needPreset : t(pk) })));
-      } else if (r && path) {
-        const now = lookup(r, path);
+      // the lecture's number as printed, in the unit it is printed in; or the criterion
+      const scale = typeof f.printed_scale === "number" ? f.printed_scale : 1;
+      const rawUnit = f.printed_unit || f.unit || "";
+      const shownUnit = UNIT_SHOWN[rawUnit] || rawUnit;
+      const unit = shownUnit ? ` ${shownUnit}` : "";
+      const rel = t(`facts.rel.${REL_KEY[f.relation] || "approx"}`, {
+        v: f.printed !== undefined ? `${f.printed.replace(/^-/, "\u2212")}${unit}` : `${fmt(f.value / scale)}${unit}` });
+      if (f.criterion) {
+        li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-criterion` }, tr(f.criterion)));
+      } else {
+        const tol = typeof f.tolerance === "number" && f.relation === "\u2248"
+          ? ` (${t("facts.tolerance", { tol: `${fmt(f.tolerance / scale)}${unit}` })})` : "";
+        li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-lecture` }, `${t("facts.lecture")}: ${rel}${tol}`));
+      }
+      const parsed = parseFactKey(f.key);
+      if (r && parsed.paths.length && parsed.preset && parsed.preset !== state.preset) {
+        const pk = `preset.${parsed.preset}`;
+        li.append(h("span", { class: "fact-hint" }, t("facts.withPreset", { preset: t(pk) === pk ? parsed.preset : t(pk) })));
+      } else if (r && parsed.paths.length) {
+        const now = factComputed(r, parsed);
         if (now !== undefined) {
-          li.append(h("span", { class: "fact-value" }, `${t("facts.now")}: ${typeof now === "number" ? fmt(now) : fmtValue(now)}${unit}`));
-          if (typeof now === "number" && typeof f.value === "number") {
-            const tolerance = typeof f.tolerance === "number" ? f.tolerance : 1e-9 * Math.max(1, Math.abs(f.value));
-            const ok = Math.abs(now - f.value) <= tolerance;
-            li.append(h("span", { class: `badge ${ok ? "badge-ok" : "badge-warn"}` }, ok ? t("facts.ok") : t("facts.ng")));
-          } else if (now === null) {
-            li.append(h("span", { class: "badge badge-warn" }, t("facts.ng")));
-          }
+          const shown = typeof now === "number" ? `${fmt(now / scale, factDigits(f.printed))}${unit}` : `${factShown(now)}${f.relation === "\u220b" ? unit : ""}`;
+          li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: ${shown}`));
+          const ok = now !== null && factHolds(f, now);
+          const label = f.criterion ? (ok ? t("facts.criterionOk") : t("facts.criterionNg")) : (ok ? t("facts.ok") : t("facts.ng"));
+          li.append(h("span", { class: `badge ${ok ? "badge-ok" : "badge-warn"}`, "data-testid": `fact-${f.id}-verdict` }, label));
         }
       }
+      if (f.known_gap) {
+        li.append(h("span", { class: "fact-hint", "data-testid": `fact-${f.id}-gap` }, `${t("facts.knownGap")}: ${tr(f.known_gap)}`));
+      }
+    } else if (r && f.key) {
+      // a stated formula or quantity without a number to compare: show what the product computes
+      const parsed = parseFactKey(f.key);
+      if (!parsed.preset || parsed.preset === state.preset) {
+        const now = factComputed(r, parsed);
+        const u = UNIT_SHOWN[f.unit] || f.unit;
+        if (now !== undefined) li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: ${factShown(now)}${u ? ` ${u}` : ""}`));
+      }
     }
-    if (f.source) li.append(h("span", { class: "fact-source" }, f.source));
+    if (f.source) li.append(h("span", { class: "fact-source" }, factSource(f.source)));
     ul.append(li);
   }
 }

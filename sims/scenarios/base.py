@@ -293,6 +293,18 @@ def _pct(x: float) -> str:
     return f"{x:g} %"
 
 
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def number_text(x: float) -> str:
+    """``x`` for a criterion's text: ``0.8``, ``10⁻⁹``, ``2×10⁻³``."""
+    if x == 0 or 1e-3 <= abs(x) < 1e5:
+        return f"{x:g}"
+    mantissa, _, exponent = f"{x:.0e}".partition("e")
+    power = "10" + str(int(exponent)).translate(_SUPERSCRIPT)
+    return power if mantissa == "1" else f"{mantissa}×{power}"
+
+
 def no_overshoot() -> Criterion:
     b = NO_OVERSHOOT_PCT
     return Criterion("<=", b, Text(f"基準: オーバーシュート ≤ {_pct(b)} (図の縮尺では見えない)",
@@ -322,12 +334,15 @@ def large_overshoot() -> Criterion:
 def converges(of: str = "r_f") -> Criterion:
     """|final error| / |``of``| ≤ 1 % (the key divides by ``params.<of>``)."""
     b = CONVERGED_FRACTION
-    return Criterion("<=", b, Text(f"基準: 最後に残る偏差 ≤ {of} の {_pct(100 * b)}",
-                                   f"criterion: remaining error ≤ {_pct(100 * b)} of {of}"))
+    return Criterion("<=", b, Text(f"基準: |偏差|/{of} ≤ {b:g} (最後に残る偏差が {of} の "
+                                   f"{_pct(100 * b)} 以内)",
+                                   f"criterion: |error|/{of} ≤ {b:g} (the remaining error "
+                                   f"within {_pct(100 * b)} of {of})"))
 
 
 def saturates() -> Criterion:
     b = SATURATED_FRACTION
-    return Criterion(">=", b, Text(f"基準: 入力が制限値にある時間 ≥ 全体の {_pct(100 * b)}",
-                                   f"criterion: the input sits at its limit for ≥ "
-                                   f"{_pct(100 * b)} of the run"))
+    return Criterion(">=", b, Text(f"基準: 入力が制限値にある時間の割合 ≥ {b:g} "
+                                   f"({_pct(100 * b)})",
+                                   f"criterion: fraction of the run with the input at its "
+                                   f"limit ≥ {b:g} ({_pct(100 * b)})"))

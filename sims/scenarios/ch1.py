@@ -322,9 +322,10 @@ FIG_1_5 = Scenario(
                              "the true delay and the 1st-order Padé responses almost "
                              "coincide"), "fig. 1.5", "design.max_gap_pade1", unit="",
              criterion=Criterion("<=", OVERLAP_FRACTION, Text(
-                 f"基準: 2 つの応答の差の最大値 ≤ ステップの {100 * OVERLAP_FRACTION:g} %",
-                 f"criterion: the largest difference of the two responses ≤ "
-                 f"{100 * OVERLAP_FRACTION:g} % of the step"))),
+                 f"基準: 2 つの応答の差の最大値/ステップの大きさ ≤ {OVERLAP_FRACTION:g} "
+                 f"({100 * OVERLAP_FRACTION:g} %)",
+                 f"criterion: largest difference of the two responses/step size ≤ "
+                 f"{OVERLAP_FRACTION:g} ({100 * OVERLAP_FRACTION:g} %)"))),
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
     output_signal="y", reference_signal="u", input_signal="u",

@@ -57,18 +57,17 @@ UNDERSHOOT_FRACTION = 0.05
 def smaller_undershoot() -> Criterion:
     """Undershoot of the modified IMC over the plain IMC's ≤ :data:`SUPPRESSED_RATIO`."""
     b = SUPPRESSED_RATIO
-    return Criterion("<=", b, Text(f"基準: 修正 IMC のアンダーシュート ≤ IMC の {b:g} 倍",
-                                   f"criterion: modified-IMC undershoot ≤ {b:g} × the "
-                                   "IMC's"))
+    return Criterion("<=", b, Text(f"基準: アンダーシュートの比 (修正 IMC/IMC) ≤ {b:g}",
+                                   f"criterion: undershoot ratio (modified IMC/IMC) ≤ {b:g}"))
 
 
 def undershoot_occurs() -> Criterion:
     """Undershoot over the injection size ≥ :data:`UNDERSHOOT_FRACTION`."""
     b = UNDERSHOOT_FRACTION
-    return Criterion(">=", b, Text(f"基準: アンダーシュート ≥ 注水による水位上昇の "
-                                   f"{100 * b:g} %",
-                                   f"criterion: undershoot ≥ {100 * b:g} % of the level rise "
-                                   "the injection causes"))
+    return Criterion(">=", b, Text(f"基準: アンダーシュート/注水による水位上昇 ≥ {b:g} "
+                                   f"({100 * b:g} %)",
+                                   f"criterion: undershoot/level rise of the injection ≥ {b:g} "
+                                   f"({100 * b:g} %)"))
 
 
 # ----------------------------------------------------------------- loop description

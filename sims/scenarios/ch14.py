@@ -181,7 +181,11 @@ FIG_14_5 = Scenario(
         "2 つの平衡水位に合うように決めた (仮定; k_p/A ≈ 0.00124 m/(V·s) は 12 章の k に近く、"
         "u_d ≈ 0.115 V はポンプの不感帯程度)。design.k はシミュレーションの水位から (14.28) で"
         "計算、design.T_orifice は演習 12.1 (h_0 = 0.12 m, f = 0.9) の T = CR = 216.2 s、"
-        "T_local は 0.07 m での線形化時定数 (≈165 s、同定値 230 s より速い)。",
+        "T_local は 0.07 m での線形化時定数。design.T_63 はシミュレーションの水位が変化の "
+        "63 % に達する時間 (仮定: 本文は T の読み方を書いていないので 1 次遅れの標準的な"
+        "読み方とした)。この双子では T_local も T_63 も 230 s より短い (既知の差)。"
+        "k_p と u_d を 2 つの平衡水位に合わせているので、k と 0.104 m はモデルの予測ではなく"
+        "その合わせ込みとシミュレーションの整定の確認である。",
         "From the 0.07 m equilibrium at u = 0.8 V, u = 0.95 V settles at 0.104 m: "
         "k = (0.104 − 0.07)/0.15 = 0.2267 m/V, T = 230 s (14.28). Solid: the Torricelli "
         "orifice model A ḣ = k_p(u − u_d) − f a √(2gh) (a: 1.6 mm hole, f = 0.9, g = 9.8; "
@@ -190,7 +194,11 @@ FIG_14_5 = Scenario(
         "k_p/A ≈ 0.00124 m/(V·s) is close to ch. 12's k, u_d ≈ 0.115 V is about the pump dead "
         "zone). design.k is (14.28) applied to the simulated level; design.T_orifice is "
         "exercise 12.1 (h_0 = 0.12 m, f = 0.9): T = CR = 216.2 s; T_local is the "
-        "linearization at 0.07 m (≈165 s, faster than the identified 230 s)."),
+        "linearization at 0.07 m. design.T_63 is the time the simulated level takes to "
+        "cover 63 % of its change (assumed: the text does not say how it read T, so the "
+        "standard first-order reading). In this twin both T_local and T_63 are shorter than "
+        "230 s (a known gap). As k_p and u_d are fitted to the two equilibrium levels, k and "
+        "the 0.104 m check that fit and the simulation's settling, not a prediction."),
     params=(
         float_param("u_before", P.u_op, 0.2, 2.0, "V", "ステップ前の入力", "input before the step",
                     "fig. 14.5"),
@@ -365,14 +373,14 @@ FIG_14_13 = Scenario(
                                    "the undershoot is larger than the modified IMC's"),
              "figs. 14.13, 14.14", "design.undershoot_main/design.undershoot_imc",
              criterion=Criterion(">", 1.0, Text(
-                 "基準: PI のアンダーシュート > 修正 IMC のもの",
-                 "criterion: PI undershoot > the modified IMC's"))),
+                 "基準: アンダーシュートの比 (PI/修正 IMC) > 1",
+                 "criterion: undershoot ratio (PI/modified IMC) > 1"))),
         Fact("pi_undershoot_little", Text("その差は少しである",
                                           "only a little larger"),
              "figs. 14.13, 14.14", "design.undershoot_main/design.undershoot_imc",
              criterion=Criterion("<=", A_LITTLE_RATIO, Text(
-                 f"基準: PI のアンダーシュート ≤ 修正 IMC の {A_LITTLE_RATIO:g} 倍",
-                 f"criterion: PI undershoot ≤ {A_LITTLE_RATIO:g} × the modified IMC's")),
+                 f"基準: アンダーシュートの比 (PI/修正 IMC) ≤ {A_LITTLE_RATIO:g}",
+                 f"criterion: undershoot ratio (PI/modified IMC) ≤ {A_LITTLE_RATIO:g}")),
              known_gap=Text(
                  "講義の実験では PI のアンダーシュートは修正 IMC より「少し」大きいだけ。"
                  "双子では約 2 倍になる。注水外乱は 1 サンプルの流入パルスで、その時刻 "

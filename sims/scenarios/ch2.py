@@ -35,6 +35,7 @@ from .base import (
     Signal,
     converges,
     float_param,
+    number_text,
     small_overshoot,
 )
 
@@ -243,9 +244,10 @@ FIG_2_4 = Scenario(
                                "keep the open-loop Padé pole)"), "(2.5), ch. 2.1",
              "design.pade_pole_shift", unit="1/s",
              criterion=Criterion("<=", POLE_KEPT, Text(
-                 f"基準: 開ループのパデ近似の極と A + BF の最も近い固有値の差 ≤ {POLE_KEPT:g}",
+                 f"基準: 開ループのパデ近似の極と A + BF の最も近い固有値の差 ≤ "
+                 f"{number_text(POLE_KEPT)}",
                  f"criterion: the eigenvalue of A + BF nearest the open-loop Padé pole is "
-                 f"within {POLE_KEPT:g} of it"))),
+                 f"within {number_text(POLE_KEPT)} of it"))),
         Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
                                "reference"), "fig. 2.4",
              "abs(metrics.steady_state_error/params.r_f)", criterion=converges()),

@@ -175,9 +175,9 @@ _OFFSET_GAP = Text(
 def _not_converged() -> Criterion:
     """"目標値に収束しない": more offset than :func:`~.base.converges` allows."""
     b = CONVERGED_FRACTION
-    return Criterion(">", b, Text(f"基準: 残る偏差 > a_0 の {100 * b:g} % (収束の基準の逆)",
-                                  f"criterion: remaining error > {100 * b:g} % of a_0 (the "
-                                  "converse of the convergence criterion)"))
+    return Criterion(">", b, Text(f"基準: |偏差|/a_0 > {b:g} (収束の基準の逆)",
+                                  f"criterion: |error|/a_0 > {b:g} (the converse of the "
+                                  "convergence criterion)"))
 
 
 SCENARIOS = (
