@@ -3,14 +3,16 @@
 SQLite by default (``<data dir>/control_lab.db``), PostgreSQL through
 ``CONTROL_LAB_DATABASE_URL``. The schema is owned by Alembic (``app/migrations``):
 :meth:`Database.migrate` runs ``alembic upgrade head`` programmatically, and the app does
-so at startup. The batch tables of :mod:`app.services.store` live in the same database;
-the initial migration creates them too when they are missing.
+so at startup. The batch tables of :mod:`app.services.store` and the hardware recording
+tables of :mod:`app.services.hardware.store` live in the same database; the migrations
+create them too when they are missing (``0001_initial``, ``0002_hardware``).
 
 All methods are synchronous and short; async callers use ``asyncio.to_thread``.
 """
 
 from __future__ import annotations
 
+import fcntl
 from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime
@@ -28,11 +30,14 @@ from sqlalchemy import (
     UniqueConstraint,
     create_engine,
     event,
+    text,
 )
-from sqlalchemy.engine import Engine
+from sqlalchemy.engine import Connection, Engine, make_url
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
 
 MIGRATIONS_DIR = Path(__file__).resolve().parent / "migrations"
+# key of the PostgreSQL advisory lock held while migrating (any constant; "CLAB" in ASCII)
+MIGRATION_LOCK_KEY = 0x434C4142
 
 ROLES = ("student", "instructor")
 
@@ -185,6 +190,13 @@ def make_engine(url: str) -> Engine:
     return create_engine(url, pool_pre_ping=True)
 
 
+def lock_for_migration(conn: Connection) -> None:
+    """On PostgreSQL, wait for the migration lock; it lasts until ``conn``'s transaction
+    ends. Elsewhere nothing (SQLite: see :meth:`Database._sqlite_file_lock`)."""
+    if conn.dialect.name == "postgresql":
+        conn.execute(text("SELECT pg_advisory_xact_lock(:key)"), {"key": MIGRATION_LOCK_KEY})
+
+
 def alembic_config(url: str) -> Any:
     """An Alembic ``Config`` for ``url`` without reading ``alembic.ini``."""
     from alembic.config import Config
@@ -213,10 +225,39 @@ class Database:
         """``alembic upgrade head`` on this database."""
         from alembic import command
 
+        # Two processes migrating a fresh database at once (a second server, the CLI) would
+        # both CREATE TABLE and one would fail: each backend gets a lock that makes the
+        # second wait, which then finds the database at head. Taken here, before Alembic
+        # starts, because Alembic's context is global to the process: two threads must not
+        # be inside it at once either. (env.py takes the PostgreSQL lock again, for the
+        # `alembic` command; the same transaction holding it twice is fine.)
         cfg = alembic_config(self.url)
-        with self.engine.begin() as conn:
+        with self._sqlite_file_lock(), self.engine.begin() as conn:
+            lock_for_migration(conn)
             cfg.attributes["connection"] = conn
             command.upgrade(cfg, "head")
+
+    @contextmanager
+    def _sqlite_file_lock(self) -> Iterator[None]:
+        """An exclusive lock on ``<database>.migrate-lock`` for a SQLite file, else nothing.
+
+        pysqlite runs each CREATE TABLE outside a transaction, so SQLite's own locks do not
+        serialize two migrations. The lock file is separate on purpose: a second descriptor
+        on the database file itself, once closed, would drop SQLite's POSIX locks of this
+        process.
+        """
+        url = make_url(self.url)
+        database = url.database or ""
+        if url.get_backend_name() != "sqlite" or database in ("", ":memory:") \
+                or database.startswith("file:"):
+            yield
+            return
+        with open(f"{database}.migrate-lock", "a") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            try:
+                yield
+            finally:
+                fcntl.flock(fh, fcntl.LOCK_UN)
 
     @contextmanager
     def session(self) -> Iterator[Session]:

@@ -1,7 +1,12 @@
-"""Persistence of batch jobs and their results (SQLAlchemy; SQLite by default).
+"""Persistence of batch jobs and their results (SQLAlchemy; SQLite by default, PostgreSQL
+by URL).
 
 All methods are synchronous and short; async callers run them with
-``asyncio.to_thread`` so the event loop never waits on the disk.
+``asyncio.to_thread`` so the event loop never waits on the disk. Chunks of one job are
+stored from several threads at once (:meth:`Store.add_results`).
+
+The JSON columns are ``JSON`` (PostgreSQL ``json``), not ``JSONB``: ``json`` keeps the key
+order of a dict, and the order of a result's metrics is the column order of the CSV.
 """
 
 from __future__ import annotations
@@ -17,12 +22,13 @@ from sqlalchemy import (
     String,
     Text,
     UniqueConstraint,
-    create_engine,
     func,
     select,
     update,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+
+from ..db import aware, make_engine
 
 
 class Base(DeclarativeBase):
@@ -31,6 +37,15 @@ class Base(DeclarativeBase):
 
 def _now() -> datetime:
     return datetime.now(UTC)
+
+
+def _iso(dt: datetime) -> str:
+    """ISO 8601 in UTC with its offset, whatever the database hands back: SQLite a naive
+    datetime (which a browser would read as local time), PostgreSQL one in the time zone
+    of the connection (e.g. +09:00)."""
+    value = aware(dt)
+    assert value is not None
+    return value.isoformat()
 
 
 class BatchJob(Base):
@@ -73,8 +88,9 @@ class Store:
     """
 
     def __init__(self, url: str):
-        connect_args = {"check_same_thread": False} if url.startswith("sqlite") else {}
-        self.engine = create_engine(url, connect_args=connect_args)
+        # the app's engine settings: SQLite shared across threads with a busy timeout,
+        # PostgreSQL with pre-ping (a restarted server must not fail the next request)
+        self.engine = make_engine(url)
         Base.metadata.create_all(self.engine)
         self._session = sessionmaker(self.engine, expire_on_commit=False)
 
@@ -99,8 +115,8 @@ class Store:
                 return None
             return {"job": job.id, "scenario": job.scenario, "spec": job.spec,
                     "status": job.status, "done": job.done, "total": job.total,
-                    "error": job.error, "created_at": job.created_at.isoformat(),
-                    "updated_at": job.updated_at.isoformat()}
+                    "error": job.error, "created_at": _iso(job.created_at),
+                    "updated_at": _iso(job.updated_at)}
 
     def set_status(self, job_id: str, status: str, error: str | None = None) -> None:
         """Change a job's status (and error message)."""
@@ -112,6 +128,12 @@ class Store:
                                                          str | None]]) -> int:
         """Store ``(idx, params, metrics, error)`` rows; returns the new ``done`` count."""
         with self._s() as s, s.begin():
+            # Chunks of a job land concurrently. Without the row lock two transactions on
+            # PostgreSQL (READ COMMITTED) each count their own rows but not the other's
+            # uncommitted ones, and the later UPDATE wins: ``done`` ends short of ``total``.
+            # The lock makes the second wait until the first commits, and its count then
+            # sees both. (SQLite ignores FOR UPDATE: its writers are serialized anyway.)
+            s.execute(select(BatchJob.id).where(BatchJob.id == job_id).with_for_update())
             s.add_all([BatchResult(job_id=job_id, idx=i, params=p, metrics=m, error=e)
                        for i, p, m, e in rows])
             s.flush()

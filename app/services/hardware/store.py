@@ -4,6 +4,9 @@ Own tables on the app's engine (``hardware_runs``, ``hardware_chunks``). Samples
 chunks (at least once per second while running), so a crash of the server loses at most
 the last second; a run left ``running`` by a crash is marked ``interrupted`` at startup.
 Each chunk is a little-endian float64 array of rows ``k, t_device_us, y, u, r, flags``.
+
+The schema is Alembic's (``0002_hardware``); ``create_all`` here only serves a store opened
+on a database the app never migrated (scripts, tests).
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, sessionmaker
 
+from ...db import aware
+
 COLUMNS = ("k", "t_device_us", "y", "u", "r", "flags")
 
 
@@ -35,6 +40,20 @@ class HwBase(DeclarativeBase):
 
 def _now() -> datetime:
     return datetime.now(UTC)
+
+
+def _iso(dt: datetime | None) -> str | None:
+    """ISO 8601 in UTC: SQLite hands back naive datetimes, PostgreSQL ones in the
+    connection's time zone."""
+    value = aware(dt)
+    return value.isoformat() if value is not None else None
+
+
+def _fit(value: str, column: Any) -> str:
+    """``value`` cut to the column's length: PostgreSQL refuses a longer string (SQLite
+    would keep it), and a device's firmware name may be up to 255 bytes long."""
+    length = column.type.length
+    return value[:length] if length is not None else value
 
 
 class HardwareRun(HwBase):
@@ -91,8 +110,10 @@ class HardwareStore:
     def create_run(self, run_id: str, device: str, port: str, firmware: str, virtual: bool,
                    scenario: str, dt: float, meta: dict[str, Any]) -> None:
         with self._session() as s, s.begin():
-            s.add(HardwareRun(id=run_id, device=device, port=port, firmware=firmware,
-                              virtual=virtual, scenario=scenario, dt=dt, meta=meta,
+            s.add(HardwareRun(id=run_id, device=_fit(device, HardwareRun.device),
+                              port=_fit(port, HardwareRun.port),
+                              firmware=_fit(firmware, HardwareRun.firmware), virtual=virtual,
+                              scenario=_fit(scenario, HardwareRun.scenario), dt=dt, meta=meta,
                               status="running", n_samples=0, faults=[]))
 
     def append(self, run_id: str, idx: int, rows: np.ndarray) -> None:
@@ -110,7 +131,8 @@ class HardwareStore:
             run = s.get(HardwareRun, run_id)
             if run is None:
                 return
-            run.status, run.end_reason, run.message = status, reason, message
+            run.status, run.message = status, message
+            run.end_reason = None if reason is None else _fit(reason, HardwareRun.end_reason)
             run.faults = faults
             run.ended_at = _now()
             if extra:
@@ -120,13 +142,14 @@ class HardwareStore:
         return {"run": r.id, "device": r.device, "port": r.port, "firmware": r.firmware,
                 "virtual": r.virtual, "scenario": r.scenario, "dt": r.dt, "status": r.status,
                 "end_reason": r.end_reason, "message": r.message, "n_samples": r.n_samples,
-                "faults": r.faults, "created_at": r.created_at.isoformat(),
-                "ended_at": r.ended_at.isoformat() if r.ended_at else None, **r.meta}
+                "faults": r.faults, "created_at": _iso(r.created_at),
+                "ended_at": _iso(r.ended_at), **r.meta}
 
     def list_runs(self, limit: int = 200) -> list[dict[str, Any]]:
         with self._session() as s:
-            rows = s.scalars(select(HardwareRun).order_by(HardwareRun.created_at.desc())
-                             .limit(limit))
+            # id breaks ties so that both backends list runs of the same instant alike
+            rows = s.scalars(select(HardwareRun).order_by(HardwareRun.created_at.desc(),
+                                                          HardwareRun.id).limit(limit))
             return [self._row(r) for r in rows]
 
     def get_run(self, run_id: str) -> dict[str, Any] | None:
