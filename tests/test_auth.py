@@ -20,10 +20,11 @@ PASSWORD = "correct horse 1"
 
 
 @pytest.fixture(scope="module")
-def app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[FastAPI]:
+def app(tmp_path_factory: pytest.TempPathFactory, database_url: str | None
+        ) -> Iterator[FastAPI]:
     data: Path = tmp_path_factory.mktemp("auth_data")
     settings = Settings(data_dir=data, workers=1, batch_workers=1, warm_scenarios=(),
-                        login_rate=1000, submit_rate=1000)
+                        login_rate=1000, submit_rate=1000, database_url=database_url)
     application = create_app(settings)
     with TestClient(application):
         yield application

@@ -5,14 +5,38 @@ from __future__ import annotations
 import csv
 import io
 import time
+from collections.abc import Iterator
+from dataclasses import replace
 from typing import Any
 
+import pytest
 from fastapi.testclient import TestClient
 
 from app.config import Settings
 from app.main import create_app
 
 SHORT = 2.0
+
+
+@pytest.fixture(scope="module")
+def app_settings(session_app_settings: Settings, database_url: str | None,
+                 tmp_path_factory: pytest.TempPathFactory) -> Settings:
+    """SQLite: the session's app settings; PostgreSQL: the same on this module's database
+    (and a data dir of its own, which must stay free of any SQLite file)."""
+    if database_url is None:
+        return session_app_settings
+    return replace(session_app_settings, data_dir=tmp_path_factory.mktemp("batch_pg_data"),
+                   database_url=database_url)
+
+
+@pytest.fixture(scope="module")
+def client(app_settings: Settings, request: pytest.FixtureRequest) -> Iterator[TestClient]:
+    """SQLite: the session's app; PostgreSQL: an app of this module on its database."""
+    if app_settings.database_url is None:
+        yield request.getfixturevalue("session_client")
+        return
+    with TestClient(create_app(app_settings)) as c:
+        yield c
 
 
 def wait_done(client: TestClient, job: str, timeout: float = 60.0) -> dict[str, Any]:
@@ -106,11 +130,13 @@ def test_job_persists_across_app_instances(client: TestClient, app_settings: Set
     before = wait_done(client, job)
     assert before["status"] == "done"
     other = Settings(data_dir=app_settings.data_dir, workers=1, batch_workers=1,
-                     warm_scenarios=())
+                     warm_scenarios=(), database_url=app_settings.database_url)
     with TestClient(create_app(other)) as c2:
         after = c2.get(f"/api/batch/{job}").json()
         assert after["status"] == "done"
         assert after["results"] == before["results"]
         assert c2.get(f"/api/batch/{job}/results.csv").text == \
             client.get(f"/api/batch/{job}/results.csv").text
-    assert (app_settings.data_dir / "control_lab.db").is_file()
+    # SQLite: the file is there; PostgreSQL: nothing fell back to a SQLite file
+    assert (app_settings.data_dir / "control_lab.db").is_file() == \
+        (app_settings.database_url is None)

@@ -53,7 +53,8 @@ def fake_exercise() -> Exercise:
 
 
 @pytest.fixture(scope="module")
-def app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[FastAPI]:
+def app(tmp_path_factory: pytest.TempPathFactory, database_url: str | None
+        ) -> Iterator[FastAPI]:
     try:
         bank_mod.list_exercises()  # load the real bank first (so the fake does not hide it)
     except Exception:  # noqa: BLE001 - a half-written bank must not break these tests
@@ -62,7 +63,7 @@ def app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[FastAPI]:
     mp.setitem(bank_mod._REGISTRY, FAKE_ID, fake_exercise())
     data: Path = tmp_path_factory.mktemp("exercise_data")
     settings = Settings(data_dir=data, workers=1, batch_workers=1, warm_scenarios=(),
-                        login_rate=1000, submit_rate=1000)
+                        login_rate=1000, submit_rate=1000, database_url=database_url)
     application = create_app(settings)
     with TestClient(application):
         yield application

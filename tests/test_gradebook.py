@@ -42,7 +42,8 @@ def fake_exercise(key: Any = None) -> Exercise:
 
 
 @pytest.fixture(scope="module")
-def setup(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[FastAPI, Path]]:
+def setup(tmp_path_factory: pytest.TempPathFactory, database_url: str | None
+          ) -> Iterator[tuple[FastAPI, Path]]:
     try:
         bank_mod.list_exercises()
     except Exception:  # noqa: BLE001 - a half-written bank must not break these tests
@@ -53,10 +54,11 @@ def setup(tmp_path_factory: pytest.TempPathFactory) -> Iterator[tuple[FastAPI, P
     # the instructor comes from the CLI, on the same data dir the app then serves
     pw = data / "pw.txt"
     pw.write_text("instructor pass 1\n")
-    assert cli.main(["--data-dir", str(data), "create-instructor", "--username", "sensei",
-                     "--password-file", str(pw)]) == 0
+    db_args = ["--database-url", database_url] if database_url else []
+    assert cli.main(["--data-dir", str(data), *db_args, "create-instructor", "--username",
+                     "sensei", "--password-file", str(pw)]) == 0
     settings = Settings(data_dir=data, workers=1, batch_workers=1, warm_scenarios=(),
-                        login_rate=1000, submit_rate=1000)
+                        login_rate=1000, submit_rate=1000, database_url=database_url)
     application = create_app(settings)
     with TestClient(application):
         yield application, data
