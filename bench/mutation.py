@@ -33,6 +33,7 @@ import argparse
 import ast
 import concurrent.futures as cf
 import copy
+import dataclasses
 import datetime as dt
 import json
 import os
@@ -463,6 +464,10 @@ def main() -> None:
     ap.add_argument("--timeout-factor", type=float, default=4.0)
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--rev", default="HEAD", help="the commit whose tree is mutated")
+    ap.add_argument("--tests", nargs="+", default=None,
+                    help="run these tests instead of the targets' own (a quick survey)")
+    ap.add_argument("--progress", type=Path, default=None,
+                    help="append each finished mutant to this JSON-lines file")
     ap.add_argument("--merge", nargs="+", type=Path,
                     help="combine the reports of partial runs into one (no mutants run)")
     args = ap.parse_args()
@@ -482,6 +487,8 @@ def main() -> None:
         report(list(merged.values()), explained, seconds, args.out, commits.pop())
         return
     plan = collect(args.only, args.rev)
+    if args.tests:
+        plan = [(dataclasses.replace(t, tests=tuple(args.tests)), ms) for t, ms in plan]
     if args.list:
         for t, ms in plan:
             print(f"{t.name}: {len(ms)} mutants")
@@ -516,6 +523,10 @@ def main() -> None:
                         free.append(pending.pop(fut))
                         m.explanation = explained.get(m.id)
                         results.append(m)
+                        if args.progress:
+                            with args.progress.open("a") as fh:
+                                fh.write(json.dumps({k: v for k, v in asdict(m).items()
+                                                     if k != "source"}) + "\n")
                         mark = {"killed": ".", "timeout": "t", "survived": "S",
                                 "error": "E"}[m.status]
                         print(mark, end="", flush=True)
