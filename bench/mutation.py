@@ -466,6 +466,9 @@ def main() -> None:
     ap.add_argument("--rev", default="HEAD", help="the commit whose tree is mutated")
     ap.add_argument("--tests", nargs="+", default=None,
                     help="run these tests instead of the targets' own (a quick survey)")
+    ap.add_argument("--ids", type=Path, default=None,
+                    help="run only the mutants whose ids are listed (one per line) in this "
+                         "file, e.g. the survivors of an earlier run")
     ap.add_argument("--progress", type=Path, default=None,
                     help="append each finished mutant to this JSON-lines file")
     ap.add_argument("--merge", nargs="+", type=Path,
@@ -489,6 +492,10 @@ def main() -> None:
     plan = collect(args.only, args.rev)
     if args.tests:
         plan = [(dataclasses.replace(t, tests=tuple(args.tests)), ms) for t, ms in plan]
+    if args.ids:
+        wanted = {line.strip() for line in args.ids.read_text().splitlines() if line.strip()}
+        plan = [(t, [m for m in ms if m.id in wanted]) for t, ms in plan]
+        plan = [(t, ms) for t, ms in plan if ms]
     if args.list:
         for t, ms in plan:
             print(f"{t.name}: {len(ms)} mutants")
