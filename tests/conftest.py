@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import re
+import time
 from collections.abc import Iterator
 from itertools import count
 from pathlib import Path
@@ -14,6 +15,10 @@ import pytest
 # browser tests: real server + Debian Chromium (fixtures live in browser_support.py)
 from browser_support import browser, page, server  # noqa: E402, F401
 from fastapi.testclient import TestClient
+from sqlalchemy import create_engine, text
+from sqlalchemy.engine import make_url
+from sqlalchemy.exc import OperationalError
+from sqlalchemy.pool import NullPool
 
 from app.config import Settings
 from app.main import create_app
@@ -76,10 +81,6 @@ class PostgresServer:
     """
 
     def __init__(self, url: str):
-        from sqlalchemy import create_engine
-        from sqlalchemy.engine import make_url
-        from sqlalchemy.pool import NullPool
-
         self.url = make_url(url)
         if self.url.get_backend_name() != "postgresql":
             raise ValueError(f"{TEST_DATABASE_ENV} is not a postgresql URL: {url}")
@@ -88,8 +89,6 @@ class PostgresServer:
         self._n = count(1)
 
     def _exec(self, sql: str) -> list[str]:
-        from sqlalchemy import text
-
         with self.engine.connect() as conn:
             result = conn.execute(text(sql))
             return [row[0] for row in result] if result.returns_rows else []
@@ -103,10 +102,17 @@ class PostgresServer:
 
     def drop(self, url: str) -> None:
         """Drop the database of ``url``, closing what is still connected to it."""
-        from sqlalchemy.engine import make_url
-
         name = make_url(url).database
-        self._exec(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+        for attempt in range(3):
+            try:
+                self._exec(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+                return
+            except OperationalError:
+                # a connection opening while FORCE ends the others ("being accessed by
+                # other users"): teardown, not the product; try again shortly
+                if attempt == 2:
+                    raise
+                time.sleep(0.5)
 
     def drop_stale(self) -> None:
         """Drop per-module databases of test runs that were killed before their teardown."""
