@@ -212,8 +212,9 @@ def test_control_endpoints_need_the_lease(client: TestClient, action: str) -> No
         r = client.post(url, json={}, headers={"X-Lease": lease[:-1] + "x"})
         assert r.status_code == 403
         if action == "arm":  # an e-stopped device (with a controller loaded) is what ARM is for
-            _run(client, dev, lease, duration=5.0)
+            run = _run(client, dev, lease, duration=5.0)
             assert client.post(f"/api/hardware/{dev}/estop").json()["state"] == "estopped"
+            _wait(lambda: _ended(client, run))  # the aborted run is closed before re-arming
         assert client.get(f"/api/hardware/{dev}").status_code == 200  # still open
         r = client.post(url, json={"lease": lease})
         assert r.status_code == 200, r.text
