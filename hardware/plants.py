@@ -38,8 +38,8 @@ from typing import Any
 
 import numpy as np
 
-from sims.blocks import quantize, zoh
-from sims.engine import _rk4
+from sims.blocks import quantize
+from sims.engine import plant_integrator
 from sims.runner import resolve_plant
 from sims.scenarios import get_scenario
 
@@ -116,10 +116,7 @@ class VirtualPlant:
         self.model = p
         self.pp = np.ascontiguousarray(np.asarray(p.p, float))
         self.linear = bool(p.linear)
-        if self.linear:
-            Ad, Bd = zoh(p.A, p.B, dt)
-            self.Ad, self.Bd = np.ascontiguousarray(Ad), np.ascontiguousarray(Bd)
-        self.n_sub = int(p.substeps)
+        self.integrate = plant_integrator(p, dt)
         # the input dead time is the firmware's (output delay line), not the plant's
         self.dead_time_samples = int(setup.in_delay)
         self.out_delay = int(setup.out_delay)
@@ -168,10 +165,7 @@ class VirtualPlant:
         """Integrate over one Δt with the actuator value ``u`` held (the firmware's output,
         already delayed by its output delay line)."""
         self.ua[0] = u
-        if self.linear:
-            self.x = self.Ad @ self.x + self.Bd @ self.ua
-        else:
-            _rk4(self.model.rhs, self.x, self.ua, self.pp, self.dt, self.n_sub)
+        self.integrate(self.x, self.ua)
         stop = TRACK_END + _STOP_MARGIN
         if self.kind.name == "cart":  # mechanical end stops (x[0] is the position)
             self.x[0] = min(max(self.x[0], -stop), stop)

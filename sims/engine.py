@@ -11,15 +11,21 @@ when (``diverged_at``) instead of raising.
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import os
+import re
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
+from types import ModuleType
 
 import numpy as np
-from numba import njit
 
-from .blocks import quantize, ss_step, zoh
+from . import _numba_cache
+from .blocks import zoh
 from .plants.base import PlantModel, Sensor
-from .signatures import CLOSED_LOOP
 
 
 @dataclass(frozen=True)
@@ -54,105 +60,97 @@ class SimResult:
     final_controller_state: np.ndarray
 
 
-@njit(cache=True)
-def _rk4(rhs, x, u, p, h, n_sub):
-    nx = x.shape[0]
-    k1 = np.empty(nx)
-    k2 = np.empty(nx)
-    k3 = np.empty(nx)
-    k4 = np.empty(nx)
-    tmp = np.empty(nx)
-    hs = h / n_sub
-    for _ in range(n_sub):
-        rhs(x, u, p, k1)
-        for i in range(nx):
-            tmp[i] = x[i] + 0.5 * hs * k1[i]
-        rhs(tmp, u, p, k2)
-        for i in range(nx):
-            tmp[i] = x[i] + 0.5 * hs * k2[i]
-        rhs(tmp, u, p, k3)
-        for i in range(nx):
-            tmp[i] = x[i] + hs * k3[i]
-        rhs(tmp, u, p, k4)
-        for i in range(nx):
-            x[i] += hs / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+# ----------------------------------------------------------- one kernel per pair
+
+_TEMPLATE = Path(__file__).with_name("_loop_template.py")
+_BOUND = re.compile(r"(# --- bound:[^\n]*\n)(.*?)(\n# --- end bound ---)", re.S)
+_FIXED_MTIME = 1_000_000_000  # numba keys its cache on the file's mtime: keep it fixed
+_KERNELS: dict[tuple, ModuleType] = {}
 
 
-@njit(CLOSED_LOOP, cache=True)
-def _closed_loop(ctrl_step, cs, cp, rhs, out, x, pp, linear, Ad, Bd, n_sub, ref, d_in,
-                 d_out, noise, offset, quant, in_delay, out_delay, dt, limit, n_log):
-    n = ref.shape[0]
-    nx = x.shape[0]
-    nu = d_in.shape[1]
-    ny = d_out.shape[1]
-    X = np.empty((n, nx))
-    Y = np.empty((n, ny))
-    YM = np.empty((n, ny))
-    U = np.empty((n, nu))
-    UA = np.empty((n, nu))
-    LOG = np.empty((n, max(n_log, 1)))
-    u = np.zeros(nu)
-    ua = np.zeros(nu)
-    y = np.zeros(ny)
-    ym = np.zeros(ny)
-    log = np.zeros(max(n_log, 1))
-    ubuf = np.zeros((max(in_delay, 1), nu))
-    ybuf = np.zeros((max(out_delay, 1), ny))
-    ui = 0
-    yi = 0
-    done = n
-    diverged = -1
-    for k in range(n):
-        t = k * dt
-        # output at t uses the input about to be applied (feedthrough outputs like u)
-        out(x, ua, pp, y)
-        for j in range(ny):
-            yv = y[j] + d_out[k, j]
-            if out_delay > 0:
-                old = ybuf[yi, j]
-                ybuf[yi, j] = yv
-                yv = old
-            Y[k, j] = yv
-            ym[j] = quantize(yv + offset[j] + noise[k, j], quant[j])
-        if out_delay > 0:
-            yi = (yi + 1) % out_delay
-        ctrl_step(cs, cp, ym, ref[k], t, u, log)
-        for j in range(nu):
-            uv = u[j]
-            if in_delay > 0:
-                old = ubuf[ui, j]
-                ubuf[ui, j] = uv
-                uv = old
-            ua[j] = uv + d_in[k, j]
-        if in_delay > 0:
-            ui = (ui + 1) % in_delay
-        # outputs with feedthrough are reported with the input actually applied
-        out(x, ua, pp, y)
-        for j in range(ny):
-            if out_delay == 0:
-                Y[k, j] = y[j] + d_out[k, j]
-        for j in range(nx):
-            X[k, j] = x[j]
-        for j in range(nu):
-            U[k, j] = u[j]
-            UA[k, j] = ua[j]
-        for j in range(ny):
-            YM[k, j] = ym[j]
-        for j in range(n_log):
-            LOG[k, j] = log[j]
-        if linear:
-            ss_step(x, Ad, Bd, ua)
-        else:
-            _rk4(rhs, x, ua, pp, dt, n_sub)
-        bad = False
-        for j in range(nx):
-            if not np.isfinite(x[j]) or abs(x[j]) > limit[j]:
-                bad = True
-        if bad:
-            done = k + 1
-            diverged = k + 1
-            break
-    return X, Y, YM, U, UA, LOG, done, diverged
+def _qualified(fn: Callable) -> tuple[str, str]:
+    py = getattr(fn, "py_func", fn)
+    return py.__module__, py.__name__
+
+
+Sizes = tuple[int, int, int, int, int, int, int, int]
+
+
+def kernel_source(step: Callable, rhs: Callable, output: Callable, sizes: Sizes,
+                  linear: bool) -> str:
+    """The source of the closed-loop module bound to one controller and plant.
+
+    :mod:`sims._loop_template` with its ``bound`` block pointing at ``step``, ``rhs`` and
+    ``output`` and fixing the sizes ``(nx, nu, ny, nr, n_log, ns, ncp, npp)`` and the
+    integrator.
+    """
+    lines = []
+    for alias, fn in (("controller_step", step), ("plant_output", output),
+                      ("plant_rhs", rhs)):
+        module, name = _qualified(fn)
+        lines.append(f"from {module} import {name} as {alias}")
+    lines += ["", "NX, NU, NY, NR, NLOG = " + ", ".join(map(str, sizes[:5])),
+              "NS, NCP, NPP = " + ", ".join(map(str, sizes[5:])), f"LINEAR = {bool(linear)}"]
+    text = _TEMPLATE.read_text()
+    head = (f"# generated by sims.engine from sims/_loop_template.py for "
+            f"{'.'.join(_qualified(step))} with {'.'.join(_qualified(rhs))}\n")
+    return head + _BOUND.sub(lambda m: m.group(1) + "\n".join(lines) + "\n" + m.group(3),
+                             text, count=1)
+
+
+def kernel(step: Callable, rhs: Callable, output: Callable, sizes: Sizes,
+           linear: bool) -> ModuleType:
+    """The compiled closed loop of this controller step and plant (generated once).
+
+    The generated module lives next to numba's cache (``sims._numba_cache``), named by a
+    hash of its source, so numba caches it like any module; a change of the template or
+    of a step's module changes the source or the cache directory, never reuses old code.
+    """
+    key = (".".join(_qualified(step)), ".".join(_qualified(rhs)), ".".join(_qualified(output)),
+           sizes, bool(linear))
+    mod = _KERNELS.get(key)
+    if mod is not None:
+        return mod
+    source = kernel_source(step, rhs, output, sizes, linear)
+    name = "sims_loop_" + hashlib.sha1(source.encode()).hexdigest()[:16]
+    folder = Path(_numba_cache.CACHE_DIR) / "loops"
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / f"{name}.py"
+    if not path.exists() or path.read_text() != source:
+        tmp = folder / f".{name}.{os.getpid()}.tmp"
+        tmp.write_text(source)
+        os.utime(tmp, (_FIXED_MTIME, _FIXED_MTIME))
+        os.replace(tmp, path)  # atomic; a concurrent writer writes the same bytes
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    _KERNELS[key] = mod
+    return mod
+
+
+def plant_integrator(plant: PlantModel, dt: float) -> Callable[[np.ndarray, np.ndarray], None]:
+    """``advance(x, u)``: integrate ``plant`` over one Δt in place, as :func:`simulate` does.
+
+    The virtual device steps its plant sample by sample with this, so it integrates
+    exactly like the simulation (ZOH when linear, RK4 substeps otherwise).
+    """
+    from .controllers.feedforward import pass_step
+
+    pp = _vec(plant.p)
+    if plant.linear:
+        Ad, Bd = (_mat(a) for a in zoh(plant.A, plant.B, dt))
+    else:
+        Ad, Bd = np.eye(plant.nx), np.zeros((plant.nx, plant.nu))
+    sizes = (plant.nx, plant.nu, plant.ny, 1, 0, 1, 1, pp.shape[0])
+    loop = kernel(pass_step, plant.rhs, plant.output, sizes, bool(plant.linear))
+    n_sub = int(plant.substeps)
+
+    def advance(x: np.ndarray, u: np.ndarray) -> None:
+        loop.advance(x, u, pp, Ad, Bd, float(dt), n_sub)
+
+    return advance
 
 
 def _vec(a) -> np.ndarray:
@@ -215,17 +213,22 @@ def simulate(
         Ad, Bd = np.eye(plant.nx), np.zeros((plant.nx, nu))
     x = _vec(plant.x0).copy()
     cs = _vec(controller.state0).copy()
-    X, Y, YM, U, UA, LOG, m, diverged = _closed_loop(
-        controller.step, cs, _vec(controller.params), plant.rhs, plant.output,
-        x, _vec(plant.p), bool(plant.linear), _mat(Ad), _mat(Bd), int(plant.substeps),
-        ref2, _mat(d_in2), _mat(d_out2), _mat(noise), _vec(sensor.offset),
-        _vec(sensor.quantization), int(in_delay), int(out_delay), float(dt),
-        _vec(plant.divergence_limit), len(controller.log_names),
-    )
+    cp, pp = _vec(controller.params), _vec(plant.p)
+    nx, n_log = plant.nx, len(controller.log_names)
+    X, Y, YM = np.empty((n, nx)), np.empty((n, ny)), np.empty((n, ny))
+    U, UA, LOG = np.empty((n, nu)), np.empty((n, nu)), np.empty((n, n_log))
+    sizes = (nx, nu, ny, ref2.shape[1], n_log, cs.shape[0], cp.shape[0], pp.shape[0])
+    loop = kernel(controller.step, plant.rhs, plant.output, sizes, bool(plant.linear))
+    m, diverged = loop.closed_loop(
+        cs, cp, x, pp, _mat(Ad), _mat(Bd), int(plant.substeps), ref2, _mat(d_in2),
+        _mat(d_out2), _mat(noise), _vec(sensor.offset), _vec(sensor.quantization),
+        int(in_delay), int(out_delay), float(dt), _vec(plant.divergence_limit),
+        np.zeros((max(in_delay, 1), nu)), np.zeros((max(out_delay, 1), ny)),
+        X, Y, YM, U, UA, LOG)
     X, Y, YM, U, UA, LOG = (a[:m] for a in (X, Y, YM, U, UA, LOG))
     return SimResult(
         t=np.arange(m) * dt, x=X, y=Y, y_meas=YM, u=U, u_applied=UA, ref=ref2[:m],
-        log=LOG[:, : len(controller.log_names)], log_names=controller.log_names,
+        log=LOG, log_names=controller.log_names,
         diverged_at=None if diverged < 0 else diverged * dt,
         final_plant_state=x, final_controller_state=cs,
     )

@@ -10,11 +10,11 @@ from ..signatures import CONTROLLER_STEP
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _pass_step(s, p, y, r, t, u, log):
+def pass_step(s, p, y, r, t, u, log):
     for j in range(u.shape[0]):
         u[j] = r[j]
 
 
 def controller() -> ControllerModel:
     """``u[n] = r[n]``, e.g. ``u = 0.4 sin 0.3t`` of (4.5)."""
-    return ControllerModel(_pass_step, np.zeros(1), np.zeros(1), ())
+    return ControllerModel(pass_step, np.zeros(1), np.zeros(1), ())

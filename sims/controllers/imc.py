@@ -24,7 +24,7 @@ LOG_NAMES = ("x_f", "y_m", "e_imc")
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _imc_p_step(s, p, y, r, t, u, log):
+def imc_p_step(s, p, y, r, t, u, log):
     F_1, v_max, a_f, dt = p[0], p[1], p[2], p[3]
     y_m = s[1]
     e_imc = r[0] - (y[0] - y_m)
@@ -40,5 +40,5 @@ def _imc_p_step(s, p, y, r, t, u, log):
 def controller(F_1: float, T_f: float, v_max: float | None, dt: float) -> ControllerModel:
     """Build the IMC controller of fig. 5.13 with filter time constant ``T_f``."""
     limit = math.inf if v_max is None else float(v_max)
-    return ControllerModel(_imc_p_step, np.array([F_1, limit, math.exp(-dt / T_f), dt]),
+    return ControllerModel(imc_p_step, np.array([F_1, limit, math.exp(-dt / T_f), dt]),
                            np.zeros(2), LOG_NAMES)

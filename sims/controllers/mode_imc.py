@@ -56,7 +56,7 @@ def _ss_update(x, off, n, A0, B0, p, v):
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _mode_imc_step(s, p, y, r, t, u, log):
+def mode_imc_step(s, p, y, r, t, u, log):
     n2 = int(p[0])
     v_max, a_f, use_imc, e_max, c1_inv = p[3], p[4], p[5], p[6], p[7]
     n = int(p[8])
@@ -91,7 +91,7 @@ def _mode_imc_step(s, p, y, r, t, u, log):
 def pack(A: np.ndarray, B: np.ndarray, C: np.ndarray, X, F_1: float, T_y_v0_0: float,
          v_max: float | None, dt: float, T_f: float | None = None,
          e_max: float | None = None) -> np.ndarray:
-    """Pack the design model and gains for :func:`_mode_imc_step`.
+    """Pack the design model and gains for :func:`mode_imc_step`.
 
     Parameters
     ----------
@@ -129,4 +129,4 @@ def controller(A, B, C, X, F_1: float, T_y_v0_0: float, v_max: float | None, dt:
     n = np.atleast_2d(A).shape[0]
     # without IMC only the observer states exist (the sampled-loop probe sees no dummies)
     n_state = (n - 1) + (1 + n if T_f is not None else 0)
-    return ControllerModel(_mode_imc_step, params, np.zeros(n_state), LOG_NAMES)
+    return ControllerModel(mode_imc_step, params, np.zeros(n_state), LOG_NAMES)

@@ -24,7 +24,7 @@ LOG_NAMES = ("e", "I", "u_l")
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _pi_aw_step(s, p, y, r, t, u, log):
+def pi_aw_step(s, p, y, r, t, u, log):
     K_P, T_I, v_max, inv_T_t, dt = p[0], p[1], p[2], p[3], p[4]
     e = r[0] - y[0]
     integral = s[0]
@@ -42,4 +42,4 @@ def controller(K_P: float, T_I: float, dt: float, v_max: float | None = None,
     """Build the PI controller; ``v_max=None`` no saturation, ``T_t=None`` no anti-windup."""
     params = np.array([K_P, T_I, math.inf if v_max is None else v_max,
                        0.0 if T_t is None else 1.0 / T_t, dt])
-    return ControllerModel(_pi_aw_step, params, np.zeros(1), LOG_NAMES)
+    return ControllerModel(pi_aw_step, params, np.zeros(1), LOG_NAMES)

@@ -19,7 +19,7 @@ LOG_NAMES = ("e", "x_c", "v1")
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _p_step(s, p, y, r, t, u, log):
+def p_step(s, p, y, r, t, u, log):
     e = r[0] - y[0]
     v1 = p[0] * e  # (5.2)
     u[0] = saturation(v1, p[2])  # (5.17)
@@ -29,7 +29,7 @@ def _p_step(s, p, y, r, t, u, log):
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _pi_step(s, p, y, r, t, u, log):
+def pi_step(s, p, y, r, t, u, log):
     e = r[0] - y[0]
     x_c = integrator_step(s, 0, e, p[3])
     v1 = p[0] * e + p[1] * x_c  # (5.8)
@@ -40,7 +40,7 @@ def _pi_step(s, p, y, r, t, u, log):
 
 
 @njit(CONTROLLER_STEP, cache=True)
-def _ip_step(s, p, y, r, t, u, log):
+def ip_step(s, p, y, r, t, u, log):
     e = r[0] - y[0]
     x_c = integrator_step(s, 0, e, p[3])
     v1 = -p[0] * y[0] + p[1] * x_c  # (5.13)
@@ -50,7 +50,7 @@ def _ip_step(s, p, y, r, t, u, log):
     log[2] = v1
 
 
-_STEPS = {"p": _p_step, "pi": _pi_step, "ip": _ip_step}
+_STEPS = {"p": p_step, "pi": pi_step, "ip": ip_step}
 
 
 def controller(kind: str, F_1: float, F_0: float = 0.0, v_max: float | None = None,

@@ -83,13 +83,13 @@ def equivalent_velocity_dead_zone(drive_dead_zone: float, F_v: float, k: float) 
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _drive_rhs(x, u, p, dx):
+def drive_rhs(x, u, p, dx):
     # p = [k, dead_zone]; (4.1) with the drive's dead zone
     dx[0] = p[0] * dead_zone(u[0], p[1])
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _drive_out(x, u, p, y):
+def drive_output(x, u, p, y):
     y[0] = x[0]
 
 
@@ -106,12 +106,12 @@ def _loop_voltage(v0, p):
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _loop_rhs(x, u, p, dx):
+def velocity_loop_rhs(x, u, p, dx):
     dx[0] = p[0] * dead_zone(_loop_voltage(u[0], p), p[1])
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _loop_out(x, u, p, y):
+def velocity_loop_output(x, u, p, y):
     volt = _loop_voltage(u[0], p)
     y[0] = x[0]
     y[1] = p[0] * dead_zone(volt, p[1])
@@ -127,7 +127,7 @@ def drive(k: float = CartParams.k, dead_zone_V: float = 0.0) -> PlantModel:
     """Driver + motor ``u → y``: ``ẏ = k·dz(u)`` (4.1)."""
     linear = dead_zone_V == 0.0
     return PlantModel(
-        "cart_drive", _drive_rhs, _drive_out, np.array([k, dead_zone_V]), np.zeros(1),
+        "cart_drive", drive_rhs, drive_output, np.array([k, dead_zone_V]), np.zeros(1),
         linear, np.zeros((1, 1)), np.array([[k]]), 1, _TRACK, ("y",), ("u",), ("y",),
     )
 
@@ -146,7 +146,7 @@ def velocity_loop(F_v: float = CartParams.F_v, k: float = CartParams.k,
     linear = dead_zone_V == 0.0
     gain = k_true * F_v / (1.0 + F_v * k_true) / K_a
     return PlantModel(
-        "cart_velocity_loop", _loop_rhs, _loop_out, p, np.zeros(1), linear,
+        "cart_velocity_loop", velocity_loop_rhs, velocity_loop_output, p, np.zeros(1), linear,
         np.zeros((1, 1)), np.array([[gain]]), 1, _TRACK, ("y",), ("v0",),
         ("y", "ydot", "u"),
     )

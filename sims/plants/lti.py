@@ -10,7 +10,7 @@ from .base import PlantModel
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _lti_rhs(x, u, p, dx):
+def lti_rhs(x, u, p, dx):
     # p = [nx, nu, ny, A (nx·nx), B (nx·nu), C (ny·nx), D (ny·nu)], row-major
     nx, nu = int(p[0]), int(p[1])
     a0 = 3
@@ -25,7 +25,7 @@ def _lti_rhs(x, u, p, dx):
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _lti_out(x, u, p, y):
+def lti_output(x, u, p, y):
     nx, nu, ny = int(p[0]), int(p[1]), int(p[2])
     c0 = 3 + nx * nx + nx * nu
     d0 = c0 + ny * nx
@@ -56,7 +56,7 @@ def lti(A, B, C, D=None, *, name: str = "lti", x0=None, state_names=None,
     D = np.zeros((ny, nu)) if D is None else np.asarray(D, float).reshape(ny, nu)
     p = np.concatenate([[nx, nu, ny], A.ravel(), B.ravel(), C.ravel(), D.ravel()])
     return PlantModel(
-        name, _lti_rhs, _lti_out, p, np.zeros(nx) if x0 is None else np.asarray(x0, float),
+        name, lti_rhs, lti_output, p, np.zeros(nx) if x0 is None else np.asarray(x0, float),
         True, A, B, 1, np.full(nx, divergence_limit),
         tuple(state_names or (f"x{i + 1}" for i in range(nx))),
         tuple(input_names or (f"u{i + 1}" for i in range(nu))),

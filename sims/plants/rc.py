@@ -170,7 +170,7 @@ def with_dead_time(A: np.ndarray, B: np.ndarray, C: np.ndarray, L: float, model:
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _limited_rhs(x, u, p, dx):
+def limited_rhs(x, u, p, dx):
     # p = [nx, u_lo, u_hi, A (nx·nx), B (nx), C (nx)]; ẋ = A x + B sat(u)
     nx = int(p[0])
     v = min(max(u[0], p[1]), p[2])
@@ -182,7 +182,7 @@ def _limited_rhs(x, u, p, dx):
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _limited_out(x, u, p, y):
+def limited_output(x, u, p, y):
     nx = int(p[0])
     c0 = 3 + nx * nx + nx
     acc = 0.0
@@ -205,7 +205,7 @@ def state_space_plant(A, B, C, name: str = "rc", u_max: float = 0.0) -> PlantMod
         return lti(A, B, C2, D2, name=name, output_names=("y", "u"),
                    divergence_limit=_LIMIT)
     p = np.concatenate([[nx, 0.0, u_max], A.ravel(), B.ravel(), C.ravel()])
-    return PlantModel(name, _limited_rhs, _limited_out, p, np.zeros(nx), False, A, B, 10,
+    return PlantModel(name, limited_rhs, limited_output, p, np.zeros(nx), False, A, B, 10,
                       np.full(nx, _LIMIT), tuple(f"x{i + 1}" for i in range(nx)), ("u",),
                       ("y", "u"))
 

@@ -163,7 +163,7 @@ def sensor_voltage(h, coeffs=P.calibration) -> np.ndarray:
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _tank_rhs(x, u, p, dx):
+def tank_rhs(x, u, p, dx):
     n2 = int(p[13])
     a0 = _HEAD
     b0 = a0 + n2 * n2
@@ -194,7 +194,7 @@ def _tank_rhs(x, u, p, dx):
 
 
 @njit(PLANT_FUNCTION, cache=True)
-def _tank_out(x, u, p, y):
+def tank_output(x, u, p, y):
     y[0] = x[0]
     if p[14] > 0.5:  # sensor voltage x of (12.2)
         y[1] = _sensor_voltage(p[3] + x[0], p[15], p[16], p[17], p[18], p[19], p[20])
@@ -284,7 +284,7 @@ def tank(mode: int, k: float, *, T: float = 1.0, h_op: float = 0.0, x0: float = 
     x_init[0] = x0
     names = ("y", *(f"x2_{i + 1}" for i in range(n2)))
     outputs = ("y", "x_sensor") if sensor_voltage_output else ("y",)
-    return PlantModel(f"tank{mode}", _tank_rhs, _tank_out, p, x_init, linear, A, B,
+    return PlantModel(f"tank{mode}", tank_rhs, tank_output, p, x_init, linear, A, B,
                       substeps, np.concatenate([_LEVEL_LIMIT, np.full(n2, 1e6)]), names,
                       _INPUTS, outputs)
 

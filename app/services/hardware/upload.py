@@ -26,8 +26,8 @@ from sims.scenarios import get_scenario
 
 #: sims controller step -> firmware controller name (HELLO_REPLY)
 STEP_NAMES = {
-    pid._p_step: "p", pid._pi_step: "pi", pid._ip_step: "ip", imc._imc_p_step: "imc_p",
-    mode_imc._mode_imc_step: "mode_imc", pi_aw._pi_aw_step: "pi_aw",
+    pid.p_step: "p", pid.pi_step: "pi", pid.ip_step: "ip", imc.imc_p_step: "imc_p",
+    mode_imc.mode_imc_step: "mode_imc", pi_aw.pi_aw_step: "pi_aw",
 }
 
 #: sims scenario plant -> virtual plant kind (default limits)

@@ -203,27 +203,27 @@ double Controller::step_outer(double y, double r) {
   const double* p = p_;
   double* s = s_;
   switch (id_) {
-    case kCtrlP: {  // pid._p_step
+    case kCtrlP: {  // pid.p_step
       double e = r - y;
       double v1 = p[0] * e;  // (5.2)
       log_[0] = e; log_[1] = 0.0; log_[2] = v1;
       return saturation(v1, p[2]);  // (5.17)
     }
-    case kCtrlPI: {  // pid._pi_step
+    case kCtrlPI: {  // pid.pi_step
       double e = r - y;
       double x_c = integrator_step(s, 0, e, p[3]);
       double v1 = p[0] * e + p[1] * x_c;  // (5.8)
       log_[0] = e; log_[1] = x_c; log_[2] = v1;
       return saturation(v1, p[2]);  // (5.17)
     }
-    case kCtrlIP: {  // pid._ip_step
+    case kCtrlIP: {  // pid.ip_step
       double e = r - y;
       double x_c = integrator_step(s, 0, e, p[3]);
       double v1 = -p[0] * y + p[1] * x_c;  // (5.13)
       log_[0] = e; log_[1] = x_c; log_[2] = v1;
       return saturation(v1, p[2]);  // (5.17), fig. 5.9
     }
-    case kCtrlImcP: {  // imc._imc_p_step
+    case kCtrlImcP: {  // imc.imc_p_step
       double F_1 = p[0], v_max = p[1], a_f = p[2], dt = p[3];
       double y_m = s[1];
       double e_imc = r - (y - y_m);
@@ -234,7 +234,7 @@ double Controller::step_outer(double y, double r) {
       log_[0] = x_f; log_[1] = y_m; log_[2] = e_imc;
       return u;
     }
-    case kCtrlPiAw: {  // pi_aw._pi_aw_step
+    case kCtrlPiAw: {  // pi_aw.pi_aw_step
       double K_P = p[0], T_I = p[1], v_max = p[2], inv_T_t = p[3], dt = p[4];
       double e = r - y;
       double integral = s[0];
@@ -244,7 +244,7 @@ double Controller::step_outer(double y, double r) {
       log_[0] = e; log_[1] = integral; log_[2] = u_l;
       return v;
     }
-    case kCtrlModeImc: {  // mode_imc._mode_imc_step
+    case kCtrlModeImc: {  // mode_imc.mode_imc_step
       int n2 = int(p[0]);
       double v_max = p[3], a_f = p[4], use_imc = p[5], e_max = p[6], c1_inv = p[7];
       int n = int(p[8]);
