@@ -104,6 +104,10 @@ def closed_loop(cs_io, cp_in, x_io, pp_in, Ad, Bd, n_sub, ref, d_in, d_out, nois
     for j in range(LOG_SLOTS):
         log[j] = 0.0
     n = ref.shape[0]
+    # disturbances and noise may be one row of zeros instead of n (nothing to page in)
+    s_din = 1 if d_in.shape[0] == n else 0
+    s_dout = 1 if d_out.shape[0] == n else 0
+    s_noise = 1 if noise.shape[0] == n else 0
     done = n
     diverged = -1
     ui = 0
@@ -113,13 +117,13 @@ def closed_loop(cs_io, cp_in, x_io, pp_in, Ad, Bd, n_sub, ref, d_in, d_out, nois
         # output at t uses the input about to be applied (feedthrough outputs like u)
         plant_output(x, ua, pp, y)
         for j in range(NY):
-            yv = y[j] + d_out[k, j]
+            yv = y[j] + d_out[k * s_dout, j]
             if out_delay > 0:
                 old = ybuf[yi, j]
                 ybuf[yi, j] = yv
                 yv = old
             Y[k, j] = yv
-            ym[j] = quantize(yv + offset[j] + noise[k, j], quant[j])
+            ym[j] = quantize(yv + offset[j] + noise[k * s_noise, j], quant[j])
         if out_delay > 0:
             yi = (yi + 1) % out_delay
         for j in range(NR):
@@ -131,14 +135,14 @@ def closed_loop(cs_io, cp_in, x_io, pp_in, Ad, Bd, n_sub, ref, d_in, d_out, nois
                 old = ubuf[ui, j]
                 ubuf[ui, j] = uv
                 uv = old
-            ua[j] = uv + d_in[k, j]
+            ua[j] = uv + d_in[k * s_din, j]
         if in_delay > 0:
             ui = (ui + 1) % in_delay
         # outputs with feedthrough are reported with the input actually applied
         plant_output(x, ua, pp, y)
         if out_delay == 0:
             for j in range(NY):
-                Y[k, j] = y[j] + d_out[k, j]
+                Y[k, j] = y[j] + d_out[k * s_dout, j]
         for j in range(NX):
             X[k, j] = x[j]
         for j in range(NU):

@@ -16,6 +16,7 @@ import importlib.util
 import os
 import re
 import sys
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -153,6 +154,27 @@ def plant_integrator(plant: PlantModel, dt: float) -> Callable[[np.ndarray, np.n
     return advance
 
 
+_POOL = threading.local()
+
+
+def _fresh(n: int, widths: tuple[int, ...]) -> list[np.ndarray]:
+    return [np.empty((n, w)) for w in widths]
+
+
+def _buffers(n: int, widths: tuple[int, ...]) -> list[np.ndarray]:
+    """Views of this thread's sample buffers, grown when too small, else reused."""
+    pool: list[np.ndarray] = getattr(_POOL, "arrays", [])
+    out = []
+    for i, w in enumerate(widths):
+        if i >= len(pool):
+            pool.append(np.empty(0))
+        if pool[i].size < n * w:
+            pool[i] = np.empty(max(n * w, 2 * pool[i].size))
+        out.append(pool[i][: n * w].reshape(n, w))
+    _POOL.arrays = pool
+    return out
+
+
 def _vec(a) -> np.ndarray:
     return np.ascontiguousarray(np.atleast_1d(np.asarray(a, dtype=np.float64)))
 
@@ -172,6 +194,7 @@ def simulate(
     d_out: np.ndarray | None = None,
     in_delay: int = 0,
     out_delay: int = 0,
+    reuse_buffers: bool = False,
 ) -> SimResult:
     """Run ``plant`` under ``controller`` for ``len(ref)`` samples of ``dt``.
 
@@ -189,6 +212,11 @@ def simulate(
         Disturbances added to the plant input and output.
     in_delay, out_delay : int
         Dead time in samples on the input and the output (``L = NΔt``).
+    reuse_buffers : bool
+        Write the sample arrays into this thread's reusable buffers instead of new ones:
+        no fresh pages to fault in (a few ms per 50 k samples), but the returned arrays
+        are overwritten by the next such call in the thread. :func:`sims.run` uses it and
+        copies what it keeps.
 
     Returns
     -------
@@ -198,15 +226,16 @@ def simulate(
     ref2 = np.ascontiguousarray(np.atleast_1d(ref).reshape(len(ref), -1), dtype=float)
     n = ref2.shape[0]
     nu, ny = plant.nu, plant.ny
-    d_in2 = np.zeros((n, nu)) if d_in is None else np.asarray(d_in, float).reshape(n, nu)
-    d_out2 = np.zeros((n, ny)) if d_out is None else np.asarray(d_out, float).reshape(n, ny)
+    # absent disturbances and noise are one row of zeros (the kernel then reads row 0)
+    d_in2 = np.zeros((1, nu)) if d_in is None else np.asarray(d_in, float).reshape(n, nu)
+    d_out2 = np.zeros((1, ny)) if d_out is None else np.asarray(d_out, float).reshape(n, ny)
     sensor = sensor or Sensor.ideal(ny)
     std = np.asarray(sensor.noise_std, float)
     if np.any(std > 0):
         rng = np.random.default_rng(int(sensor.noise_seed))
         noise = rng.standard_normal((n, ny)) * std[None, :]
     else:
-        noise = np.zeros((n, ny))
+        noise = np.zeros((1, ny))
     if plant.linear:
         Ad, Bd = zoh(plant.A, plant.B, dt)
     else:
@@ -215,8 +244,8 @@ def simulate(
     cs = _vec(controller.state0).copy()
     cp, pp = _vec(controller.params), _vec(plant.p)
     nx, n_log = plant.nx, len(controller.log_names)
-    X, Y, YM = np.empty((n, nx)), np.empty((n, ny)), np.empty((n, ny))
-    U, UA, LOG = np.empty((n, nu)), np.empty((n, nu)), np.empty((n, n_log))
+    new = _buffers if reuse_buffers else _fresh
+    X, Y, YM, U, UA, LOG = new(n, (nx, ny, ny, nu, nu, n_log))
     sizes = (nx, nu, ny, ref2.shape[1], n_log, cs.shape[0], cp.shape[0], pp.shape[0])
     loop = kernel(controller.step, plant.rhs, plant.output, sizes, bool(plant.linear))
     m, diverged = loop.closed_loop(
