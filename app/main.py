@@ -23,6 +23,7 @@ from sims import ParamError
 from . import __version__
 from .config import Settings
 from .db import Database
+from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
 from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
@@ -104,7 +105,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.exercises.shutdown()
             db.close()
 
-    app = FastAPI(title="Control Lab", version=__version__, lifespan=lifespan)
+    app = FastAPI(title="Control Lab", version=__version__, lifespan=lifespan,
+                  default_response_class=LabJSONResponse)
     app.state.settings = settings
     app.state.login_limiter = RateLimiter(settings.login_rate)
     app.state.login_ip_limiter = RateLimiter(settings.login_rate * 30)

@@ -9,13 +9,15 @@ True
 from __future__ import annotations
 
 import dataclasses
-import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
+import orjson
 
+from . import encoding
 from . import metrics as metrics_mod
 from .engine import ControllerModel, simulate
 from .params import Param, ParamError, Text, validate
@@ -58,50 +60,57 @@ class RunResult:
     # the scenario's declared signals: what goes on the wire (``signals`` may also hold
     # internal signals such as observer states for Python users and tests)
     declared: tuple[str, ...] | None = None
+    _reference_json: bytes | None = field(default=None, repr=False, compare=False)
 
-    def to_dict(self) -> dict[str, Any]:
-        """The response body of ``POST /api/scenarios/{id}/run`` (api.md)."""
+    def _wire(self, signal: Callable[[np.ndarray], Any]) -> dict[str, Any]:
         out: dict[str, Any] = {
             "scenario": self.scenario,
             "params": self.params,
             "plant": self.plant,
             "duration": self.duration,
             "design": self.design,
-            "t": _list(self.t),
-            "signals": {k: _list(v) for k, v in self.signals.items()
+            "t": signal(self.t),
+            "signals": {k: signal(v) for k, v in self.signals.items()
                         if self.declared is None or k in self.declared},
-            "metrics": _clean(self.metrics),
+            "metrics": self.metrics,
             "metric_notes": self.metric_notes,
-            "steps": _clean(self.steps),
+            "steps": self.steps,
             "diverged_at": self.diverged_at,
         }
         if self.frequency is not None:
-            out["frequency"] = _clean(self.frequency)
-        if self.reference is not None:
-            ref = self.reference.to_dict()
-            out["reference"] = {k: ref[k] for k in ("params", "plant", "design", "t",
-                                                    "signals", "metrics", "frequency")
-                                if k in ref}
+            out["frequency"] = self.frequency
         return out
 
+    def to_dict(self) -> dict[str, Any]:
+        """The response body of ``POST /api/scenarios/{id}/run`` (api.md), as Python objects.
 
-def _list(a: np.ndarray) -> list[float | None]:
-    arr = np.asarray(a, float)
-    return [None if not math.isfinite(x) else x for x in arr.tolist()]
+        Every digit of float64; NaN and inf are None (:func:`sims.encoding.clean`).
+        """
+        out = encoding.clean(self._wire(lambda a: a))
+        if self.reference is not None:
+            ref = self.reference.to_dict()
+            out["reference"] = {k: ref[k] for k in REFERENCE_KEYS if k in ref}
+        return out
+
+    def to_json(self) -> bytes:
+        """The same body as JSON bytes, signals as float32 (:mod:`sims.encoding`).
+
+        The lecture reference of a run is encoded once and reused by every run that
+        carries it (it is the same cached object).
+        """
+        out = self._wire(encoding.plot_array)
+        if self.reference is not None:
+            ref = self.reference
+            if ref._reference_json is None:
+                wire = ref._wire(encoding.plot_array)
+                ref._reference_json = encoding.dumps(
+                    {k: wire[k] for k in REFERENCE_KEYS if k in wire})
+            out["reference"] = orjson.Fragment(ref._reference_json)
+        return encoding.dumps(out)
 
 
-def _clean(v: Any) -> Any:
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, np.ndarray):
-        return _list(v) if v.ndim == 1 else [_clean(row) for row in v]
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, np.integer, np.bool_)):
-        return _clean(v.item())
-    return v
+#: what a run's ``reference`` (the lecture's own parameters) carries on the wire
+REFERENCE_KEYS = ("params", "plant", "design", "t", "signals", "metrics", "frequency")
 
 
 def preset_param(scenario: Scenario) -> Param:
@@ -308,7 +317,7 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
     design_stable = None
     design = setup.design.to_dict()
     if setup.derived is not None:
-        design.update(_clean(setup.derived(sim)))
+        design.update(encoding.clean(setup.derived(sim)))
     if setup.stability_pair is not None:
         p_ideal, c_ideal = setup.stability_pair
         design_stable, eig = sampled_loop_stable(p_ideal, c_ideal, scenario.dt,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends
-from fastapi.responses import JSONResponse
+from fastapi.responses import Response
 
 from sims import list_scenarios
 
@@ -40,11 +40,11 @@ async def run_scenario(
     scenario_id: str,
     pool: Annotated[SimulationPool, Depends(get_pool)],
     body: Annotated[RunRequest | None, Body()] = None,
-) -> JSONResponse:
+) -> Response:
     """Simulate the scenario with the given parameters (validated before it is queued)."""
     req = body or RunRequest()
     sc = scenario_or_404(scenario_id)
     check_run(sc, req.params, req.plant, req.duration, req.max_points)
-    result = await pool.run(sc.id, req.params, req.plant, req.duration, req.max_points,
-                            req.with_reference)
-    return JSONResponse(result)
+    body = await pool.run_json(sc.id, req.params, req.plant, req.duration, req.max_points,
+                               req.with_reference)
+    return Response(body, media_type="application/json")

@@ -15,7 +15,7 @@ from typing import Any
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from pydantic import ValidationError
 
-from sims import ParamError
+from sims import ParamError, encoding
 
 from ..schemas import TuneRequest
 from ..services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
@@ -36,8 +36,11 @@ class _Connection:
         self.send_lock = asyncio.Lock()
 
     async def send(self, msg: dict[str, Any]) -> None:
+        await self.send_text(encoding.dumps(msg).decode())
+
+    async def send_text(self, text: str) -> None:
         async with self.send_lock:
-            await self.ws.send_json(msg)
+            await self.ws.send_text(text)
 
     async def receive_loop(self) -> None:
         while True:
@@ -92,8 +95,9 @@ class _Connection:
             if req is None:
                 continue
             try:
-                result = await self.pool.run(req.scenario, req.params, req.plant, req.duration,
-                                             req.max_points, req.with_reference)
+                body = await self.pool.run_json(req.scenario, req.params, req.plant,
+                                                req.duration, req.max_points,
+                                                req.with_reference)
             except ParamError as exc:
                 await self.send({"type": "error", "seq": req.seq, "detail": exc.errors})
             except (ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError) as exc:
@@ -102,7 +106,9 @@ class _Connection:
                 await self.send({"type": "error", "seq": req.seq,
                                  "detail": f"simulation failed: {type(exc).__name__}: {exc}"})
             else:
-                await self.send({"type": "result", "seq": req.seq, **result})
+                # the worker's bytes, spliced behind the message head: never re-encoded
+                head = encoding.dumps({"type": "result", "seq": req.seq})[:-1]
+                await self.send_text((head + b"," + body[1:]).decode())
 
 
 @router.websocket("/ws/tune")

@@ -19,6 +19,8 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+import orjson
+
 from sims import ParamError
 
 from . import worker
@@ -156,11 +158,14 @@ class SimulationPool:
                     raise WorkerUnavailableError(f"simulation worker failed: {exc}") from exc
         raise WorkerUnavailableError("simulation worker failed")  # pragma: no cover
 
-    async def run(self, scenario_id: str, params: dict[str, Any] | None = None,
-                  plant: dict[str, Any] | None = None, duration: float | None = None,
-                  max_points: int | None = 2000, with_reference: bool = False
-                  ) -> dict[str, Any]:
-        """Run one scenario in a worker; the api.md run response.
+    async def run_json(self, scenario_id: str, params: dict[str, Any] | None = None,
+                       plant: dict[str, Any] | None = None, duration: float | None = None,
+                       max_points: int | None = 2000, with_reference: bool = False
+                       ) -> bytes:
+        """Run one scenario in a worker; the api.md run response as JSON bytes.
+
+        The worker encodes it (:mod:`sims.encoding`), so the event loop only forwards
+        bytes.
 
         Raises
         ------
@@ -174,10 +179,18 @@ class SimulationPool:
         out = await self.call(worker.run_scenario, scenario_id, params, plant, duration,
                               max_points, with_reference)
         if out["ok"]:
-            return out["result"]
+            return out["json"]
         if "not_found" in out:
             raise ScenarioNotFoundError(out["not_found"])
         raise ParamError(out["errors"])
+
+    async def run(self, scenario_id: str, params: dict[str, Any] | None = None,
+                  plant: dict[str, Any] | None = None, duration: float | None = None,
+                  max_points: int | None = 2000, with_reference: bool = False
+                  ) -> dict[str, Any]:
+        """:meth:`run_json`, decoded (for the app's own use of a run, e.g. an overlay)."""
+        return orjson.loads(await self.run_json(scenario_id, params, plant, duration,
+                                                max_points, with_reference))
 
 
 def _consume(fut: asyncio.Future[Any]) -> None:

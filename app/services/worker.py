@@ -8,13 +8,11 @@ and returned as a structured error instead.
 
 from __future__ import annotations
 
-import math
 import os
 from typing import Any
 
-import numpy as np
-
-from sims import ParamError, list_scenarios, run
+from sims import ParamError, get_scenario, list_scenarios, run
+from sims.encoding import clean
 
 WARM_MAX_POINTS = 10
 
@@ -48,25 +46,6 @@ def ping() -> int:
     return os.getpid()
 
 
-def sanitize(value: Any) -> Any:
-    """Recursively turn numpy scalars/arrays into Python values and NaN/inf into None."""
-    if isinstance(value, bool) or value is None or isinstance(value, (int, str)):
-        return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, np.ndarray):
-        return sanitize(value.tolist())
-    if isinstance(value, (np.floating, np.integer, np.bool_)):
-        return sanitize(value.item())
-    if isinstance(value, complex):
-        return [sanitize(value.real), sanitize(value.imag)]
-    if isinstance(value, dict):
-        return {str(k): sanitize(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [sanitize(v) for v in value]
-    return value
-
-
 def run_scenario(
     scenario_id: str,
     params: dict[str, Any] | None,
@@ -75,22 +54,27 @@ def run_scenario(
     max_points: int | None,
     with_reference: bool,
 ) -> dict[str, Any]:
-    """Run one scenario and package the outcome.
+    """Run one scenario and encode the outcome here, in the worker.
 
     Returns
     -------
     dict
-        ``{"ok": True, "result": <run response>}``, or ``{"ok": False, "errors": [...]}``
-        for invalid input, or ``{"ok": False, "not_found": id}`` for an unknown scenario.
+        ``{"ok": True, "json": <run response as JSON bytes>}`` (:mod:`sims.encoding`: the
+        event loop only forwards the bytes), or ``{"ok": False, "errors": [...]}`` for
+        invalid input, or ``{"ok": False, "not_found": id}`` for an unknown scenario id.
+        Any other exception — a ``KeyError`` inside a scenario included — propagates:
+        it is a failure of the run, not an unknown scenario.
     """
+    try:
+        get_scenario(scenario_id)
+    except KeyError:
+        return {"ok": False, "not_found": scenario_id}
     try:
         result = run(scenario_id, params=params, plant=plant, duration=duration,
                      max_points=max_points, with_reference=with_reference)
     except ParamError as exc:
-        return {"ok": False, "errors": sanitize(exc.errors)}
-    except KeyError:
-        return {"ok": False, "not_found": scenario_id}
-    return {"ok": True, "result": sanitize(result.to_dict())}
+        return {"ok": False, "errors": clean(exc.errors)}
+    return {"ok": True, "json": result.to_json()}
 
 
 def run_batch_chunk(
@@ -126,10 +110,10 @@ def run_batch_chunk(
         except Exception as exc:  # noqa: BLE001 - one bad point must not fail the job
             out.append({"metrics": {"stable": None}, "error": f"{type(exc).__name__}: {exc}"})
             continue
-        values = sanitize(r.metrics)
+        values = clean(r.metrics)
         if metrics is not None:
             values = {m: values.get(m) for m in metrics if m != "stable"}
-            values["stable"] = sanitize(r.metrics.get("stable"))
+            values["stable"] = clean(r.metrics.get("stable"))
         out.append({"metrics": values})
     return out
 
