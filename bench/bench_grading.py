@@ -5,7 +5,7 @@ Run with ``.venv/bin/python bench/bench_grading.py`` (``--reps N``, default 100)
 
 What is timed
 -------------
-* ``sims.exercises.grade(answer, kind, key)`` — parse, build sympy objects, numeric
+* ``exercises.grade(answer, kind, key)`` — parse, build sympy objects, numeric
   comparison (and slip detection for wrong answers) — for a correct and a wrong answer of
   every kind, warm: a few untimed calls first, then ``--reps`` timed calls.
 * The symbolic fallback (an answer the numeric check cannot decide, settled by ``simplify``
@@ -34,7 +34,8 @@ import sympy as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sims.exercises import (  # noqa: E402
+from app.services import grading_worker  # noqa: E402
+from exercises import (  # noqa: E402
     ChoiceAnswer,
     EquationAnswer,
     ExpressionAnswer,
@@ -53,9 +54,7 @@ from sims.exercises import (  # noqa: E402
     grade,
     parse,
     pole_placement,
-    shutdown_worker,
     specs,
-    warm_up_worker,
 )
 
 RESULTS = ROOT / "bench" / "results"
@@ -153,7 +152,8 @@ def main() -> None:
     args = ap.parse_args()
 
     t0 = time.perf_counter()
-    warm_up_worker()
+    worker = grading_worker.install()  # as the app grades: simplify in a process
+    worker.warm_up()
     worker_start_s = time.perf_counter() - t0
 
     rows: list[dict[str, Any]] = []
@@ -188,7 +188,7 @@ def main() -> None:
         st = _stats(_time(rej, 20, warm=1))
         hostile.append({"input": label, "chars": len(text), "rejected": msg != "ACCEPTED",
                         "message": msg, **st})
-    shutdown_worker()
+    worker.shutdown()
 
     info = {
         "date": dt.date.today().isoformat(),

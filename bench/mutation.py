@@ -84,8 +84,8 @@ TARGETS: tuple[Target, ...] = (
     Target("blocks", "sims/blocks.py", ("tests/test_sims_blocks.py", *LECTURE_TESTS)),
     Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS)),
     # parser and grader
-    Target("parser", "sims/exercises/parser.py", tuple(GRADING_TESTS)),
-    Target("grading", "sims/exercises/grading.py", tuple(GRADING_TESTS)),
+    Target("parser", "exercises/parser.py", tuple(GRADING_TESTS)),
+    Target("grading", "exercises/grading.py", tuple(GRADING_TESTS)),
     # auth / CSRF
     Target("accounts", "app/services/accounts.py",
            ("tests/test_auth.py", "tests/test_exercises_api.py")),

@@ -22,9 +22,9 @@ from app.main import create_app
 from app.services import accounts
 from app.services import exercises as exsvc
 from app.services.accounts import RateLimiter
-from sims.exercises import FreeTextAnswer, RationalFunctionAnswer, SelfCheckAnswer, specs
-from sims.exercises import bank as bank_mod
-from sims.exercises.bank import Exercise, Part
+from exercises import FreeTextAnswer, RationalFunctionAnswer, SelfCheckAnswer, specs
+from exercises import bank as bank_mod
+from exercises.bank import Exercise, Part
 from sims.params import Text
 
 PASSWORD = "student pass 1"

@@ -14,9 +14,9 @@ import pytest
 import sympy as sp
 from scipy.linalg import solve_continuous_are
 
+from exercises import FreeTextAnswer, SelfCheckAnswer, grade
+from exercises.bank import Exercise, ch02, ch06, ch07, ch08, get_exercise, list_exercises
 from sims import run
-from sims.exercises import FreeTextAnswer, SelfCheckAnswer, grade
-from sims.exercises.bank import Exercise, ch02, ch06, ch07, ch08, get_exercise, list_exercises
 
 # ids found in the lecture text (1.4, 2.4, 3.4, 4.3, 5.5, 6.4, 7.4, 8.4 演習問題)
 LECTURE_IDS = (

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from sims.exercises.bank import ch10, ch13, ch14, ch15, ch16, get_exercise, list_exercises
-from sims.exercises.bank.ch09 import ss_fig96
-from sims.exercises.kinds import FreeTextAnswer, SelfCheckAnswer
+from exercises.bank import ch10, ch13, ch14, ch15, ch16, get_exercise, list_exercises
+from exercises.bank.ch09 import ss_fig96
+from exercises.kinds import FreeTextAnswer, SelfCheckAnswer
 
 # ids found in the lecture text (ch. 9.4, 10.4, 11.4, 12.2, 13.4, 14.4, 15.4, 16.5)
 EXPECTED_IDS = (

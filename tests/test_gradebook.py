@@ -19,9 +19,9 @@ from app.config import Settings
 from app.db import Attempt
 from app.main import create_app
 from app.services.accounts import create_instructor
-from sims.exercises import FreeTextAnswer, RationalFunctionAnswer, specs
-from sims.exercises import bank as bank_mod
-from sims.exercises.bank import Exercise, Part
+from exercises import FreeTextAnswer, RationalFunctionAnswer, specs
+from exercises import bank as bank_mod
+from exercises.bank import Exercise, Part
 from sims.params import Text
 
 PASSWORD = "student pass 1"

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from sims.exercises import (
+from exercises import (
     ChoiceAnswer,
     EquationAnswer,
     ExpressionAnswer,
@@ -25,7 +25,6 @@ from sims.exercises import (
     grade,
     pole_placement,
     preview,
-    shutdown_worker,
     specs,
 )
 
@@ -254,7 +253,19 @@ def test_symbolic_fallback_proves_equality() -> None:
     assert r.verdict == "correct" and r.details.get("symbolic") is True
 
 
-def test_symbolic_timeout_gives_unverified() -> None:
+@pytest.fixture
+def process_worker():
+    """The app's symbolic runner: a process killed when a job exceeds its time limit."""
+    from app.services import grading_worker
+    from exercises import symbolic
+
+    worker = grading_worker.install()
+    yield worker
+    worker.shutdown()
+    symbolic.use(None)
+
+
+def test_symbolic_timeout_gives_unverified(process_worker) -> None:
     kind = ExpressionAnswer(symbols=X, symbolic_timeout=0.001)
     # equal to the key, but proving it means cancelling degree-60 polynomials inside the tower
     nasty = "exp(exp(exp(exp(exp((x^2-1)^30/((x-1)^30 (x+1)^29))))))"
@@ -263,9 +274,15 @@ def test_symbolic_timeout_gives_unverified() -> None:
     assert r.feedback_en == "could not be verified — simplify your answer"
     assert r.feedback_ja == "検証できませんでした。式を簡単にしてください"
     # the killed worker is replaced on demand
+    pid = process_worker.pid
     kind2 = ExpressionAnswer(symbols=X, symbolic_timeout=20.0)
     assert grade("exp(exp(exp(exp(exp((x^2-1)/(x-1))))))", kind2, TOWER_KEY).verdict == "correct"
+    assert process_worker.pid not in (None, pid)
 
 
-def teardown_module() -> None:
-    shutdown_worker()
+def test_library_default_runs_in_process() -> None:
+    from exercises import symbolic
+
+    assert symbolic._runner is symbolic.in_process  # no process unless a service asks
+    x = sp.Symbol("x")
+    assert symbolic.run("diff", (x**2 - 1) / (x - 1), x + 1, 1.0) == "zero"

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-from sims.exercises import (
+from exercises import (
     MatrixAnswer,
     ParseError,
     RationalFunctionAnswer,
@@ -20,7 +20,8 @@ from sims.exercises import (
 )
 
 SPECS = specs("omega_n", "zeta", "s", "x")
-PKG = Path(__file__).resolve().parents[1] / "sims" / "exercises"
+ROOT = Path(__file__).resolve().parents[1]
+PKG = ROOT / "exercises"
 
 HOSTILE: dict[str, str] = {
     "import": "__import__('os').system('ls')",
@@ -105,7 +106,9 @@ def test_process_still_healthy() -> None:
 
 
 def _sources() -> dict[str, str]:
-    return {p.name: p.read_text(encoding="utf-8") for p in sorted(PKG.glob("*.py"))}
+    # the grading package and the service's symbolic worker: neither evaluates text
+    files = [*sorted(PKG.glob("*.py")), ROOT / "app" / "services" / "grading_worker.py"]
+    return {p.name: p.read_text(encoding="utf-8") for p in files}
 
 
 BANNED_NAMES = {"eval", "exec", "compile", "sympify", "parse_expr", "lambdify", "S",
@@ -114,7 +117,7 @@ BANNED_NAMES = {"eval", "exec", "compile", "sympify", "parse_expr", "lambdify", 
 
 def test_no_eval_in_sources() -> None:
     srcs = _sources()
-    assert {"parser.py", "grading.py", "kinds.py"} <= set(srcs)
+    assert {"parser.py", "grading.py", "kinds.py", "symbolic.py", "grading_worker.py"} <= set(srcs)
     for name, src in srcs.items():
         assert "eval(" not in src and "exec(" not in src, name
         tree = ast.parse(src)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from sims.exercises.parser import (
+from exercises.parser import (
     Limits,
     ParseError,
     SymbolSpec,

@@ -1,7 +1,7 @@
 """Exercises for students: variants, attempts, grading, model-answer policy, gradebook.
 
 Every submitted answer is stored (verdict ``"received"``) *before* it is graded; grading
-runs in a thread pool (the symbolic step of :mod:`sims.exercises.grading` has its own
+runs in a thread pool (the symbolic step of :mod:`exercises.grading` has its own
 worker process with a time limit), then the row is updated. If grading raises or times
 out the row keeps the raw input with verdict ``"error"`` and ``python -m app.cli regrade``
 grades it later.
@@ -29,10 +29,10 @@ import numpy as np
 import sympy
 from sqlalchemy import func, select
 
-from sims.exercises import bank
-from sims.exercises.bank import Exercise, variant_seed
-from sims.exercises.grading import GradeResult, preview
-from sims.exercises.kinds import FreeTextAnswer, SelfCheckAnswer
+from exercises import bank
+from exercises.bank import Exercise, variant_seed
+from exercises.grading import GradeResult, preview
+from exercises.kinds import FreeTextAnswer, SelfCheckAnswer
 
 from ..db import (
     Attempt,
@@ -45,6 +45,7 @@ from ..db import (
     aware,
     utcnow,
 )
+from . import grading_worker
 from .accounts import CurrentUser
 
 log = logging.getLogger(__name__)
@@ -198,9 +199,12 @@ class ExerciseService:
     def __init__(self, db: Database, grade_workers: int = 4):
         self.db = db
         self.executor = ThreadPoolExecutor(grade_workers, thread_name_prefix="grading")
+        # untrusted answers: the symbolic fallback runs in a process killed on timeout
+        self.symbolic = grading_worker.install()
 
     def shutdown(self) -> None:
         self.executor.shutdown(wait=False, cancel_futures=True)
+        self.symbolic.shutdown()
 
     # -- lookups -----------------------------------------------------------------------------
 

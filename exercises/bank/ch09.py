@@ -15,7 +15,8 @@ from typing import Any
 
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import MatrixAnswer, specs
 from .base import Exercise, Part, Variant
 

@@ -13,7 +13,8 @@ import functools
 
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import MatrixAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part
 

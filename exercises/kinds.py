@@ -1,9 +1,9 @@
 """Answer kinds: one frozen dataclass per kind, holding its grading options.
 
 The key (model answer) is not part of the kind: the exercise bank computes keys as sympy
-expressions / numpy arrays and passes them to :func:`sims.exercises.grading.grade` beside
-the kind. Kinds that take symbols hold a tuple of :class:`~sims.exercises.parser.SymbolSpec`
-and build their :class:`~sims.exercises.parser.SymbolTable` once (cached).
+expressions / numpy arrays and passes them to :func:`exercises.grading.grade` beside
+the kind. Kinds that take symbols hold a tuple of :class:`~exercises.parser.SymbolSpec`
+and build their :class:`~exercises.parser.SymbolTable` once (cached).
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ def specs(*items: str | SymbolSpec, **domains: str) -> tuple[SymbolSpec, ...]:
     Parameters
     ----------
     *items : str or SymbolSpec
-        ``"s"``, ``"t"``, ``"z"`` become :func:`~sims.exercises.parser.variable`; other
+        ``"s"``, ``"t"``, ``"z"`` become :func:`~exercises.parser.variable`; other
         strings become positive symbols; specs pass through.
     **domains : str
         Domain per name, e.g. ``K="real"``.

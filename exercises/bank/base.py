@@ -1,7 +1,7 @@
 """What an exercise is: the lecture's 演習問題 as gradable parts with computed keys.
 
 An :class:`Exercise` has parts; each :class:`Part` has an answer kind (from
-:mod:`sims.exercises.kinds`) and a ``key`` function that computes the key from the
+:mod:`exercises.kinds`) and a ``key`` function that computes the key from the
 lecture's own models (sympy for symbolic, numpy for numeric) for a student's variant.
 Numeric exercises draw per-student values (``variant``), seeded by student and exercise,
 and the key is recomputed for them.
@@ -17,7 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ...params import Text
+from sims.params import Text
+
 from ..grading import GradeResult, grade
 from ..kinds import AnswerKind
 

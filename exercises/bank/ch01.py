@@ -11,7 +11,8 @@ import functools
 import numpy as np
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import EquationAnswer, ExpressionAnswer, NumberSetAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part, Variant
 

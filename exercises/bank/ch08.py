@@ -13,7 +13,8 @@ import functools
 import numpy as np
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import ExpressionAnswer, FunctionOfTAnswer, SelfCheckAnswer, specs
 from .base import Exercise, Part, Variant
 from .ch07 import pendulum_state_space, s

@@ -1,6 +1,6 @@
 """Chapter 6 exercises (mode decomposition for the cart with input delay, 6.4 演習問題; A.6).
 
-Same construction as chapter 2 (:func:`sims.exercises.bank.ch02.modal_design`) with
+Same construction as chapter 2 (:func:`exercises.bank.ch02.modal_design`) with
 :math:`G_1(s) = k/s` (6.2): (6.7)(6.8) from :math:`G(s)`, the transform (6.9) as the
 unitriangular diagonalizing :math:`S`, (6.10)(6.11), and :math:`F_1 = p_1` (6.12).
 """
@@ -11,7 +11,8 @@ import functools
 
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import ExpressionAnswer, MatrixAnswer, specs
 from .base import Exercise, Part
 from .ch02 import P1_SPEC, L, ModalDesign, k, modal_design, pade1, s

@@ -14,7 +14,8 @@ import math
 import numpy as np
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import (
     ExpressionAnswer,
     NumberAnswer,

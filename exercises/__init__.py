@@ -2,7 +2,7 @@
 
 Typical use::
 
-    from sims.exercises import RationalFunctionAnswer, grade, specs
+    from exercises import RationalFunctionAnswer, grade, specs
     import sympy as sp
 
     wn, z, s = sp.symbols("omega_n zeta s")
@@ -10,11 +10,11 @@ Typical use::
     r = grade("wn^2/(s^2+2 zeta wn s+wn^2)", kind, wn**2 / (s**2 + 2*z*wn*s + wn**2))
     r.verdict  # "correct"
 
-Student text is parsed by :mod:`sims.exercises.parser` (tokenizer + recursive descent into
+Student text is parsed by :mod:`exercises.parser` (tokenizer + recursive descent into
 its own AST, sympy objects built explicitly); it is never passed to ``eval``/``sympify``.
 """
 
-from .grading import GradeResult, grade, preview, shutdown_worker, warm_up_worker
+from .grading import GradeResult, grade, preview
 from .kinds import (
     AnswerKind,
     BooleanAnswer,
@@ -81,9 +81,7 @@ __all__ = [
     "parse_ast",
     "pole_placement",
     "preview",
-    "shutdown_worker",
     "specs",
     "to_tex",
     "variable",
-    "warm_up_worker",
 ]

@@ -11,8 +11,9 @@ directly over the sympy tree — no ``lambdify``) at random points of each symbo
 0.7 + 1.3j, ``t`` in [0.1, 5]); points where a side is not finite or near a pole are skipped.
 Equal at all valid points (relative tolerance, 1e-8 by default) → correct; clearly different
 at a point → incorrect; otherwise (too few valid points, borderline differences) the answer
-goes to ``sympy.simplify(a - b) == 0`` in a worker process with a time limit; a timeout
-gives ``"unverified"``.
+goes to ``sympy.simplify(a - b) == 0`` through :mod:`exercises.symbolic` — in a worker
+process with a time limit when a service has installed one (the app does); a timeout gives
+``"unverified"``.
 
 Feedback names slips without revealing the key: sign error, reciprocal, constant factor,
 transposed matrix, wrong orientation, which of the *student's* poles is not right.
@@ -20,12 +21,9 @@ transposed matrix, wrong orientation, which of the *student's* poles is not righ
 
 from __future__ import annotations
 
-import atexit
 import cmath
 import logging
 import math
-import multiprocessing as mp
-import threading
 import unicodedata
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -34,6 +32,7 @@ from typing import Any
 import numpy as np
 import sympy
 
+from . import symbolic
 from .kinds import (
     AnswerKind,
     ChoiceAnswer,
@@ -54,7 +53,7 @@ from .kinds import (
 )
 from .parser import Parsed, ParseError, SymbolSpec, SymbolTable, parse
 
-__all__ = ["GradeResult", "grade", "preview", "shutdown_worker", "warm_up_worker"]
+__all__ = ["GradeResult", "grade", "preview"]
 
 log = logging.getLogger(__name__)
 
@@ -271,123 +270,6 @@ def _compare_exprs(pairs: Sequence[tuple[sympy.Expr, sympy.Expr]], specs: Sequen
 
 
 # --------------------------------------------------------------------------------------------
-# symbolic fallback in a worker process
-# --------------------------------------------------------------------------------------------
-
-
-def _worker_main(conn: Any) -> None:  # pragma: no cover - runs in the child process
-    """Child process: answer ``(op, a, b)`` jobs with a simplify verdict."""
-    conn.send("ready")
-    while True:
-        try:
-            job = conn.recv()
-        except EOFError:
-            return
-        if job is None:
-            return
-        op, a, b = job
-        try:
-            verdict = _symbolic_verdict(op, a, b)
-        except Exception:  # noqa: BLE001 - a failed simplify is just "unknown"
-            verdict = "unknown"
-        conn.send(verdict)
-
-
-def _symbolic_verdict(op: str, a: sympy.Expr, b: sympy.Expr) -> str:
-    """``cancel`` at every node first (cheap, reaches inside functions), then ``simplify``."""
-    if op == "diff":
-        r = sympy.bottom_up(a, sympy.cancel) - sympy.bottom_up(b, sympy.cancel)
-        if r != 0:
-            r = sympy.simplify(r)
-        if r == 0:
-            return "zero"
-        return "nonzero" if (r.is_number and r.is_zero is False) else "unknown"
-    # "ratio": is a/b a non-zero finite constant?
-    r = sympy.bottom_up(a, sympy.cancel) / sympy.bottom_up(b, sympy.cancel)
-    if not r.is_number:
-        r = sympy.simplify(r)
-    return "const" if (r.is_number and r.is_zero is False and r.is_finite) else "unknown"
-
-
-class _SymbolicWorker:
-    """One persistent spawn-context process; killed and restarted after a timeout."""
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._proc: Any = None
-        self._conn: Any = None
-
-    def _start(self) -> None:
-        ctx = mp.get_context("spawn")
-        parent, child = ctx.Pipe()
-        proc = ctx.Process(target=_worker_main, args=(child,), daemon=True,
-                           name="grading-simplify")
-        proc.start()
-        child.close()
-        if not parent.poll(120.0):
-            proc.kill()
-            raise RuntimeError("symbolic worker did not start")
-        parent.recv()
-        self._proc, self._conn = proc, parent
-
-    def _stop(self) -> None:
-        if self._proc is not None:
-            try:
-                self._proc.kill()
-                self._proc.join(5.0)
-            finally:
-                self._proc, self._conn = None, None
-
-    def warm_up(self) -> None:
-        with self._lock:
-            if self._proc is None or not self._proc.is_alive():
-                self._start()
-
-    def run(self, op: str, a: sympy.Expr, b: sympy.Expr, timeout: float) -> str:
-        """``"zero"``/``"nonzero"``/``"const"``/``"unknown"``/``"timeout"``."""
-        with self._lock:
-            try:
-                if self._proc is None or not self._proc.is_alive():
-                    self._start()
-                self._conn.send((op, a, b))
-                if self._conn.poll(timeout):
-                    return str(self._conn.recv())
-                self._stop()
-                return "timeout"
-            except Exception:  # noqa: BLE001 - worker trouble must not reach the student
-                log.exception("symbolic worker failed")
-                self._stop()
-                return "unknown"
-
-    def shutdown(self) -> None:
-        with self._lock:
-            if self._conn is not None:
-                try:
-                    self._conn.send(None)
-                except OSError:
-                    pass
-            self._stop()
-
-    @property
-    def pid(self) -> int | None:
-        return self._proc.pid if self._proc is not None else None
-
-
-_WORKER = _SymbolicWorker()
-atexit.register(_WORKER.shutdown)
-
-
-def warm_up_worker() -> None:
-    """Start the symbolic worker now (it imports sympy; ~1–2 s) instead of on first use."""
-    _WORKER.warm_up()
-
-
-def shutdown_worker() -> None:
-    """Stop the symbolic worker (it restarts on demand)."""
-    _WORKER.shutdown()
-
-
-# --------------------------------------------------------------------------------------------
 # keys
 # --------------------------------------------------------------------------------------------
 
@@ -474,7 +356,7 @@ def _slip_feedback(c: _Cmp) -> tuple[str, str, str]:
 
 def _symbolic(kind: ExpressionAnswer | MatrixAnswer, op: str, a: sympy.Expr,
               b: sympy.Expr) -> str:
-    return _WORKER.run(op, a, b, kind.symbolic_timeout)
+    return symbolic.run(op, a, b, kind.symbolic_timeout)
 
 
 def _grade_expression(text: str, kind: ExpressionAnswer, key: Any) -> GradeResult:
@@ -871,7 +753,7 @@ def grade(answer: str, kind: AnswerKind, key: Any = None) -> GradeResult:
     answer : str
         What the student typed (never evaluated as code).
     kind : AnswerKind
-        The answer kind with its options (see :mod:`sims.exercises.kinds`).
+        The answer kind with its options (see :mod:`exercises.kinds`).
     key : object
         The model answer as the exercise bank computes it: sympy expression (expression,
         rational function, polynomial, function of t), ``sympy.Eq``/(lhs, rhs)/expression

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import ExpressionAnswer, MatrixAnswer, specs
 from ..parser import SymbolSpec
 from .base import Exercise, Part

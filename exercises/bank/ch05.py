@@ -11,7 +11,8 @@ import functools
 
 import sympy as sp
 
-from ...params import Text
+from sims.params import Text
+
 from ..kinds import FreeTextAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part
 

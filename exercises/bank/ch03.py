@@ -14,8 +14,9 @@ import math
 import numpy as np
 import sympy as sp
 
-from ...design.simc import half_rule, pi_fopdt_margins, simc_pi
-from ...params import Text
+from sims.design.simc import half_rule, pi_fopdt_margins, simc_pi
+from sims.params import Text
+
 from ..kinds import ExpressionAnswer, NumberAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part, Variant
 
