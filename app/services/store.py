@@ -26,13 +26,9 @@ from sqlalchemy import (
     select,
     update,
 )
-from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
+from sqlalchemy.orm import Mapped, Session, mapped_column, sessionmaker
 
-from ..db import aware, make_engine
-
-
-class Base(DeclarativeBase):
-    """Declarative base of the service's tables."""
+from ..db import Base, aware, make_engine
 
 
 def _now() -> datetime:
@@ -91,7 +87,8 @@ class Store:
         # the app's engine settings: SQLite shared across threads with a busy timeout,
         # PostgreSQL with pre-ping (a restarted server must not fail the next request)
         self.engine = make_engine(url)
-        Base.metadata.create_all(self.engine)
+        # the schema is Alembic's; a store opened on its own creates only its own tables
+        Base.metadata.create_all(self.engine, tables=[t.__table__ for t in _TABLES])
         self._session = sessionmaker(self.engine, expire_on_commit=False)
 
     def close(self) -> None:
@@ -171,3 +168,6 @@ class Store:
                                  .where(BatchJob.status.in_(("queued", "running")))
                                  .order_by(BatchJob.created_at)))
         return [j for j in (self.get_job(i) for i in ids) if j is not None]
+
+
+_TABLES = (BatchJob, BatchResult)
