@@ -138,32 +138,36 @@ def _overshoot_pct(t: np.ndarray, y: np.ndarray, r_f: float, t_d: float) -> floa
 
 def loop_setup(loop: TankLoop, values: dict[str, Any], plant: dict[str, Any], dt: float,
                duration: float, main: ControllerModel, design: Design,
-               ideal: PlantModel, comparisons: dict[str, ControllerModel],
+               ideal: PlantModel, comparisons: dict[str, ControllerModel | None],
                frequency: dict[str, Any] | None = None) -> Setup:
     """Setup of a tank loop, with comparison loops simulated here and added as signals.
 
     The engine runs one controller per run; each comparison (e.g. the plain IMC of
     fig. 13.7) is simulated with the same plant, sensor, reference and disturbance, and
-    its ``y``/``v`` become the signals ``y_<name>``/``v_<name>``. For every loop the
-    design gets ``overshoot_<name>`` (% of the reference step, before the disturbance)
-    and ``undershoot_<name>`` (m below ``r_f`` after it); the scenario's own loop is
-    ``main``.
+    its ``y``/``v`` become the signals ``y_<name>``/``v_<name>``. A comparison given as
+    ``None`` *is* the scenario's own loop (e.g. "modified" when ``modified`` is on): it is
+    not simulated twice, its signals are the run's. For every loop the design gets
+    ``overshoot_<name>`` (% of the reference step, before the disturbance) and
+    ``undershoot_<name>`` (m below ``r_f`` after it); the scenario's own loop is ``main``,
+    measured on the run itself (``Setup.derived``).
     """
     sim_plant, n_delay = simulated_plant(loop, values, plant, dt)
     t = times(duration, dt)
-    r_f = values["r_f"]
+    r_f, t_d = values["r_f"], values["t_d"]
     ref = step(t, r_f, 0.0)
-    d_in = tank.injection(len(t), dt, values["d_size"], values["t_d"])
+    d_in = tank.injection(len(t), dt, values["d_size"], t_d)
     sensor = _sensor(plant)
     extra = dict(design.extra)
     cmp_signals: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-    for name, ctrl in {"main": main, **comparisons}.items():
+    same_as_main = [name for name, ctrl in comparisons.items() if ctrl is None]
+    for name, ctrl in comparisons.items():
+        if ctrl is None:
+            continue
         s = simulate(sim_plant, ctrl, ref, dt, sensor=sensor, d_in=d_in, in_delay=n_delay)
         y = s.y[:, 0]
-        extra[f"overshoot_{name}"] = _overshoot_pct(s.t, y, r_f, values["t_d"])
-        extra[f"undershoot_{name}"] = _undershoot(s.t, y, r_f, values["t_d"])
-        if name != "main":
-            cmp_signals[name] = (y, s.u[:, 0])
+        extra[f"overshoot_{name}"] = _overshoot_pct(s.t, y, r_f, t_d)
+        extra[f"undershoot_{name}"] = _undershoot(s.t, y, r_f, t_d)
+        cmp_signals[name] = (y, s.u[:, 0])
     design = Design(design.gains, design.closed_loop_poles, extra)
 
     def signals(s: SimResult) -> dict[str, np.ndarray]:
@@ -175,13 +179,23 @@ def loop_setup(loop: TankLoop, values: dict[str, Any], plant: dict[str, Any], dt
         for name, (y, v) in cmp_signals.items():
             out[f"y_{name}"] = y[:n]
             out[f"v_{name}"] = v[:n]
+        for name in same_as_main:
+            out[f"y_{name}"], out[f"v_{name}"] = out["y"], out["v"]
+        return out
+
+    def derived(s: SimResult) -> dict[str, float]:
+        y = s.y[:, 0]
+        out = {}
+        for name in ("main", *same_as_main):
+            out[f"overshoot_{name}"] = _overshoot_pct(s.t, y, r_f, t_d)
+            out[f"undershoot_{name}"] = _undershoot(s.t, y, r_f, t_d)
         return out
 
     # step metrics stop at the injection; the disturbance response is measured on its own
     return Setup(sim_plant, main, ref, design, signals, sensor, d_in=d_in, in_delay=n_delay,
                  saturation_limit=values["v_max"], stability_pair=(ideal, main),
                  frequency=frequency,
-                 disturbance_at=values["t_d"] if values["d_size"] != 0.0 else None)
+                 disturbance_at=t_d if values["d_size"] != 0.0 else None, derived=derived)
 
 
 def mode_controller(loop: TankLoop, values: dict[str, Any], dt: float, modified: bool
@@ -199,11 +213,12 @@ def build_mode_imc(loop: TankLoop, compare_plain: bool):
 
     def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
               ) -> Setup:
-        main, design, ideal = mode_controller(loop, values, dt, values["modified"])
-        comps = {}
-        if compare_plain:
-            comps["imc"] = mode_controller(loop, values, dt, False)[0]
-            comps["modified"] = mode_controller(loop, values, dt, True)[0]
+        modified = values["modified"]
+        main, design, ideal = mode_controller(loop, values, dt, modified)
+        comps: dict[str, ControllerModel | None] = {}
+        if compare_plain:  # both loops are drawn; the one the switch selects is the run
+            comps["imc"] = None if not modified else mode_controller(loop, values, dt, False)[0]
+            comps["modified"] = None if modified else mode_controller(loop, values, dt, True)[0]
         return loop_setup(loop, values, plant, dt, duration, main, design, ideal, comps)
 
     return build
@@ -241,10 +256,12 @@ def build_pi(loop: TankLoop, compare: str | None):
         K_P, T_I = design.gains["K_P"], design.gains["T_I"]
         T_t = values["T_t"] if values["anti_windup"] else None
         main = pi_aw.controller(K_P, T_I, dt, values["v_max"], T_t)
-        comps: dict[str, ControllerModel] = {}
-        if compare == "noaw":
-            comps["noaw"] = pi_aw.controller(K_P, T_I, dt, values["v_max"], None)
-            comps["aw"] = pi_aw.controller(K_P, T_I, dt, values["v_max"], values["T_t"])
+        comps: dict[str, ControllerModel | None] = {}
+        if compare == "noaw":  # both are drawn; the one the switch selects is the run
+            aw = values["anti_windup"]
+            comps["noaw"] = pi_aw.controller(K_P, T_I, dt, values["v_max"], None) if aw else None
+            comps["aw"] = None if aw else pi_aw.controller(K_P, T_I, dt, values["v_max"],
+                                                           values["T_t"])
         elif compare == "imc":
             comps["imc"] = mode_controller(loop, values, dt, True)[0]
         ideal = lti(*design_model(loop, values))
