@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
+import os
 
-import uvicorn
+# The server runs in parallel across processes (simulation workers, batch, grading): a
+# threaded BLAS inside each would only fight over the cores (ms of wake-ups per small
+# product). Set before numpy is imported here or in any child process.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
 
-from .config import Settings
-from .main import create_app
+import argparse  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import uvicorn  # noqa: E402
+
+from .config import Settings  # noqa: E402
+from .main import create_app  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> None:

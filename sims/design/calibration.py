@@ -182,10 +182,11 @@ def least_squares_gain(x: np.ndarray, y: np.ndarray) -> float:
     """
     x = np.asarray(x, float)
     y = np.asarray(y, float)
-    xx = float(np.dot(x, x))
+    # plain sums, not BLAS ddot: a threaded BLAS on a busy machine costs ms per call
+    xx = float(np.sum(x * x))
     if xx == 0.0 or not math.isfinite(xx):
         return math.nan
-    return float(np.dot(x, y)) / xx
+    return float(np.sum(x * y)) / xx
 
 
 def dead_zone_from_stops(u: np.ndarray, y: np.ndarray, window: int) -> float:
