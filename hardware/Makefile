@@ -2,6 +2,8 @@
 #   make -C hardware test      build + run the host tests (frames, device, sims vectors)
 #   make -C hardware lib       build/libcontrol_core.so for ctypes (virtual device)
 #   make -C hardware vectors   regenerate vectors/ from sims (needs the project venv)
+#   make -C hardware cards     regenerate firmware/core/controller_cards.hpp and the
+#                              PROTOCOL.md §5 table from the sims controller cards
 #   make -C hardware sketch-sources   copy core/ into the sketch folder for the Arduino IDE
 CXX ?= g++
 # -ffp-contract=off: no fused multiply-add, so the arithmetic rounds exactly like sims
@@ -16,7 +18,7 @@ TEST_SRC := tests/test_main.cpp tests/test_framing.cpp tests/test_device.cpp \
             tests/test_vectors.cpp tests/test_sensors.cpp
 VECTORS := $(wildcard vectors/*.csv)
 
-.PHONY: all test lib vectors sketch-sources clean
+.PHONY: all test lib vectors cards sketch-sources clean
 
 all: test lib
 
@@ -36,6 +38,9 @@ lib: $(BUILD)/libcontrol_core.so
 
 vectors:
 	$(PYTHON) vectors/make_vectors.py
+
+cards:
+	$(PYTHON) controller_cards.py
 
 sketch-sources:
 	mkdir -p firmware/control_lab/src/core

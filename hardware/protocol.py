@@ -17,6 +17,9 @@ PROTOCOL_VERSION = 2
 MAX_PAYLOAD = 512
 #: longest output delay line N of firmware 0.2 (samples of f64: 32 KB of the Due's SRAM)
 MAX_OUTPUT_DELAY = 4096
+#: sample periods firmware 0.2 accepts (HELLO_REPLY dt_min_us, dt_max_us)
+DT_MIN_US, DT_MAX_US = 250, 100_000
+FIRMWARE_VERSION = "control-lab-fw 0.2.0"
 #: TELEMETRY sample: t_us:u32 y:f32 v:f32 u:f32 r:f32 flags:u8
 TELEMETRY_SAMPLE = struct.Struct("<IffffB")
 TELEMETRY_HEADER = 9
@@ -89,7 +92,12 @@ class Nak(IntEnum):
 
 
 class Controller(IntEnum):
-    """Controller ids offered by firmware v0.1 (packed layouts: PROTOCOL.md §5)."""
+    """Controller ids of firmware 0.2 (packed layouts: PROTOCOL.md §5).
+
+    The ids are the wire ids of the sims controller cards (``sims/controllers/cards.py``);
+    ``tests/test_controller_cards.py`` checks this enum against them, so the codec stays
+    importable without sims.
+    """
 
     CART_VELOCITY = 0
     P = 1

@@ -86,6 +86,16 @@ def load_core(build: bool = True) -> ctypes.CDLL:
         so.cl_device_controller_output.argtypes = [vp]
         so.cl_device_controller_output.restype = ctypes.c_double
         so.cl_firmware_version.restype = ctypes.c_char_p
+        dp = ctypes.POINTER(ctypes.c_double)
+        so.cl_controller_step.argtypes = [ctypes.c_int, dp, sz, dp, dp, dp, dp, dp]
+        so.cl_controller_step.restype = ctypes.c_int
+        so.cl_controller_state_size.argtypes = [ctypes.c_int, dp, sz]
+        so.cl_controller_state_size.restype = sz
+        so.cl_controller_log_size.argtypes = [ctypes.c_int]
+        so.cl_controller_log_size.restype = sz
+        so.cl_controller_validate.argtypes = [ctypes.c_int, ctypes.c_uint32, dp, sz,
+                                              ctypes.POINTER(ctypes.c_int)]
+        so.cl_controller_validate.restype = ctypes.c_int
         _lib = so
         return so
 

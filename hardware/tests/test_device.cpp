@@ -250,14 +250,14 @@ void test_output_delay() {
     Host h;
     const double F_v = 35.0, K_a = 35.0 * 0.083 / (1.0 + 35.0 * 0.083);
     const std::vector<double> p = {4.0, 4.0, 0.015, 0.001};
-    h.send(kSetController, set_controller(kCtrlIP, 1000, p, true, F_v, K_a, 3));
+    h.send(kSetController, set_controller(kCtrlIp, 1000, p, true, F_v, K_a, 3));
     CHECK(h.acked());
     h.send(kSetLimits, set_limits(1e3, 0, -1, 1, 200));
     h.send(kSetReference, set_reference(kRefConstant, 0.02, 0));
     h.send(kArm);
     h.send(kStart);
     Controller outer;
-    outer.configure(kCtrlIP, 1000, p.data(), p.size(), false, 0, 0);
+    outer.configure(kCtrlIp, 1000, p.data(), p.size(), false, 0, 0);
     CartVelocityLoop inner;
     inner.F_v = F_v;
     inner.K_a = K_a;
@@ -485,7 +485,7 @@ void test_device() {
   {
     Host h;
     double F_v = 35.0, K_a = 35.0 * 0.083 / (1.0 + 35.0 * 0.083);
-    h.send(kSetController, set_controller(kCtrlIP, 1000, {4.0, 4.0, 0.015, 0.001}, true,
+    h.send(kSetController, set_controller(kCtrlIp, 1000, {4.0, 4.0, 0.015, 0.001}, true,
                                           F_v, K_a));
     CHECK(h.acked());
     h.send(kSetLimits, set_limits(3.3, 0, -0.4, 0.4, 200));

@@ -36,6 +36,7 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from sims.controllers import mode_imc, pi_aw  # noqa: E402
+from sims.controllers.cards import CARDS  # noqa: E402
 from sims.engine import ControllerModel, simulate  # noqa: E402
 from sims.runner import validate_request  # noqa: E402
 from sims.scenarios import get_scenario  # noqa: E402
@@ -43,9 +44,8 @@ from sims.scenarios import get_scenario  # noqa: E402
 VECTOR_DIR = Path(__file__).resolve().parent
 FORMAT = "control-lab test vector v1"
 
-#: firmware controller ids (hardware/firmware/core/protocol.hpp, PROTOCOL.md §5)
-CONTROLLER_IDS = {"cart_velocity": 0, "p": 1, "pi": 2, "ip": 3, "imc_p": 4, "mode_imc": 5,
-                  "pi_aw": 6}
+#: firmware controller ids: the wire ids of the sims controller cards (PROTOCOL.md §5)
+CONTROLLER_IDS = {card.name: card.wire_id for card in CARDS}
 
 #: tolerance per controller: |u_c++ - u_sims| <= rtol·|u_sims| + atol (double on the host)
 RTOL = 1e-12

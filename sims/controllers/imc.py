@@ -19,6 +19,7 @@ from numba import njit
 from ..blocks import lag_step, saturation
 from ..engine import ControllerModel
 from ..signatures import CONTROLLER_STEP
+from .card import ControllerCard
 
 LOG_NAMES = ("x_f", "y_m", "e_imc")
 
@@ -42,3 +43,10 @@ def controller(F_1: float, T_f: float, v_max: float | None, dt: float) -> Contro
     limit = math.inf if v_max is None else float(v_max)
     return ControllerModel(imc_p_step, np.array([F_1, limit, math.exp(-dt / T_f), dt]),
                            np.zeros(2), LOG_NAMES)
+
+
+CARDS = (
+    ControllerCard("imc_p", 4, imc_p_step, ("F_1", "v_max", "a_f", "Δt"),
+                   ("real", "positive_inf", "fraction", "dt"), (4, 4), LOG_NAMES, 2,
+                   "[x_f, y_M]", "fig. 5.13, (5.20)–(5.24)", "`a_f = e^{−Δt/T_f}`"),
+)

@@ -28,6 +28,7 @@ from numba import njit
 from ..blocks import lag_step, saturation, zoh
 from ..engine import ControllerModel
 from ..signatures import CONTROLLER_STEP
+from .card import ControllerCard
 
 LOG_NAMES = ("v_l", "z1_hat", "x_f", "y_m")
 _HEAD = 9  # n2, F_1, 1/T(0), v_max, a_f, use_imc, e_max, 1/C_1, n
@@ -130,3 +131,34 @@ def controller(A, B, C, X, F_1: float, T_y_v0_0: float, v_max: float | None, dt:
     # without IMC only the observer states exist (the sampled-loop probe sees no dummies)
     n_state = (n - 1) + (1 + n if T_f is not None else 0)
     return ControllerModel(mode_imc_step, params, np.zeros(n_state), LOG_NAMES)
+
+
+MAX_ORDER = 4  # n = n_2 + 1 <= 4 on the firmware: 9 + 3 + 9 + 3 + 16 + 4 + 4 = 48 params
+
+
+def n_params(n2: int) -> int:
+    """Length of the packed parameters of :func:`pack` for the order ``n = n2 + 1``."""
+    n = n2 + 1
+    return _HEAD + n2 + n2 * n2 + n2 + n * n + n + n
+
+
+def state_size(params) -> int:
+    """``n_2`` observer states, plus ``x_f`` and the model's ``n`` with IMC."""
+    n2, use_imc, n = int(params[0]), params[5], int(params[8])
+    return n2 + (1 + n if use_imc > 0.5 else 0)
+
+
+CARDS = (
+    ControllerCard(
+        "mode_imc", 5, mode_imc_step,
+        ("n_2", "F_1", "1/T(0)", "v_max", "a_f", "use_imc", "e_max", "1/C_1", "n"),
+        ("layout", "real", "real", "positive_inf", "fraction", "flag", "positive_inf",
+         "nonzero", "layout"),
+        (n_params(0), n_params(MAX_ORDER - 1)), LOG_NAMES, state_size,
+        "[x̂_2 (n₂), x_f, x_M (n)] (x̂_2 only without IMC)",
+        "figs. 2.2/2.3, 6.2/6.3, 13.3/13.4",
+        "`mode_imc.pack(...)`: the head, then `X` (n₂), `A_d22` (n₂²), `B_d2` (n₂), "
+        "`A_dm` (n²), `B_dm` (n), `C_m` (n): `9 + n₂ + n₂² + n₂ + n² + n + n` values, "
+        "n = n₂ + 1 ≤ 4; Δt implicit in the ZOH matrices; `e_max` finite: modified IMC "
+        "(fig. 13.4)"),
+)

@@ -19,6 +19,7 @@ from numba import njit
 from ..blocks import integrator_step, saturation
 from ..engine import ControllerModel
 from ..signatures import CONTROLLER_STEP
+from .card import ControllerCard
 
 LOG_NAMES = ("e", "I", "u_l")
 
@@ -43,3 +44,11 @@ def controller(K_P: float, T_I: float, dt: float, v_max: float | None = None,
     params = np.array([K_P, T_I, math.inf if v_max is None else v_max,
                        0.0 if T_t is None else 1.0 / T_t, dt])
     return ControllerModel(pi_aw_step, params, np.zeros(1), LOG_NAMES)
+
+
+CARDS = (
+    ControllerCard("pi_aw", 6, pi_aw_step, ("K_P", "T_I", "v_max", "1/T_t", "Δt"),
+                   ("real", "positive_inf", "positive_inf", "nonneg", "dt"), (5, 5),
+                   LOG_NAMES, 1, "[I]", "(3.10), fig. 13.9",
+                   "`T_I = inf`: P only; `1/T_t = 0`: no anti-windup"),
+)

@@ -14,6 +14,7 @@ from numba import njit
 from ..blocks import integrator_step, saturation
 from ..engine import ControllerModel
 from ..signatures import CONTROLLER_STEP
+from .card import ControllerCard
 
 LOG_NAMES = ("e", "x_c", "v1")
 
@@ -70,3 +71,16 @@ def controller(kind: str, F_1: float, F_0: float = 0.0, v_max: float | None = No
     limit = math.inf if v_max is None else float(v_max)
     return ControllerModel(_STEPS[kind], np.array([F_1, F_0, limit, dt]), np.zeros(1),
                            LOG_NAMES)
+
+
+def _card(name: str, wire_id: int, step, equations: str) -> ControllerCard:
+    return ControllerCard(name, wire_id, step, ("F_1", "F_0", "v_max", "Δt"),
+                          ("real", "real", "positive_inf", "dt"), (4, 4), LOG_NAMES, 1,
+                          "[x_c]", equations)
+
+
+CARDS = (
+    _card("p", 1, p_step, "(5.2)(5.17)"),
+    _card("pi", 2, pi_step, "(5.8)(5.17)"),
+    _card("ip", 3, ip_step, "(5.13)(5.17), fig. 5.9"),
+)

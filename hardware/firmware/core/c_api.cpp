@@ -2,6 +2,7 @@
 
 #include <new>
 
+#include "controllers.hpp"
 #include "device.hpp"
 
 struct cl_device {
@@ -40,6 +41,40 @@ double cl_device_controller_output(const cl_device* d) { return d->dev.controlle
 int cl_max_output_delay(void) { return cl::kMaxOutputDelay; }
 void cl_device_estop_input(cl_device* d) { d->dev.estop_input(); }
 void cl_device_report_overrun(cl_device* d) { d->dev.report_overrun(); }
+
+int cl_controller_step(int id, const double* params, size_t n_params, double* state,
+                       const double* y, const double* r, double* u, double* log) {
+  if (id < 0 || id >= cl::kNumControllers) return int(cl::NakReason::kUnknownController);
+  const uint8_t cid = uint8_t(id);
+  cl::Validation v = cl::check_layout(cid, params, n_params);
+  if (!v.ok()) return int(v.reason);
+  double out_log[cl::kMaxLog];
+  u[0] = cl::controller_step(cid, params, state, y[0], r[0], out_log);
+  for (size_t i = 0; i < cl::kControllerInfo[cid].n_log; ++i) log[i] = out_log[i];
+  return 0;
+}
+
+size_t cl_controller_state_size(int id, const double* params, size_t n_params) {
+  if (id < 0 || id >= cl::kNumControllers) return 0;
+  if (!cl::check_layout(uint8_t(id), params, n_params).ok()) return 0;
+  return cl::controller_state_size(uint8_t(id), params, n_params);
+}
+
+size_t cl_controller_log_size(int id) {
+  return id < 0 || id >= cl::kNumControllers ? 0 : cl::kControllerInfo[id].n_log;
+}
+
+int cl_controller_validate(int id, uint32_t dt_us, const double* params, size_t n_params,
+                           int* detail) {
+  cl::Validation v;
+  if (id < 0 || id >= cl::kNumControllers) {
+    v.reason = cl::NakReason::kUnknownController;
+  } else {
+    v = cl::validate_controller(uint8_t(id), dt_us, params, n_params);
+  }
+  if (detail) *detail = v.detail;
+  return int(v.reason);
+}
 
 uint16_t cl_crc16(const uint8_t* data, size_t n) { return cl::crc16_ccitt(data, n); }
 size_t cl_encode_frame(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len,

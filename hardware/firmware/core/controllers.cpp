@@ -6,16 +6,6 @@ namespace cl {
 
 namespace {
 
-const ControllerInfo kInfo[kNumControllers] = {
-    {kCtrlCartVelocity, "cart_velocity", 3, 3, 2},  // [F_v, K_a, dt]
-    {kCtrlP, "p", 4, 4, 3},                          // [F_1, F_0, v_max, dt]
-    {kCtrlPI, "pi", 4, 4, 3},
-    {kCtrlIP, "ip", 4, 4, 3},
-    {kCtrlImcP, "imc_p", 4, 4, 3},                   // [F_1, v_max, a_f, dt]
-    {kCtrlModeImc, "mode_imc", 12, 48, 0xFF},        // sims/controllers/mode_imc.py pack()
-    {kCtrlPiAw, "pi_aw", 5, 5, 4},                   // [K_P, T_I, v_max, 1/T_t, dt]
-};
-
 constexpr size_t kHead = 9;  // mode_imc header: n2, F_1, 1/T(0), v_max, a_f, use_imc,
                              // e_max, 1/C_1, n
 
@@ -73,7 +63,21 @@ void ss_update(double* x, size_t off, int n, size_t a0, size_t b0, const double*
 }  // namespace
 
 const ControllerInfo* controller_info(uint8_t id) {
-  return id < kNumControllers ? &kInfo[id] : nullptr;
+  return id < kNumControllers ? &kControllerInfo[id] : nullptr;
+}
+
+Validation check_layout(uint8_t id, const double* p, size_t n) {
+  const ControllerInfo* info = controller_info(id);
+  if (!info) return bad(NakReason::kUnknownController);
+  if (n < info->min_params || n > info->max_params) return bad(NakReason::kBadParamCount);
+  if (id == kCtrlModeImc) {
+    double n2d = p[0], nd = p[8];
+    if (!(n2d >= 0.0 && n2d <= kModeImcMaxOrder - 1 && n2d == std::floor(n2d)))
+      return bad(NakReason::kBadParamValue, 0);
+    if (!(nd == n2d + 1.0)) return bad(NakReason::kBadParamValue, 8);
+    if (n != mode_imc_count(int(n2d), int(nd))) return bad(NakReason::kBadParamCount);
+  }
+  return Validation{};
 }
 
 Validation validate_controller(uint8_t id, uint32_t dt_us, const double* p, size_t n) {
@@ -95,8 +99,8 @@ Validation validate_controller(uint8_t id, uint32_t dt_us, const double* p, size
       if (!(finite(p[1]) && p[1] > 0.0)) return bad(NakReason::kBadParamValue, 1);
       break;
     case kCtrlP:
-    case kCtrlPI:
-    case kCtrlIP:
+    case kCtrlPi:
+    case kCtrlIp:
       for (size_t i = 0; i < 2; ++i)
         if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
       if (!positive_or_inf(p[2])) return bad(NakReason::kBadParamValue, 2);
@@ -138,25 +142,19 @@ Validation validate_controller(uint8_t id, uint32_t dt_us, const double* p, size
 }
 
 size_t controller_state_size(uint8_t id, const double* p, size_t n) {
-  switch (id) {
-    case kCtrlCartVelocity: return 0;  // y_prev lives in CartVelocityLoop
-    case kCtrlP: case kCtrlPI: case kCtrlIP: case kCtrlPiAw: return 1;
-    case kCtrlImcP: return 2;
-    case kCtrlModeImc: {
-      if (n < kHead) return 0;
-      size_t n2 = size_t(p[0]), no = size_t(p[8]);
-      return n2 + (p[5] > 0.5 ? 1 + no : 0);
-    }
-    default: return 0;
-  }
+  const ControllerInfo* info = controller_info(id);
+  if (!info) return 0;
+  if (info->n_state != kStateFromParams) return info->n_state;
+  if (id != kCtrlModeImc || n < kHead) return 0;
+  // mode_imc.state_size: n_2 observer states, plus x_f and the model's n with IMC
+  size_t n2 = size_t(p[0]), no = size_t(p[8]);
+  return n2 + (p[5] > 0.5 ? 1 + no : 0);
 }
 
 double CartVelocityLoop::step(double y, double v0) {
-  double ydot = primed ? (y - y_prev) / dt : 0.0;  // (4.6)
-  y_prev = y;
-  primed = true;
-  double v1 = v0 / K_a;        // gain compensation (4.16), K_a of (4.15)
-  return F_v * (v1 - ydot);    // velocity feedback (4.9)
+  const double p[3] = {F_v, K_a, dt};
+  double log[kMaxLog];
+  return controller_step(kCtrlCartVelocity, p, s, y, v0, log);
 }
 
 void Controller::configure(uint8_t id, uint32_t dt_us, const double* params, size_t n,
@@ -166,16 +164,9 @@ void Controller::configure(uint8_t id, uint32_t dt_us, const double* params, siz
   for (size_t i = 0; i < n; ++i) p_[i] = params[i];
   n_state_ = controller_state_size(id, params, n);
   cascade_ = cascade && id != kCtrlCartVelocity;
-  const double dt = double(dt_us) / 1e6;  // nearest double to Δt, as sims' literal
-  if (id == kCtrlCartVelocity) {
-    inner_.F_v = p_[0];
-    inner_.K_a = p_[1];
-    inner_.dt = p_[2];
-  } else {
-    inner_.F_v = F_v;
-    inner_.K_a = K_a;
-    inner_.dt = dt;
-  }
+  inner_.F_v = F_v;
+  inner_.K_a = K_a;
+  inner_.dt = double(dt_us) / 1e6;  // nearest double to Δt, as sims' literal
   configured_ = true;
   reset();
 }
@@ -191,36 +182,44 @@ double Controller::step(double y, double r, double /*t*/) {
 }
 
 double Controller::output(double y, double r) {
-  if (id_ == kCtrlCartVelocity) return inner_.step(y, r);  // r is v_0 (fig. 4.11)
-  return step_outer(y, r);
+  return controller_step(id_, p_, s_, y, r, log_);  // cart_velocity: r is v_0 (fig. 4.11)
 }
 
 double Controller::actuate(double y, double w) {
   return cascade_ ? inner_.step(y, w) : w;
 }
 
-double Controller::step_outer(double y, double r) {
-  const double* p = p_;
-  double* s = s_;
-  switch (id_) {
+double controller_step(uint8_t id, const double* p, double* s, double y, double r,
+                       double* log) {
+  switch (id) {
+    case kCtrlCartVelocity: {  // cart_velocity.cart_velocity_step, fig. 4.11
+      double F_v = p[0], K_a = p[1], dt = p[2];
+      double ydot = 0.0;
+      if (s[1] > 0.5) ydot = (y - s[0]) / dt;  // (4.6)
+      s[0] = y;
+      s[1] = 1.0;
+      double v1 = r / K_a;          // gain compensation (4.16), K_a of (4.15)
+      log[0] = ydot; log[1] = v1;
+      return F_v * (v1 - ydot);     // velocity feedback (4.9)
+    }
     case kCtrlP: {  // pid.p_step
       double e = r - y;
       double v1 = p[0] * e;  // (5.2)
-      log_[0] = e; log_[1] = 0.0; log_[2] = v1;
+      log[0] = e; log[1] = 0.0; log[2] = v1;
       return saturation(v1, p[2]);  // (5.17)
     }
-    case kCtrlPI: {  // pid.pi_step
+    case kCtrlPi: {  // pid.pi_step
       double e = r - y;
       double x_c = integrator_step(s, 0, e, p[3]);
       double v1 = p[0] * e + p[1] * x_c;  // (5.8)
-      log_[0] = e; log_[1] = x_c; log_[2] = v1;
+      log[0] = e; log[1] = x_c; log[2] = v1;
       return saturation(v1, p[2]);  // (5.17)
     }
-    case kCtrlIP: {  // pid.ip_step
+    case kCtrlIp: {  // pid.ip_step
       double e = r - y;
       double x_c = integrator_step(s, 0, e, p[3]);
       double v1 = -p[0] * y + p[1] * x_c;  // (5.13)
-      log_[0] = e; log_[1] = x_c; log_[2] = v1;
+      log[0] = e; log[1] = x_c; log[2] = v1;
       return saturation(v1, p[2]);  // (5.17), fig. 5.9
     }
     case kCtrlImcP: {  // imc.imc_p_step
@@ -231,7 +230,7 @@ double Controller::step_outer(double y, double r) {
       double u = saturation(F_1 * (x_f - y), v_max);  // P (5.21)
       // P_M: the same saturated P loop around 1/s, exact over Δt (ZOH)
       s[1] = y_m + dt * saturation(F_1 * (x_f - y_m), v_max);
-      log_[0] = x_f; log_[1] = y_m; log_[2] = e_imc;
+      log[0] = x_f; log[1] = y_m; log[2] = e_imc;
       return u;
     }
     case kCtrlPiAw: {  // pi_aw.pi_aw_step
@@ -241,7 +240,7 @@ double Controller::step_outer(double y, double r) {
       double u_l = K_P * e + integral;
       double v = saturation(u_l, v_max);
       integrator_step(s, 0, K_P * e / T_I + (v - u_l) * inv_T_t, dt);  // fig. 13.9
-      log_[0] = e; log_[1] = integral; log_[2] = u_l;
+      log[0] = e; log[1] = integral; log[2] = u_l;
       return v;
     }
     case kCtrlModeImc: {  // mode_imc.mode_imc_step
@@ -271,7 +270,7 @@ double Controller::step_outer(double y, double r) {
         double v_lm = loop_input(s[off], s + off + 1, p, n2, xf, &z1m);
         ss_update(s, off, n, am, bm, p, saturation(v_lm, v_max));  // P_M
       }
-      log_[0] = v_l; log_[1] = z1; log_[2] = xf; log_[3] = y_m;
+      log[0] = v_l; log[1] = z1; log[2] = xf; log[3] = y_m;
       return v;
     }
     default:

@@ -1,8 +1,10 @@
 // The lecture's controllers as discrete-time steps at Δt, in double precision.
 //
-// Each step repeats the arithmetic of the njit `_..._step` function of sims/controllers/
-// in the same order (same packed parameter layout, same state layout), so the host build
-// reproduces sims bit for bit and the Due (soft-float IEEE double) to rounding.
+// Each step repeats the arithmetic of the njit step of its sims controller card
+// (sims/controllers/cards.py; ids and layouts in the generated controller_cards.hpp) in
+// the same order, with the same packed parameter, state and log layouts, so the host build
+// reproduces sims bit for bit (tests/test_controller_steps.py) and the Due (soft-float IEEE
+// double) to rounding.
 // Build with -ffp-contract=off: a fused multiply-add would change the rounding.
 #pragma once
 
@@ -24,14 +26,7 @@ inline double saturation(double x, double a) {
   return x;
 }
 
-struct ControllerInfo {
-  uint8_t id;
-  const char* name;
-  uint8_t min_params;
-  uint8_t max_params;
-  uint8_t dt_index;  // index of Δt in the packed params, 0xFF if Δt is implicit
-};
-
+// The generated table entry of controller `id` (controller_cards.hpp), nullptr if unknown.
 const ControllerInfo* controller_info(uint8_t id);
 
 struct Validation {
@@ -43,14 +38,25 @@ struct Validation {
 // Checks count, finiteness and ranges of `params` for controller `id` at Δt = dt_us.
 Validation validate_controller(uint8_t id, uint32_t dt_us, const double* params, size_t n);
 
+// Structure only: `id` known, `n` within its card's counts, and for mode_imc an order
+// n = n_2 + 1 <= kModeImcMaxOrder whose layout has exactly `n` values. What a step needs
+// to stay inside its arrays; the values are validate_controller's.
+Validation check_layout(uint8_t id, const double* params, size_t n);
+
+// One step of controller `id` on packed params `p` (layout checked) and its state `s`
+// (controller_state_size entries, updated in place): the sims card's
+// step(s, p, [y], [r], t, [u], log). Returns u; writes the card's n_log signals to `log`.
+double controller_step(uint8_t id, const double* p, double* s, double y, double r,
+                       double* log);
+
 // Velocity feedback + gain compensation of fig. 4.11 as the Arduino program runs it:
 // ẏ[n] = (y[n] - y[n-1]) / Δt (4.6), v_1 = v_0 / K_a (4.16), u = F_v (v_1 - ẏ) (4.9).
-// At the first sample ẏ = 0 (no previous position yet).
+// At the first sample ẏ = 0 (no previous position yet). The cart_velocity controller
+// (sims/controllers/cart_velocity.py): state s = [y_prev, primed].
 struct CartVelocityLoop {
   double F_v = 0.0, K_a = 1.0, dt = 0.001;
-  double y_prev = 0.0;
-  bool primed = false;
-  void reset() { y_prev = 0.0; primed = false; }
+  double s[2] = {0.0, 0.0};
+  void reset() { s[0] = 0.0; s[1] = 0.0; }
   double step(double y, double v0);
 };
 
@@ -79,10 +85,9 @@ class Controller {
   size_t n_state() const { return n_state_; }
 
  private:
-  double step_outer(double y, double r);
   double p_[kMaxParams] = {};
   double s_[kMaxState] = {};
-  double log_[4] = {};
+  double log_[kMaxLog] = {};
   size_t n_params_ = 0, n_state_ = 0;
   uint8_t id_ = 0xFF;
   bool configured_ = false;

@@ -5,6 +5,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "controller_cards.hpp"
+
 namespace cl {
 
 // v2 (firmware 0.2): SET_CONTROLLER carries the output delay N, HELLO_REPLY reports its
@@ -77,16 +79,8 @@ enum class NakReason : uint8_t {
   kBadDelay = 14,         // output_delay_samples > kMaxOutputDelay
 };
 
-enum ControllerId : uint8_t {
-  kCtrlCartVelocity = 0,  // fig. 4.11: u = F_v (v0/K_a - ẏ), (4.6)(4.9)(4.16)
-  kCtrlP = 1,             // (5.2)(5.17)
-  kCtrlPI = 2,            // (5.8)(5.17)
-  kCtrlIP = 3,            // (5.13)(5.17)
-  kCtrlImcP = 4,          // fig. 5.13, (5.20)-(5.24)
-  kCtrlModeImc = 5,       // ch. 2/6/13/14, sims/controllers/mode_imc.py pack()
-  kCtrlPiAw = 6,          // (3.10) + back-calculation, fig. 13.9
-  kNumControllers = 7,
-};
+// Controller ids (kCtrl*, kNumControllers) and layouts: controller_cards.hpp, generated
+// from the sims controller cards.
 
 // SET_CONTROLLER flags
 constexpr uint8_t kFlagCascadeVelocityLoop = 0x01;  // output -> fig. 4.11 loop; +[F_v, K_a]

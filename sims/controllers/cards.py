@@ -1,0 +1,47 @@
+"""The registry of controller cards: every controller the firmware runs, by wire id.
+
+Collected from the ``CARDS`` each controller module declares (:mod:`.card`). The open loop
+of :mod:`.feedforward` has no card: the firmware has no controller that forwards the
+reference, so its scenarios (identification runs) are not run on a device.
+
+>>> [c.name for c in CARDS]
+['cart_velocity', 'p', 'pi', 'ip', 'imc_p', 'mode_imc', 'pi_aw']
+>>> by_name("pi_aw").dt_index
+4
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from . import cart_velocity, imc, mode_imc, pi_aw, pid
+from .card import ControllerCard
+
+#: every card, ordered by wire id
+CARDS: tuple[ControllerCard, ...] = tuple(sorted(
+    (*cart_velocity.CARDS, *pid.CARDS, *imc.CARDS, *mode_imc.CARDS, *pi_aw.CARDS),
+    key=lambda c: c.wire_id))
+
+if len({c.wire_id for c in CARDS}) != len(CARDS) or len({c.name for c in CARDS}) != len(CARDS):
+    raise RuntimeError("two controller cards share a wire id or a name")
+
+_BY_NAME = {c.name: c for c in CARDS}
+_BY_ID = {c.wire_id: c for c in CARDS}
+_BY_STEP = {c.step_name: c for c in CARDS}
+
+
+def by_name(name: str) -> ControllerCard:
+    """The card of firmware controller ``name`` (KeyError if none)."""
+    return _BY_NAME[name]
+
+
+def by_id(wire_id: int) -> ControllerCard:
+    """The card with SET_CONTROLLER id ``wire_id`` (KeyError if none)."""
+    return _BY_ID[wire_id]
+
+
+def for_step(step: Callable) -> ControllerCard | None:
+    """The card whose step is ``step`` (a :class:`~sims.engine.ControllerModel`'s), or None
+    when the firmware has no such controller."""
+    py = getattr(step, "py_func", step)
+    return _BY_STEP.get(f"{getattr(py, '__module__', '')}.{getattr(py, '__name__', '')}")

@@ -1,0 +1,97 @@
+"""One card per controller: everything else that names a controller agrees with the cards.
+
+The cards (``sims/controllers/cards.py``) are the source; the firmware header
+``controller_cards.hpp`` and the PROTOCOL.md §5 table are generated from them
+(``make -C hardware cards``) and must be up to date; the host codec's ``Controller`` enum,
+the vector generator's ids, the firmware's HELLO_REPLY and what the scenarios build must
+match them (the core's HELLO_REPLY: ``tests/test_hardware_upload.py``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hardware import controller_cards as gen
+from hardware import protocol as pr
+from hardware.vectors import make_vectors as mv
+from sims import list_scenarios
+from sims.controllers.card import in_domain
+from sims.controllers.cards import CARDS, by_id, by_name, for_step
+from sims.runner import FrequencyData, validate_request
+
+ROOT = Path(__file__).resolve().parents[1]
+STALE = "stale: run `make -C hardware cards` and commit the result"
+
+
+def test_header_is_generated_from_the_cards() -> None:
+    assert gen.HEADER.read_text() == gen.render_header(), f"controller_cards.hpp {STALE}"
+
+
+def test_protocol_table_is_generated_from_the_cards() -> None:
+    text = gen.PROTOCOL.read_text()
+    assert gen.protocol_with_table(text) == text, f"PROTOCOL.md §5 {STALE}"
+    section = text.split("## 5. Controllers")[1].split("## 6.")[0]
+    for card in CARDS:  # each card has its row, found by id and name
+        assert f"\n| {card.wire_id} | {card.name} | `[{', '.join(card.params)}" in section
+
+
+def test_stale_outputs_are_detected() -> None:
+    """A changed card changes the generated texts (the staleness tests have teeth)."""
+    import dataclasses
+
+    moved = tuple(dataclasses.replace(c, equations=c.equations + " (x)") for c in CARDS)
+    assert gen.render_header(moved) != gen.render_header()
+    assert gen.render_table(moved) != gen.render_table()
+    with pytest.raises(ValueError, match="0…n−1"):
+        gen.render_header(CARDS[1:])
+
+
+def test_codec_enum_and_vector_ids_are_the_cards() -> None:
+    assert {m.name.lower(): int(m) for m in pr.Controller} == {c.name: c.wire_id
+                                                              for c in CARDS}
+    assert mv.CONTROLLER_IDS == {c.name: c.wire_id for c in CARDS}
+    for card in CARDS:
+        assert by_name(card.name) is card and by_id(card.wire_id) is card
+        assert for_step(card.step) is card
+        assert for_step(card.step.py_func) is card
+
+
+def test_cpp_symbols_are_generated() -> None:
+    header = gen.HEADER.read_text()
+    for card in CARDS:
+        assert f"  {card.symbol} = {card.wire_id}," in header
+    used = (ROOT / "hardware" / "firmware" / "core" / "controllers.cpp").read_text()
+    for card in CARDS:  # every controller has its case in the firmware's step
+        assert f"case {card.symbol}:" in used
+
+
+def _built_controllers():
+    for sc in list_scenarios():
+        values, plant, duration, _ = validate_request(sc, None, None, None, None)
+        setup = sc.build(values, plant, sc.dt, min(duration, 20 * sc.dt))
+        if isinstance(setup, FrequencyData):
+            continue
+        yield sc, setup.controller
+
+
+def test_scenarios_build_what_their_card_says() -> None:
+    """Every controller a scenario builds with a card fits it: count, domains at the
+    scenario's Δt, state size, logged signals."""
+    seen = set()
+    for sc, ctrl in _built_controllers():
+        card = for_step(ctrl.step)
+        if card is None:
+            assert ctrl.step.py_func.__name__ == "pass_step", sc.id  # open loop only
+            continue
+        seen.add(card.name)
+        p = np.asarray(ctrl.params, float)
+        lo, hi = card.n_params
+        assert lo <= len(p) <= hi, (sc.id, card.name)
+        for i, v in enumerate(p):
+            assert in_domain(float(v), card.domain(i), sc.dt), (sc.id, card.name, i, v)
+        assert card.state_size(p) == len(ctrl.state0), (sc.id, card.name)
+        assert tuple(ctrl.log_names) == card.log_names, (sc.id, card.name)
+    assert seen == {c.name for c in CARDS} - {"cart_velocity"}
