@@ -41,8 +41,8 @@ sys.path.insert(0, str(ROOT))
 from sqlalchemy import create_engine  # noqa: E402
 
 from app.services.hardware import HardwareService  # noqa: E402
-from app.services.hardware.upload import build_upload  # noqa: E402
 from hardware import protocol as pr  # noqa: E402
+from hardware.upload import build_upload  # noqa: E402
 
 
 def _stats(x: list[float]) -> dict[str, float]:

@@ -8,7 +8,6 @@ import { LivePlot } from "./hardware-live.js";
 import { RunsView, reasonWord } from "./hardware-runs.js";
 
 const LEASE_KEY = "controlLab.hwLease";
-const RUNNABLE_PLANTS = new Set(["cart", "rc2_delay", "tank"]); // upload.py PLANT_KINDS
 const MAX_DEFAULT_DURATION = 60;
 
 const $ = (id) => document.getElementById(id);
@@ -431,17 +430,23 @@ function setBusy(b) {
 
 // ---------------------------------------------------------------- scenarios and parameters
 
+/** Whether the connected device runs scenario `s` (at its default parameters): the
+ * server's `hardware` field of the scenario list (hardware/upload.py) — a virtual device
+ * by its port, a real one by the firmware this app ships. */
+function deviceRuns(s) {
+  const hw = s.hardware || {};
+  const port = state.portInfo;
+  const name = state.device ? state.device.port : port && port.port;
+  const virtual = port ? port.kind === "virtual" : !!(state.device && state.device.virtual);
+  return virtual ? (hw.virtual || []).includes(name) : !!hw.runnable;
+}
+
 async function fillScenarios() {
   if (!state.scenarios) {
     try { state.scenarios = await fetchJSON("/api/scenarios"); } catch (e) { showBox("run-error", `${t("error.load")} (${e.message})`); return; }
   }
   const port = state.portInfo;
-  let plant = null;
-  if (port && port.kind === "virtual" && port.scenario) {
-    const own = state.scenarios.find((s) => s.id === port.scenario);
-    plant = own ? own.plant : null;
-  }
-  const list = state.scenarios.filter((s) => s.kind !== "frequency" && (plant ? s.plant === plant : RUNNABLE_PLANTS.has(s.plant)));
+  const list = state.scenarios.filter(deviceRuns);
   const sel = $("scenario-select");
   const keep = state.scenario ? state.scenario.id : (port && port.scenario) || null;
   sel.replaceChildren(...list.map((s) => h("option", { value: s.id, "data-refused": state.refused.has(s.id) ? "1" : null },

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
@@ -42,3 +44,44 @@ def rate_limited_lag_series(r0: np.ndarray, T0: float, rate: float, dt: float) -
     for i in range(r0.shape[0]):
         out[i] = rate_limited_lag_step(state, 0, r0[i], T0, rate, dt)
     return out
+
+
+#: waveforms a :class:`ReferenceSpec` can name (the firmware's SET_REFERENCE generators)
+REFERENCE_KINDS = ("constant", "step", "square", "sine")
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """A reference declared by its generator instead of its samples.
+
+    ``constant``: ``a`` (4.21); ``step``: ``a`` from ``t >= b`` on, 0 before;
+    ``square``: ``a·sgn(sin bt)`` (5.6)/(5.19); ``sine``: ``a·sin bt`` (4.5), (4.20).
+    A scenario whose reference is one of these says so in ``Setup.reference_spec`` and
+    builds its samples with :meth:`samples`, so a device that generates the reference
+    itself (SET_REFERENCE) is told what the scenario means, not what it sampled.
+
+    Examples
+    --------
+    >>> ReferenceSpec("square", 0.02, 0.25).samples(times(4.0, 1.0)).tolist()
+    [0.0, 0.02, 0.02, 0.02, 0.02]
+    """
+
+    kind: str
+    a: float
+    b: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in REFERENCE_KINDS:
+            raise ValueError(f"reference kind {self.kind!r} not in {REFERENCE_KINDS}")
+        object.__setattr__(self, "a", float(self.a))
+        object.__setattr__(self, "b", float(self.b))
+
+    def samples(self, t: np.ndarray) -> np.ndarray:
+        """The reference at the instants ``t`` (the functions above, so the same bits)."""
+        if self.kind == "constant":
+            return constant(t, self.a)
+        if self.kind == "step":
+            return step(t, self.a, self.b)
+        if self.kind == "square":
+            return square_wave(t, self.a, self.b)
+        return sine(t, self.a, self.b)

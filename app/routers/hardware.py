@@ -19,11 +19,11 @@ from fastapi import APIRouter, Body, Header, Query, Request, WebSocket, WebSocke
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, Field
 
+from hardware.upload import UploadError, build_upload
 from sims import ParamError
 
 from ..services.hardware import DeviceError, DeviceSession, HardwareService
 from ..services.hardware.store import COLUMNS
-from ..services.hardware.upload import UploadError, build_upload
 
 router = APIRouter(tags=["hardware"])
 

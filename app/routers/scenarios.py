@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 from typing import Annotated, Any
 
 from fastapi import APIRouter, Body, Depends
@@ -11,6 +12,7 @@ from sims import list_scenarios
 
 from ..deps import get_pool
 from ..schemas import RunRequest, RunResponse, ValidationErrorBody
+from ..services.hardware.support import all_scenarios_hardware, scenario_hardware
 from ..services.runner import SimulationPool
 from ..services.validation import check_run, scenario_or_404
 
@@ -24,14 +26,18 @@ _ERRORS: dict[int | str, dict[str, Any]] = {
 
 @router.get("")
 async def scenarios() -> list[dict[str, Any]]:
-    """Every scenario's summary (id, figures, params with ranges, signals, dt, duration)."""
-    return [sc.summary() for sc in list_scenarios()]
+    """Every scenario's summary (id, figures, params with ranges, signals, dt, duration,
+    which devices run it)."""
+    items = list_scenarios()
+    hardware = await asyncio.to_thread(all_scenarios_hardware, [sc.id for sc in items])
+    return [{**sc.summary(), "hardware": hardware[sc.id]} for sc in items]
 
 
 @router.get("/{scenario_id}", responses=_ERRORS)
 async def scenario(scenario_id: str) -> dict[str, Any]:
     """One scenario with description, facts, signal info, plant settings and presets."""
-    return scenario_or_404(scenario_id).detail()
+    sc = scenario_or_404(scenario_id)
+    return {**sc.detail(), "hardware": await asyncio.to_thread(scenario_hardware, sc.id)}
 
 
 @router.post("/{scenario_id}/run", response_model=RunResponse,

@@ -13,10 +13,11 @@ controller output ``u`` through sims' delay line (``sims.blocks.delay_step``): t
 reaches the actuator. The host test replays these through the whole ``Device``
 (SET_CONTROLLER with N, ARM, START, ticks) and compares both sequences.
 
-The cart velocity loop of fig. 4.11 has no sims controller step (sims solves it as the
-lecture's algebraic loop, see ``sims/plants/cart.py``); its expected outputs come from
+The cart velocity loop of fig. 4.11 runs in no scenario as a controller (sims solves it as
+the lecture's algebraic loop, see ``sims/plants/cart.py``); its expected outputs come from
 :func:`velocity_loop_reference`, the discrete program (4.6)/(4.9)/(4.16) written here in
-numpy, with ``K_a`` (4.15) from the scenario's design.
+numpy, with ``K_a`` (4.15) from the scenario's design (its controller card's step,
+``sims/controllers/cart_velocity.py``, reproduces it: ``tests/test_controller_steps.py``).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
+from hardware.upload import reference_generator  # noqa: E402
 from sims.controllers import mode_imc, pi_aw  # noqa: E402
 from sims.controllers.cards import CARDS  # noqa: E402
 from sims.engine import ControllerModel, simulate  # noqa: E402
@@ -193,13 +195,6 @@ def delayed(u: np.ndarray, n: int) -> np.ndarray:
     return np.array([delay_step(buf, 0, n, float(v)) for v in u])
 
 
-def reference_generator(r: np.ndarray) -> tuple[int, float, float]:
-    """SET_REFERENCE ``(kind, a, b)`` of a delay case: a constant or a step at ``b``."""
-    if np.all(r == r[0]):
-        return 0, float(r[0]), 0.0
-    raise ValueError("delay vectors need a constant reference")
-
-
 def replay(ctrl: ControllerModel, y: np.ndarray, r: np.ndarray, dt: float
            ) -> tuple[np.ndarray, np.ndarray]:
     """Call the sims step ``ctrl.step(state, params, y, r, t, u, log)`` sample by sample.
@@ -268,7 +263,8 @@ def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
             ok = np.array_equal(u_act, applied)
         if not ok:
             raise RuntimeError(f"{case.name}: delayed u differs from sims' applied input")
-        kind, a, b = reference_generator(r)
+        # SET_REFERENCE of the scenario's declared reference, as a run uploads it
+        kind, a, b = reference_generator(setup.reference_spec, r, dt)
         extra_meta = [f"# output_delay={n_delay}", f"# reference={kind} {_fmt(a)} {_fmt(b)}"]
         cols = (*cols, "u_act")
         columns.append(u_act)

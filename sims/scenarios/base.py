@@ -13,6 +13,7 @@ from ..design.result import Design
 from ..engine import ControllerModel, SimResult
 from ..params import Param, Text
 from ..plants.base import PlantModel, Sensor
+from ..references import ReferenceSpec
 
 
 @dataclass(frozen=True)
@@ -202,6 +203,9 @@ class Setup:
     disturbance_at: float | None = None
     # design keys computed from the simulated data (identification from a step test)
     derived: Callable[[SimResult], dict[str, Any]] | None = None
+    # the generator ``ref`` was sampled from, when it is one waveform of
+    # sims.references (a device generates the reference itself from this: SET_REFERENCE)
+    reference_spec: ReferenceSpec | None = None
 
 
 @dataclass(frozen=True)

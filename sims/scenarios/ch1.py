@@ -25,7 +25,7 @@ from ..engine import SimResult, simulate
 from ..params import Param, Text
 from ..plants import rc
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf
-from ..references import constant, times
+from ..references import ReferenceSpec, times
 from .base import Criterion, Fact, Scenario, Setup, Signal, float_param
 
 DT = rc.DT  # 0.1 s: stated for fig. 1.5 (ch. 1.3); assumed for figs. 1.2 and 1.4
@@ -42,8 +42,12 @@ def open_loop_response(A: np.ndarray, B: np.ndarray, C: np.ndarray, u: np.ndarra
     return sim.y[:, 0]
 
 
+def _step_spec(values: dict[str, Any]) -> ReferenceSpec:
+    return ReferenceSpec("constant", values["e_i"])
+
+
 def _step_input(values: dict[str, Any], duration: float, dt: float) -> np.ndarray:
-    return constant(times(duration, dt), values["e_i"])
+    return _step_spec(values).samples(times(duration, dt))
 
 
 def _circuit_signals(fit: np.ndarray):
@@ -100,7 +104,7 @@ def _build_1_2(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
         return out
 
     return Setup(model, feedforward.controller(), u, design, _circuit_signals(fit),
-                 rc.sensor(plant_values), derived=identify)
+                 rc.sensor(plant_values), derived=identify, reference_spec=_step_spec(values))
 
 
 FIG_1_2 = Scenario(
@@ -187,7 +191,8 @@ def _build_1_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     A, B, Cm = rc.lag2_state_space(values["k_fit"], values["T1_fit"], values["T2_fit"])
     fit = open_loop_response(A, B, Cm, u, dt)  # (1.9)
     return Setup(model, feedforward.controller(), u, design_second_order(values),
-                 _circuit_signals(fit), rc.sensor(plant_values))
+                 _circuit_signals(fit), rc.sensor(plant_values),
+                 reference_spec=_step_spec(values))
 
 
 def _preset_adc() -> dict[str, float]:
@@ -251,7 +256,8 @@ def _build_1_5(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     k, T1, T2, L = values["k"], values["T1"], values["T2"], values["L0"]
     model, n_delay, _ideal = rc.plant(k, T1, T2, L, values["dead_time"], dt,
                                       plant_values["u_max"])
-    u = constant(times(duration, dt), values["u0"])
+    spec = ReferenceSpec("constant", values["u0"])
+    u = spec.samples(times(duration, dt))
     A, B, C = rc.lag2_state_space(k, T1, T2)
     y_pade = open_loop_response(*rc.with_dead_time(A, B, C, L, "pade1"), u, dt)  # (1.11)
     n_true = delay_samples(L, dt)
@@ -271,7 +277,8 @@ def _build_1_5(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
         return {"max_gap_pade1": gap / abs(values["u0"])}
 
     return Setup(model, feedforward.controller(), u, design, signals,
-                 rc.sensor(plant_values), in_delay=n_delay, derived=compare)
+                 rc.sensor(plant_values), in_delay=n_delay, derived=compare,
+                 reference_spec=spec)
 
 
 FIG_1_5 = Scenario(

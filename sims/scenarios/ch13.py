@@ -28,7 +28,7 @@ from ..plants import tank
 from ..plants.base import PlantModel, Sensor
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf, with_input_pade
 from ..plants.lti import lti
-from ..references import step, times
+from ..references import ReferenceSpec, times
 from .base import (
     Criterion,
     Fact,
@@ -154,7 +154,8 @@ def loop_setup(loop: TankLoop, values: dict[str, Any], plant: dict[str, Any], dt
     sim_plant, n_delay = simulated_plant(loop, values, plant, dt)
     t = times(duration, dt)
     r_f, t_d = values["r_f"], values["t_d"]
-    ref = step(t, r_f, 0.0)
+    spec = ReferenceSpec("step", r_f, 0.0)
+    ref = spec.samples(t)
     d_in = tank.injection(len(t), dt, values["d_size"], t_d)
     sensor = _sensor(plant)
     extra = dict(design.extra)
@@ -195,7 +196,8 @@ def loop_setup(loop: TankLoop, values: dict[str, Any], plant: dict[str, Any], dt
     return Setup(sim_plant, main, ref, design, signals, sensor, d_in=d_in, in_delay=n_delay,
                  saturation_limit=values["v_max"], stability_pair=(ideal, main),
                  frequency=frequency,
-                 disturbance_at=t_d if values["d_size"] != 0.0 else None, derived=derived)
+                 disturbance_at=t_d if values["d_size"] != 0.0 else None, derived=derived,
+                 reference_spec=spec)
 
 
 def mode_controller(loop: TankLoop, values: dict[str, Any], dt: float, modified: bool

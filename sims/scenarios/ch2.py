@@ -26,7 +26,7 @@ from ..params import Param, ParamError, Text
 from ..plants import rc
 from ..plants.base import PlantModel
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples
-from ..references import constant, times
+from ..references import ReferenceSpec, times
 from .base import (
     Criterion,
     Fact,
@@ -160,7 +160,8 @@ def _build_2_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
                                T_f=values["T_f"])  # figs. 2.2, 2.3
     model, n_delay, ideal = loop_plant(values, plant_values, dt)
     t = times(duration, dt)
-    ref = constant(t, values["r_f"])
+    spec = ReferenceSpec("constant", values["r_f"])
+    ref = spec.samples(t)
 
     def signals(sim: SimResult) -> dict[str, np.ndarray]:
         out = {"r": sim.ref[:, 0], "y": sim.y[:, 0], "y_meas": sim.y_meas[:, 0],
@@ -171,7 +172,7 @@ def _build_2_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
 
     return Setup(model, ctrl, ref, design, signals, rc.sensor(plant_values),
                  in_delay=n_delay, saturation_limit=saturation_limit(plant_values),
-                 stability_pair=(ideal, ctrl))
+                 stability_pair=(ideal, ctrl), reference_spec=spec)
 
 
 LOOP_SIGNALS = (

@@ -21,7 +21,7 @@ from ..design.simc import pi_fopdt_margins, pi_fopdt_open_loop, simc_pi
 from ..engine import SimResult
 from ..params import Param, Text
 from ..plants import rc
-from ..references import constant, step, times
+from ..references import ReferenceSpec, step, times
 from .base import Fact, Scenario, Setup, Signal, converges, float_param, small_overshoot
 from .ch2 import (
     DT,
@@ -66,7 +66,8 @@ def _pi_setup(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     ctrl = pi_aw.controller(design.gains["K_P"], design.gains["T_I"], dt)  # (3.10)
     model, n_delay, ideal = loop_plant(values, plant_values, dt)
     t = times(duration, dt)
-    ref = constant(t, values["r_f"])
+    spec = ReferenceSpec("constant", values["r_f"])
+    ref = spec.samples(t)
     d_in = d_out = None
     d = np.zeros_like(t)
     if disturbance:
@@ -92,7 +93,8 @@ def _pi_setup(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     return Setup(model, ctrl, ref, design, signals, rc.sensor(plant_values), d_in=d_in,
                  d_out=d_out, in_delay=n_delay, saturation_limit=saturation_limit(plant_values),
                  stability_pair=(ideal, ctrl), frequency=freq,
-                 disturbance_at=values["t_d"] if disturbance else None)
+                 disturbance_at=values["t_d"] if disturbance else None,
+                 reference_spec=spec)
 
 
 def _build_3_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,

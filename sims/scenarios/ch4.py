@@ -15,7 +15,7 @@ from ..engine import SimResult
 from ..params import Text
 from ..plants import cart
 from ..plants.base import Sensor
-from ..references import constant, sine, times
+from ..references import ReferenceSpec, sine, times
 from .base import Fact, Scenario, Setup, Signal, float_param
 
 DT = cart.CartParams.dt  # 1 ms (4.6)
@@ -53,7 +53,8 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
                ) -> Setup:
     model = cart.drive(_k_true(values, plant), plant["dead_zone"])
     t = times(duration, dt)
-    u = sine(t, values["a0"], values["omega"])  # (4.5)
+    spec = ReferenceSpec("sine", values["a0"], values["omega"])
+    u = spec.samples(t)  # (4.5)
     k = values["k"]
 
     def signals(sim: SimResult) -> dict[str, np.ndarray]:
@@ -83,7 +84,7 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
 
     return Setup(model, feedforward.controller(), u,
                  Design(gains={"k": k}),
-                 signals, _sensor(plant, 1), derived=identify)
+                 signals, _sensor(plant, 1), derived=identify, reference_spec=spec)
 
 
 FIG_4_7 = Scenario(
@@ -151,7 +152,8 @@ def _build_4_12(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
                 ) -> Setup:
     model = _loop_model(values, plant)
     t = times(duration, dt)
-    v0 = sine(t, values["a0"], values["omega"])  # (4.20)
+    spec = ReferenceSpec("sine", values["a0"], values["omega"])
+    v0 = spec.samples(t)  # (4.20)
     u_open = sine(t, 0.4, values["omega"])  # fig. 4.7's input, for fig. 4.13
 
     def signals(sim: SimResult) -> dict[str, np.ndarray]:
@@ -163,14 +165,15 @@ def _build_4_12(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
 
     return Setup(model, feedforward.controller(), v0,
                  cart_design.velocity_feedback(values["F_v"], values["k"]), signals,
-                 _sensor(plant, 3))
+                 _sensor(plant, 3), reference_spec=spec)
 
 
 def _build_4_14(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
                 ) -> Setup:
     model = _loop_model(values, plant)
     t = times(duration, dt)
-    v0 = constant(t, values["v0"])  # (4.21)
+    spec = ReferenceSpec("constant", values["v0"])
+    v0 = spec.samples(t)  # (4.21)
 
     def signals(sim: SimResult) -> dict[str, np.ndarray]:
         return {"y": sim.y[:, 0], "y_int": sim.t * values["v0"], "v0": sim.u_applied[:, 0],
@@ -178,7 +181,7 @@ def _build_4_14(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
 
     return Setup(model, feedforward.controller(), v0,
                  cart_design.velocity_feedback(values["F_v"], values["k"]), signals,
-                 _sensor(plant, 3))
+                 _sensor(plant, 3), reference_spec=spec)
 
 
 _LOOP_PARAMS = (

@@ -17,7 +17,7 @@ from ..engine import SimResult
 from ..params import Param, Text
 from ..plants import cart
 from ..plants.base import Sensor
-from ..references import square_wave, times
+from ..references import ReferenceSpec, times
 from .base import (
     CONVERGED_FRACTION,
     Criterion,
@@ -113,9 +113,10 @@ def _build_pid(kind: str):
         ctrl = pid.controller(kind, g["F_1"], g.get("F_0", 0.0), _v_max(values), dt)
         model, ideal, sensor = _plant(values, plant)
         t = times(duration, dt)
-        ref = square_wave(t, values["a0"], values["omega"])
-        return Setup(model, ctrl, ref, _design_with_loop(design, values), _named, sensor,
-                     saturation_limit=_v_max(values), stability_pair=(ideal, ctrl))
+        spec = ReferenceSpec("square", values["a0"], values["omega"])  # (5.6)
+        return Setup(model, ctrl, spec.samples(t), _design_with_loop(design, values), _named,
+                     sensor, saturation_limit=_v_max(values), stability_pair=(ideal, ctrl),
+                     reference_spec=spec)
 
     return build
 
@@ -126,9 +127,10 @@ def _build_imc(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     ctrl = imc_ctrl.controller(design.gains["F_1"], values["T_f"], _v_max(values), dt)
     model, ideal, sensor = _plant(values, plant)
     t = times(duration, dt)
-    ref = square_wave(t, values["a0"], values["omega"])
-    return Setup(model, ctrl, ref, _design_with_loop(design, values), _named, sensor,
-                 saturation_limit=_v_max(values), stability_pair=(ideal, ctrl))
+    spec = ReferenceSpec("square", values["a0"], values["omega"])  # (5.19)
+    return Setup(model, ctrl, spec.samples(t), _design_with_loop(design, values), _named,
+                 sensor, saturation_limit=_v_max(values), stability_pair=(ideal, ctrl),
+                 reference_spec=spec)
 
 
 def _preset() -> dict[str, float]:

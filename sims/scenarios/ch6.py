@@ -23,7 +23,7 @@ from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..plants.cart import NOISE_STD, QUANTIZATION, SENSOR_OFFSET, encoder_resolution
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf, with_input_pade
 from ..plants.lti import lti
-from ..references import step, times
+from ..references import ReferenceSpec, times
 from .base import (
     Fact,
     Scenario,
@@ -133,7 +133,8 @@ def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     k, u0 = values["k"], values["u0"]
     model, _ = _cart_plant(k, 1.0, "true", plant["dead_zone"], dt)
     t = times(duration, dt)
-    u = step(t, u0)
+    spec = ReferenceSpec("step", u0)
+    u = spec.samples(t)
 
     def signals(sim: SimResult) -> dict[str, np.ndarray]:
         # the straight line the identification assumes: y = k u t
@@ -150,7 +151,7 @@ def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         return {"y_10": y_10, "k_identified": y_10 / (10.0 * u0)}
 
     return Setup(model, feedforward.controller(), u, Design(gains={"k": k}), signals,
-                 _sensor(plant), derived=identify)
+                 _sensor(plant), derived=identify, reference_spec=spec)
 
 
 FIG_6_4 = Scenario(
@@ -202,9 +203,10 @@ def _build_6_5(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         extra={"A_tilde": md.extra["A_tilde"], "B_tilde": md.extra["B_tilde"],
                "C_tilde": md.extra["C_tilde"]},
     )
-    return Setup(model, ctrl, step(t, values["r_f"]), design, _named, _sensor(plant),
+    spec = ReferenceSpec("step", values["r_f"])
+    return Setup(model, ctrl, spec.samples(t), design, _named, _sensor(plant),
                  in_delay=n_delay, saturation_limit=values["v_max"],
-                 stability_pair=(ideal, ctrl))
+                 stability_pair=(ideal, ctrl), reference_spec=spec)
 
 
 FIG_6_5 = Scenario(
@@ -256,10 +258,11 @@ def _build_6_8(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     marg = margins(num, den)
     design = Design(gains={**simc.gains, "N": delay_samples(L, dt)}, closed_loop_poles=poles,
                     extra={**simc.extra, "margins": marg})
-    return Setup(model, ctrl, step(t, values["r_f"]), design, _named, _sensor(plant),
+    spec = ReferenceSpec("step", values["r_f"])
+    return Setup(model, ctrl, spec.samples(t), design, _named, _sensor(plant),
                  in_delay=n_delay, saturation_limit=values["v_max"],
                  stability_pair=(ideal, ctrl),
-                 frequency={**bode_nyquist(num, den), "margins": marg})
+                 frequency={**bode_nyquist(num, den), "margins": marg}, reference_spec=spec)
 
 
 FIG_6_8 = Scenario(

@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 
 from hardware import protocol as pr
+from hardware.upload import Upload
 
 from .link import SerialLink
 from .store import HardwareStore
-from .upload import Upload
 
 log = logging.getLogger(__name__)
 

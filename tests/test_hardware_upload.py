@@ -1,0 +1,177 @@
+"""``hardware/upload.py``: what a run sends, decided without a device.
+
+The reference is the one the scenario declares (``Setup.reference_spec``), never guessed
+back from samples; the controller is found by its card; the plant kind gives the limits
+and the cascade rule; ``support`` says which devices run each scenario (the ``hardware``
+field of ``GET /api/scenarios``), and :func:`firmware_hello` is the shipped firmware's
+HELLO_REPLY.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import dataclasses
+import shutil
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+
+from hardware import protocol as pr
+from hardware.upload import (
+    UploadError,
+    build_upload,
+    firmware_hello,
+    plan_upload,
+    reference_generator,
+    support,
+)
+from sims import list_scenarios
+from sims.controllers.cards import for_step
+from sims.references import ReferenceSpec, times
+from sims.runner import FrequencyData, validate_request
+from sims.scenarios import get_scenario
+
+#: who runs what at the default parameters (real device with firmware 0.2, virtual kinds)
+RUNNABLE = {
+    "fig2.4": ["rc"], "fig3.4": ["rc"], "fig3.7": ["rc"],
+    **{f"fig5.{n}": ["cart"] for n in (3, 6, 8, 10, 12, 14)},
+    "fig6.5": ["cart_delay"], "fig6.8": ["cart_delay"],
+    **{f"fig13.{n}": ["tank"] for n in (5, 7, 10, 12)},
+}
+
+
+def _setups():
+    for sc in list_scenarios():
+        values, plant, duration, _ = validate_request(sc, None, None, None, None)
+        setup = sc.build(values, plant, sc.dt, duration)
+        if not isinstance(setup, FrequencyData):
+            yield sc, values, setup
+
+
+def test_declared_references_are_the_samples() -> None:
+    """Every declared reference is bit for bit the scenario's ``ref``; every closed loop
+    the firmware could run declares one."""
+    declared = set()
+    for sc, _, setup in _setups():
+        spec = setup.reference_spec
+        ref = np.asarray(setup.ref, float)
+        if spec is None:
+            assert ref.ndim == 2 and ref.shape[1] > 1 or for_step(setup.controller.step) \
+                is None, f"{sc.id}: a firmware controller without a declared reference"
+            continue
+        declared.add(sc.id)
+        col = ref[:, 0] if ref.ndim == 2 else ref
+        assert np.array_equal(spec.samples(times((len(col) - 1) * sc.dt, sc.dt)), col), sc.id
+    assert set(RUNNABLE) <= declared
+
+
+def test_reference_generators() -> None:
+    t = times(2.0, 0.01)
+    for spec, want in ((ReferenceSpec("square", 0.02, 0.25), (pr.Ref.SQUARE, 0.02, 0.25)),
+                       (ReferenceSpec("sine", 0.4, 0.3), (pr.Ref.SINE, 0.4, 0.3)),
+                       (ReferenceSpec("constant", 1.5), (pr.Ref.CONSTANT, 1.5, 0.0)),
+                       (ReferenceSpec("step", 0.2, 1.0), (pr.Ref.STEP, 0.2, 1.0)),
+                       # a step at t = 0 is the constant from START on (same samples)
+                       (ReferenceSpec("step", 0.06, 0.0), (pr.Ref.CONSTANT, 0.06, 0.0))):
+        assert reference_generator(spec, spec.samples(t), 0.01) == want
+    with pytest.raises(UploadError, match="not a constant, step, square or sine"):
+        reference_generator(None, t, 0.01)
+    with pytest.raises(UploadError, match="differs from the square it declares"):
+        reference_generator(ReferenceSpec("square", 0.02, 0.25), np.zeros_like(t), 0.01)
+    with pytest.raises(UploadError, match="2 references"):
+        reference_generator(ReferenceSpec("constant", 0.0), np.zeros((len(t), 2)), 0.01)
+    with pytest.raises(ValueError):
+        ReferenceSpec("ramp", 1.0)
+
+
+def test_uploads_as_before() -> None:
+    """The lecture's runs upload what they did when the reference was read off samples."""
+    hello = firmware_hello()
+    up = build_upload("fig5.14", None, None, None, hello, virtual_kind=None)
+    assert (up.controller, up.controller_id) == ("imc_p", pr.Controller.IMC_P)
+    assert up.reference == (pr.Ref.SQUARE, 0.02, 0.25)
+    assert up.cascade is not None and up.cascade[0] == 35.0
+    assert up.limits["u_max"] == 10.0 and up.limits["y_max"] == 0.3
+    up = build_upload("fig5.14", {"omega": 1.0}, None, None, hello, virtual_kind="cart")
+    assert up.reference == (pr.Ref.SQUARE, 0.02, 1.0) and up.cascade is None
+    assert up.limits["u_max"] == 0.1
+    up = build_upload("fig6.5", None, None, None, hello, virtual_kind=None)
+    assert (up.controller, up.output_delay, up.reference) == ("mode_imc", 100,
+                                                             (pr.Ref.CONSTANT, 0.2, 0.0))
+    assert up.cascade is None and up.limits["u_max"] == 3.3
+    assert up.signal_map == {"y": "y", "u": "v_delayed", "r": "r"}
+    up = build_upload("fig13.10", None, None, None, hello, virtual_kind="tank")
+    assert up.controller == "pi_aw" and up.reference == (pr.Ref.CONSTANT, 0.06, 0.0)
+    assert up.meta()["reference"] == {"kind": "constant", "a": 0.06, "b": 0.0}
+
+
+def test_refusals() -> None:
+    hello = firmware_hello()
+    with pytest.raises(UploadError, match="pass_step"):
+        build_upload("fig12.5", None, None, None, hello, virtual_kind=None)
+    with pytest.raises(UploadError, match="frequency-response"):
+        build_upload("fig4.16", None, None, None, hello, virtual_kind=None)
+    with pytest.raises(UploadError, match="1000000 µs"):
+        build_upload("fig14.6", None, None, None, hello, virtual_kind=None)
+    with pytest.raises(UploadError, match="plant 'rc2_delay'"):
+        build_upload("fig2.4", None, None, None, hello, virtual_kind="cart")
+    less = dataclasses.replace(hello, controllers={
+        k: v for k, v in hello.controllers.items() if k != "mode_imc"})
+    with pytest.raises(UploadError, match="does not offer controller 'mode_imc'"):
+        build_upload("fig6.5", None, None, None, less, virtual_kind=None)
+    with pytest.raises(UploadError, match="unknown limit"):
+        build_upload("fig5.14", None, None, None, hello, virtual_kind=None,
+                     limits={"v_max": 1.0})
+    sc = get_scenario("fig5.14")
+    values, plant, duration, _ = validate_request(sc, None, None, None, None)
+    setup = sc.build(values, plant, sc.dt, duration)
+    undeclared = dataclasses.replace(setup, reference_spec=None)
+    with pytest.raises(UploadError, match="SET_REFERENCE"):
+        plan_upload(sc, values, plant, duration, undeclared, hello, virtual_kind="cart")
+
+
+def test_support_of_every_scenario() -> None:
+    """fig6.5/fig6.8 run on a real device too; open loops and Δt = 1 s do not."""
+    got = {}
+    for sc in list_scenarios():
+        real, kinds = support(sc.id)
+        assert real == bool(kinds), sc.id  # every runnable scenario has its virtual twin
+        if real:
+            got[sc.id] = kinds
+    assert got == RUNNABLE
+
+
+def test_scenario_list_says_which_devices_run_it(client: TestClient) -> None:
+    items = {s["id"]: s for s in client.get("/api/scenarios").json()}
+    assert items["fig6.5"]["hardware"] == {"runnable": True,
+                                           "virtual": ["virtual:cart_delay"]}
+    assert items["fig12.5"]["hardware"] == {"runnable": False, "virtual": []}
+    assert {k for k, s in items.items() if s["hardware"]["runnable"]} == set(RUNNABLE)
+    ports = {p["port"] for p in client.get("/api/hardware/ports").json()}
+    for s in items.values():
+        assert set(s["hardware"]["virtual"]) <= ports
+    d = client.get("/api/scenarios/fig6.8").json()
+    assert d["hardware"] == {"runnable": True, "virtual": ["virtual:cart_delay"]}
+    assert client.get("/api/scenarios/fig4.13").json()["hardware"]["runnable"] is False
+
+
+@pytest.mark.skipif(shutil.which("g++") is None or shutil.which("make") is None,
+                    reason="g++ or make missing")
+def test_firmware_hello_is_the_cores() -> None:
+    """The core's HELLO_REPLY lists the cards; :func:`firmware_hello` is that reply."""
+    from hardware.virtual import load_core
+
+    so = load_core()
+    dev = so.cl_device_new()
+    try:
+        wire = pr.encode_frame(pr.Msg.HELLO, 1, pr.hello())
+        so.cl_device_feed(dev, wire, len(wire))
+        buf = ctypes.create_string_buffer(4096)
+        n = so.cl_device_read(dev, buf, len(buf))
+        frame = next(iter(pr.FrameParser().feed(buf.raw[:n])))
+    finally:
+        so.cl_device_free(dev)
+    assert frame.type == pr.Msg.HELLO_REPLY
+    assert pr.parse_hello_reply(frame.payload) == firmware_hello()
+    assert so.cl_firmware_version().decode() == pr.FIRMWARE_VERSION
