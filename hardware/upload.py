@@ -23,6 +23,7 @@ import numpy as np
 
 from hardware import protocol as pr
 from hardware.plants import KINDS
+from sims import encoding
 from sims.controllers.cards import CARDS, for_step
 from sims.references import ReferenceSpec
 from sims.runner import FrequencyData, validate_request
@@ -73,11 +74,11 @@ class Upload:
         return {
             "params": self.values, "plant": self.plant, "duration": self.duration,
             "dt_us": self.dt_us, "controller": self.controller,
-            "controller_params": [p if math.isfinite(p) else str(p) for p in self.params],
+            "controller_params": encoding.clean(list(self.params)),  # inf (no limit): null
             "cascade": list(self.cascade) if self.cascade else None,
             "output_delay_samples": self.output_delay,
             "reference": {"kind": pr.Ref(kind).name.lower(), "a": a, "b": b},
-            "limits": {k: (v if math.isfinite(v) else str(v)) for k, v in self.limits.items()},
+            "limits": encoding.clean(self.limits),
             "n_target": self.n_samples, "signal_map": self.signal_map,
         }
 

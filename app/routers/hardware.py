@@ -11,7 +11,6 @@ import asyncio
 import contextlib
 import csv
 import io
-import math
 from typing import Annotated, Any
 
 import numpy as np
@@ -20,7 +19,8 @@ from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, Field
 
 from hardware.upload import UploadError, build_upload
-from sims import ParamError
+from sims import ParamError, encoding
+from sims.encoding import clean
 
 from ..services.hardware import DeviceError, DeviceSession, HardwareService
 from ..services.hardware.store import COLUMNS
@@ -146,7 +146,7 @@ async def run_detail(request: Request, run_id: str,
     sel = rows[idx]
     dt = float(meta["dt"])
     out: dict[str, Any] = {
-        "run": _clean(meta),
+        "run": clean(meta),
         "n_samples": len(rows),
         "t": np.round(sel[:, 0] * dt, 9).tolist(),
         "signals": {name: sel[:, i].tolist() for i, name in enumerate(COLUMNS) if name in
@@ -170,7 +170,7 @@ async def run_detail(request: Request, run_id: str,
 async def device_state(request: Request, device: str) -> JSONResponse:
     """State (in words, ja/en), current run, faults, link counters."""
     try:
-        return JSONResponse(_clean(_device(_svc(request), device).describe()))
+        return JSONResponse(clean(_device(_svc(request), device).describe()))
     except DeviceError as exc:
         return _error(exc)
 
@@ -215,7 +215,7 @@ async def _control(request: Request, device: str, body: LeaseBody | None,
         await getattr(dev, action)()
     except DeviceError as exc:
         return _error(exc)
-    return JSONResponse(_clean(dev.describe()))
+    return JSONResponse(clean(dev.describe()))
 
 
 @router.post("/api/hardware/{device}/stop")
@@ -282,19 +282,9 @@ async def watch(ws: WebSocket, device: str) -> None:
             if msg is None:
                 await ws.close()
                 break
-            await ws.send_json(msg if msg.get("type") == "telemetry" else _clean(msg))
+            await ws.send_text(encoding.dumps(msg).decode())  # NaN/inf as null
     except (WebSocketDisconnect, RuntimeError):
         pass
     finally:
         reader.cancel()
         dev.unsubscribe(q)
-
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    return v

@@ -11,7 +11,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import math
 import secrets
 import struct
 import threading
@@ -25,6 +24,7 @@ import numpy as np
 
 from hardware import protocol as pr
 from hardware.upload import Upload
+from sims.encoding import clean
 
 from .link import SerialLink
 from .store import HardwareStore
@@ -635,7 +635,7 @@ class DeviceSession:
                  "clamped": run.clamped, "samples_received": run.n}
         try:
             await asyncio.to_thread(self.store.finish, run.id, status, reason, message,
-                                    _jsonable(run.faults), extra)
+                                    clean(run.faults), extra)
         except Exception:  # noqa: BLE001
             log.exception("finishing run %s failed", run.id)
         self._broadcast({"type": "run_end", "run": run.id, "status": status,
@@ -667,13 +667,3 @@ class DeviceSession:
         if was != "closed":
             self._broadcast_state()
         self._broadcast(None)
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, float):
-        return v if math.isfinite(v) else str(v)
-    if isinstance(v, dict):
-        return {k: _jsonable(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_jsonable(x) for x in v]
-    return v
