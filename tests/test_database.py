@@ -19,7 +19,7 @@ from sqlalchemy import inspect, text
 import app.services.store  # noqa: F401 - the batch tables, on app.db.Base
 from app.config import Settings
 from app.db import Base, Database
-from app.services.hardware.store import COLUMNS, HardwareStore, HwBase
+from app.services.hardware.store import COLUMNS, HardwareStore
 from app.services.store import Store
 
 
@@ -95,7 +95,7 @@ def test_migrations_match_the_models(url: str) -> None:
     try:
         with store.engine.connect() as conn:
             mc = MigrationContext.configure(conn, opts={"compare_type": True})
-            diffs = compare_metadata(mc, [Base.metadata, HwBase.metadata])
+            diffs = compare_metadata(mc, Base.metadata)
             names = set(inspect(conn).get_table_names())
             version = conn.execute(text("SELECT version_num FROM alembic_version")).scalars()
             assert list(version) == ["0002_hardware"]

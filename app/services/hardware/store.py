@@ -27,15 +27,11 @@ from sqlalchemy import (
     update,
 )
 from sqlalchemy.engine import Engine
-from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, sessionmaker
+from sqlalchemy.orm import Mapped, mapped_column, sessionmaker
 
-from ...db import aware
+from ...db import Base, aware
 
 COLUMNS = ("k", "t_device_us", "y", "u", "r", "flags")
-
-
-class HwBase(DeclarativeBase):
-    """Declarative base of the hardware tables (separate metadata, same engine)."""
 
 
 def _now() -> datetime:
@@ -56,7 +52,7 @@ def _fit(value: str, column: Any) -> str:
     return value[:length] if length is not None else value
 
 
-class HardwareRun(HwBase):
+class HardwareRun(Base):
     """One run on a device."""
 
     __tablename__ = "hardware_runs"
@@ -78,7 +74,7 @@ class HardwareRun(HwBase):
     ended_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
 
 
-class HardwareChunk(HwBase):
+class HardwareChunk(Base):
     """Consecutive samples of a run."""
 
     __tablename__ = "hardware_chunks"
@@ -96,7 +92,9 @@ class HardwareStore:
 
     def __init__(self, engine: Engine):
         self.engine = engine
-        HwBase.metadata.create_all(engine)
+        # the schema is Alembic's; a store opened on its own creates only its own tables
+        Base.metadata.create_all(engine, tables=[HardwareRun.__table__,
+                                                 HardwareChunk.__table__])
         self._session = sessionmaker(engine, expire_on_commit=False)
 
     def mark_interrupted(self) -> int:
