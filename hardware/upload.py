@@ -26,9 +26,9 @@ from hardware.plants import KINDS
 from sims import encoding
 from sims.controllers.cards import CARDS, for_step
 from sims.references import ReferenceSpec
-from sims.runner import FrequencyData, validate_request
+from sims.runner import validate_request
 from sims.scenarios import get_scenario
-from sims.scenarios.base import Scenario, Setup
+from sims.scenarios.base import FrequencyData, Scenario, Setup
 
 #: sims scenario plant -> virtual plant kind (its default limits and its virtual port)
 PLANT_KINDS = {"cart": "cart", "cart_delay": "cart_delay", "rc2_delay": "rc", "tank": "tank"}

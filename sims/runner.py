@@ -23,21 +23,10 @@ from .engine import ControllerModel, simulate
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
 from .scenarios import get_scenario
-from .scenarios.base import Scenario, Setup
+from .scenarios.base import FrequencyData, Scenario, Setup
 
 DEFAULT_MAX_POINTS = 2000
 PRESET = "preset"
-
-
-@dataclass
-class FrequencyData:
-    """What a frequency-kind scenario's build returns."""
-
-    omega: np.ndarray
-    magnitude: dict[str, np.ndarray]  # |G(jω)| (ratio)
-    design: Any
-    phase_deg: dict[str, np.ndarray] = field(default_factory=dict)
-    metrics: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

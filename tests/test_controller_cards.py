@@ -20,7 +20,8 @@ from hardware.vectors import make_vectors as mv
 from sims import list_scenarios
 from sims.controllers.card import in_domain
 from sims.controllers.cards import CARDS, by_id, by_name, for_step
-from sims.runner import FrequencyData, validate_request
+from sims.runner import validate_request
+from sims.scenarios.base import FrequencyData
 
 ROOT = Path(__file__).resolve().parents[1]
 STALE = "stale: run `make -C hardware cards` and commit the result"

@@ -29,8 +29,9 @@ from hardware.upload import (
 from sims import list_scenarios
 from sims.controllers.cards import for_step
 from sims.references import ReferenceSpec, times
-from sims.runner import FrequencyData, validate_request
+from sims.runner import validate_request
 from sims.scenarios import get_scenario
+from sims.scenarios.base import FrequencyData
 
 #: who runs what at the default parameters (real device with firmware 0.2, virtual kinds)
 RUNNABLE = {

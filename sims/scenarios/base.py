@@ -208,6 +208,17 @@ class Setup:
     reference_spec: ReferenceSpec | None = None
 
 
+@dataclass
+class FrequencyData:
+    """What a frequency-kind scenario's build returns instead of a :class:`Setup`."""
+
+    omega: np.ndarray
+    magnitude: dict[str, np.ndarray]  # |G(jω)| (ratio)
+    design: Any
+    phase_deg: dict[str, np.ndarray] = field(default_factory=dict)
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One lecture figure as a runnable, tunable simulation.

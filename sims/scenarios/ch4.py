@@ -16,7 +16,7 @@ from ..params import Text
 from ..plants import cart
 from ..plants.base import Sensor
 from ..references import ReferenceSpec, sine, times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import Fact, FrequencyData, Scenario, Setup, Signal, float_param
 
 DT = cart.CartParams.dt  # 1 ms (4.6)
 # fig. 4.16 defaults: the bandwidth of the constant F_v, ω_b = F_v k (text under (4.14))
@@ -257,7 +257,6 @@ FIG_4_14 = Scenario(
 
 
 def _build_4_16(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float):
-    from ..runner import FrequencyData
 
     k = values["k"]
     design = cart_design.pi_lpf_compensator(values["omega_b"], values["T_1"], values["T_2"], k)
