@@ -2,7 +2,7 @@
 
 Plant: ``G_1 = k/(Ts+1)`` (14.2) with ``k = 0.2267`` m/V, ``T = 230`` s (14.28), in deviation
 variables around ``u = 0.8`` V, ``y(∞) = 0.07`` m; dead time ``L = 50`` s, ``Δt = 1`` s.
-The same controllers as ch. 13 (the helpers are imported from :mod:`.ch13`); the
+The same controllers as ch. 13 (from :mod:`sims.scenarios.tank_loops`); the
 simulated tank may also be the Torricelli orifice model behind (12.5), exercise 12.1.
 """
 
@@ -33,7 +33,7 @@ from .base import (
     saturates,
     small_overshoot,
 )
-from .ch13 import (
+from .tank_loops import (
     IMC_CMP_SIGNALS,
     IMC_SIGNALS,
     PI_SIGNALS,

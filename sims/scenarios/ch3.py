@@ -23,7 +23,7 @@ from ..params import Param, Text
 from ..plants import rc
 from ..references import ReferenceSpec, step, times
 from .base import Fact, Scenario, Setup, Signal, converges, float_param, small_overshoot
-from .ch2 import (
+from .rc_loops import (
     DT,
     LOOP_SIGNALS,
     applied_input,
