@@ -18,7 +18,7 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from sims import ParamError
+from sims import ParamError, list_scenarios
 
 from . import __version__
 from .config import Settings
@@ -27,6 +27,7 @@ from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
 from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
+from .services.hardware.support import all_scenarios_hardware
 from .services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from .services.exercises import ExerciseService
 from .services.hardware import HardwareService
@@ -90,6 +91,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.batch_pool, app.state.batch = batch_pool, service
         app.state.hardware = HardwareService(store.engine)
         await app.state.hardware.start()
+        # which scenarios a device can run (the scenario list's "hardware" field): built
+        # once per process, now, in a thread, instead of in the first request
+        support = asyncio.create_task(asyncio.to_thread(
+            all_scenarios_hardware, [sc.id for sc in list_scenarios()]))
         resumed = await service.resume_unfinished()
         if resumed:
             log.info("resumed %d unfinished batch job(s)", resumed)
@@ -97,6 +102,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             starter.cancel()
+            support.cancel()
             await app.state.hardware.close()
             await service.stop()
             pool.shutdown()
