@@ -27,10 +27,10 @@ from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
 from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
-from .services.hardware.support import all_scenarios_hardware
 from .services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from .services.exercises import ExerciseService
 from .services.hardware import HardwareService
+from .services.hardware.support import all_scenarios_hardware
 from .services.runner import SimulationPool
 from .services.store import Store
 from .services.validation import pydantic_errors
