@@ -226,6 +226,16 @@ def test_control_endpoints_need_the_lease(client: TestClient, action: str) -> No
         _disconnect(client, dev, lease)
 
 
+def test_run_of_an_unknown_scenario_is_404(client: TestClient) -> None:
+    dev, lease = _connect(client)
+    try:
+        r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig99.9",
+                                                          "lease": lease})
+        assert r.status_code == 404 and "fig99.9" in r.json()["detail"]
+    finally:
+        _disconnect(client, dev, lease)
+
+
 def test_refused_runs_422(client: TestClient) -> None:
     dev, lease = _connect(client)
     try:
