@@ -177,7 +177,7 @@ class Limits:
     max_matrix : int
         Rows and columns of a vector/matrix.
     max_list : int
-        Items of a top-level list.
+        Items of a top-level list, after each ``±`` has doubled its item (``1 ± 2`` is two).
     """
 
     max_length: int = 2000
@@ -566,7 +566,9 @@ def _push_name(name: str, i: int, norm: str, at: Callable[[int], int], table: Sy
     if hit is not None:
         push(Token(hit[0], hit[1], p0, name, space))
         return
-    parts = table.split(name, limits.max_tokens) if len(name) <= 200 else None
+    # no part limit below the name's length: push() enforces max_tokens and says "too long";
+    # a name of declared letters cut off at max_tokens parts would be called "unknown"
+    parts = table.split(name, len(name)) if len(name) <= 200 else None
     if parts is None:
         sug = table.suggestions(name)
         shown = name if len(name) <= 30 else name[:30] + "…"
@@ -786,8 +788,7 @@ class _Parser:
                                      "'=' は一つだけ使えます")
             elif self.is_op(","):
                 self.advance()
-                rest = self.parse_items(closing=None)
-                node = ListLit(t.pos, (first, *rest))
+                node = ListLit(t.pos, tuple(self.parse_items(closing=None, first=first)))
             else:
                 node = first
         if self.tok.kind != "end":
@@ -798,15 +799,18 @@ class _Parser:
         _check_placement(node, self.limits)
         return node
 
-    def parse_items(self, closing: str | None) -> list[Node]:
-        items = [self.parse_sum()]
-        while self.is_op(","):
-            self.advance()
+    def parse_items(self, closing: str | None, first: Node | None = None) -> list[Node]:
+        # ``first``: the first item of a bare list ``1, 2``, parsed before its ',' was seen;
+        # it counts towards max_list like every other item
+        items = [] if first is None else [first]
+        while True:
             items.append(self.parse_sum())
             if len(items) > self.limits.max_list:
                 raise ParseError(f"too many items (more than {self.limits.max_list})",
                                  self.tok.pos, f"項目が多すぎます（{self.limits.max_list} 個まで）")
-        return items
+            if not self.is_op(","):
+                return items
+            self.advance()
 
     def parse_sum(self) -> Node:
         left = self.parse_term()
@@ -1092,18 +1096,26 @@ class _Parser:
 
 
 def _check_placement(node: Node, limits: Limits) -> None:
-    """``±`` only directly in list items (or the whole answer)."""
+    """``±`` only directly in list items (or the whole answer); at most max_list values."""
     top_items: list[Node]
     if isinstance(node, ListLit):
         top_items = list(node.items)
     else:
         top_items = [node]
     allowed = set()
+    values = 0
     for it in top_items:
         cur = it
+        chain = 0
         while isinstance(cur, BinOp) and cur.op == "±":
             allowed.add(id(cur))
+            chain += 1
             cur = cur.left
+        # build() doubles an item at each '±': "1±1±1±…" (30 of them) would be 2^30 values
+        values += 2 ** chain
+        if values > limits.max_list:
+            raise ParseError(f"too many items (more than {limits.max_list})", it.pos,
+                             f"項目が多すぎます（{limits.max_list} 個まで）")
     stack: list[Node] = [node]
     while stack:
         n = stack.pop()
