@@ -962,8 +962,8 @@ class _Parser:
                     raise ParseError("missing entry after ','", self.tok.pos,
                                      "',' の後に要素がありません")
                 continue
-            if self.is_op(";", "]"):
-                continue
+            if self.is_op(";", "]") or self.tok.kind == "end":
+                continue  # at the end the loop's top says "missing ']'" (not "found ''")
             if not comma_mode and self.tok.space_before and self.at_boundary():
                 continue
             t = self.tok
