@@ -105,3 +105,105 @@ def test_constant_folding_sees_the_sign_of_a_negated_base() -> None:
     assert parse("(-1000+1001)^100", SYMS).value == 1
     with pytest.raises(ParseError, match="number too large"):
         parse("(1000+1001)^100", SYMS)
+
+
+# ---------------------------------------------------------------------- answer length
+
+
+def test_max_length_exactly() -> None:
+    assert parse("s+1", SYMS, Limits(max_length=3)).value == s + 1
+    err = _error("s+12", Limits(max_length=3))
+    assert err.message == "answer too long (at most 3 characters)"
+    assert err.position == 3
+
+
+# ---------------------------------------------------------------------- number literals
+
+
+def test_integer_of_max_int_digits_is_accepted() -> None:
+    assert parse("999999999999", SYMS).value == 999_999_999_999  # 12 digits
+    assert parse("0999999999999", SYMS).value == 999_999_999_999  # leading zero not counted
+    assert _error("1000000000000", Limits()).message == "number too large (at most 12 digits)"
+
+
+@pytest.mark.parametrize("text", ["1e100", "1e-100", "2.5E+100"])
+def test_literal_exponent_up_to_100(text: str) -> None:
+    assert float(parse(text, SYMS).value) == float(text)  # a double, like every decimal
+
+
+@pytest.mark.parametrize("text", ["1e101", "1e-101", "2.5E+101"])
+def test_literal_exponent_over_100(text: str) -> None:
+    err = _error(text, Limits())
+    assert err.message == "exponent of the number too large (|exponent| ≤ 100)"
+    assert err.position == 0
+
+
+def test_decimal_with_20_significant_digits() -> None:
+    twenty = "1.2345678901234567890"
+    assert float(parse(twenty, SYMS).value) == float(twenty)
+    assert parse("0.000" + twenty.replace(".", ""), SYMS).shape == "scalar"  # zeros in front
+    assert _error(twenty + "1", Limits()).message == "too many digits"
+
+
+# ---------------------------------------------------------------------- powers
+
+
+@pytest.mark.parametrize("text", ["s^s^s", "2^2^s", "2^2^pi", "e^e^e", "2^2^0.5", "2^2^2"])
+def test_tower_of_height_two_is_allowed(text: str) -> None:
+    # Limits: "a^b^c has height 2 and is allowed", whatever the atoms are
+    assert parse(text, SYMS).shape == "scalar"
+
+
+def test_tower_hidden_in_a_sum_still_counts() -> None:
+    err = _error("2^2^(s^s+1)", Limits())
+    assert err.message == "power tower too tall (like a^b^c^d)"
+    assert err.position == 1
+
+
+@pytest.mark.parametrize("base", ["s", "j", "1", "0.5"])
+def test_power_product_exactly_at_the_limit(base: str) -> None:
+    # exponents nested in bases multiply: 10·10·10 = 1000 = max_power_product
+    assert parse(f"(({base}^10)^10)^10", SYMS).shape == "scalar"
+    err = _error(f"(({base}^10)^10)^11", Limits())
+    assert err.message == "powers of powers too large (like (s^100)^100)"
+
+
+def test_exponent_below_one_does_not_grow_the_power_product() -> None:
+    assert parse("((s^100)^10)^0.5", SYMS).shape == "scalar"
+    assert parse("((s^100)^10)^(-1)", SYMS).value == s**-1000
+
+
+def test_power_product_seen_through_a_sum() -> None:
+    # (s^100 + 1)^100 expands to degree 10000
+    err = _error("(s^100+1)^100", Limits())
+    assert err.message == "powers of powers too large (like (s^100)^100)"
+    assert parse("(s^100+1)^10", SYMS).shape == "scalar"
+
+
+@pytest.mark.parametrize("text", ["2^2^([1])", "((([1])^10)^10)^10", "[1]^s^s^s"])
+def test_vector_in_a_power_is_reported_as_such(text: str) -> None:
+    # not as a power limit: the power itself is within the limits
+    assert _error(text, Limits()).message == "a vector or matrix must be the whole answer"
+
+
+# ---------------------------------------------------------------------- constant powers
+
+MILLION = Limits(max_constant=1e6)
+
+
+@pytest.mark.parametrize("text", ["1000^2", "(-1000)^2", "(1001-2)^2", "(1998/2)^2"])
+def test_constant_power_up_to_max_constant(text: str) -> None:
+    assert parse(text, SYMS, MILLION).value <= 10**6
+
+
+@pytest.mark.parametrize("text", ["1001^2", "(999+2)^2", "(1003-2)^2", "(7*143)^2",
+                                  "(2002/2)^2", "(1001/1)^2"])
+def test_constant_power_over_max_constant(text: str) -> None:
+    # the base is folded through + - * / before the power is bounded
+    assert _error(text, MILLION).message == "number too large"
+
+
+@pytest.mark.parametrize("text", ["0^(-1)", "-abs(1/0)", "1/(s-s)"])
+def test_undefined_values_are_rejected(text: str) -> None:
+    err = _error(text, Limits())
+    assert err.message == "undefined value (division by zero?)"

@@ -33,3 +33,10 @@ def test_space_separated_entries(text: str, rows: list[list[sp.Expr]]) -> None:
     p = parse(text, SYMS)
     assert p.shape == "matrix"
     assert p.value == sp.ImmutableMatrix(rows)
+
+
+def test_comma_inside_a_bracket_turns_spaces_into_plain_spaces() -> None:
+    # the comma after "(s+1)" is at the bracket's own level: entries are split at ',' only,
+    # so "2 (s+1)" is a product and "s -1" a difference
+    p = parse("[2 (s+1), s -1]", SYMS)
+    assert p.value == sp.ImmutableMatrix([[2 * (s + 1), s - 1]])
