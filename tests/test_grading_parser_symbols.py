@@ -35,10 +35,10 @@ def test_integer_domain_lets_sympy_use_integrality() -> None:
 # ---------------------------------------------------------------------- auto aliases
 
 
-@pytest.mark.parametrize("name", ["zeta", "K", "T_f"])
-def test_w_is_a_spelling_of_omega_only(name: str) -> None:
-    with pytest.raises(ParseError, match="unknown name 'w"):
-        parse("w" if "_" not in name else "w_f", [SymbolSpec(name)])
+@pytest.mark.parametrize(("name", "typed"), [("zeta", "w"), ("K", "w"), ("T_f", "w_f")])
+def test_w_is_a_spelling_of_omega_only(name: str, typed: str) -> None:
+    with pytest.raises(ParseError, match=f"unknown name '{typed}'"):
+        parse(typed, [SymbolSpec(name)])
     assert parse("wn", [SymbolSpec("omega_n")]).canonical == "omega_n"
 
 
