@@ -15,6 +15,10 @@ How it works
   work in progress is not what is measured) in a temporary directory and its own numba
   cache root, runs ``pytest -x`` (or ``make``) there with ``PYTHONPATH`` pointing at the
   copy, and puts the original file back after each mutant.
+* Test selection: for a Python file without numba kernels the target's tests run once
+  under coverage with per-test contexts (pytest-cov), and each mutant runs only the tests
+  that execute its lines (all of them when a line runs at import time; none — a survivor —
+  when no test executes it). ``--no-select`` runs every test for every mutant.
 * A mutant is killed when the tests fail or exceed ``--timeout-factor`` × the baseline
   time; it survives when they pass.
 * Survivors that cannot be killed (equivalent mutants: a change no observable behaviour
@@ -137,6 +141,7 @@ class Mutant:
     operator: str
     original: str
     mutated: str
+    end_line: int = 0  # last source line of the mutated node (0: same as line)
     status: str = "pending"  # killed | survived | timeout | error
     seconds: float = 0.0
     detail: str = ""
@@ -282,7 +287,9 @@ def python_mutants(target: Target, src: str) -> list[Mutant]:
                 mutated_node = _apply(node, how)
                 out.append(Mutant(
                     id=f"{base}#{seen[base]}", target=target.name, path=target.path,
-                    line=getattr(node, "lineno", 0), operator=opname, original=segment,
+                    line=getattr(node, "lineno", 0),
+                    end_line=getattr(node, "end_lineno", None) or getattr(node, "lineno", 0),
+                    operator=opname, original=segment,
                     mutated=" ".join(ast.unparse(mutated_node).split())[:80],
                     source=_mutated_source(tree, node, mutated_node)))
     return out
@@ -384,13 +391,54 @@ def _copy_tree(dest: Path, rev: str) -> None:
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
 
 
-def _command(target: Target, workdir: Path) -> list[str]:
+PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header",
+          "-W", "ignore::DeprecationWarning"]
+
+
+def _command(target: Target, workdir: Path, selection: list[str] | None = None) -> list[str]:
+    """The target's test command; ``selection``: only these pytest node ids."""
     if target.tests[0].startswith("make:"):
         return ["make", "-s", "-C", target.tests[0][5:].split()[0],
                 *target.tests[0][5:].split()[1:]]
+    if selection is not None:
+        args = workdir / ".mutation-selection.txt"
+        args.write_text("\n".join(selection) + "\n")
+        return [*PYTEST, f"@{args}"]
     tests = [t for t in target.tests if (workdir / t).exists()]
-    return [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-            "--no-header", "-W", "ignore::DeprecationWarning", *tests]
+    return [*PYTEST, *tests]
+
+
+def _coverable(target: Target, workdir: Path) -> bool:
+    """Whether line coverage can tell which tests run a line of the target: not for a file
+    of numba kernels (compiled code is invisible to coverage) nor for C++."""
+    return target.kind == "python" and "njit" not in (workdir / target.path).read_text()
+
+
+def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], float]:
+    """Run the target's tests once under coverage with per-test contexts: for every line of
+    the target file the pytest node ids that execute it (``""``: only at import time)."""
+    from coverage import CoverageData
+
+    data_file = workdir / ".mutation-coverage"
+    data_file.unlink(missing_ok=True)
+    tests = [t for t in target.tests if (workdir / t).exists()]
+    cmd = [*PYTEST, f"--cov={Path(target.path).parent}", "--cov-context=test",
+           "--cov-report=", *tests]
+    env = {**_env(workdir), "COVERAGE_FILE": str(data_file)}
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
+    took = time.perf_counter() - t0
+    if p.returncode != 0:
+        tail = " | ".join((p.stdout + p.stderr).strip().splitlines()[-3:])
+        raise SystemExit(f"baseline of {target.name} fails under coverage: {tail}")
+    data = CoverageData(str(data_file))
+    data.read()
+    path = str((workdir / target.path).resolve())
+    by_line = data.contexts_by_lineno(path) if path in data.measured_files() else {}
+    out: dict[int, set[str]] = {}
+    for line, contexts in by_line.items():
+        out[line] = {c.rsplit("|", 1)[0] if c else "" for c in contexts}
+    return out, took
 
 
 def _env(workdir: Path) -> dict[str, str]:
@@ -431,13 +479,28 @@ class Worker:
             raise SystemExit(f"baseline of {target.name} fails in the copy: {detail}")
         return took
 
-    def run(self, target: Target, mutant: Mutant, timeout: float) -> Mutant:
+    def run(self, target: Target, mutant: Mutant, timeout: float,
+            line_tests: dict[int, set[str]] | None = None) -> Mutant:
+        """Apply ``mutant``, run the tests that execute its lines (all of the target's when
+        ``line_tests`` is None or a line runs only at import), put the file back."""
+        selection: list[str] | None = None
+        if line_tests is not None:
+            ids: set[str] = set()
+            lines = range(mutant.line, max(mutant.line, mutant.end_line) + 1)
+            covered = [line_tests[ln] for ln in lines if ln in line_tests]
+            for c in covered:
+                ids |= c
+            if not covered:
+                mutant.status, mutant.detail = "survived", "no test executes this line"
+                return mutant
+            if "" not in ids:  # module-level code affects everything: all tests then
+                selection = sorted(ids)
         path = self.dir / mutant.path
         original = path.read_bytes()
         try:
             path.write_text(mutant.source)
             mutant.status, mutant.seconds, mutant.detail = _run(
-                _command(target, self.dir), self.dir, timeout)
+                _command(target, self.dir, selection), self.dir, timeout)
         finally:
             path.write_bytes(original)
         return mutant
@@ -466,6 +529,10 @@ def main() -> None:
     ap.add_argument("--rev", default="HEAD", help="the commit whose tree is mutated")
     ap.add_argument("--tests", nargs="+", default=None,
                     help="run these tests instead of the targets' own (a quick survey)")
+    ap.add_argument("--no-select", dest="select", action="store_false",
+                    help="run every test of the target for every mutant (default: only the "
+                         "tests whose coverage includes the mutated lines, for Python files "
+                         "without numba kernels)")
     ap.add_argument("--ids", type=Path, default=None,
                     help="run only the mutants whose ids are listed (one per line) in this "
                          "file, e.g. the survivors of an earlier run")
@@ -513,8 +580,12 @@ def main() -> None:
             t_base = workers[0].baseline(target)  # also warms the copy's numba cache
             for w in workers[1:]:
                 w.baseline(target)
+            line_tests = None
+            if args.select and _coverable(target, workers[0].dir):
+                line_tests, _ = _line_tests(target, workers[0].dir)
             timeout = max(30.0, args.timeout_factor * t_base)
-            print(f"{target.name}: {len(mutants)} mutants, baseline {t_base:.1f} s",
+            print(f"{target.name}: {len(mutants)} mutants, baseline {t_base:.1f} s"
+                  f"{', tests selected by coverage' if line_tests is not None else ''}",
                   flush=True)
             free = list(workers)
             with cf.ThreadPoolExecutor(len(workers)) as pool:
@@ -523,7 +594,8 @@ def main() -> None:
                 while queue or pending:
                     while queue and free:
                         w = free.pop()
-                        pending[pool.submit(w.run, target, queue.pop(0), timeout)] = w
+                        pending[pool.submit(w.run, target, queue.pop(0), timeout,
+                                            line_tests)] = w
                     done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
                     for fut in done:
                         m = fut.result()
