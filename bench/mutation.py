@@ -494,7 +494,9 @@ class Worker:
                 mutant.status, mutant.detail = "survived", "no test executes this line"
                 return mutant
             if "" not in ids:  # module-level code affects everything: all tests then
-                selection = sorted(ids)
+                # in the order of the target's test files: its own unit tests come first
+                order = {f: i for i, f in enumerate(target.tests)}
+                selection = sorted(ids, key=lambda n: (order.get(n.split("::")[0], 99), n))
         path = self.dir / mutant.path
         original = path.read_bytes()
         try:
