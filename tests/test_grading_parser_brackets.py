@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from sims.exercises import ParseError, parse, parse_ast, variable
+from exercises import ParseError, parse, parse_ast, variable
 
 SYMS = [variable("s")]
 NESTED = "mixed or nested brackets: write [[1,2],[3,4]] or [1 2; 3 4]"

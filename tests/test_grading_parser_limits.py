@@ -8,7 +8,7 @@ import time
 import pytest
 import sympy as sp
 
-from sims.exercises import Limits, ParseError, SymbolSpec, make_table, parse, variable
+from exercises import Limits, ParseError, SymbolSpec, make_table, parse, variable
 
 SYMS = [SymbolSpec("k"), variable("s")]
 k, s = (make_table(SYMS).symbols[n] for n in ("k", "s"))

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from sims.exercises import SymbolSpec, make_table, parse, variable
+from exercises import SymbolSpec, make_table, parse, variable
 
 SYMS = [SymbolSpec("omega_n"), SymbolSpec("T"), variable("s")]
 wn, T, s = (make_table(SYMS).symbols[n] for n in ("omega_n", "T", "s"))

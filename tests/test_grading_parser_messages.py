@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from sims.exercises import ParseError, SymbolSpec, parse, variable
+from exercises import ParseError, SymbolSpec, parse, variable
 
 SYMS = [SymbolSpec("mu_1"), SymbolSpec("omega_n"), SymbolSpec("k"), variable("s"),
         variable("t")]

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 import sympy as sp
 
-from sims.exercises import ParseError, SymbolSpec, make_table, parse, variable
+from exercises import ParseError, SymbolSpec, make_table, parse, variable
 
 # ---------------------------------------------------------------------- special variables
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from sims.exercises import SymbolSpec, make_table, parse, to_tex, variable
-from sims.exercises.parser import BinOp, Neg, Num, Sym
+from exercises import SymbolSpec, make_table, parse, to_tex, variable
+from exercises.parser import BinOp, Neg, Num, Sym
 
 SYMS = [variable("s"), SymbolSpec("K", domain="real")]
 
