@@ -58,11 +58,16 @@ RESULTS = ROOT / "bench" / "results"
 
 # ------------------------------------------------------------------ what is mutated
 
-LECTURE_TESTS = ["tests/test_sims_facts.py"] + sorted(
-    str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob("test_sims_lecture_ch*.py"))
-GRADING_TESTS = ["tests/test_grading_parser.py", "tests/test_grading_compare.py",
-                 "tests/test_grading_hostile.py", "tests/test_exercises_ch01_08.py",
-                 "tests/test_exercises_ch09_16.py"]
+def _tests(pattern: str) -> list[str]:
+    return sorted(str(p.relative_to(ROOT)) for p in (ROOT / "tests").glob(pattern))
+
+
+# Python targets without numba kernels run only the tests that execute the mutated lines
+# (coverage selection, see the module docstring): their lists can be generous.
+LECTURE_TESTS = ["tests/test_sims_facts.py", *_tests("test_sims_lecture_ch*.py")]
+EXERCISE_TESTS = _tests("test_exercises_ch*.py")
+GRADING_TESTS = [*_tests("test_grading_*.py"), *EXERCISE_TESTS]
+ACCOUNT_TESTS = ["tests/test_auth.py", "tests/test_exercises_api.py", "tests/test_gradebook.py"]
 
 
 @dataclass(frozen=True)
@@ -79,22 +84,25 @@ class Target:
 TARGETS: tuple[Target, ...] = (
     # design formulas
     *(Target(f"design.{p.stem}", str(p.relative_to(ROOT)),
-             ("tests/test_sims_design.py", *LECTURE_TESTS))
+             (*_tests("test_sims_*.py"), *EXERCISE_TESTS))
       for p in sorted((ROOT / "sims" / "design").glob("*.py")) if p.stem != "__init__"),
     # controller steps and blocks
+    # (numba kernels: every listed test runs for every mutant, so the lists are focused;
+    # tests/test_controller_steps.py compares each step with the firmware's bit for bit)
     *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)),
-             ("tests/test_sims_controllers.py", "tests/test_sims_blocks.py", *LECTURE_TESTS))
-      for p in sorted((ROOT / "sims" / "controllers").glob("*.py")) if p.stem != "__init__"),
-    Target("blocks", "sims/blocks.py", ("tests/test_sims_blocks.py", *LECTURE_TESTS)),
-    Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS)),
+             ("tests/test_controller_steps.py", "tests/test_sims_blocks.py", *LECTURE_TESTS))
+      for p in sorted((ROOT / "sims" / "controllers").glob("*.py"))
+      if p.stem not in ("__init__", "card", "cards")),
+    Target("blocks", "sims/blocks.py", ("tests/test_sims_blocks.py",
+                                        "tests/test_controller_steps.py", *LECTURE_TESTS)),
+    Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS,
+                                          "tests/test_sims_robustness.py")),
     # parser and grader
     Target("parser", "exercises/parser.py", tuple(GRADING_TESTS)),
     Target("grading", "exercises/grading.py", tuple(GRADING_TESTS)),
     # auth / CSRF
-    Target("accounts", "app/services/accounts.py",
-           ("tests/test_auth.py", "tests/test_exercises_api.py")),
-    Target("auth_router", "app/routers/auth.py",
-           ("tests/test_auth.py", "tests/test_exercises_api.py"),
+    Target("accounts", "app/services/accounts.py", tuple(ACCOUNT_TESTS)),
+    Target("auth_router", "app/routers/auth.py", tuple(ACCOUNT_TESTS),
            functions=("client_ip", "rate_limit", "current_user", "instructor",
                       "check_origin", "_login_session", "register", "login", "logout")),
     # leases
@@ -103,7 +111,8 @@ TARGETS: tuple[Target, ...] = (
                       "estop")),
     # framing: the Python side and the firmware core
     Target("framing.py", "hardware/protocol.py",
-           ("tests/test_hardware_core.py", "tests/test_virtual_device.py"),
+           ("tests/test_hardware_core.py", "tests/test_virtual_device.py",
+            "tests/test_hardware_api.py"),
            functions=("crc16", "cobs_encode", "cobs_decode", "encode_frame",
                       "FrameParser.feed", "FrameParser._decode")),
     Target("framing.cpp", "hardware/firmware/core/framing.cpp", ("make:hardware test",),
@@ -414,25 +423,35 @@ def _coverable(target: Target, workdir: Path) -> bool:
     return target.kind == "python" and "njit" not in (workdir / target.path).read_text()
 
 
+_COVERAGE: dict[tuple[tuple[str, ...], str], tuple[Any, float]] = {}
+
+
 def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], float]:
     """Run the target's tests once under coverage with per-test contexts: for every line of
-    the target file the pytest node ids that execute it (``""``: only at import time)."""
+    the target file the pytest node ids that execute it (``""``: only at import time).
+
+    One run serves every target with the same tests in the same directory (the design
+    modules, say); it is also the target's baseline: its time sets the timeout.
+    """
     from coverage import CoverageData
 
-    data_file = workdir / ".mutation-coverage"
-    data_file.unlink(missing_ok=True)
-    tests = [t for t in target.tests if (workdir / t).exists()]
-    cmd = [*PYTEST, f"--cov={Path(target.path).parent}", "--cov-context=test",
-           "--cov-report=", *tests]
-    env = {**_env(workdir), "COVERAGE_FILE": str(data_file)}
-    t0 = time.perf_counter()
-    p = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
-    took = time.perf_counter() - t0
-    if p.returncode != 0:
-        tail = " | ".join((p.stdout + p.stderr).strip().splitlines()[-3:])
-        raise SystemExit(f"baseline of {target.name} fails under coverage: {tail}")
-    data = CoverageData(str(data_file))
-    data.read()
+    folder = str(Path(target.path).parent)
+    key = (target.tests, folder)
+    if key not in _COVERAGE:
+        data_file = workdir / f".mutation-coverage-{len(_COVERAGE)}"
+        tests = [t for t in target.tests if (workdir / t).exists()]
+        cmd = [*PYTEST, f"--cov={folder}", "--cov-context=test", "--cov-report=", *tests]
+        env = {**_env(workdir), "COVERAGE_FILE": str(data_file)}
+        t0 = time.perf_counter()
+        p = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
+        took = time.perf_counter() - t0
+        if p.returncode != 0:
+            tail = " | ".join((p.stdout + p.stderr).strip().splitlines()[-3:])
+            raise SystemExit(f"baseline of {target.name} fails under coverage: {tail}")
+        data = CoverageData(str(data_file))
+        data.read()
+        _COVERAGE[key] = (data, took)
+    data, took = _COVERAGE[key]
     path = str((workdir / target.path).resolve())
     by_line = data.contexts_by_lineno(path) if path in data.measured_files() else {}
     out: dict[int, set[str]] = {}
@@ -442,8 +461,11 @@ def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], flo
 
 
 def _env(workdir: Path) -> dict[str, str]:
+    # one numba cache root for every worker: its directories are keyed by a hash of the
+    # kernel sources (sims/_numba_cache.py), so a worker whose mutant changes a kernel
+    # compiles into a directory of its own and the unmutated kernels compile once for all
     env = {**os.environ, "PYTHONPATH": str(workdir),
-           "CONTROL_LAB_CACHE_DIR": str(workdir / ".mutation-cache"),
+           "CONTROL_LAB_CACHE_DIR": str(workdir.parent / "numba-cache"),
            "PYTHONDONTWRITEBYTECODE": "1"}
     env.pop("NUMBA_CACHE_DIR", None)
     return env
@@ -578,13 +600,18 @@ def main() -> None:
     results: list[Mutant] = []
     try:
         workers = [Worker(i, base, args.rev) for i in range(args.jobs)]
+        baselines: dict[tuple[str, ...], float] = {}
         for target, mutants in plan:
-            t_base = workers[0].baseline(target)  # also warms the copy's numba cache
-            for w in workers[1:]:
-                w.baseline(target)
+            # one baseline (the copies are identical and share the numba cache): under
+            # coverage for a target whose tests are selected, else a plain run; once per
+            # test list
             line_tests = None
             if args.select and _coverable(target, workers[0].dir):
-                line_tests, _ = _line_tests(target, workers[0].dir)
+                line_tests, t_base = _line_tests(target, workers[0].dir)
+            else:
+                if target.tests not in baselines:
+                    baselines[target.tests] = workers[0].baseline(target)
+                t_base = baselines[target.tests]
             timeout = max(30.0, args.timeout_factor * t_base)
             print(f"{target.name}: {len(mutants)} mutants, baseline {t_base:.1f} s"
                   f"{', tests selected by coverage' if line_tests is not None else ''}",
