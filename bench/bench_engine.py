@@ -76,32 +76,45 @@ def build_cpp(workdir: Path) -> ctypes.CDLL:
     return ctypes.CDLL(str(lib))
 
 
+def cpp_reference(workdir: Path) -> tuple[Any, int]:
+    """``(call, steps)``: one run of fig5.14's C++ loop per ``call()`` (arrays allocated
+    once), for timing next to anything else."""
+    plant, ctrl, ref, dt_ = fig514_setup()
+    n = ref.shape[0]
+    Ad, Bd = zoh(plant.A, plant.B, dt_)
+    z = np.zeros
+    lib = build_cpp(workdir)
+    D = ctypes.POINTER(ctypes.c_double)
+    f = lib.fig514_loop
+    f.restype = ctypes.c_long
+    f.argtypes = [D, D, D, D, ctypes.c_double, ctypes.c_double, D, ctypes.c_long, D, D, D,
+                  D, D, ctypes.c_double, ctypes.c_double] + [D] * 6
+    c_state, c_x = z(2), z(1)
+    c_in, c_out, c_noise, c_off, c_q = z((n, 1)), z((n, 3)), z((n, 3)), z(3), z(3)
+    c_outs = [z((n, 1)), z((n, 3)), z((n, 3)), z((n, 1)), z((n, 1)), z((n, 3))]
+
+    def ptr(a: np.ndarray) -> Any:
+        return a.ctypes.data_as(D)
+
+    def call() -> np.ndarray:
+        c_state[:] = 0.0
+        c_x[:] = 0.0
+        f(ptr(c_state), ptr(ctrl.params), ptr(c_x), ptr(plant.p), Ad[0, 0], Bd[0, 0],
+          ptr(ref), n, ptr(c_in), ptr(c_out), ptr(c_noise), ptr(c_off), ptr(c_q), dt_,
+          float(plant.divergence_limit[0]), *map(ptr, c_outs))
+        return c_outs[1]
+
+    call.lib = lib  # keep the library loaded as long as the callable lives
+    return call, n
+
+
 def kernel_vs_cpp(reps: int) -> dict[str, Any]:
     plant, ctrl, ref, dt_ = fig514_setup()
     n = ref.shape[0]
     Ad, Bd = zoh(plant.A, plant.B, dt_)
     z = np.zeros
     with tempfile.TemporaryDirectory() as tmp:
-        lib = build_cpp(Path(tmp))
-        D = ctypes.POINTER(ctypes.c_double)
-        f = lib.fig514_loop
-        f.restype = ctypes.c_long
-        f.argtypes = [D, D, D, D, ctypes.c_double, ctypes.c_double, D, ctypes.c_long, D, D, D,
-                      D, D, ctypes.c_double, ctypes.c_double] + [D] * 6
-        c_state, c_x = z(2), z(1)
-        c_in, c_out, c_noise, c_off, c_q = z((n, 1)), z((n, 3)), z((n, 3)), z(3), z(3)
-        c_outs = [z((n, 1)), z((n, 3)), z((n, 3)), z((n, 1)), z((n, 1)), z((n, 3))]
-
-        def ptr(a: np.ndarray) -> Any:
-            return a.ctypes.data_as(D)
-
-        def cpp() -> int:
-            c_state[:] = 0.0
-            c_x[:] = 0.0
-            return f(ptr(c_state), ptr(ctrl.params), ptr(c_x), ptr(plant.p), Ad[0, 0],
-                     Bd[0, 0], ptr(ref), n, ptr(c_in), ptr(c_out), ptr(c_noise), ptr(c_off),
-                     ptr(c_q), dt_, float(plant.divergence_limit[0]), *map(ptr, c_outs))
-
+        cpp, _ = cpp_reference(Path(tmp))
         sizes = (plant.nx, plant.nu, plant.ny, 1, len(ctrl.log_names), 2, 4, len(plant.p))
         loop = engine.kernel(ctrl.step, plant.rhs, plant.output, sizes, plant.linear)
         nb_state, nb_x = z(2), z(1)
@@ -115,9 +128,9 @@ def kernel_vs_cpp(reps: int) -> dict[str, Any]:
             nb_x[:] = 0.0
             return loop.closed_loop(*nb_args)
 
-        cpp()
+        y_cpp = cpp()
         numba()
-        same = bool(np.array_equal(c_outs[1], nb_outs[1]))  # Y: the same arithmetic
+        same = bool(np.array_equal(y_cpp, nb_outs[1]))  # Y: the same arithmetic
         tc, tn = [], []
         for _ in range(reps):
             t0 = time.perf_counter()

@@ -42,7 +42,8 @@ sys.path.insert(0, str(ROOT))
 import sims  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results"
-TARGET_MEDIAN_S = 0.050  # each ch. 5 scenario, median server-side run time
+TARGET_MEDIAN_S = 0.005  # every time scenario, median server-side run time
+TARGET_FIG514_S = 0.003  # fig5.14
 TARGET_SPEEDUP = 20.0  # vs python-control at matching accuracy
 ACCURACY_BOUND = 1e-4  # m: max |y_ours - y_baseline| for a baseline run to count as matching
 
@@ -82,7 +83,8 @@ def _time(fn, reps: int) -> list[float]:
     return out
 
 
-def bench_scenarios(reps: int) -> list[dict[str, Any]]:
+def bench_scenarios(reps: int, cpp: Any = None) -> list[dict[str, Any]]:
+    """Every scenario's ``sims.run``; ``cpp()`` (fig5.14's C++ loop) timed between reps."""
     rows = []
     for sc in sims.list_scenarios():
         kind = getattr(sc, "kind", "time")
@@ -93,7 +95,15 @@ def bench_scenarios(reps: int) -> list[dict[str, Any]]:
         t0 = time.perf_counter()
         first = call()
         warmup = time.perf_counter() - t0
-        samples = _time(call, reps)
+        samples, ref = [], []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            call()
+            samples.append(time.perf_counter() - t0)
+            if cpp is not None:
+                t0 = time.perf_counter()
+                cpp()
+                ref.append(time.perf_counter() - t0)
         row: dict[str, Any] = {
             "id": sc.id, "chapter": sc.chapter, "method": getattr(sc, "method", ""),
             "kind": kind, "duration_s": sc.duration, "dt_s": sc.dt,
@@ -101,9 +111,13 @@ def bench_scenarios(reps: int) -> list[dict[str, Any]]:
             "first_call_s": warmup, "stable": bool(first.metrics.get("stable", True)),
             **_stats(samples),
         }
-        if kind == "time" and sc.chapter == 5:
-            row["target_median_s"] = TARGET_MEDIAN_S
-            row["meets_target"] = row["median_s"] <= TARGET_MEDIAN_S
+        if ref:  # the same load: per-rep ratio to the C++ reference loop
+            row["cpp_fig514_median_s"] = float(np.median(ref))
+            row["over_cpp_fig514"] = float(np.median(np.array(samples) / np.array(ref)))
+        if kind == "time":
+            target = TARGET_FIG514_S if sc.id == "fig5.14" else TARGET_MEDIAN_S
+            row["target_median_s"] = target
+            row["meets_target"] = row["median_s"] <= target
         rows.append(row)
         print(f"  {sc.id:10s} {kind:9s} median {row['median_s'] * 1e3:7.2f} ms "
               f"(p10 {row['p10_s'] * 1e3:.2f}, p90 {row['p90_s'] * 1e3:.2f}, "
@@ -213,7 +227,7 @@ def _ms(s: float) -> str:
 
 def summarize(result: dict[str, Any]) -> dict[str, Any]:
     rows = result["scenarios"]
-    ch5 = [r for r in rows if r.get("target_median_s") is not None]
+    timed = [r for r in rows if r.get("target_median_s") is not None]
     base = result["baseline"]
     ours = next(r for r in rows if r["id"] == "fig5.14")
     matching = [c for c in base["configs"] if c["matches"]]
@@ -221,8 +235,9 @@ def summarize(result: dict[str, Any]) -> dict[str, Any]:
     # ours timed interleaved with the baseline runs (same load), not the table's median
     speedup = best["median_s"] / best["ours_interleaved_median_s"] if best else math.nan
     return {
-        "ch5_all_within_target": bool(ch5) and all(r["meets_target"] for r in ch5),
-        "ch5_worst_median_s": max((r["median_s"] for r in ch5), default=math.nan),
+        "all_within_target": bool(timed) and all(r["meets_target"] for r in timed),
+        "worst_median_s": max((r["median_s"] for r in timed), default=math.nan),
+        "worst_scenario": max(timed, key=lambda r: r["median_s"])["id"] if timed else None,
         "fig514_median_s": best["ours_interleaved_median_s"] if best else ours["median_s"],
         "baseline_best_matching": best["name"] if best else None,
         "baseline_best_matching_median_s": best["median_s"] if best else None,
@@ -256,8 +271,8 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
         "check, metrics on every sample, decimation (no JSON encoding, no HTTP).",
         "",
         "| scenario | method | steps | median [ms] | p10–p90 [ms] | min [ms] | first call [s] "
-        "| ≤ 50 ms |",
-        "|---|---|---:|---:|---:|---:|---:|---|",
+        "| ÷ C++ fig5.14 | within target |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in result["scenarios"]:
         if r["kind"] != "time":
@@ -266,7 +281,7 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
         lines.append(
             f"| {r['id']} | {r['method']} | {r['steps']} | {_ms(r['median_s'])} | "
             f"{_ms(r['p10_s'])}–{_ms(r['p90_s'])} | {_ms(r['min_s'])} | "
-            f"{r['first_call_s']:.2f} | {ok} |")
+            f"{r['first_call_s']:.2f} | {r.get('over_cpp_fig514', math.nan):.1f} | {ok} |")
     freq = [r for r in result["scenarios"] if r["kind"] != "time"]
     if freq:
         lines += ["", "Frequency-kind scenarios (no time steps):", "",
@@ -276,7 +291,13 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
     lines += [
         "",
         "'first call' is the warm-up: numba loads its on-disk cache (or compiles, the first "
-        "time on a machine, several seconds) and the scenario module is imported.",
+        "time on a machine, several seconds) and the scenario module is imported. "
+        "'÷ C++ fig5.14' is each run's time over that of fig5.14's closed loop written in "
+        "C++ (`bench/cpp/fig5_14_loop.cpp`, g++ -O2) run right after it: a ratio to a fixed "
+        "amount of native work on the same machine under the same load. Targets: every "
+        f"scenario ≤ {TARGET_MEDIAN_S * 1e3:g} ms, fig5.14 ≤ {TARGET_FIG514_S * 1e3:g} ms "
+        "median; the engine against C++ and a plain Python loop side by side: "
+        "`engine-<date>.json` (`bench/bench_engine.py`).",
         "",
         "## fig. 5.14 against python-control",
         "",
@@ -309,8 +330,9 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
         "",
         "## Targets",
         "",
-        f"* Each ch. 5 scenario ≤ 50 ms median server-side: {yes[s['ch5_all_within_target']]} "
-        f"(worst median {_ms(s['ch5_worst_median_s'])} ms).",
+        f"* Every scenario ≤ {TARGET_MEDIAN_S * 1e3:g} ms median server-side (fig5.14 ≤ "
+        f"{TARGET_FIG514_S * 1e3:g} ms): {yes[s['all_within_target']]} (worst median "
+        f"{_ms(s['worst_median_s'])} ms, {s['worst_scenario']}).",
     ]
     if s["baseline_best_matching"]:
         lines.append(
@@ -347,7 +369,7 @@ def update_readme_summary(result: dict[str, Any], readme: Path = ROOT / "README.
     s = result["summary"]
     rows = [f"Run of {result['date']} on {result['machine']['cpu']} "
             f"({result['machine']['cores']} cores), median of {result['reps']}:", "",
-            "| scenario | steps | median [ms] | p10–p90 [ms] | ≤ 50 ms |",
+            "| scenario | steps | median [ms] | p10–p90 [ms] | within target |",
             "|---|---:|---:|---:|---|"]
     for r in result["scenarios"]:
         if r["kind"] != "time":
@@ -362,8 +384,9 @@ def update_readme_summary(result: dict[str, Any], readme: Path = ROOT / "README.
                  f"{_ms(s['fig514_median_s'])} ms, **{s['speedup_vs_best_matching_baseline']:.0f}× "
                  f"faster** (target ≥ {TARGET_SPEEDUP:g}×: "
                  f"{'met' if s['speedup_meets_target'] else 'NOT met'}), max |Δy| = "
-                 f"{s['baseline_max_abs_dy_m']:.1e} m. Every ch. 5 scenario ≤ 50 ms median: "
-                 f"{'met' if s['ch5_all_within_target'] else 'NOT met'}."]
+                 f"{s['baseline_max_abs_dy_m']:.1e} m. Every scenario ≤ "
+                 f"{TARGET_MEDIAN_S * 1e3:g} ms median (fig5.14 ≤ {TARGET_FIG514_S * 1e3:g} "
+                 f"ms): {'met' if s['all_within_target'] else 'NOT met'}."]
     head, rest = text.split(start, 1)
     _, tail = rest.split(end, 1)
     readme.write_text(head + start + "\n" + "\n".join(rows) + "\n" + end + tail)
@@ -381,7 +404,13 @@ def main(argv: list[str] | None = None) -> int:
         args.reps, args.baseline_reps = 5, 1
 
     print(f"scenarios ({args.reps} reps each after one warm-up):", flush=True)
-    rows = bench_scenarios(args.reps)
+    import tempfile
+
+    from bench_engine import cpp_reference
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cpp, _ = cpp_reference(Path(tmp))
+        rows = bench_scenarios(args.reps, cpp)
     print(f"baseline ({args.baseline_reps} reps each):", flush=True)
     base = bench_baseline(args.baseline_reps, skip_slow=args.quick)
     now = dt.datetime.now()
@@ -392,8 +421,9 @@ def main(argv: list[str] | None = None) -> int:
     }
     result["summary"] = summarize(result)
     s = result["summary"]
-    print(f"ch.5 ≤ 50 ms median: {'met' if s['ch5_all_within_target'] else 'NOT met'} "
-          f"(worst {s['ch5_worst_median_s'] * 1e3:.1f} ms); speedup vs python-control "
+    print(f"every scenario within target: {'met' if s['all_within_target'] else 'NOT met'} "
+          f"(worst {s['worst_median_s'] * 1e3:.1f} ms, {s['worst_scenario']}); speedup vs "
+          f"python-control "
           f"{s['speedup_vs_best_matching_baseline']:.0f}× "
           f"({'met' if s['speedup_meets_target'] else 'NOT met'}, target ≥ "
           f"{TARGET_SPEEDUP:g}×)")
