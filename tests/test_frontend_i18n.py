@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import re
+import shutil
+import subprocess
 from pathlib import Path
+
+import pytest
 
 FRONTEND = Path(__file__).resolve().parents[1] / "frontend"
 KEY = re.compile(r'^\s{4}"([^"]+)":', re.M)
@@ -36,3 +40,15 @@ def test_a_key_belongs_to_one_area() -> None:
         for k in keys["ja"]:
             assert k not in seen, f"{k!r} in {seen.get(k)} and {area}"
             seen[k] = area
+
+
+@pytest.mark.skipif(shutil.which("node") is None, reason="node not installed")
+def test_every_dictionary_loads() -> None:
+    """Each module parses and merges (a syntax error would blank every page)."""
+    script = ("import { STRINGS } from './frontend/i18n.js';"
+              "console.log(Object.keys(STRINGS.ja).length, Object.keys(STRINGS.en).length);")
+    out = subprocess.run(["node", "--input-type=module", "-e", script], cwd=FRONTEND.parent,
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    n_ja, n_en = map(int, out.stdout.split())
+    assert n_ja == n_en == sum(len(k["ja"]) for k in _areas().values())

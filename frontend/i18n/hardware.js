@@ -102,7 +102,6 @@ export default {
     "hw.faultCode.overrun": "周期オーバー",
     "hw.faultCode.sensor": "センサー",
   },
-  },
   en: {
     "hw.subtitle": "Hardware lab",
     "hw.bar.aria": "Device state and emergency stop",
@@ -203,6 +202,5 @@ export default {
     "hw.faultCode.state_limit": "y out of range",
     "hw.faultCode.overrun": "overrun",
     "hw.faultCode.sensor": "sensor",
-  },
   },
 };

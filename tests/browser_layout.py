@@ -1,0 +1,93 @@
+"""Layout checks every page's browser test uses: phones and desktops, ja and en.
+
+``VIEWPORTS`` are the two screens the lab has (a 390×844 phone, a 1440×900 desktop);
+:func:`open_page` opens a path at one of them in one language; :func:`no_horizontal_overflow`
+and :func:`pressable` are what "works on a phone" means in a test: nothing wider than the
+screen, and a control can be scrolled to and is the element a finger would hit (not
+covered by another).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+VIEWPORTS: dict[str, dict[str, int]] = {
+    "phone": {"width": 390, "height": 844},
+    "desktop": {"width": 1440, "height": 900},
+}
+LANGS = ("ja", "en")
+STORAGE_KEY = "controlLab.lang"  # frontend/i18n.js
+
+
+def open_page(browser: Any, base: str, path: str, screen: str, lang: str) -> Any:
+    """A new page at ``screen`` in ``lang`` on ``base + path``, JS errors recorded.
+
+    The caller closes ``page.context``.
+    """
+    context = browser.new_context(viewport=VIEWPORTS[screen], locale="ja-JP",
+                                  device_scale_factor=1,
+                                  is_mobile=screen == "phone", has_touch=screen == "phone")
+    context.add_init_script(f"try {{ localStorage.setItem({STORAGE_KEY!r}, {lang!r}); }}"
+                            " catch (e) {}")
+    page = context.new_page()
+    page.js_errors = []
+    page.on("console", lambda m: page.js_errors.append(f"console.{m.type}: {m.text}")
+            if m.type == "error" else None)
+    page.on("pageerror", lambda e: page.js_errors.append(f"pageerror: {e}"))
+    page.goto(base + path)
+    return page
+
+
+def no_horizontal_overflow(page: Any) -> list[str]:
+    """Elements wider than the viewport or sticking out of it (empty list: none).
+
+    The document itself must not scroll sideways; elements inside a container that
+    scrolls horizontally on purpose (``overflow-x: auto``, e.g. a wide table) are fine.
+    """
+    return page.evaluate("""() => {
+      const W = document.documentElement.clientWidth;
+      const out = [];
+      if (document.documentElement.scrollWidth > W + 1)
+        out.push(`document scrollWidth ${document.documentElement.scrollWidth} > ${W}`);
+      const scrolls = (el) => {
+        for (let p = el.parentElement; p; p = p.parentElement) {
+          const s = getComputedStyle(p);
+          if (/(auto|scroll)/.test(s.overflowX) && p.scrollWidth > p.clientWidth) return true;
+        }
+        return false;
+      };
+      for (const el of document.body.querySelectorAll("*")) {
+        const r = el.getBoundingClientRect();
+        if (!r.width || getComputedStyle(el).visibility === "hidden") continue;
+        // wholly off-screen on purpose (plotly's measuring svg at x = -10000): no scroll
+        if (r.right <= 0 || r.left >= W) continue;
+        if ((r.right > W + 1 || r.left < -1) && !scrolls(el)) {
+          out.push(`${el.tagName.toLowerCase()}${el.id ? "#" + el.id : ""}` +
+                   `${el.className && typeof el.className === "string" ? "." +
+                     el.className.trim().split(/\\s+/).join(".") : ""} ` +
+                   `[${Math.round(r.left)}, ${Math.round(r.right)}]`);
+        }
+        if (out.length > 20) break;
+      }
+      return out;
+    }""")
+
+
+def pressable(page: Any, selector: str) -> str | None:
+    """None if the element can be scrolled into view and is what a tap at its centre hits;
+    else why not."""
+    loc = page.locator(selector).first
+    if loc.count() == 0:
+        return f"{selector}: not found"
+    loc.scroll_into_view_if_needed()
+    return loc.evaluate("""(el) => {
+      const r = el.getBoundingClientRect();
+      if (!r.width || !r.height) return "zero size";
+      const x = r.left + r.width / 2, y = r.top + r.height / 2;
+      if (x < 0 || y < 0 || x > innerWidth || y > innerHeight) return "outside the viewport";
+      const hit = document.elementFromPoint(x, y);
+      if (!hit) return "nothing at its centre";
+      if (hit === el || el.contains(hit)) return null;
+      return `covered by ${hit.tagName.toLowerCase()}${hit.id ? "#" + hit.id : ""}` +
+             `${typeof hit.className === "string" && hit.className ? "." + hit.className : ""}`;
+    }""")
