@@ -59,6 +59,11 @@ log = logging.getLogger(__name__)
 
 UNVERIFIED_EN = "could not be verified — simplify your answer"
 UNVERIFIED_JA = "検証できませんでした。式を簡単にしてください"
+FACTOR_EN = ("your equation is a correct one multiplied by a factor that can be zero (or "
+             "infinite) for some values of the symbols, so it has other solutions — remove "
+             "that factor")
+FACTOR_JA = ("正しい等式に、記号の値によっては 0（または無限大）になる因子を掛けた形です。"
+             "解が変わってしまうので、その因子を取り除いてください")
 
 
 @dataclass(frozen=True)
@@ -426,6 +431,7 @@ def _grade_equation(text: str, kind: EquationAnswer, key: Any) -> GradeResult:
             ok = _valid(va) & _valid(vk) & (np.abs(vk) > 1e-9)
             if ok.sum() >= 3:
                 break
+    real_signed = True  # the answer/key ratio could be a real factor of one sign
     if ok.sum() >= 3:
         va, vk = va[ok], vk[ok]
         if bool(np.all(np.abs(va) <= kind.abs_tol + 1e-12)):
@@ -435,10 +441,21 @@ def _grade_equation(text: str, kind: EquationAnswer, key: Any) -> GradeResult:
         if bool(np.all(_close(r, np.full_like(r, r[0]), kind.rel_tol, kind.abs_tol))) \
                 and abs(r[0]) > 1e-12:
             return _res(kind, "correct", "correct", "正解です", p)
+        real_signed = bool(np.all(np.abs(r.imag) <= 1e-9 * np.abs(r))) and (
+            bool(np.all(r.real > 0)) or bool(np.all(r.real < 0)))
+    else:
+        v = _symbolic(kind, "ratio", ar, krs)
+        if v == "const":
+            return _res(kind, "correct", "correct", "正解です", p, symbolic=True)
+    # not a constant multiple: is it the key times a factor that never vanishes?
+    v = _symbolic(kind, "factor", ar, krs)
+    if v == "const" or (v == "signed" and real_signed):
+        return _res(kind, "correct", "correct (an equivalent form)", "正解です（同値な形）", p,
+                    factor=v)
+    if v == "monomial":
+        return _res(kind, "incorrect", FACTOR_EN, FACTOR_JA, p, slip="vanishing_factor")
+    if v in ("other", "signed"):
         return _res(kind, "incorrect", "incorrect", "不正解です", p)
-    v = _symbolic(kind, "ratio", ar, krs)
-    if v == "const":
-        return _res(kind, "correct", "correct", "正解です", p, symbolic=True)
     return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p, symbolic=v)
 
 

@@ -172,7 +172,27 @@ class FunctionOfTAnswer(ExpressionAnswer):
 
 @dataclass(frozen=True, kw_only=True)
 class EquationAnswer(ExpressionAnswer):
-    """An equation; ``lhs - rhs`` must equal the key's up to a non-zero constant factor.
+    """An equation; ``lhs - rhs`` must be the key's times a factor that is never zero.
+
+    The rule: with ``E = lhs - rhs`` of the answer and ``E_k`` of the key, the answer is
+    correct when ``E = f · E_k`` and ``f`` is
+
+    * a non-zero finite constant (``2``, ``-1``, ``j``), decided numerically at random
+      points (``E/E_k`` the same at all of them), or
+    * a symbolic factor that is provably positive or provably negative for every value
+      in the declared domains — a positive symbol (``L``, ``T_r``, ``m``), products,
+      quotients and powers of them, sums of positive terms, ``exp`` of a real …: then
+      ``f E_k = 0`` and ``E_k = 0`` have the same solutions. The factor is
+      ``cancel(E/E_k)`` (``simplify`` if functions such as ``sin`` remain), its sign comes
+      from sympy's assumptions over the symbols' domains, and the numeric ratio must agree
+      (real, one sign at every sample point). This accepts the lecture's (15.4) form of
+      (15.1) (divided by ``m L²``), (1.6) divided by ``T_11`` and (15.25) times ``T_r``.
+
+    Still incorrect: a factor that can vanish, be infinite or change sign on the domains
+    (``s``, ``theta``, ``L - m``, ``cos(theta)``, a ``real`` symbol): it adds or removes
+    solutions. A factor made only of such symbols' powers gets its own feedback (slip
+    ``vanishing_factor``); anything else is an ordinary "incorrect". ``0 = 0`` is incorrect
+    (slip ``trivial``).
 
     Parameters
     ----------

@@ -19,8 +19,8 @@ What students may type
 * Names must be declared by the caller (:class:`SymbolSpec`). Each symbol has a canonical
   ASCII name (``omega_n``) and aliases; with ``auto_aliases`` the usual spellings are added:
   Unicode/spelled Greek (``ω_n``, ``omega_n``), without the underscore (``ωn``, ``omegan``),
-  and ``w`` for omega (``wn``, ``w_n``). An auto alias that collides with another declared
-  name is dropped.
+  ``w`` for omega (``wn``, ``w_n``), ``eps``/``varepsilon`` for epsilon (``eps``,
+  ``eps_1``). An auto alias that collides with another declared name is dropped.
 * A name that is not declared is split into declared names, longest match first with
   backtracking (``wnT`` → ``omega_n T``, ``ζωn`` → ``zeta omega_n``); split parts may be
   declared names/aliases, ``pi``/``π`` and, as the last part only, a function followed by
@@ -33,7 +33,8 @@ What students may type
 * Vectors/matrices: ``[1, 2]`` (row), ``[1; 2]`` (column), ``[[1,0],[0,1]]``, ``[1 0; 0 1]``.
   In a bracket that contains no comma, a space separates entries as in MATLAB:
   ``[1 -2]`` has two entries, ``[1 - 2]`` one, ``[2 s]`` two (write ``2s`` or ``2*s``).
-  A vector or matrix must be the whole answer.
+  A vector or matrix must be the whole answer, optionally after a unary minus:
+  ``-[1 + sqrt(1+rho), 2/omega_n]`` (the notation of appendix A.7) negates every entry.
 * Lists ``-1, -2`` or ``{-1, -2}``; inside a list item ``a ± b`` gives two items.
 * Equations ``lhs = rhs`` (one ``=``).
 * Unicode minus ``−`` and dashes, ``×``, ``·``, ``÷``; full-width digits, parentheses and
@@ -285,6 +286,8 @@ def _auto_aliases(name: str) -> list[str]:
         bases.add(_GREEK_SPELLED[base])
     if base in ("omega",) or base == "ω":
         bases.add("w")
+    if base in ("epsilon", "ε"):
+        bases.update(("eps", "varepsilon"))
     out: list[str] = []
     for b in sorted(bases):
         if sep:
@@ -1223,10 +1226,15 @@ def build(node: Node, table: SymbolTable) -> tuple[str, Value]:
         ``("scalar", Expr)``, ``("matrix", ImmutableMatrix)``, ``("equation", (lhs, rhs))``
         or ``("list", tuple of Expr)``.
     """
-    if isinstance(node, MatrixLit):
-        rows = [[_build_scalar(e, table) for e in r] for r in node.rows]
+    core, negative = node, False
+    while isinstance(core, Neg):  # -[a, b] (A.7's notation): the negated matrix
+        core, negative = core.operand, not negative
+    if isinstance(core, MatrixLit):
+        rows = [[_build_scalar(e, table) for e in r] for r in core.rows]
+        if negative:
+            rows = [[sympy.Mul(sympy.Integer(-1), e) for e in r] for r in rows]
         mat = sympy.ImmutableMatrix(rows)
-        _check_finite(mat, node.pos)
+        _check_finite(mat, core.pos)
         return "matrix", mat
     if isinstance(node, Equation):
         lhs, rhs = _build_scalar(node.lhs, table), _build_scalar(node.rhs, table)

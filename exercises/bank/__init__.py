@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import importlib
 
-from .base import Exercise, Part, variant_seed
+from .base import Exercise, KnownSlip, Part, variant_seed
 
 _REGISTRY: dict[str, Exercise] = {}
 
@@ -40,4 +40,4 @@ def get_exercise(exercise_id: str) -> Exercise:
     return _REGISTRY[exercise_id]
 
 
-__all__ = ["Exercise", "Part", "get_exercise", "list_exercises", "variant_seed"]
+__all__ = ["Exercise", "KnownSlip", "Part", "get_exercise", "list_exercises", "variant_seed"]

@@ -9,6 +9,7 @@ and the key is recomputed for them.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import re
 from collections.abc import Callable, Mapping
@@ -23,6 +24,31 @@ from ..grading import GradeResult, grade
 from ..kinds import AnswerKind
 
 Variant = Mapping[str, float]
+
+
+@dataclass(frozen=True)
+class KnownSlip:
+    """A wrong answer worth its own feedback: a printed typo a student may copy, a classic
+    misconception.
+
+    When an answer is not correct but *would* be graded correct against ``form``, the
+    grade keeps its verdict and score and gets ``feedback`` instead of a plain
+    "incorrect" (and ``details["slip"] = id``). The feedback must say what is wrong with
+    the form without giving the key.
+
+    Parameters
+    ----------
+    id : str
+        Slip id in the grade's details (``"printed_typo"``).
+    form : callable
+        ``form(variant) -> Any``: the wrong answer, in the same form as the part's key.
+    feedback : Text
+        What the student is told (ja/en; ``$...$`` TeX allowed).
+    """
+
+    id: str
+    form: Callable[[Variant], Any]
+    feedback: Text
 
 
 @dataclass(frozen=True)
@@ -47,6 +73,8 @@ class Part:
         against it), e.g. ``"0.00171 mm"``; empty if the appendix is silent.
     model_answer : Text, optional
         Shown after an attempt for self-check and free-text parts (a worked answer).
+    known_slips : tuple of KnownSlip
+        Wrong answers that get their own feedback (e.g. the lecture's printed typo).
     """
 
     id: str
@@ -55,6 +83,7 @@ class Part:
     key: Callable[[Variant], Any]
     appendix: str = ""
     model_answer: Text | None = None
+    known_slips: tuple[KnownSlip, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -114,7 +143,15 @@ class Exercise:
     def grade(self, part_id: str, answer: str, variant: Variant) -> GradeResult:
         """Grade one part's answer against the key computed for ``variant``."""
         part = self.part(part_id)
-        return grade(answer, part.kind, part.key(variant))
+        result = grade(answer, part.kind, part.key(variant))
+        if result.verdict not in ("incorrect", "partial"):
+            return result
+        for slip in part.known_slips:
+            if grade(answer, part.kind, slip.form(variant)).verdict == "correct":
+                return dataclasses.replace(
+                    result, feedback_en=slip.feedback.en, feedback_ja=slip.feedback.ja,
+                    details={**result.details, "slip": slip.id})
+        return result
 
 
 def _render_part(part: Part, variant: Variant) -> dict[str, Any]:

@@ -23,7 +23,7 @@ from ..kinds import (
     SelfCheckAnswer,
     specs,
 )
-from .base import Exercise, Part, Variant
+from .base import Exercise, KnownSlip, Part, Variant
 
 __all__ = ["EXERCISES", "disturbance_observer", "encoder_resolution_mm", "gain_Ka",
            "velocity_loop"]
@@ -129,6 +129,25 @@ def _ex42_variants(rng: np.random.Generator) -> dict[str, float]:
     return {"F_v": float(rng.integers(20, 61)), "k": round(float(rng.uniform(0.05, 0.15)), 3)}
 
 
+PRINTED_4_13 = KnownSlip(
+    id="printed_typo",
+    # (4.13) exactly as the lecture prints it; substituting (4.4) into (4.11) does not give
+    # it (see sims.plants.cart.velocity_loop_gain): this is the wrong form, never a key
+    form=lambda v: F_v * k / (1 + F_v * k * s),
+    feedback=Text(
+        "これは講義ノートに印刷されている (4.13) 式そのものですが, 印刷された (4.13) 式には"
+        "誤植があります. この形は $s = 0$ に極を持ちませんが, $G(s) = \\frac{k}{s}$ の積分特性は"
+        "閉ループにも残るはずです ($F_v$ が大きいとき $\\frac{1}{s}$ に近づく: (4.12) 式). "
+        "(4.4) 式を (4.11) 式に自分で代入し直してください.",
+        "This is (4.13) exactly as printed in the lecture notes, and the printed (4.13) has a "
+        "known typo. It has no pole at $s = 0$, yet the integrator of "
+        "$G(s) = \\frac{k}{s}$ must survive in the closed loop (for a large $F_v$ it tends "
+        "to $\\frac{1}{s}$, see (4.12)). Substitute (4.4) into (4.11) yourself again."),
+)
+"""The lecture's printed (4.13), ``F_v k/(1 + F_v k s)``: a known typo (the right form,
+from (4.4) in (4.11), is what (4.15) uses)."""
+
+
 def _ex43_variants(rng: np.random.Generator) -> dict[str, float]:
     return {"D": float(rng.integers(80, 161)) / 2,
             "N": float(rng.choice((19, 30, 50, 71, 100)))}
@@ -153,7 +172,8 @@ EX4_1 = Exercise(
                        "Give $\\frac{y(s)}{v_1(s)}$ (4.13) for $G(s) = \\frac{k}{s}$ (4.4)."),
              RationalFunctionAnswer(symbols=specs("F_v", "k", "s")),
              key=lambda v: velocity_loop(k / s),
-             appendix="text (4.13), (4.15): F_v k/((1 + F_v k) s)"),
+             appendix="text (4.13), (4.15): F_v k/((1 + F_v k) s)",
+             known_slips=(PRINTED_4_13,)),
     ),
     source="ch. 4.3, exercise 1; A.4",
 )
