@@ -4,7 +4,7 @@ A piecewise-constant reference (a square wave, a step) is cut where it jumps; ea
 segment is one step response, measured against its own start and target, so negative
 steps and square waves are handled like a single positive step. Aggregates are the worst
 case over steps. Anything that cannot be measured is NaN with a reason in ``notes`` —
-never an exception.
+never an exception; each reason is a message of :mod:`sims.messages` (id, ja, en).
 """
 
 from __future__ import annotations
@@ -15,20 +15,35 @@ from typing import Any
 
 import numpy as np
 
+from .messages import Message, message
+
 SETTLING_BAND = 0.02  # ±2 % of the step size
 
 
 @dataclass
 class Metrics:
-    """Metrics of one run; ``values`` go on the wire, ``notes`` explain NaNs."""
+    """Metrics of one run; ``values`` go on the wire, ``notes`` explain NaNs.
+
+    ``notes`` holds the English text of each note (``metric_notes`` on the wire),
+    ``messages`` the same notes as :class:`~sims.messages.Message` (id and parameters,
+    ``metric_notes_i18n``); :meth:`note` keeps the two in step.
+    """
 
     values: dict[str, Any] = field(default_factory=dict)
     notes: dict[str, str] = field(default_factory=dict)
     steps: list[dict[str, Any]] = field(default_factory=list)
+    messages: dict[str, Message] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         out = {k: _finite_or_none(v) for k, v in self.values.items()}
         return out
+
+    def note(self, key: str, msg: Message, keep_first: bool = False) -> None:
+        """Record ``msg`` as the note of ``key`` (``keep_first``: unless it has one)."""
+        if keep_first and key in self.notes:
+            return
+        self.notes[key] = msg.en
+        self.messages[key] = msg
 
 
 def _finite_or_none(v: Any) -> Any:
@@ -54,9 +69,20 @@ def step_segments(r: np.ndarray, tol: float | None = None) -> list[tuple[int, in
     return [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
 
 
+#: message of a step's note, by the reason :func:`step_metrics` gives
+_STEP_NOTES = {"zero step size": "metrics.step_zero_size",
+               "did not reach 90 % of the step within the segment": "metrics.step_not_risen",
+               "did not settle within ±2 % before the next step": "metrics.step_not_settled"}
+
+
 def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
                  ) -> tuple[dict[str, float], dict[str, str]]:
-    """Metrics of one step from ``start`` to ``target`` over the samples ``t, y``."""
+    """Metrics of one step from ``start`` to ``target`` over the samples ``t, y``.
+
+    Returns the step's metrics and ``{metric: reason}`` for those that are NaN (each
+    reason a key of ``_STEP_NOTES``; :func:`compute` turns it into a message with the
+    step's time).
+    """
     notes: dict[str, str] = {}
     size = target - start
     out = {"step_size": size, "t_step": float(t[0])}
@@ -95,7 +121,7 @@ def _disturbance_metrics(m: Metrics, t: np.ndarray, e: np.ndarray, t_d: float) -
     if len(e) < 2:
         for key in ("disturbance_peak", "recovery_time", "final_error"):
             m.values[key] = math.nan
-            m.notes[key] = "the run ends before the disturbance"
+            m.note(key, message("metrics.run_ends_before_disturbance"))
         return
     i = int(np.argmax(np.abs(e)))
     peak = float(abs(e[i]))
@@ -108,7 +134,7 @@ def _disturbance_metrics(m: Metrics, t: np.ndarray, e: np.ndarray, t_d: float) -
         m.values["recovery_time"] = 0.0
     elif outside[-1] >= len(e) - 1:
         m.values["recovery_time"] = math.nan
-        m.notes["recovery_time"] = "did not recover to 10 % of the peak before the end"
+        m.note("recovery_time", message("metrics.not_recovered"))
     else:
         m.values["recovery_time"] = float(t[outside[-1] + 1] - t_d)
 
@@ -159,13 +185,13 @@ def compute(
         v["max_abs_error"] = float(np.max(np.abs(e)))
     else:
         v["iae"] = v["ise"] = v["max_abs_error"] = math.nan
-        m.notes["iae"] = "fewer than two samples"
+        m.note("iae", message("metrics.too_few_samples"))
     if u is not None and len(u):
         ua = np.abs(np.asarray(u, float)[:n])
         finite = ua[np.isfinite(ua)]  # a diverged run ends in inf/NaN: measure up to there
         v["max_abs_u"] = float(np.max(finite)) if len(finite) else math.nan
         if not len(finite):
-            m.notes["max_abs_u"] = "the input has no finite sample"
+            m.note("max_abs_u", message("metrics.input_not_finite"))
         if saturation_limit is not None and math.isfinite(saturation_limit):
             v["saturated_fraction"] = float(np.mean(ua >= saturation_limit * (1 - 1e-9)))
         else:
@@ -178,11 +204,11 @@ def compute(
     keys = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
             "steady_state_error")
     if segs is None:
-        why = ("the disturbance enters before any reference step can be measured"
-               if n_steps < 2 and n >= 2 else "reference is not piecewise constant")
+        why = message("metrics.disturbance_before_step" if n_steps < 2 and n >= 2
+                      else "metrics.reference_not_stepwise")
         for k in keys:
             v[k] = math.nan
-            m.notes[k] = why
+            m.note(k, why)
     else:
         prev = float(y[0])
         lengths = [b - a for a, b in segs]
@@ -190,8 +216,8 @@ def compute(
         for a, b in segs:
             if b == n_steps and len(segs) > 1 and (b - a) < 0.5 * typical:
                 # the run ended shortly after this step: not a step response to judge
-                m.notes.setdefault("steps", f"last step at t={t[a]:.4g} s cut short by the "
-                                            "end of the run, not measured")
+                m.note("steps", message("metrics.last_step_cut_short", t=float(t[a])),
+                       keep_first=True)
                 continue
             target = float(r[a])
             if b - a < 3 or abs(target - prev) < 1e-15 * max(1.0, abs(target)):
@@ -200,12 +226,12 @@ def compute(
             one, notes = step_metrics(t[a:b], y[a:b], prev, target)
             m.steps.append(one)
             for k, note in notes.items():
-                m.notes.setdefault(k, f"step at t={t[a]:.3g} s: {note}")
+                m.note(k, message(_STEP_NOTES[note], t=float(t[a])), keep_first=True)
             prev = target
         if not m.steps:
             for k in keys:
                 v[k] = math.nan
-                m.notes[k] = "no reference step in the run"
+                m.note(k, message("metrics.no_reference_step"))
         else:
             for k in ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time"):
                 vals = [s[k] for s in m.steps]
@@ -217,7 +243,7 @@ def compute(
         stable = stable and design_stable
     v["stable"] = stable
     if diverged_at is not None:
-        m.notes["stable"] = f"simulation diverged at t={diverged_at:.4g} s"
+        m.note("stable", message("metrics.diverged", t=float(diverged_at)))
     elif design_stable is False:
-        m.notes["stable"] = "a closed-loop pole of the sampled loop lies outside |z| < 1"
+        m.note("stable", message("metrics.sampled_loop_unstable"))
     return m

@@ -20,6 +20,7 @@ import orjson
 from . import encoding
 from . import metrics as metrics_mod
 from .engine import ControllerModel, simulate
+from .messages import Message, notes_i18n
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
 from .scenarios import get_scenario
@@ -46,6 +47,8 @@ class RunResult:
     diverged_at: float | None
     frequency: dict[str, Any] | None = None
     reference: RunResult | None = None
+    # the notes of ``metric_notes`` as messages (id + parameters → ja/en texts)
+    metric_messages: dict[str, Message] = field(default_factory=dict)
     # the scenario's declared signals: what goes on the wire (``signals`` may also hold
     # internal signals such as observer states for Python users and tests)
     declared: tuple[str, ...] | None = None
@@ -63,6 +66,7 @@ class RunResult:
                         if self.declared is None or k in self.declared},
             "metrics": self.metrics,
             "metric_notes": self.metric_notes,
+            "metric_notes_i18n": notes_i18n(self.metric_messages),
             "steps": self.steps,
             "diverged_at": self.diverged_at,
         }
@@ -321,8 +325,8 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
     return RunResult(
         scenario=scenario.id, params=values, plant=plant_values, duration=duration,
         design=design, t=sim.t[idx], signals={k: np.asarray(v)[idx] for k, v in named.items()},
-        metrics=met.values, metric_notes=met.notes, steps=met.steps,
-        diverged_at=sim.diverged_at, frequency=setup.frequency,
+        metrics=met.values, metric_notes=met.notes, metric_messages=met.messages,
+        steps=met.steps, diverged_at=sim.diverged_at, frequency=setup.frequency,
         declared=tuple(sig.name for sig in scenario.signals),
     )
 

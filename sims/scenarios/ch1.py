@@ -22,6 +22,7 @@ from ..controllers import feedforward
 from ..design import calibration as cal
 from ..design.result import Design, tf_dict
 from ..engine import SimResult, simulate
+from ..messages import design_notes, from_english
 from ..params import Param, Text
 from ..plants import rc
 from ..plants.delay import DEAD_TIME_MODELS, delay_samples, pade_tf
@@ -100,7 +101,8 @@ def _build_1_2(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
         step = cal.step_fit(sim.t, y, values["e_i"], y_before=0.0)
         out: dict[str, Any] = {"k_identified": step.k, "T_identified": step.T}
         if step.notes:
-            out["identification_notes"] = step.notes
+            out.update(design_notes("identification_notes", {
+                k: from_english(why, "identification") for k, why in step.notes.items()}))
         return out
 
     return Setup(model, feedforward.controller(), u, design, _circuit_signals(fit),

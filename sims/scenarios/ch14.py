@@ -17,6 +17,7 @@ from ..controllers import feedforward
 from ..design import calibration as cal
 from ..design.result import Design
 from ..engine import SimResult, simulate
+from ..messages import Message, design_notes, from_english, message
 from ..params import Param, Text
 from ..plants import tank
 from ..plants.base import NOISE_SEED, PlantModel
@@ -139,12 +140,12 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     # (14.28) from the simulated record: k = Δy(∞)/Δu with y(∞) the last sample, and T
     # read as the time to 63 % of Δy(∞) (ASSUMED: the text does not say how it read T)
     step = cal.step_fit(sim.t, y, du, tail=0.0)
-    notes = {"T_63" if name == "T" else name: why for name, why in step.notes.items()}
+    notes: dict[str, Message] = {"T_63" if name == "T" else name:
+                                 from_english(why, "identification")
+                                 for name, why in step.notes.items()}
     T_local = 2 * P.area * math.sqrt(h_start) / c if h_start > 0 else math.nan
     if math.isnan(T_local):
-        notes["T_local"] = notes["f_for_T"] = (
-            "no level at u_before: the pump is inside its dead zone, so there is no "
-            "equilibrium to linearize at")
+        notes["T_local"] = notes["f_for_T"] = message("identification.pump_in_dead_zone")
     extra: dict[str, Any] = {
         "T_orifice": tank.orifice_time_constant(values["h0_ex"], f=f),  # ex. 12.1
         "T_local": T_local, "T_63": step.T, "k_pump": k_p, "u_d": u_d,
@@ -157,7 +158,7 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
             if isinstance(v, float) and math.isnan(v):
                 table[name] = None
     if notes:
-        extra["identification_notes"] = notes
+        extra.update(design_notes("identification_notes", notes))
     design = Design(gains=gains, extra=extra)
     k_lin, T_lin = values["k"], values["T"]
 

@@ -12,6 +12,7 @@ from ..design import calibration as cal
 from ..design import cart as cart_design
 from ..design.result import Design
 from ..engine import SimResult
+from ..messages import Message, design_notes, message
 from ..params import Text
 from ..plants import cart
 from ..plants.base import Sensor
@@ -72,14 +73,14 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
             "k_identified": cal.least_squares_gain(u_rec, ydot),
             "dead_zone_identified": cal.dead_zone_from_stops(u_rec, sim.y_meas[:, 0],
                                                              STOP_WINDOW)}
-        notes = {}
+        notes: dict[str, Message] = {}
         if math.isnan(out["k_identified"]):
-            notes["k_identified"] = "no input in the record: nothing to fit"
+            notes["k_identified"] = message("identification.no_input")
         if math.isnan(out["dead_zone_identified"]):
-            notes["dead_zone_identified"] = (f"the run is shorter than the {2 * STOP_WINDOW} "
-                                             "samples a stop needs")
+            notes["dead_zone_identified"] = message("identification.too_short_for_stop",
+                                                    n=2 * STOP_WINDOW)
         if notes:
-            out["identification_notes"] = notes
+            out.update(design_notes("identification_notes", notes))
         return out
 
     return Setup(model, feedforward.controller(), u,

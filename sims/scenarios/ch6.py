@@ -18,6 +18,7 @@ from ..design.mode_decomposition import mode_decomposition
 from ..design.result import Design
 from ..design.simc import simc_pi
 from ..engine import SimResult
+from ..messages import design_notes, message
 from ..params import Param, ParamError, Text
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..plants.cart import NOISE_STD, QUANTIZATION, SENSOR_OFFSET, encoder_resolution
@@ -145,8 +146,8 @@ def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         # the text's identification: distance in 10 s divided by 10 s × u (6.24)
         i10 = int(np.searchsorted(sim.t, 10.0 - 1e-9))
         if i10 >= len(sim.t):
-            return {"k_identified": float("nan"), "identification_notes": {
-                "k_identified": "the run ends before the 10 s that (6.24) reads"}}
+            return {"k_identified": float("nan"), **design_notes("identification_notes", {
+                "k_identified": message("identification.ends_before_10s")})}
         y_10 = float(sim.y_meas[i10, 0] - sim.y_meas[0, 0])
         return {"y_10": y_10, "k_identified": y_10 / (10.0 * u0)}
 
