@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import ast
 import hashlib
+import json
 import os
 import shutil
 import sys
@@ -116,10 +117,45 @@ def cache_root() -> Path:
     return base / "control-lab"
 
 
+def _stamps(package: Path) -> str:
+    """A hash of every source file's path, size and mtime: cheap (no file is read)."""
+    h = hashlib.sha256()
+    for path in sorted(package.rglob("*.py")):
+        if "__pycache__" not in path.parts:
+            st = path.stat()
+            h.update(f"{path.relative_to(package).as_posix()}:{st.st_size}:"
+                     f"{st.st_mtime_ns}\n".encode())
+    return h.hexdigest()
+
+
+def _digest(package: Path) -> str:
+    """:func:`sources_digest`, remembered per :func:`_stamps` (parsing ~100 files costs
+    ~0.1–0.2 s at every import otherwise)."""
+    memo = cache_root() / "numba" / "digests.json"
+    key = _stamps(package)
+    try:
+        known = json.loads(memo.read_text())
+    except (OSError, ValueError):
+        known = {}
+    if isinstance(known, dict) and isinstance(known.get(key), str):
+        return known[key]
+    digest = sources_digest(package)
+    try:
+        memo.parent.mkdir(parents=True, exist_ok=True)
+        known = dict(list(known.items())[-63:]) if isinstance(known, dict) else {}
+        known[key] = digest
+        tmp = memo.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(json.dumps(known))
+        os.replace(tmp, memo)
+    except OSError:
+        pass  # a read-only cache root: compute it every time
+    return digest
+
+
 def cache_dir(package: Path = PACKAGE) -> Path:
     """The numba cache directory of this version of the sources."""
     tag = (f"py{sys.version_info.major}{sys.version_info.minor}-numba{numba.__version__}-"
-           f"{sources_digest(package)[:16]}")
+           f"{_digest(package)[:16]}")
     return cache_root() / "numba" / tag
 
 
