@@ -33,6 +33,7 @@ from exercises import bank
 from exercises.bank import Exercise, variant_seed
 from exercises.grading import GradeResult, preview
 from exercises.kinds import FreeTextAnswer, SelfCheckAnswer
+from sims import list_scenarios
 
 from ..db import (
     Attempt,
@@ -116,6 +117,19 @@ def model_answer(ex: Exercise, part_id: str, variant: Mapping[str, Any]) -> dict
         tex = ""
     text = part.model_answer.to_dict() if part.model_answer is not None else None
     return {"tex": tex, "text": text}
+
+
+def related_scenarios(ex: Exercise) -> list[dict[str, Any]]:
+    """The scenarios an exercise links to: its own list, else every scenario of its chapter.
+
+    Each is ``{"id", "chapter", "figures", "title"}`` (the fields of ``GET /api/scenarios``
+    a link needs); an id the registry does not know is left out.
+    """
+    scenarios = list_scenarios()
+    by_id = {sc.id: sc for sc in scenarios}
+    ids = ex.scenarios or tuple(sc.id for sc in scenarios if sc.chapter == ex.chapter)
+    return [{"id": sc.id, "chapter": sc.chapter, "figures": list(sc.figures),
+             "title": sc.title.to_dict()} for sc in (by_id.get(i) for i in ids) if sc]
 
 
 def exercise_max(ex: Exercise) -> float:
@@ -288,7 +302,8 @@ class ExerciseService:
             out.append({"id": ex.id, "chapter": ex.chapter, "number": ex.number,
                         "title": ex.title.to_dict(), "source": ex.source,
                         "parts": len(ex.parts), "max_score": exercise_max(ex),
-                        "best_score": score, "attempts": n})
+                        "best_score": score, "attempts": n,
+                        "scenarios": [sc["id"] for sc in related_scenarios(ex)]})
         return out
 
     def model_answers_for(self, ex: Exercise, user: CurrentUser, variant: Mapping[str, Any],
@@ -315,6 +330,7 @@ class ExerciseService:
             if a["score"] is not None:
                 best[a["part"]] = max(best.get(a["part"], 0.0), a["score"])
         out.update(
+            equations=[e.to_dict() for e in ex.equations], scenarios=related_scenarios(ex),
             max_score=exercise_max(ex), best_score=sum(best.values()) if best else None,
             attempts=attempts, attempts_used=len({a["submission"] for a in attempts}),
             policy=policy.to_dict(), model_answer_available=allowed, model_answers=shown)

@@ -22,6 +22,7 @@ from sims.params import Text
 
 from ..grading import GradeResult, grade
 from ..kinds import AnswerKind
+from .equations import CitedEquation
 
 Variant = Mapping[str, float]
 
@@ -103,6 +104,12 @@ class Exercise:
         ``variants(rng) -> dict`` of per-student numbers; None for a fixed exercise.
     lecture_variant : dict
         The lecture's own numbers (what appendix A answers).
+    equations : tuple of CitedEquation
+        The lecture equations the statement cites and gives (never the ones it asks for),
+        shown under the statement (:func:`exercises.bank.equations.cite`).
+    scenarios : tuple of str
+        Ids of the simulation scenarios that show what the exercise is about (``fig3.4``);
+        empty: every scenario of the chapter (``app.services.exercises`` resolves them).
     """
 
     chapter: int
@@ -113,6 +120,8 @@ class Exercise:
     source: str
     variants: Callable[[np.random.Generator], dict[str, float]] | None = None
     lecture_variant: dict[str, float] = field(default_factory=dict)
+    equations: tuple[CitedEquation, ...] = ()
+    scenarios: tuple[str, ...] = ()
 
     @property
     def id(self) -> str:

@@ -15,6 +15,7 @@ from sims.params import Text
 
 from ..kinds import EquationAnswer, ExpressionAnswer, NumberSetAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part, Variant
+from .equations import cite
 
 __all__ = ["EXERCISES", "E12", "alpha_equation", "rc1_time_constant", "rc1_transfer_function",
            "rc2_transfer_function", "time_constants"]
@@ -150,6 +151,7 @@ EX1_1 = Exercise(
              appendix="text (1.1): T = RC"),
     ),
     source="ch. 1.4, exercise 1; A.1",
+    scenarios=("fig1.2",),
 )
 
 EX1_2 = Exercise(
@@ -168,6 +170,7 @@ EX1_2 = Exercise(
              appendix="同上 — text (1.3): 1/(T11 T22 s^2 + (T11+T22+T12) s + 1)"),
     ),
     source="ch. 1.4, exercise 2; A.1",
+    scenarios=("fig1.4",),
 )
 
 EX1_3 = Exercise(
@@ -189,6 +192,8 @@ EX1_3 = Exercise(
              appendix="省略 — text (1.6): T11 α² − (T11+T22+T12) α + T22 = 0"),
     ),
     source="ch. 1.4, exercise 3; A.1",
+    equations=cite("1.3", "1.4"),
+    scenarios=("fig1.4",),
 )
 
 EX1_4 = Exercise(
@@ -215,6 +220,7 @@ EX1_4 = Exercise(
     source="ch. 1.4, exercise 4; A.1",
     variants=_ex14_variants,
     lecture_variant={"R1": 2.0, "R2": 2.0, "C1": 1000.0, "C2": 1000.0},
+    scenarios=("fig1.4", "fig1.5"),
 )
 
 EXERCISES: tuple[Exercise, ...] = (EX1_1, EX1_2, EX1_3, EX1_4)

@@ -19,6 +19,7 @@ from sims.params import Text
 from ..kinds import ExpressionAnswer, MatrixAnswer, specs
 from ..parser import SymbolSpec
 from .base import Exercise, Part
+from .equations import cite
 
 __all__ = ["EXERCISES", "ModalDesign", "first_order_form", "modal_design", "pade1",
            "series_state_space"]
@@ -154,6 +155,7 @@ EX2_1 = Exercise(
              _mat(oriented=True), key=lambda v: design().C, appendix="C = [k/T, 0]"),
     ),
     source="ch. 2.4, exercise 1; A.2",
+    equations=cite("2.2", "2.3", "2.4"),
 )
 
 EX2_2 = Exercise(
@@ -178,6 +180,7 @@ EX2_2 = Exercise(
              appendix="[k/T, -4k/(2T-L)]"),
     ),
     source="ch. 2.4, exercise 2; A.2",
+    equations=cite("2.5", "2.6"),
 )
 
 EX2_3 = Exercise(
@@ -194,6 +197,7 @@ EX2_3 = Exercise(
              key=lambda v: design().F1, appendix="F1 = (2T-L)/(2T+L) (p1 + 1/T)"),
     ),
     source="ch. 2.4, exercise 3; A.2",
+    equations=cite("2.8"),
 )
 
 EXERCISES: tuple[Exercise, ...] = (EX2_1, EX2_2, EX2_3)

@@ -19,6 +19,7 @@ from sims.params import Text
 
 from ..kinds import ExpressionAnswer, NumberAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part, Variant
+from .equations import cite
 
 __all__ = ["EXERCISES", "inverse_controller", "margins", "pi_parameters", "simc_controller"]
 
@@ -154,6 +155,7 @@ EX3_2 = Exercise(
              key=lambda v: pi_parameters()[1], appendix="text (3.11): T"),
     ),
     source="ch. 3.4, exercise 2; A.3",
+    equations=cite("3.2", "3.4", "3.5"),
 )
 
 # "{k}" would be filled from the variant: the fraction's numerator is written "{ k }"
@@ -194,6 +196,7 @@ EX3_3 = Exercise(
     # fig. 3.4 design, unrounded (see _LECTURE_PI)
     lecture_variant={"k": 0.983, "T": _HALF_RULE[0], "L": _HALF_RULE[1],
                      "K_P": _LECTURE_PI["K_P"], "T_I": _LECTURE_PI["T_I"]},
+                     scenarios=("fig3.4",),
 )
 
 EXERCISES: tuple[Exercise, ...] = (EX3_1, EX3_2, EX3_3)

@@ -176,6 +176,7 @@ EX4_1 = Exercise(
              known_slips=(PRINTED_4_13,)),
     ),
     source="ch. 4.3, exercise 1; A.4",
+    scenarios=("fig4.12", "fig4.16"),
 )
 
 EX4_2 = Exercise(
@@ -197,6 +198,7 @@ EX4_2 = Exercise(
     source="ch. 4.3, exercise 2; A.4",
     variants=_ex42_variants,
     lecture_variant={"F_v": 35.0, "k": 0.083},
+    scenarios=("fig4.12", "fig4.14"),
 )
 
 EX4_3 = Exercise(
@@ -219,6 +221,7 @@ EX4_3 = Exercise(
     source="ch. 4.3, exercise 3; A.4",
     variants=_ex43_variants,
     lecture_variant={"D": 54.5, "N": 50.0},
+    scenarios=("fig4.14",),
 )
 
 EX4_4 = Exercise(

@@ -15,6 +15,7 @@ from sims.params import Text
 
 from ..kinds import FreeTextAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part
+from .equations import cite
 
 __all__ = ["EXERCISES", "closed_loop", "double_pole_gains"]
 
@@ -79,6 +80,7 @@ EX5_1 = Exercise(
              _rf("T"), key=lambda v: _p_with_T(), appendix="text (5.3): 1/(Ts + 1)"),
     ),
     source="ch. 5.5, exercise 1; A.5",
+    scenarios=("fig5.3", "fig5.12"),
 )
 
 EX5_2 = Exercise(
@@ -102,6 +104,7 @@ EX5_2 = Exercise(
              appendix="text (5.12): (2Ts + 1)/(Ts + 1)^2"),
     ),
     source="ch. 5.5, exercise 2; A.5",
+    scenarios=("fig5.6",),
 )
 
 EX5_3 = Exercise(
@@ -122,6 +125,8 @@ EX5_3 = Exercise(
              _rf("T"), key=lambda v: _with_gains("IP"), appendix="text (5.16): 1/(Ts + 1)^2"),
     ),
     source="ch. 5.5, exercise 3; A.5",
+    equations=cite("5.15"),
+    scenarios=("fig5.8", "fig5.10"),
 )
 
 _TERMS: tuple[tuple[str, str, str, str, str], ...] = (

@@ -16,6 +16,7 @@ from sims.params import Text
 from ..kinds import ExpressionAnswer, MatrixAnswer, specs
 from .base import Exercise, Part
 from .ch02 import P1_SPEC, L, ModalDesign, k, modal_design, pade1, s
+from .equations import cite
 
 __all__ = ["EXERCISES", "design"]
 
@@ -52,6 +53,8 @@ EX6_1 = Exercise(
              _mat(True), key=lambda v: design().C, appendix="[k, 0]"),
     ),
     source="ch. 6.4, exercise 1; A.6",
+    equations=cite("6.4", "6.5", "6.6"),
+    scenarios=("fig6.4", "fig6.5"),
 )
 
 EX6_2 = Exercise(
@@ -73,6 +76,8 @@ EX6_2 = Exercise(
              _mat(True), key=lambda v: design().Ct, appendix="(6.11): [k, -2k]"),
     ),
     source="ch. 6.4, exercise 2; A.6",
+    equations=cite("6.7", "6.8"),
+    scenarios=("fig6.5",),
 )
 
 EX6_3 = Exercise(
@@ -89,6 +94,8 @@ EX6_3 = Exercise(
              key=lambda v: sp.simplify(design().F1), appendix="F1 = p1"),
     ),
     source="ch. 6.4, exercise 3; A.6",
+    equations=cite("6.10"),
+    scenarios=("fig6.5",),
 )
 
 EXERCISES: tuple[Exercise, ...] = (EX6_1, EX6_2, EX6_3)

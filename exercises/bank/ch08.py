@@ -18,6 +18,7 @@ from sims.params import Text
 from ..kinds import ExpressionAnswer, FunctionOfTAnswer, SelfCheckAnswer, specs
 from .base import Exercise, Part, Variant
 from .ch07 import pendulum_state_space, s
+from .equations import cite
 
 __all__ = ["EXERCISES", "augmented_system", "inverse_laplace_simple", "servo_determinant",
            "step_response"]
@@ -134,6 +135,7 @@ EX8_2 = Exercise(
                  "$\\dot x_i = r_f - x_1$ (fig. A.2).")),
     ),
     source="ch. 8.4, exercise 2; A.8",
+    equations=cite("8.3", "8.4", "8.5"),
 )
 
 EX8_3 = Exercise(

@@ -19,6 +19,7 @@ from sims.params import Text
 
 from ..kinds import MatrixAnswer, specs
 from .base import Exercise, Part, Variant
+from .equations import cite
 
 __all__ = ["EXERCISES", "cached_key", "linear_state_space", "psym", "rsym", "t"]
 
@@ -188,6 +189,7 @@ EX9_3 = Exercise(
     (Part("K", t("$K$ ($2\\times 1$)", "$K$ ($2\\times 1$)"),
           MatrixAnswer(symbols=specs("mu_1")), cached_key(observer_gain),
           appendix="k_1 = 2μ_1, k_2 = μ_1²"),),
-    "ch. 9.4, exercise 3; A.9")
+    "ch. 9.4, exercise 3; A.9",
+    equations=cite("9.22", "9.23"))
 
 EXERCISES: tuple[Exercise, ...] = (EX9_1, EX9_2, EX9_3)

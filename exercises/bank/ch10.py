@@ -15,6 +15,7 @@ import sympy as sp
 from ..kinds import MatrixAnswer, RationalFunctionAnswer, specs
 from .base import Exercise, Part
 from .ch09 import M0, T, cached_key, g, s, ss_fig96, t
+from .equations import cite
 
 __all__ = ["EXERCISES", "S_matrix", "transformed", "g_bar"]
 
@@ -70,7 +71,8 @@ EX10_1 = Exercise(
           cached_key(S_inverse),
           appendix="[[M0g, -M0g(1+2T), -M0gT^2, 2M0gT^3], [0, M0g, 0, -M0gT^2], "
                    "[0,0,1,0], [0,0,0,1]]"),),
-    "ch. 10.4, exercise 1; A.10")
+    "ch. 10.4, exercise 1; A.10",
+    equations=cite("10.6"))
 
 EX10_2 = Exercise(
     10, 2, t("座標変換 (10.5)", "The transform (10.5)"),
@@ -88,7 +90,8 @@ EX10_2 = Exercise(
               ("Abar", "\\bar A = SAS^{-1}", "blockdiag(A11, A22)"),
               ("Bbar", "\\bar B = SB", "[1; 1; 0; 1/T^2]"),
               ("Cbar", "\\bar C = CS^{-1}", "[M0g, -M0g(1+2T), -M0gT^2, 2M0gT^3]")))),
-    "ch. 10.4, exercise 2; A.10")
+    "ch. 10.4, exercise 2; A.10",
+    equations=cite("10.2", "10.3", "10.5", "10.6"))
 
 EX10_3 = Exercise(
     10, 3, t("$\\bar G_1(s), \\bar G_2(s)$", "$\\bar G_1(s), \\bar G_2(s)$"),
@@ -100,7 +103,8 @@ EX10_3 = Exercise(
           cached_key(lambda: g_bar()[0]), appendix="M0g(1-2Ts)/s^2"),
      Part("G2bar", t("$\\bar G_2(s)$", "$\\bar G_2(s)$"), _TF,
           cached_key(lambda: g_bar()[1]), appendix="M0gT^2(2Ts+3)/(Ts+1)^2")),
-    "ch. 10.4, exercise 3; A.10")
+    "ch. 10.4, exercise 3; A.10",
+    equations=cite("10.2", "10.3", "10.7", "10.8"))
 
 EX10_4 = Exercise(
     10, 4, t("(10.13) 式の確認", "Checking (10.13)"),

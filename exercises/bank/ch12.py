@@ -98,7 +98,8 @@ EX12_1 = Exercise(
     (Part("T", t("時定数 $T$ [s]", "time constant $T$ [s]"),
           NumberAnswer(rel_tol=2e-3, unit="s"), _key_T, appendix="216.2 s"),),
     "ch. 12.2, exercise 1; A.12",
-    variants=_variants, lecture_variant={"h0": 0.12, "f": 0.9})
+    variants=_variants, lecture_variant={"h0": 0.12, "f": 0.9},
+    scenarios=("fig12.6",))
 
 _TERMS = (
     ("1", "ギヤポンプ", "gear pump",

@@ -17,6 +17,7 @@ import sympy as sp
 from ..kinds import MatrixAnswer, specs
 from .base import Exercise, Part
 from .ch09 import abc_parts, cached_key, psym, s, t
+from .equations import cite
 
 __all__ = ["EXERCISES", "decoupled", "pade2", "sylvester_X", "tank_with_pade"]
 
@@ -111,7 +112,8 @@ EX13_1 = Exercise(
       "(13.9), (13.10). Give $A, B, C$ for the state $x = [x_1\\ x_2']'$ ($x_1$: state of "
       "$G_1$, $x_2$: state of $G_2$ as in (13.5))."),
     abc_parts(ss13, _SYM, ("[[0,0,-12/L],[0,0,1],[0,-12/L^2,-6/L]]", "[1;0;1]", "[k 0 0]")),
-    "ch. 13.4, exercise 1; A.13")
+    "ch. 13.4, exercise 1; A.13",
+    equations=cite("13.4", "13.5", "13.6"))
 
 EX13_2 = Exercise(
     13, 2, t("座標変換 (13.11)", "The transform (13.11)"),
@@ -125,7 +127,8 @@ EX13_2 = Exercise(
               ("[[0,0,0],[0,0,1],[0,-12/L^2,-6/L]]", "[1;0;1]", "[k, -12k/L, 0]"),
               names=("Atilde", "Btilde", "Ctilde"),
               tex=("\\tilde A", "\\tilde B", "\\tilde C")),
-    "ch. 13.4, exercise 2; A.13")
+    "ch. 13.4, exercise 2; A.13",
+    equations=cite("13.9", "13.10"))
 
 EX13_3 = Exercise(
     13, 3, t("シルベスター方程式 (13.33)", "Sylvester equation (13.33)"),
@@ -144,6 +147,7 @@ EX13_3 = Exercise(
     (Part("X", t("$X$ ($1\\times 2$)", "$X$ ($1\\times 2$)"),
           MatrixAnswer(symbols=specs("L")), cached_key(lambda: sylvester_X(ss13()[0])),
           appendix="[12/L, 0]"),),
-    "ch. 13.4, exercise 3; A.13")
+    "ch. 13.4, exercise 3; A.13",
+    equations=cite("13.9"))
 
 EXERCISES: tuple[Exercise, ...] = (EX13_1, EX13_2, EX13_3)

@@ -15,6 +15,7 @@ from ..kinds import MatrixAnswer, specs
 from .base import Exercise, Part
 from .ch09 import abc_parts, cached_key, t
 from .ch13 import T, decoupled, sylvester_X, tank_with_pade
+from .equations import cite
 
 __all__ = ["EXERCISES", "ss14", "ss14_tilde"]
 
@@ -62,7 +63,8 @@ EX14_2 = Exercise(
                "[k, -kX_1, -kX_2]"),
               names=("Atilde", "Btilde", "Ctilde"),
               tex=("\\tilde A", "\\tilde B", "\\tilde C")),
-    "ch. 14.4, exercise 2; A.14")
+    "ch. 14.4, exercise 2; A.14",
+    equations=cite("14.9", "14.10"))
 
 EX14_3 = Exercise(
     14, 3, t("シルベスター方程式 (14.33)", "Sylvester equation (14.33)"),
@@ -73,6 +75,7 @@ EX14_3 = Exercise(
     (Part("X", t("$X$ ($1\\times 2$)", "$X$ ($1\\times 2$)"),
           MatrixAnswer(symbols=specs("T", "L")), cached_key(lambda: sylvester_X(ss14()[0])),
           appendix="[144T/(L(12T^2-6TL+L^2)), 12L/(12T^2-6TL+L^2)]"),),
-    "ch. 14.4, exercise 3; A.14")
+    "ch. 14.4, exercise 3; A.14",
+    equations=cite("14.9"))
 
 EXERCISES: tuple[Exercise, ...] = (EX14_1, EX14_2, EX14_3)

@@ -33,6 +33,7 @@ from ..kinds import (
 from ..parser import SymbolSpec
 from .base import Exercise, Part, Variant
 from .ch09 import cached_key, linear_state_space, psym, rsym, s, t
+from .equations import cite
 
 __all__ = ["EXERCISES", "char_poly_1524", "crane_eom", "lagrange_equations",
            "root_locus_data", "stability_choice_key"]
@@ -354,7 +355,8 @@ EX15_6 = Exercise(
             + ", ".join(f"({c}) {tex}" for c, (tex, _) in _CONDITIONS.items())),
           ChoiceAnswer(choices=tuple(_CONDITIONS), multiple=True, partial_credit=True),
           cached_key(stability_choice_key), appendix="(15.26): T_r > 0, ζω_m > 0")),
-    "ch. 15.4, exercise 6; A.15 (省略)")
+    "ch. 15.4, exercise 6; A.15 (省略)",
+    equations=cite("15.25"))
 
 # ----------------------------------------------------------------------------- ex15.7
 
@@ -446,6 +448,7 @@ EX15_7 = Exercise(
                          "$(-\\infty, 0]$; the complex branches run through the left half "
                          "plane to $\\pm j\\omega_m$ (fig. A.4)."))),
     "ch. 15.4, exercise 7; A.15 (item 6)",
-    variants=_rl_variants, lecture_variant={"omega_m": 5.0, "zeta": 0.4})
+    variants=_rl_variants, lecture_variant={"omega_m": 5.0, "zeta": 0.4},
+    equations=cite("15.25"))
 
 EXERCISES: tuple[Exercise, ...] = (EX15_1, EX15_2, EX15_3, EX15_4, EX15_5, EX15_6, EX15_7)

@@ -31,6 +31,7 @@ from ..parser import SymbolSpec
 from .base import Exercise, Part, Variant
 from .ch09 import cached_key, psym, rsym, s, t
 from .ch15 import lagrange_equations, tt
+from .equations import cite
 
 __all__ = ["EXERCISES", "G_F", "k0_general", "pendulum_eom", "place_poles", "ss_1620"]
 
@@ -169,7 +170,8 @@ EX16_1 = Exercise(
      Part("phi", t("$\\varphi$ の式 (16.8)（右辺 $\\tau$）",
                    "equation of $\\varphi$ (16.8) (right side $\\tau$)"),
           _EOM, cached_key(lambda: pendulum_eom()[1]), appendix="省略 (text: (16.8))")),
-    "ch. 16.5, exercise 1; A.16 (省略)")
+    "ch. 16.5, exercise 1; A.16 (省略)",
+    equations=cite("16.1", "16.2", "16.3", "16.4", "16.5", "16.6"))
 
 EX16_2 = Exercise(
     16, 2, t("(16.15) 式の確認", "Checking (16.15)"),
@@ -191,7 +193,8 @@ EX16_2 = Exercise(
           ExpressionAnswer(symbols=(*specs("g", "L_0"), SymbolSpec("q", domain="real"),
                                     SymbolSpec("r", domain="real"))),
           cached_key(lambda: q_relation()["qdd_qr"]), appendix="省略 (text: g(q - r)/L_0)")),
-    "ch. 16.5, exercise 2; A.16 (省略)")
+    "ch. 16.5, exercise 2; A.16 (省略)",
+    equations=cite("16.9", "16.10"))
 
 _K0 = ExpressionAnswer(symbols=(*specs("omega_n", "T", "epsilon"),
                                 *(SymbolSpec(n, domain="real") for n in ("f_1", "f_2", "f_3"))))
@@ -213,7 +216,8 @@ EX16_3 = Exercise(
                         "value of $k_0$ for $\\epsilon = 0.2\\omega_n$"),
           NumberAnswer(), cached_key(lambda: k0_placed().subs(eps, omega_n / 5)),
           appendix="-5 (ch. 16.3)")),
-    "ch. 16.5, exercise 3; A.16")
+    "ch. 16.5, exercise 3; A.16",
+    equations=cite("16.20", "16.21"))
 
 EX16_4 = Exercise(
     16, 4, t("(16.46) 式の行列式", "Determinant of (16.46)"),
@@ -224,7 +228,8 @@ EX16_4 = Exercise(
     (Part("det", t("行列式", "the determinant"),
           ExpressionAnswer(symbols=specs("omega_n", "L_1", "R")), cached_key(obsv_det_1646),
           appendix="ω_n²/(L_1² R²)"),),
-    "ch. 16.5, exercise 4; A.16")
+    "ch. 16.5, exercise 4; A.16",
+    equations=cite("16.44", "16.45"))
 
 _MN = MatrixAnswer(symbols=specs("omega_n", "T"))
 
@@ -244,7 +249,8 @@ EX16_5 = Exercise(
      Part("observable", t("可観測か（正/誤）", "observable? (true/false)"),
           TrueFalseAnswer(), cached_key(lambda: _full_rank(ctrb_obsv()[1])),
           appendix="rank M_O = 3: 可観測")),
-    "ch. 16.5, exercise 5; A.16")
+    "ch. 16.5, exercise 5; A.16",
+    equations=cite("16.20", "16.21"))
 
 EX16_6 = Exercise(
     16, 6, t("開ループ伝達関数 $G_F(s)$", "Open-loop transfer function $G_F(s)$"),
@@ -265,7 +271,8 @@ EX16_6 = Exercise(
     (Part("GF", t("$G_F(s)$", "$G_F(s)$"),
           RationalFunctionAnswer(symbols=specs("omega_n", "epsilon", "T", "s")),
           cached_key(G_F), appendix="(ω_n + ε)/(s − ω) [sic: ω = ω_n]"),),
-    "ch. 16.5, exercise 6; A.16")
+    "ch. 16.5, exercise 6; A.16",
+    equations=cite("16.20", "16.21"))
 
 # ------------------------------------------------------------------------------ ex16.7
 
