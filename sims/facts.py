@@ -26,31 +26,10 @@ from typing import Any
 
 from .runner import RunResult, run
 from .scenarios import get_scenario
-from .scenarios.base import Fact
+from .scenarios.base import Fact, ParsedKey, parse_key
 
 #: a float compared at the very edge of its tolerance ("3.275" vs "3.28") is not a miss
 _EDGE = 1e-12
-
-
-@dataclass(frozen=True)
-class ParsedKey:
-    """A fact key taken apart (see the module docstring)."""
-
-    paths: tuple[str, ...]  # one path, or numerator and denominator
-    preset: str = ""
-    absolute: bool = False
-
-
-def parse_key(key: str) -> ParsedKey:
-    """Split ``abs(metrics.steady_state_error/params.a0@apparatus)`` into its parts."""
-    inner, absolute = key.strip(), False
-    if inner.startswith("abs(") and inner.endswith(")"):
-        inner, absolute = inner[4:-1], True
-    inner, _, preset = inner.partition("@")
-    paths = tuple(p.strip() for p in inner.split("/"))
-    if not 1 <= len(paths) <= 2 or not all("." in p for p in paths):
-        raise KeyError(key)
-    return ParsedKey(paths, preset.strip(), absolute)
 
 
 @dataclass(frozen=True)
@@ -155,3 +134,6 @@ def check(scenario_id: str) -> list[FactCheck]:
         value = _evaluate(scenario_id, fact.key, runs)
         out.append(FactCheck(fact, value, holds(fact, value)))
     return out
+
+
+__all__ = ["FactCheck", "ParsedKey", "check", "computed_value", "holds", "parse_key"]

@@ -7,6 +7,7 @@ range and its unit, so the API, the UI and the batch runner validate against one
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,6 +43,8 @@ class Param:
         Wire kind per ``api.md``.
     choices : tuple of str, optional
         Allowed values for ``choice``.
+    choice_labels : mapping of str to Text, optional
+        What each choice value means, ja/en (every value of a ``choice`` needs one).
     source : str
         Equation or figure the default comes from, e.g. ``"(5.24)"``.
     step : float, optional
@@ -61,6 +64,12 @@ class Param:
     source: str = ""
     step: float | None = None
     log: bool = False
+    choice_labels: Mapping[str, Text] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        unknown = set(self.choice_labels) - set(self.choices)
+        if unknown:
+            raise ValueError(f"param {self.name}: labels of unknown choices {sorted(unknown)}")
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {
@@ -78,6 +87,8 @@ class Param:
             out["log"] = self.log
         if self.kind == "choice":
             out["choices"] = list(self.choices)
+            out["choice_labels"] = {c: self.choice_labels[c].to_dict() for c in self.choices
+                                    if c in self.choice_labels}
         if self.source:
             out["source"] = self.source
         return out

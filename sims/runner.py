@@ -20,6 +20,7 @@ import orjson
 from . import encoding
 from . import metrics as metrics_mod
 from .engine import ControllerModel, simulate
+from .labels import PRESETS
 from .messages import Message, notes_i18n
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
@@ -110,7 +111,9 @@ def preset_param(scenario: Scenario) -> Param:
     """The ``plant.preset`` choice: ``"ideal"`` (lecture model) or a realism preset."""
     return Param(PRESET, "ideal", kind="choice",
                  choices=("ideal", *scenario.presets),
-                 label=Text("実機条件のプリセット", "apparatus preset"))
+                 label=Text("実機条件のプリセット", "apparatus preset"),
+                 choice_labels={k: v for k, v in PRESETS.items()
+                                if k in ("ideal", *scenario.presets)})
 
 
 def resolve_plant(scenario: Scenario, plant: dict[str, Any] | None) -> dict[str, Any]:

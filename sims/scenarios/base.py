@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from .. import labels
 from ..design.result import Design
 from ..engine import ControllerModel, SimResult
+from ..labels import DesignLabel
 from ..params import Param, Text
 from ..plants.base import PlantModel, Sensor
 from ..references import ReferenceSpec
@@ -55,6 +57,27 @@ def half_last_digit(printed: str) -> float:
 
 
 @dataclass(frozen=True)
+class ParsedKey:
+    """A fact key taken apart (see :mod:`sims.facts`)."""
+
+    paths: tuple[str, ...]  # one path, or numerator and denominator
+    preset: str = ""
+    absolute: bool = False
+
+
+def parse_key(key: str) -> ParsedKey:
+    """Split ``abs(metrics.steady_state_error/params.a0@apparatus)`` into its parts."""
+    inner, absolute = key.strip(), False
+    if inner.startswith("abs(") and inner.endswith(")"):
+        inner, absolute = inner[4:-1], True
+    inner, _, preset = inner.partition("@")
+    paths = tuple(p.strip() for p in inner.split("/"))
+    if not 1 <= len(paths) <= 2 or not all("." in p for p in paths):
+        raise KeyError(key)
+    return ParsedKey(paths, preset.strip(), absolute)
+
+
+@dataclass(frozen=True)
 class Criterion:
     """A product-chosen test for a claim the lecture makes in words only.
 
@@ -89,6 +112,11 @@ class Fact:
     carries a :class:`Criterion` instead of a printed number. ``known_gap`` explains why
     the simulated twin does not reproduce an experimental number (the facts test then
     requires the comparison to fail, so the note goes when the twin gets it right).
+
+    A fact describes one run: the lecture's parameters under :attr:`preset` (``"ideal"``
+    unless its key names one). ``requires_stable`` says it describes a response (a metric,
+    an identified or measured value) and so does not apply to an unstable run; None
+    decides it from the key (:meth:`describes_response`).
     """
 
     id: str
@@ -102,8 +130,11 @@ class Fact:
     printed_unit: str = ""
     criterion: Criterion | None = None
     known_gap: Text | None = None
+    requires_stable: bool | None = None
 
     def __post_init__(self) -> None:
+        if self.key:
+            parse_key(self.key)  # raises on a malformed key
         if self.printed is not None and self.criterion is not None:
             raise ValueError(f"fact {self.id}: a printed number or a criterion, not both")
         if self.relation not in RELATIONS:
@@ -155,9 +186,31 @@ class Fact:
         """The relation actually used: the criterion's for a claim in words."""
         return self.criterion.relation if self.criterion is not None else self.relation
 
-    def to_dict(self) -> dict[str, Any]:
+    @property
+    def preset(self) -> str:
+        """The plant preset of the run the fact is about (``@preset`` of its key)."""
+        return (parse_key(self.key).preset if self.key else "") or "ideal"
+
+    def describes_response(self, simulated: frozenset[str] = frozenset()) -> bool:
+        """Whether the fact is about a simulated response: :attr:`requires_stable`, else
+        whether its key reads a metric or a design key in ``simulated`` (values measured on
+        the run, :attr:`~sims.labels.DesignLabel.simulated`)."""
+        if self.requires_stable is not None:
+            return self.requires_stable
+        if not self.key:
+            return False
+        for path in parse_key(self.key).paths:
+            section, _, name = path.partition(".")
+            if section == "metrics" or (section == "design" and name in simulated):
+                return True
+        return False
+
+    def to_dict(self, simulated: frozenset[str] = frozenset()) -> dict[str, Any]:
+        """The ``facts[]`` entry of the detail (docs/api.md); ``simulated``: the design
+        keys of the scenario measured on the run (for ``requires_stable``)."""
         out: dict[str, Any] = {"id": self.id, "text": self.text.to_dict(),
-                               "source": self.source}
+                               "source": self.source, "preset": self.preset,
+                               "requires_stable": self.describes_response(simulated)}
         if self.key:
             out["key"] = self.key
         if self.value is not None:
@@ -220,12 +273,35 @@ class FrequencyData:
 
 
 @dataclass(frozen=True)
+class PresetNote:
+    """Why a realism preset makes some of the lecture's claims fail.
+
+    ``facts`` are the ids of the facts (about the ideal model) that fail under the preset;
+    ``text`` says which claim and why, and which of the two to believe.
+    """
+
+    text: Text
+    facts: tuple[str, ...]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.text.to_dict(), "facts": list(self.facts)}
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One lecture figure as a runnable, tunable simulation.
 
     ``build(params, plant, dt, duration)`` returns a :class:`Setup`; ``params`` and
     ``plant`` are validated dicts of this scenario's :attr:`params` and
     :attr:`plant_params`.
+
+    What a page shows for its keys (:mod:`sims.labels`): ``design_keys`` are every key
+    the design of a run can contain, labelled by ``design_labels`` or else the shared
+    :data:`sims.labels.DESIGN`; ``panel_labels`` name the plot panels where the shared
+    :data:`sims.labels.PANELS` is too vague; ``metric_keys`` lists the metrics of a
+    frequency-kind scenario (a time run's are fixed by :mod:`sims.metrics`);
+    ``preset_notes`` explain the presets that make a lecture claim fail;
+    ``frequency_labels`` name the curves of a frequency-kind run (``magnitude_db`` keys).
     """
 
     id: str
@@ -248,6 +324,64 @@ class Scenario:
     reference_signal: str = "r"
     input_signal: str = "u"
     max_duration: float = 600.0
+    design_keys: tuple[str, ...] = ()
+    design_labels: Mapping[str, DesignLabel] = field(default_factory=dict)
+    panel_labels: Mapping[str, Text] = field(default_factory=dict)
+    metric_keys: tuple[str, ...] | None = None
+    preset_notes: Mapping[str, PresetNote] = field(default_factory=dict)
+    frequency_labels: Mapping[str, Text] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        unknown = set(self.preset_notes) - set(self.presets)
+        if unknown:
+            raise ValueError(f"{self.id}: notes of unknown presets {sorted(unknown)}")
+        ids = {f.id for f in self.facts}
+        for name, note in self.preset_notes.items():
+            if not set(note.facts) <= ids:
+                raise ValueError(f"{self.id}: preset note {name} names unknown facts "
+                                 f"{sorted(set(note.facts) - ids)}")
+        if len(set(self.design_keys)) != len(self.design_keys):
+            raise ValueError(f"{self.id}: a design key is listed twice")
+
+    def _unit_of(self, signal: str) -> str:
+        return next((s.unit for s in self.signals if s.name == signal), "")
+
+    def metric_info(self) -> dict[str, dict[str, Any]]:
+        """``{metric: {"label", "unit"}}`` for every metric a run can report."""
+        if self.metric_keys is not None:
+            keys: tuple[str, ...] = self.metric_keys
+        else:
+            keys = labels.TIME_METRICS
+            if any(p.name == "t_d" for p in self.params):
+                keys += labels.DISTURBANCE_METRICS
+        y, u = self._unit_of(self.output_signal), self._unit_of(self.input_signal)
+        return {k: labels.METRICS[k].resolve(y, u) for k in keys}
+
+    def step_info(self) -> dict[str, dict[str, Any]]:
+        """``{field: {"label", "unit"}}`` of the entries of a run's ``steps``."""
+        y, u = self._unit_of(self.output_signal), self._unit_of(self.input_signal)
+        return {k: m.resolve(y, u) for k, m in labels.STEP_FIELDS.items()}
+
+    def panel_info(self) -> dict[str, dict[str, Any]]:
+        """``{panel: {"label", "unit"}}``: the axis title of each plot, its unit the one
+        its signals share (empty when they differ)."""
+        out: dict[str, dict[str, Any]] = {}
+        for panel in dict.fromkeys(s.panel for s in self.signals):
+            label = self.panel_labels.get(panel) or labels.PANELS[panel]
+            units = {s.unit for s in self.signals if s.panel == panel}
+            out[panel] = {"label": label.to_dict(),
+                          "unit": units.pop() if len(units) == 1 else ""}
+        return out
+
+    def design_info(self) -> dict[str, dict[str, Any]]:
+        """``{design_key: {"label", "unit", "tex", "kind", ...}}`` (:mod:`sims.labels`)."""
+        units = {p.name: p.unit for p in self.params}
+        return labels.design_info(self.design_keys, self.design_labels, units)
+
+    def simulated_design_keys(self) -> frozenset[str]:
+        """The design keys measured on the run rather than designed."""
+        info = self.design_info()
+        return frozenset(k for k, v in info.items() if v.get("simulated"))
 
     def summary(self) -> dict[str, Any]:
         """The list item of ``GET /api/scenarios`` (api.md)."""
@@ -257,6 +391,8 @@ class Scenario:
             "chapter": self.chapter,
             "plant": self.plant,
             "method": self.method,
+            "method_label": labels.METHODS[self.method].to_dict(),
+            "plant_label": labels.PLANTS[self.plant].to_dict(),
             "kind": self.kind,
             "title": self.title.to_dict(),
             "params": [p.to_dict() for p in self.params],
@@ -269,10 +405,22 @@ class Scenario:
         """``GET /api/scenarios/{id}``: the summary plus description, facts, plant settings."""
         out = self.summary()
         out["description"] = self.description.to_dict()
-        out["facts"] = [f.to_dict() for f in self.facts]
+        simulated = self.simulated_design_keys()
+        out["facts"] = [f.to_dict(simulated) for f in self.facts]
         out["signal_info"] = [s.to_dict() for s in self.signals]
         out["plant_params"] = [p.to_dict() for p in self.plant_params]
         out["presets"] = {name: make() for name, make in self.presets.items()}
+        out["preset_labels"] = {name: labels.PRESETS[name].to_dict()
+                                for name in ("ideal", *self.presets)}
+        out["preset_notes"] = {k: v.to_dict() for k, v in self.preset_notes.items()}
+        out["metric_info"] = self.metric_info()
+        out["design_info"] = self.design_info()
+        out["panel_info"] = self.panel_info()
+        if self.kind == "time":
+            out["step_info"] = self.step_info()
+        else:
+            out["frequency_info"] = {k: {"label": v.to_dict()}
+                                     for k, v in self.frequency_labels.items()}
         out["max_duration"] = self.max_duration
         out["output_signal"] = self.output_signal
         out["reference_signal"] = self.reference_signal

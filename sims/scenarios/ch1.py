@@ -22,6 +22,7 @@ from ..controllers import feedforward
 from ..design import calibration as cal
 from ..design.result import Design, tf_dict
 from ..engine import SimResult, simulate
+from ..labels import DEAD_TIME_CHOICES, IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import design_notes, from_english
 from ..params import Param, Text
 from ..plants import rc
@@ -64,6 +65,9 @@ def _step_voltage_param() -> Param:
     return float_param("e_i", 1.0, 0.05, 3.3, "V", "入力電圧 e_i (ステップ)",
                        "input voltage e_i (step)", "ch. 1.1")
 
+
+_CIRCUIT_PANELS = {"main": Text("出力電圧 e_o", "output voltage e_o"),
+                   "input": Text("入力電圧 e_i", "input voltage e_i")}
 
 _CIRCUIT_SIGNALS = (
     Signal("e_o", Text("出力 e_o (公称値の回路 + 実機条件)",
@@ -120,8 +124,9 @@ FIG_1_2 = Scenario(
         "仮定: Δt = 0.1 s (図 1.2 には記載なし、1.3 節の値)。「実機条件」プリセットは Arduino "
         "の入力抵抗 R_in ≈ 141 kΩ (ゲイン 0.986 を説明) と C の +11.6 % の誤差 (T = 2.2 s、"
         "±20 % 以内) と 12 bit AD を加え、公称回路を (1.2) に一致させる (一つの説明例)。"
-        "design.k_identified / T_identified はこの応答の AD 変換後の記録から本文の読み方で"
-        "求めた値: 最終値 (最後の 2 % の平均) と 63 % に達する時間。仮定: AD は切り捨て"
+        "設計値の表の「応答から読んだゲイン」「応答から読んだ時定数」は、この応答の AD 変換後の"
+        "記録から本文の読み方で求めた値: 最終値 (最後の 2 % の平均) と 63 % に達する時間。仮定: "
+        "AD は切り捨て"
         "なので各カウントをその幅の中央 (+1/2 LSB) の電圧とみなす。",
         "The RC circuit of fig. 1.1 (E_o/E_i = 1/(Ts+1), T = RC (1.1)) under the step "
         "e_i = 1 V. Solid: the circuit with the nominal R = 2 kΩ, C = 1000 µF (T = 2 s); "
@@ -130,8 +135,9 @@ FIG_1_2 = Scenario(
         "for fig. 1.2; the value of section 1.3). The 'apparatus' preset adds an Arduino "
         "input resistance R_in ≈ 141 kΩ (explains the gain 0.986), a capacitor 11.6 % above "
         "nominal (T = 2.2 s, within ±20 %) and the 12-bit ADC, which turns the nominal "
-        "circuit into (1.2) — one possible explanation. design.k_identified / T_identified "
-        "are read off that response's ADC record the way the text reads (1.2): the final "
+        "circuit into (1.2) — one possible explanation. The design table's 'gain/time "
+        "constant read off the response' are read off that response's ADC record the way the text "
+        "reads (1.2): the final "
         "value (mean of the last 2 %) and the time to 63 % of it. Assumed: the ADC "
         "truncates, so each count is taken at the middle of its step (+1/2 LSB)."),
     params=(
@@ -160,6 +166,28 @@ FIG_1_2 = Scenario(
     ),
     presets={"apparatus": rc.apparatus_preset_first_order},
     output_signal="e_o", reference_signal="e_i", input_signal="e_i",
+    design_keys=("T", "k", "k_fit", "T_fit", "nominal", "fitted", "k_identified",
+                 "T_identified", *IDENTIFICATION_NOTE_KEYS),
+    design_labels={
+        "T": relabel("T", "時定数の公称値 T = RC (1.1)", "nominal time constant T = RC (1.1)"),
+        "k": relabel("k", "公称値のゲイン (1.1)", "nominal gain (1.1)", unit=""),
+        "k_fit": design("同定した伝達関数のゲイン (1.2)", "gain of the fitted transfer "
+                        "function (1.2)"),
+        "T_fit": design("同定した伝達関数の時定数 (1.2)", "time constant of the fitted "
+                        "transfer function (1.2)", "s"),
+        "nominal": design("公称値の伝達関数 E_o/E_i = 1/(Ts + 1) (1.1)", "nominal transfer "
+                          "function E_o/E_i = 1/(Ts + 1) (1.1)", "",
+                          "\\frac{E_o(s)}{E_i(s)}", "transfer_function"),
+        "fitted": design("同定した伝達関数 (1.2)", "fitted transfer function (1.2)", "",
+                         "\\frac{E_o(s)}{E_i(s)}", "transfer_function"),
+        "k_identified": relabel("k_identified", "応答から読んだゲイン (最終値、AD 変換後の記録)",
+                                "gain read off the response (final value, ADC record)",
+                                unit="", tex=""),
+        "T_identified": design("応答から読んだ時定数 (最終値の 63 % に達する時間)",
+                               "time constant read off the response (time to 63 % of the "
+                               "final value)", "s", simulated=True),
+    },
+    panel_labels=_CIRCUIT_PANELS,
 )
 
 
@@ -247,6 +275,28 @@ FIG_1_4 = Scenario(
     ),
     presets={"apparatus": _preset_adc},
     output_signal="e_o", reference_signal="e_i", input_signal="e_i",
+    design_keys=("T1", "T2", "alpha", "alpha_minus", "T11", "T22", "T12", "D", "nominal",
+                 "fitted"),
+    design_labels={
+        "T1": design("時定数の公称値 T_1 = T_11 α (1.5)", "nominal time constant "
+                     "T_1 = T_11 α (1.5)", "s", "T_1"),
+        "T2": design("時定数の公称値 T_2 = T_22/α (1.5)", "nominal time constant "
+                     "T_2 = T_22/α (1.5)", "s", "T_2"),
+        "alpha": design("(1.7) の根 α (+ の根)", "root α of (1.7) (the + root)", "",
+                        "\\alpha"),
+        "alpha_minus": design("(1.7) のもう一つの根 (− の根、T_1 と T_2 が入れ替わる)",
+                              "the other root of (1.7) (the − root: swaps T_1 and T_2)", "",
+                              "\\alpha"),
+        "T11": design("T_11 = R_1 C_1 (1.3)", "T_11 = R_1 C_1 (1.3)", "s", "T_{11}"),
+        "T22": design("T_22 = R_2 C_2 (1.3)", "T_22 = R_2 C_2 (1.3)", "s", "T_{22}"),
+        "T12": design("T_12 = R_1 C_2 (1.3)", "T_12 = R_1 C_2 (1.3)", "s", "T_{12}"),
+        "D": design("(1.7) の判別式 D (1.8)", "discriminant D of (1.7) (1.8)", "s²", "D"),
+        "nominal": design("公称値の伝達関数 (1.3)", "nominal transfer function (1.3)", "",
+                          "\\frac{E_o(s)}{E_i(s)}", "transfer_function"),
+        "fitted": design("同定した伝達関数 (1.9)", "fitted transfer function (1.9)", "",
+                         "\\frac{E_o(s)}{E_i(s)}", "transfer_function"),
+    },
+    panel_labels=_CIRCUIT_PANELS,
 )
 
 
@@ -291,7 +341,8 @@ FIG_1_5 = Scenario(
         "(1.9) の RC 回路系に u = 1 V を L = 1 s 遅らせて入力する (1.10)。Δt = 0.1 s, N = 10 "
         "(1.3 節)。実線はシミュレーションするむだ時間 (既定: Arduino と同じ N サンプルの真の遅延、"
         "1 次/2 次パデ近似 (1.11)/(1.12) も選べる)、破線は本文のシミュレーションと同じ 1 次パデ"
-        "近似。両者はほぼ重なる。L_0 が Δt の整数倍でないとき真の遅延は round(L_0/Δt) サンプル。"
+        "近似。両者はほぼ重なる。L_0 が Δt の整数倍でないとき真の遅延は L_0/Δt を四捨五入したサン"
+        "プル数。"
         "「実機条件」は 12 bit AD と出力範囲 0〜3.3 V (仮定)。",
         "The RC circuit (1.9) with the input u = 1 V delayed by L = 1 s (1.10); Δt = 0.1 s, "
         "N = 10 (section 1.3). Solid: the simulated dead time (default: the true N-sample "
@@ -309,7 +360,7 @@ FIG_1_5 = Scenario(
         Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
               label=Text("シミュレーションするむだ時間: 真の遅延 / 1 次・2 次パデ近似",
                          "simulated dead time: true delay / 1st- or 2nd-order Padé"),
-              source="(1.11), (1.12), ch. 1.3"),
+              source="(1.11), (1.12), ch. 1.3", choice_labels=DEAD_TIME_CHOICES),
         float_param("u0", 1.0, 0.05, 3.3, "V", "入力電圧 u (ステップ)", "input voltage u (step)",
                     "ch. 1.3"),
     ),
@@ -338,6 +389,29 @@ FIG_1_5 = Scenario(
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
     output_signal="y", reference_signal="u", input_signal="u",
+    design_keys=("N", "L0", "dt", "k", "T1", "T2", "pade1", "pade2", "L_realized",
+                 "max_gap_pade1"),
+    design_labels={
+        "N": relabel("N", "むだ時間のサンプル数 N (L = NΔt)", "dead time in samples N "
+                     "(L = NΔt)"),
+        "L0": design("むだ時間 L", "dead time L", "s", "L"),
+        "dt": design("サンプリング周期 Δt", "sampling period Δt", "s", "\\Delta t"),
+        "k": relabel("k", "ゲイン k (1.9)", "gain k (1.9)"),
+        "T1": design("時定数 T_1 (1.9)", "time constant T_1 (1.9)", "s", "T_1"),
+        "T2": design("時定数 T_2 (1.9)", "time constant T_2 (1.9)", "s", "T_2"),
+        "pade1": design("むだ時間の 1 次パデ近似 (1.11)", "1st-order Padé approximation of "
+                        "the dead time (1.11)", "", "e^{-Ls}", "transfer_function"),
+        "pade2": design("むだ時間の 2 次パデ近似 (1.12)", "2nd-order Padé approximation of "
+                        "the dead time (1.12)", "", "e^{-Ls}", "transfer_function"),
+        "L_realized": design("実現されるむだ時間 NΔt", "realized dead time NΔt", "s",
+                             "N\\Delta t"),
+        "max_gap_pade1": design("真の遅延と 1 次パデ近似の応答の差の最大値 (ステップの大きさ"
+                                "あたり)", "largest difference between the true-delay and "
+                                "1st-order Padé responses (per unit step)", "",
+                                simulated=True),
+    },
+    panel_labels={"main": Text("出力 y = e_o", "output y = e_o"),
+                  "input": Text("入力 u", "input u")},
 )
 
 SCENARIOS = (FIG_1_2, FIG_1_4, FIG_1_5)

@@ -14,11 +14,12 @@ from ..controllers import feedforward
 from ..design import calibration as cal
 from ..design.result import Design
 from ..engine import SimResult, simulate
+from ..labels import design, hidden, relabel
 from ..params import Param, Text
 from ..plants import tank
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..references import times
-from .base import Fact, Scenario, Setup, Signal, float_param
+from .base import Fact, PresetNote, Scenario, Setup, Signal, float_param
 
 DT = 0.1  # s; ch. 12 states no sample period: ASSUMED the 0.1 s of ch. 13
 DURATION = cal.DRAIN_TIME  # 120 s, (12.1) and fig. 12.6
@@ -55,6 +56,27 @@ def _lecture_level(x: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------------ figs. 12.4, 12.5
 
+#: points of the fitted curve in ``design.calibration_curve``
+CURVE_POINTS = 101
+
+
+def _coefficient(i: int, unit: str) -> tuple[str, object]:
+    power = {0: "定数項", 1: "x の係数", 2: "x² の係数", 3: "x³ の係数"}[i]
+    power_en = {0: "constant term", 1: "coefficient of x", 2: "coefficient of x²",
+                3: "coefficient of x³"}[i]
+    return f"c{i}", design(f"近似した 3 次多項式の{power} ((12.2) の形)",
+                           f"fitted cubic, {power_en} (the form of (12.2))", unit,
+                           simulated=True)
+
+
+_CURVE_FIELDS = {
+    "x": design("サンプルのセンサ電圧 x", "sensor voltage x of the samples", "V"),
+    "y": design("サンプルの水位 (12.1)", "level of the samples (12.1)", "m"),
+    "x_fit": design("近似曲線のセンサ電圧 x", "sensor voltage x of the fitted curve", "V"),
+    "y_fit": design("近似した 3 次多項式の水位", "level of the fitted cubic", "m"),
+    "y_lecture": design("講義の (12.2) の水位", "level of the lecture's (12.2)", "m"),
+}
+
 
 def _build_12_5(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
                 ) -> Setup:
@@ -75,12 +97,18 @@ def _build_12_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     ys = cal.draining_level(ts, h0, h1)  # the level the text assigns to each sample (12.1)
     fit = cal.fit_cubic(xs, ys)
     c = fit.coefficients
+    # the figure the lecture draws: the samples (voltage, level) and the fitted cubic (12.2)
+    x_fit = np.linspace(float(np.min(xs)), float(np.max(xs)), CURVE_POINTS)
+    curve = {"x": xs.tolist(), "y": ys.tolist(), "x_fit": x_fit.tolist(),
+             "y_fit": np.asarray(fit(x_fit)).tolist(),
+             "y_lecture": _lecture_level(x_fit).tolist()}
     design = Design(
         gains={"c0": c[0], "c1": c[1], "c2": c[2], "c3": c[3]},
         extra={"calibration_coefficients": list(c), "max_fit_error": fit.max_error,
                "u_drain": u_drain,
                "samples": {"t": ts.tolist(), "x": xs.tolist(), "y": ys.tolist(),
-                           "residual": fit.residuals.tolist()}},
+                           "residual": fit.residuals.tolist()},
+               "calibration_curve": curve},
     )
 
     def signals(s: SimResult) -> dict[str, np.ndarray]:
@@ -100,7 +128,7 @@ FIG_12_5 = Scenario(
         "内挿 (12.1) して、等間隔 41 点の (センサ電圧 x = A_0/500, 水位) から 3 次多項式 (12.2) "
         "を最小二乗近似する。静的な曲線だが、ここでは排水実験そのものを時間応答として示す: "
         "実線は近似曲線で較正したセンサの水位、破線は真の水位、下段はセンサ電圧 (図 12.4)。"
-        "近似係数と残差は設計値の表 (calibration_coefficients, max_fit_error) に示す。"
+        "近似した係数と最大誤差は設計値の表に、サンプル点と近似曲線は較正曲線に示す。"
         "仮定: 生のセンサ値は本文にないので、(12.2) の逆関数 (g が減少する枝) で真の水位から"
         "生成した (このため理想条件では (12.2) の係数がそのまま戻り、係数は検証する事実"
         "ではなく引用として示す)。「実機条件」で "
@@ -111,8 +139,9 @@ FIG_12_5 = Scenario(
         "squares to 41 equally spaced (sensor voltage x = A_0/500, level) pairs. The curve "
         "is static; this scenario shows the draining experiment as a time response instead: "
         "solid, the level read through the fitted cubic; dashed, the true level; below, the "
-        "sensor voltage (fig. 12.4). Coefficients and residuals are in design "
-        "(calibration_coefficients, max_fit_error, samples). Assumptions: the raw sensor "
+        "sensor voltage (fig. 12.4). The fitted coefficients and the largest error are in the "
+        "design table, the samples and the fitted curve in the calibration curve. Assumptions: "
+        "the raw sensor "
         "values are not printed, so they are generated from the true level by the inverse of "
         "(12.2) on its decreasing branch (ideally the fit therefore returns (12.2), so the "
         "coefficients are quoted, not verified facts); the "
@@ -160,6 +189,33 @@ FIG_12_5 = Scenario(
     ),
     presets={"apparatus": _apparatus_sensor},
     output_signal="y_cal", reference_signal="y", input_signal="u",
+    design_keys=("c0", "c1", "c2", "c3", "calibration_coefficients", "max_fit_error",
+                 "u_drain", "samples", "calibration_curve"),
+    design_labels={
+        **dict(_coefficient(i, u) for i, u in enumerate(("m", "m/V", "m/V²", "m/V³"))),
+        "calibration_coefficients": design(
+            "近似した 3 次多項式の係数 [c_0, c_1, c_2, c_3]",
+            "coefficients of the fitted cubic [c_0, c_1, c_2, c_3]", "", "", "vector",
+            simulated=True, **hidden("c_0〜c_3 として 1 つずつ示す",
+                                     "shown one by one as c_0 … c_3",
+                                     ("c0", "c1", "c2", "c3"))),
+        "max_fit_error": design("サンプル点での近似の最大誤差", "largest fit error at the "
+                                "samples", "m", simulated=True),
+        "u_drain": design("排水の一定の指令電圧 u ((12.1) の勾配を与える)",
+                          "constant drain command u (gives the slope of (12.1))", "V"),
+        "samples": design(
+            "排水実験のサンプル (時刻、電圧、水位、残差)", "samples of the draining "
+            "experiment (time, voltage, level, residual)", "", "", "curve", simulated=True,
+            **hidden("生のサンプル列: 較正曲線 (電圧と水位の関係) として描く",
+                     "raw sample arrays: drawn as the calibration curve (level against "
+                     "voltage)", ("calibration_curve",))),
+        "calibration_curve": design(
+            "較正曲線: センサ電圧 x に対する水位 (サンプル点と近似した 3 次多項式、(12.2))",
+            "calibration curve: level against sensor voltage x (samples and fitted cubic, "
+            "(12.2))", "", "", "curve", simulated=True, fields=_CURVE_FIELDS),
+    },
+    panel_labels={"main": Text("水位", "level"), "sensor": Text("センサ電圧 x", "sensor "
+                  "voltage x"), "input": Text("排水の指令電圧 u", "drain command u")},
 )
 
 
@@ -199,13 +255,15 @@ FIG_12_6 = Scenario(
     description=Text(
         "u(t) = 0.8 V を与えると水位はほぼ一定勾配で 0.045 m から 120 s 後に 0.160 m となる。"
         "水槽を積分器 k/s (12.3) とし、k = (y(120) − y(0))/(120 × 0.8) (12.4) をシミュレーション"
-        "で測った水位 (センサ電圧を (12.2) で換算) から計算する (design.k)。破線はその k の"
-        "積分器モデル。「実機条件」は不感帯 0.1 V を +0.1 V の補償で打ち消した状態"
+        "で測った水位 (センサ電圧を (12.2) で換算) から計算する (設計値の表の"
+        "「同定した水槽ゲイン k」)。破線はその k の積分器モデル。「実機条件」は不感帯 0.1 V を "
+        "+0.1 V の補償で打ち消した状態"
         "(12 章) とセンサのノイズ・量子化。補償を外すと勾配が (0.8 − d)/0.8 倍になる。",
         "With u(t) = 0.8 V the level rises at an almost constant slope from 0.045 m to "
         "0.160 m in 120 s. The tank is modelled as the integrator k/s (12.3) and "
         "k = (y(120) − y(0))/(120 × 0.8) (12.4) is computed from the simulated level as the "
-        "sensor reads it (voltage through (12.2)) (design.k); dashed: the integrator model "
+        "sensor reads it (voltage through (12.2)) (the design table's 'identified tank gain "
+        "k'); dashed: the integrator model "
         "with that k. The 'apparatus' preset has the 0.1 V dead zone cancelled by the +0.1 V "
         "compensation (ch. 12) and the sensor noise and quantization; without the "
         "compensation the slope shrinks by (0.8 − d)/0.8."),
@@ -236,6 +294,34 @@ FIG_12_6 = Scenario(
     ),
     presets={"apparatus": _apparatus_pump},
     output_signal="y", reference_signal="y_model", input_signal="u",
+    design_keys=("k", "y_0", "y_120", "t_1"),
+    preset_notes={"apparatus": PresetNote(Text(
+        "「実機条件」ではセンサ電圧にノイズ (σ = 0.005 V、水位で約 1.5 mm) と量子化 0.002 V が"
+        "加わり、講義の「120 s 後の水位 0.160 m」(図 12.6) が読みの丸めの幅 (±0.5 mm) を"
+        "外れる: 120 s 後の水位は記録の 1 サンプルを (12.2) で換算して読むので、ノイズの分"
+        "だけずれる (この条件では 0.162 m、真の水位は 0.160 m)。講義の 0.160 m は実験の記録"
+        "から読んだ値で、双子の 1 サンプルが 2 mm ずれるのはノイズのためであり、講義の誤り"
+        "ではない。傾きから求める k (12.4) はこの条件でもほぼ 0.0012 のまま。",
+        "Under the 'apparatus' preset the sensor voltage gets noise (σ = 0.005 V, about "
+        "1.5 mm of level) and 0.002 V quantization, and the lecture's 'level after 120 s: "
+        "0.160 m' (fig. 12.6) falls outside its rounding (±0.5 mm): the level after 120 s "
+        "is one sample of the record read through (12.2), so it is off by the noise "
+        "(0.162 m here, while the true level is 0.160 m). The lecture's 0.160 m is read off "
+        "the experiment's record; the twin's single sample being 2 mm off is the noise, not "
+        "an error of the lecture. k (12.4), a slope, stays close to 0.0012 under the "
+        "preset."), ("y120",))},
+    design_labels={
+        "k": relabel("k", "同定した水槽ゲイン k = (y(120) − y(0))/(120 × u) (12.4)",
+                     "identified tank gain k = (y(120) − y(0))/(120 × u) (12.4)",
+                     simulated=True),
+        "y_0": design("センサで読んだ初期水位 y(0)", "initial level y(0) as the sensor reads "
+                      "it", "m", "y(0)", simulated=True),
+        "y_120": design("センサで読んだ 120 s 後の水位 y(120)", "level after 120 s, y(120), "
+                        "as the sensor reads it", "m", "y(120)", simulated=True),
+        "t_1": design("水位を読む時刻 (120 s)", "time the level is read (120 s)", "s"),
+    },
+    panel_labels={"main": Text("水位 y", "level y"),
+                  "input": Text("入力電圧 u", "input voltage u")},
 )
 
 SCENARIOS = (FIG_12_5, FIG_12_6)

@@ -37,7 +37,9 @@ from .tank_loops import (
     build_pi,
     common_params,
     imc_params,
+    level_sensor_note,
     pi_params,
+    scenario_labels,
     smaller_undershoot,
     undershoot_occurs,
 )
@@ -111,6 +113,14 @@ FIG_13_5 = Scenario(
     params=_params(0.0, T_D, imc_params(-0.05, 0.4, 0.015)),
     plant_params=PLANT_PARAMS, signals=IMC_SIGNALS, dt=DT, duration=DURATION,
     build=build_mode_imc(CLOSED_TANK, compare_plain=False),
+    **scenario_labels(13, "mode"),
+    preset_notes={"apparatus": level_sensor_note(
+        ("no_overshoot",), "v が飽和してもオーバーシュートしない",
+        "no overshoot although v saturates",
+        "目標値に着いた後の水位が r_f を最大約 0.6 mm (r_f = 0.06 m の 1 %) 上回り、"
+        "オーバーシュート ≤ 0.5 % の基準を超える",
+        "after it arrives the level goes up to about 0.6 mm (1 % of r_f = 0.06 m) above "
+        "r_f, beyond the criterion overshoot ≤ 0.5 %")},
     facts=(
         # X_1 = 12/L is a formula (13.11), not a printed number: shown, checked by the
         # chapter tests against the Sylvester solution; the 0 of X_2 is printed
@@ -143,17 +153,18 @@ FIG_13_7 = Scenario(
         "図 13.5 の制御系が r_f = 0.06 m に整定した後 (t = 250 s、仮定) に水を注入して水位を "
         "4 cm 上げる。外乱は内部モデル P_M に入らないためアンダーシュートが生じるが、修正 IMC "
         "(飽和 0.015 m) ではそのピークが抑えられる。比較のため通常の IMC の応答を同じ条件で"
-        "計算して破線で示す。設計値の undershoot_modified / undershoot_imc が外乱後の"
+        "計算して破線で示す。設計値の表の修正 IMC と IMC の「アンダーシュート」が外乱後の"
         "目標値からの最大の落ち込み [m]。",
         "After the loop of fig. 13.5 has settled at r_f = 0.06 m (t = 250 s, assumed), water "
         "is poured in, raising the level by 4 cm. The disturbance does not enter the internal "
         "model P_M, so the level undershoots; the modified IMC (saturation 0.015 m) keeps "
         "the peak smaller. For comparison the plain IMC under the same conditions is drawn "
-        "dashed. The design values undershoot_modified / undershoot_imc are the deepest dips "
-        "below r_f after the disturbance [m]."),
+        "dashed. The design table's 'undershoot' of the modified IMC and of the IMC are the "
+        "deepest dips below r_f after the disturbance [m]."),
     params=_params(0.04, T_D, imc_params(-0.05, 0.4, 0.015)),
     plant_params=PLANT_PARAMS, signals=IMC_CMP_SIGNALS, dt=DT, duration=DIST_DURATION,
     build=build_mode_imc(CLOSED_TANK, compare_plain=True),
+    **scenario_labels(13, "mode", "plain"),
     facts=(
         Fact("smaller_undershoot", Text("修正 IMC ではアンダーシュートのピークが抑制される",
                                         "the modified IMC keeps the undershoot peak smaller"),
@@ -191,6 +202,13 @@ FIG_13_10 = Scenario(
     params=_params(0.0, T_D, pi_params(10.0, 18.0)),
     plant_params=PLANT_PARAMS, signals=PI_SIGNALS, dt=DT, duration=DURATION,
     build=build_pi(CLOSED_TANK, None),
+    **scenario_labels(13, "pi"),
+    preset_notes={"apparatus": level_sensor_note(
+        ("no_overshoot",), "オーバーシュートがない", "no overshoot",
+        "目標値に着いた後の水位が r_f を最大約 0.3 mm (r_f = 0.06 m の 0.5 %) 上回り、"
+        "オーバーシュート ≤ 0.5 % の基準をわずかに超える",
+        "after it arrives the level goes up to about 0.3 mm (0.5 % of r_f = 0.06 m) "
+        "above r_f, just beyond the criterion overshoot ≤ 0.5 %")},
     facts=(
         # (13.31) prints the formulas, not their values: shown, not compared
         Fact("K_P", Text("K_P = 1/(k(T_c + L)), T_c = L", "K_P = 1/(k(T_c + L)), T_c = L"),
@@ -213,16 +231,17 @@ FIG_13_12 = Scenario(
         "図 13.10 の PI 制御系で目標値応答の後 (t = 250 s、仮定) に水位を 4 cm 上げる注水外乱"
         "を与える。比較のためアンチワインドアップなしの PI を同じ条件で計算して破線で"
         "示す。なしの場合は目標値応答でワインドアップによるオーバーシュートが現れ、外乱後も"
-        "大きく落ち込む。設計値の表に overshoot_aw/overshoot_noaw [%]、undershoot_aw/"
-        "undershoot_noaw [m]。" + _PI_NOTE_JA,
+        "大きく落ち込む。設計値の表に自動整合あり/なしの PI のオーバーシュート [%] と"
+        "アンダーシュート [m] を示す。" + _PI_NOTE_JA,
         "The PI loop of fig. 13.10, after its reference response, gets the 4 cm water "
         "injection (t = 250 s, assumed). For comparison the PI without anti-windup under the "
         "same conditions is drawn dashed: it overshoots from windup after the reference "
-        "step and dips deeper after the disturbance. Design values: "
-        "overshoot_aw/overshoot_noaw [%], undershoot_aw/undershoot_noaw [m]. " + _PI_NOTE_EN),
+        "step and dips deeper after the disturbance. The design table gives the overshoot [%] "
+        "and undershoot [m] of the PI with and without anti-windup. " + _PI_NOTE_EN),
     params=_params(0.04, T_D, pi_params(10.0, 18.0)),
     plant_params=PLANT_PARAMS, signals=PI_NOAW_SIGNALS, dt=DT, duration=DIST_DURATION,
     build=build_pi(CLOSED_TANK, "noaw"),
+    **scenario_labels(13, "pi", "noaw"),
     facts=(
         Fact("aw_no_overshoot", Text("自動整合ありではオーバーシュートがない",
                                      "with anti-windup there is no overshoot"),

@@ -17,6 +17,7 @@ from ..controllers import feedforward
 from ..design import calibration as cal
 from ..design.result import Design
 from ..engine import SimResult, simulate
+from ..labels import IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import Message, design_notes, from_english, message
 from ..params import Param, Text
 from ..plants import tank
@@ -43,7 +44,9 @@ from .tank_loops import (
     build_pi,
     common_params,
     imc_params,
+    level_sensor_note,
     pi_params,
+    scenario_labels,
     smaller_undershoot,
 )
 
@@ -52,7 +55,11 @@ P = tank.P
 
 MODEL = Param("model", "linear", kind="choice", choices=("linear", "torricelli"),
               label=Text("シミュレーションの水槽モデル (線形 (14.1) / トリチェリ (12.5))",
-                         "simulated tank model (linear (14.1) / Torricelli (12.5))"))
+                         "simulated tank model (linear (14.1) / Torricelli (12.5))"),
+              choice_labels={"linear": Text("線形モデル k/(Ts + 1) (14.1)",
+                                            "linear model k/(Ts + 1) (14.1)"),
+                             "torricelli": Text("流出孔のトリチェリモデル (12.5)",
+                                                "Torricelli orifice model (12.5)")})
 F_COEFF = Param("f", P.f, 0.2, 1.0, "", Text("流量係数 f (トリチェリモデル)",
                                              "flow coefficient f (Torricelli model)"),
                 source="exercise 12.1")
@@ -180,11 +187,12 @@ FIG_14_5 = Scenario(
         "モデル A ḣ = k_p(u − u_d) − f a √(2gh) (a: 穴径 1.6 mm、f = 0.9、g = 9.8、"
         "線形化は (12.5)/(12.6))、破線は同定した線形モデル k/(Ts+1)。k_p と u_d は本文の"
         "2 つの平衡水位に合うように決めた (仮定; k_p/A ≈ 0.00124 m/(V·s) は 12 章の k に近く、"
-        "u_d ≈ 0.115 V はポンプの不感帯程度)。design.k はシミュレーションの水位から (14.28) で"
-        "計算、design.T_orifice は演習 12.1 (h_0 = 0.12 m, f = 0.9) の T = CR = 216.2 s、"
-        "T_local は 0.07 m での線形化時定数。design.T_63 はシミュレーションの水位が変化の "
-        "63 % に達する時間 (仮定: 本文は T の読み方を書いていないので 1 次遅れの標準的な"
-        "読み方とした)。この双子では T_local も T_63 も 230 s より短い (既知の差)。"
+        "u_d ≈ 0.115 V はポンプの不感帯程度)。設計値の表の「同定したゲイン k」はシミュレーション"
+        "の水位から (14.28) で計算、「演習 12.1 の時定数」は h_0 = 0.12 m, f = 0.9 の "
+        "T = CR = 216.2 s、「線形化した時定数」は 0.07 m での線形化、「63 % に達する時間」は"
+        "シミュレーションの水位が変化の 63 % に達する時間 (仮定: 本文は T の読み方を書いて"
+        "いないので 1 次遅れの標準的な読み方とした)。この双子では線形化した時定数も 63 % に"
+        "達する時間も 230 s より短い (既知の差)。"
         "k_p と u_d を 2 つの平衡水位に合わせているので、k と 0.104 m はモデルの予測ではなく"
         "その合わせ込みとシミュレーションの整定の確認である。",
         "From the 0.07 m equilibrium at u = 0.8 V, u = 0.95 V settles at 0.104 m: "
@@ -193,12 +201,14 @@ FIG_14_5 = Scenario(
         "its linearization is (12.5)/(12.6)); dashed: the identified linear model k/(Ts+1). "
         "k_p and u_d are chosen to match the text's two equilibrium levels (assumption; "
         "k_p/A ≈ 0.00124 m/(V·s) is close to ch. 12's k, u_d ≈ 0.115 V is about the pump dead "
-        "zone). design.k is (14.28) applied to the simulated level; design.T_orifice is "
-        "exercise 12.1 (h_0 = 0.12 m, f = 0.9): T = CR = 216.2 s; T_local is the "
-        "linearization at 0.07 m. design.T_63 is the time the simulated level takes to "
-        "cover 63 % of its change (assumed: the text does not say how it read T, so the "
-        "standard first-order reading). In this twin both T_local and T_63 are shorter than "
-        "230 s (a known gap). As k_p and u_d are fitted to the two equilibrium levels, k and "
+        "zone). In the design table, the 'identified gain k' is (14.28) applied to the "
+        "simulated level; the 'time constant of exercise 12.1' is T = CR = 216.2 s for "
+        "h_0 = 0.12 m, f = 0.9; the 'linearized time constant' is the linearization at "
+        "0.07 m; the '63 % time' is the time the simulated level takes to cover 63 % of its "
+        "change (assumed: the text does not say how it read T, so the standard first-order "
+        "reading). In this twin both the linearized time constant and the 63 % time are "
+        "shorter than 230 s (a known gap). As k_p and u_d are fitted to the two equilibrium "
+        "levels, k and "
         "the 0.104 m check that fit and the simulation's settling, not a prediction."),
     params=(
         float_param("u_before", P.u_op, 0.2, 2.0, "V", "ステップ前の入力", "input before the step",
@@ -231,13 +241,14 @@ FIG_14_5 = Scenario(
              known_gap=Text(
                  "講義の実験の水槽は T = 230 s。双子のトリチェリモデル (穴径 1.6 mm、f = 0.9、"
                  "ポンプは 2 つの平衡水位に合わせた) は 0.07 m 付近で流出が速く、応答は "
-                 "230 s より早く 63 % に達する。T に合う流量係数は design.f_for_T (線形化"
-                 "の時定数で見積もったもの)。双子の較正は別の課題。",
+                 "230 s より早く 63 % に達する。T に合う流量係数は設計値の表の「T = 230 s に"
+                 "合う流量係数 f」(線形化の時定数で見積もったもの)。双子の較正は別の課題。",
                  "The lecture's tank has T = 230 s. The twin's Torricelli model (1.6 mm "
                  "hole, f = 0.9, pump fitted to the two equilibrium levels) drains faster "
                  "around 0.07 m and reaches 63 % sooner than 230 s. The flow coefficient "
-                 "that would match T is design.f_for_T (estimated from the linearization's "
-                 "time constant); fitting the twin is another issue.")),
+                 "that would match T is the design table's 'flow coefficient f matching "
+                 "T = 230 s' (estimated from the linearization's time constant); fitting the twin "
+                 "is another issue.")),
         Fact("T_ex12_1", Text("演習 12.1: h_0 = 0.12 m, f = 0.9 で T = 216.2 s",
                               "exercise 12.1: T = 216.2 s for h_0 = 0.12 m, f = 0.9"),
              "(12.5), (12.6), A.12", "design.T_orifice", "216.2", "s"),
@@ -245,6 +256,36 @@ FIG_14_5 = Scenario(
                            "0.104 m"), "fig. 14.5", "design.h_end", "0.104", "m"),
     ),
     output_signal="y", reference_signal="y_lin", input_signal="u",
+    design_keys=("k", "T", "T_orifice", "T_local", "T_63", "k_pump", "u_d", "k_pump_per_area",
+                 "h_start", "h_end", "f_for_T", *IDENTIFICATION_NOTE_KEYS),
+    design_labels={
+        "k": relabel("k", "同定したゲイン k = Δy(∞)/Δu (14.28)",
+                     "identified gain k = Δy(∞)/Δu (14.28)", simulated=True),
+        "T": relabel("T", "線形モデルの時定数 T (14.28)",
+                     "time constant T of the linear model (14.28)"),
+        "T_orifice": design("演習 12.1 の時定数 T = CR (h_0 = 0.12 m、(12.5), (12.6))",
+                            "time constant T = CR of exercise 12.1 (h_0 = 0.12 m, (12.5), "
+                            "(12.6))", "s", "T"),
+        "T_local": design("ステップ前の平衡水位で線形化した時定数 (12.6)",
+                          "time constant linearized at the level before the step (12.6)",
+                          "s"),
+        "T_63": design("シミュレーションの水位が変化の 63 % に達する時間",
+                       "time the simulated level takes to cover 63 % of its change", "s",
+                       simulated=True),
+        "k_pump": design("ポンプのゲイン k_p (2 つの平衡水位に合わせた値)",
+                         "pump gain k_p (fitted to the two equilibrium levels)", "m³/(V·s)",
+                         "k_p"),
+        "u_d": design("ポンプの不感帯 u_d", "pump dead zone u_d", "V", "u_d"),
+        "k_pump_per_area": design("k_p/A (12 章の水槽ゲイン k に当たる)",
+                                  "k_p/A (the tank gain k of ch. 12)", "m/(V·s)", "k_p/A"),
+        "h_start": design("ステップ前の平衡水位", "equilibrium level before the step", "m"),
+        "h_end": design("最後の水位 (ステップ後の平衡水位)", "final level (equilibrium after "
+                        "the step)", "m", simulated=True),
+        "f_for_T": design("T = 230 s に合う流量係数 f (線形化の時定数で見積もり)",
+                          "flow coefficient f matching T = 230 s (estimated from the "
+                          "linearization)", "", "f"),
+    },
+    panel_labels={"main": Text("水位", "level"), "input": Text("入力電圧 u", "input voltage u")},
 )
 
 
@@ -270,6 +311,14 @@ FIG_14_6 = Scenario(
     params=_params(0.0, imc_params(-0.015, 5.0, 0.005)),
     plant_params=PLANT_PARAMS, signals=IMC_SIGNALS, dt=DT, duration=DURATION,
     build=build_mode_imc(LEAKY_TANK, compare_plain=False), max_duration=10000.0,
+    **scenario_labels(14, "mode"),
+    preset_notes={"apparatus": level_sensor_note(
+        ("no_overshoot", "converges"), "オーバーシュートなく、ほぼ目標値に収束する",
+        "no overshoot, converges to the target",
+        "水位が r_f より約 0.3〜0.6 mm 上にとどまる。r_f = 0.02 m ではこれが 1.5〜3 % に"
+        "あたり、オーバーシュート ≤ 0.5 % と最後の偏差 ≤ r_f の 1 % の基準を超える",
+        "the level stays about 0.3–0.6 mm above r_f, which at r_f = 0.02 m is 1.5–3 %, "
+        "beyond the criteria overshoot ≤ 0.5 % and final error ≤ 1 % of r_f")},
     facts=(
         Fact("no_overshoot", Text("v が飽和してもオーバーシュートしない",
                                   "no overshoot although v saturates"), "fig. 14.6",
@@ -293,15 +342,17 @@ FIG_14_8 = Scenario(
     description=_desc(
         "図 14.6 の制御系が整定した後 (t = 800 s、仮定) に水位を約 2 cm 上げる注水外乱。"
         "比較のため通常の IMC を同じ条件で計算して破線で示す。修正 IMC では"
-        "アンダーシュートのピークが抑えられる (設計値 undershoot_modified < undershoot_imc)。"
+        "アンダーシュートのピークが抑えられる (設計値の表のアンダーシュートが修正 IMC < IMC)。"
         + _IMC_DESC_JA,
         "After the loop of fig. 14.6 has settled (t = 800 s, assumed) water is poured in, "
         "raising the level by about 2 cm. For comparison the plain IMC under the same "
         "conditions is drawn dashed; the modified IMC keeps the undershoot peak smaller "
-        "(design values undershoot_modified < undershoot_imc). " + _IMC_DESC_EN),
+        "(in the design table the modified IMC's undershoot is below the IMC's). "
+        + _IMC_DESC_EN),
     params=_params(0.02, imc_params(-0.015, 5.0, 0.005)),
     plant_params=PLANT_PARAMS, signals=IMC_CMP_SIGNALS, dt=DT, duration=DIST_DURATION,
     build=build_mode_imc(LEAKY_TANK, compare_plain=True), max_duration=10000.0,
+    **scenario_labels(14, "mode", "plain"),
     facts=(
         Fact("smaller_undershoot", Text("修正 IMC ではアンダーシュートのピークが抑制される",
                                         "the modified IMC keeps the undershoot peak smaller"),
@@ -327,6 +378,13 @@ FIG_14_11 = Scenario(
     params=_params(0.0, pi_params(50.0, 40.0)),
     plant_params=PLANT_PARAMS, signals=PI_SIGNALS, dt=DT, duration=DURATION,
     build=build_pi(LEAKY_TANK, None), max_duration=10000.0,
+    **scenario_labels(14, "pi"),
+    preset_notes={"apparatus": level_sensor_note(
+        ("converges",), "ほぼ目標値に収束する", "converges to the target",
+        "最後の水位が r_f より約 0.4 mm 上にあり、r_f = 0.02 m の約 2 % で、最後の偏差 ≤ "
+        "r_f の 1 % の基準を超える",
+        "the final level is about 0.4 mm above r_f, about 2 % of r_f = 0.02 m, beyond the "
+        "criterion final error ≤ 1 % of r_f")},
     facts=(
         # (14.31) prints the formulas, not their values: shown, not compared
         Fact("K_P", Text("K_P = T/(k(T_c + L)), T_c = L", "K_P = T/(k(T_c + L)), T_c = L"),
@@ -349,12 +407,12 @@ FIG_14_13 = Scenario(
     description=_desc(
         "図 14.11 の PI 制御系に t = 800 s (仮定) で約 2 cm の注水外乱。修正 IMC (図 14.8) を"
         "比較のため同じ条件で計算して破線で示す。本文: PI のアンダーシュートは"
-        "修正 IMC より少し大きい (設計値 undershoot_main > undershoot_imc)。" + _PI_JA
+        "修正 IMC より少し大きい (設計値の表のアンダーシュートが PI > 修正 IMC)。" + _PI_JA
         + "修正 IMC の設計値 p_1 = −0.015, T_f = 5 s, 飽和 0.005 m も変更できる。",
         "The PI loop of fig. 14.11 gets the ≈2 cm water injection at t = 800 s (assumed). The "
         "modified IMC (fig. 14.8) under the same conditions is drawn dashed for comparison. "
         "The text: the PI undershoots a little more than the modified IMC "
-        "(design values undershoot_main > undershoot_imc). " + _PI_EN
+        "(in the design table the PI's undershoot is above the modified IMC's). " + _PI_EN
         + " The modified IMC's p_1 = −0.015, T_f = 5 s, saturation 0.005 m are tunable too."),
     params=_params(0.02, pi_params(50.0, 40.0) + imc_params(-0.015, 5.0, 0.005)),
     plant_params=PLANT_PARAMS,
@@ -369,6 +427,7 @@ FIG_14_13 = Scenario(
                "dashed"),
     ),
     dt=DT, duration=DIST_DURATION, build=build_pi(LEAKY_TANK, "imc"), max_duration=10000.0,
+    **scenario_labels(14, "pi", "imc"),
     facts=(
         Fact("pi_undershoot", Text("修正 IMC よりアンダーシュートが大きい",
                                    "the undershoot is larger than the modified IMC's"),

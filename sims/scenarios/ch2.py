@@ -21,6 +21,7 @@ from ..controllers import mode_imc
 from ..design.mode_decomposition import first_order_closed_forms, mode_decomposition
 from ..design.result import Design
 from ..engine import SimResult
+from ..labels import MODE_KEYS, design, hidden, relabel
 from ..params import Text
 from ..plants import rc
 from ..references import ReferenceSpec, times
@@ -37,6 +38,7 @@ from .base import (
 )
 from .rc_loops import (
     DT,
+    LOOP_PANELS,
     LOOP_SIGNALS,
     POLE_KEPT,
     applied_input,
@@ -177,6 +179,44 @@ FIG_2_4 = Scenario(
              "(2.19)"),
     ),
     presets={"apparatus": rc.apparatus_preset_loop},
+    design_keys=(*MODE_KEYS, "u_0", "T_f", "T_y_u0_0", "T", "L", "k", "state_feedback_poles",
+                 "pade_pole_open_loop", "pade_pole_shift", "X_closed_form", "F_1_closed_form"),
+    design_labels={
+        "F_1": relabel("F_1", "状態フィードバックゲイン F_1 (2.10)",
+                       "state-feedback gain F_1 (2.10)"),
+        "X": relabel("X", "座標変換 (2.7) の X", "X of the transform (2.7)"),
+        "S": relabel("S", "座標変換行列 S (2.7)", "transform matrix S (2.7)"),
+        "p1": relabel("p1", "指定極 p_1 (2.10)", "assigned pole p_1 (2.10)"),
+        "closed_loop_poles": relabel(
+            "closed_loop_poles", "閉ループ極 (p_1、パデ近似の極 −2/L、IMC フィルタの −1/T_f)",
+            "closed-loop poles (p_1, the Padé pole −2/L, the IMC filter's −1/T_f)"),
+        "T_y_v0_0": relabel("T_y_v0_0", **hidden(
+            "T_{y,u_0}(0) と同じ値 (2 章では入力を u_0 と書く)",
+            "the same value as T_{y,u_0}(0) (ch. 2 calls the input u_0)", ("T_y_u0_0",))),
+        "T_y_u0_0": design("u_0 から y への直流ゲイン T_{y,u_0}(0) (2.16)",
+                           "DC gain from u_0 to y, T_{y,u_0}(0) (2.16)", "", "T_{y,u_0}(0)"),
+        "u_0": design("目標値に応じた入力 u_0 = r_f/T_{y,u_0}(0) (2.15)",
+                      "input for the reference u_0 = r_f/T_{y,u_0}(0) (2.15)", "V", "u_0"),
+        "T_f": relabel("T_f", "IMC フィルタの時定数 T_f (2.18)",
+                       "IMC filter time constant T_f (2.18)"),
+        "T": relabel("T", "ハーフルールの時定数 T = T_1 + T_2/2 (2.22)",
+                     "half-rule time constant T = T_1 + T_2/2 (2.22)"),
+        "L": relabel("L", "ハーフルールのむだ時間 L = L_0 + T_2/2 (2.22)",
+                     "half-rule dead time L = L_0 + T_2/2 (2.22)"),
+        "k": relabel("k", "ゲイン k (2.21)", "gain k (2.21)"),
+        "state_feedback_poles": design("状態フィードバック系 A + BF の固有値",
+                                       "eigenvalues of the state feedback A + BF", "1/s", "",
+                                       "complex_list"),
+        "pade_pole_open_loop": design("開ループのパデ近似の極 −2/L (2.5)",
+                                      "open-loop Padé pole −2/L (2.5)", "1/s"),
+        "pade_pole_shift": design("パデ近似の極の移動量 (0 なら動いていない)",
+                                  "shift of the Padé pole (0: not moved)", "1/s"),
+        "X_closed_form": design("X の閉じた式 4T/(2T − L) (2.13)",
+                                "closed form of X, 4T/(2T − L) (2.13)"),
+        "F_1_closed_form": design("F_1 の閉じた式 (2T − L)/(2T + L)·(p_1 + 1/T) (2.10)",
+                                  "closed form of F_1, (2T − L)/(2T + L)·(p_1 + 1/T) (2.10)"),
+    },
+    panel_labels={**LOOP_PANELS, "state": Text("推定値 ẑ_1 (2.13)", "estimate ẑ_1 (2.13)")},
 )
 
 SCENARIOS = (FIG_2_4,)

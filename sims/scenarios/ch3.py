@@ -19,12 +19,14 @@ from ..design.frequency import bode_nyquist
 from ..design.result import Design
 from ..design.simc import pi_fopdt_margins, pi_fopdt_open_loop, simc_pi
 from ..engine import SimResult
+from ..labels import PI_KEYS, design, hidden, relabel
 from ..params import Param, Text
 from ..plants import rc
 from ..references import ReferenceSpec, step, times
 from .base import Fact, Scenario, Setup, Signal, converges, float_param, small_overshoot
 from .rc_loops import (
     DT,
+    LOOP_PANELS,
     LOOP_SIGNALS,
     applied_input,
     half_rule_model,
@@ -34,6 +36,15 @@ from .rc_loops import (
 )
 
 T_I_RULES = ("simc", "imc")
+T_I_RULE_CHOICES = {
+    "simc": Text("SIMC 法: T_I = min{T, 4(T_c + L)} (3.12)", "SIMC: T_I = min{T, 4(T_c + L)} "
+                 "(3.12)"),
+    "imc": Text("IMC 法: T_I = T (3.11)", "IMC: T_I = T (3.11)"),
+}
+DISTURBANCE_CHOICES = {
+    "output": Text("出力外乱 (G_d = 1)", "output disturbance (G_d = 1)"),
+    "input": Text("入力外乱 (G_d = G)", "input disturbance (G_d = G)"),
+}
 
 
 def closed_loop_poles(num: list[float], den: list[float]) -> tuple[complex, ...]:
@@ -115,7 +126,7 @@ def _params(disturbance: bool) -> tuple[Param, ...]:
         Param("T_I_rule", "simc", kind="choice", choices=T_I_RULES,
               label=Text("積分時間: SIMC T_I = min{T, 4(T_c+L)} / IMC T_I = T",
                          "integral time: SIMC T_I = min{T, 4(T_c+L)} / IMC T_I = T"),
-              source="(3.11), (3.12)"),
+              source="(3.11), (3.12)", choice_labels=T_I_RULE_CHOICES),
         float_param("r_f", 1.0, 0.05, 3.0, "V", "目標値 r_f", "reference r_f", "ch. 3.3"),
     ]
     if disturbance:
@@ -127,7 +138,7 @@ def _params(disturbance: bool) -> tuple[Param, ...]:
             Param("disturbance_type", "output", kind="choice", choices=("output", "input"),
                   label=Text("外乱: 出力外乱 (G_d = 1) / 入力外乱 (G_d = G)",
                              "disturbance: output (G_d = 1) / input (G_d = G)"),
-                  source="fig. 3.6"),
+                  source="fig. 3.6", choice_labels=DISTURBANCE_CHOICES),
         ]
     return (*ps, *plant_params())
 
@@ -157,6 +168,38 @@ _COMMON_EN = (
     "Padé, selectable)."
 )
 
+_DESIGN_KEYS = (*PI_KEYS, "T", "L", "k", "omega_P", "phi_M_deg", "omega_Q", "G_M",
+                "open_loop")
+_DESIGN_LABELS = {
+    "K_P": relabel("K_P", "比例ゲイン K_P (3.11)/(3.12)", "proportional gain K_P "
+                   "(3.11)/(3.12)"),
+    "T_I": relabel("T_I", "積分時間 T_I (3.11)/(3.12)", "integral time T_I (3.11)/(3.12)"),
+    "T_c": relabel("T_c", "SIMC 法の設計パラメータ T_c (3.13)",
+                   "SIMC tuning parameter T_c (3.13)"),
+    "closed_loop_poles": relabel("closed_loop_poles", "閉ループ極 (1 次パデ近似の設計モデル)",
+                                 "closed-loop poles (design model with the 1st-order Padé)"),
+    "controller": relabel("controller", "PI コントローラ C(s) = K_P(1 + 1/(T_I s)) (3.10)",
+                          "PI controller C(s) = K_P(1 + 1/(T_I s)) (3.10)"),
+    "margins": relabel("margins", **hidden(
+        "同じ値を ω_P, φ_M, ω_Q, G_M (3.18) として示す",
+        "the same values are shown as ω_P, φ_M, ω_Q, G_M (3.18)",
+        ("omega_P", "phi_M_deg", "omega_Q", "G_M"))),
+    "T": relabel("T", "ハーフルールの時定数 T = T_1 + T_2/2 (3.16)",
+                 "half-rule time constant T = T_1 + T_2/2 (3.16)"),
+    "L": relabel("L", "ハーフルールのむだ時間 L = L_0 + T_2/2 (3.16)",
+                 "half-rule dead time L = L_0 + T_2/2 (3.16)"),
+    "k": relabel("k", "ゲイン k (3.15)", "gain k (3.15)"),
+    "omega_P": design("ゲイン交差周波数 ω_P (3.18)", "gain crossover frequency ω_P (3.18)",
+                      "rad/s", "\\omega_P"),
+    "phi_M_deg": design("位相余裕 φ_M (3.18)", "phase margin φ_M (3.18)", "°", "\\phi_M"),
+    "omega_Q": design("位相交差周波数 ω_Q (3.18)", "phase crossover frequency ω_Q (3.18)",
+                      "rad/s", "\\omega_Q"),
+    "G_M": design("ゲイン余裕 G_M (3.18)", "gain margin G_M (3.18)", "", "G_M"),
+    "open_loop": relabel("open_loop", "開ループ伝達関数 L(s) = C(s) k/(Ts + 1)·(1 次パデ近似) "
+                         "(演習 3)", "open loop L(s) = C(s) k/(Ts + 1)·(1st-order Padé) "
+                         "(exercise 3)"),
+}
+
 _GAIN_FACTS = (
     Fact("K_P", Text("K_P = 0.807", "K_P = 0.807"), "(3.17)", "design.K_P", "0.807", ""),
     Fact("T_I", Text("T_I = 3.28 s", "T_I = 3.28 s"), "(3.17)", "design.T_I", "3.28", "s"),
@@ -167,11 +210,12 @@ FIG_3_4 = Scenario(
     title=Text("SIMC 法による RC 回路系の出力 y(t) と入力 u(t)",
                "RC circuit under SIMC PI control: output y(t) and input u(t)"),
     description=Text(
-        _COMMON_JA + "図 3.4 が y、図 3.5 が u。Bode 線図・ナイキスト線図に余裕を示す。",
+        _COMMON_JA + "図 3.4 が y、図 3.5 が u。ボード線図・ナイキスト線図に余裕を示す。",
         _COMMON_EN + " Fig. 3.4 is y, fig. 3.5 u; the Bode and Nyquist plots mark the "
         "margins."),
     params=_params(False), plant_params=rc.LOOP_REALISM, signals=_SIGNALS,
     dt=DT, duration=40.0, build=_build_3_4,
+    design_keys=_DESIGN_KEYS, design_labels=_DESIGN_LABELS, panel_labels=LOOP_PANELS,
     facts=(
         *_GAIN_FACTS,
         Fact("omega_P", Text("ゲイン交差周波数 ω_P = 0.242 rad/s",
@@ -212,6 +256,7 @@ FIG_3_7 = Scenario(
     signals=_SIGNALS + (Signal("d", Text("外乱 d", "disturbance d"), "V", "disturbance",
                                "dotted"),),
     dt=DT, duration=60.0, build=_build_3_7,
+    design_keys=_DESIGN_KEYS, design_labels=_DESIGN_LABELS, panel_labels=LOOP_PANELS,
     facts=(
         *_GAIN_FACTS,
         Fact("rejects", Text("積分特性により外乱印加後も出力は目標値に収束する",

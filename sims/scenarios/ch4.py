@@ -12,6 +12,7 @@ from ..design import calibration as cal
 from ..design import cart as cart_design
 from ..design.result import Design
 from ..engine import SimResult
+from ..labels import IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import Message, design_notes, message
 from ..params import Text
 from ..plants import cart
@@ -94,14 +95,16 @@ FIG_4_7 = Scenario(
     description=Text(
         "駆動系 ẏ = k u (4.1) に u = 0.4 sin 0.3t (4.5) を与え、差分近似 (4.6) の ẏ と k u を"
         "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」で不感帯 |u| < 0.1 V を加える。"
-        "design.k_identified は記録した u と差分の ẏ に k u を最小二乗で合わせた k (仮定: "
-        "本文の「グラフを合わせる」を最小二乗とした)、design.dead_zone_identified は位置の"
-        "記録が前後 20 ms 変わらない (止まっている) ときの |u| の最大値 (仮定)。",
+        "設計値の表の「記録から最小二乗で同定した k」は記録した u と差分の ẏ に k u を最小二乗"
+        "で合わせた k (仮定: 本文の「グラフを合わせる」を最小二乗とした)、「記録から読んだ"
+        "不感帯の幅」は位置の記録が前後 20 ms 変わらない (止まっている) ときの |u| の最大値 "
+        "(仮定)。",
         "Drive ẏ = k u (4.1) under u = 0.4 sin 0.3t (4.5): compare ẏ from the difference "
         "(4.6) with k u to identify k = 0.083 m/s/V (4.7). The 'apparatus' preset adds the "
-        "dead zone |u| < 0.1 V seen in fig. 4.7. design.k_identified is the least-squares k "
+        "dead zone |u| < 0.1 V seen in fig. 4.7. The design table's 'k fitted by least "
+        "squares' is the least-squares k "
         "of k u against the recorded u and difference ẏ (assumed: the text's 'match the "
-        "graphs' read as least squares); design.dead_zone_identified is the largest |u| "
+        "graphs' read as least squares); its 'dead zone read off the record' is the largest |u| "
         "while the recorded position stands still for 20 ms on either side (assumed)."),
     params=(
         float_param("a0", 0.4, 0.01, 3.3, "V", "入力の振幅", "input amplitude", "(4.5)"),
@@ -138,6 +141,18 @@ FIG_4_7 = Scenario(
     ),
     presets={"apparatus": cart.apparatus_preset_drive},
     output_signal="ydot", reference_signal="ku", input_signal="u",
+    design_keys=("k", "k_identified", "dead_zone_identified", *IDENTIFICATION_NOTE_KEYS),
+    design_labels={
+        "k": relabel("k", "駆動系ゲイン k (4.7)", "drive gain k (4.7)"),
+        "k_identified": relabel("k_identified", "記録から最小二乗で同定した k ((4.6), (4.7))",
+                                "k fitted by least squares to the record ((4.6), (4.7))"),
+        "dead_zone_identified": design(
+            "記録から読んだ不感帯の幅 (台車が止まっているときの |u| の最大値)",
+            "dead zone read off the record (largest |u| while the cart stands still)", "V",
+            simulated=True),
+    },
+    panel_labels={"main": Text("速度 ẏ", "velocity ẏ"),
+                  "input": Text("ドライバ電圧 u", "driver voltage u")},
 )
 
 
@@ -192,6 +207,11 @@ _LOOP_PARAMS = (
                 log=True),
 )
 
+_LOOP_KEYS = ("K_a", "F_v", "k", "omega_b")
+_LOOP_LABELS = {"k": relabel("k", "駆動系ゲイン k (4.7)", "drive gain k (4.7)"),
+                "omega_b": relabel("omega_b", "バンド幅 ω_b = F_v k (4.23)",
+                                   "bandwidth ω_b = F_v k (4.23)")}
+
 _K_A_FACT = Fact("K_a", Text("K_a = F_v k/(1 + F_v k) = 0.744", "K_a = F_v k/(1 + F_v k) = 0.744"),
                  "(4.15)", "design.K_a", "0.744", "")
 
@@ -223,6 +243,9 @@ FIG_4_12 = Scenario(
                "voltage", "dashed"),
     ),
     dt=DT, duration=SINE_DURATION, build=_build_4_12, facts=(_K_A_FACT,),
+    design_keys=_LOOP_KEYS, design_labels=_LOOP_LABELS,
+    panel_labels={"main": Text("速度 ẏ と速度指令 v_0", "velocity ẏ and command v_0"),
+                  "voltage": Text("ドライバ電圧の大きさ |u|", "driver voltage magnitude |u|")},
     presets={"apparatus": cart.apparatus_preset_drive},
     output_signal="ydot", reference_signal="v0", input_signal="abs_u",
 )
@@ -249,6 +272,10 @@ FIG_4_14 = Scenario(
         Signal("u", Text("ドライバ電圧 u", "driver voltage u"), "V", "voltage"),
     ),
     dt=DT, duration=10.0, build=_build_4_14, facts=(_K_A_FACT,),
+    design_keys=_LOOP_KEYS, design_labels=_LOOP_LABELS,
+    panel_labels={"main": Text("台車の変位 y", "cart position y"),
+                  "input": Text("速度指令 v_0", "velocity command v_0"),
+                  "voltage": Text("ドライバ電圧 u", "driver voltage u")},
     presets={"apparatus": cart.apparatus_preset_drive},
     output_signal="y", reference_signal="y_int", input_signal="u",
 )
@@ -303,6 +330,24 @@ FIG_4_16 = Scenario(
              "(4.23)", "metrics.w_gain_crossover"),
     ),
     kind="frequency",
+    metric_keys=("w_gain_crossover", "condition_4_23", "stable"),
+    frequency_labels={
+        "F_v(s)k/s": Text("ローパスフィルタ付き PI 補償 F_v(s) k/s (4.22)",
+                          "PI with low-pass filter F_v(s) k/s (4.22)"),
+        "F_v k/s (F_v const)": Text("定数 F_v = 35 の F_v k/s (4.14)",
+                                    "constant F_v = 35: F_v k/s (4.14)"),
+    },
+    design_keys=("K_p", "T_1", "T_2", "omega_b", "k"),
+    design_labels={
+        "K_p": design("PI 補償器のゲイン K_p (K_p k = ω_b) (4.22)",
+                      "PI compensator gain K_p (K_p k = ω_b) (4.22)", "", "K_p"),
+        "T_1": design("PI 補償器の時定数 T_1 (4.22)", "PI time constant T_1 (4.22)", "s",
+                      "T_1"),
+        "T_2": design("ローパスフィルタの時定数 T_2 (4.22)", "low-pass time constant T_2 (4.22)",
+                      "s", "T_2"),
+        "omega_b": relabel("omega_b", "バンド幅 ω_b (4.23)", "bandwidth ω_b (4.23)"),
+        "k": relabel("k", "駆動系ゲイン k (4.7)", "drive gain k (4.7)"),
+    },
 )
 
 SCENARIOS = (FIG_4_7, FIG_4_12, FIG_4_14, FIG_4_16)

@@ -14,6 +14,7 @@ from ..controllers import imc as imc_ctrl
 from ..controllers import pid
 from ..design import cart as cart_design
 from ..engine import SimResult
+from ..labels import DesignLabel, design, relabel
 from ..params import Param, Text
 from ..plants import cart
 from ..plants.base import Sensor
@@ -22,6 +23,7 @@ from .base import (
     CONVERGED_FRACTION,
     Criterion,
     Fact,
+    PresetNote,
     Scenario,
     Setup,
     Signal,
@@ -137,14 +139,64 @@ def _preset() -> dict[str, float]:
     return cart.apparatus_preset_positioning()
 
 
+_COMMON_KEYS = ("F_1", "T", "K_a", "closed_loop_poles", "transfer_function",
+                "sampled_closed_loop_poles")
+#: the design keys of each controller, in the order of the table
+_DESIGN_KEYS = {"p": _COMMON_KEYS, "pi": ("F_0", "zeros", *_COMMON_KEYS),
+                "ip": ("F_0", *_COMMON_KEYS), "imc": ("T_f", *_COMMON_KEYS)}
+_T = relabel("T", "閉ループ時定数 T", "closed-loop time constant T")
+
+
+def _pid_labels(eq: str, f1: str, poles_ja: str, poles_en: str, tf: str
+                ) -> dict[str, DesignLabel]:
+    return {
+        "F_1": design(f"比例ゲイン F_1 = {f1} {eq}", f"proportional gain F_1 = {f1} {eq}",
+                      "1/s", "F_1"),
+        "F_0": design(f"積分ゲイン F_0 = 1/T² {eq}", f"integral gain F_0 = 1/T² {eq}",
+                      "1/s²", "F_0"),
+        "T": _T,
+        "closed_loop_poles": relabel("closed_loop_poles", f"閉ループ極 {poles_ja}",
+                                     f"closed-loop poles {poles_en}"),
+        "transfer_function": relabel("transfer_function", f"閉ループ伝達関数 y/r_f {tf}",
+                                     f"closed-loop transfer function y/r_f {tf}"),
+    }
+
+
+_DESIGN_LABELS = {
+    "p": _pid_labels("(5.4)", "1/T", "−1/T ((5.3)–(5.5))", "−1/T ((5.3)–(5.5))", "(5.3)"),
+    "pi": {**_pid_labels("(5.11)", "2/T", "{−1/T, −1/T} (5.10)", "{−1/T, −1/T} (5.10)",
+                         "(5.12)"),
+           "zeros": design("閉ループ零点 −1/(2T) (5.12)", "closed-loop zero −1/(2T) (5.12)",
+                           "1/s", "", "complex_list")},
+    "ip": _pid_labels("(5.15)", "2/T", "{−1/T, −1/T}", "{−1/T, −1/T}", "(5.16)"),
+    "imc": {"F_1": design("P 制御系 P の比例ゲイン F_1 = 1/T (5.4)",
+                          "proportional gain of the P loop P, F_1 = 1/T (5.4)", "1/s", "F_1"),
+            "T": _T,
+            "T_f": relabel("T_f", "IMC フィルタの時定数 T_f (5.24)",
+                           "IMC filter time constant T_f (5.24)"),
+            "closed_loop_poles": relabel(
+                "closed_loop_poles", "平衡点近くの閉ループ極 {−1/T_f, −1/T}",
+                "closed-loop poles near equilibrium {−1/T_f, −1/T}"),
+            "transfer_function": relabel(
+                "transfer_function", "平衡点近くの閉ループ伝達関数 C_0(s) P̄(s)",
+                "closed-loop transfer function near equilibrium C_0(s) P̄(s)")},
+}
+_PANELS = {"main": Text("台車の変位 y", "cart position y"),
+           "input": Text("速度指令 v_0", "velocity command v_0"),
+           "voltage": Text("ドライバ電圧 u", "driver voltage u")}
+
+
 def _scenario(fid: str, method: str, title: Text, description: Text, omega: float,
-              saturate: bool, build, facts: tuple[Fact, ...], imc: bool = False) -> Scenario:
+              saturate: bool, build, facts: tuple[Fact, ...], imc: bool = False,
+              preset_notes: dict[str, PresetNote] | None = None) -> Scenario:
     return Scenario(
         id=f"fig{fid}", figures=(fid,), chapter=5, plant="cart", method=method,
         title=title, description=description,
         params=_params(omega, saturate, with_T_f=imc), plant_params=cart.DRIVE_REALISM,
         signals=IMC_SIGNALS if imc else SIGNALS, dt=DT, duration=DURATION, build=build,
         facts=facts, presets={"apparatus": _preset}, input_signal="v",
+        design_keys=_DESIGN_KEYS[method], design_labels=_DESIGN_LABELS[method],
+        panel_labels=_PANELS, preset_notes=preset_notes or {},
     )
 
 
@@ -172,6 +224,31 @@ _OFFSET_GAP = Text(
     "resolution (0.00171 mm); the integrator pushes through the dead zone, so the offset "
     "shrinks to a few encoder counts. Whatever leaves 0.1 mm on the real cart (static "
     "friction, backlash, a limit cycle) is not in the twin yet.")
+
+
+#: why the 'apparatus' preset makes fig. 5.14's "overshoot is suppressed" fail
+_IMC_DEAD_ZONE = PresetNote(Text(
+    "「実機条件」(駆動系の不感帯 0.12 V とエンコーダの分解能) では、講義の「オーバーシュートも"
+    "抑えられている」(図 5.14) が成り立たない: 双子では最初のステップの後、目標値が反転する"
+    "たびに 1.4〜2.6 mm (40 mm のステップの 3.5〜6.4 %) 行き過ぎる。原因は双子の不感帯の"
+    "モデルである (エンコーダの分解能を外しても同じ)。台車が目標値で止まっている間、IMC の"
+    "積分特性は P への指令 x_f を目標値から約 1.3 mm ずらし、ドライバ電圧をちょうど不感帯の"
+    "端 (0.12 V) に保つ。矩形波の目標値が反転するとこのずれが逆向きに残り、モデル誤差 "
+    "y − y_M が入れ替わるまで台車は新しい目標値を行き過ぎる。講義の実験ではオーバーシュート"
+    "は見られない: 講義の主張は実験の事実であり、電圧だけで決まる双子の不感帯は実機の駆動系"
+    "の摩擦の振る舞いまでは再現していない。理想条件 (不感帯なし) では双子も行き過ぎない。",
+    "Under the 'apparatus' preset (drive dead zone 0.12 V, encoder resolution) the "
+    "lecture's 'the overshoot is also suppressed' (fig. 5.14) fails: after the first step "
+    "the twin runs 1.4–2.6 mm (3.5–6.4 % of the 40 mm step) past the target at every "
+    "reversal. The cause is the twin's dead-zone model (without the encoder resolution it "
+    "is the same). While the cart stands at the target, the IMC's integral action shifts "
+    "the command x_f to P about 1.3 mm beyond the target, which holds the driver voltage "
+    "exactly at the edge of the dead zone (0.12 V). When the square wave reverses, that "
+    "shift is left pointing the old way, and the cart runs past the new target until the "
+    "model error y − y_M turns round. The lecture's experiment shows no overshoot: its "
+    "claim is a measurement, and the twin's dead zone, a function of the voltage alone, "
+    "does not reproduce how the real drive's friction behaves. With the ideal preset (no "
+    "dead zone) the twin does not overshoot either."), ("no_overshoot",))
 
 
 def _not_converged() -> Criterion:
@@ -285,7 +362,7 @@ SCENARIOS = (
                                   "C(s) of (5.23) has a pole at 0 (C_0(0) = 1, (5.22))"),
                  "(5.22), (5.23)"),
         ),
-        imc=True,
+        imc=True, preset_notes={"apparatus": _IMC_DEAD_ZONE},
     ),
 )
 

@@ -18,6 +18,14 @@ from ..design.mode_decomposition import mode_decomposition
 from ..design.result import Design
 from ..design.simc import simc_pi
 from ..engine import SimResult
+from ..labels import (
+    DEAD_TIME_CHOICES,
+    IDENTIFICATION_NOTE_KEYS,
+    MODE_KEYS,
+    PI_KEYS,
+    design,
+    relabel,
+)
 from ..messages import design_notes, message
 from ..params import Param, ParamError, Text
 from ..plants.base import NOISE_SEED, Sensor, realism_param
@@ -93,8 +101,9 @@ def _params(with_imc: bool) -> tuple[Param, ...]:
         float_param("k", K_STEP, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k",
                     "(6.24)", log=True),
         Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
-              label=Text("制御対象のむだ時間 (true: Nサンプル遅延)",
-                         "plant dead time (true: N-sample delay)")),
+              label=Text("制御対象のむだ時間 (真の遅延は N サンプル)",
+                         "plant dead time (true: N-sample delay)"),
+              choice_labels=DEAD_TIME_CHOICES),
     ]
     if with_imc:
         ps[2:2] = [
@@ -111,6 +120,8 @@ def _params(with_imc: bool) -> tuple[Param, ...]:
         ]
     return tuple(ps)
 
+
+_PANELS = {"main": Text("台車の変位 y", "cart position y"), "input": Text("入力 v", "input v")}
 
 SIGNALS = (
     Signal("r", Text("目標値 r_f", "reference r_f"), "m", "main", "dotted"),
@@ -180,6 +191,17 @@ FIG_6_4 = Scenario(
                 "design.k_identified", "0.13", "m/(s·V)"),),
     presets={"apparatus": _apparatus}, output_signal="y", reference_signal="y_model",
     input_signal="u",
+    design_keys=("k", "y_10", "k_identified", *IDENTIFICATION_NOTE_KEYS),
+    design_labels={
+        "k": relabel("k", "シミュレーションの台車の駆動系ゲイン k",
+                     "drive gain k of the simulated cart"),
+        "y_10": design("10 s 間に進んだ距離 y(10) − y(0)", "distance covered in 10 s, "
+                       "y(10) − y(0)", "m", simulated=True),
+        "k_identified": relabel("k_identified", "同定した k = y(10)/(10 s × u) (6.24)",
+                                "identified k = y(10)/(10 s × u) (6.24)"),
+    },
+    panel_labels={"main": Text("台車の変位 y", "cart position y"),
+                  "input": Text("入力電圧 u", "input voltage u")},
 )
 
 
@@ -237,6 +259,27 @@ FIG_6_5 = Scenario(
              printed_unit="mm"),
     ),
     presets={"apparatus": _apparatus}, input_signal="v",
+    design_keys=(*MODE_KEYS, "v_0", "T_f", "N"),
+    design_labels={
+        "F_1": relabel("F_1", "状態フィードバックゲイン F_1 = p_1 (6.12)",
+                       "state-feedback gain F_1 = p_1 (6.12)", unit="1/s"),
+        "X": relabel("X", "座標変換 (6.9) の X", "X of the transform (6.9)"),
+        "S": relabel("S", "座標変換行列 S (6.9)", "transform matrix S (6.9)"),
+        "p1": relabel("p1", "指定極 p_1 (6.12)", "assigned pole p_1 (6.12)"),
+        "A_tilde": relabel("A_tilde", "座標変換後の係数行列 Ã (6.10)",
+                           "transformed matrix Ã (6.10)"),
+        "B_tilde": relabel("B_tilde", "座標変換後の入力行列 B̃ (6.10)",
+                           "transformed input matrix B̃ (6.10)"),
+        "C_tilde": relabel("C_tilde", "座標変換後の出力行列 C̃ (6.11)",
+                           "transformed output matrix C̃ (6.11)"),
+        "T_y_v0_0": relabel("T_y_v0_0", "v_0 から y への直流ゲイン T_{y,v_0}(0) (6.18)",
+                            "DC gain from v_0 to y, T_{y,v_0}(0) (6.18)"),
+        "v_0": relabel("v_0", "目標値に応じた入力 v_0 = r_f/T_{y,v_0}(0) (6.18)",
+                       "input for the reference v_0 = r_f/T_{y,v_0}(0) (6.18)"),
+        "T_f": relabel("T_f", "IMC フィルタの時定数 T_f (6.22)",
+                       "IMC filter time constant T_f (6.22)"),
+    },
+    panel_labels=_PANELS,
 )
 
 
@@ -288,6 +331,24 @@ FIG_6_8 = Scenario(
              "metrics.overshoot_pct", unit="%", criterion=large_overshoot()),
     ),
     presets={"apparatus": _apparatus}, input_signal="v",
+    design_keys=(*PI_KEYS, "N"),
+    design_labels={
+        "K_P": relabel("K_P", "比例ゲイン K_P = 1/(k(T_c + L)) (6.27)",
+                       "proportional gain K_P = 1/(k(T_c + L)) (6.27)", unit="V/m"),
+        "T_I": relabel("T_I", "積分時間 T_I = 4(T_c + L) (6.27)",
+                       "integral time T_I = 4(T_c + L) (6.27)"),
+        "T_c": relabel("T_c", "SIMC 法の閉ループ時定数 T_c (6.27)",
+                       "SIMC closed-loop time constant T_c (6.27)"),
+        "controller": relabel("controller", "PI コントローラ C(s) = K_P(1 + 1/(T_I s)) (6.26)",
+                              "PI controller C(s) = K_P(1 + 1/(T_I s)) (6.26)"),
+        "closed_loop_poles": relabel("closed_loop_poles",
+                                     "閉ループ極 (1 次パデ近似の設計モデル (6.2))",
+                                     "closed-loop poles (design model with the 1st-order "
+                                     "Padé (6.2))"),
+        "margins": relabel("margins", "安定余裕 (開ループ C(s)G_1(s)G_2(s), (6.2))",
+                           "stability margins (open loop C(s)G_1(s)G_2(s), (6.2))"),
+    },
+    panel_labels=_PANELS,
 )
 
 SCENARIOS = (FIG_6_4, FIG_6_5, FIG_6_8)

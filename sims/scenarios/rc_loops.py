@@ -15,6 +15,7 @@ import numpy as np
 
 from ..design.simc import half_rule
 from ..engine import SimResult
+from ..labels import DEAD_TIME_CHOICES
 from ..params import Param, ParamError, Text
 from ..plants import rc
 from ..plants.base import PlantModel
@@ -28,6 +29,11 @@ DT = rc.DT  # 0.1 s: ch. 1.3 (the text of ch. 2/3 does not restate it)
 #: "the Padé pole is not moved": unchanged up to rounding of the eigenvalue solver
 POLE_KEPT = 1e-9
 PLANT_MODELS = ("second_order", "half_rule")
+PLANT_MODEL_CHOICES = {
+    "second_order": Text("むだ時間のある 2 次遅れ系 (2.20)", "second-order lag with dead time "
+                         "(2.20)"),
+    "half_rule": Text("ハーフルールの設計モデル (2.21)", "half-rule design model (2.21)"),
+}
 
 
 def plant_params() -> tuple[Param, ...]:
@@ -43,11 +49,11 @@ def plant_params() -> tuple[Param, ...]:
         Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
               label=Text("シミュレーションするむだ時間: 真の遅延 / 1 次・2 次パデ近似",
                          "simulated dead time: true delay / 1st- or 2nd-order Padé"),
-              source="(1.11), (1.12), ch. 1.3"),
+              source="(1.11), (1.12), ch. 1.3", choice_labels=DEAD_TIME_CHOICES),
         Param("plant_model", "second_order", kind="choice", choices=PLANT_MODELS,
               label=Text("制御対象: 2 次遅れ (2.20) / ハーフルールの設計モデル (2.21)",
                          "plant: second-order lag (2.20) / half-rule design model (2.21)"),
-              source="(2.20), (2.21)"),
+              source="(2.20), (2.21)", choice_labels=PLANT_MODEL_CHOICES),
     )
 
 
@@ -106,6 +112,9 @@ def check_design_model(T: float, L: float) -> None:
             "allowed": {"constraint": "2T != L"},
         }])
 
+
+LOOP_PANELS = {"main": Text("出力 y = e_o", "output y = e_o"),
+               "input": Text("入力 u", "input u")}
 
 LOOP_SIGNALS = (
     Signal("r", Text("目標値 r_f", "reference r_f"), "V", "main", "dotted"),

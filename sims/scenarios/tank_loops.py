@@ -24,6 +24,7 @@ from ..design.mode_decomposition import mode_decomposition
 from ..design.result import Design, tf_dict
 from ..design.simc import simc_pi
 from ..engine import ControllerModel, SimResult, simulate
+from ..labels import DEAD_TIME_CHOICES, MODE_KEYS, PI_KEYS, DesignLabel, relabel
 from ..params import Param, Text
 from ..plants import tank
 from ..plants.base import PlantModel, Sensor
@@ -32,6 +33,7 @@ from ..plants.lti import lti
 from ..references import ReferenceSpec, times
 from .base import (
     Criterion,
+    PresetNote,
     Setup,
     Signal,
     float_param,
@@ -63,6 +65,34 @@ def undershoot_occurs() -> Criterion:
                                    f"({100 * b:g} %)",
                                    f"criterion: undershoot/level rise of the injection ≥ {b:g} "
                                    f"({100 * b:g} %)"))
+
+
+def level_sensor_note(facts: tuple[str, ...], claim_ja: str, claim_en: str,
+                      seen_ja: str, seen_en: str) -> PresetNote:
+    """Why the 'apparatus' level sensor makes a claim of "no overshoot"/"converges" fail.
+
+    The preset's sensor truncates the level to :data:`~sims.plants.tank.ADC_LEVEL_STEP`
+    steps and adds noise: it reads half a step low on average, the integral action brings
+    the reading to ``r_f``, and the true level the metrics measure stays that much above.
+    ``claim_*`` quote the claim, ``seen_*`` say what the twin shows under the preset.
+    """
+    return PresetNote(Text(
+        f"「実機条件」では講義の「{claim_ja}」が製品の基準を満たさない: {seen_ja}。"
+        "原因は計測の分解能である。このプリセットの水位センサは 0.6 mm 刻みの切り捨て"
+        "(AD 変換と同じ) に標準偏差 1.5 mm のノイズを加えるので、読みは平均して半刻み "
+        "(0.3 mm) 低い。積分特性は読みを r_f に合わせるため、指標が測る真の水位は r_f より"
+        "平均 0.3 mm ほど上に落ち着き、ノイズでさらに揺らぐ。これはステップ応答の行き過ぎ"
+        "や制御の偏差ではなく、図の縮尺では線の太さに隠れる。講義の主張は実験の応答の形に"
+        "ついてのもので、理想条件の双子でも成り立つ。",
+        f"Under the 'apparatus' preset the lecture's claim '{claim_en}' misses the product's "
+        f"criterion: {seen_en}. The cause is the sensor's resolution. The preset's level "
+        "sensor truncates to 0.6 mm steps (as the ADC does) and adds noise of σ = 1.5 mm, so "
+        "on average it reads half a step (0.3 mm) low. The integral action brings the "
+        "reading to r_f, so the true level the metrics measure settles about 0.3 mm above "
+        "r_f and wanders with the noise. That is neither an overshoot of the step response "
+        "nor a control error, and at the figure's scale it is thinner than a line. The "
+        "lecture's claim is about the shape of the measured response and holds for the twin "
+        "in the ideal preset."), facts)
 
 
 # ----------------------------------------------------------------- loop description
@@ -281,7 +311,8 @@ def common_params(k: float, L: float, r_f: float, v_max: float, d_size: float, t
         float_param("L", L, 0.5, L_max, "s", "むだ時間 L", "dead time L", "ch. 13.3 / 14.3"),
         Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
               label=Text("シミュレーションのむだ時間 (真の遅延 / パデ 1 次 / 2 次)",
-                         "simulated dead time (true delay / Padé 1st / 2nd order)")),
+                         "simulated dead time (true delay / Padé 1st / 2nd order)"),
+              choice_labels=DEAD_TIME_CHOICES),
         float_param("r_f", r_f, -3 * r_f, 3 * r_f, "m", "目標値 r_f", "reference r_f",
                     "(13.29) / (14.29)"),
         float_param("v_max", v_max, 0.01, 5.0, "V", "入力の振幅制限 v_max", "input limit v_max",
@@ -318,6 +349,102 @@ def pi_params(T_c: float, T_t: float) -> tuple[Param, ...]:
         float_param("T_t", T_t, 0.1, 1000.0, "s", "アンチワインドアップの T_t",
                     "anti-windup tracking time T_t", "(13.32) / (14.32)", log=True),
     )
+
+
+# ----------------------------------------------------------------- labels
+
+#: the plot panels of a tank loop
+PANELS = {"main": Text("水位 y", "level y"), "input": Text("入力 v", "input v")}
+
+#: comparison loops drawn beside a run: the design keys each adds, and its name
+_COMPARED = {
+    "plain": (("imc", "modified"), {}),
+    "noaw": (("noaw", "aw"), {}),
+    "imc": (("imc",), {"imc": ("修正 IMC (破線)", "modified IMC (dashed)")}),
+}
+
+
+def _shoot_labels(name: str, rename: dict[str, tuple[str, str]]) -> dict[str, DesignLabel]:
+    if name not in rename:
+        return {}
+    ja, en = rename[name]
+    return {
+        f"overshoot_{name}": relabel(
+            f"overshoot_{name}", f"{ja}のオーバーシュート (目標値応答、外乱の前)",
+            f"overshoot of the {en} (reference step, before the disturbance)"),
+        f"undershoot_{name}": relabel(
+            f"undershoot_{name}", f"{ja}のアンダーシュート (外乱の後、r_f からの最大の落ち込み)",
+            f"undershoot of the {en} (deepest dip below r_f after the disturbance)"),
+    }
+
+
+def design_labels(ch: int, kind: str, compare: str | None = None
+                  ) -> tuple[tuple[str, ...], dict[str, DesignLabel]]:
+    """The design keys and their chapter's labels of a tank loop.
+
+    ``kind``: ``"mode"`` (mode decomposition + (modified) IMC) or ``"pi"`` (SIMC PI);
+    ``compare``: the comparison loops drawn beside it (``"plain"``: the IMC and the modified
+    IMC, ``"noaw"``: the PI without and with anti-windup, ``"imc"``: the modified IMC).
+    """
+    names, rename = _COMPARED[compare] if compare else ((), {})
+    shoots = tuple(f"{w}shoot_{n}" for n in ("main", *names) for w in ("over", "under"))
+    labels: dict[str, DesignLabel] = {}
+    for name in names:
+        labels.update(_shoot_labels(name, rename))
+    if kind == "mode":
+        f1 = "F_1 = p_1 (13.16)" if ch == 13 else "F_1 = (1 + T p_1)/(1 + T X_2) (14.16)"
+        labels.update({
+            "F_1": relabel("F_1", f"状態フィードバックゲイン {f1}", f"state-feedback gain {f1}"),
+            "X": relabel("X", f"座標変換 ({ch}.11) の X", f"X of the transform ({ch}.11)"),
+            "S": relabel("S", f"座標変換行列 S ({ch}.11)", f"transform matrix S ({ch}.11)"),
+            "X1": relabel("X1", f"X の第 1 要素 X_1 ({ch}.11)",
+                          f"first element X_1 of X ({ch}.11)"),
+            "X2": relabel("X2", f"X の第 2 要素 X_2 ({ch}.11)",
+                          f"second element X_2 of X ({ch}.11)"),
+            "p1": relabel("p1", f"指定極 p_1 ({ch}.16)", f"assigned pole p_1 ({ch}.16)"),
+            "A_tilde": relabel("A_tilde", f"座標変換後の係数行列 Ã ({ch}.14)",
+                               f"transformed matrix Ã ({ch}.14)"),
+            "B_tilde": relabel("B_tilde", f"座標変換後の入力行列 B̃ ({ch}.14)",
+                               f"transformed input matrix B̃ ({ch}.14)"),
+            "C_tilde": relabel("C_tilde", f"座標変換後の出力行列 C̃ ({ch}.15)",
+                               f"transformed output matrix C̃ ({ch}.15)"),
+            "T_y_v0_0": relabel("T_y_v0_0", f"v_0 から y への直流ゲイン T_{{y,v_0}}(0) ({ch}.23)",
+                                f"DC gain from v_0 to y, T_{{y,v_0}}(0) ({ch}.23)"),
+            "v_0": relabel("v_0", f"目標値に応じた入力 v_0 = r_f/T_{{y,v_0}}(0) ({ch}.22)",
+                           f"input for the reference v_0 = r_f/T_{{y,v_0}}(0) ({ch}.22)"),
+            "closed_loop_poles": relabel("closed_loop_poles",
+                                         "閉ループ極 (2 次パデ近似の設計モデル)",
+                                         "closed-loop poles (design model, 2nd-order Padé)"),
+        })
+        return (*MODE_KEYS, "X1", "X2", "v_0", *shoots), labels
+    k_p = "1/(k(T_c + L))" if ch == 13 else "T/(k(T_c + L))"
+    t_i = "4(T_c + L)" if ch == 13 else "min{T, 4(T_c + L)}"
+    labels.update({
+        "K_P": relabel("K_P", f"比例ゲイン K_P = {k_p} ({ch}.31)",
+                       f"proportional gain K_P = {k_p} ({ch}.31)", unit="V/m"),
+        "T_I": relabel("T_I", f"積分時間 T_I = {t_i} ({ch}.31)",
+                       f"integral time T_I = {t_i} ({ch}.31)"),
+        "T_c": relabel("T_c", f"SIMC 法の閉ループ時定数 T_c = L ({ch}.31)",
+                       f"SIMC closed-loop time constant T_c = L ({ch}.31)"),
+        "T_t": relabel("T_t", f"アンチワインドアップの時定数 T_t (自動整合) ({ch}.32)",
+                       f"anti-windup tracking time T_t (back-calculation) ({ch}.32)"),
+        "controller": relabel("controller", f"PI コントローラ C(s) = K_P(1 + 1/(T_I s)) ({ch}.30)",
+                              f"PI controller C(s) = K_P(1 + 1/(T_I s)) ({ch}.30)"),
+        "open_loop": relabel("open_loop", f"開ループ伝達関数 C(s)G_1(s)G_2(s) (({ch}.1), "
+                             "2 次パデ近似)", f"open loop C(s)G_1(s)G_2(s) (({ch}.1), "
+                             "2nd-order Padé)", tex="C(s)G_1(s)G_2(s)"),
+        "margins": relabel("margins", "安定余裕 (開ループ C(s)G_1(s)G_2(s))",
+                           "stability margins (open loop C(s)G_1(s)G_2(s))"),
+        "closed_loop_poles": relabel("closed_loop_poles", "閉ループ極 (2 次パデ近似の設計モデル)",
+                                     "closed-loop poles (design model, 2nd-order Padé)"),
+    })
+    return (*PI_KEYS, "T_t", "open_loop", *shoots), labels
+
+
+def scenario_labels(ch: int, kind: str, compare: str | None = None) -> dict[str, Any]:
+    """The label fields of a tank-loop :class:`~.base.Scenario` (:func:`design_labels`)."""
+    keys, labels = design_labels(ch, kind, compare)
+    return {"design_keys": keys, "design_labels": labels, "panel_labels": PANELS}
 
 
 IMC_SIGNALS = (
