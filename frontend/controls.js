@@ -2,7 +2,9 @@
 // float/int → slider + number input kept in sync; bool → checkbox; choice → select;
 // poles/vector/diag/matrix → JSON text field.
 import { t, tr, has } from "./i18n.js";
-import { h, fmt, fmtShort, inputValue } from "./common.js";
+import { h, fmtShort, inputValue } from "./common.js";
+import { renderRich } from "./lab/tex.js";
+import { choiceText, sourceText } from "./lab/labels.js";
 
 const SLIDER_STEPS = 1000;
 
@@ -17,8 +19,12 @@ function safeId(s) {
   return String(s).replace(/[^A-Za-z0-9_-]/g, "_");
 }
 
-/** Human label of a choice value: choice.<param>.<value>, then choice.<value>, else the value. */
+/**
+ * Human label of a choice value: the spec's choice_labels (server), choice.<param>.<value>,
+ * then choice.<value>, else the value. `param` is a spec or a parameter name.
+ */
 export function choiceLabel(param, value) {
+  if (param && typeof param === "object") return choiceText(param, value);
   const v = String(value);
   if (has(`choice.${param}.${v}`)) return t(`choice.${param}.${v}`);
   if (has(`choice.${v}`)) return t(`choice.${v}`);
@@ -31,7 +37,9 @@ function unitText(u) {
 
 /**
  * Build one control. group: "params" | "plant" (plant controls get a "plant-" id prefix).
- * onChange(control, {live}) is called with every accepted change.
+ * onChange(control, {live, commit}) is called with every accepted change; `commit` is true
+ * when the change is finished (slider released, number typed, choice made), false while a
+ * slider is being dragged or a number typed.
  */
 export function makeControl(spec, group, onChange) {
   const prefix = group === "plant" ? "plant-" : "";
@@ -108,11 +116,11 @@ export function makeControl(spec, group, onChange) {
     return [v, null];
   };
 
-  const accept = (v, live) => {
+  const accept = (v, live, commit = !live) => {
     ctl.value = v;
     ctl.setError(null);
     markChanged();
-    onChange(ctl, { live });
+    onChange(ctl, { live, commit });
   };
 
   if (numeric) {
@@ -129,6 +137,10 @@ export function makeControl(spec, group, onChange) {
       if (slider) slider.value = toPos(v);
       accept(v, true);
     });
+    input.addEventListener("change", () => {
+      const [v, e] = check(input.value);
+      if (!e) onChange(ctl, { live: false, commit: true, repeat: v === ctl.value });
+    });
     input.addEventListener("keydown", (ev) => {
       if (ev.key === "Escape") { ctl.set(ctl.value); ctl.setError(null); }
     });
@@ -144,9 +156,10 @@ export function makeControl(spec, group, onChange) {
         input.value = inputValue(v, spec.kind === "int");
         accept(v, true);
       });
+      slider.addEventListener("change", () => onChange(ctl, { live: false, commit: true, repeat: true }));
     }
     resetBtn = h("button", { type: "button", class: "reset-btn", "data-testid": `reset-${sid}` });
-    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false }); });
+    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false, commit: true }); });
     row.append(label, h("div", { class: "param-ctrl" }, slider, input, resetBtn), hint, err);
     ctl.set = (v) => {
       ctl.value = v;
@@ -168,7 +181,7 @@ export function makeControl(spec, group, onChange) {
       input.replaceChildren();
       for (const c of spec.choices || []) {
         const value = typeof c === "object" && c !== null ? c.value : c;
-        const text = typeof c === "object" && c !== null && c.label ? tr(c.label) : choiceLabel(spec.name, value);
+        const text = typeof c === "object" && c !== null && c.label ? tr(c.label) : choiceLabel(spec, value);
         input.append(h("option", { value: String(value), title: String(value) }, text));
       }
       input.value = String(ctl.value);
@@ -192,7 +205,7 @@ export function makeControl(spec, group, onChange) {
       accept(v, false);
     });
     resetBtn = h("button", { type: "button", class: "reset-btn", "data-testid": `reset-${sid}` });
-    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false }); });
+    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false, commit: true }); });
     row.append(label, h("div", { class: "param-ctrl" }, input, resetBtn), hint, err);
     ctl.set = (v) => { ctl.value = v; input.value = JSON.stringify(v); ctl.setError(null); markChanged(); };
   }
@@ -202,14 +215,15 @@ export function makeControl(spec, group, onChange) {
   /** (Re)write every language-dependent text of this control. */
   ctl.refreshLang = () => {
     const name = tr(spec.label) || spec.name;
-    label.textContent = spec.kind === "bool" ? name : `${name}${unitText(spec.unit)}`;
+    renderRich(label, name);
+    if (spec.kind !== "bool" && spec.unit) label.append(h("span", { class: "param-unit" }, unitText(spec.unit)));
     if (slider) slider.setAttribute("aria-label", `${name} (${t("params.range")} ${fmtShort(spec.min)}–${fmtShort(spec.max)})`);
-    const lectureText = spec.kind === "bool" ? (spec.value ? "ON" : "OFF")
+    const lectureText = spec.kind === "bool" ? (spec.value ? t("params.on") : t("params.off"))
       : numeric ? `${fmtShort(spec.value)}${spec.unit ? ` ${spec.unit}` : ""}`
-        : spec.kind === "choice" ? choiceLabel(spec.name, spec.value) : JSON.stringify(spec.value);
+        : spec.kind === "choice" ? choiceLabel(spec, spec.value) : JSON.stringify(spec.value);
     const parts = [`${t("params.lecture")}: ${lectureText}`];
     if (hasRange) parts.push(`${t("params.range")} ${fmtShort(spec.min)} – ${fmtShort(spec.max)}${isLog ? ` (${t("params.log")})` : ""}`);
-    if (spec.source) parts.push(spec.source);
+    if (spec.source) parts.push(sourceText(spec.source));
     hint.textContent = parts.join(" · ");
     if (resetBtn) {
       resetBtn.textContent = `\u21ba ${t("params.reset")}`;

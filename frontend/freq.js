@@ -4,18 +4,13 @@
 // Current design solid, lecture design dashed.
 import { t } from "./i18n.js";
 import { h, fmt } from "./common.js";
+import { plotConfig, drawPlot } from "./lab/plotkit.js";
 
 const PALETTE = ["#1f5fbf", "#8e44ad", "#138a9e", "#8c564b"];
 const COLOR_P = "#2a9d3a";   // ω_P, φ_M
 const COLOR_Q = "#e67e00";   // ω_Q, G_M
 const CRIT = "#c0392b";      // −1, −180°, 0 dB
 const FONT = "system-ui, 'Noto Sans CJK JP', 'Noto Sans JP', 'Hiragino Sans', 'Yu Gothic', sans-serif";
-const CONFIG = {
-  responsive: true,
-  displaylogo: false,
-  modeBarButtonsToRemove: ["lasso2d", "select2d", "autoScale2d"],
-  toImageButtonOptions: { format: "png", scale: 2 },
-};
 export const MARGIN_KEYS = ["w_gain_crossover", "phase_margin_deg", "w_phase_crossover", "gain_margin"];
 
 const isNum = (x) => typeof x === "number" && Number.isFinite(x);
@@ -101,6 +96,8 @@ export class FrequencyView {
       if (this.shown) {
         window.Plotly.purge(this.bode);
         window.Plotly.purge(this.nyquist);
+        delete this.bode.__lab;
+        delete this.nyquist.__lab;
       }
       this.shown = false;
       this.section.hidden = true;
@@ -113,9 +110,10 @@ export class FrequencyView {
     this.shown = true;
     this.bode.setAttribute("aria-label", `${t("freq.bode")}: ${this.summary(cur.m)}`);
     this.nyquist.setAttribute("aria-label", `${t("freq.nyquist")}: ${this.summary(cur.m)}`);
+    const config = plotConfig();
     await Promise.all([
-      window.Plotly.react(this.bode, this.bodeTraces(cur, lec), this.bodeLayout(cur, lec), CONFIG),
-      window.Plotly.react(this.nyquist, this.nyquistTraces(cur, lec), this.nyquistLayout(cur, lec), CONFIG),
+      drawPlot(this.bode, this.bodeTraces(cur, lec), this.bodeLayout(cur, lec), config),
+      drawPlot(this.nyquist, this.nyquistTraces(cur, lec), this.nyquistLayout(cur, lec), config),
     ]);
     for (const el of [this.bode, this.nyquist, this.section]) el.setAttribute("data-seq", String(seq));
   }
@@ -138,16 +136,16 @@ export class FrequencyView {
       const color = PALETTE[i % PALETTE.length];
       const name = multi ? s.key : t("freq.openLoop");
       const parts = [["magnitude", "y", s.y, refMag.get(s.key), "dB"]];
-      if (phases.has(s.key)) parts.push(["phase", "y2", phases.get(s.key), refPh.get(s.key), "deg"]);
+      if (phases.has(s.key)) parts.push(["phase", "y2", phases.get(s.key), refPh.get(s.key), "°"]);
       for (const [part, yaxis, y, refY, unit] of parts) {
         if (refY) {
           out.push({ type: "scatter", mode: "lines", x: lec.f.omega, y: refY, xaxis: "x", yaxis,
-            name: name + lectureSuffix, legendgroup: `${s.key}-ref`, showlegend: false, opacity: 0.6,
-            line: { color, dash: "dash", width: 1.8 }, meta: { signal: s.key, part, role: "reference" },
+            name: name + lectureSuffix, legendgroup: `${s.key}-ref`, showlegend: false, opacity: 0.25,
+            line: { color, width: 7 }, meta: { signal: s.key, part, role: "reference" },
             hovertemplate: `${name}${lectureSuffix}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
         }
         out.push({ type: "scatter", mode: "lines", x: cur.f.omega, y, xaxis: "x", yaxis,
-          name, legendgroup: s.key, showlegend: false, line: { color, width: 2.4 },
+          name, legendgroup: s.key, showlegend: false, line: { color, width: 2.2 },
           meta: { signal: s.key, part, role: "current" },
           hovertemplate: `${name}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
       }
@@ -269,8 +267,8 @@ export class FrequencyView {
     const name = t("freq.openLoop");
     const locus = (run, role) => ({
       type: "scatter", mode: "lines", x: run.f.re, y: run.f.im, customdata: run.f.omega,
-      name: role === "reference" ? name + lectureSuffix : name, opacity: role === "reference" ? 0.6 : 1,
-      line: { color: PALETTE[0], width: role === "reference" ? 1.8 : 2.4, dash: role === "reference" ? "dash" : "solid" },
+      name: role === "reference" ? name + lectureSuffix : name, opacity: role === "reference" ? 0.25 : 1,
+      line: { color: PALETTE[0], width: role === "reference" ? 7 : 2.2 },
       meta: { signal: "L", part: "nyquist", role },
       hovertemplate: `${role === "reference" ? name + lectureSuffix : name}<br>ω=%{customdata:.3g} rad/s<br>Re=%{x:.3g}, Im=%{y:.3g}<extra></extra>`,
     });

@@ -1,20 +1,29 @@
 // Plotly figures: one plot per signal panel (shared time axis), or Bode plots.
-// Current design: the signal's own style, full colour. Lecture reference: dashed, faded.
+//
+// Two reference styles:
+//  - "dashed" (the hardware page): current solid, reference dashed and faded;
+//  - "band" (the scenario page): the current run is a thin line drawn on top; the lecture's
+//    settings are a wide light band drawn under it, so at the lecture's values the lecture
+//    curve shows as a halo around the current one. Dash keeps the lecture's own meaning
+//    (solid / dashed / dotted as the lecture's figure draws that signal), colour names the
+//    signal. Pinned runs are thin lines with a marker symbol per pin. Rise (10–90 %) and
+//    settling (±2 %) markers sit on the output.
+// Only the plots whose figure changed are redrawn, in place (lab/plotkit.js drawPlot).
 import { t, tr } from "./i18n.js";
-import { h } from "./common.js";
+import { h, fmt } from "./common.js";
 import { seriesOf } from "./freq.js";
+import { FONT, PALETTE, plotConfig, drawPlot, isNarrow } from "./lab/plotkit.js";
+import { panelLabel, panelUnit } from "./lab/labels.js";
+import { plotlyText } from "./lab/tex.js";
 
-const PALETTE = ["#1f5fbf", "#d62728", "#2a9d3a", "#e67e00", "#8e44ad", "#8c564b", "#d6459b", "#138a9e", "#7f7f00"];
 const REF_COLOR = "#333333";
-const PANEL_HEIGHT = { main: 275 };
+const PANEL_HEIGHT = { main: 275, calibration: 300 };
 const OTHER_HEIGHT = 165;
-const CONFIG = {
-  responsive: true,
-  displaylogo: false,
-  modeBarButtonsToRemove: ["lasso2d", "select2d", "autoScale2d"],
-  toImageButtonOptions: { format: "png", scale: 2 },
-};
 const CURRENT_DASH = { solid: "solid", dashed: "dashdot", dotted: "dot" };
+const BAND_DASH = { solid: "solid", dashed: "dash", dotted: "dot" };
+export const PIN_SYMBOLS = ["circle-open", "square-open", "diamond-open", "triangle-up-open", "x-thin-open", "star-open"];
+export const PIN_GLYPHS = ["○", "□", "◇", "△", "×", "☆"];
+const MARK_COLOR = "#3b3b3b";
 
 function sameArray(a, b) {
   if (!a || !b || a.length !== b.length) return false;
@@ -22,17 +31,68 @@ function sameArray(a, b) {
   return true;
 }
 
-function panelName(key) {
-  const k = `panel.${key}`;
-  const s = t(k);
-  return s === k ? key : s;
+/** Linear interpolation of ys at x (xs increasing); null outside. */
+function interp(xs, ys, x) {
+  if (!xs || !ys || !xs.length) return null;
+  let lo = 0; let hi = xs.length - 1;
+  if (x < xs[lo] || x > xs[hi]) return null;
+  while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (xs[mid] <= x) lo = mid; else hi = mid; }
+  const a = ys[lo]; const b = ys[hi];
+  if (a === null || b === null) return null;
+  const f = xs[hi] === xs[lo] ? 0 : (x - xs[lo]) / (xs[hi] - xs[lo]);
+  return a + f * (b - a);
+}
+
+/**
+ * Rise (10 % and 90 % of each step) and settling points of the output, from the run's
+ * per-step metrics: [{kind: "rise"|"settle", t, y, step}] (at most 8 steps).
+ */
+export function stepMarks(result, detail) {
+  const out = [];
+  const steps = Array.isArray(result.steps) ? result.steps.slice(0, 8) : [];
+  const tt = result.t;
+  const y = result.signals && result.signals[detail.output_signal];
+  const r = result.signals && result.signals[detail.reference_signal];
+  if (!tt || !y || !r) return out;
+  steps.forEach((s, k) => {
+    if (typeof s.t_step !== "number" || typeof s.step_size !== "number" || !s.step_size) return;
+    // the level before the step: the new level (the reference later in the segment) − the step
+    const probe = s.t_step + (typeof s.settling_time === "number" ? s.settling_time : typeof s.rise_time === "number" ? s.rise_time : NaN);
+    const rAfter = Number.isFinite(probe) ? interp(tt, r, probe) : null;
+    if (rAfter === null) return;
+    const base = rAfter - s.step_size;
+    if (typeof s.rise_time === "number") {
+      const l10 = base + 0.1 * s.step_size;
+      let i = tt.findIndex((x) => x >= s.t_step);
+      if (i < 0) return;
+      for (; i < tt.length; i++) if (y[i] !== null && (y[i] - l10) * Math.sign(s.step_size) >= 0) break;
+      if (i < tt.length) {
+        let t10 = tt[i];
+        if (i > 0 && y[i - 1] !== null && y[i] !== y[i - 1]) t10 = tt[i - 1] + (l10 - y[i - 1]) / (y[i] - y[i - 1]) * (tt[i] - tt[i - 1]);
+        const t90 = t10 + s.rise_time;
+        out.push({ kind: "rise", t: t10, y: l10, step: k, pct: 10 });
+        out.push({ kind: "rise", t: t90, y: interp(tt, y, t90) ?? base + 0.9 * s.step_size, step: k, pct: 90, rise: s.rise_time });
+      }
+    }
+    if (typeof s.settling_time === "number") {
+      const ts = s.t_step + s.settling_time;
+      const ys = interp(tt, y, ts);
+      if (ys !== null) out.push({ kind: "settle", t: ts, y: ys, step: k, settle: s.settling_time });
+    }
+  });
+  return out;
 }
 
 export class Plots {
-  /** container: #plots; detail: scenario detail from the API. */
-  constructor(container, detail) {
+  /**
+   * container: #plots; detail: scenario detail from the API.
+   * options: {referenceStyle: "dashed"|"band", markers: bool, pins: () => [{id, n, label, run}]}
+   */
+  constructor(container, detail, options = {}) {
     this.container = container;
     this.detail = detail;
+    this.options = options;
+    this.band = options.referenceStyle === "band";
     this.frequency = detail.kind === "frequency";
     this.info = new Map((detail.signal_info || []).map((s) => [s.name, s]));
     this.colors = new Map();
@@ -43,6 +103,8 @@ export class Plots {
     }
     this.divs = new Map();
     this.syncing = false;
+    this.lastPanels = [];
+    this.drawCount = 0;
   }
 
   color(name) {
@@ -50,9 +112,15 @@ export class Plots {
     return this.colors.get(name);
   }
 
-  label(name) {
+  /** A signal's label (plain notation) in the current language. */
+  rawLabel(name) {
     const info = this.info.get(name);
     return info ? tr(info.label) || name : name;
+  }
+
+  /** A signal's label as plotly shows it (subscripts). */
+  label(name) {
+    return plotlyText(this.rawLabel(name));
   }
 
   /** Panels in order of first appearance: [{key, signals: [...]}]. */
@@ -73,7 +141,14 @@ export class Plots {
     };
     for (const s of this.detail.signal_info || []) if (names.includes(s.name)) add(s.panel || "main", s.name);
     for (const n of names) if (!this.info.has(n)) add("other", n);
-    return order.map((key) => ({ key, title: key, signals: byPanel.get(key) }));
+    const out = order.map((key) => ({ key, title: key, signals: byPanel.get(key) }));
+    if (this.band && calibrationOf(result)) out.unshift({ key: "calibration", title: "calibration", signals: [], own: true });
+    return out;
+  }
+
+  panelTitle(key) {
+    if (this.frequency) return key === "main" ? t("plots.magnitude") : t("plots.phase");
+    return panelLabel(this.detail, key);
   }
 
   ensureDivs(panels) {
@@ -90,34 +165,46 @@ export class Plots {
     }
   }
 
+  frequencyTraces(result, panel) {
+    const ref = result.reference || null;
+    const out = [];
+    const f = result.frequency || {};
+    const rf = ref && ref.frequency;
+    const field = panel.key === "main" ? "magnitude_db" : "phase_deg";
+    const unit = panel.key === "main" ? "dB" : "°";
+    // magnitude_db / phase_deg: {name: [...]} or a plain list (one curve, key "L")
+    const curBy = new Map(seriesOf(f, field).map((s) => [s.key, s.y]));
+    const refBy = new Map(seriesOf(rf, field).map((s) => [s.key, s.y]));
+    for (const n of panel.signals) {
+      const color = this.color(n);
+      const label = this.label(n);
+      if (refBy.has(n)) {
+        out.push({ type: "scatter", mode: "lines", x: rf.omega, y: refBy.get(n), name: label + t("plots.lectureSuffix"),
+          legendgroup: `${n}-ref`, showlegend: this.band, opacity: this.band ? 0.25 : 0.6,
+          line: this.band ? { color, width: 7 } : { color, dash: "dash", width: 1.8 },
+          meta: { signal: n, role: "reference" }, legendrank: 200,
+          hovertemplate: `${label}${t("plots.lectureSuffix")}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
+      }
+      out.push({ type: "scatter", mode: "lines", x: f.omega, y: curBy.get(n), name: label, legendgroup: n,
+        line: { color, width: this.band ? 2.2 : 2.4 }, meta: { signal: n, role: "current" }, legendrank: 100,
+        hovertemplate: `${label}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
+    }
+    return out;
+  }
+
   traces(result, panel) {
+    if (this.frequency) return this.frequencyTraces(result, panel);
+    if (panel.key === "calibration") return this.calibrationTraces(result);
     const ref = result.reference || null;
     const refSig = this.detail.reference_signal;
     const out = [];
     const unitOf = (n) => (this.info.get(n) || {}).unit || "";
-    if (this.frequency) {
-      const f = result.frequency || {};
-      const rf = ref && ref.frequency;
-      const field = panel.key === "main" ? "magnitude_db" : "phase_deg";
-      const unit = panel.key === "main" ? "dB" : "deg";
-      // magnitude_db / phase_deg: {name: [...]} or a plain list (one curve, key "L")
-      const curBy = new Map(seriesOf(f, field).map((s) => [s.key, s.y]));
-      const refBy = new Map(seriesOf(rf, field).map((s) => [s.key, s.y]));
-      for (const n of panel.signals) {
-        const color = this.color(n);
-        const label = this.label(n);
-        if (refBy.has(n)) {
-          out.push({ type: "scatter", mode: "lines", x: rf.omega, y: refBy.get(n), name: label + t("plots.lectureSuffix"),
-            legendgroup: n, showlegend: false, opacity: 0.6, line: { color, dash: "dash", width: 1.8 },
-            meta: { signal: n, role: "reference" },
-            hovertemplate: `${label}${t("plots.lectureSuffix")}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
-        }
-        out.push({ type: "scatter", mode: "lines", x: f.omega, y: curBy.get(n), name: label, legendgroup: n,
-          line: { color, width: 2.4 }, meta: { signal: n, role: "current" },
-          hovertemplate: `${label}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
-      }
-      return out;
-    }
+    const refs = [];
+    const pins = [];
+    const curs = [];
+    const pinList = this.band && this.options.pins ? this.options.pins() : [];
+    // on a phone the key above the plots says what the band is: the legend keeps one row per signal
+    const narrow = isNarrow();
     for (const n of panel.signals) {
       const info = this.info.get(n) || {};
       const color = this.color(n);
@@ -127,40 +214,110 @@ export class Plots {
       const style = isR ? "dotted" : info.style || "solid";
       const cur = result.signals[n];
       const refY = ref && ref.signals ? ref.signals[n] : null;
-      if (refY && !(isR && sameArray(refY, cur) && sameArray(ref.t, result.t))) {
-        out.push({ type: "scatter", mode: "lines", x: ref.t, y: refY, name: label + t("plots.lectureSuffix"),
-          legendgroup: n, showlegend: false, opacity: isR ? 0.45 : 0.55,
-          line: { color, dash: style === "dotted" ? "dot" : "dash", width: isR ? 1.6 : 1.8 },
-          meta: { signal: n, role: "reference" },
-          hovertemplate: `${label}${t("plots.lectureSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
+      const refSame = isR && sameArray(refY, cur) && sameArray(ref.t, result.t);
+      if (refY && !refSame) {
+        if (this.band) {
+          refs.push({ type: "scatter", mode: "lines", x: ref.t, y: refY, name: label + t("plots.lectureSuffix"),
+            legendgroup: `${n}-ref`, showlegend: !narrow, opacity: isR ? 0.2 : 0.25, legendrank: 200,
+            line: { color, dash: BAND_DASH[style] || "solid", width: isR ? 5 : 7 },
+            meta: { signal: n, role: "reference" },
+            hovertemplate: `${label}${t("plots.lectureSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
+        } else {
+          refs.push({ type: "scatter", mode: "lines", x: ref.t, y: refY, name: label + t("plots.lectureSuffix"),
+            legendgroup: n, showlegend: false, opacity: isR ? 0.45 : 0.55,
+            line: { color, dash: style === "dotted" ? "dot" : "dash", width: isR ? 1.6 : 1.8 },
+            meta: { signal: n, role: "reference" },
+            hovertemplate: `${label}${t("plots.lectureSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
+        }
       }
-      out.push({ type: "scatter", mode: "lines", x: result.t, y: cur, name: label, legendgroup: n,
-        line: { color, dash: CURRENT_DASH[style] || "solid", width: isR ? 2 : 2.4 },
-        meta: { signal: n, role: "current" },
+      pinList.forEach((pin, k) => {
+        const py = pin.run.signals && pin.run.signals[n];
+        if (!py || (isR && sameArray(py, cur))) return;
+        pins.push({ type: "scatter", mode: "lines+markers", x: pin.run.t, y: py,
+          name: `${label} (${pin.label})`, legendgroup: `pin-${pin.id}`, legendrank: 300 + k,
+          showlegend: true, opacity: 0.9,
+          line: { color, dash: BAND_DASH[style] || "solid", width: 1.3 },
+          marker: { symbol: PIN_SYMBOLS[pin.n % PIN_SYMBOLS.length], size: 7, color, maxdisplayed: 14, line: { width: 1.4, color } },
+          meta: { signal: n, role: "pin", pin: pin.id },
+          hovertemplate: `${label} (${pin.label})<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
+      });
+      curs.push({ type: "scatter", mode: "lines", x: result.t, y: cur, name: label, legendgroup: n,
+        line: { color, dash: (this.band ? BAND_DASH : CURRENT_DASH)[style] || "solid", width: isR ? 2 : (this.band ? 2.2 : 2.4) },
+        meta: { signal: n, role: "current" }, legendrank: 100,
         hovertemplate: `${label}<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
+    }
+    // the lecture under, pins between, the current run on top
+    out.push(...refs, ...pins, ...curs);
+    if (this.band && this.options.markers && panel.signals.includes(this.detail.output_signal)) out.push(...this.markTraces(result));
+    return out;
+  }
+
+  markTraces(result) {
+    const marks = stepMarks(result, this.detail);
+    if (!marks.length) return [];
+    const rise = marks.filter((m) => m.kind === "rise");
+    const settle = marks.filter((m) => m.kind === "settle");
+    const out = [];
+    if (rise.length) {
+      out.push({ type: "scatter", mode: "markers", x: rise.map((m) => m.t), y: rise.map((m) => m.y),
+        name: t("plots.mark.rise"), legendgroup: "marks-rise", legendrank: 400, showlegend: !isNarrow(),
+        customdata: rise.map((m) => (m.pct === 90 ? `${t("plots.mark.riseTime")} = ${fmt(m.rise)} s` : "10 %")),
+        marker: { symbol: "diamond", size: 8, color: "#ffffff", line: { color: MARK_COLOR, width: 1.6 } },
+        meta: { role: "rise" }, hovertemplate: `${t("plots.mark.rise")}<br>%{customdata}<br>t=%{x:.3f} s<extra></extra>` });
+    }
+    if (settle.length) {
+      out.push({ type: "scatter", mode: "markers", x: settle.map((m) => m.t), y: settle.map((m) => m.y),
+        name: t("plots.mark.settle"), legendgroup: "marks-settle", legendrank: 401, showlegend: !isNarrow(),
+        customdata: settle.map((m) => `${t("plots.mark.settleTime")} = ${fmt(m.settle)} s`),
+        marker: { symbol: "line-ns", size: 14, color: MARK_COLOR, line: { color: MARK_COLOR, width: 2.2 } },
+        meta: { role: "settle" }, hovertemplate: `${t("plots.mark.settle")}<br>%{customdata}<br>t=%{x:.3f} s<extra></extra>` });
     }
     return out;
   }
 
+  calibrationTraces(result) {
+    const cur = calibrationOf(result);
+    const ref = result.reference ? calibrationOf(result.reference) : null;
+    const color = PALETTE[0];
+    const out = [];
+    const x = t("plots.calib.x"); const y = t("plots.calib.y");
+    if (ref) {
+      out.push({ type: "scatter", mode: "lines", x: ref.x_fit, y: ref.y_fit, name: t("plots.calib.lecture"),
+        legendgroup: "calib-ref", opacity: 0.25, line: { color, width: 7 }, meta: { signal: "calibration", role: "reference" },
+        legendrank: 200, hovertemplate: `${t("plots.calib.lecture")}<br>x=%{x:.3f} V<br>y=%{y:.4f} m<extra></extra>` });
+    }
+    out.push({ type: "scatter", mode: "markers", x: cur.x, y: cur.y, name: t("plots.calib.samples"), legendgroup: "calib-samples",
+      marker: { symbol: "circle-open", size: 7, color: "#d62728", line: { width: 1.4 } }, meta: { signal: "samples", role: "current" },
+      legendrank: 101, hovertemplate: `${t("plots.calib.samples")}<br>x=%{x:.3f} V<br>y=%{y:.4f} m<extra></extra>` });
+    out.push({ type: "scatter", mode: "lines", x: cur.x_fit, y: cur.y_fit, name: t("plots.calib.fit"), legendgroup: "calib-fit",
+      line: { color, width: 2.2 }, meta: { signal: "calibration", role: "current" }, legendrank: 100,
+      hovertemplate: `${t("plots.calib.fit")}<br>${x}=%{x:.3f}<br>${y}=%{y:.4f}<extra></extra>` });
+    return out;
+  }
+
   layout(result, panel, isLast) {
-    const units = [...new Set(panel.signals.map((n) => (this.info.get(n) || {}).unit).filter(Boolean))];
+    const narrow = isNarrow();
     let ytitle;
     let xaxis;
     if (this.frequency) {
       ytitle = panel.key === "main" ? t("plots.magnitude") : t("plots.phase");
       xaxis = { type: "log", title: { text: isLast ? t("plots.omega") : "" }, exponentformat: "power" };
+    } else if (panel.key === "calibration") {
+      ytitle = t("plots.calib.y");
+      xaxis = { title: { text: t("plots.calib.x"), standoff: 4 }, zeroline: false };
     } else {
-      ytitle = `${panelName(panel.title)}${units.length ? ` [${units.join(", ")}]` : ""}`;
-      xaxis = { title: { text: isLast ? t("plots.time") : "", standoff: 4 }, zeroline: false };
+      const unit = panelUnit(this.detail, panel.title, panel.signals, (n) => (this.info.get(n) || {}).unit);
+      ytitle = `${plotlyText(panelLabel(this.detail, panel.title))}${unit ? ` [${unit}]` : ""}`;
+      xaxis = { title: { text: isLast || (this.band && narrow) ? t("plots.time") : "", standoff: 4 }, zeroline: false };
     }
     const shapes = [];
-    if (!this.frequency && result.diverged_at !== null && result.diverged_at !== undefined) {
+    if (!this.frequency && panel.key !== "calibration" && result.diverged_at !== null && result.diverged_at !== undefined) {
       shapes.push({ type: "line", xref: "x", yref: "paper", x0: result.diverged_at, x1: result.diverged_at, y0: 0, y1: 1,
         line: { color: "#c0392b", width: 2, dash: "dot" } });
     }
     const diverged = !this.frequency && result.diverged_at !== null && result.diverged_at !== undefined;
-    const yaxis = { title: { text: ytitle, font: { size: 13 } }, exponentformat: "power", gridcolor: "#e6e6e6", zerolinecolor: "#bbb" };
-    if (diverged && result.reference && result.reference.signals) {
+    const yaxis = { title: { text: ytitle, font: { size: narrow ? 12 : 13 } }, exponentformat: "power", gridcolor: "#e6e6e6", zerolinecolor: "#bbb" };
+    if (diverged && result.reference && result.reference.signals && panel.key !== "calibration") {
       // keep the lecture's scale: the diverging curve leaves the plot instead of flattening the rest
       let lo = Infinity; let hi = -Infinity;
       for (const n of panel.signals) {
@@ -172,13 +329,16 @@ export class Plots {
         yaxis.autorange = false;
       }
     }
+    let height = PANEL_HEIGHT[panel.key] || OTHER_HEIGHT;
+    if (this.band && narrow) height = panel.key === "main" ? 235 : panel.key === "calibration" ? 250 : 165;
     return {
-      height: PANEL_HEIGHT[panel.key] || OTHER_HEIGHT,
-      margin: { l: 78, r: 14, t: 26, b: isLast ? 44 : 26 },
-      font: { family: "system-ui, 'Noto Sans CJK JP', 'Noto Sans JP', 'Hiragino Sans', 'Yu Gothic', sans-serif", size: 13 },
+      height,
+      margin: { l: narrow ? 58 : 78, r: narrow ? 8 : 14, t: 26, b: isLast || (this.band && narrow) || panel.key === "calibration" ? 44 : 26 },
+      font: { family: FONT, size: narrow ? 12 : 13 },
       xaxis: { ...xaxis, automargin: false, gridcolor: "#e6e6e6" },
       yaxis,
-      legend: { orientation: "h", x: 0, xanchor: "left", y: 1.0, yanchor: "bottom", font: { size: 12 }, bgcolor: "rgba(255,255,255,0)" },
+      legend: { orientation: "h", x: 0, xanchor: "left", y: 1.0, yanchor: "bottom", font: { size: narrow ? 10.5 : 12 }, bgcolor: "rgba(255,255,255,0)",
+        ...(narrow ? { itemwidth: 30, tracegroupgap: 4 } : {}) },
       hovermode: "closest",
       uirevision: `${this.detail.id}-${panel.key}-${diverged ? "diverged" : "ok"}`,
       shapes,
@@ -187,19 +347,34 @@ export class Plots {
     };
   }
 
-  /** Draw a result; resolves when every plot is drawn. */
+  /** Draw a result; resolves when every plot is drawn. Only changed plots are redrawn. */
   async draw(result, seq) {
     const panels = this.panels(result);
+    this.lastPanels = panels;
     this.ensureDivs(panels);
+    const config = plotConfig();
+    let drawn = 0;
     const jobs = panels.map((p, i) => {
       const div = this.divs.get(p.key);
-      div.setAttribute("aria-label", `${panelName(p.title)}: ${p.signals.map((n) => this.label(n)).join(", ")}`);
-      return window.Plotly.react(div, this.traces(result, p), this.layout(result, p, i === panels.length - 1), CONFIG)
-        .then(() => this.hookSync(div));
+      div.setAttribute("aria-label", `${this.panelTitle(p.title)}: ${p.signals.map((n) => this.rawLabel(n)).join(", ")}`);
+      return drawPlot(div, this.traces(result, p), this.layout(result, p, i === panels.length - 1), config)
+        .then((changed) => { if (changed) drawn += 1; if (!p.own) this.hookSync(div); });
     });
     await Promise.all(jobs);
+    this.drawCount = drawn;
     for (const div of this.divs.values()) div.setAttribute("data-seq", String(seq));
     this.container.setAttribute("data-seq", String(seq));
+    this.container.setAttribute("data-redrawn", String(drawn));
+  }
+
+  /** The plots in order, for an export: [{div, height}]. */
+  plotDivs() {
+    return this.lastPanels.map((p) => this.divs.get(p.key)).filter(Boolean).map((div) => ({ div, height: div.layout ? div.layout.height : div.clientHeight }));
+  }
+
+  /** Reset every time axis to autorange. */
+  resetZoom() {
+    for (const div of this.divs.values()) if (div.layout) window.Plotly.relayout(div, { "xaxis.autorange": true, "yaxis.autorange": true });
   }
 
   /** Zooming the time (or ω) axis of one plot zooms all of them. */
@@ -214,8 +389,32 @@ export class Plots {
       else if (ev["xaxis.autorange"]) upd["xaxis.autorange"] = true;
       if (!Object.keys(upd).length) return;
       this.syncing = true;
-      const others = [...this.divs.values()].filter((d) => d !== div);
+      const others = [...this.divs.entries()].filter(([k, d]) => d !== div && k !== "calibration").map(([, d]) => d);
       Promise.all(others.map((d) => window.Plotly.relayout(d, upd))).finally(() => { this.syncing = false; });
     });
   }
+}
+
+/**
+ * The calibration curve of a run (fig. 12.5: sensor voltage → level): design.calibration_curve
+ * {x, y, x_fit, y_fit}, else built from design.samples and the fitted cubic's coefficients.
+ */
+export function calibrationOf(run) {
+  const d = run && run.design;
+  if (!d) return null;
+  const c = d.calibration_curve;
+  if (c && Array.isArray(c.x) && Array.isArray(c.y) && Array.isArray(c.x_fit) && Array.isArray(c.y_fit)) return c;
+  const s = d.samples;
+  const k = d.calibration_coefficients;
+  if (!s || !Array.isArray(s.x) || !Array.isArray(s.y) || !Array.isArray(k) || !k.length) return null;
+  const xs = s.x.filter((v) => typeof v === "number");
+  if (!xs.length) return null;
+  const lo = Math.min(...xs); const hi = Math.max(...xs);
+  const xFit = []; const yFit = [];
+  for (let i = 0; i <= 80; i++) {
+    const x = lo + (hi - lo) * i / 80;
+    xFit.push(x);
+    yFit.push(k.reduce((acc, ci, p) => acc + ci * x ** p, 0)); // (12.2): y = c0 + c1 x + c2 x² + c3 x³
+  }
+  return { x: s.x, y: s.y, x_fit: xFit, y_fit: yFit };
 }

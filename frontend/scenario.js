@@ -1,15 +1,32 @@
 // Scenario page: parameters → live simulation → plots, metrics, design, lecture facts.
+//
+// Slider feel: a change marks the page dirty and one request per animation frame is built
+// from the newest values; the transport (tune.js) keeps at most one request in flight and
+// sends the newest queued one the moment an answer arrives. An answer is drawn in the next
+// animation frame, plots in place and only those that changed (plots.js, lab/plotkit.js).
+// The lecture reference is asked for once per plant setting and reused.
 import { getLang, t, tr } from "./i18n.js";
-import { h, fmt, fmtPoles, fmtPoly, fmtValue, fetchJSON, setupLang } from "./common.js";
+import { h, fmt, fmtPoles, fmtValue, fetchJSON, setupLang, fmtShort } from "./common.js";
 import { makeControl } from "./controls.js";
-import { Plots } from "./plots.js";
-import { FrequencyView, renderMarginsTable } from "./freq.js";
+import { Plots, PIN_GLYPHS, stepMarks } from "./plots.js";
+import { FrequencyView, renderMarginsTable, marginsOf } from "./freq.js";
 import { Tuner } from "./tune.js";
+import { renderRich, texNode } from "./lab/tex.js";
+import { metricLabel, metricUnit, metricNote, designLabel, designUnit, designHidden, presetLabel, presetNote } from "./lab/labels.js";
+import { renderFacts } from "./lab/facts.js";
+import { HistorySync, readQuery } from "./lab/urlstate.js";
+import { tracesCsv } from "./lab/csv.js";
+import { figureSvg, figurePng, saveBlob, forget, isNarrow } from "./lab/plotkit.js";
 
 const MAX_POINTS = 1500;
+const MAX_PINS = 6;
+const TABLES_EVERY_MS = 120; // during a drag the tables follow at this pace, the plots every frame
 const METRIC_ORDER = ["stable", "overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
-  "steady_state_error", "max_abs_error", "iae", "ise", "max_abs_u", "saturated_fraction", "gain_margin", "phase_margin_deg"];
-const DESIGN_SKIP = new Set([]);
+  "steady_state_error", "max_abs_error", "iae", "ise", "max_abs_u", "saturated_fraction",
+  "disturbance_peak", "disturbance_peak_signed", "recovery_time", "final_error", "gain_margin", "phase_margin_deg"];
+const DESIGN_ORDER = { closed_loop_poles: 1, zeros: 2, sampled_closed_loop_poles: 3, transfer_function: 4, margins: 5 };
+// flat copies of the margins (fig. 3.4's (3.18) values) when the margins table shows them
+const MARGIN_COPIES = new Set(["margins", "G_M", "omega_P", "omega_Q", "phi_M_deg"]);
 
 const state = {
   id: null,
@@ -20,12 +37,24 @@ const state = {
   seq: 0,              // last sent
   drawnSeq: -1,        // last drawn
   result: null,        // last drawn result
+  latest: null,        // newest answer not drawn yet
   transport: "connecting",
   status: "loading",
-  errorSeq: -1,
   tuner: null,
   plots: null,
   freq: null,
+  dirty: false,
+  runFrame: 0,
+  paintFrame: 0,
+  painting: null,
+  refCache: new Map(), // plant request key → the lecture reference of that plant
+  sentRefKey: new Map(), // seq → plant key of the request
+  pins: [],
+  pinSeq: 0,
+  history: null,
+  tablesAt: 0,
+  tablesTimer: null,
+  timing: { lastInput: 0, paints: 0 },
 };
 
 const $ = (id) => document.getElementById(id);
@@ -43,7 +72,8 @@ function paintStatus() {
   el.dataset.transport = state.transport;
   let text = t(`status.${state.status === "loading" ? "connecting" : state.status}`);
   if (state.transport === "http" && state.status !== "offline") text += ` ${t("status.http")}`;
-  el.replaceChildren(h("span", { class: "dot", "aria-hidden": "true" }), text);
+  el.replaceChildren(h("span", { class: "dot", "aria-hidden": "true" }), h("span", { class: "status-text" }, text));
+  el.title = text;
   el.className = `status status-${state.status}`;
 }
 
@@ -56,23 +86,101 @@ function presetBase() {
   return { ...base, ...preset };
 }
 
+function plantRequest() {
+  const plant = { preset: state.preset };
+  for (const c of state.plant) if (c.isChanged()) plant[c.name] = c.value;
+  return plant;
+}
+
+function refKey(plant) {
+  return JSON.stringify(plant);
+}
+
 function buildRequest() {
   const params = {};
   for (const c of state.params) if (c.isChanged()) params[c.name] = c.value;
-  const plant = { preset: state.preset };
-  for (const c of state.plant) if (c.isChanged()) plant[c.name] = c.value;
-  return { type: "run", seq: ++state.seq, scenario: state.id, params, plant, with_reference: true, max_points: MAX_POINTS };
+  const plant = plantRequest();
+  const key = refKey(plant);
+  const seq = ++state.seq;
+  state.sentRefKey.set(seq, key);
+  return { type: "run", seq, scenario: state.id, params, plant, with_reference: !state.refCache.has(key), max_points: MAX_POINTS };
+}
+
+/** Ask for a run with the newest values, at most once per animation frame. */
+function scheduleRun() {
+  state.dirty = true;
+  setStatus("computing");
+  if (state.runFrame) return;
+  state.runFrame = requestAnimationFrame(() => {
+    state.runFrame = 0;
+    if (!state.dirty) return;
+    state.dirty = false;
+    state.tuner.send(buildRequest());
+  });
 }
 
 function requestRun() {
-  const msg = buildRequest();
-  setStatus("computing");
-  state.tuner.send(msg);
+  scheduleRun();
 }
 
-function onControlChange() {
+function onControlChange(ctl, ev = {}) {
   // a pending client-side error elsewhere does not block the rest: invalid fields are not sent
+  if (!ev.repeat) {
+    state.timing.lastInput = performance.now();
+    scheduleRun();
+  }
+  writeUrl(!!ev.commit);
+}
+
+// ---------------------------------------------------------------- URL
+
+function changedValues(controls) {
+  const out = {};
+  for (const c of controls) if (c.isChanged() && !c.err.textContent) out[c.name] = c.value;
+  return out;
+}
+
+function writeUrl(commit = false) {
+  if (!state.history) return;
+  state.history.write({ id: state.id, params: changedValues(state.params), preset: state.preset,
+    plant: changedValues(state.plant) }, { commit });
+}
+
+/** Set the controls from a query string; returns the names that could not be used. */
+function applyQuery(search) {
+  const d = state.detail;
+  const q = readQuery(search, d.params || [], d.plant_params || [], d.presets || {});
+  state.preset = q.preset;
+  $("preset").value = state.preset;
+  const base = presetBase();
+  for (const c of state.plant) { c.setBase(base[c.name]); c.set(base[c.name]); }
+  for (const c of state.params) c.set(c.lecture);
+  const bad = [...q.bad];
+  const put = (c, v) => {
+    const s = c.spec;
+    if ((s.kind === "float" || s.kind === "int") && ((Number.isFinite(s.min) && v < s.min) || (Number.isFinite(s.max) && v > s.max))) {
+      bad.push(c.group === "plant" ? `plant.${c.name}` : c.name);
+      return;
+    }
+    c.set(v);
+  };
+  for (const c of state.params) if (c.name in q.params) put(c, q.params[c.name]);
+  for (const c of state.plant) if (c.name in q.plant) put(c, q.plant[c.name]);
+  renderPresetNote();
+  return bad;
+}
+
+function onPopState(search) {
+  const bad = applyQuery(search);
+  showUrlWarning(bad);
   requestRun();
+}
+
+function showUrlWarning(bad) {
+  const box = $("general-error");
+  if (!bad.length) return;
+  box.replaceChildren(h("strong", {}, `${t("url.ignored")}: `), bad.join(", "));
+  box.hidden = false;
 }
 
 // ---------------------------------------------------------------- messages
@@ -80,21 +188,55 @@ function onControlChange() {
 function onMessage(msg) {
   if (msg.type === "result") {
     if (typeof msg.seq === "number" && msg.seq < state.drawnSeq) return; // older than what is shown
-    state.drawnSeq = typeof msg.seq === "number" ? msg.seq : state.drawnSeq;
-    state.result = msg;
-    clearServerErrors();
-    renderResult().then(() => {
-      if (state.drawnSeq >= state.seq) setStatus("ready");
-    }).catch((e) => { showGeneralError([String(e)]); setStatus("error"); });
+    const key = state.sentRefKey.get(msg.seq);
+    for (const s of state.sentRefKey.keys()) if (s <= msg.seq) state.sentRefKey.delete(s);
+    if (msg.reference) {
+      if (key !== undefined) state.refCache.set(key, msg.reference);
+    } else if (key !== undefined && state.refCache.has(key)) {
+      msg.reference = state.refCache.get(key);
+    }
+    state.latest = msg;
+    schedulePaint();
   } else if (msg.type === "superseded") {
     // a newer request is on its way; nothing to draw
   } else if (msg.type === "error") {
     if (typeof msg.seq === "number" && msg.seq < state.seq) return; // a newer request is pending
     if (msg.network) { setStatus("offline"); return; }
-    state.errorSeq = msg.seq;
     showServerErrors(msg.detail);
     setStatus("error");
   }
+}
+
+function schedulePaint() {
+  if (state.paintFrame) return;
+  state.paintFrame = requestAnimationFrame(() => {
+    state.paintFrame = 0;
+    paint();
+  });
+}
+
+async function paint() {
+  if (state.painting) { await state.painting; }
+  const r = state.latest;
+  if (!r) return;
+  state.latest = null;
+  state.drawnSeq = typeof r.seq === "number" ? r.seq : state.drawnSeq;
+  state.result = r;
+  clearServerErrors();
+  const job = (async () => {
+    try {
+      await renderResult(r, { tables: "auto" });
+      state.timing.paints += 1;
+      if (state.drawnSeq >= state.seq && !state.dirty && !state.tuner.busy()) setStatus("ready");
+    } catch (e) {
+      showGeneralError([String(e && e.stack ? e.message : e)]);
+      setStatus("error");
+    }
+  })();
+  state.painting = job;
+  await job;
+  state.painting = null;
+  if (state.latest) schedulePaint();
 }
 
 function controlFor(loc, field) {
@@ -111,9 +253,10 @@ function controlFor(loc, field) {
 function errorText(d, ctl) {
   const a = d.allowed || {};
   if (a.min !== undefined && a.max !== undefined) {
-    return `${t("params.outOfRange", { min: fmt(a.min, 4, true), max: fmt(a.max, 4, true), unit: a.unit || (ctl ? ctl.spec.unit : "") || "" }).trim()} (${d.msg || ""})`;
+    const range = t("params.outOfRange", { min: fmt(a.min, 4, true), max: fmt(a.max, 4, true), unit: a.unit || (ctl ? ctl.spec.unit : "") || "" }).trim();
+    return getLang() === "ja" ? range : `${range} (${d.msg || ""})`;
   }
-  if (a.choices) return `${d.msg || ""} — ${t("allowed")}: ${a.choices.join(", ")}`;
+  if (a.choices) return `${getLang() === "ja" ? t("params.badChoice") : d.msg || ""} — ${t("allowed")}: ${a.choices.join(", ")}`;
   return d.msg || JSON.stringify(d);
 }
 
@@ -148,16 +291,33 @@ function showGeneralError(lines) {
 
 // ---------------------------------------------------------------- rendering
 
-async function renderResult() {
-  const r = state.result;
+/**
+ * Draw a run. opts.tables: "auto" (now, or shortly when the next answer is already being
+ * computed — a drag), true (now), false (not).
+ */
+async function renderResult(r, opts = { tables: true }) {
   if (!r) return;
   renderBanner(r);
+  const seq = state.drawnSeq;
+  const plotsJob = Promise.all([state.plots.draw(r, seq), state.freq.draw(r, seq)]);
+  const now = performance.now();
+  if (opts.tables === true || (opts.tables === "auto" && (!state.tuner.busy() || now - state.tablesAt > TABLES_EVERY_MS))) {
+    renderTables(r);
+  } else if (opts.tables === "auto") {
+    clearTimeout(state.tablesTimer);
+    state.tablesTimer = setTimeout(() => { if (state.result) renderTables(state.result); }, TABLES_EVERY_MS);
+  }
+  await plotsJob;
+  renderKey(r);
+}
+
+function renderTables(r) {
+  state.tablesAt = performance.now();
+  clearTimeout(state.tablesTimer);
   renderMetrics(r);
   const margins = renderMarginsTable($("margins-panel"), $("margins-table"), r);
   renderDesign(r, margins);
-  renderFacts(r);
-  const seq = state.drawnSeq;
-  await Promise.all([state.plots.draw(r, seq), state.freq.draw(r, seq)]);
+  renderFacts($("facts"), state.detail, r, { preset: state.preset, plantChanged: state.plant.some((c) => c.isChanged()), onPreset: selectPreset });
 }
 
 function renderBanner(r) {
@@ -165,37 +325,72 @@ function renderBanner(r) {
   if (r.diverged_at !== null && r.diverged_at !== undefined) {
     el.textContent = `\u26a0 ${t("diverged", { t: fmt(r.diverged_at, 4, true) })}`;
     el.hidden = false;
+  } else if (r.metrics && r.metrics.stable === false) {
+    el.textContent = `\u26a0 ${t("unstable.banner")}`;
+    el.hidden = false;
   } else {
     el.hidden = true;
   }
 }
 
-function unitOfSignal(name) {
-  const s = (state.detail.signal_info || []).find((x) => x.name === name);
-  return s ? s.unit : "";
-}
-
-function metricUnit(key) {
-  const y = unitOfSignal(state.detail.output_signal);
-  const u = unitOfSignal(state.detail.input_signal);
-  switch (key) {
-    case "overshoot_pct": case "undershoot_pct": case "saturated_fraction": return "%";
-    case "rise_time": case "settling_time": return "s";
-    case "steady_state_error": case "max_abs_error": return y;
-    case "iae": return y ? `${y}·s` : "";
-    case "ise": return y ? `${y}²·s` : "";
-    case "max_abs_u": return u;
-    case "phase_margin_deg": return "deg";
-    default: return key.endsWith("_deg") ? "deg" : key.startsWith("w_") ? "rad/s" : "";
+/** The key of the lines (what width, dash and colour mean), also used by the exports. */
+function keyItems(r) {
+  const d = state.detail;
+  const items = [
+    { id: "current", label: t("plots.key.current"), color: "#333", width: 2.2 },
+    { id: "reference", label: t("plots.key.reference"), color: "#333", width: 7, opacity: 0.25 },
+  ];
+  if (d.kind !== "frequency" && d.reference_signal) items.push({ id: "r", label: t("plots.key.r"), color: "#333", width: 2, dash: "dot" });
+  if (d.kind !== "frequency") {
+    // the lecture's own solid/dashed meaning (two controllers in one figure, model outputs),
+    // said for the panels where both are drawn
+    const info = (d.signal_info || []).filter((s) => s.name !== d.reference_signal);
+    const panels = new Map();
+    for (const s of info) {
+      if (s.style !== "solid" && s.style !== "dashed") continue;
+      const p = s.panel || "main";
+      if (!panels.has(p)) panels.set(p, { solid: [], dashed: [] });
+      panels.get(p)[s.style].push(s);
+    }
+    const both = [...panels.values()].filter((p) => p.solid.length && p.dashed.length);
+    if (both.length) {
+      const names = (list) => [...new Set(list.map((s) => tr(s.label)))].slice(0, 4).join(", ");
+      items.push({ id: "solid", label: t("plots.key.solid", { what: names(both.flatMap((p) => p.solid)) }), color: "#555", width: 2 });
+      items.push({ id: "dashed", label: t("plots.key.dashed", { what: names(both.flatMap((p) => p.dashed)) }), color: "#555", width: 2, dash: "dash" });
+    }
   }
+  if (r && stepMarks(r, d).length) {
+    items.push({ id: "rise", label: t("plots.mark.rise"), marker: "\u25c7", color: "#333" });
+    items.push({ id: "settle", label: t("plots.mark.settle"), marker: "|", color: "#333" });
+  }
+  return items;
 }
 
-function metricLabel(k) {
-  if (t(`metric.${k}`) !== `metric.${k}`) return t(`metric.${k}`);
-  const cond = /^condition_(\d+)_(\d+)$/.exec(k);
-  if (cond) return t("metric.condition", { eq: `(${cond[1]}.${cond[2]})` });
-  return k;
+function keySwatch(k) {
+  if (k.marker) return h("span", { class: "key-marker", "aria-hidden": "true" }, k.marker);
+  const ns = "http://www.w3.org/2000/svg";
+  const svg = document.createElementNS(ns, "svg");
+  svg.setAttribute("width", "34"); svg.setAttribute("height", "12"); svg.setAttribute("aria-hidden", "true");
+  const line = document.createElementNS(ns, "line");
+  for (const [a, v] of [["x1", 1], ["y1", 6], ["x2", 33], ["y2", 6], ["stroke", k.color], ["stroke-width", k.width], ["opacity", k.opacity ?? 1]]) line.setAttribute(a, String(v));
+  if (k.dash === "dash") line.setAttribute("stroke-dasharray", "7 4");
+  if (k.dash === "dot") line.setAttribute("stroke-dasharray", "1.5 3");
+  svg.append(line);
+  return svg;
 }
+
+function renderKey(r) {
+  const box = $("line-key");
+  const items = keyItems(r);
+  const sig = `${getLang()}|${items.map((k) => k.label).join("|")}`;
+  if (box.dataset.sig === sig) return;
+  box.dataset.sig = sig;
+  box.replaceChildren(...items.map((k) => renderRich(h("span", { class: "key-label" }), k.label))
+    .map((lab, i) => h("span", { class: "key-item", "data-key": items[i].id }, keySwatch(items[i]), lab)),
+  h("span", { class: "key-note" }, t(items.some((k) => k.id === "solid") ? "plots.key.noteTwo" : "plots.key.note")));
+}
+
+// ---------------------------------------------------------------- metrics
 
 function metricCell(key, value, note, testid) {
   const td = h("td", { "data-testid": testid, class: "num" });
@@ -217,8 +412,8 @@ function metricCell(key, value, note, testid) {
     return td;
   }
   const v = key === "saturated_fraction" ? value * 100 : value;
-  const unit = metricUnit(key);
-  td.append(`${fmt(v)}${unit ? ` ${unit}` : ""}`);
+  const unit = metricUnit(state.detail, key);
+  td.append(`${fmt(v)}${unit ? (unit === "°" ? unit : ` ${unit}`) : ""}`);
   return td;
 }
 
@@ -238,54 +433,104 @@ function renderMetrics(r) {
     const ia = METRIC_ORDER.indexOf(a); const ib = METRIC_ORDER.indexOf(b);
     return (ia < 0 ? 99 : ia) - (ib < 0 ? 99 : ib) || a.localeCompare(b);
   });
+  const pins = state.pins;
   const thead = h("thead", {}, h("tr", {},
     h("th", { scope: "col" }, t("metrics.name")),
     h("th", { scope: "col", class: "num" }, t("metrics.current")),
-    h("th", { scope: "col", class: "num" }, t("metrics.lecture"))));
+    h("th", { scope: "col", class: "num" }, t("metrics.lecture")),
+    ...pins.map((p) => h("th", { scope: "col", class: "num pin-col" }, `${PIN_GLYPHS[p.n % PIN_GLYPHS.length]} ${p.label}`))));
   const tbody = h("tbody");
   for (const k of keys) {
-    const label = metricLabel(k);
-    const tr_ = h("tr", { "data-metric": k, class: differs(cur[k], ref[k]) ? "differs" : "" },
-      h("th", { scope: "row" }, label),
-      metricCell(k, cur[k], notes[k], `metric-${k}-current`),
-      metricCell(k, ref[k], null, `metric-${k}-lecture`));
-    tbody.append(tr_);
+    tbody.append(h("tr", { "data-metric": k, class: differs(cur[k], ref[k]) ? "differs" : "" },
+      renderRich(h("th", { scope: "row" }), metricLabel(state.detail, k)),
+      metricCell(k, cur[k], notes[k] ? metricNote(r, k) : "", `metric-${k}-current`),
+      metricCell(k, ref[k], null, `metric-${k}-lecture`),
+      ...pins.map((p) => metricCell(k, (p.run.metrics || {})[k], null, `metric-${k}-pin${p.id}`))));
   }
-  const extra = Object.entries(notes).filter(([k]) => !keys.includes(k));
-  const parts = [thead, tbody];
-  if (extra.length) {
-    parts.push(h("tfoot", {}, ...extra.map(([k, n]) => h("tr", {}, h("td", { colspan: 3, class: "note" }, `${k}: ${n}`)))));
-  }
-  table.replaceChildren(...parts);
+  table.replaceChildren(thead, tbody);
+  // notes that belong to no row (e.g. the last step cut short)
+  const extra = Object.keys(notes).filter((k) => !keys.includes(k));
+  const ul = $("metric-notes");
+  ul.replaceChildren(...extra.map((k) => h("li", { "data-note": k }, renderRich(h("span"), `${metricLabel(state.detail, k)}: ${metricNote(r, k)}`))));
+  ul.hidden = !extra.length;
 }
 
-function symbol(name) {
-  // "F_1" → F<sub>1</sub>, "omega_n" → ω<sub>n</sub>
-  const greek = { omega: "ω", zeta: "ζ", rho: "ρ", alpha: "α", beta: "β", gamma: "γ", lambda: "λ", tau: "τ", theta: "θ", phi: "φ", sigma: "σ" };
-  const i = name.indexOf("_");
-  const main = i < 0 ? name : name.slice(0, i);
-  const sub = i < 0 ? "" : name.slice(i + 1);
-  return h("span", { class: "sym" }, greek[main] || main, sub ? h("sub", {}, sub) : null);
+// ---------------------------------------------------------------- design
+
+function numTex(x) {
+  return fmt(x, 4, true).replace(/\u2212/g, "-").replace(/\u00d710([\u207b\u2070-\u2079\u00b9\u00b2\u00b3]+)/, (m, e) => {
+    const map = { "\u207b": "-", "\u2070": "0", "\u00b9": "1", "\u00b2": "2", "\u00b3": "3", "\u2074": "4", "\u2075": "5", "\u2076": "6", "\u2077": "7", "\u2078": "8", "\u2079": "9" };
+    return `\\times 10^{${[...e].map((c) => map[c] ?? c).join("")}}`;
+  });
 }
 
-function designValue(key, v) {
+function polyTex(coefs) {
+  const n = coefs.length - 1;
+  const terms = [];
+  coefs.forEach((c, i) => {
+    if (c === 0 || c === null) return;
+    const p = n - i;
+    const ac = Math.abs(c);
+    const coef = p > 0 && Math.abs(ac - 1) < 1e-12 ? "" : numTex(ac);
+    const pow = p === 0 ? "" : p === 1 ? "s" : `s^{${p}}`;
+    terms.push({ neg: c < 0, body: `${coef}${coef && pow ? "\\," : ""}${pow}` });
+  });
+  if (!terms.length) return "0";
+  return terms.map((tm, i) => (i === 0 ? (tm.neg ? "-" : "") + tm.body : `${tm.neg ? " - " : " + "}${tm.body}`)).join("");
+}
+
+function matrixTex(v) {
+  const rows = v.every((x) => Array.isArray(x)) ? v : [v];
+  return `\\begin{bmatrix}${rows.map((row) => row.map((x) => (typeof x === "number" ? numTex(x) : "\\cdot")).join(" & ")).join(" \\\\ ")}\\end{bmatrix}`;
+}
+
+function designValue(key, v, unit, run) {
   if (v === undefined) return h("span", { class: "none" }, "—");
   if ((key.endsWith("poles") || key === "zeros" || key.endsWith("_zeros")) && Array.isArray(v) && v.every((p) => Array.isArray(p) && p.length === 2)) {
     const items = fmtPoles(v, key.startsWith("sampled") ? 5 : 3);
     return h("span", { class: "poles" }, ...items.map((p, i) => h("span", { class: "pole" }, p + (i < items.length - 1 ? "," : ""))));
   }
   if (v && typeof v === "object" && Array.isArray(v.num) && Array.isArray(v.den)) {
-    return h("span", { class: "tf" }, h("span", { class: "tf-num" }, fmtPoly(v.num)), h("span", { class: "tf-den" }, fmtPoly(v.den)));
+    return texNode(`\\dfrac{${polyTex(v.num)}}{${polyTex(v.den)}}`, `(${v.num.join(", ")}) / (${v.den.join(", ")})`);
   }
   if (key === "margins" && v && typeof v === "object") {
     const parts = [];
-    if (v.gain_margin !== undefined) parts.push(`GM ${fmt(v.gain_margin)}${typeof v.gain_margin === "number" && v.gain_margin > 0 ? ` (${fmt(20 * Math.log10(v.gain_margin))} dB)` : ""}`);
-    if (v.phase_margin_deg !== undefined) parts.push(`PM ${fmt(v.phase_margin_deg)}°`);
-    if (v.w_gain_crossover !== undefined) parts.push(`ω_gc ${fmt(v.w_gain_crossover)} rad/s`);
-    if (v.w_phase_crossover !== undefined) parts.push(`ω_pc ${fmt(v.w_phase_crossover)} rad/s`);
-    return h("span", {}, parts.join(", "));
+    if (v.gain_margin !== undefined) parts.push(`${t("margin.gain_margin")} ${fmt(v.gain_margin)}${typeof v.gain_margin === "number" && v.gain_margin > 0 ? ` (${fmt(20 * Math.log10(v.gain_margin))} dB)` : ""}`);
+    if (v.phase_margin_deg !== undefined) parts.push(`${t("margin.phase_margin_deg")} ${fmt(v.phase_margin_deg)}°`);
+    if (v.w_gain_crossover !== undefined) parts.push(`${t("margin.w_gain_crossover")} ${fmt(v.w_gain_crossover)} rad/s`);
+    if (v.w_phase_crossover !== undefined) parts.push(`${t("margin.w_phase_crossover")} ${fmt(v.w_phase_crossover)} rad/s`);
+    return renderRich(h("span"), parts.join(", "));
   }
+  if (typeof v === "boolean") return h("span", {}, v ? t("yes") : t("no"));
+  if (Array.isArray(v) && v.length && v.length <= 12 && (v.every((x) => typeof x === "number" || x === null)
+      || v.every((row) => Array.isArray(row) && row.every((x) => typeof x === "number" || x === null)))) {
+    if (v.length === 1 && typeof v[0] === "number") return h("span", {}, `${fmt(v[0])}${unit ? ` ${unit}` : ""}`);
+    return texNode(matrixTex(v), fmtValue(v));
+  }
+  if (v && typeof v === "object" && !Array.isArray(v)) {
+    // notes ({key: English} with an _i18n sibling) or a small record
+    const i18n = run && run.design && run.design[`${key}_i18n`];
+    const entries = Object.entries(v);
+    if (!entries.length) return h("span", { class: "none" }, "—");
+    return h("ul", { class: "design-notes" }, ...entries.map(([k, x]) => {
+      const text = i18n && i18n[k] ? tr(i18n[k]) : typeof x === "string" ? x : fmtValue(x);
+      return h("li", {}, renderRich(h("span"), i18n && i18n[k] ? text : `${k}: ${text}`));
+    }));
+  }
+  if (typeof v === "number") return h("span", {}, `${fmt(v)}${unit ? (unit === "°" ? unit : ` ${unit}`) : ""}`);
   return h("span", {}, fmtValue(v));
+}
+
+function designName(key) {
+  const lab = designLabel(state.detail, key);
+  const th = h("th", { scope: "row" });
+  if (!lab) { th.append(key); return th; }
+  if (lab.text) renderRich(th, lab.text);
+  if (lab.tex) {
+    if (lab.text) th.append(" ");
+    th.append(texNode(lab.tex, key));
+  }
+  return th;
 }
 
 function renderDesign(r, marginsShown = false) {
@@ -293,167 +538,78 @@ function renderDesign(r, marginsShown = false) {
   const cur = r.design || {};
   const ref = (r.reference && r.reference.design) || {};
   const keys = [...new Set([...Object.keys(cur), ...Object.keys(ref)])]
-    .filter((k) => !DESIGN_SKIP.has(k) && !(marginsShown && k === "margins"));
-  const order = (k) => ({ closed_loop_poles: 1, zeros: 2, sampled_closed_loop_poles: 3, transfer_function: 4, margins: 5 }[k] || 0);
-  keys.sort((a, b) => order(a) - order(b));
+    .filter((k) => !designHidden(state.detail, k, cur[k] ?? ref[k]) && !(marginsShown && MARGIN_COPIES.has(k)));
+  keys.sort((a, b) => (DESIGN_ORDER[a] || 0) - (DESIGN_ORDER[b] || 0));
   const thead = h("thead", {}, h("tr", {},
     h("th", { scope: "col" }, t("design.name")),
     h("th", { scope: "col" }, t("metrics.current")),
     h("th", { scope: "col" }, t("metrics.lecture"))));
   const tbody = h("tbody");
   for (const k of keys) {
-    const named = t(`design.${k}`) !== `design.${k}` ? t(`design.${k}`) : null;
+    const unit = designUnit(state.detail, k);
     const changed = JSON.stringify(cur[k]) !== JSON.stringify(ref[k]);
     tbody.append(h("tr", { "data-design": k, class: changed ? "differs" : "" },
-      h("th", { scope: "row" }, named ? named : symbol(k)),
-      h("td", { "data-testid": `design-${k}-current` }, designValue(k, cur[k])),
-      h("td", { "data-testid": `design-${k}-lecture` }, designValue(k, ref[k]))));
+      designName(k),
+      h("td", { "data-testid": `design-${k}-current` }, designValue(k, cur[k], unit, r)),
+      h("td", { "data-testid": `design-${k}-lecture` }, designValue(k, ref[k], unit, r.reference))));
   }
   table.replaceChildren(thead, tbody);
 }
 
-function lookup(obj, path) {
-  return path.split(".").reduce((o, k) => (o && typeof o === "object" ? o[k] : undefined), obj);
-}
+// ---------------------------------------------------------------- header, presets
 
-// fact keys (sims/facts.py): abs(inner) | inner; inner = path[/path][@preset]
-function parseFactKey(key) {
-  let inner = (key || "").trim();
-  let absolute = false;
-  if (inner.startsWith("abs(") && inner.endsWith(")")) { inner = inner.slice(4, -1); absolute = true; }
-  const [body, preset] = inner.split("@");
-  return { paths: body.split("/").map((p) => p.trim()).filter(Boolean), preset: (preset || "").trim(), absolute };
-}
-
-function factComputed(r, parsed) {
-  const values = parsed.paths.map((p) => lookup(r, p));
-  if (values.some((v) => v === undefined)) return undefined;
-  let v = values[0];
-  if (values.length === 2) {
-    if (values.some((x) => typeof x !== "number")) return null;
-    v = values[1] !== 0 ? values[0] / values[1] : null;
-  }
-  if (parsed.absolute) v = typeof v === "number" ? Math.abs(v) : null;
-  return v;
-}
-
-const FACT_EDGE = 1e-12; // as sims/facts.py: a float at the very edge of its tolerance holds
-
-function factHolds(f, now) {
-  const tol = typeof f.tolerance === "number" ? f.tolerance : 0;
-  const slack = tol + FACT_EDGE * Math.max(1, Math.abs(f.value));
-  if (f.relation === "\u220b") {
-    if (!Array.isArray(now)) return false;
-    return now.some((z) => {
-      const [re, im] = Array.isArray(z) ? z : [z, 0];
-      return typeof re === "number" && Math.hypot(re - f.value, (im || 0)) <= slack;
-    });
-  }
-  if (typeof now !== "number" || !Number.isFinite(now)) return false;
-  switch (f.relation) {
-    case "<=": return now <= f.value;
-    case ">=": return now >= f.value;
-    case "<": return now < f.value;
-    case ">": return now > f.value;
-    default: return Math.abs(now - f.value) <= slack;
-  }
-}
-
-function factShown(now) {
-  if (Array.isArray(now) && now.length && now.every((z) => Array.isArray(z) && z.length === 2)) {
-    return `{${fmtPoles(now).join(", ")}}`;
-  }
-  return typeof now === "number" ? fmt(now) : fmtValue(now);
-}
-
-// one digit more than the lecture prints, at least the usual three
-function factDigits(printed) {
-  if (typeof printed !== "string") return 3;
-  const digits = printed.replace(/[^0-9]/g, "").replace(/^0+/, "");
-  return Math.min(8, Math.max(3, digits.length + 1));
-}
-
-const UNIT_SHOWN = { deg: "\u00b0" };
-
-// a source such as "(5.12), fig. 5.6" in the page's language
-function factSource(src) {
-  if (getLang() !== "ja") return src;
-  return src.replace(/\bfigs?\. /g, "\u56f3 ")
-    .replace(/\bch\. (\d+)\.(\d+)/g, "$1.$2 \u7bc0")
-    .replace(/\bch\. (\d+)/g, "\u7b2c $1 \u7ae0")
-    .replace(/\bA\.(\d+)/g, "\u4ed8\u9332 A.$1");
-}
-
-const REL_KEY = { "\u2248": "approx", "<=": "le", ">=": "ge", "<": "lt", ">": "gt", "\u220b": "contains" };
-
-function renderFacts(r) {
-  const ul = $("facts");
-  ul.replaceChildren();
-  for (const f of state.detail.facts || []) {
-    const li = h("li", { "data-fact": f.id });
-    li.append(h("span", { class: "fact-text" }, tr(f.text)));
-    if (f.value !== undefined && f.value !== null) {
-      // the lecture's number as printed, in the unit it is printed in; or the criterion
-      const scale = typeof f.printed_scale === "number" ? f.printed_scale : 1;
-      const rawUnit = f.printed_unit || f.unit || "";
-      const shownUnit = UNIT_SHOWN[rawUnit] || rawUnit;
-      const unit = shownUnit ? ` ${shownUnit}` : "";
-      const rel = t(`facts.rel.${REL_KEY[f.relation] || "approx"}`, {
-        v: f.printed !== undefined ? `${f.printed.replace(/^-/, "\u2212")}${unit}` : `${fmt(f.value / scale)}${unit}` });
-      if (f.criterion) {
-        li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-criterion` }, tr(f.criterion)));
-      } else {
-        const tol = typeof f.tolerance === "number" && f.relation === "\u2248"
-          ? ` (${t("facts.tolerance", { tol: `${fmt(f.tolerance / scale)}${unit}` })})` : "";
-        li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-lecture` }, `${t("facts.lecture")}: ${rel}${tol}`));
-      }
-      const parsed = parseFactKey(f.key);
-      if (r && parsed.paths.length && parsed.preset && parsed.preset !== state.preset) {
-        const pk = `preset.${parsed.preset}`;
-        li.append(h("span", { class: "fact-hint" }, t("facts.withPreset", { preset: t(pk) === pk ? parsed.preset : t(pk) })));
-      } else if (r && parsed.paths.length) {
-        const now = factComputed(r, parsed);
-        if (now !== undefined) {
-          const shown = typeof now === "number" ? `${fmt(now / scale, factDigits(f.printed))}${unit}` : `${factShown(now)}${f.relation === "\u220b" ? unit : ""}`;
-          li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: ${shown}`));
-          const ok = now !== null && factHolds(f, now);
-          const label = f.criterion ? (ok ? t("facts.criterionOk") : t("facts.criterionNg")) : (ok ? t("facts.ok") : t("facts.ng"));
-          li.append(h("span", { class: `badge ${ok ? "badge-ok" : "badge-warn"}`, "data-testid": `fact-${f.id}-verdict` }, label));
-        }
-      }
-      if (f.known_gap) {
-        li.append(h("span", { class: "fact-hint", "data-testid": `fact-${f.id}-gap` }, `${t("facts.knownGap")}: ${tr(f.known_gap)}`));
-      }
-    } else if (r && f.key) {
-      // a stated formula or quantity without a number to compare: show what the product computes
-      const parsed = parseFactKey(f.key);
-      if (!parsed.preset || parsed.preset === state.preset) {
-        const now = factComputed(r, parsed);
-        const u = UNIT_SHOWN[f.unit] || f.unit;
-        if (now !== undefined) li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: ${factShown(now)}${u ? ` ${u}` : ""}`));
-      }
-    }
-    if (f.source) li.append(h("span", { class: "fact-source" }, factSource(f.source)));
-    ul.append(li);
-  }
+function figureText() {
+  const d = state.detail;
+  return (d.figures && d.figures.length ? d.figures : [d.id]).map((f) => (/^\d/.test(f) ? t("figure", { id: f }) : f)).join(", ");
 }
 
 function renderHeader() {
   const d = state.detail;
-  const figs = (d.figures && d.figures.length ? d.figures : [d.id]).map((f) => (/^\d/.test(f) ? t("figure", { id: f }) : f)).join(", ");
-  $("title").replaceChildren(h("span", { class: "fig-id" }, figs), " ", tr(d.title));
-  $("description").textContent = tr(d.description);
+  const figs = figureText();
+  const title = $("title");
+  title.replaceChildren(h("span", { class: "fig-id" }, figs), " ", renderRich(h("span", { class: "title-text" }), tr(d.title)));
+  renderRich($("description"), tr(d.description));
   document.title = `${figs} ${tr(d.title)} — Control Lab`;
+  requestAnimationFrame(fitDescription);
+}
+
+function fitDescription() {
+  const p = $("description");
+  const btn = $("description-more");
+  const expanded = p.classList.contains("expanded");
+  p.classList.toggle("clamped", !expanded);
+  const overflow = p.scrollHeight > p.clientHeight + 2;
+  btn.hidden = !(overflow || expanded) || !isNarrow();
+  btn.textContent = t(expanded ? "description.less" : "description.more");
+  btn.setAttribute("aria-expanded", String(expanded));
 }
 
 function renderPresets() {
   const sel = $("preset");
   sel.replaceChildren();
   for (const name of ["ideal", ...Object.keys(state.detail.presets || {})]) {
-    const key = `preset.${name}`;
-    sel.append(h("option", { value: name }, t(key) === key ? name : t(key)));
+    sel.append(h("option", { value: name }, presetLabel(state.detail, name)));
   }
   sel.value = state.preset;
+  renderPresetNote();
+}
+
+function renderPresetNote() {
+  const el = $("preset-note");
+  const note = state.preset !== "ideal" ? presetNote(state.detail, state.preset) : "";
+  const fallback = state.preset !== "ideal" && !note ? t("preset.noteDefault") : "";
+  renderRich(el, note || fallback);
+  el.hidden = !(note || fallback);
+}
+
+function selectPreset(name) {
+  state.preset = name;
+  $("preset").value = name;
+  const base = presetBase();
+  for (const c of state.plant) { c.setBase(base[c.name]); c.set(base[c.name]); }
+  renderPresetNote();
+  requestRun();
+  writeUrl(true);
 }
 
 function repaintLanguage() {
@@ -461,7 +617,144 @@ function repaintLanguage() {
   renderPresets();
   for (const c of [...state.params, ...state.plant]) c.refreshLang();
   paintStatus();
-  if (state.result) renderResult().catch(() => {});
+  renderPins();
+  $("line-key").dataset.sig = "";
+  if (state.result) {
+    for (const div of document.querySelectorAll(".js-plotly-plot")) forget(div);
+    renderResult(state.result, { tables: true }).catch(() => {});
+  }
+}
+
+// ---------------------------------------------------------------- pins
+
+function paramSummary(run) {
+  const parts = [];
+  const params = (run && run.params) || {};
+  for (const c of state.params) {
+    const v = params[c.name];
+    if (v === undefined || JSON.stringify(v) === JSON.stringify(c.lecture)) continue;
+    const unit = c.spec.unit ? ` ${c.spec.unit}` : "";
+    const shown = typeof v === "number" ? fmtShort(v) : typeof v === "boolean" ? (v ? t("params.on") : t("params.off")) : String(v);
+    parts.push(`${c.name} = ${shown}${typeof v === "number" ? unit : ""}`);
+  }
+  const preset = run && run.plant && run.plant.preset;
+  if (preset && preset !== "ideal") parts.push(presetLabel(state.detail, preset));
+  return parts.length ? parts.join(", ") : t("pins.lectureValues");
+}
+
+function pinCurrent() {
+  const r = state.result;
+  if (!r) return;
+  const id = ++state.pinSeq;
+  const used = new Set(state.pins.map((p) => p.n));
+  let n = 0;
+  while (used.has(n)) n += 1;
+  state.pins.push({ id, n, label: t("pins.label", { n: id }), summary: paramSummary(r),
+    run: { t: r.t, signals: r.signals, metrics: r.metrics, params: r.params, plant: r.plant } });
+  if (state.pins.length > MAX_PINS) state.pins.shift();
+  afterPins();
+}
+
+function unpin(id) {
+  state.pins = state.pins.filter((p) => p.id !== id);
+  afterPins();
+}
+
+function afterPins() {
+  renderPins();
+  if (state.result) renderResult(state.result, { tables: true }).catch(() => {});
+}
+
+function renderPins() {
+  const box = $("pins");
+  box.hidden = !state.pins.length;
+  const chips = state.pins.map((p) => {
+    const rm = h("button", { type: "button", class: "pin-remove", "data-testid": `unpin-${p.id}`, "aria-label": t("pins.remove", { name: p.label }), title: t("pins.remove", { name: p.label }) }, "\u00d7");
+    rm.addEventListener("click", () => unpin(p.id));
+    return h("span", { class: "pin-chip", "data-testid": `pin-${p.id}` },
+      h("span", { class: "pin-glyph", "aria-hidden": "true" }, PIN_GLYPHS[p.n % PIN_GLYPHS.length]),
+      renderRich(h("span", { class: "pin-text" }), `${p.label}: ${p.summary}`), rm);
+  });
+  const clear = h("button", { type: "button", class: "small-btn", "data-testid": "unpin-all" }, t("pins.clear"));
+  clear.addEventListener("click", () => { state.pins = []; afterPins(); });
+  box.replaceChildren(...chips, state.pins.length > 1 ? clear : "");
+}
+
+// ---------------------------------------------------------------- exports
+
+function paramLines(r) {
+  const params = (r && r.params) || {};
+  const items = state.params.map((c) => {
+    const v = params[c.name] ?? c.value;
+    const shown = typeof v === "number" ? fmtShort(v) : typeof v === "boolean" ? (v ? t("params.on") : t("params.off")) : typeof v === "string" ? v : JSON.stringify(v);
+    const changed = JSON.stringify(v) !== JSON.stringify(c.lecture);
+    return `${c.name} = ${shown}${typeof v === "number" && c.spec.unit ? ` ${c.spec.unit}` : ""}${changed ? " *" : ""}`;
+  });
+  const lines = [`${t("export.params")}: ${items.join(", ")}`];
+  const preset = (r && r.plant && r.plant.preset) || state.preset;
+  lines.push(`${t("plant.preset")}: ${presetLabel(state.detail, preset)}${state.plant.some((c) => c.isChanged()) ? ` (${t("export.plantEdited")})` : ""}${items.some((x) => x.endsWith("*")) ? ` · * ${t("export.changed")}` : ""}`);
+  for (const p of state.pins) lines.push(`${PIN_GLYPHS[p.n % PIN_GLYPHS.length]} ${p.label}: ${p.summary}`);
+  lines.push(`Control Lab · ${new Date().toISOString().slice(0, 16).replace("T", " ")} · ${location.href}`);
+  return lines;
+}
+
+function exportSpec() {
+  const r = state.result;
+  const plots = state.plots.plotDivs();
+  if (!state.freq.section.hidden) {
+    for (const div of [state.freq.bode, state.freq.nyquist]) plots.push({ div, height: div.layout ? div.layout.height : 430 });
+  }
+  const key = keyItems(r).map((k) => ({ ...k, label: k.label.replace(/_\{?([A-Za-z0-9]+)\}?/g, "$1") }));
+  for (const p of state.pins) key.push({ label: p.label, marker: PIN_GLYPHS[p.n % PIN_GLYPHS.length], color: "#333" });
+  return { plots, title: `${figureText()} ${tr(state.detail.title)}`, lines: paramLines(r), key, width: 1000 };
+}
+
+function fileStem() {
+  const stamp = new Date().toISOString().slice(0, 19).replace(/[-:]/g, "").replace("T", "-");
+  return `${state.id}_${stamp}`;
+}
+
+async function exportSvgText() {
+  return (await figureSvg(exportSpec())).svg;
+}
+
+async function exportFigure(format) {
+  try {
+    if (format === "svg") saveBlob(new Blob([await exportSvgText()], { type: "image/svg+xml" }), `${fileStem()}.svg`);
+    else saveBlob(await figurePng(exportSpec()), `${fileStem()}.png`);
+  } catch (e) {
+    showGeneralError([`${t("export.failed")} (${e.message || e})`]);
+  }
+}
+
+function csvText() {
+  const r = state.result;
+  if (!r) return "";
+  const groups = [{ prefix: "", t: r.t, signals: r.signals }];
+  if (r.reference && r.reference.t) groups.push({ prefix: "lecture:", t: r.reference.t, signals: r.reference.signals });
+  for (const p of state.pins) groups.push({ prefix: `pin${p.id}:`, t: p.run.t, signals: p.run.signals });
+  const units = Object.fromEntries((state.detail.signal_info || []).map((s) => [s.name, s.unit || ""]));
+  const meta = [["scenario", state.id], ["figure", (state.detail.figures || []).join(", ")], ["title", tr(state.detail.title)],
+    ["params", r.params], ["plant", r.plant], ["lecture params", r.reference ? r.reference.params : null],
+    ...state.pins.map((p) => [`pin${p.id} params`, p.run.params]),
+    ["url", location.href], ["generated", new Date().toISOString()]];
+  return tracesCsv(groups, meta, units);
+}
+
+function exportCsv() {
+  const text = csvText();
+  if (text) saveBlob(new Blob([text], { type: "text/csv;charset=utf-8" }), `${fileStem()}.csv`);
+}
+
+async function copyLink() {
+  const btn = $("copy-link");
+  try {
+    await navigator.clipboard.writeText(location.href);
+    btn.textContent = t("plots.copied");
+  } catch (_) {
+    btn.textContent = t("plots.copyFailed");
+  }
+  setTimeout(() => { btn.textContent = t("plots.copyLink"); }, 1800);
 }
 
 // ---------------------------------------------------------------- setup
@@ -477,16 +770,49 @@ function buildControls() {
   if (!state.plant.length && !Object.keys(d.presets || {}).length) $("plant-panel").hidden = true;
 
   renderPresets();
-  $("preset").addEventListener("change", () => {
-    state.preset = $("preset").value;
-    const base = presetBase();
-    for (const c of state.plant) { c.setBase(base[c.name]); c.set(base[c.name]); }
-    requestRun();
-  });
+  $("preset").addEventListener("change", () => selectPreset($("preset").value));
   $("reset-all").addEventListener("click", () => {
     for (const c of state.params) c.set(c.lecture);
     requestRun();
+    writeUrl(true);
   });
+}
+
+function wireTools() {
+  $("pin-btn").addEventListener("click", pinCurrent);
+  $("zoom-reset").addEventListener("click", () => state.plots.resetZoom());
+  $("export-png").addEventListener("click", () => exportFigure("png"));
+  $("export-svg").addEventListener("click", () => exportFigure("svg"));
+  $("export-csv").addEventListener("click", exportCsv);
+  $("copy-link").addEventListener("click", copyLink);
+  for (const [id, key] of [["export-png", "plots.exportPng"], ["export-svg", "plots.exportSvg"], ["export-csv", "plots.exportCsv"]]) {
+    $(id).dataset.i18nTitle = key;
+  }
+  const stick = $("stick-btn");
+  stick.addEventListener("click", () => {
+    const on = stick.getAttribute("aria-pressed") !== "true";
+    stick.setAttribute("aria-pressed", String(on));
+    $("plots-panel").classList.toggle("unstuck", !on);
+    measureSticky();
+  });
+  $("description-more").addEventListener("click", () => {
+    $("description").classList.toggle("expanded");
+    fitDescription();
+  });
+}
+
+function paintToolTitles() {
+  for (const el of document.querySelectorAll("[data-i18n-title]")) el.title = t(el.dataset.i18nTitle);
+}
+
+/** The sticky parts' heights as CSS variables (the plots stick under the top bar on a phone). */
+function measureSticky() {
+  const bar = document.querySelector(".topbar");
+  const root = document.documentElement;
+  root.style.setProperty("--topbar-h", `${Math.round(bar.getBoundingClientRect().height)}px`);
+  const panel = $("plots-panel");
+  const stuck = isNarrow() && !panel.classList.contains("unstuck");
+  root.style.setProperty("--sticky-h", stuck ? `${Math.round(panel.getBoundingClientRect().height)}px` : "0px");
 }
 
 function fatal(msg) {
@@ -498,9 +824,10 @@ function fatal(msg) {
 }
 
 async function main() {
-  setupLang(() => repaintLanguage());
+  setupLang(() => { repaintLanguage(); paintToolTitles(); });
   paintStatus();
-  const id = new URLSearchParams(location.search).get("id") || decodeURIComponent(location.hash.replace(/^#/, ""));
+  const query = new URLSearchParams(location.search);
+  const id = query.get("id") || decodeURIComponent(location.hash.replace(/^#/, ""));
   if (!id) { fatal(t("error.noId")); return; }
   state.id = id;
   try {
@@ -509,14 +836,25 @@ async function main() {
     fatal(e.status === 404 ? t("error.notFound", { id }) : `${t("error.load")} (${e.message})`);
     return;
   }
-  if (!window.Plotly) { fatal("plotly.js could not be loaded (/vendor/plotly.min.js)"); return; }
+  if (!window.Plotly) { fatal(t("error.noPlotly")); return; }
   state.id = state.detail.id || id;
   renderHeader();
   buildControls();
-  state.plots = new Plots($("plots"), state.detail);
+  wireTools();
+  paintToolTitles();
+  const bad = applyQuery(location.search);
+  state.history = new HistorySync(onPopState);
+  state.plots = new Plots($("plots"), state.detail, { referenceStyle: "band", markers: true, pins: () => state.pins });
   state.freq = new FrequencyView($("freq-section"), state.detail);
-  if (state.detail.kind === "frequency" || !state.detail.reference_signal) $("key-r").hidden = true;
   $("layout").hidden = false;
+  measureSticky();
+  if (window.ResizeObserver) {
+    const ro = new ResizeObserver(() => measureSticky());
+    ro.observe(document.querySelector(".topbar"));
+    ro.observe($("plots-panel"));
+  }
+  window.addEventListener("resize", () => requestAnimationFrame(fitDescription));
+  showUrlWarning(bad);
   state.tuner = new Tuner(onMessage, (tr_) => { state.transport = tr_; paintStatus(); });
   requestRun();
 }
@@ -525,5 +863,22 @@ window.addEventListener("error", (e) => {
   // surface unexpected errors to the student instead of failing silently
   if (e && e.message) showGeneralError([e.message]);
 });
+
+// for the browser tests and bench/bench_slider.py: read-only views and the exports
+window.labScenario = {
+  state,
+  csv: csvText,
+  svg: exportSvgText,
+  pin: pinCurrent,
+  /** Redraw the drawn result from scratch (every plot), resolving to the time it took [ms]. */
+  async repaintCached() {
+    if (!state.result) return null;
+    for (const div of document.querySelectorAll(".js-plotly-plot")) forget(div);
+    const t0 = performance.now();
+    await renderResult(state.result, { tables: true });
+    await new Promise((resolve) => requestAnimationFrame(() => resolve()));
+    return performance.now() - t0;
+  },
+};
 
 main();

@@ -1,5 +1,10 @@
-// Live tuning transport: WS /ws/tune with latest-wins, reconnect with backoff,
-// and POST /api/scenarios/{id}/run as a fallback when the websocket is unavailable.
+// Live tuning transport: WS /ws/tune, with POST /api/scenarios/{id}/run as a fallback when the
+// websocket is unavailable; reconnect with backoff.
+//
+// At most one request is in flight. A request sent while another is computing waits as the
+// one queued request, and a newer one replaces it (latest wins): the server never has a
+// backlog, and the next request leaves the moment the previous answer arrives (the page
+// draws that answer while the server computes the next).
 
 const CONNECT_TIMEOUT_MS = 2500;
 
@@ -14,13 +19,13 @@ export class Tuner {
     this.ws = null;
     this.open = false;
     this.failures = 0;
-    this.pending = null;      // newest request not yet sent
-    this.awaiting = null;     // newest request sent over ws, not yet answered
-    this.httpBusy = false;
-    this.httpPending = null;
+    this.inflight = null;      // the request being computed (sent or about to be)
+    this.inflightVia = null;   // "ws" | "http" | "wait" (waiting for the socket to open)
+    this.queued = null;        // the newest request waiting for the in-flight one
     this.reconnectTimer = null;
     this.connectTimer = null;
     this.closed = false;
+    this.sent = 0;             // requests sent (for the slider benchmark)
     this.connect();
   }
 
@@ -46,23 +51,20 @@ export class Tuner {
     this.ws = ws;
     this.connectTimer = setTimeout(() => {
       // slow to open: do not keep the student waiting, compute over HTTP meanwhile
-      if (!this.open && this.pending) this.viaHttp(this.takePending());
+      if (!this.open && this.inflight && this.inflightVia === "wait") this.viaHttp(this.inflight);
     }, CONNECT_TIMEOUT_MS);
     ws.onopen = () => {
       clearTimeout(this.connectTimer);
       this.open = true;
       this.failures = 0;
       this.onTransport("ws");
-      if (this.pending) this.send(this.takePending());
+      if (this.inflight && this.inflightVia === "wait") this.dispatch(this.inflight);
     };
     ws.onmessage = (ev) => {
       let msg;
       try { msg = JSON.parse(ev.data); } catch (_) { return; }
-      if (this.awaiting && typeof msg.seq === "number" && msg.seq >= this.awaiting.seq
-          && msg.type !== "superseded") {
-        this.awaiting = null;
-      }
       this.onMessage(msg);
+      if (msg.type !== "superseded") this.settle(msg.seq);
     };
     ws.onerror = () => { /* onclose follows */ };
     ws.onclose = () => {
@@ -71,72 +73,88 @@ export class Tuner {
       this.open = false;
       this.ws = null;
       if (!wasOpen) this.failures += 1;
-      // a request that was sent but never answered: redo it over HTTP
-      const lost = this.awaiting;
-      this.awaiting = null;
-      if (lost && !this.pending) this.pending = lost;
       this.failed();
     };
   }
 
   failed() {
     this.onTransport("http");
-    if (this.pending) this.viaHttp(this.takePending());
+    // a request sent over the socket and never answered, or waiting for it: redo over HTTP
+    if (this.inflight && (this.inflightVia === "ws" || this.inflightVia === "wait")) this.viaHttp(this.inflight);
     if (this.closed) return;
     const delay = Math.min(10000, 500 * 2 ** Math.min(this.failures, 5));
     this.reconnectTimer = setTimeout(() => this.connect(), delay);
   }
 
-  takePending() {
-    const p = this.pending;
-    this.pending = null;
-    return p;
+  /** Whether a request is being computed. */
+  busy() {
+    return this.inflight !== null;
   }
 
-  /** Send the newest request; older unsent ones are dropped (latest wins). */
+  /** Send the newest request: now if nothing is in flight, else after the in-flight answer. */
   send(msg) {
+    if (this.inflight) {
+      this.queued = msg; // an older queued request is dropped (latest wins)
+      return;
+    }
+    this.dispatch(msg);
+  }
+
+  dispatch(msg) {
+    this.inflight = msg;
     if (this.open && this.ws && this.ws.readyState === WebSocket.OPEN) {
       try {
         this.ws.send(JSON.stringify(msg));
-        this.awaiting = msg;
+        this.inflightVia = "ws";
+        this.sent += 1;
         return;
       } catch (_) { /* fall through */ }
     }
     if (this.ws && !this.open && this.failures === 0) {
-      this.pending = msg; // still connecting: send on open
+      this.inflightVia = "wait"; // still connecting: sent on open (or over HTTP after a timeout)
       return;
     }
     this.viaHttp(msg);
   }
 
+  /** The in-flight request (seq) was answered: send the queued one. */
+  settle(seq) {
+    if (!this.inflight) return;
+    if (typeof seq === "number" && seq < this.inflight.seq) return; // an older answer
+    this.inflight = null;
+    this.inflightVia = null;
+    if (this.queued) {
+      const next = this.queued;
+      this.queued = null;
+      this.dispatch(next);
+    }
+  }
+
   async viaHttp(msg) {
     if (!msg) return;
-    if (this.httpBusy) { this.httpPending = msg; return; }
-    this.httpBusy = true;
+    this.inflight = msg;
+    this.inflightVia = "http";
+    this.sent += 1;
+    const { scenario, seq, type, ...body } = msg;
+    let res;
     try {
-      const { scenario, seq, type, ...body } = msg;
-      let res;
-      try {
-        res = await fetch(`/api/scenarios/${encodeURIComponent(scenario)}/run`, {
-          method: "POST",
-          headers: { "Content-Type": "application/json" },
-          body: JSON.stringify(body),
-        });
-      } catch (e) {
+      res = await fetch(`/api/scenarios/${encodeURIComponent(scenario)}/run`, {
+        method: "POST",
+        headers: { "Content-Type": "application/json" },
+        body: JSON.stringify(body),
+      });
+    } catch (e) {
+      if (this.inflight === msg) {
         this.onMessage({ type: "error", seq, detail: String(e.message || e), network: true });
-        return;
+        this.settle(seq);
       }
-      let data = null;
-      try { data = await res.json(); } catch (_) { data = null; }
-      if (res.ok) this.onMessage({ type: "result", seq, ...data });
-      else this.onMessage({ type: "error", seq, status: res.status, detail: data && data.detail !== undefined ? data.detail : `${res.status} ${res.statusText}` });
-    } finally {
-      this.httpBusy = false;
-      if (this.httpPending) {
-        const next = this.httpPending;
-        this.httpPending = null;
-        this.viaHttp(next);
-      }
+      return;
     }
+    let data = null;
+    try { data = await res.json(); } catch (_) { data = null; }
+    if (this.inflight !== msg) return; // answered another way meanwhile
+    if (res.ok) this.onMessage({ type: "result", seq, ...data });
+    else this.onMessage({ type: "error", seq, status: res.status, detail: data && data.detail !== undefined ? data.detail : `${res.status} ${res.statusText}` });
+    this.settle(seq);
   }
 }

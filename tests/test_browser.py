@@ -100,7 +100,7 @@ def test_fig5_14_live_tuning(server, page):
     assert cur != ref
     assert "安定" in page.inner_text("[data-testid=metric-stable-current]")
     # the design table follows T_f
-    assert page.inner_text("[data-testid=design-T_f-current]").strip() == "2.00"
+    assert page.inner_text("[data-testid=design-T_f-current]").strip() in ("2.00", "2.00 s")
 
     # an out-of-range value is refused with the allowed range, and not sent
     page.fill("[data-testid=param-T_f]", "50")

@@ -218,7 +218,15 @@ def test_fig13_7_modified_imc(server, page):
 
 def test_fig6_8_frequency_and_choice(server, page):
     """Test C: fig6.8 shows the frequency section, finite G_M > 1; choices run live."""
-    _detail(server, "fig6.8")
+    detail = _detail(server, "fig6.8")
+    # the server's labels of the choice values when it sends them, else the page's own
+    server_labels = next((p.get("choice_labels") for p in detail.get("params", [])
+                          if p["name"] == "dead_time"), None)
+    choices = ["true", "pade1", "pade2"]
+    want_ja = ([server_labels[c]["ja"] for c in choices] if server_labels else
+               ["実際のむだ時間 (Nサンプル遅延)", "1次パデ近似", "2次パデ近似"])
+    want_en = ([server_labels[c]["en"] for c in choices] if server_labels else
+               ["true N-sample delay", "1st-order Padé", "2nd-order Padé"])
     page.goto(f"{server}/scenario.html?id=fig6.8")
     seq0 = _wait_drawn(page, "[data-testid=plot-bode]")
     _wait_drawn(page, "[data-testid=plot-nyquist]")
@@ -236,7 +244,7 @@ def test_fig6_8_frequency_and_choice(server, page):
     # a choice parameter: human labels, a live run on change
     sel = "[data-testid=param-dead_time]"
     labels = page.eval_on_selector(sel, "(s) => Array.from(s.options).map((o) => o.text)")
-    assert labels == ["実際のむだ時間 (Nサンプル遅延)", "1次パデ近似", "2次パデ近似"], labels
+    assert labels == want_ja, labels
     main_seq = page.evaluate(SEQ_JS, "[data-testid=plot-main]")
     page.select_option(sel, "pade1")
     _wait_drawn(page, "[data-testid=plot-main]", main_seq)
@@ -255,7 +263,7 @@ def test_fig6_8_frequency_and_choice(server, page):
                            ".includes('Open-loop')")
     assert "phase margin" in page.inner_text("[data-testid=margins-table]")
     labels = page.eval_on_selector(sel, "(s) => Array.from(s.options).map((o) => o.text)")
-    assert labels == ["true N-sample delay", "1st-order Padé", "2nd-order Padé"], labels
+    assert labels == want_en, labels
     page.click("[data-testid=lang-toggle]")
     assert page.js_errors == []
 

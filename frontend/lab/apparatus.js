@@ -1,0 +1,210 @@
+// Apparatus animation: a cart on a track with an (inverted) pendulum, drawn in SVG from a
+// trajectory {t, x, theta}, with a time cursor (a slider and play/pause) that the plots can
+// follow (linkPlots) and drive (hovering a plot moves the drawing). No dependency.
+//
+//   const anim = new CartPendulum(el, { trajectory: { t, x, theta }, length: 0.3,
+//     track: [-0.5, 0.5], onTime: (t) => ... });
+//   anim.setTime(2.5);
+//
+// x is the cart position [m]; theta the pendulum angle [rad] from the upward vertical,
+// positive leaning towards +x. Without theta (or `pendulum: false`) only the cart is drawn.
+import { t as tr_ } from "../i18n.js";
+import { h, fmt } from "../common.js";
+
+const NS = "http://www.w3.org/2000/svg";
+
+function svg(tag, attrs = {}) {
+  const el = document.createElementNS(NS, tag);
+  for (const [k, v] of Object.entries(attrs)) if (v !== null && v !== undefined) el.setAttribute(k, String(v));
+  return el;
+}
+
+/** Linear interpolation of ys at x over increasing xs (clamped at the ends). */
+export function sampleAt(xs, ys, x) {
+  if (!xs || !xs.length || !ys) return 0;
+  if (x <= xs[0]) return ys[0] ?? 0;
+  const n = xs.length - 1;
+  if (x >= xs[n]) return ys[n] ?? 0;
+  let lo = 0; let hi = n;
+  while (hi - lo > 1) { const mid = (lo + hi) >> 1; if (xs[mid] <= x) lo = mid; else hi = mid; }
+  const a = ys[lo] ?? 0; const b = ys[hi] ?? a;
+  return a + (b - a) * (x - xs[lo]) / (xs[hi] - xs[lo] || 1);
+}
+
+export class CartPendulum {
+  constructor(container, opts = {}) {
+    this.container = container;
+    this.opts = opts;
+    this.width = opts.width || 520;
+    this.height = opts.height || 230;
+    this.length = opts.length || 0.3;
+    this.onTime = opts.onTime || (() => {});
+    this.time = 0;
+    this.playing = false;
+    this.frame = 0;
+    this.listeners = [];
+    this.build();
+    this.setTrajectory(opts.trajectory || { t: [0, 1], x: [0, 0] });
+  }
+
+  setTrajectory(traj) {
+    this.traj = traj;
+    const ts = traj.t || [0];
+    this.t0 = ts[0] ?? 0;
+    this.t1 = ts[ts.length - 1] ?? 1;
+    const xs = (traj.x || []).filter((v) => typeof v === "number");
+    const [lo, hi] = this.opts.track || [Math.min(0, ...xs), Math.max(0, ...xs)];
+    const reach = this.hasPendulum() ? this.length : 0;
+    const pad = Math.max(0.1 * (hi - lo), reach + 0.06, 0.05);
+    this.range = [lo - pad, hi + pad];
+    this.slider.min = String(this.t0);
+    this.slider.max = String(this.t1);
+    this.slider.step = String((this.t1 - this.t0) / 1000 || 0.001);
+    this.setTime(Math.min(Math.max(this.time, this.t0), this.t1), { silent: true });
+  }
+
+  hasPendulum() {
+    return this.opts.pendulum !== false && Array.isArray(this.traj && this.traj.theta);
+  }
+
+  /** metres → px along the track */
+  xPx(x) {
+    const [lo, hi] = this.range;
+    return 20 + (x - lo) / (hi - lo) * (this.width - 40);
+  }
+
+  scale() {
+    const [lo, hi] = this.range;
+    return (this.width - 40) / (hi - lo);
+  }
+
+  build() {
+    this.svg = svg("svg", { class: "apparatus", viewBox: `0 0 ${this.width} ${this.height}`, width: this.width, height: this.height,
+      role: "img", "data-testid": "apparatus" });
+    this.svg.style.maxWidth = "100%";
+    this.svg.style.height = "auto";
+    const ground = this.height - 34;
+    this.ground = ground;
+    this.svg.append(svg("rect", { x: 0, y: 0, width: this.width, height: this.height, fill: "#fbfcfe" }));
+    this.svg.append(svg("line", { x1: 10, y1: ground + 14, x2: this.width - 10, y2: ground + 14, stroke: "#5b6675", "stroke-width": 3 }));
+    this.ticks = svg("g", { "font-size": 10, fill: "#5b6675" });
+    this.svg.append(this.ticks);
+    this.cart = svg("g", { class: "cart", "data-testid": "apparatus-cart" });
+    this.cart.append(svg("rect", { x: -32, y: -18, width: 64, height: 26, rx: 4, fill: "#1f5fbf", stroke: "#173f7a", "stroke-width": 1.5 }));
+    this.cart.append(svg("circle", { cx: -18, cy: 10, r: 5, fill: "#333" }), svg("circle", { cx: 18, cy: 10, r: 5, fill: "#333" }));
+    this.rod = svg("line", { x1: 0, y1: -18, x2: 0, y2: -100, stroke: "#d62728", "stroke-width": 4, "stroke-linecap": "round", "data-testid": "apparatus-rod" });
+    this.bob = svg("circle", { cx: 0, cy: -100, r: 8, fill: "#d62728", "data-testid": "apparatus-bob" });
+    this.pivot = svg("circle", { cx: 0, cy: -18, r: 3.5, fill: "#fff", stroke: "#333" });
+    this.pend = svg("g", { class: "pendulum" }, );
+    this.pend.append(this.rod, this.bob, this.pivot);
+    this.svg.append(this.cart, this.pend);
+    this.readout = svg("text", { x: 12, y: 18, "font-size": 13, fill: "#1c2430", "data-testid": "apparatus-readout" });
+    this.svg.append(this.readout);
+
+    this.slider = h("input", { type: "range", class: "slider anim-time", "data-testid": "apparatus-time", "aria-label": tr_("anim.time") });
+    this.slider.addEventListener("input", () => this.setTime(Number(this.slider.value)));
+    this.playBtn = h("button", { type: "button", class: "small-btn", "data-testid": "apparatus-play" }, tr_("anim.play"));
+    this.playBtn.addEventListener("click", () => (this.playing ? this.pause() : this.play()));
+    this.root = h("div", { class: "apparatus-box" }, this.svg, h("div", { class: "anim-controls" }, this.playBtn, this.slider));
+    this.container.replaceChildren(this.root);
+  }
+
+  drawTicks() {
+    this.ticks.replaceChildren();
+    const [lo, hi] = this.range;
+    const span = hi - lo;
+    const raw = span / 6; const p = 10 ** Math.floor(Math.log10(raw)); const m = raw / p;
+    const step = (m < 1.5 ? 1 : m < 3.5 ? 2 : m < 7.5 ? 5 : 10) * p;
+    for (let v = Math.ceil(lo / step) * step; v <= hi; v += step) {
+      const x = this.xPx(v);
+      this.ticks.append(svg("line", { x1: x, y1: this.ground + 14, x2: x, y2: this.ground + 20, stroke: "#5b6675" }));
+      const lab = svg("text", { x, y: this.ground + 31, "text-anchor": "middle" });
+      lab.textContent = `${fmt(Math.abs(v) < 1e-12 ? 0 : v, 3, true)} m`;
+      this.ticks.append(lab);
+    }
+  }
+
+  /** Draw the apparatus at time t; tells onTime and the linked plots unless silent. */
+  setTime(time, { silent = false } = {}) {
+    this.time = time;
+    if (!this.ticksFor || this.ticksFor !== this.range) { this.drawTicks(); this.ticksFor = this.range; }
+    const tr = this.traj;
+    const x = sampleAt(tr.t, tr.x, time);
+    const cx = this.xPx(x);
+    const cy = this.ground;
+    this.cart.setAttribute("transform", `translate(${cx.toFixed(2)} ${cy})`);
+    this.cart.dataset.x = String(x);
+    let readout = `t = ${fmt(time, 3)} s   x = ${fmt(x, 3)} m`;
+    if (this.hasPendulum()) {
+      const th = sampleAt(tr.t, tr.theta, time);
+      const len = this.length * this.scale();
+      const tipX = Math.sin(th) * len; const tipY = -18 - Math.cos(th) * len;
+      this.rod.setAttribute("x2", tipX.toFixed(2)); this.rod.setAttribute("y2", tipY.toFixed(2));
+      this.bob.setAttribute("cx", tipX.toFixed(2)); this.bob.setAttribute("cy", tipY.toFixed(2));
+      this.pend.setAttribute("transform", `translate(${cx.toFixed(2)} ${cy})`);
+      this.pend.dataset.theta = String(th);
+      this.pend.style.display = "";
+      readout += `   θ = ${fmt(th * 180 / Math.PI, 3)}°`;
+    } else {
+      this.pend.style.display = "none";
+    }
+    this.readout.textContent = readout;
+    this.svg.dataset.time = String(time);
+    if (Number(this.slider.value) !== time) this.slider.value = String(time);
+    if (!silent) {
+      this.onTime(time);
+      for (const fn of this.listeners) fn(time);
+    }
+  }
+
+  play() {
+    if (this.playing) return;
+    this.playing = true;
+    this.playBtn.textContent = tr_("anim.pause");
+    const speed = this.opts.speed || 1;
+    let last = performance.now();
+    if (this.time >= this.t1) this.time = this.t0;
+    const step = (now) => {
+      if (!this.playing) return;
+      const dt = (now - last) / 1000 * speed;
+      last = now;
+      const next = this.time + dt;
+      this.setTime(Math.min(next, this.t1));
+      if (next >= this.t1) { this.pause(); return; }
+      this.frame = requestAnimationFrame(step);
+    };
+    this.frame = requestAnimationFrame(step);
+  }
+
+  pause() {
+    this.playing = false;
+    cancelAnimationFrame(this.frame);
+    this.playBtn.textContent = tr_("anim.play");
+  }
+
+  /**
+   * Link plotly plots (time on x): a vertical cursor line follows the animation's time, and
+   * hovering a plot moves the animation there.
+   */
+  linkPlots(divs) {
+    const cursor = (time) => ({ type: "line", xref: "x", yref: "paper", x0: time, x1: time, y0: 0, y1: 1,
+      line: { color: "#c0392b", width: 1.5 }, name: "time-cursor" });
+    const put = (time) => {
+      for (const div of divs) {
+        if (!div.layout || !window.Plotly) continue;
+        const shapes = (div.layout.shapes || []).filter((s) => s.name !== "time-cursor");
+        window.Plotly.relayout(div, { shapes: [...shapes, cursor(time)] });
+        div.dataset.cursor = String(time);
+      }
+    };
+    this.listeners.push(put);
+    for (const div of divs) {
+      if (typeof div.on !== "function") continue;
+      div.on("plotly_hover", (ev) => {
+        const p = ev && ev.points && ev.points[0];
+        if (p && typeof p.x === "number") this.setTime(Math.min(Math.max(p.x, this.t0), this.t1));
+      });
+    }
+    put(this.time);
+  }
+}
