@@ -435,3 +435,14 @@ def test_the_api_carries_the_texts(client: TestClient) -> None:
                     json={"params": {"T": 1e-4}, "max_points": 20}).json()
     assert r["metric_notes_i18n"]["stable"]["id"] == "metrics.sampled_loop_unstable"
     assert r["metric_notes_i18n"]["steps"]["params"] == {"t": pytest.approx(50.266)}
+
+
+def test_every_message_id_is_documented() -> None:
+    from pathlib import Path
+
+    api = (Path(__file__).resolve().parents[1] / "docs" / "api.md").read_text()
+    for msg_id in MESSAGES:
+        assert f"| `{msg_id}` |" in api, msg_id
+    for key in ("metric_info", "design_info", "panel_info", "preset_notes",
+                "metric_notes_i18n", "requires_stable", "choice_labels"):
+        assert f"`{key}`" in api or f"`facts[].{key}`" in api or f"`params[].{key}`" in api
