@@ -35,7 +35,10 @@ def margins(num, den) -> dict[str, float]:
 
 
 def bode_nyquist(num, den, omega: np.ndarray | None = None) -> dict[str, list[float]]:
-    """Magnitude [dB], unwrapped phase [deg] and the Nyquist locus of ``L(jω)``."""
+    """Magnitude [dB], unwrapped phase [deg] and the Nyquist locus of ``L(jω)``.
+
+    ``omega`` defaults to 500 log-spaced points from 10⁻³ to 10² rad/s.
+    """
     if omega is None:
         omega = np.logspace(-3, 2, 500)
     g = polyval_tf(num, den, 1j * omega)

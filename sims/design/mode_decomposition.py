@@ -60,6 +60,12 @@ def mode_decomposition(A: np.ndarray, B: np.ndarray, C: np.ndarray, p1: float,
     Design
         ``X``, ``S``, ``F_1``, ``A_tilde``, ``B_tilde``, ``C_tilde``, ``T_y_v0_0``
         (``T_{y,v0}(0)``) and the closed-loop poles ``{p_1} ∪ eig(A_22)``.
+
+    Raises
+    ------
+    ValueError
+        ``A_21 ≠ 0``; ``A_11`` and ``A_22`` share an eigenvalue (no ``X`` solves (13.33):
+        ``2T = L`` for (2.5)); ``z_1`` not controllable (``B_1 + X B_2 = 0``).
     """
     A = np.atleast_2d(np.asarray(A, float))
     B = np.asarray(B, float).reshape(A.shape[0], 1)
@@ -75,11 +81,15 @@ def mode_decomposition(A: np.ndarray, B: np.ndarray, C: np.ndarray, p1: float,
     A_t = S @ A @ S_inv  # block diagonal: (2.8), (6.10), (13.12)
     # the off-diagonal block is zero by construction; drop its rounding residue
     A_t[:n1, n1:][np.abs(A_t[:n1, n1:]) < 1e-12 * max(1.0, float(np.max(np.abs(A))))] = 0.0
+    if np.any(A_t[:n1, n1:] != 0.0):
+        # (13.33) is singular: A_11 and A_22 share an eigenvalue (for (2.5): -1/T = -2/L)
+        raise ValueError("no transform decouples z_1: A_11 and A_22 share an eigenvalue, "
+                         "(13.33) has no solution (2T = L?)")
     B_t = S @ B
     C_t = C @ S_inv  # (2.9), (6.11), (13.15)
     b1 = float(B_t[0, 0])
     if abs(b1) < 1e-12:
-        raise ValueError("z_1 is not controllable: B_1 + X B_2 = 0 (2T = L?)")
+        raise ValueError("z_1 is not controllable: B_1 + X B_2 = 0 (2T + L = 0?)")
     F_1 = (p1 - float(A_t[0, 0])) / b1  # a11 + b1 F_1 = p1
     F_t = np.zeros((1, n))
     F_t[0, 0] = F_1
