@@ -13,6 +13,12 @@ const CRIT = "#c0392b";      // −1, −180°, 0 dB
 const FONT = "system-ui, 'Noto Sans CJK JP', 'Noto Sans JP', 'Hiragino Sans', 'Yu Gothic', sans-serif";
 export const MARGIN_KEYS = ["w_gain_crossover", "phase_margin_deg", "w_phase_crossover", "gain_margin"];
 
+/** The lecture's band: the colour at 25 % (in the stroke, not a group opacity). */
+function bandColor(hex) {
+  const m = /^#([0-9a-f]{2})([0-9a-f]{2})([0-9a-f]{2})$/i.exec(hex);
+  return m ? `rgba(${parseInt(m[1], 16)}, ${parseInt(m[2], 16)}, ${parseInt(m[3], 16)}, 0.25)` : hex;
+}
+
 const isNum = (x) => typeof x === "number" && Number.isFinite(x);
 
 /** A value that means "infinite" on the wire: null (NaN/inf are sent as null), Infinity, "inf". */
@@ -140,8 +146,8 @@ export class FrequencyView {
       for (const [part, yaxis, y, refY, unit] of parts) {
         if (refY) {
           out.push({ type: "scatter", mode: "lines", x: lec.f.omega, y: refY, xaxis: "x", yaxis,
-            name: name + lectureSuffix, legendgroup: `${s.key}-ref`, showlegend: false, opacity: 0.25,
-            line: { color, width: 7 }, meta: { signal: s.key, part, role: "reference" },
+            name: name + lectureSuffix, legendgroup: `${s.key}-ref`, showlegend: false,
+            line: { color: bandColor(color), width: 7 }, meta: { signal: s.key, part, role: "reference" },
             hovertemplate: `${name}${lectureSuffix}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
         }
         out.push({ type: "scatter", mode: "lines", x: cur.f.omega, y, xaxis: "x", yaxis,
@@ -232,7 +238,7 @@ export class FrequencyView {
       margin: { l: 70, r: 16, t: 26, b: 46 },
       font: { family: FONT, size: 13 },
       showlegend: false,
-      xaxis: { type: "log", anchor: hasPhase ? "y2" : "y", title: { text: t("plots.omega"), standoff: 4 },
+      xaxis: { type: "log", anchor: hasPhase ? "y2" : "y", title: { text: t("plots.omega") }, ticklabeloverflow: "allow",
         exponentformat: "power", gridcolor: "#e6e6e6", automargin: false },
       yaxis: { domain: hasPhase ? [0.55, 1] : [0, 1], title: { text: t("plots.magnitude"), font: axisFont },
         gridcolor: "#e6e6e6", zeroline: false },
@@ -267,8 +273,8 @@ export class FrequencyView {
     const name = t("freq.openLoop");
     const locus = (run, role) => ({
       type: "scatter", mode: "lines", x: run.f.re, y: run.f.im, customdata: run.f.omega,
-      name: role === "reference" ? name + lectureSuffix : name, opacity: role === "reference" ? 0.25 : 1,
-      line: { color: PALETTE[0], width: role === "reference" ? 7 : 2.2 },
+      name: role === "reference" ? name + lectureSuffix : name,
+      line: { color: role === "reference" ? bandColor(PALETTE[0]) : PALETTE[0], width: role === "reference" ? 7 : 2.2 },
       meta: { signal: "L", part: "nyquist", role },
       hovertemplate: `${role === "reference" ? name + lectureSuffix : name}<br>ω=%{customdata:.3g} rad/s<br>Re=%{x:.3g}, Im=%{y:.3g}<extra></extra>`,
     });
@@ -317,7 +323,7 @@ export class FrequencyView {
       margin: { l: 58, r: 12, t: 26, b: 46 },
       font: { family: FONT, size: 13 },
       showlegend: false,
-      xaxis: { title: { text: t("freq.re"), standoff: 4 }, range: xr, zeroline: true, zerolinecolor: "#bbb",
+      xaxis: { title: { text: t("freq.re") }, type: "linear", ticklabeloverflow: "allow", range: xr, zeroline: true, zerolinecolor: "#bbb",
         gridcolor: "#e6e6e6", constrain: "domain" },
       yaxis: { title: { text: t("freq.im"), font: { size: 13 } }, range: yr, scaleanchor: "x", scaleratio: 1,
         zeroline: true, zerolinecolor: "#bbb", gridcolor: "#e6e6e6", constrain: "domain" },

@@ -12,9 +12,9 @@
 import { t, tr } from "./i18n.js";
 import { h, fmt } from "./common.js";
 import { seriesOf } from "./freq.js";
-import { FONT, PALETTE, plotConfig, drawPlot, isNarrow } from "./lab/plotkit.js";
+import { FONT, PALETTE, plotConfig, drawPlot, moveTraces, isStale, isNarrow } from "./lab/plotkit.js";
 import { panelLabel, panelUnit } from "./lab/labels.js";
-import { plotlyText } from "./lab/tex.js";
+import { plotlyText, renderRich } from "./lab/tex.js";
 
 const REF_COLOR = "#333333";
 const PANEL_HEIGHT = { main: 275, calibration: 300 };
@@ -24,6 +24,14 @@ const BAND_DASH = { solid: "solid", dashed: "dash", dotted: "dot" };
 export const PIN_SYMBOLS = ["circle-open", "square-open", "diamond-open", "triangle-up-open", "x-thin-open", "star-open"];
 export const PIN_GLYPHS = ["○", "□", "◇", "△", "×", "☆"];
 const MARK_COLOR = "#3b3b3b";
+
+/** #rrggbb + alpha → rgba(): a band's transparency in its stroke, not in a group opacity
+ * (which would make the browser paint the trace offscreen on every frame). */
+export function withAlpha(hex, a) {
+  const m = /^#([0-9a-f]{2})([0-9a-f]{2})([0-9a-f]{2})$/i.exec(hex);
+  if (!m) return hex;
+  return `rgba(${parseInt(m[1], 16)}, ${parseInt(m[2], 16)}, ${parseInt(m[3], 16)}, ${a})`;
+}
 
 function sameArray(a, b) {
   if (!a || !b || a.length !== b.length) return false;
@@ -83,6 +91,36 @@ export function stepMarks(result, detail) {
   return out;
 }
 
+const SVGNS = "http://www.w3.org/2000/svg";
+const SWATCH_GLYPH = { "circle-open": "○", "square-open": "□", "diamond-open": "◇", "triangle-up-open": "△", "x-thin-open": "×",
+  "star-open": "☆", diamond: "◇", "line-ns": "|", "circle": "●" };
+
+/** A small drawing of a trace's line (and marker) for the HTML legend. */
+export function legendSwatch(tr) {
+  const svg = document.createElementNS(SVGNS, "svg");
+  svg.setAttribute("width", "30"); svg.setAttribute("height", "14"); svg.setAttribute("aria-hidden", "true");
+  svg.setAttribute("class", "legend-swatch");
+  const line = tr.line || {};
+  const color = line.color || (tr.marker && tr.marker.color) || "#333";
+  if (tr.mode !== "markers") {
+    const l = document.createElementNS(SVGNS, "line");
+    const w = Math.min(line.width || 2, 8);
+    for (const [a, v] of [["x1", 1], ["y1", 7], ["x2", 29], ["y2", 7], ["stroke", color], ["stroke-width", w], ["opacity", tr.opacity ?? 1]]) l.setAttribute(a, String(v));
+    const dash = { dash: "6 4", dot: "1.5 3", dashdot: "6 3 1.5 3", longdash: "9 4" }[line.dash];
+    if (dash) l.setAttribute("stroke-dasharray", dash);
+    svg.append(l);
+  }
+  const sym = tr.marker && tr.marker.symbol;
+  if (sym && (tr.mode || "").includes("markers")) {
+    const txt = document.createElementNS(SVGNS, "text");
+    txt.setAttribute("x", "15"); txt.setAttribute("y", "11"); txt.setAttribute("text-anchor", "middle");
+    txt.setAttribute("font-size", "11"); txt.setAttribute("fill", (tr.marker.line && tr.marker.line.color) || tr.marker.color || color);
+    txt.textContent = SWATCH_GLYPH[sym] || "●";
+    svg.append(txt);
+  }
+  return svg;
+}
+
 export class Plots {
   /**
    * container: #plots; detail: scenario detail from the API.
@@ -105,6 +143,8 @@ export class Plots {
     this.syncing = false;
     this.lastPanels = [];
     this.drawCount = 0;
+    this.hiddenGroups = new Set();
+    this.legends = new Map();
   }
 
   color(name) {
@@ -158,11 +198,46 @@ export class Plots {
     for (const div of this.divs.values()) if (window.Plotly) window.Plotly.purge(div);
     this.container.replaceChildren();
     this.divs.clear();
+    this.legends = new Map();
     for (const p of panels) {
       const div = h("div", { class: `plot plot-${p.key}`, id: `plot-${p.key}`, "data-testid": `plot-${p.key}`, "data-seq": "-1", role: "img" });
-      this.container.append(div);
+      if (this.band) {
+        const legend = h("div", { class: "plot-legend", "data-testid": `legend-${p.key}`, role: "group" });
+        this.legends.set(p.key, legend);
+        this.container.append(h("div", { class: `plot-wrap plot-wrap-${p.key}` }, legend, div));
+      } else {
+        this.container.append(div);
+      }
       this.divs.set(p.key, div);
     }
+  }
+
+  /** The HTML legend of a panel (band mode): one button per legend group, toggling it. */
+  renderLegend(panel, traces) {
+    const box = this.legends && this.legends.get(panel.key);
+    if (!box) return;
+    const seen = new Map();
+    for (const tr of traces) {
+      if (tr.showlegend === false && !(tr.meta && tr.meta.keep)) continue;
+      const g = tr.legendgroup || tr.name;
+      if (!seen.has(g)) seen.set(g, tr);
+    }
+    const entries = [...seen.entries()].sort((a, b) => (a[1].legendrank || 0) - (b[1].legendrank || 0));
+    const sig = `${panel.title}|${entries.map(([g, tr]) => `${g}:${(tr.meta || {}).legend}:${tr.visible}:${JSON.stringify(tr.line || {})}:${JSON.stringify((tr.marker || {}).symbol || "")}`).join("|")}`;
+    if (box.dataset.sig === sig) return;
+    box.dataset.sig = sig;
+    box.setAttribute("aria-label", t("plots.legend", { panel: this.panelTitle(panel.title) }));
+    box.replaceChildren(...entries.map(([g, tr]) => {
+      const on = tr.visible !== "legendonly";
+      const btn = h("button", { type: "button", class: `legend-item${on ? "" : " off"}`, "aria-pressed": String(on), "data-group": g,
+        title: t(on ? "plots.legendHide" : "plots.legendShow") });
+      btn.append(legendSwatch(tr), renderRich(h("span", { class: "legend-label" }), (tr.meta && tr.meta.legend) || tr.name));
+      btn.addEventListener("click", () => {
+        if (this.hiddenGroups.has(g)) this.hiddenGroups.delete(g); else this.hiddenGroups.add(g);
+        if (this.lastResult) this.draw(this.lastResult, this.lastSeq);
+      });
+      return btn;
+    }));
   }
 
   frequencyTraces(result, panel) {
@@ -180,13 +255,13 @@ export class Plots {
       const label = this.label(n);
       if (refBy.has(n)) {
         out.push({ type: "scatter", mode: "lines", x: rf.omega, y: refBy.get(n), name: label + t("plots.lectureSuffix"),
-          legendgroup: `${n}-ref`, showlegend: this.band, opacity: this.band ? 0.25 : 0.6,
-          line: this.band ? { color, width: 7 } : { color, dash: "dash", width: 1.8 },
-          meta: { signal: n, role: "reference" }, legendrank: 200,
+          legendgroup: `${n}-ref`, showlegend: this.band, opacity: this.band ? 1 : 0.6,
+          line: this.band ? { color: withAlpha(color, 0.25), width: 7 } : { color, dash: "dash", width: 1.8 },
+          meta: { signal: n, role: "reference", legend: this.rawLabel(n) + t("plots.lectureSuffix") }, legendrank: 200,
           hovertemplate: `${label}${t("plots.lectureSuffix")}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
       }
       out.push({ type: "scatter", mode: "lines", x: f.omega, y: curBy.get(n), name: label, legendgroup: n,
-        line: { color, width: this.band ? 2.2 : 2.4 }, meta: { signal: n, role: "current" }, legendrank: 100,
+        line: { color, width: this.band ? 2.2 : 2.4 }, meta: { signal: n, role: "current", legend: this.rawLabel(n) }, legendrank: 100,
         hovertemplate: `${label}<br>ω=%{x:.3g} rad/s<br>%{y:.3g} ${unit}<extra></extra>` });
     }
     return out;
@@ -203,12 +278,11 @@ export class Plots {
     const pins = [];
     const curs = [];
     const pinList = this.band && this.options.pins ? this.options.pins() : [];
-    // on a phone the key above the plots says what the band is: the legend keeps one row per signal
-    const narrow = isNarrow();
     for (const n of panel.signals) {
       const info = this.info.get(n) || {};
       const color = this.color(n);
       const label = this.label(n);
+      const raw = this.rawLabel(n);
       const unit = unitOf(n);
       const isR = n === refSig;
       const style = isR ? "dotted" : info.style || "solid";
@@ -218,9 +292,9 @@ export class Plots {
       if (refY && !refSame) {
         if (this.band) {
           refs.push({ type: "scatter", mode: "lines", x: ref.t, y: refY, name: label + t("plots.lectureSuffix"),
-            legendgroup: `${n}-ref`, showlegend: !narrow, opacity: isR ? 0.2 : 0.25, legendrank: 200,
-            line: { color, dash: BAND_DASH[style] || "solid", width: isR ? 5 : 7 },
-            meta: { signal: n, role: "reference" },
+            legendgroup: `${n}-ref`, showlegend: true, legendrank: 200,
+            line: { color: withAlpha(color, isR ? 0.2 : 0.25), dash: BAND_DASH[style] || "solid", width: isR ? 5 : 7 },
+            meta: { signal: n, role: "reference", legend: raw + t("plots.lectureSuffix") },
             hovertemplate: `${label}${t("plots.lectureSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
         } else {
           refs.push({ type: "scatter", mode: "lines", x: ref.t, y: refY, name: label + t("plots.lectureSuffix"),
@@ -235,15 +309,15 @@ export class Plots {
         if (!py || (isR && sameArray(py, cur))) return;
         pins.push({ type: "scatter", mode: "lines+markers", x: pin.run.t, y: py,
           name: `${label} (${pin.label})`, legendgroup: `pin-${pin.id}`, legendrank: 300 + k,
-          showlegend: true, opacity: 0.9,
+          showlegend: true,
           line: { color, dash: BAND_DASH[style] || "solid", width: 1.3 },
           marker: { symbol: PIN_SYMBOLS[pin.n % PIN_SYMBOLS.length], size: 7, color, maxdisplayed: 14, line: { width: 1.4, color } },
-          meta: { signal: n, role: "pin", pin: pin.id },
+          meta: { signal: n, role: "pin", pin: pin.id, legend: `${raw} (${pin.label})` },
           hovertemplate: `${label} (${pin.label})<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
       });
       curs.push({ type: "scatter", mode: "lines", x: result.t, y: cur, name: label, legendgroup: n,
         line: { color, dash: (this.band ? BAND_DASH : CURRENT_DASH)[style] || "solid", width: isR ? 2 : (this.band ? 2.2 : 2.4) },
-        meta: { signal: n, role: "current" }, legendrank: 100,
+        meta: { signal: n, role: "current", legend: raw }, legendrank: 100,
         hovertemplate: `${label}<br>t=%{x:.3f} s<br>%{y:.4g} ${unit}<extra></extra>` });
     }
     // the lecture under, pins between, the current run on top
@@ -260,17 +334,17 @@ export class Plots {
     const out = [];
     if (rise.length) {
       out.push({ type: "scatter", mode: "markers", x: rise.map((m) => m.t), y: rise.map((m) => m.y),
-        name: t("plots.mark.rise"), legendgroup: "marks-rise", legendrank: 400, showlegend: !isNarrow(),
+        name: t("plots.mark.rise"), legendgroup: "marks-rise", legendrank: 400,
         customdata: rise.map((m) => (m.pct === 90 ? `${t("plots.mark.riseTime")} = ${fmt(m.rise)} s` : "10 %")),
         marker: { symbol: "diamond", size: 8, color: "#ffffff", line: { color: MARK_COLOR, width: 1.6 } },
-        meta: { role: "rise" }, hovertemplate: `${t("plots.mark.rise")}<br>%{customdata}<br>t=%{x:.3f} s<extra></extra>` });
+        meta: { role: "rise", legend: t("plots.mark.rise") }, hovertemplate: `${t("plots.mark.rise")}<br>%{customdata}<br>t=%{x:.3f} s<extra></extra>` });
     }
     if (settle.length) {
       out.push({ type: "scatter", mode: "markers", x: settle.map((m) => m.t), y: settle.map((m) => m.y),
-        name: t("plots.mark.settle"), legendgroup: "marks-settle", legendrank: 401, showlegend: !isNarrow(),
+        name: t("plots.mark.settle"), legendgroup: "marks-settle", legendrank: 401,
         customdata: settle.map((m) => `${t("plots.mark.settleTime")} = ${fmt(m.settle)} s`),
         marker: { symbol: "line-ns", size: 14, color: MARK_COLOR, line: { color: MARK_COLOR, width: 2.2 } },
-        meta: { role: "settle" }, hovertemplate: `${t("plots.mark.settle")}<br>%{customdata}<br>t=%{x:.3f} s<extra></extra>` });
+        meta: { role: "settle", legend: t("plots.mark.settle") }, hovertemplate: `${t("plots.mark.settle")}<br>%{customdata}<br>t=%{x:.3f} s<extra></extra>` });
     }
     return out;
   }
@@ -283,14 +357,14 @@ export class Plots {
     const x = t("plots.calib.x"); const y = t("plots.calib.y");
     if (ref) {
       out.push({ type: "scatter", mode: "lines", x: ref.x_fit, y: ref.y_fit, name: t("plots.calib.lecture"),
-        legendgroup: "calib-ref", opacity: 0.25, line: { color, width: 7 }, meta: { signal: "calibration", role: "reference" },
+        legendgroup: "calib-ref", line: { color: withAlpha(color, 0.25), width: 7 }, meta: { signal: "calibration", role: "reference", legend: t("plots.calib.lecture") },
         legendrank: 200, hovertemplate: `${t("plots.calib.lecture")}<br>x=%{x:.3f} V<br>y=%{y:.4f} m<extra></extra>` });
     }
     out.push({ type: "scatter", mode: "markers", x: cur.x, y: cur.y, name: t("plots.calib.samples"), legendgroup: "calib-samples",
-      marker: { symbol: "circle-open", size: 7, color: "#d62728", line: { width: 1.4 } }, meta: { signal: "samples", role: "current" },
+      marker: { symbol: "circle-open", size: 7, color: "#d62728", line: { width: 1.4 } }, meta: { signal: "samples", role: "current", legend: t("plots.calib.samples") },
       legendrank: 101, hovertemplate: `${t("plots.calib.samples")}<br>x=%{x:.3f} V<br>y=%{y:.4f} m<extra></extra>` });
     out.push({ type: "scatter", mode: "lines", x: cur.x_fit, y: cur.y_fit, name: t("plots.calib.fit"), legendgroup: "calib-fit",
-      line: { color, width: 2.2 }, meta: { signal: "calibration", role: "current" }, legendrank: 100,
+      line: { color, width: 2.2 }, meta: { signal: "calibration", role: "current", legend: t("plots.calib.fit") }, legendrank: 100,
       hovertemplate: `${t("plots.calib.fit")}<br>${x}=%{x:.3f}<br>${y}=%{y:.4f}<extra></extra>` });
     return out;
   }
@@ -304,11 +378,12 @@ export class Plots {
       xaxis = { type: "log", title: { text: isLast ? t("plots.omega") : "" }, exponentformat: "power" };
     } else if (panel.key === "calibration") {
       ytitle = t("plots.calib.y");
-      xaxis = { title: { text: t("plots.calib.x"), standoff: 4 }, zeroline: false };
+      xaxis = { title: { text: t("plots.calib.x") }, zeroline: false };
     } else {
       const unit = panelUnit(this.detail, panel.title, panel.signals, (n) => (this.info.get(n) || {}).unit);
       ytitle = `${plotlyText(panelLabel(this.detail, panel.title))}${unit ? ` [${unit}]` : ""}`;
-      xaxis = { title: { text: isLast || (this.band && narrow) ? t("plots.time") : "", standoff: 4 }, zeroline: false };
+      // no title standoff: plotly would measure every tick label to place the title
+      xaxis = { title: { text: isLast || (this.band && narrow) ? t("plots.time") : "" }, zeroline: false };
     }
     const shapes = [];
     if (!this.frequency && panel.key !== "calibration" && result.diverged_at !== null && result.diverged_at !== undefined) {
@@ -333,10 +408,13 @@ export class Plots {
     if (this.band && narrow) height = panel.key === "main" ? 235 : panel.key === "calibration" ? 250 : 165;
     return {
       height,
-      margin: { l: narrow ? 58 : 78, r: narrow ? 8 : 14, t: 26, b: isLast || (this.band && narrow) || panel.key === "calibration" ? 44 : 26 },
+      margin: { l: narrow ? 58 : 78, r: narrow ? 8 : 14, t: this.band ? 8 : 26, b: isLast || (this.band && narrow) || panel.key === "calibration" ? 44 : 26 },
       font: { family: FONT, size: narrow ? 12 : 13 },
-      xaxis: { ...xaxis, automargin: false, gridcolor: "#e6e6e6" },
-      yaxis,
+      // explicit types and no tick-label overflow check: plotly then neither scans the data
+      // for the axis type nor measures every tick label on each redraw
+      xaxis: { type: this.frequency ? "log" : "linear", ...xaxis, automargin: false, gridcolor: "#e6e6e6", ticklabeloverflow: "allow" },
+      yaxis: { type: "linear", ...yaxis, ticklabeloverflow: "allow" },
+      showlegend: !this.band,
       legend: { orientation: "h", x: 0, xanchor: "left", y: 1.0, yanchor: "bottom", font: { size: narrow ? 10.5 : 12 }, bgcolor: "rgba(255,255,255,0)",
         ...(narrow ? { itemwidth: 30, tracegroupgap: 4 } : {}) },
       hovermode: "closest",
@@ -347,17 +425,35 @@ export class Plots {
     };
   }
 
-  /** Draw a result; resolves when every plot is drawn. Only changed plots are redrawn. */
-  async draw(result, seq) {
+  /** Whether a plot waits for its full redraw after fast (drag) updates. */
+  stale() {
+    return [...this.divs.values()].some((d) => isStale(d));
+  }
+
+  /**
+   * Draw a result; resolves when every plot is drawn. Only changed plots are redrawn.
+   * opts.fast (during a drag): move the changed traces in place when the axes can stay.
+   */
+  async draw(result, seq, opts = {}) {
     const panels = this.panels(result);
     this.lastPanels = panels;
     this.ensureDivs(panels);
     const config = plotConfig();
     let drawn = 0;
+    this.lastResult = result;
+    this.lastSeq = seq;
     const jobs = panels.map((p, i) => {
       const div = this.divs.get(p.key);
       div.setAttribute("aria-label", `${this.panelTitle(p.title)}: ${p.signals.map((n) => this.rawLabel(n)).join(", ")}`);
-      return drawPlot(div, this.traces(result, p), this.layout(result, p, i === panels.length - 1), config)
+      let traces = this.traces(result, p);
+      if (this.band) {
+        traces = traces.map((tr) => (this.hiddenGroups.has(tr.legendgroup || tr.name) ? { ...tr, visible: "legendonly" } : tr));
+        this.renderLegend(p, traces);
+        traces = traces.map((tr) => ({ ...tr, showlegend: false }));
+      }
+      const layout = this.layout(result, p, i === panels.length - 1);
+      if (opts.fast && moveTraces(div, traces, layout, config)) { drawn += 1; return Promise.resolve(); }
+      return drawPlot(div, traces, layout, config)
         .then((changed) => { if (changed) drawn += 1; if (!p.own) this.hookSync(div); });
     });
     await Promise.all(jobs);

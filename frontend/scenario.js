@@ -18,9 +18,10 @@ import { HistorySync, readQuery } from "./lab/urlstate.js";
 import { tracesCsv } from "./lab/csv.js";
 import { figureSvg, figurePng, saveBlob, forget, isNarrow } from "./lab/plotkit.js";
 
-const MAX_POINTS = 1500;
+// samples per signal: about one per pixel of the widest plot (1500 on a desktop), fewer on a phone
+const MAX_POINTS = Math.max(500, Math.min(1500, Math.round(1.5 * (window.innerWidth || 1000))));
 const MAX_PINS = 6;
-const TABLES_EVERY_MS = 120; // during a drag the tables follow at this pace, the plots every frame
+const TABLES_EVERY_MS = 400; // during a drag the tables follow at this pace, the plots every frame
 const METRIC_ORDER = ["stable", "overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
   "steady_state_error", "max_abs_error", "iae", "ise", "max_abs_u", "saturated_fraction",
   "disturbance_peak", "disturbance_peak_signed", "recovery_time", "final_error", "gain_margin", "phase_margin_deg"];
@@ -54,6 +55,7 @@ const state = {
   history: null,
   tablesAt: 0,
   tablesTimer: null,
+  tablesSeq: -1,
   timing: { lastInput: 0, paints: 0 },
 };
 
@@ -68,6 +70,9 @@ function setStatus(s) {
 
 function paintStatus() {
   const el = $("status");
+  const sig = `${state.status}|${state.transport}|${getLang()}`;
+  if (el.dataset.sig === sig) return;
+  el.dataset.sig = sig;
   el.dataset.state = state.status;
   el.dataset.transport = state.transport;
   let text = t(`status.${state.status === "loading" ? "connecting" : state.status}`);
@@ -106,10 +111,19 @@ function buildRequest() {
   return { type: "run", seq, scenario: state.id, params, plant, with_reference: !state.refCache.has(key), max_points: MAX_POINTS };
 }
 
-/** Ask for a run with the newest values, at most once per animation frame. */
+/**
+ * Ask for a run with the newest values. Nothing in flight: sent at once. A request in flight:
+ * the newest values are taken once per animation frame and wait as the one queued request
+ * (tune.js sends it when the answer arrives).
+ */
 function scheduleRun() {
   state.dirty = true;
   setStatus("computing");
+  if (!state.tuner.busy() && !state.runFrame) {
+    state.dirty = false;
+    state.tuner.send(buildRequest());
+    return;
+  }
   if (state.runFrame) return;
   state.runFrame = requestAnimationFrame(() => {
     state.runFrame = 0;
@@ -140,10 +154,21 @@ function changedValues(controls) {
   return out;
 }
 
+const URL_QUIET_MS = 400; // history.replaceState is not free: written once a drag pauses
+
 function writeUrl(commit = false) {
   if (!state.history) return;
-  state.history.write({ id: state.id, params: changedValues(state.params), preset: state.preset,
-    plant: changedValues(state.plant) }, { commit });
+  const write = () => {
+    state.urlTimer = null;
+    state.urlAt = performance.now();
+    state.history.write({ id: state.id, params: changedValues(state.params), preset: state.preset,
+      plant: changedValues(state.plant) }, { commit: state.urlCommit });
+    state.urlCommit = false;
+  };
+  state.urlCommit = state.urlCommit || commit;
+  clearTimeout(state.urlTimer);
+  if (commit) { write(); return; }
+  state.urlTimer = setTimeout(write, URL_QUIET_MS);
 }
 
 /** Set the controls from a query string; returns the names that could not be used. */
@@ -207,8 +232,13 @@ function onMessage(msg) {
   }
 }
 
+/** Draw the newest answer: now when nothing was drawn in this frame, else in the next frame. */
 function schedulePaint() {
   if (state.paintFrame) return;
+  if (!state.painting && performance.now() - (state.paintedAt || 0) > 12) {
+    paint();
+    return;
+  }
   state.paintFrame = requestAnimationFrame(() => {
     state.paintFrame = 0;
     paint();
@@ -227,7 +257,7 @@ async function paint() {
     try {
       await renderResult(r, { tables: "auto" });
       state.timing.paints += 1;
-      if (state.drawnSeq >= state.seq && !state.dirty && !state.tuner.busy()) setStatus("ready");
+      maybeReady();
     } catch (e) {
       showGeneralError([String(e && e.stack ? e.message : e)]);
       setStatus("error");
@@ -236,6 +266,7 @@ async function paint() {
   state.painting = job;
   await job;
   state.painting = null;
+  state.paintedAt = performance.now();
   if (state.latest) schedulePaint();
 }
 
@@ -299,25 +330,48 @@ async function renderResult(r, opts = { tables: true }) {
   if (!r) return;
   renderBanner(r);
   const seq = state.drawnSeq;
-  const plotsJob = Promise.all([state.plots.draw(r, seq), state.freq.draw(r, seq)]);
   const now = performance.now();
-  if (opts.tables === true || (opts.tables === "auto" && (!state.tuner.busy() || now - state.tablesAt > TABLES_EVERY_MS))) {
+  const dragging = state.tuner.busy() || state.dirty || now - state.timing.lastInput < 250;
+  const fast = opts.tables === "auto" && dragging;
+  const plotsJob = Promise.all([state.plots.draw(r, seq, { fast }), state.freq.draw(r, seq)]);
+  // after a drag, every plot moved in place is redrawn in full (axes fitted, hover up to date)
+  clearTimeout(state.settleTimer);
+  if (fast) state.settleTimer = setTimeout(settlePlots, 300);
+  if (opts.tables === true) {
     renderTables(r);
   } else if (opts.tables === "auto") {
+    // the plot first: the tables follow once its frame is out (during a drag, at a slower pace)
     clearTimeout(state.tablesTimer);
-    state.tablesTimer = setTimeout(() => { if (state.result) renderTables(state.result); }, TABLES_EVERY_MS);
+    const wait = dragging ? Math.max(0, TABLES_EVERY_MS - (now - state.tablesAt)) : 0;
+    requestAnimationFrame(() => {
+      state.tablesTimer = setTimeout(() => { if (state.result) renderTables(state.result); }, wait);
+    });
   }
   await plotsJob;
   renderKey(r);
 }
 
+function settlePlots() {
+  const busy = state.tuner.busy() || state.dirty || performance.now() - state.timing.lastInput < 250;
+  if (busy) { state.settleTimer = setTimeout(settlePlots, 200); return; }
+  if (state.result && state.plots.stale()) state.plots.draw(state.result, state.drawnSeq).catch(() => {});
+}
+
+/** "ready" once the newest answer is drawn, plots and tables, and nothing more is coming. */
+function maybeReady() {
+  if (state.drawnSeq >= state.seq && state.tablesSeq >= state.drawnSeq && !state.dirty && !state.tuner.busy()
+      && state.status !== "ready") setStatus("ready");
+}
+
 function renderTables(r) {
   state.tablesAt = performance.now();
+  state.tablesSeq = typeof r.seq === "number" ? r.seq : state.tablesSeq;
   clearTimeout(state.tablesTimer);
   renderMetrics(r);
   const margins = renderMarginsTable($("margins-panel"), $("margins-table"), r);
   renderDesign(r, margins);
   renderFacts($("facts"), state.detail, r, { preset: state.preset, plantChanged: state.plant.some((c) => c.isChanged()), onPreset: selectPreset });
+  maybeReady();
 }
 
 function renderBanner(r) {

@@ -109,7 +109,7 @@ export async function drawPlot(div, traces, layout, config) {
   const layoutKey = JSON.stringify(layout);
   const configKey = JSON.stringify(config);
   const last = div.__lab;
-  if (last && last.layoutKey === layoutKey && last.configKey === configKey && sameTraces(last.traces, keyed)) return false;
+  if (last && !last.stale && last.layoutKey === layoutKey && last.configKey === configKey && sameTraces(last.traces, keyed)) return false;
   div.__lab = { traces: keyed, layoutKey, configKey };
   const clean = keyed.map(({ __style, ...tr }) => tr);
   await window.Plotly.react(div, clean, interaction(layout), config);
@@ -119,6 +119,78 @@ export async function drawPlot(div, traces, layout, config) {
 /** Forget what was drawn (the next drawPlot redraws). */
 export function forget(div) {
   if (div) delete div.__lab;
+}
+
+/** Whether a plot was last updated by moveTraces and waits for its full redraw. */
+export function isStale(div) {
+  return !!(div && div.__lab && div.__lab.stale);
+}
+
+function linePath(xs, ys, xa, ya) {
+  let d = "";
+  let pen = false;
+  const n = Math.min(xs.length, ys.length);
+  for (let i = 0; i < n; i++) {
+    const x = xs[i]; const y = ys[i];
+    if (x === null || y === null || x === undefined || y === undefined || !Number.isFinite(x) || !Number.isFinite(y)) { pen = false; continue; }
+    d += `${pen ? "L" : "M"}${xa.c2p(x).toFixed(2)},${ya.c2p(y).toFixed(2)}`;
+    pen = true;
+  }
+  return d;
+}
+
+function within(arr, lo, hi) {
+  for (const v of arr) if (v !== null && v !== undefined && (v < lo || v > hi)) return false;
+  return true;
+}
+
+/**
+ * The fast path of a continuous drag: when only the data of some traces changed, they stay
+ * inside the drawn axis ranges and every trace keeps its style, move those traces' SVG
+ * paths (and markers) to the new data in place, with the axes, legend and the other traces
+ * untouched. Returns false (and changes nothing) when that is not the case: the caller
+ * then redraws with drawPlot. A plot moved this way is marked stale; drawPlot redraws it
+ * fully at the next call (when the drag pauses), which also brings hover up to date.
+ */
+export function moveTraces(div, traces, layout, config) {
+  const last = div.__lab;
+  const fl = div._fullLayout;
+  if (!last || !fl || !fl.xaxis || !fl.yaxis || typeof fl.xaxis.c2p !== "function") return false;
+  if (last.layoutKey !== JSON.stringify(layout) || last.configKey !== JSON.stringify(config)) return false;
+  if (last.traces.length !== traces.length) return false;
+  const keyed = traces.map((tr) => ({ ...tr, __style: styleKey(tr) }));
+  const xa = fl.xaxis; const ya = fl.yaxis;
+  const [x0, x1] = [Math.min(...xa.range), Math.max(...xa.range)];
+  const [y0, y1] = [Math.min(...ya.range), Math.max(...ya.range)];
+  const nodes = div.querySelectorAll(".scatterlayer .trace");
+  const shown = keyed.map((tr, i) => [tr, i]).filter(([tr]) => tr.visible === undefined || tr.visible === true);
+  if (nodes.length !== shown.length) return false;
+  const jobs = [];
+  for (let k = 0; k < shown.length; k++) {
+    const [tr, i] = shown[k];
+    const old = last.traces[i];
+    if (old.__style !== tr.__style) return false;
+    if (sameArray(old.x, tr.x) && sameArray(old.y, tr.y)) continue;
+    if (tr.type !== "scatter" || !Array.isArray(tr.x) || !Array.isArray(tr.y)) return false;
+    if (!within(tr.y, y0, y1) || !within(tr.x, x0, x1)) return false;
+    const mode = tr.mode || "lines";
+    const node = nodes[k];
+    const lines = mode.includes("lines") ? node.querySelectorAll("path.js-line") : [];
+    if (mode.includes("lines") && lines.length !== 1) return false;
+    const points = mode.includes("markers") ? node.querySelectorAll("path.point") : [];
+    if (mode.includes("markers") && (points.length !== tr.x.length || (tr.marker && tr.marker.maxdisplayed))) return false;
+    jobs.push({ tr, i, line: lines[0], points });
+  }
+  for (const { tr, i, line, points } of jobs) {
+    if (line) line.setAttribute("d", linePath(tr.x, tr.y, xa, ya));
+    points.forEach((p, j) => {
+      const x = tr.x[j]; const y = tr.y[j];
+      if (x !== null && y !== null) p.setAttribute("transform", `translate(${xa.c2p(x).toFixed(2)},${ya.c2p(y).toFixed(2)})`);
+    });
+    if (div.data && div.data[i]) { div.data[i].x = tr.x; div.data[i].y = tr.y; }
+  }
+  div.__lab = { ...last, traces: keyed, stale: last.stale || jobs.length > 0 };
+  return true;
 }
 
 // ---------------------------------------------------------------- export
