@@ -63,8 +63,9 @@ export class Tuner {
     ws.onmessage = (ev) => {
       let msg;
       try { msg = JSON.parse(ev.data); } catch (_) { return; }
-      this.onMessage(msg);
+      // the queued request leaves first: the server computes it while this answer is drawn
       if (msg.type !== "superseded") this.settle(msg.seq);
+      this.onMessage(msg);
     };
     ws.onerror = () => { /* onclose follows */ };
     ws.onclose = () => {
@@ -153,8 +154,8 @@ export class Tuner {
     let data = null;
     try { data = await res.json(); } catch (_) { data = null; }
     if (this.inflight !== msg) return; // answered another way meanwhile
+    this.settle(seq);
     if (res.ok) this.onMessage({ type: "result", seq, ...data });
     else this.onMessage({ type: "error", seq, status: res.status, detail: data && data.detail !== undefined ? data.detail : `${res.status} ${res.statusText}` });
-    this.settle(seq);
   }
 }

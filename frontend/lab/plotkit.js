@@ -126,17 +126,41 @@ export function isStale(div) {
   return !!(div && div.__lab && div.__lab.stale);
 }
 
-function linePath(xs, ys, xa, ya) {
-  let d = "";
+const r2 = (v) => Math.round(v * 100) / 100;
+
+/**
+ * The SVG path of a line in pixels, at most four points per pixel column (its first, lowest,
+ * highest and last sample: what the column shows), gaps at null.
+ */
+export function linePath(xs, ys, xa, ya) {
+  const parts = [];
   let pen = false;
   const n = Math.min(xs.length, ys.length);
+  let col = NaN; let first = null; let lo = null; let hi = null; let last = null;
+  const flush = () => {
+    if (first === null) return;
+    const pts = [first];
+    const mid = lo[0] <= hi[0] ? [lo, hi] : [hi, lo];
+    for (const p of mid) if (p !== first && p !== last) pts.push(p);
+    if (last !== first) pts.push(last);
+    for (const p of pts) { parts.push(`${pen ? "L" : "M"}${r2(p[1])},${r2(p[2])}`); pen = true; }
+    first = lo = hi = last = null;
+  };
   for (let i = 0; i < n; i++) {
     const x = xs[i]; const y = ys[i];
-    if (x === null || y === null || x === undefined || y === undefined || !Number.isFinite(x) || !Number.isFinite(y)) { pen = false; continue; }
-    d += `${pen ? "L" : "M"}${xa.c2p(x).toFixed(2)},${ya.c2p(y).toFixed(2)}`;
-    pen = true;
+    if (x === null || y === null || x === undefined || y === undefined || !Number.isFinite(x) || !Number.isFinite(y)) {
+      flush(); pen = false; col = NaN; continue;
+    }
+    const px = xa.c2p(x); const py = ya.c2p(y);
+    const c = Math.floor(px);
+    const p = [i, px, py];
+    if (c !== col) { flush(); col = c; first = lo = hi = last = p; continue; }
+    if (py < lo[2]) lo = p;
+    if (py > hi[2]) hi = p;
+    last = p;
   }
-  return d;
+  flush();
+  return parts.join("");
 }
 
 function within(arr, lo, hi) {
