@@ -20,7 +20,11 @@ How it works
   that execute its lines (all of them when a line runs at import time; none — a survivor —
   when no test executes it). ``--no-select`` runs every test for every mutant.
 * A mutant is killed when the tests fail or exceed ``--timeout-factor`` × the baseline
-  time; it survives when they pass.
+  time (at least 60 s); it survives when they pass. For a target marked ``warm`` a mutant
+  of a file of numba kernels first compiles every scenario's kernels, without that limit
+  (a slow compilation on a busy machine is not a hang), and is killed if that fails.
+  ``--retry-timeouts`` runs the mutants that timed out once more with 4× the limit: a
+  timeout that was only the machine's load then shows as what it is.
 * Survivors that cannot be killed (equivalent mutants: a change no observable behaviour
   can show) are explained in ``bench/mutation_explained.json`` by mutant id; the report
   lists every survivor with its explanation or ``null``.
@@ -68,6 +72,8 @@ LECTURE_TESTS = ["tests/test_sims_facts.py", *_tests("test_sims_lecture_ch*.py")
 EXERCISE_TESTS = _tests("test_exercises_ch*.py")
 GRADING_TESTS = [*_tests("test_grading_*.py"), *EXERCISE_TESTS]
 ACCOUNT_TESTS = ["tests/test_auth.py", "tests/test_exercises_api.py", "tests/test_gradebook.py"]
+KERNEL_TESTS = ("tests/test_sims_blocks.py", "tests/test_controller_steps.py",
+                "tests/test_controller_cards.py", "tests/test_sims_engine.py")
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,7 @@ class Target:
     tests: tuple[str, ...]
     functions: tuple[str, ...] = ()  # qualified names; empty: every function in the file
     kind: str = "python"  # "python" or "cpp"
+    warm: bool = False  # compile every scenario's kernels before a kernel mutant's tests
 
 
 TARGETS: tuple[Target, ...] = (
@@ -87,14 +94,14 @@ TARGETS: tuple[Target, ...] = (
              (*_tests("test_sims_*.py"), *EXERCISE_TESTS))
       for p in sorted((ROOT / "sims" / "design").glob("*.py")) if p.stem != "__init__"),
     # controller steps and blocks
-    # (numba kernels: every listed test runs for every mutant, so the lists are focused;
-    # tests/test_controller_steps.py compares each step with the firmware's bit for bit)
-    *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)),
-             ("tests/test_controller_steps.py", "tests/test_sims_blocks.py", *LECTURE_TESTS))
+    # (numba kernels: every listed test runs for every mutant, and a mutated kernel makes
+    # every kernel recompile, so the lists are the focused unit tests:
+    # tests/test_controller_steps.py compares each step with the firmware's bit for bit on
+    # thousands of random inputs, test_sims_blocks.py the blocks with closed forms)
+    *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)), KERNEL_TESTS)
       for p in sorted((ROOT / "sims" / "controllers").glob("*.py"))
       if p.stem not in ("__init__", "card", "cards")),
-    Target("blocks", "sims/blocks.py", ("tests/test_sims_blocks.py",
-                                        "tests/test_controller_steps.py", *LECTURE_TESTS)),
+    Target("blocks", "sims/blocks.py", KERNEL_TESTS),
     Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS,
                                           "tests/test_sims_robustness.py")),
     # parser and grader
@@ -417,6 +424,19 @@ def _command(target: Target, workdir: Path, selection: list[str] | None = None) 
     return [*PYTEST, *tests]
 
 
+#: compile every kernel every scenario uses (one short run each) — see Worker.run
+WARM_KERNELS = [sys.executable, "-c",
+                "import sims\n"
+                "for sc in sims.list_scenarios():\n"
+                "    sims.run(sc.id, max_points=10, duration=None if sc.kind != 'time' "
+                "else max(10 * sc.dt, min(sc.duration, 1.0)))\n"]
+WARM_TIMEOUT = 1800.0  # s
+
+
+def _kernel_file(source: str) -> bool:
+    return "njit" in source
+
+
 def _coverable(target: Target, workdir: Path) -> bool:
     """Whether line coverage can tell which tests run a line of the target: not for a file
     of numba kernels (compiled code is invisible to coverage) nor for C++."""
@@ -523,11 +543,42 @@ class Worker:
         original = path.read_bytes()
         try:
             path.write_text(mutant.source)
+            if target.warm and _kernel_file(mutant.source):
+                # a mutated kernel recompiles every kernel (sims/_numba_cache.py): compile
+                # them first, without the tests' time limit, so that a slow compilation on a
+                # busy machine is never mistaken for a mutant that made the tests hang
+                status, took, detail = _run(WARM_KERNELS, self.dir, WARM_TIMEOUT)
+                if status != "survived":
+                    mutant.status, mutant.seconds = status, took
+                    mutant.detail = f"compiling the kernels: {detail}"
+                    return mutant
             mutant.status, mutant.seconds, mutant.detail = _run(
                 _command(target, self.dir, selection), self.dir, timeout)
         finally:
             path.write_bytes(original)
         return mutant
+
+
+def _run_all(workers: list[Worker], target: Target, mutants: list[Mutant], timeout: float,
+             line_tests: dict[int, set[str]] | None) -> list[Mutant]:
+    """Run ``mutants`` on the workers, one at a time each; print a mark per mutant."""
+    done_list: list[Mutant] = []
+    free = list(workers)
+    with cf.ThreadPoolExecutor(len(workers)) as pool:
+        pending: dict[cf.Future[Mutant], Worker] = {}
+        queue = list(mutants)
+        while queue or pending:
+            while queue and free:
+                w = free.pop()
+                pending[pool.submit(w.run, target, queue.pop(0), timeout, line_tests)] = w
+            done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+            for fut in done:
+                m = fut.result()
+                free.append(pending.pop(fut))
+                done_list.append(m)
+                print({"killed": ".", "timeout": "t", "survived": "S", "error": "E"}[m.status],
+                      end="", flush=True)
+    return done_list
 
 
 def collect(names: list[str] | None, rev: str) -> list[tuple[Target, list[Mutant]]]:
@@ -557,6 +608,8 @@ def main() -> None:
                     help="run every test of the target for every mutant (default: only the "
                          "tests whose coverage includes the mutated lines, for Python files "
                          "without numba kernels)")
+    ap.add_argument("--retry-timeouts", action="store_true",
+                    help="run the mutants that timed out again with 4x the time limit")
     ap.add_argument("--ids", type=Path, default=None,
                     help="run only the mutants whose ids are listed (one per line) in this "
                          "file, e.g. the survivors of an earlier run")
@@ -612,32 +665,29 @@ def main() -> None:
                 if target.tests not in baselines:
                     baselines[target.tests] = workers[0].baseline(target)
                 t_base = baselines[target.tests]
-            timeout = max(30.0, args.timeout_factor * t_base)
+            timeout = max(60.0, args.timeout_factor * t_base)
             print(f"{target.name}: {len(mutants)} mutants, baseline {t_base:.1f} s"
                   f"{', tests selected by coverage' if line_tests is not None else ''}",
                   flush=True)
-            free = list(workers)
-            with cf.ThreadPoolExecutor(len(workers)) as pool:
-                pending: dict[cf.Future[Mutant], Worker] = {}
-                queue = list(mutants)
-                while queue or pending:
-                    while queue and free:
-                        w = free.pop()
-                        pending[pool.submit(w.run, target, queue.pop(0), timeout,
-                                            line_tests)] = w
-                    done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
-                    for fut in done:
-                        m = fut.result()
-                        free.append(pending.pop(fut))
-                        m.explanation = explained.get(m.id)
-                        results.append(m)
-                        if args.progress:
-                            with args.progress.open("a") as fh:
-                                fh.write(json.dumps({k: v for k, v in asdict(m).items()
-                                                     if k != "source"}) + "\n")
-                        mark = {"killed": ".", "timeout": "t", "survived": "S",
-                                "error": "E"}[m.status]
-                        print(mark, end="", flush=True)
+            rounds = [(list(mutants), timeout)]
+            while rounds:
+                queue, limit = rounds.pop(0)
+                finished = _run_all(workers, target, queue, limit, line_tests)
+                timed_out = [m for m in finished if m.status == "timeout"]
+                if args.retry_timeouts and timed_out and limit == timeout:
+                    print(f" (again with {4 * timeout:.0f} s: {len(timed_out)} timeouts)",
+                          end="", flush=True)
+                    for m in timed_out:
+                        m.status = "pending"
+                    rounds.append((timed_out, 4 * timeout))
+                    finished = [m for m in finished if m.status != "pending"]
+                for m in finished:
+                    m.explanation = explained.get(m.id)
+                    results.append(m)
+                    if args.progress:
+                        with args.progress.open("a") as fh:
+                            fh.write(json.dumps({k: v for k, v in asdict(m).items()
+                                                 if k != "source"}) + "\n")
             print(flush=True)
     finally:
         shutil.rmtree(base, ignore_errors=True)
