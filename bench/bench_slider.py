@@ -100,7 +100,9 @@ DRAG_JS = """async ([seconds, name]) => {
   let longMs = 0;
   let po = null;
   try {
-    po = new PerformanceObserver((list) => { for (const e of list.getEntries()) longMs += e.duration; });
+    po = new PerformanceObserver((list) => {
+      for (const e of list.getEntries()) longMs += e.duration;
+    });
     po.observe({ type: 'longtask', buffered: false });
   } catch (_) { po = null; }
   const sent0 = st.tuner.sent;
@@ -182,8 +184,8 @@ def run(base: str, changes: int, drag_seconds: float, drags: int, param: str,
             single.append(r["repaint"])
             drawn.append(r["drawn"])
             page.evaluate(IDLE_JS)
-            value = page.evaluate("(n) => window.labScenario.state.params.find((c) => c.name === n).value",
-                                  param)
+            value = page.evaluate(
+                "(n) => window.labScenario.state.params.find((c) => c.name === n).value", param)
             ref = page.evaluate(REFS_JS, [param, value])
             for k, v in ref.items():
                 refs[k].append(v)
@@ -214,7 +216,8 @@ def run(base: str, changes: int, drag_seconds: float, drags: int, param: str,
         "single_change": {**single_s, "drawn": _summary(drawn), "samples_ms": single},
         "references": ref_s,
         "ratios": {
-            "latency_over_cached_repaint": single_s["median_ms"] / ref_s["cached_repaint"]["median_ms"],
+            "latency_over_cached_repaint": (single_s["median_ms"]
+                                            / ref_s["cached_repaint"]["median_ms"]),
             "latency_over_run_http": single_s["median_ms"] / ref_s["run_http"]["median_ms"],
             "latency_over_health": single_s["median_ms"] / ref_s["health"]["median_ms"],
         },
@@ -227,6 +230,11 @@ def run(base: str, changes: int, drag_seconds: float, drags: int, param: str,
         },
         "page_errors": errors,
     }
+
+
+def _percent(share: float | None) -> float | None:
+    """A share as a percentage with one decimal (None when not measured)."""
+    return None if share is None else round(100 * share, 1)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -250,11 +258,13 @@ def main(argv: list[str] | None = None) -> int:
     print(f"single change → repaint: median {s['median_ms']:.1f} ms, p95 {s['p95_ms']:.1f} ms "
           f"(targets {TARGET_MEDIAN_MS:.0f}/{TARGET_P95_MS:.0f} ms)")
     print(f"  references (median): health {r['health']['median_ms']:.1f} ms, run over HTTP "
-          f"{r['run_http']['median_ms']:.1f} ms, cached repaint {r['cached_repaint']['median_ms']:.1f} ms")
+          f"{r['run_http']['median_ms']:.1f} ms, "
+          f"cached repaint {r['cached_repaint']['median_ms']:.1f} ms")
     print(f"drag: {d['repaints_per_s']:.1f} repaints/s (target {TARGET_DRAG_FPS:.0f}), "
           f"{d['requests_per_s']:.1f} requests/s, {d['input_frames_per_s']:.1f} input frames/s, "
-          f"long tasks {d['long_task_share'] if d['long_task_share'] is None else round(100 * d['long_task_share'], 1)} %")
-    print(f"load average {res['machine']['loadavg_1_5_15']}; wrote {out.relative_to(ROOT) if out.is_relative_to(ROOT) else out}")
+          f"long tasks {_percent(d['long_task_share'])} %")
+    shown = out.relative_to(ROOT) if out.is_relative_to(ROOT) else out
+    print(f"load average {res['machine']['loadavg_1_5_15']}; wrote {shown}")
     return 0
 
 
