@@ -122,6 +122,7 @@ export function renderUserBox() {
   const nav = h("nav", { class: "top-nav", "aria-label": t("nav.aria") },
     h("a", { href: "index.html", "data-testid": "nav-scenarios" }, t("nav.scenarios")),
     h("a", { href: "exercises.html", "data-testid": "nav-exercises" }, t("nav.exercises")),
+    h("a", { href: "hardware.html", "data-testid": "nav-hardware-link" }, t("nav.hardware")),
     user && user.role === "instructor"
       ? h("a", { href: "gradebook.html", "data-testid": "nav-gradebook" }, t("nav.gradebook")) : null);
   box.append(nav);

@@ -1,6 +1,6 @@
 // Shared pieces of the exercise pages: text with $…$ TeX rendered by the vendored KaTeX,
 // verdict badges, score formatting, variant names as TeX.
-import { t } from "./i18n.js";
+import { t, tr } from "./i18n.js";
 import { h } from "./common.js";
 
 const KATEX_OPTS = { throwOnError: false, strict: "ignore", trust: false, output: "htmlAndMathml" };
@@ -132,4 +132,63 @@ export function fmtTime(iso) {
 export function messageBox(text, kind = "error", testid = "message") {
   return h("p", { class: kind === "error" ? "error-box" : "info-box", role: kind === "error" ? "alert" : "status",
     "data-testid": testid }, text);
+}
+
+const TEX_SYMBOLS = {
+  alpha: "α", beta: "β", gamma: "γ", delta: "δ", epsilon: "ε", varepsilon: "ε", zeta: "ζ", eta: "η",
+  theta: "θ", iota: "ι", kappa: "κ", lambda: "λ", mu: "μ", nu: "ν", xi: "ξ", pi: "π", rho: "ρ",
+  sigma: "σ", tau: "τ", phi: "ϕ", varphi: "φ", chi: "χ", psi: "ψ", omega: "ω", Gamma: "Γ", Delta: "Δ",
+  Theta: "Θ", Lambda: "Λ", Xi: "Ξ", Pi: "Π", Sigma: "Σ", Phi: "Φ", Psi: "Ψ", Omega: "Ω",
+  infty: "∞", to: "→", rightarrow: "→", le: "≤", leq: "≤", ge: "≥", geq: "≥", neq: "≠", ne: "≠",
+  simeq: "≃", approx: "≈", times: "×", cdot: "·", pm: "±", ldots: "…", cdots: "⋯", quad: " ", qquad: " ",
+};
+const TEX_ACCENTS = { bar: "\u0304", tilde: "\u0303", hat: "\u0302", dot: "\u0307", ddot: "\u0308", vec: "\u20d7" };
+const SUB = { 0: "₀", 1: "₁", 2: "₂", 3: "₃", 4: "₄", 5: "₅", 6: "₆", 7: "₇", 8: "₈", 9: "₉", "+": "₊", "-": "₋",
+  a: "ₐ", e: "ₑ", o: "ₒ", x: "ₓ", h: "ₕ", k: "ₖ", l: "ₗ", m: "ₘ", n: "ₙ", p: "ₚ", s: "ₛ", t: "ₜ", i: "ᵢ", j: "ⱼ", r: "ᵣ" };
+const SUP = { 0: "⁰", 1: "¹", 2: "²", 3: "³", 4: "⁴", 5: "⁵", 6: "⁶", 7: "⁷", 8: "⁸", 9: "⁹", "+": "⁺", "-": "⁻", n: "ⁿ", T: "ᵀ" };
+
+function scriptText(s, table, mark) {
+  const chars = Array.from(s);
+  return chars.every((c) => c in table) ? chars.map((c) => table[c]).join("") : `${mark}${chars.length > 1 ? `(${s})` : s}`;
+}
+
+/** A title's $…$ TeX as readable plain text (for <title>, tooltips): $F_\rho$ → Fρ, $\bar G_1(s)$ → Ḡ₁(s). */
+export function texToText(text) {
+  return splitMath(text).map((seg) => {
+    if (!seg.math) return seg.s;
+    let s = seg.s;
+    for (let i = 0; i < 4; i += 1) { // innermost groups first
+      s = s.replace(/\\frac\{([^{}]*)\}\{([^{}]*)\}/g, (m, a, b) => `${a.length > 1 ? `(${a})` : a}/${b.length > 1 ? `(${b})` : b}`);
+      s = s.replace(/\\sqrt\{([^{}]*)\}/g, "√($1)");
+      s = s.replace(/\\(bar|tilde|hat|dot|ddot|vec)\s*\{([^{}]*)\}/g, (m, acc, x) => `${x}${TEX_ACCENTS[acc]}`);
+      s = s.replace(/\\(mathrm|text|mathit|mathbf|operatorname)\{([^{}]*)\}/g, "$2");
+    }
+    s = s.replace(/\\(bar|tilde|hat|dot|ddot|vec)\s*\\?([A-Za-z])/g, (m, acc, x) => `${x}${TEX_ACCENTS[acc]}`);
+    s = s.replace(/\\([A-Za-z]+)/g, (m, name) => (name in TEX_SYMBOLS ? TEX_SYMBOLS[name] : name));
+    s = s.replace(/_\{([^{}]*)\}|_(.)/g, (m, a, b) => scriptText(a ?? b, SUB, "_"));
+    s = s.replace(/\^\{([^{}]*)\}|\^(.)/g, (m, a, b) => scriptText(a ?? b, SUP, "^"));
+    return s.replace(/\\[,;!:]|\\ /g, " ").replace(/[{}]/g, "").replace(/\s+/g, " ").trim();
+  }).join("");
+}
+
+/** A part's answer kind in words ("伝達関数", "matrix") — never the class name. */
+export function kindLabel(kind) {
+  const key = `kind.${kind}`;
+  const s = t(key);
+  return s === key ? t("kind.other") : s;
+}
+
+/** "図 3.4, 3.5" / "Fig. 3.4, 3.5" of a scenario summary ({id, figures}). */
+export function figureLabel(sc) {
+  const figs = sc.figures && sc.figures.length ? sc.figures : [String(sc.id).replace(/^fig/, "")];
+  return t("ex.scenarios.fig", { figs: figs.join(", ") });
+}
+
+/** A link to a scenario page: "図 3.4, 3.5 title" (compact: the figures only, title as tooltip). */
+export function scenarioLink(sc, attrs = {}, compact = false) {
+  const title = sc.title ? texToText(tr(sc.title)) : "";
+  return h("a", { href: `scenario.html?id=${encodeURIComponent(sc.id)}`, class: `scenario-chip${compact ? " compact" : ""}`,
+    title: compact && title ? title : null, ...attrs },
+  h("span", { class: "scenario-fig" }, figureLabel(sc)),
+  !compact && title ? h("span", { class: "scenario-title" }, title) : null);
 }

@@ -3,7 +3,9 @@
 import { t, tr } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, ApiError, errorMessage, renderUserBox, requireUser } from "./auth.js";
-import { exerciseLabel, fmtScore, fmtTime, mathText, messageBox, scoreOf, verdictBadge } from "./exercises-common.js";
+import {
+  exerciseLabel, fmtScore, fmtTime, kindLabel, mathText, messageBox, scoreOf, texToText, verdictBadge,
+} from "./exercises-common.js";
 
 const state = {
   user: null,
@@ -68,7 +70,7 @@ function paintBook() {
     h("th", {}, t("gb.col.course")),
     ...cols.map((e) => {
       const ex = titles.get(e.id);
-      return h("th", { class: "num gb-ex", title: ex ? `${exerciseLabel(ex)} ${tr(ex.title).replace(/\$/g, "")}` : e.id },
+      return h("th", { class: "num gb-ex", title: ex ? `${exerciseLabel(ex)} ${texToText(tr(ex.title))}` : e.id },
         h("button", { type: "button", class: "link-btn", "data-testid": `gb-col-${e.id}`, onclick: () => selectExercise(e.id, true) },
           e.id.replace(/^ex/, "")),
         h("div", { class: "muted gb-max" }, `/${fmtScore(e.max_score)}`));
@@ -97,8 +99,7 @@ function paintBook() {
 
 async function selectExercise(id, scroll = false) {
   state.selected = id;
-  const sel = document.getElementById("ex-select");
-  sel.value = id;
+  paintSelect();
   state.stats = null; state.statsError = null; state.policy = null; state.policyMsg = null;
   paintStats(); paintPolicy();
   const [stats, policy] = await Promise.allSettled([
@@ -112,11 +113,31 @@ async function selectExercise(id, scroll = false) {
   if (scroll) document.getElementById("ex-tools").scrollIntoView({ block: "start" });
 }
 
+/** The exercise menu: a disclosure whose entries show the titles typeset (a native
+ * <select> can only hold plain text), grouped by chapter. */
 function paintSelect() {
-  const sel = document.getElementById("ex-select");
-  sel.replaceChildren(...state.exercises.map((e) => h("option", { value: e.id },
-    `${exerciseLabel(e)}  ${tr(e.title).replace(/\$/g, "")}`)));
-  if (state.selected) sel.value = state.selected;
+  const picker = document.getElementById("ex-picker");
+  const open = picker.open;
+  const cur = state.exercises.find((e) => e.id === state.selected);
+  const summary = h("summary", { class: "ex-picker-summary", "data-testid": "ex-picker-summary",
+    "aria-label": `${t("gb.picker")}: ${cur ? `${exerciseLabel(cur)} ${texToText(tr(cur.title))}` : ""}` },
+  h("span", { class: "ex-picker-caption muted small" }, t("gb.picker")),
+  cur ? h("span", { class: "ex-picker-current" }, h("strong", {}, exerciseLabel(cur)), " ", ...mathText(tr(cur.title)))
+    : h("span", { class: "muted" }, "—"));
+  const byChapter = new Map();
+  for (const e of state.exercises) {
+    if (!byChapter.has(e.chapter)) byChapter.set(e.chapter, []);
+    byChapter.get(e.chapter).push(e);
+  }
+  const list = h("div", { class: "ex-picker-list", role: "list" },
+    ...[...byChapter.entries()].map(([ch, exs]) => h("div", { class: "ex-picker-group", role: "listitem" },
+      h("div", { class: "ex-picker-chapter muted small" }, t("chapter.n", { n: ch })),
+      ...exs.map((e) => h("button", { type: "button", class: `ex-picker-item${e.id === state.selected ? " current" : ""}`,
+        "data-testid": `ex-pick-${e.id}`, "aria-current": e.id === state.selected ? "true" : null,
+        onclick: () => { picker.open = false; selectExercise(e.id); picker.querySelector("summary").focus(); } },
+      h("span", { class: "fig-id" }, exerciseLabel(e)), " ", ...mathText(tr(e.title)))))));
+  picker.replaceChildren(summary, list);
+  picker.open = open;
 }
 
 function paintStats() {
@@ -129,19 +150,19 @@ function paintStats() {
   el.append(h("p", { class: "gb-stats-head" },
     ex ? h("strong", {}, exerciseLabel(ex), " ", ...mathText(tr(ex.title))) : s.exercise, " — ",
     t("gb.stats.summary", { attempts: s.attempts, submissions: s.submissions, students: s.students })));
-  el.append(h("table", { class: "data-table stats-table", "data-testid": "stats-table" },
-    h("thead", {}, h("tr", {}, ...["gb.stats.part", "gb.stats.attempts", "gb.stats.students", "gb.stats.mean",
-      "gb.stats.verdicts", "gb.stats.wrong"].map((k) => h("th", {}, t(k))))),
+  el.append(h("div", { class: "table-scroll", "data-testid": "stats-scroll" }, h("table", { class: "data-table stats-table", "data-testid": "stats-table" },
+    h("thead", {}, h("tr", {}, ...["gb.stats.part", "gb.stats.verdicts", "gb.stats.mean", "gb.stats.attempts",
+      "gb.stats.students", "gb.stats.wrong"].map((k) => h("th", {}, t(k))))),
     h("tbody", {}, ...s.parts.map((p) => h("tr", { "data-testid": `stats-${p.part}` },
-      h("th", { scope: "row" }, p.part, h("div", { class: "muted small" }, p.kind.replace(/Answer$/, ""))),
-      h("td", { class: "num" }, String(p.attempts)),
-      h("td", { class: "num" }, String(p.students)),
-      h("td", { class: "num" }, p.mean_score === null || p.mean_score === undefined ? "—" : `${fmtScore(p.mean_score)} / ${fmtScore(p.max_score)}`),
+      h("th", { scope: "row" }, p.part, h("div", { class: "muted small part-kind", "data-kind": p.kind }, kindLabel(p.kind))),
       h("td", {}, h("div", { class: "verdict-counts" }, ...Object.entries(p.verdicts || {}).map(([v, n]) =>
         h("span", {}, verdictBadge(v), ` ${n}`)))),
-      h("td", {}, p.most_common_wrong && p.most_common_wrong.length
+      h("td", { class: "num" }, p.mean_score === null || p.mean_score === undefined ? "—" : `${fmtScore(p.mean_score)} / ${fmtScore(p.max_score)}`),
+      h("td", { class: "num" }, String(p.attempts)),
+      h("td", { class: "num" }, String(p.students)),
+      h("td", { class: "stats-wrong" }, p.most_common_wrong && p.most_common_wrong.length
         ? h("ol", { class: "wrong-list" }, ...p.most_common_wrong.map((w) => h("li", {}, h("code", {}, w.canonical), ` ×${w.count}`)))
-        : h("span", { class: "muted" }, "—")))))));
+        : h("span", { class: "muted" }, "—"))))))));
 }
 
 /** ISO with offset → the value of a datetime-local input (local time). */
@@ -305,7 +326,13 @@ async function main() {
   document.getElementById("gb-reload").addEventListener("click", loadBook);
   document.getElementById("gb-course").addEventListener("change", loadBook);
   document.getElementById("gb-only-tried").addEventListener("change", paintBook);
-  document.getElementById("ex-select").addEventListener("change", (ev) => selectExercise(ev.target.value));
+  const picker = document.getElementById("ex-picker");
+  picker.addEventListener("keydown", (ev) => {
+    if (ev.key === "Escape" && picker.open) { picker.open = false; picker.querySelector("summary").focus(); }
+  });
+  document.addEventListener("click", (ev) => { // a click elsewhere closes the menu
+    if (picker.open && !picker.contains(ev.target)) picker.open = false;
+  });
   const pf = document.getElementById("policy-form");
   pf.addEventListener("submit", savePolicy);
   pf.addEventListener("input", () => { pf.dataset.dirty = "1"; });

@@ -5,7 +5,8 @@ import { t, tr, getLang } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, ApiError, errorMessage, renderUserBox, requireUser, toLogin } from "./auth.js";
 import {
-  exerciseLabel, fmtScore, fmtTime, mathEl, mathText, messageBox, nameTex, numberTex, scoreOf, texNode, verdictBadge,
+  exerciseLabel, fmtScore, fmtTime, mathEl, mathText, messageBox, nameTex, numberTex, scenarioLink, scoreOf, texNode,
+  texToText, verdictBadge,
 } from "./exercises-common.js";
 
 const PREVIEW_DELAY = 300; // ms
@@ -258,9 +259,16 @@ function paintHeader() {
     h("p", { class: "ex-best", "data-testid": "best" },
       t("ex.best"), ": ", h("strong", {}, scoreOf(ex.best_score, ex.max_score)),
       h("span", { class: "muted" }, ` · ${t("ex.attemptsN", { n: ex.attempts_used })}`)));
-  document.title = `Control Lab — ${exerciseLabel(ex)} ${tr(ex.title).replace(/\$/g, "")}`;
+  document.title = `Control Lab — ${exerciseLabel(ex)} ${texToText(tr(ex.title))}`;
+  const back = document.querySelector("[data-testid=back]");
+  if (back) {
+    back.href = `exercises.html?chapter=${ex.chapter}#chapter-${ex.chapter}`;
+    back.textContent = t("ex.backChapter", { n: ex.chapter });
+  }
   const st = document.getElementById("statement");
-  st.replaceChildren(h("h2", {}, t("ex.statement")), mathEl("p", { class: "statement-text", "data-testid": "statement" }, tr(ex.statement)));
+  st.replaceChildren(h("h2", {}, t("ex.statement")), mathEl("p", { class: "statement-text", "data-testid": "statement" }, tr(ex.statement)),
+    citedEquations(ex.equations || []));
+  paintScenarios(ex.scenarios || []);
   const vars = Object.entries(ex.variant || {});
   const vb = document.getElementById("variant");
   vb.hidden = !vars.length;
@@ -279,6 +287,35 @@ function paintHeader() {
         h("td", {}, h("code", {}, input)),
         h("td", {}, texNode(tex), key ? h("span", { class: "muted small" }, ` ${t(key)}`) : null))))));
   document.getElementById("policy").textContent = policyText(ex);
+}
+
+/** The lecture equations the statement cites: number, display math, its "where" lines. */
+function citedEquations(eqs) {
+  if (!eqs.length) return null;
+  return h("div", { class: "cited", "data-testid": "cited-equations" },
+    h("h3", { class: "cited-head" }, t("ex.equations")),
+    ...eqs.map((e) => h("div", { class: "cited-eq", "data-testid": `eq-${e.number}`, role: "group",
+      "aria-label": t("ex.equations.aria", { n: e.number }) },
+    h("span", { class: "eq-num" }, `(${e.number})`),
+    h("div", { class: "eq-body" },
+      h("div", { class: "eq-scroll" }, texNode(e.tex, true)),
+      ...(e.where || []).map((w, i) => h("div", { class: "eq-where" },
+        i === 0 ? h("span", { class: "eq-where-label muted small" }, t("ex.equations.where")) : null,
+        h("div", { class: "eq-scroll" }, texNode(w, true))))))));
+}
+
+/** Links to the scenarios of this exercise (or a note that the chapter has none). */
+function paintScenarios(list) {
+  const el = document.getElementById("scenarios");
+  el.replaceChildren(h("h2", {}, t("ex.scenarios")));
+  if (!list.length) {
+    el.append(h("p", { class: "muted small", "data-testid": "scenarios-none" }, t("ex.scenarios.none"), " ",
+      h("a", { href: "index.html" }, t("ex.scenarios.all"))));
+    return;
+  }
+  el.append(h("p", { class: "muted small" }, t("ex.scenarios.intro")),
+    h("div", { class: "scenario-links", "data-testid": "scenario-links" },
+      ...list.map((sc) => scenarioLink(sc, { "data-testid": `scenario-${sc.id}` }))));
 }
 
 const HINTS = [
@@ -301,16 +338,16 @@ function paintAttempts() {
     return;
   }
   const rows = list.map((a) => h("tr", { "data-testid": `attempt-${a.attempt_id}`, "data-verdict": a.verdict },
-    h("td", { class: "attempt-time small" }, fmtTime(a.created_at)),
-    h("td", {}, a.part),
-    h("td", { class: "attempt-answer" }, h("code", {}, a.answer), a.tex ? h("div", {}, texNode(a.tex)) : null),
-    h("td", {}, verdictBadge(a.verdict)),
+    h("td", { class: "attempt-part" }, a.part),
+    h("td", { class: "attempt-verdict" }, verdictBadge(a.verdict)),
     h("td", { class: "attempt-score" }, scoreOf(a.score, a.max_score)),
-    h("td", { class: "small" }, ...mathText(feedbackText(a.feedback)))));
-  el.append(h("table", { class: "data-table attempts-table" },
-    h("thead", {}, h("tr", {}, ...["ex.col.time", "ex.col.part", "ex.col.answer", "ex.col.verdict", "ex.col.score", "ex.col.feedback"]
+    h("td", { class: "attempt-answer" }, h("code", {}, a.answer), a.tex ? h("div", { class: "attempt-tex" }, texNode(a.tex)) : null),
+    h("td", { class: "small attempt-feedback" }, ...mathText(feedbackText(a.feedback))),
+    h("td", { class: "attempt-time small" }, fmtTime(a.created_at))));
+  el.append(h("div", { class: "table-scroll", "data-testid": "attempts-scroll" }, h("table", { class: "data-table attempts-table" },
+    h("thead", {}, h("tr", {}, ...["ex.col.part", "ex.col.verdict", "ex.col.score", "ex.col.answer", "ex.col.feedback", "ex.col.time"]
       .map((k) => h("th", {}, t(k))))),
-    h("tbody", {}, ...rows)));
+    h("tbody", {}, ...rows))));
 }
 
 function paintAll() {
@@ -362,6 +399,7 @@ function build() {
     h("div", { id: "ex-head", class: "title-block" }),
     h("section", { id: "statement", class: "panel statement" }),
     h("section", { id: "variant", class: "panel variant", hidden: true }),
+    h("section", { id: "scenarios", class: "panel ex-scenarios", "data-testid": "scenarios" }),
     h("details", { id: "hints", class: "panel hints" }),
     form,
     h("p", { id: "policy", class: "muted small policy", "data-testid": "policy" }),

@@ -1,11 +1,23 @@
 // Exercise list grouped by chapter, with the student's best score (exercises.html).
+// exercises.html?chapter=N (the link of a scenario page) opens at chapter N and marks it;
+// &from=fig3.4 adds a link back to that scenario.
 import { t, tr, has } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, errorMessage, renderUserBox, requireUser } from "./auth.js";
-import { exerciseLabel, fmtScore, mathEl, messageBox } from "./exercises-common.js";
+import { exerciseLabel, fmtScore, mathEl, messageBox, scenarioLink } from "./exercises-common.js";
+
+const params = new URLSearchParams(location.search);
+const focusChapter = (() => {
+  const raw = params.get("chapter") || (/^#chapter-(\d+)$/.exec(location.hash) || [])[1];
+  const n = Number(raw);
+  return Number.isInteger(n) && n > 0 ? n : null;
+})();
+const fromScenario = /^fig\d+\.\d+$/.test(params.get("from") || "") ? params.get("from") : null;
 
 let items = null;
+let scenarios = new Map(); // id → summary (figures, title); empty if /api/scenarios failed
 let loadError = null;
+let scrolled = false;
 
 function chapterTitle(n) {
   return has(`chapter.${n}`) ? t(`chapter.${n}`) : t("chapter.n", { n });
@@ -16,6 +28,14 @@ function scoreCell(ex) {
   const full = done && ex.best_score >= ex.max_score - 1e-9;
   return h("span", { class: `ex-score${full ? " full" : done ? " some" : ""}`, "data-testid": `best-${ex.id}`,
     title: t("ex.best") }, done ? `${fmtScore(ex.best_score)} / ${fmtScore(ex.max_score)}` : `— / ${fmtScore(ex.max_score)}`);
+}
+
+/** The scenarios the chapter's exercises link to, in the order of /api/scenarios. */
+function chapterScenarios(exs) {
+  const ids = new Set(exs.flatMap((e) => e.scenarios || []));
+  const known = [...scenarios.values()].filter((sc) => ids.has(sc.id));
+  const unknown = [...ids].filter((id) => !scenarios.has(id)).map((id) => ({ id, figures: [] }));
+  return [...known, ...unknown];
 }
 
 function render() {
@@ -35,15 +55,30 @@ function render() {
   const total = items.reduce((a, e) => a + (e.best_score || 0), 0);
   const max = items.reduce((a, e) => a + e.max_score, 0);
   summary.append(t("ex.list.summary", { n: items.length, tried, score: fmtScore(total), max: fmtScore(max) }));
+  if (fromScenario) {
+    const sc = scenarios.get(fromScenario);
+    const fig = sc && sc.figures && sc.figures.length ? sc.figures.join(", ") : fromScenario.replace(/^fig/, "");
+    list.append(h("p", { class: "from-scenario" }, h("a", { href: `scenario.html?id=${encodeURIComponent(fromScenario)}`,
+      "data-testid": "back-to-scenario" }, t("ex.list.fromScenario", { fig }))));
+  }
   const chapters = [...byChapter.keys()].sort((a, b) => a - b);
   list.append(h("nav", { class: "chapter-nav", "aria-label": t("index.chapters") },
-    ...chapters.map((ch) => h("a", { href: `#chapter-${ch}`, class: "chapter-chip", title: chapterTitle(ch) },
-      t("chapter.n", { n: ch }), h("span", { class: "chip-count" }, String(byChapter.get(ch).length))))));
+    ...chapters.map((ch) => h("a", { href: `#chapter-${ch}`, class: `chapter-chip${ch === focusChapter ? " current" : ""}`,
+      title: chapterTitle(ch), "aria-current": ch === focusChapter ? "true" : null },
+    t("chapter.n", { n: ch }), h("span", { class: "chip-count" }, String(byChapter.get(ch).length))))));
   for (const ch of chapters) {
     const exs = byChapter.get(ch);
-    const sec = h("section", { class: "chapter", id: `chapter-${ch}`, "data-testid": `chapter-${ch}` },
-      h("h2", {}, chapterTitle(ch), h("span", { class: "chapter-count muted" }, t("index.count", { n: exs.length }))));
-    const ul = h("ul", { class: "scenario-items" });
+    const current = ch === focusChapter;
+    const sec = h("section", { class: `chapter${current ? " chapter-current" : ""}`, id: `chapter-${ch}`, "data-testid": `chapter-${ch}`,
+      "aria-current": current ? "true" : null },
+      h("h2", {}, chapterTitle(ch), h("span", { class: "chapter-count muted" }, t("ex.list.count", { n: exs.length }))));
+    const scs = chapterScenarios(exs);
+    if (scs.length) {
+      sec.append(h("div", { class: "chapter-scenarios", "data-testid": `chapter-scenarios-${ch}` },
+        h("span", { class: "muted small" }, t("ex.scenarios.chapter")),
+        ...scs.map((sc) => scenarioLink(sc, { "data-testid": `chapter-scenario-${sc.id}` }, true))));
+    }
+    const ul = h("ul", { class: "scenario-items exercise-items" });
     for (const ex of exs) {
       ul.append(h("li", {},
         h("a", { href: `exercise.html?id=${encodeURIComponent(ex.id)}`, class: "exercise-link", "data-testid": `exercise-link-${ex.id}` },
@@ -56,6 +91,20 @@ function render() {
     sec.append(ul);
     list.append(sec);
   }
+  if (focusChapter && !scrolled) {
+    scrolled = true;
+    const target = document.getElementById(`chapter-${focusChapter}`);
+    if (target) requestAnimationFrame(() => target.scrollIntoView({ block: "start" }));
+  }
+}
+
+async function loadScenarios() {
+  try {
+    const list = await api("/api/scenarios");
+    scenarios = new Map(list.map((sc) => [sc.id, { id: sc.id, chapter: sc.chapter, figures: sc.figures, title: sc.title }]));
+  } catch (_) {
+    scenarios = new Map(); // the links still work, by id
+  }
 }
 
 async function main() {
@@ -64,7 +113,7 @@ async function main() {
   try {
     const user = await requireUser();
     if (!user) return;
-    items = await api("/api/exercises");
+    [items] = await Promise.all([api("/api/exercises"), loadScenarios()]);
   } catch (e) {
     loadError = `${t("ex.list.error")}: ${errorMessage(e)}`;
   }
