@@ -13,7 +13,7 @@ import { t, tr } from "./i18n.js";
 import { h, fmt } from "./common.js";
 import { seriesOf } from "./freq.js";
 import { FONT, PALETTE, plotConfig, drawPlot, moveTraces, isStale, isNarrow } from "./lab/plotkit.js";
-import { panelLabel, panelUnit } from "./lab/labels.js";
+import { panelLabel, panelUnit, curveLabel } from "./lab/labels.js";
 import { plotlyText, renderRich } from "./lab/tex.js";
 
 const REF_COLOR = "#333333";
@@ -155,6 +155,7 @@ export class Plots {
   /** A signal's label (plain notation) in the current language. */
   rawLabel(name) {
     const info = this.info.get(name);
+    if (!info && this.frequency) return curveLabel(this.detail, name);
     return info ? tr(info.label) || name : name;
   }
 
@@ -351,7 +352,9 @@ export class Plots {
 
   calibrationTraces(result) {
     const cur = calibrationOf(result);
-    const ref = result.reference ? calibrationOf(result.reference) : null;
+    // the lecture's (12.2) at the fit's points when the run carries it, else the lecture run's fit
+    const lectureCurve = Array.isArray(cur.y_lecture) ? { x_fit: cur.x_fit, y_fit: cur.y_lecture } : null;
+    const ref = lectureCurve || (result.reference ? calibrationOf(result.reference) : null);
     const color = PALETTE[0];
     const out = [];
     const x = t("plots.calib.x"); const y = t("plots.calib.y");

@@ -12,7 +12,7 @@ import { Plots, PIN_GLYPHS, stepMarks } from "./plots.js";
 import { FrequencyView, renderMarginsTable, marginsOf } from "./freq.js";
 import { Tuner } from "./tune.js";
 import { renderRich, texNode } from "./lab/tex.js";
-import { metricLabel, metricUnit, metricNote, designLabel, designUnit, designHidden, presetLabel, presetNote } from "./lab/labels.js";
+import { metricLabel, metricDisplay, metricNote, designLabel, designUnit, designHidden, designSimulated, presetLabel, presetNote, methodLabel } from "./lab/labels.js";
 import { renderFacts } from "./lab/facts.js";
 import { HistorySync, readQuery } from "./lab/urlstate.js";
 import { tracesCsv } from "./lab/csv.js";
@@ -446,28 +446,36 @@ function renderKey(r) {
 
 // ---------------------------------------------------------------- metrics
 
-function metricCell(key, value, note, testid) {
+/** A note of a metric cell: a footnote mark (the text once under the table). */
+function noteMark(td, note, marks) {
+  if (!note) return;
+  td.title = note;
+  if (!marks) { td.append(h("div", { class: "note" }, note)); return; }
+  if (!marks.has(note)) marks.set(note, marks.size + 1);
+  td.append(h("sup", { class: "note-mark", "aria-hidden": "true" }, ` ※${marks.get(note)}`));
+}
+
+function metricCell(key, value, note, testid, marks = null) {
   const td = h("td", { "data-testid": testid, class: "num" });
   if (key === "stable") {
     if (value === true) td.append(h("span", { class: "badge badge-ok" }, t("stable.yes")));
     else if (value === false) td.append(h("span", { class: "badge badge-bad" }, t("stable.no")));
     else td.append("—");
-    if (note) { td.append(h("div", { class: "note" }, note)); td.title = note; }
+    noteMark(td, note, marks);
     return td;
   }
   if (typeof value === "boolean") {
     td.append(h("span", { class: `badge ${value ? "badge-ok" : "badge-warn"}` }, value ? t("yes") : t("no")));
-    if (note) { td.title = note; td.append(h("div", { class: "note" }, note)); }
+    noteMark(td, note, marks);
     return td;
   }
   if (value === null || value === undefined || typeof value !== "number") {
     td.append(h("span", { class: "none" }, t("metrics.none")));
-    if (note) { td.title = note; td.append(h("div", { class: "note" }, note)); }
+    noteMark(td, note, marks);
     return td;
   }
-  const v = key === "saturated_fraction" ? value * 100 : value;
-  const unit = metricUnit(state.detail, key);
-  td.append(`${fmt(v)}${unit ? (unit === "°" ? unit : ` ${unit}`) : ""}`);
+  const { scale, unit } = metricDisplay(state.detail, key);
+  td.append(`${fmt(value * scale)}${unit ? (unit === "°" ? unit : ` ${unit}`) : ""}`);
   return td;
 }
 
@@ -494,10 +502,11 @@ function renderMetrics(r) {
     h("th", { scope: "col", class: "num" }, t("metrics.lecture")),
     ...pins.map((p) => h("th", { scope: "col", class: "num pin-col" }, `${PIN_GLYPHS[p.n % PIN_GLYPHS.length]} ${p.label}`))));
   const tbody = h("tbody");
+  const marks = new Map(); // note text → footnote number
   for (const k of keys) {
     tbody.append(h("tr", { "data-metric": k, class: differs(cur[k], ref[k]) ? "differs" : "" },
       renderRich(h("th", { scope: "row" }), metricLabel(state.detail, k)),
-      metricCell(k, cur[k], notes[k] ? metricNote(r, k) : "", `metric-${k}-current`),
+      metricCell(k, cur[k], notes[k] ? metricNote(r, k) : "", `metric-${k}-current`, marks),
       metricCell(k, ref[k], null, `metric-${k}-lecture`),
       ...pins.map((p) => metricCell(k, (p.run.metrics || {})[k], null, `metric-${k}-pin${p.id}`))));
   }
@@ -505,8 +514,10 @@ function renderMetrics(r) {
   // notes that belong to no row (e.g. the last step cut short)
   const extra = Object.keys(notes).filter((k) => !keys.includes(k));
   const ul = $("metric-notes");
-  ul.replaceChildren(...extra.map((k) => h("li", { "data-note": k }, renderRich(h("span"), `${metricLabel(state.detail, k)}: ${metricNote(r, k)}`))));
-  ul.hidden = !extra.length;
+  ul.replaceChildren(
+    ...[...marks.entries()].map(([text, n]) => h("li", { "data-note-mark": String(n) }, renderRich(h("span"), `※${n} ${text}`))),
+    ...extra.map((k) => h("li", { "data-note": k }, renderRich(h("span"), `${metricLabel(state.detail, k)}: ${metricNote(r, k)}`))));
+  ul.hidden = !(extra.length || marks.size);
 }
 
 // ---------------------------------------------------------------- design
@@ -579,11 +590,9 @@ function designName(key) {
   const lab = designLabel(state.detail, key);
   const th = h("th", { scope: "row" });
   if (!lab) { th.append(key); return th; }
+  // the label names the symbol in its text; the symbol alone only when there is no text
   if (lab.text) renderRich(th, lab.text);
-  if (lab.tex) {
-    if (lab.text) th.append(" ");
-    th.append(texNode(lab.tex, key));
-  }
+  else if (lab.tex) th.append(texNode(lab.tex, key));
   return th;
 }
 
@@ -602,9 +611,12 @@ function renderDesign(r, marginsShown = false) {
   for (const k of keys) {
     const unit = designUnit(state.detail, k);
     const changed = JSON.stringify(cur[k]) !== JSON.stringify(ref[k]);
+    // a value read off the simulated response means nothing when the run is unstable
+    const void_ = r.metrics && r.metrics.stable === false && designSimulated(state.detail, k);
     tbody.append(h("tr", { "data-design": k, class: changed ? "differs" : "" },
       designName(k),
-      h("td", { "data-testid": `design-${k}-current` }, designValue(k, cur[k], unit, r)),
+      h("td", { "data-testid": `design-${k}-current`, title: void_ ? t("design.unstableVoid") : null },
+        void_ ? h("span", { class: "none" }, `— (${t("design.unstableShort")})`) : designValue(k, cur[k], unit, r)),
       h("td", { "data-testid": `design-${k}-lecture` }, designValue(k, ref[k], unit, r.reference))));
   }
   table.replaceChildren(thead, tbody);
@@ -621,7 +633,9 @@ function renderHeader() {
   const d = state.detail;
   const figs = figureText();
   const title = $("title");
-  title.replaceChildren(h("span", { class: "fig-id" }, figs), " ", renderRich(h("span", { class: "title-text" }), tr(d.title)));
+  const method = methodLabel(d);
+  title.replaceChildren(h("span", { class: "fig-id" }, figs), " ", renderRich(h("span", { class: "title-text" }), tr(d.title)),
+    method ? h("span", { class: "tag method-tag", "data-testid": "method" }, method) : "");
   renderRich($("description"), tr(d.description));
   document.title = `${figs} ${tr(d.title)} — Control Lab`;
   requestAnimationFrame(fitDescription);

@@ -42,7 +42,8 @@ def no_horizontal_overflow(page: Any) -> list[str]:
     """Elements wider than the viewport or sticking out of it (empty list: none).
 
     The document itself must not scroll sideways; elements inside a container that
-    scrolls horizontally on purpose (``overflow-x: auto``, e.g. a wide table) are fine.
+    scrolls horizontally on purpose (``overflow-x: auto``, e.g. a wide table) are fine, and
+    so is what an ``<svg>`` draws outside its box (it is clipped; the ``<svg>`` is checked).
     """
     return page.evaluate("""() => {
       const W = document.documentElement.clientWidth;
@@ -57,6 +58,11 @@ def no_horizontal_overflow(page: Any) -> list[str]:
         return false;
       };
       for (const el of document.body.querySelectorAll("*")) {
+        // an <svg> clips what it draws to its own box (plotly's clipped traces, KaTeX's
+        // 400em-wide glyph paths): its box is what is checked, not what is inside
+        if (el.ownerSVGElement) continue;
+        // KaTeX's MathML copy for screen readers is clipped to nothing (what shows is .katex-html)
+        if (el.closest(".katex-mathml")) continue;
         const r = el.getBoundingClientRect();
         if (!r.width || getComputedStyle(el).visibility === "hidden") continue;
         // wholly off-screen on purpose (plotly's measuring svg at x = -10000): no scroll

@@ -8,7 +8,7 @@
 import { t, tr } from "../i18n.js";
 import { h, fmt, fmtPoles, fmtValue } from "../common.js";
 import { renderRich } from "./tex.js";
-import { presetLabel, sourceText } from "./labels.js";
+import { presetLabel, presetNoteFacts, sourceText } from "./labels.js";
 
 export function lookup(obj, path) {
   return path.split(".").reduce((o, k) => (o && typeof o === "object" ? o[k] : undefined), obj);
@@ -141,6 +141,9 @@ export function renderFacts(ul, detail, r, ctx) {
           : t("facts.withPreset", { preset: presetLabel(detail, want) });
         const span = h("span", { class: "fact-hint", "data-testid": `fact-${f.id}-why` }, hint);
         li.append(span);
+        if (presetNoteFacts(detail, ctx.preset || "ideal").includes(f.id)) {
+          li.append(h("span", { class: "fact-hint", "data-testid": `fact-${f.id}-note` }, t("facts.seePresetNote")));
+        }
         if (ctx.onPreset && want !== (ctx.preset || "ideal")) {
           const btn = h("button", { type: "button", class: "small-btn fact-preset-btn", "data-testid": `fact-${f.id}-preset` },
             t("facts.switchPreset", { preset: presetLabel(detail, want) }));

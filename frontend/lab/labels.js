@@ -49,6 +49,14 @@ export function metricUnit(detail, key) {
   }
 }
 
+/** How a metric's value is shown: {scale, unit} (a fraction as %), from metric_info's display. */
+export function metricDisplay(detail, key) {
+  const info = detail && detail.metric_info && detail.metric_info[key];
+  if (info && info.display && typeof info.display.scale === "number") return { scale: info.display.scale, unit: shownUnit(info.display.unit || "") };
+  if (key === "saturated_fraction" && !(info && info.unit)) return { scale: 100, unit: "%" };
+  return { scale: 1, unit: metricUnit(detail, key) };
+}
+
 /** A unit as shown: deg → °. */
 export function shownUnit(u) {
   if (!u) return "";
@@ -122,7 +130,7 @@ export function designUnit(detail, key) {
 /** Whether a design value is shown in the table. */
 export function designHidden(detail, key, value) {
   const info = detail && detail.design_info && detail.design_info[key];
-  if (info) return !!info.hidden;
+  if (info) return !!info.hidden || info.kind === "curve"; // a curve is drawn, not tabled
   if (key.endsWith("_i18n")) return true; // shown through the English key's row
   if (key === "samples" || key === "calibration_curve") return true;
   // a raw record (an object of long arrays) is not a design value to read
@@ -161,8 +169,8 @@ export function choiceText(spec, value) {
 
 /** Name of a preset. */
 export function presetLabel(detail, name) {
-  const info = detail && detail.preset_info && detail.preset_info[name];
-  if (info && info.label) return tr(info.label);
+  const labels = detail && detail.preset_labels;
+  if (labels && labels[name]) return tr(labels[name]);
   const key = `preset.${name}`;
   return has(key) ? t(key) : name;
 }
@@ -172,6 +180,29 @@ export function presetNote(detail, name) {
   const notes = detail && detail.preset_notes;
   if (notes && notes[name]) return tr(notes[name]);
   return "";
+}
+
+/** The fact ids a preset's note explains (the lecture claims that fail under it). */
+export function presetNoteFacts(detail, name) {
+  const note = detail && detail.preset_notes && detail.preset_notes[name];
+  return note && Array.isArray(note.facts) ? note.facts : [];
+}
+
+/** Whether a design value describes the simulated response (meaningless when unstable). */
+export function designSimulated(detail, key) {
+  const info = detail && detail.design_info && detail.design_info[key];
+  return !!(info && info.simulated);
+}
+
+/** Label of a curve of a frequency-kind run (frequency_info), else the key. */
+export function curveLabel(detail, key) {
+  const info = detail && detail.frequency_info && detail.frequency_info[key];
+  return info && info.label ? tr(info.label) : key;
+}
+
+/** The method of a scenario in words (method_label), "" when unknown. */
+export function methodLabel(detail) {
+  return detail && detail.method_label ? tr(detail.method_label) : "";
 }
 
 // ---------------------------------------------------------------- sources
