@@ -10,8 +10,8 @@
 ``python -m app.cli migrate``
     ``alembic upgrade head`` (the server also does this at startup).
 
-The database is the server's: ``--database-url``, ``--data-dir`` or the ``CONTROL_LAB_*``
-variables (see :mod:`app.config`).
+The database is the server's: ``--database-url``, ``--data-dir`` (before or after the
+sub-command) or the ``CONTROL_LAB_*`` variables (see :mod:`app.config`).
 """
 
 from __future__ import annotations
@@ -48,22 +48,38 @@ def _read_password(path: Path | None) -> str:
     return first
 
 
-def main(argv: list[str] | None = None) -> int:
+def _database_options(parser: argparse.ArgumentParser, default: object) -> None:
+    parser.add_argument("--database-url", default=default,
+                        help="SQLAlchemy URL (CONTROL_LAB_DATABASE_URL)")
+    parser.add_argument("--data-dir", type=Path, default=default,
+                        help="data directory (CONTROL_LAB_DATA)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser; ``--database-url``/``--data-dir`` go before or after the sub-command."""
     parser = argparse.ArgumentParser(prog="python -m app.cli", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--database-url", help="SQLAlchemy URL (CONTROL_LAB_DATABASE_URL)")
-    parser.add_argument("--data-dir", type=Path, help="data directory (CONTROL_LAB_DATA)")
+    _database_options(parser, None)
+    # the sub-parsers' copies default to SUPPRESS: an option given before the sub-command
+    # is not overwritten by the sub-parser's default when it is absent after it
+    common = argparse.ArgumentParser(add_help=False)
+    _database_options(common, argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", required=True)
-    ci = sub.add_parser("create-instructor", help="create an instructor account")
+    ci = sub.add_parser("create-instructor", parents=[common],
+                        help="create an instructor account")
     ci.add_argument("--username", required=True)
     ci.add_argument("--password-file", type=Path,
                     help="file whose first line is the password (default: prompt)")
     ci.add_argument("--course", default=DEMO_CODE, help="course join code (default DEMO)")
     ci.add_argument("--display-name", default="")
-    rg = sub.add_parser("regrade", help="grade stored attempts again")
+    rg = sub.add_parser("regrade", parents=[common], help="grade stored attempts again")
     rg.add_argument("--exercise", help="only this exercise, e.g. ex7.4")
-    sub.add_parser("migrate", help="alembic upgrade head")
-    args = parser.parse_args(argv)
+    sub.add_parser("migrate", parents=[common], help="alembic upgrade head")
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
 
     db = open_db(args.database_url, args.data_dir)
     try:

@@ -173,12 +173,17 @@ def test_unauthenticated_is_401(app: FastAPI) -> None:
     assert c.get("/api/gradebook").status_code == 401
 
 
-def test_create_instructor_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize("data_dir_after", [False, True], ids=["before", "after"])
+def test_create_instructor_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                               data_dir_after: bool) -> None:
+    """``--data-dir`` before the sub-command or after it (as people type it)."""
     pw = tmp_path / "pw"
     pw.write_text("instructor pass 1\n")
     data = tmp_path / "data"
-    assert cli.main(["--data-dir", str(data), "create-instructor", "--username", "prof",
-                     "--password-file", str(pw)]) == 0
+    command = ["create-instructor", "--username", "prof", "--password-file", str(pw)]
+    argv = ([*command[:1], "--data-dir", str(data), *command[1:]] if data_dir_after
+            else ["--data-dir", str(data), *command])
+    assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "prof" in out and "instructor pass" not in out
     application = create_app(Settings(data_dir=data, workers=1, batch_workers=1,
@@ -188,3 +193,17 @@ def test_create_instructor_cli(tmp_path: Path, capsys: pytest.CaptureFixture[str
         assert r.status_code == 200, r.text
         assert r.json()["user"]["role"] == "instructor"
         assert c.get("/api/gradebook").status_code == 200
+
+
+@pytest.mark.parametrize("command", [["create-instructor", "--username", "u"], ["regrade"],
+                                     ["migrate"]])
+def test_cli_database_options_in_either_position(command: list[str]) -> None:
+    parse = cli.build_parser().parse_args
+    for before, after in ((["--data-dir", "D"], []), ([], ["--data-dir", "D"])):
+        args = parse([*before, command[0], *after, *command[1:]])
+        assert (args.data_dir, args.database_url) == (Path("D"), None), (before, after)
+    # given after the sub-command it wins; absent there, the one before it is kept
+    args = parse(["--data-dir", "A", "--database-url", "sqlite:///x", command[0],
+                  "--data-dir", "B", *command[1:]])
+    assert (args.data_dir, args.database_url) == (Path("B"), "sqlite:///x")
+    assert parse(command).data_dir is None
