@@ -52,6 +52,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -163,6 +164,7 @@ class Mutant:
     detail: str = ""
     explanation: str | None = None
     source: str = field(default="", repr=False)  # the whole mutated file
+    commit: str = field(default="", repr=False)  # of the tree it was run on (merging)
 
 
 def _skip_ids(tree: ast.AST) -> set[int]:
@@ -560,8 +562,10 @@ class Worker:
 
 
 def _run_all(workers: list[Worker], target: Target, mutants: list[Mutant], timeout: float,
-             line_tests: dict[int, set[str]] | None) -> list[Mutant]:
-    """Run ``mutants`` on the workers, one at a time each; print a mark per mutant."""
+             line_tests: dict[int, set[str]] | None,
+             on_done: Callable[[Mutant], None] | None = None) -> list[Mutant]:
+    """Run ``mutants`` on the workers, one at a time each; print a mark per mutant and
+    hand each to ``on_done`` as it finishes (a run killed half-way keeps what it did)."""
     done_list: list[Mutant] = []
     free = list(workers)
     with cf.ThreadPoolExecutor(len(workers)) as pool:
@@ -576,6 +580,8 @@ def _run_all(workers: list[Worker], target: Target, mutants: list[Mutant], timeo
                 m = fut.result()
                 free.append(pending.pop(fut))
                 done_list.append(m)
+                if on_done is not None:
+                    on_done(m)
                 print({"killed": ".", "timeout": "t", "survived": "S", "error": "E"}[m.status],
                       end="", flush=True)
     return done_list
@@ -614,24 +620,20 @@ def main() -> None:
                     help="run only the mutants whose ids are listed (one per line) in this "
                          "file, e.g. the survivors of an earlier run")
     ap.add_argument("--progress", type=Path, default=None,
-                    help="append each finished mutant to this JSON-lines file")
+                    help="append each mutant to this JSON-lines file as it finishes")
+    ap.add_argument("--resume", type=Path, default=None,
+                    help="a --progress file of an interrupted run of the same commit: its "
+                         "finished mutants are not run again and go into this report")
     ap.add_argument("--merge", nargs="+", type=Path,
                     help="combine the reports of partial runs into one (no mutants run)")
     args = ap.parse_args()
 
     if args.merge:
         explained = json.loads(EXPLAINED.read_text()) if EXPLAINED.exists() else {}
-        merged: dict[str, Mutant] = {}
-        commits, seconds = set(), 0.0
-        for f in args.merge:
-            part = json.loads(f.read_text())
-            commits.add(part["commit"])
-            seconds += part["duration_s"]
-            for m in part["mutants"]:
-                merged[m["id"]] = Mutant(**{**m, "explanation": explained.get(m["id"])})
-        if len(commits) != 1:
-            raise SystemExit(f"partial reports of different commits: {sorted(commits)}")
-        report(list(merged.values()), explained, seconds, args.out, commits.pop())
+        merged, seconds, parts = merge_parts(args.merge, args.rev)
+        for m in merged:
+            m.explanation = explained.get(m.id)
+        report(merged, explained, seconds, args.out, _commit(args.rev), parts)
         return
     plan = collect(args.only, args.rev)
     if args.tests:
@@ -648,6 +650,23 @@ def main() -> None:
         print(f"total {sum(len(ms) for _, ms in plan)}")
         return
     explained: dict[str, str] = json.loads(EXPLAINED.read_text()) if EXPLAINED.exists() else {}
+    commit = _commit(args.rev)
+    resumed: list[Mutant] = []
+    if args.resume and args.resume.exists():
+        final = ("killed", "survived", "error") + (() if args.retry_timeouts else ("timeout",))
+        done = {m.id: m for m in _read_progress(args.resume)
+                if m.commit == commit and m.status in final}
+        resumed = [done[m.id] for _, ms in plan for m in ms if m.id in done]
+        plan = [(t, [m for m in ms if m.id not in done]) for t, ms in plan]
+        print(f"resumed {len(resumed)} finished mutants from {args.resume}", flush=True)
+
+    def keep(m: Mutant) -> None:
+        m.commit = commit
+        if args.progress and m.status != "pending":
+            with args.progress.open("a") as fh:
+                row = {k: v for k, v in asdict(m).items() if k != "source"}
+                fh.write(json.dumps(row | {"commit": commit}) + "\n")
+
     started = time.time()
     base = Path(tempfile.mkdtemp(prefix="control-lab-mutation-"))
     results: list[Mutant] = []
@@ -672,7 +691,9 @@ def main() -> None:
             rounds = [(list(mutants), timeout)]
             while rounds:
                 queue, limit = rounds.pop(0)
-                finished = _run_all(workers, target, queue, limit, line_tests)
+                finished = _run_all(workers, target, queue, limit, line_tests,
+                                    on_done=None if args.retry_timeouts and limit == timeout
+                                    else keep)
                 timed_out = [m for m in finished if m.status == "timeout"]
                 if args.retry_timeouts and timed_out and limit == timeout:
                     print(f" (again with {4 * timeout:.0f} s: {len(timed_out)} timeouts)",
@@ -684,20 +705,75 @@ def main() -> None:
                 for m in finished:
                     m.explanation = explained.get(m.id)
                     results.append(m)
-                    if args.progress:
-                        with args.progress.open("a") as fh:
-                            fh.write(json.dumps({k: v for k, v in asdict(m).items()
-                                                 if k != "source"}) + "\n")
+                    if args.retry_timeouts and limit == timeout:
+                        keep(m)  # the first round's timeouts are written after their retry
             print(flush=True)
     finally:
         shutil.rmtree(base, ignore_errors=True)
-    commit = subprocess.run(["git", "rev-parse", args.rev], cwd=ROOT, check=True,
-                            capture_output=True, text=True).stdout.strip()
-    report(results, explained, time.time() - started, args.out, commit)
+    for m in resumed:
+        m.explanation = explained.get(m.id)
+    report(resumed + results, explained, time.time() - started, args.out, commit)
+
+
+def _commit(rev: str) -> str:
+    return subprocess.run(["git", "rev-parse", rev], cwd=ROOT, check=True,
+                          capture_output=True, text=True).stdout.strip()
+
+
+def _read_progress(path: Path) -> list[Mutant]:
+    """The mutants of a --progress file (the last line of an id wins), with their commit."""
+    rows: dict[str, Mutant] = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            d = json.loads(line)
+            commit = d.pop("commit", "")
+            m = Mutant(**{k: v for k, v in d.items() if k in Mutant.__dataclass_fields__})
+            m.commit = commit
+            rows[m.id] = m
+    return list(rows.values())
+
+
+def _unchanged(path: str, old: str, new: str) -> bool:
+    """Whether ``path`` is the same file at commits ``old`` and ``new``."""
+    return subprocess.run(["git", "diff", "--quiet", old, new, "--", path],
+                          cwd=ROOT).returncode == 0
+
+
+def merge_parts(files: list[Path], rev: str) -> tuple[list[Mutant], float, list[dict]]:
+    """Combine reports (.json) and progress files (.jsonl) of partial runs into one.
+
+    A part may be of an older commit than ``rev`` only where the mutated file is the same
+    at both (its mutants are then the same mutants); tests added since can only kill
+    more, so an older part's survivors are conservative. The last part naming a mutant
+    wins (a re-run of the survivors after new tests replaces the first verdict).
+    """
+    head = _commit(rev)
+    merged: dict[str, Mutant] = {}
+    seconds = 0.0
+    parts: list[dict] = []
+    for f in files:
+        if f.suffix == ".jsonl":
+            ms = _read_progress(f)
+            seconds += sum(m.seconds for m in ms)
+        else:
+            part = json.loads(f.read_text())
+            seconds += part["duration_s"]
+            ms = [Mutant(**{k: v for k, v in m.items() if k in Mutant.__dataclass_fields__})
+                  for m in part["mutants"]]
+            for m in ms:
+                m.commit = part["commit"]
+        stale = sorted({m.path for m in ms if not _unchanged(m.path, m.commit, head)})
+        if stale:
+            raise SystemExit(f"{f}: {stale} changed since the part's commit: run them again")
+        for m in ms:
+            merged[m.id] = m
+        parts.append({"file": f.name, "commits": sorted({m.commit for m in ms}),
+                      "targets": sorted({m.target for m in ms}), "mutants": len(ms)})
+    return list(merged.values()), seconds, parts
 
 
 def report(results: list[Mutant], explained: dict[str, str], seconds: float,
-           out: Path | None, commit: str) -> None:
+           out: Path | None, commit: str, parts: list[dict] | None = None) -> None:
     killed = [m for m in results if m.status in ("killed", "timeout")]
     survivors = [m for m in results if m.status == "survived"]
     errors = [m for m in results if m.status == "error"]
@@ -713,6 +789,9 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
         "date": dt.datetime.now().isoformat(timespec="seconds"),
         "tool": "bench/mutation.py (AST mutants of Python, token mutants of C++)",
         "commit": commit,
+        # partial runs merged into this report: each mutated file is the same at their
+        # commits as at ``commit`` (checked by merge_parts)
+        "parts": parts or [],
         "machine": {"cpu": platform.processor() or platform.machine(),
                     "cores": os.cpu_count(), "python": platform.python_version(),
                     "platform": platform.platform()},
@@ -730,7 +809,7 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
         "stale_explanations": sorted(set(explained) - {m.id for m in results}),
         # every mutant, so partial runs (--only) can be merged (--merge)
         "mutants": [{k: v for k, v in asdict(m).items() if k not in ("source", "detail")}
-                    for m in results],
+                    | {"commit": m.commit or commit} for m in results],
     }
     out = out or RESULTS / f"mutation-{dt.date.today().isoformat()}.json"
     out.parent.mkdir(parents=True, exist_ok=True)

@@ -373,12 +373,14 @@ def test_estop_while_saturated(client: TestClient) -> None:
 
 
 def test_60s_run_no_sequence_gap(client: TestClient) -> None:
-    """60 s at Δt = 1 ms (60001 samples) reach the websocket contiguously (speed 10: 6 s).
+    """60 s at Δt = 1 ms (60001 samples) reach the websocket contiguously (speed 4: 15 s).
 
-    At speed 20 the 250 ms watchdog is 12.5 ms of wall time; on a loaded 2-core machine
-    the shared GIL occasionally delays a heartbeat that long (a genuine watchdog fault),
-    so the test runs at 10; the real-time case is bench/bench_hardware.py."""
-    dev, lease = _connect(client, speed=10.0)
+    The virtual device's clock runs ``speed`` times faster than the wall, so the 250 ms
+    watchdog (the firmware's maximum) is 250/speed ms of wall time: at speed 10 a loaded
+    2-core machine (the suite under coverage next to other jobs) sometimes delayed a
+    heartbeat 25 ms — a genuine watchdog fault, not a gap; at 4 the margin is 62 ms. The
+    real-time case is bench/bench_hardware.py."""
+    dev, lease = _connect(client, speed=4.0)
     try:
         with client.websocket_connect(f"/ws/hardware/{dev}") as ws:
             ws.receive_json()
