@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -76,6 +77,11 @@ class ReferenceSpec:
         object.__setattr__(self, "a", float(self.a))
         object.__setattr__(self, "b", float(self.b))
 
+    def sampled(self, duration: float, dt: float) -> np.ndarray:
+        """``samples(times(duration, dt))``, remembered: a slider that moves a gain
+        re-runs the same 50 k-sample square wave; read-only, as it is shared."""
+        return _sampled(self, float(duration), float(dt))
+
     def samples(self, t: np.ndarray) -> np.ndarray:
         """The reference at the instants ``t`` (the functions above, so the same bits)."""
         if self.kind == "constant":
@@ -85,3 +91,10 @@ class ReferenceSpec:
         if self.kind == "square":
             return square_wave(t, self.a, self.b)
         return sine(t, self.a, self.b)
+
+
+@lru_cache(maxsize=32)
+def _sampled(spec: ReferenceSpec, duration: float, dt: float) -> np.ndarray:
+    out = spec.samples(times(duration, dt))
+    out.flags.writeable = False
+    return out

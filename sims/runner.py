@@ -176,11 +176,16 @@ def _one_step(plant: PlantModel, controller: ControllerModel, ref: np.ndarray,
     return sim.final_plant_state, sim.final_controller_state
 
 
+@lru_cache(maxsize=64)
 def _decimate(n: int, max_points: int) -> np.ndarray:
+    """The sample indices kept of ``n`` (at most ``max_points``, evenly spread); shared,
+    so read-only."""
     if n <= max_points:
-        return np.arange(n)
-    idx = np.linspace(0, n - 1, max_points).round().astype(int)
-    return np.unique(idx)
+        idx = np.arange(n)
+    else:
+        idx = np.unique(np.linspace(0, n - 1, max_points).round().astype(int))
+    idx.flags.writeable = False
+    return idx
 
 
 MAX_POINTS = Param("max_points", DEFAULT_MAX_POINTS, 10, 200_000, kind="int")

@@ -18,7 +18,7 @@ from ..labels import DesignLabel, design, relabel
 from ..params import Param, Text
 from ..plants import cart
 from ..plants.base import Sensor
-from ..references import ReferenceSpec, times
+from ..references import ReferenceSpec
 from .base import (
     CONVERGED_FRACTION,
     Criterion,
@@ -114,9 +114,9 @@ def _build_pid(kind: str):
         g = design.gains
         ctrl = pid.controller(kind, g["F_1"], g.get("F_0", 0.0), _v_max(values), dt)
         model, ideal, sensor = _plant(values, plant)
-        t = times(duration, dt)
         spec = ReferenceSpec("square", values["a0"], values["omega"])  # (5.6)
-        return Setup(model, ctrl, spec.samples(t), _design_with_loop(design, values), _named,
+        return Setup(model, ctrl, spec.sampled(duration, dt), _design_with_loop(design, values),
+                     _named,
                      sensor, saturation_limit=_v_max(values), stability_pair=(ideal, ctrl),
                      reference_spec=spec)
 
@@ -128,9 +128,9 @@ def _build_imc(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     design = cart_design.imc_p_loop(values["T"], values["T_f"])
     ctrl = imc_ctrl.controller(design.gains["F_1"], values["T_f"], _v_max(values), dt)
     model, ideal, sensor = _plant(values, plant)
-    t = times(duration, dt)
     spec = ReferenceSpec("square", values["a0"], values["omega"])  # (5.19)
-    return Setup(model, ctrl, spec.samples(t), _design_with_loop(design, values), _named,
+    return Setup(model, ctrl, spec.sampled(duration, dt), _design_with_loop(design, values),
+                 _named,
                  sensor, saturation_limit=_v_max(values), stability_pair=(ideal, ctrl),
                  reference_spec=spec)
 
