@@ -119,12 +119,15 @@ export function renderUserBox() {
   if (!box) return;
   box.replaceChildren();
   const user = currentUser();
+  // the link of the page shown is marked, not dropped: the row keeps its place on every page
+  const here = location.pathname.replace(/^.*\//, "") || "index.html";
+  const link = (href, testid, key) => h("a", { href, "data-testid": testid,
+    "aria-current": href === here ? "page" : null }, t(key));
   const nav = h("nav", { class: "top-nav", "aria-label": t("nav.aria") },
-    h("a", { href: "index.html", "data-testid": "nav-scenarios" }, t("nav.scenarios")),
-    h("a", { href: "exercises.html", "data-testid": "nav-exercises" }, t("nav.exercises")),
-    h("a", { href: "hardware.html", "data-testid": "nav-hardware-link" }, t("nav.hardware")),
-    user && user.role === "instructor"
-      ? h("a", { href: "gradebook.html", "data-testid": "nav-gradebook" }, t("nav.gradebook")) : null);
+    link("index.html", "nav-scenarios", "nav.scenarios"),
+    link("exercises.html", "nav-exercises", "nav.exercises"),
+    link("hardware.html", "nav-hardware-link", "nav.hardware"),
+    user && user.role === "instructor" ? link("gradebook.html", "nav-gradebook", "nav.gradebook") : null);
   box.append(nav);
   if (!user) {
     box.append(h("a", { href: "login.html", class: "login-link", "data-testid": "nav-login" }, t("auth.login")));

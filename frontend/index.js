@@ -1,6 +1,7 @@
 // Scenario list grouped by chapter.
 import { t, tr, has } from "./i18n.js";
 import { h, fetchJSON, setupLang } from "./common.js";
+import { fetchMe, renderUserBox } from "./auth.js";
 
 let scenarios = null;
 let loadError = null;
@@ -36,7 +37,9 @@ function chapterKey(sc) {
 function matches(sc, q) {
   if (!q) return true;
   q = q.toLowerCase();
-  const hay = [sc.id, ...(sc.figures || []), sc.title?.ja, sc.title?.en, sc.method, sc.plant]
+  // what the list shows (method and plant in words) is what can be typed into the filter
+  const hay = [sc.id, ...(sc.figures || []), sc.title?.ja, sc.title?.en, sc.method, sc.plant,
+    sc.method_label?.ja, sc.method_label?.en, sc.plant_label?.ja, sc.plant_label?.en]
     .filter(Boolean).join(" ").toLowerCase();
   return hay.includes(q);
 }
@@ -85,8 +88,9 @@ function render() {
           h("span", { class: "fig-id" }, figs),
           h("span", { class: "fig-title" }, tr(sc.title)),
           h("span", { class: "tags" },
-            sc.method ? h("span", { class: "tag", title: t("method") }, sc.method.replace(/_/g, " ")) : null,
-            sc.kind === "frequency" ? h("span", { class: "tag tag-freq" }, "Bode") : null))));
+            // the method in words (the server's method_label), never its identifier
+            sc.method_label ? h("span", { class: "tag", title: t("method") }, tr(sc.method_label)) : null,
+            sc.kind === "frequency" ? h("span", { class: "tag tag-freq" }, t("index.bode")) : null))));
     }
     sec.append(ul);
     list.append(sec);
@@ -94,8 +98,10 @@ function render() {
 }
 
 async function main() {
-  setupLang(render);
+  setupLang(() => { render(); renderUserBox(); });
   document.getElementById("filter").addEventListener("input", render);
+  renderUserBox(); // the page links at once; who is logged in when /api/auth/me answers
+  fetchMe().then(renderUserBox, () => {});
   const list = document.getElementById("scenario-list");
   try {
     scenarios = await fetchJSON("/api/scenarios");

@@ -12,6 +12,7 @@ export default {
     "index.count1": "{n} 件",
     "index.other": "その他 (論文)",
     "index.chapters": "章",
+    "index.bode": "ボード線図",
   },
   en: {
     "index.heading": "Scenarios",
@@ -24,5 +25,6 @@ export default {
     "index.count1": "{n} scenario",
     "index.other": "Other (papers)",
     "index.chapters": "Chapters",
+    "index.bode": "Bode plot",
   },
 };
