@@ -164,6 +164,8 @@ function writeUrl(commit = false) {
     state.history.write({ id: state.id, params: changedValues(state.params), preset: state.preset,
       plant: changedValues(state.plant) }, { commit: state.urlCommit });
     state.urlCommit = false;
+    // the link now holds the page's values: the ignored ones are gone from it
+    if (state.urlBad && state.urlBad.length) showUrlWarning([]);
   };
   state.urlCommit = state.urlCommit || commit;
   clearTimeout(state.urlTimer);
@@ -201,11 +203,25 @@ function onPopState(search) {
   requestRun();
 }
 
+/**
+ * Say which values of the link were not used (out of range, not a value of the parameter):
+ * each by its label and as written in the link. Shown until the URL is written again.
+ */
 function showUrlWarning(bad) {
-  const box = $("general-error");
-  if (!bad.length) return;
-  box.replaceChildren(h("strong", {}, `${t("url.ignored")}: `), bad.join(", "));
-  box.hidden = false;
+  const box = $("url-warning");
+  state.urlBad = bad;
+  box.hidden = !bad.length;
+  if (!bad.length) { box.replaceChildren(); return; }
+  const q = new URLSearchParams(location.search);
+  const items = bad.map((key) => {
+    const plant = key.startsWith("plant.");
+    const name = plant ? key.slice(6) : key;
+    const c = (plant ? state.plant : state.params).find((x) => x.name === name);
+    const label = key === "plant.preset" ? t("plant.preset") : c ? tr(c.spec.label) || name : name;
+    return h("li", { "data-bad": key }, renderRich(h("span"), label), " ",
+      h("span", { class: "url-bad" }, `(${key}=${q.get(key) ?? ""})`));
+  });
+  box.replaceChildren(h("strong", {}, `${t("url.ignored")}:`), h("ul", { class: "notes" }, ...items));
 }
 
 // ---------------------------------------------------------------- messages
@@ -789,7 +805,8 @@ async function exportSvgText() {
 async function exportFigure(format) {
   try {
     if (format === "svg") saveBlob(new Blob([await exportSvgText()], { type: "image/svg+xml" }), `${fileStem()}.svg`);
-    else saveBlob(await figurePng(exportSpec()), `${fileStem()}.png`);
+    // one figure pixel per device pixel: as sharp as the page on this screen
+    else saveBlob(await figurePng(exportSpec(), window.devicePixelRatio || 1), `${fileStem()}.png`);
   } catch (e) {
     showGeneralError([`${t("export.failed")} (${e.message || e})`]);
   }
@@ -935,6 +952,7 @@ window.addEventListener("error", (e) => {
 // for the browser tests and bench/bench_slider.py: read-only views and the exports
 window.labScenario = {
   state,
+  maxPoints: MAX_POINTS,
   csv: csvText,
   svg: exportSvgText,
   pin: pinCurrent,
