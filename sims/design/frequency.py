@@ -44,10 +44,9 @@ def bode_nyquist(num, den, omega: np.ndarray | None = None) -> dict[str, list[fl
     g = polyval_tf(num, den, 1j * omega)
     phase = np.degrees(np.unwrap(np.angle(g)))
     # integrators start at -90° per pole at 0; keep the branch a control engineer expects
+    # (without one, np.unwrap already starts on the principal branch, (-180°, 180°])
     n0 = len(den) - len(np.trim_zeros(np.asarray(den, float), "b"))
     if n0:
         phase -= 360.0 * math.floor((phase[0] + 90.0 * n0 + 180.0) / 360.0)
-    else:
-        phase -= 360.0 * round(phase[0] / 360.0)
     return {"omega": omega.tolist(), "magnitude_db": (20 * np.log10(np.abs(g))).tolist(),
             "phase_deg": phase.tolist(), "re": g.real.tolist(), "im": g.imag.tolist()}
