@@ -6,6 +6,12 @@ export const WINDOW_S = 20;          // the plot keeps the last 20 s
 const DISPLAY_DT = 0.005;            // at most 200 plotted samples per second and trace
 const COLORS = { r: "#333333", y: "#1f5fbf", u: "#d62728" }; // as plots.js colours them
 const CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
+const NARROW = 560; // px: below, the plot's margins and height shrink (a phone)
+
+/** Plotly's config: on a touch screen no toolbar (shown for good there, it covers the legend). */
+function config() {
+  return matchMedia("(hover: none), (max-width: 760px)").matches ? { ...CONFIG, displayModeBar: false } : CONFIG;
+}
 
 export class LivePlot {
   constructor(div) {
@@ -34,7 +40,7 @@ export class LivePlot {
     this.points = 0;
     this.marks = [];
     this.lastT = undefined;
-    return window.Plotly.react(this.div, this.traces(), this.layout(), CONFIG).then(() => {
+    return window.Plotly.react(this.div, this.traces(), this.layout(), config()).then(() => {
       this.div.dataset.points = "0";
     });
   }
@@ -52,12 +58,14 @@ export class LivePlot {
     const range = this.sliding ? undefined : [0, this.duration];
     const shapes = this.marks.map((m) => ({ type: "line", xref: "x", yref: "paper", x0: m.t, x1: m.t, y0: 0, y1: 1,
       line: { color: "#b3261e", width: 2, dash: "dash" } }));
+    // the word left of its line: a run's end is at the right edge, where a centred word is cut
     const annotations = this.marks.map((m) => ({ x: m.t, xref: "x", y: 1, yref: "paper", yanchor: "bottom",
-      text: t(m.key), showarrow: false, font: { color: "#b3261e", size: 12 } }));
+      xanchor: "right", text: t(m.key), showarrow: false, font: { color: "#b3261e", size: 12 } }));
     const unit = (u) => (u ? ` [${u}]` : "");
+    const narrow = (this.div.clientWidth || 1000) < NARROW;
     return {
-      height: 420,
-      margin: { l: 78, r: 14, t: 30, b: 44 },
+      height: narrow ? 360 : 420,
+      margin: narrow ? { l: 58, r: 8, t: 30, b: 42 } : { l: 78, r: 14, t: 30, b: 44 },
       font: { family: "system-ui, 'Noto Sans CJK JP', 'Noto Sans JP', 'Hiragino Sans', 'Yu Gothic', sans-serif", size: 13 },
       xaxis: { title: { text: t("plots.time"), standoff: 4 }, range, autorange: !range, zeroline: false, gridcolor: "#e6e6e6", anchor: "y2" },
       yaxis: { domain: [0.42, 1], title: { text: `${t("panel.main")}${unit(this.units.y)}`, font: { size: 13 } }, gridcolor: "#e6e6e6", zerolinecolor: "#bbb", exponentformat: "power" },

@@ -69,10 +69,14 @@ export function reasonWord(reason) {
 }
 
 export class RunsView {
-  /** els: {list, plot, info, csv, empty, error}; scenarioDetail(id) → Promise<detail>. */
-  constructor(els, scenarioDetail) {
+  /**
+   * els: {list, plot, info, csv, empty, error}; scenarioDetail(id) → Promise<detail>;
+   * liveSamples(id) → samples received so far of a run in progress (null: unknown).
+   */
+  constructor(els, scenarioDetail, liveSamples = () => null) {
     this.els = els;
     this.scenarioDetail = scenarioDetail;
+    this.liveSamples = liveSamples;
     this.runs = [];
     this.selected = null;
     this.detail = null;
@@ -105,13 +109,31 @@ export class RunsView {
       h("span", { class: "run-when" }, when(r.created_at)),
       h("span", { class: "run-scn" }, /^fig/.test(r.scenario) ? t("figure", { id: r.scenario.slice(3) }) : r.scenario),
       h("span", { class: `badge run-status run-${r.status}` }, statusWord(r.status)),
-      h("span", { class: "run-meta muted" }, [
+      h("span", { class: "run-meta muted" }, ...[
         r.end_reason && r.end_reason !== r.status ? reasonWord(r.end_reason) : null,
-        t("hw.runs.samples", { n: r.n_samples }),
+        h("span", { class: "run-samples", "data-testid": `run-samples-${r.run}` }),
         r.virtual ? t("hw.virtualShort") : r.port,
-      ].filter(Boolean).join(" · ")));
+      ].filter(Boolean).flatMap((part, i) => (i ? [" · ", part] : [part]))));
       btn.addEventListener("click", () => this.open(r.run));
       ul.append(h("li", {}, btn));
+    }
+    this.paintLive();
+  }
+
+  /**
+   * The sample counts of the list. A run in progress is stored with 0 samples until it
+   * ends: it shows "recording…" with the samples received so far instead.
+   */
+  paintLive() {
+    for (const r of this.runs) {
+      const el = this.els.list.querySelector(`[data-testid="run-samples-${CSS.escape(r.run)}"]`);
+      if (!el) continue;
+      const live = r.status === "running" ? this.liveSamples(r.run) : null;
+      const n = r.status !== "running" ? r.n_samples : live;
+      const text = r.status !== "running" ? t("hw.runs.samples", { n })
+        : live === null ? t("hw.runs.recordingNoCount") : t("hw.runs.recording", { n });
+      if (el.textContent !== text) el.textContent = text;
+      el.dataset.value = n === null ? "" : String(n);
     }
   }
 

@@ -3,12 +3,15 @@
 // run with the simulation of the same scenario. Contract: docs/hardware-api.md.
 import { t, tr } from "./i18n.js";
 import { h, fmt, fetchJSON, setupLang } from "./common.js";
+import { fetchMe, renderUserBox } from "./auth.js";
 import { makeControl } from "./controls.js";
 import { LivePlot } from "./hardware-live.js";
 import { RunsView, reasonWord } from "./hardware-runs.js";
 
 const LEASE_KEY = "controlLab.hwLease";
 const MAX_DEFAULT_DURATION = 60;
+const ACTIVE = ["armed", "running"]; // device states after a (re-)arm
+const PHONE = "(max-width: 760px)";   // as hardware.css
 
 const $ = (id) => document.getElementById(id);
 
@@ -17,6 +20,7 @@ const state = {
   device: null,        // connect answer (or, watching, the device object)
   lease: null,         // null: watching only
   dev: null,           // last device object (GET /api/hardware/{device} / ws state)
+  faultsBefore: -Infinity, // server time of the last fault before the latest (re-)arm
   ws: null,
   wsDevice: null,
   scenarios: null,     // /api/scenarios
@@ -180,7 +184,7 @@ async function watch(deviceId, port) {
   }
   state.lease = null;
   await attach({ device: dev.device, port: dev.port, firmware: dev.firmware, virtual: dev.virtual, plant: dev.plant, controllers: null }, port);
-  state.dev = dev;
+  takeDevice(dev);
   paintDevice();
 }
 
@@ -204,6 +208,7 @@ function detach() {
   state.device = null;
   state.lease = null;
   state.dev = null;
+  state.faultsBefore = -Infinity;
   try { sessionStorage.removeItem(LEASE_KEY); } catch (_) { /* ignore */ }
   $("device-info").hidden = true;
   $("device-name").textContent = "";
@@ -260,7 +265,7 @@ function openSocket(deviceId) {
 function onMessage(msg) {
   switch (msg.type) {
     case "telemetry": onTelemetry(msg); break;
-    case "state": state.dev = msg; paintDevice(); break;
+    case "state": takeDevice(msg); paintDevice(); break;
     case "fault": addFault(msg); break;
     case "run_end": onRunEnd(msg); break;
     case "error":
@@ -355,6 +360,14 @@ function paintCounters() {
   const unit = state.live && state.live.units ? state.live.units.u : "";
   out.textContent = u === null || u === undefined ? "—" : `${fmt(u)}${unit ? ` ${unit}` : ""}`;
   out.dataset.value = u === null || u === undefined ? "" : String(u);
+  if (state.runs) state.runs.paintLive();
+}
+
+/** Samples of run runId received so far, while it is this page's (or the device's) run. */
+function liveSamples(runId) {
+  if (state.run && state.run.run === runId) return state.samples;
+  const cur = state.dev && state.dev.run;
+  return cur && cur.run === runId ? cur.samples : null;
 }
 
 async function onRunEnd(msg) {
@@ -374,19 +387,40 @@ async function onRunEnd(msg) {
 
 // ---------------------------------------------------------------- device state
 
+/**
+ * Take a device object (a state message or an answer). Armed or running again after a
+ * fault or an e-stop: the faults listed so far belong to the runs before (their records
+ * keep them), so the fault box forgets them; a fault of this run shows again.
+ */
+function takeDevice(dev) {
+  const was = state.dev ? state.dev.state : null;
+  if (ACTIVE.includes(dev.state) && !ACTIVE.includes(was)) {
+    const times = (dev.faults || []).map((f) => f.time).filter((x) => typeof x === "number");
+    state.faultsBefore = Math.max(state.faultsBefore, ...times);
+  }
+  state.dev = dev;
+}
+
 function addFault(msg) {
   if (!state.dev) return;
+  // a fault message has no server time: it is newer than every listed fault
   state.dev.faults = [...(state.dev.faults || []), msg].slice(-10);
   paintFaults();
 }
 
+function currentFaults() {
+  const all = (state.dev && state.dev.faults) || [];
+  return all.filter((f) => typeof f.time !== "number" || f.time > state.faultsBefore);
+}
+
 function paintFaults() {
-  const faults = (state.dev && state.dev.faults) || [];
+  const faults = currentFaults();
   const box = $("fault");
-  if (!faults.length) { box.hidden = true; box.replaceChildren(); return; }
+  if (!faults.length) { box.hidden = true; box.replaceChildren(); delete box.dataset.code; return; }
+  // the code in words (the message); the code itself only when there are no words for it
   const items = faults.slice(-4).reverse().map((f, i) => h("li", { class: i === 0 ? "latest" : "", "data-code": f.code },
-    h("strong", {}, f.message ? tr(f.message) : f.code),
-    h("span", { class: "muted small" }, ` (${f.code}${typeof f.sample === "number" ? `, ${t("hw.fault.sample", { n: f.sample })}` : ""})`)));
+    h("strong", {}, f.message ? tr(f.message) : reasonWord(`fault:${f.code}`)),
+    typeof f.sample === "number" ? h("span", { class: "muted small" }, ` (${t("hw.fault.sample", { n: f.sample })})`) : null));
   box.replaceChildren(h("div", { class: "fault-title" }, t("hw.fault.heading")), h("ul", {}, ...items));
   box.dataset.code = faults[faults.length - 1].code;
   box.hidden = false;
@@ -469,6 +503,7 @@ async function pickScenario(id) {
   dur.value = String(Math.min(d.duration, MAX_DEFAULT_DURATION));
   $("duration-hint").textContent = `${t("hw.duration.hint", { lecture: fmt(d.duration, 4, true), max: fmt(max, 4, true) })}`;
   paintScenarioNote();
+  paintScenarioLinks();
   showBox("run-error", null);
   paintDevice();
 }
@@ -482,6 +517,20 @@ function paintScenarioNote() {
     : desc.length > 150 ? `${desc.slice(0, 150)}…` : desc;
   $("scenario-note").title = why ? "" : desc;
   $("scenario-note").classList.toggle("param-error", !!why);
+}
+
+/** Links from the picked scenario to its simulation and to its chapter's exercises. */
+function paintScenarioLinks() {
+  const d = state.scenario;
+  $("scenario-links").hidden = !d;
+  if (!d) return;
+  const sim = $("open-scenario");
+  sim.href = `scenario.html?id=${encodeURIComponent(d.id)}`;
+  sim.textContent = t("hw.link.scenario", { fig: figName(d.id) });
+  const ex = $("open-exercises");
+  ex.hidden = typeof d.chapter !== "number";
+  ex.href = `exercises.html?chapter=${d.chapter}&from=${encodeURIComponent(d.id)}`;
+  ex.textContent = t("hw.link.exercises", { n: d.chapter });
 }
 
 function controlFor(loc, field) {
@@ -525,6 +574,8 @@ async function start() {
   try {
     const res = await api(`/api/hardware/${state.device.device}/run`, { lease: true, body: { scenario, params, duration: dur } });
     state.refused.delete(scenario);
+    // on a phone the live plot is below the parameters: bring it under the e-stop bar
+    if (matchMedia(PHONE).matches) $("live-panel").scrollIntoView({ block: "start" });
     state.runs.refresh(); // the new run is listed (running) at once
     const had = state.run && state.run.run === res.run; // its telemetry came first
     await ensureRun(res.run, { scenario, duration: dur, dt: res.dt, cascade: res.cascade, n_samples: res.n_samples });
@@ -553,7 +604,7 @@ async function control(action) {
   if (!state.device) return;
   setBusy(true);
   try {
-    state.dev = await api(`/api/hardware/${state.device.device}/${action}`, { lease: action !== "estop", body: action === "estop" ? undefined : {} });
+    takeDevice(await api(`/api/hardware/${state.device.device}/${action}`, { lease: action !== "estop", body: action === "estop" ? undefined : {} }));
     showBox("run-error", null);
   } catch (e) {
     showBox("run-error", [h("strong", {}, `${t(`hw.${action}.error`)} (${e.status || ""}): `), detailText(errDetail(e))]);
@@ -568,7 +619,7 @@ function estop() {
   const btn = $("estop");
   btn.classList.add("pressed");
   fetchJSON(`/api/hardware/${state.device.device}/estop`, { method: "POST" })
-    .then((dev) => { state.dev = dev; paintDevice(); })
+    .then((dev) => { takeDevice(dev); paintDevice(); })
     .catch((e) => showBox("run-error", [h("strong", {}, `${t("hw.estop.error")} (${e.status || ""}): `), detailText(errDetail(e))]))
     .finally(() => setTimeout(() => btn.classList.remove("pressed"), 300));
 }
@@ -620,6 +671,7 @@ async function repaintLanguage() {
     const d = state.scenario;
     $("duration-hint").textContent = t("hw.duration.hint", { lecture: fmt(d.duration, 4, true), max: fmt(d.max_duration || d.duration, 4, true) });
     paintScenarioNote();
+    paintScenarioLinks();
   }
   if (state.device) {
     const info = state.device;
@@ -637,8 +689,27 @@ async function repaintLanguage() {
 
 // ---------------------------------------------------------------- main
 
+/**
+ * The sticky bars' heights as CSS variables (--topbar-h, --hwbar-h): the e-stop bar sits
+ * under the top bar and the side column under both, whatever the language and the
+ * window width make of their rows.
+ */
+function trackBarHeights() {
+  const root = document.documentElement.style;
+  const bars = [["--topbar-h", $("topbar")], ["--hwbar-h", $("hw-bar")]];
+  const measure = () => { for (const [name, el] of bars) root.setProperty(name, `${el.offsetHeight}px`); };
+  measure();
+  if (window.ResizeObserver) {
+    const ro = new ResizeObserver(measure);
+    for (const [, el] of bars) ro.observe(el);
+  }
+}
+
 async function main() {
-  setupLang(() => { repaintLanguage().catch(() => {}); });
+  setupLang(() => { renderUserBox(); repaintLanguage().catch(() => {}); });
+  renderUserBox(); // the page links at once; who is logged in when /api/auth/me answers
+  fetchMe().then(renderUserBox, () => {});
+  trackBarHeights();
   if (!window.Plotly) {
     showBox("fatal", "plotly.js could not be loaded (/vendor/plotly.min.js)");
     return;
@@ -646,7 +717,7 @@ async function main() {
   state.live = new LivePlot($("plot-live"));
   await state.live.reset({ duration: 20 });
   state.runs = new RunsView({ list: $("runs-list"), plot: $("plot-run"), info: $("run-info"), csv: $("run-csv"),
-    empty: $("runs-empty"), error: $("runs-error"), simNote: $("sim-note") }, scenarioDetail);
+    empty: $("runs-empty"), error: $("runs-error"), simNote: $("sim-note") }, scenarioDetail, liveSamples);
   hookKeys();
   $("port-select").addEventListener("change", renderPortNote);
   $("refresh-ports").addEventListener("click", loadPorts);
