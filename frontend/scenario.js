@@ -7,11 +7,11 @@
 // The lecture reference is asked for once per plant setting and reused.
 import { getLang, t, tr } from "./i18n.js";
 import { h, fmt, fmtPoles, fmtValue, fetchJSON, setupLang, fmtShort } from "./common.js";
-import { makeControl } from "./controls.js";
+import { makeControl, choiceLabel } from "./controls.js";
 import { Plots, PIN_GLYPHS, stepMarks } from "./plots.js";
 import { FrequencyView, renderMarginsTable, marginsOf } from "./freq.js";
 import { Tuner } from "./tune.js";
-import { renderRich, texNode } from "./lab/tex.js";
+import { renderRich, texNode, numberTex, matrixTex, isNumericArray } from "./lab/tex.js";
 import { metricLabel, metricDisplay, metricNote, designLabel, designUnit, designHidden, designSimulated, presetLabel, presetNote, methodLabel } from "./lab/labels.js";
 import { renderFacts } from "./lab/facts.js";
 import { HistorySync, readQuery } from "./lab/urlstate.js";
@@ -538,13 +538,6 @@ function renderMetrics(r) {
 
 // ---------------------------------------------------------------- design
 
-function numTex(x) {
-  return fmt(x, 4, true).replace(/\u2212/g, "-").replace(/\u00d710([\u207b\u2070-\u2079\u00b9\u00b2\u00b3]+)/, (m, e) => {
-    const map = { "\u207b": "-", "\u2070": "0", "\u00b9": "1", "\u00b2": "2", "\u00b3": "3", "\u2074": "4", "\u2075": "5", "\u2076": "6", "\u2077": "7", "\u2078": "8", "\u2079": "9" };
-    return `\\times 10^{${[...e].map((c) => map[c] ?? c).join("")}}`;
-  });
-}
-
 function polyTex(coefs) {
   const n = coefs.length - 1;
   const terms = [];
@@ -552,17 +545,12 @@ function polyTex(coefs) {
     if (c === 0 || c === null) return;
     const p = n - i;
     const ac = Math.abs(c);
-    const coef = p > 0 && Math.abs(ac - 1) < 1e-12 ? "" : numTex(ac);
+    const coef = p > 0 && Math.abs(ac - 1) < 1e-12 ? "" : numberTex(ac);
     const pow = p === 0 ? "" : p === 1 ? "s" : `s^{${p}}`;
     terms.push({ neg: c < 0, body: `${coef}${coef && pow ? "\\," : ""}${pow}` });
   });
   if (!terms.length) return "0";
   return terms.map((tm, i) => (i === 0 ? (tm.neg ? "-" : "") + tm.body : `${tm.neg ? " - " : " + "}${tm.body}`)).join("");
-}
-
-function matrixTex(v) {
-  const rows = v.every((x) => Array.isArray(x)) ? v : [v];
-  return `\\begin{bmatrix}${rows.map((row) => row.map((x) => (typeof x === "number" ? numTex(x) : "\\cdot")).join(" & ")).join(" \\\\ ")}\\end{bmatrix}`;
 }
 
 function designValue(key, v, unit, run) {
@@ -583,8 +571,7 @@ function designValue(key, v, unit, run) {
     return renderRich(h("span"), parts.join(", "));
   }
   if (typeof v === "boolean") return h("span", {}, v ? t("yes") : t("no"));
-  if (Array.isArray(v) && v.length && v.length <= 12 && (v.every((x) => typeof x === "number" || x === null)
-      || v.every((row) => Array.isArray(row) && row.every((x) => typeof x === "number" || x === null)))) {
+  if (isNumericArray(v)) {
     if (v.length === 1 && typeof v[0] === "number") return h("span", {}, `${fmt(v[0])}${unit ? ` ${unit}` : ""}`);
     return texNode(matrixTex(v), fmtValue(v));
   }
@@ -711,6 +698,10 @@ function repaintLanguage() {
 
 // ---------------------------------------------------------------- pins
 
+// a parameter name that is the lecture's symbol (T_f, K_P, a0, omega_n): shown as the symbol
+const SYMBOL_NAME = /^(?:[A-Za-z]|alpha|beta|gamma|delta|zeta|theta|lambda|mu|rho|sigma|tau|phi|omega)(?:_[A-Za-z0-9]{1,3}|[0-9]{1,2})?$/;
+
+/** What a pin changed: "T_f = 2 s" for a symbol, "label: choice" for a choice or a switch. */
 function paramSummary(run) {
   const parts = [];
   const params = (run && run.params) || {};
@@ -718,8 +709,14 @@ function paramSummary(run) {
     const v = params[c.name];
     if (v === undefined || JSON.stringify(v) === JSON.stringify(c.lecture)) continue;
     const unit = c.spec.unit ? ` ${c.spec.unit}` : "";
-    const shown = typeof v === "number" ? fmtShort(v) : typeof v === "boolean" ? (v ? t("params.on") : t("params.off")) : String(v);
-    parts.push(`${c.name} = ${shown}${typeof v === "number" ? unit : ""}`);
+    if (typeof v === "number" && SYMBOL_NAME.test(c.name)) {
+      parts.push(`${c.name.replace(/^([A-Za-z]+)([0-9]+)$/, "$1_$2")} = ${fmtShort(v)}${unit}`);
+      continue;
+    }
+    // a name that is not a symbol (u_before, T_I_rule): the parameter's label
+    const shown = typeof v === "number" ? `${fmtShort(v)}${unit}` : typeof v === "boolean" ? (v ? t("params.on") : t("params.off"))
+      : c.spec.kind === "choice" ? choiceLabel(c.spec, v) : fmtValue(v);
+    parts.push(`${tr(c.spec.label) || c.name}: ${shown}`);
   }
   const preset = run && run.plant && run.plant.preset;
   if (preset && preset !== "ideal") parts.push(presetLabel(state.detail, preset));
@@ -844,13 +841,28 @@ async function copyLink() {
 
 // ---------------------------------------------------------------- setup
 
+/**
+ * A control of controls.js whose choices carry no tooltip: an option's title is its wire
+ * value (`pade1`, `half_rule`), an internal key; the option's text already says it.
+ */
+function pageControl(spec, group) {
+  const c = makeControl(spec, group, onControlChange);
+  const untitle = () => {
+    if (c.input && c.input.tagName === "SELECT") for (const o of c.input.options) o.removeAttribute("title");
+  };
+  const refresh = c.refreshLang;
+  c.refreshLang = () => { refresh(); untitle(); };
+  untitle();
+  return c;
+}
+
 function buildControls() {
   const d = state.detail;
   const box = $("params");
-  state.params = (d.params || []).map((spec) => makeControl(spec, "params", onControlChange));
+  state.params = (d.params || []).map((spec) => pageControl(spec, "params"));
   box.replaceChildren(...state.params.map((c) => c.el));
   const pbox = $("plant-params");
-  state.plant = (d.plant_params || []).map((spec) => makeControl(spec, "plant", onControlChange));
+  state.plant = (d.plant_params || []).map((spec) => pageControl(spec, "plant"));
   pbox.replaceChildren(...state.plant.map((c) => c.el));
   if (!state.plant.length && !Object.keys(d.presets || {}).length) $("plant-panel").hidden = true;
 

@@ -7,7 +7,7 @@
 // fact says why it is not compared instead of "as in the lecture".
 import { t, tr } from "../i18n.js";
 import { h, fmt, fmtPoles, fmtValue } from "../common.js";
-import { renderRich } from "./tex.js";
+import { renderRich, texNode, matrixTex, isNumericArray } from "./tex.js";
 import { presetLabel, presetNoteFacts, sourceText } from "./labels.js";
 
 export function lookup(obj, path) {
@@ -57,12 +57,17 @@ export function factHolds(f, now) {
   }
 }
 
-function factShown(now) {
-  if (Array.isArray(now) && now.length && now.every((z) => Array.isArray(z) && z.length === 2)) {
+/** A computed value as shown: a set of poles, yes/no, a number, or a typeset vector/matrix. */
+function factShown(now, f) {
+  if (Array.isArray(now) && now.length && now.every((z) => Array.isArray(z) && z.length === 2)
+      && (f.relation === "\u220b" || /poles|zeros/.test(f.key || ""))) {
     return `{${fmtPoles(now).join(", ")}}`;
   }
   if (typeof now === "boolean") return now ? t("yes") : t("no");
-  return typeof now === "number" ? fmt(now) : fmtValue(now);
+  if (typeof now === "number") return fmt(now);
+  // a vector or matrix (the mode decomposition's X, a gain row): as the design table shows it
+  if (isNumericArray(now)) return texNode(matrixTex(now), fmtValue(now));
+  return fmtValue(now);
 }
 
 // one digit more than the lecture prints, at least the usual three
@@ -151,9 +156,9 @@ export function renderFacts(ul, detail, r, ctx) {
           li.append(btn);
         }
       } else if (now !== undefined) {
-        const shown = typeof now === "number" ? `${fmt(now / scale, factDigits(f.printed))}${unit}`
-          : `${factShown(now)}${f.relation === "\u220b" ? unit : ""}`;
-        li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: ${shown}${!numeric && f.unit ? ` ${UNIT_SHOWN[f.unit] || f.unit}` : ""}`));
+        const shown = typeof now === "number" ? `${fmt(now / scale, factDigits(f.printed))}${unit}` : factShown(now, f);
+        const after = `${typeof now !== "number" && f.relation === "\u220b" ? unit : ""}${!numeric && f.unit ? ` ${UNIT_SHOWN[f.unit] || f.unit}` : ""}`;
+        li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: `, shown, after));
         if (numeric && applies === "unstable") {
           li.append(h("span", { class: "badge badge-na", "data-testid": `fact-${f.id}-na` }, t("facts.naUnstable")));
           li.append(h("span", { class: "fact-hint", "data-testid": `fact-${f.id}-why` }, t("facts.unstableWhy")));

@@ -7,6 +7,8 @@
 // text, English words and equation/figure references ("(5.24)", "fig. 5.13") end a run.
 // Pure: no DOM except renderRich/texNode; no eval.
 
+import { fmt } from "../common.js";
+
 const GREEK_NAMES = {
   alpha: "\\alpha", beta: "\\beta", gamma: "\\gamma", delta: "\\delta", epsilon: "\\varepsilon",
   zeta: "\\zeta", eta: "\\eta", theta: "\\theta", kappa: "\\kappa", lambda: "\\lambda", mu: "\\mu",
@@ -349,6 +351,30 @@ function unicodeGreek(name) {
   const tex = GREEK_NAMES[name];
   const found = Object.entries(GREEK_CHARS).find(([, v]) => v === tex);
   return found ? found[0] : name;
+}
+
+// ---------------------------------------------------------------- numbers
+
+const SUPER_DIGITS = { "\u207b": "-", "\u2070": "0", "\u00b9": "1", "\u00b2": "2", "\u00b3": "3", "\u2074": "4",
+  "\u2075": "5", "\u2076": "6", "\u2077": "7", "\u2078": "8", "\u2079": "9" };
+
+/** TeX of a number as the page prints it (4 digits): 1.5×10⁻³ → 1.5 \times 10^{-3}. */
+export function numberTex(x) {
+  return fmt(x, 4, true).replace(/\u2212/g, "-").replace(/\u00d710([\u207b\u2070-\u2079\u00b9\u00b2\u00b3]+)/,
+    (m, e) => `\\times 10^{${[...e].map((c) => SUPER_DIGITS[c] ?? c).join("")}}`);
+}
+
+/** Whether v is a vector or matrix of numbers (null allowed), at most `max` rows. */
+export function isNumericArray(v, max = 12) {
+  if (!Array.isArray(v) || !v.length || v.length > max) return false;
+  const num = (x) => typeof x === "number" || x === null;
+  return v.every(num) || v.every((row) => Array.isArray(row) && row.length && row.every(num));
+}
+
+/** TeX of a vector (a row) or a matrix of numbers: a bracketed matrix. */
+export function matrixTex(v) {
+  const rows = v.every((x) => Array.isArray(x)) ? v : [v];
+  return `\\begin{bmatrix}${rows.map((row) => row.map((x) => (typeof x === "number" ? numberTex(x) : "\\cdot")).join(" & ")).join(" \\\\ ")}\\end{bmatrix}`;
 }
 
 // ---------------------------------------------------------------- DOM
