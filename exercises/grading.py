@@ -473,6 +473,8 @@ def _strip_unit(text: str, unit: str | None) -> str:
     t = text.strip()
     u = unicodedata.normalize("NFKC", unit).strip()
     tn = unicodedata.normalize("NFKC", t)
+    if u and tn.endswith("]") and tn[:-1].rstrip().endswith(u):  # "0.5 [rad/s]"
+        tn = tn[:-1].rstrip()
     if u and tn.endswith(u) and len(tn) > len(u):
         return tn[: -len(u)].rstrip(" []")
     return text
