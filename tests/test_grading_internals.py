@@ -9,12 +9,15 @@ differences left to the symbolic check, slips named.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 import sympy as sp
 
 from exercises import ExpressionAnswer, NumberAnswer, SymbolSpec, grade, specs
 from exercises.grading import (
+    _NP_FUNCS,
     _close,
     _Cmp,
     _compare_exprs,
@@ -154,6 +157,18 @@ def test_values_at_sqrt_of_negative_reals_is_imaginary() -> None:
     np.testing.assert_allclose(ours, ref, rtol=1e-15)
     assert np.all(ours.real[:3] == 0) and np.all(ref.real[:3] == 0)
     assert np.all(ours.imag[3:] == 0) and list(ours.real[3:]) == [1.5, 0.2]
+
+
+def test_values_at_is_vectorized() -> None:
+    # numbers, constants and every function of _NP_FUNCS in numpy at once: 5000 points in
+    # milliseconds (point by point through sympy this takes a minute)
+    e = sum(f(x / 3) for f in _NP_FUNCS) + sp.pi * x + sp.E + sp.I * x \
+        + sp.Rational(2, 3) * x**2 + sp.sqrt(x) + x ** sp.Rational(1, 3) + x**-3
+    pts = np.exp(1j * np.linspace(0, 6, 5000)) * 1.3
+    t0 = time.perf_counter()
+    v = _values_at(e, {"x": pts}, len(pts))
+    assert time.perf_counter() - t0 < 1.5
+    np.testing.assert_allclose(v[::997], _sympy_at(e, pts[::997]), rtol=1e-12)
 
 
 def test_values_at_point_by_point_fallback() -> None:
