@@ -99,6 +99,7 @@ export class CartPendulum {
     this.pend.append(this.rod, this.bob, this.pivot);
     this.svg.append(this.cart, this.pend);
     this.readout = svg("text", { x: 12, y: 18, "font-size": 13, fill: "#1c2430", "data-testid": "apparatus-readout" });
+    this.readout.style.whiteSpace = "pre"; // the gaps between t, x and θ (SVG collapses spaces)
     this.svg.append(this.readout);
 
     this.slider = h("input", { type: "range", class: "slider anim-time", "data-testid": "apparatus-time", "aria-label": tr_("anim.time") });
