@@ -5,6 +5,7 @@
 import { t } from "./i18n.js";
 import { h, fmt } from "./common.js";
 import { plotConfig, drawPlot } from "./lab/plotkit.js";
+import { renderRich } from "./lab/tex.js";
 
 const PALETTE = ["#1f5fbf", "#8e44ad", "#138a9e", "#8c564b"];
 const COLOR_P = "#2a9d3a";   // ω_P, φ_M
@@ -351,7 +352,7 @@ export function renderMarginsTable(panel, table, result) {
     const changed = isNum(a) && isNum(b) ? Math.abs(a - b) > 1e-3 * Math.max(Math.abs(a), Math.abs(b), 1e-12) : a !== b;
     const bad = (v) => (k === "gain_margin" && isNum(v) && v <= 1) || (k === "phase_margin_deg" && isNum(v) && v <= 0);
     tbody.append(h("tr", { "data-margin": k, class: changed ? "differs" : "" },
-      h("th", { scope: "row" }, t(`margin.${k}`)),
+      renderRich(h("th", { scope: "row" }), t(`margin.${k}`)), // the symbols typeset, as in the design table
       h("td", { class: `num${bad(a) ? " margin-bad" : ""}`, "data-testid": `margin-${k}-current` }, fmtMargin(k, cur)),
       h("td", { class: `num${bad(b) ? " margin-bad" : ""}`, "data-testid": `margin-${k}-lecture` }, fmtMargin(k, ref))));
   }
