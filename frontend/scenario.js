@@ -775,7 +775,7 @@ function paramLines(r) {
   const preset = (r && r.plant && r.plant.preset) || state.preset;
   lines.push(`${t("plant.preset")}: ${presetLabel(state.detail, preset)}${state.plant.some((c) => c.isChanged()) ? ` (${t("export.plantEdited")})` : ""}${items.some((x) => x.endsWith("*")) ? ` · * ${t("export.changed")}` : ""}`);
   for (const p of state.pins) lines.push(`${PIN_GLYPHS[p.n % PIN_GLYPHS.length]} ${p.label}: ${p.summary}`);
-  lines.push(`Control Lab · ${new Date().toISOString().slice(0, 16).replace("T", " ")} · ${location.href}`);
+  lines.push({ text: `Control Lab · ${new Date().toISOString().slice(0, 16).replace("T", " ")} · ${location.href}`, plain: true });
   return lines;
 }
 
@@ -785,7 +785,7 @@ function exportSpec() {
   if (!state.freq.section.hidden) {
     for (const div of [state.freq.bode, state.freq.nyquist]) plots.push({ div, height: div.layout ? div.layout.height : 430 });
   }
-  const key = keyItems(r).map((k) => ({ ...k, label: k.label.replace(/_\{?([A-Za-z0-9]+)\}?/g, "$1") }));
+  const key = keyItems(r);
   for (const p of state.pins) key.push({ label: p.label, marker: PIN_GLYPHS[p.n % PIN_GLYPHS.length], color: "#333" });
   return { plots, title: `${figureText()} ${tr(state.detail.title)}`, lines: paramLines(r), key, width: 1000 };
 }

@@ -411,9 +411,18 @@ def _png_size(data: bytes) -> tuple[int, int]:
     return int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
 
 
+def _svg_text(el: ET.Element) -> str:
+    """The text of an SVG <text> in plain notation: a subscript tspan as _x, superscript ^x."""
+    out = el.text or ""
+    for child in el:
+        mark = {"sub": "_", "super": "^"}.get(child.get("baseline-shift", ""), "")
+        out += mark + _svg_text(child) + (child.tail or "")
+    return out
+
+
 def _header_text(root: ET.Element) -> str:
     """The text of the figure's own header (the <text> elements outside the plots)."""
-    return " ".join("".join(el.itertext()) for el in root if el.tag == f"{SVG_NS}text")
+    return " ".join(_svg_text(el) for el in root if el.tag == f"{SVG_NS}text")
 
 
 @pytest.mark.parametrize(("screen", "lang"), CASES)
@@ -439,13 +448,16 @@ def test_svg_and_png_export_the_figure(server, browser, screen, lang):
         height = int(root.get("height"))
         head = _header_text(root)
         # title with the figure number, in the page's language
-        first = "".join(next(el for el in root if el.tag == f"{SVG_NS}text").itertext())
-        assert first == f"{fig_id} {detail['title'][lang]}"
+        first = _svg_text(next(el for el in root if el.tag == f"{SVG_NS}text"))
+        assert first == f"{fig_id} {detail['title'][lang]}"  # "v_0": v with a subscript 0
         assert fig_id == ("図 5.14" if lang == "ja" else "Fig. 5.14")
-        # one name = value per parameter, the changed one marked
+        # one name = value per parameter (the symbols as subscripts), the changed one marked
         assert "T_f = 2 s *" in head, head
+        assert "v_max = 0.015 m/s" in head and "omega = 0.25" not in head, head
         for p in detail["params"]:
-            assert re.search(rf"(^|[ :,]){re.escape(p['name'])} = ", head), p["name"]
+            name = {"omega": "ω", "a0": "a0"}.get(p["name"], p["name"])
+            assert re.search(rf"(^|[ :,]){re.escape(name)} = ", head), p["name"]
+        assert f"?id={SID}&T_f=2" in head  # the link as it is, no subscript in it
         assert f"{keys[3]}: {detail['preset_labels']['ideal'][lang]}" in head
         # the key: line styles, the reference, the pin
         for label in keys[:3]:

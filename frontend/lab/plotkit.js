@@ -2,6 +2,7 @@
 // nothing that talks to the network, the page's language), an in-place update that skips a
 // plot whose figure did not change, and the export of several plots as one PNG/SVG figure.
 import { getLang } from "../i18n.js";
+import { plotlyText } from "./tex.js";
 
 export const FONT = "system-ui, 'Noto Sans CJK JP', 'Noto Sans JP', 'Hiragino Sans', 'Yu Gothic', sans-serif";
 export const PALETTE = ["#1f5fbf", "#d62728", "#2a9d3a", "#e67e00", "#8e44ad", "#8c564b", "#d6459b", "#138a9e", "#7f7f00"];
@@ -229,6 +230,17 @@ function svgText(dataUrl) {
 const XML_ESC = { "<": "&lt;", ">": "&gt;", "&": "&amp;", '"': "&quot;" };
 const esc = (s) => String(s).replace(/[<>&"]/g, (c) => XML_ESC[c]);
 
+/**
+ * SVG text content of a text in the lecture's plain notation (XML-escaped): the formulas'
+ * subscripts and superscripts as tspans (v_0 → v₀ set lower and smaller), Greek names as
+ * letters, as the plots' own axis titles show them.
+ */
+export function svgRich(text) {
+  return plotlyText(String(text)).replace(/"/g, "&quot;")
+    .replace(/<sub>(.*?)<\/sub>/g, '<tspan baseline-shift="sub" font-size="75%">$1</tspan>')
+    .replace(/<sup>(.*?)<\/sup>/g, '<tspan baseline-shift="super" font-size="75%">$1</tspan>');
+}
+
 /** Wrap text into lines of at most `max` characters (CJK counts double). */
 function wrap(text, max) {
   const out = [];
@@ -245,19 +257,23 @@ function wrap(text, max) {
 
 /**
  * One SVG document of several plots, under a header: title (with the figure number),
- * parameter lines and a key ([{label, color, width, dash, opacity}]).
+ * parameter lines (strings, or {text, plain: true} for text that is no notation) and a key
+ * (texts in plain notation, their symbols set as in the plots) ([{label, color, width, dash, opacity}]).
  * plots: [{div, height}] in order. Resolves to {svg, width, height}.
  */
 export async function figureSvg({ plots, title, lines = [], key = [], width = 1000 }) {
   const pad = 16;
   const parts = [];
   let y = pad + 20;
-  parts.push(`<text x="${pad}" y="${y}" font-size="20" font-weight="700">${esc(title)}</text>`);
+  parts.push(`<text x="${pad}" y="${y}" font-size="20" font-weight="700">${svgRich(title)}</text>`);
   y += 8;
   for (const line of lines) {
-    for (const l of wrap(line, Math.floor((width - 2 * pad) / 7.2))) {
+    // a line is plain notation, or {text, plain: true} taken as it is (a URL)
+    const plain = typeof line === "object" && line !== null && line.plain;
+    const text = typeof line === "object" && line !== null ? line.text : line;
+    for (const l of wrap(text, Math.floor((width - 2 * pad) / 7.2))) {
       y += 19;
-      parts.push(`<text x="${pad}" y="${y}" font-size="13" fill="#333">${esc(l)}</text>`);
+      parts.push(`<text x="${pad}" y="${y}" font-size="13" fill="#333">${plain ? esc(l) : svgRich(l)}</text>`);
     }
   }
   if (key.length) {
@@ -270,7 +286,7 @@ export async function figureSvg({ plots, title, lines = [], key = [], width = 10
       const dash = k.dash === "dash" ? ' stroke-dasharray="8 5"' : k.dash === "dot" ? ' stroke-dasharray="2 4"' : k.dash === "dashdot" ? ' stroke-dasharray="8 4 2 4"' : "";
       if (k.marker) parts.push(`<text x="${x + 10}" y="${y + 4}" font-size="13" fill="${esc(k.color || "#333")}">${esc(k.marker)}</text>`);
       else parts.push(`<line x1="${x}" y1="${y}" x2="${x + 36}" y2="${y}" stroke="${esc(k.color || "#333")}" stroke-width="${k.width || 2}"${dash} opacity="${k.opacity ?? 1}"/>`);
-      parts.push(`<text x="${x + 42}" y="${y + 4}" font-size="13" fill="#333">${esc(k.label)}</text>`);
+      parts.push(`<text x="${x + 42}" y="${y + 4}" font-size="13" fill="#333">${svgRich(k.label)}</text>`);
       row.push(k);
       x += w;
     }
