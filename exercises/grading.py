@@ -233,7 +233,7 @@ def _compare_values(a: np.ndarray, k: np.ndarray, rel: float, abs_: float) -> _C
         return _Cmp("equal")
     scale = np.maximum(np.maximum(np.abs(a), np.abs(k)), 1e-300)
     reldiff = np.abs(a - k) / scale
-    clear = max(1e-5, 100.0 * rel)
+    clear = max(1e-5, min(100.0 * rel, 0.1))  # a factor 2 is clear at any tolerance
     if float(np.max(reldiff)) <= clear and float(np.max(np.abs(a - k))) > abs_:
         return _Cmp("inconclusive")
     out = _Cmp("different")

@@ -66,6 +66,19 @@ def test_expression_tolerance_is_relative_1e8_by_default() -> None:
     assert grade("x*(1+10^-4)", loose, x).verdict == "correct"
 
 
+@pytest.mark.parametrize("rel", [1e-3, 5e-3, 1e-2, 5e-2])
+def test_loose_tolerance_still_names_clear_slips(rel: float) -> None:
+    # a factor 2 or a sign is clearly different at any tolerance, never "unverified"
+    kind = ExpressionAnswer(symbols=specs("x"), rel_tol=rel)
+    assert grade("2x", kind, x).details == {"slip": "factor"}
+    assert grade("-x", kind, x).details == {"slip": "sign"}
+    assert grade("x + 1", kind, x).details == {"slip": ""}
+    assert grade("x*(1 + 10^-4)", kind, x).verdict == "correct"
+    mat = MatrixAnswer(symbols=specs("x"), rel_tol=rel)
+    r = grade("[2x; 1]", mat, sp.Matrix([x, 1]))
+    assert r.verdict == "partial" and r.details == {"entries": [[False], [True]]}
+
+
 def test_expression_borderline_goes_to_the_symbolic_check() -> None:
     r = grade("x*(1+10^-7)", XK, x)  # too close to call numerically; simplify cannot decide
     assert r.verdict == "unverified" and r.correct is None and r.score == 0
