@@ -159,15 +159,15 @@ def test_values_at_sqrt_of_negative_reals_is_imaginary() -> None:
     assert np.all(ours.imag[3:] == 0) and list(ours.real[3:]) == [1.5, 0.2]
 
 
-def test_values_at_is_vectorized() -> None:
-    # numbers, constants and every function of _NP_FUNCS in numpy at once: 5000 points in
-    # milliseconds (point by point through sympy this takes a minute)
-    e = sum(f(x / 3) for f in _NP_FUNCS) + sp.pi * x + sp.E + sp.I * x \
-        + sp.Rational(2, 3) * x**2 + sp.sqrt(x) + x ** sp.Rational(1, 3) + x**-3
-    pts = np.exp(1j * np.linspace(0, 6, 5000)) * 1.3
+@pytest.mark.parametrize("e", [sp.pi * x, sp.E + x, sp.I * x, sp.Rational(2, 3) * x,
+                               *(f(x / 3) for f in _NP_FUNCS), sp.sqrt(x), x ** sp.Rational(1, 3)])
+def test_values_at_is_vectorized(e: sp.Expr) -> None:
+    # numpy over the whole array at once: 3000 points in about a millisecond (point by point
+    # through sympy this takes seconds)
+    pts = np.exp(1j * np.linspace(0, 6, 3000)) * 1.3
     t0 = time.perf_counter()
     v = _values_at(e, {"x": pts}, len(pts))
-    assert time.perf_counter() - t0 < 1.5
+    assert time.perf_counter() - t0 < 0.5
     np.testing.assert_allclose(v[::997], _sympy_at(e, pts[::997]), rtol=1e-12)
 
 
