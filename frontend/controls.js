@@ -182,7 +182,8 @@ export function makeControl(spec, group, onChange) {
       for (const c of spec.choices || []) {
         const value = typeof c === "object" && c !== null ? c.value : c;
         const text = typeof c === "object" && c !== null && c.label ? tr(c.label) : choiceLabel(spec, value);
-        input.append(h("option", { value: String(value), title: String(value) }, text));
+        // no title: the wire value (`pade1`, `half_rule`) is an internal key, the text says it
+        input.append(h("option", { value: String(value) }, text));
       }
       input.value = String(ctl.value);
     };

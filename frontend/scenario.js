@@ -841,19 +841,9 @@ async function copyLink() {
 
 // ---------------------------------------------------------------- setup
 
-/**
- * A control of controls.js whose choices carry no tooltip: an option's title is its wire
- * value (`pade1`, `half_rule`), an internal key; the option's text already says it.
- */
+/** A control of controls.js wired to this page. */
 function pageControl(spec, group) {
-  const c = makeControl(spec, group, onControlChange);
-  const untitle = () => {
-    if (c.input && c.input.tagName === "SELECT") for (const o of c.input.options) o.removeAttribute("title");
-  };
-  const refresh = c.refreshLang;
-  c.refreshLang = () => { refresh(); untitle(); };
-  untitle();
-  return c;
+  return makeControl(spec, group, onControlChange);
 }
 
 function buildControls() {
