@@ -159,12 +159,14 @@ def test_values_at_sqrt_of_negative_reals_is_imaginary() -> None:
     assert np.all(ours.imag[3:] == 0) and list(ours.real[3:]) == [1.5, 0.2]
 
 
-@pytest.mark.parametrize("e", [sp.pi * x, sp.E + x, sp.I * x, sp.Rational(2, 3) * x,
-                               *(f(x / 3) for f in _NP_FUNCS), sp.sqrt(x), x ** sp.Rational(1, 3)])
-def test_values_at_is_vectorized(e: sp.Expr) -> None:
-    # numpy over the whole array at once: 3000 points in about a millisecond (point by point
-    # through sympy this takes seconds)
-    pts = np.exp(1j * np.linspace(0, 6, 3000)) * 1.3
+@pytest.mark.parametrize(("e", "n"), [
+    *((c, 20_000) for c in (sp.pi * x, sp.E + x, sp.I * x, sp.Rational(2, 3) * x, 3 * x)),
+    *((f(x / 3), 3000) for f in _NP_FUNCS), (sp.sqrt(x), 3000), (x ** sp.Rational(1, 3), 3000),
+])
+def test_values_at_is_vectorized(e: sp.Expr, n: int) -> None:
+    # numpy over the whole array at once: thousands of points in about a millisecond (point
+    # by point through sympy this takes seconds)
+    pts = np.exp(1j * np.linspace(0, 6, n)) * 1.3
     t0 = time.perf_counter()
     v = _values_at(e, {"x": pts}, len(pts))
     assert time.perf_counter() - t0 < 0.5
