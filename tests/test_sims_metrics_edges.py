@@ -405,3 +405,162 @@ def test_note_keeps_the_first_when_asked() -> None:
     assert m.messages["k"] is first and m.notes["k"] == first.en
     m.note("k", second)
     assert m.messages["k"] is second and m.notes["k"] == second.en
+
+
+# ---------------------------------------------------------------- exact thresholds
+
+
+def test_segment_tolerance_is_strict_and_the_scale_is_the_largest_value() -> None:
+    # a change of exactly ``tol`` is not a jump ("more than tol")
+    assert metrics.step_segments(np.repeat([0.0, 0.5], 200), tol=0.5) == [(0, 400)]
+    assert metrics.step_segments(np.repeat([0.0, 0.5], 200), tol=0.4999) == [(0, 200), (200, 400)]
+    # the scale is max |r|, not min |r|: a 1e-6 wobble at 1e4 after a start at 0 is no jump
+    r = np.repeat([0.0, 1e4, 1e4 + 1e-6], 200)
+    assert metrics.step_segments(r) == [(0, 200), (200, 600)]
+
+
+def test_zero_step_rule_is_below_1e_15() -> None:
+    t = _t(10)
+    out, notes = metrics.step_metrics(t, np.linspace(0.0, 1e-15, 10), 0.0, 1e-15)
+    assert "overshoot_pct" not in notes and out["overshoot_pct"] == 0.0
+    out, notes = metrics.step_metrics(t, np.linspace(0.0, 1e-15, 10), 0.0, 0.9e-15)
+    assert notes == {"overshoot_pct": "zero step size"}
+    # its steady-state error is target − the last sample (not the first or second)
+    y = np.array([0.1, 0.2, 0.3, 0.4])
+    out, _ = metrics.step_metrics(_t(4), y, 1.0, 1.0)
+    assert out["steady_state_error"] == pytest.approx(0.6)
+
+
+def test_settling_time_of_a_segment_that_starts_late() -> None:
+    t = 7.0 + _t(100, 1.0)  # times are measured from the segment's start
+    y = np.ones(100)
+    y[:30] = 0.5
+    out, _ = metrics.step_metrics(t, y, 0.0, 1.0)
+    assert out["settling_time"] == pytest.approx(30.0)
+    # the 5 % rule uses the segment's own length too: leaving at 94 of 99 s is 5.05 %
+    y = np.ones(100)
+    y[94] = 0.5
+    out, notes = metrics.step_metrics(t, y, 0.0, 1.0)
+    assert out["settling_time"] == pytest.approx(95.0) and "settling_time" not in notes
+
+
+def test_settling_exactly_5_percent_before_the_end_is_judged() -> None:
+    t = _t(101, 1.0)
+    y = np.ones(101)
+    y[95] = 0.5  # 5.0 s of 100 s remain: not "less than 5 %"
+    out, notes = metrics.step_metrics(t, y, 0.0, 1.0)
+    assert out["settling_time"] == pytest.approx(96.0) and "settling_time" not in notes
+
+
+def test_settling_in_a_short_segment() -> None:
+    # 10 samples: the second-to-last outside, 1 s of 9 s remain (11 %): settled at 9 s
+    t = _t(10, 1.0)
+    y = np.ones(10)
+    y[8] = 0.5
+    out, notes = metrics.step_metrics(t, y, 0.0, 1.0)
+    assert out["settling_time"] == pytest.approx(9.0) and "settling_time" not in notes
+    # several samples outside, the last of them the final sample: not settled
+    y = np.ones(10)
+    y[2] = y[5] = y[9] = 0.5
+    out, notes = metrics.step_metrics(t, y, 0.0, 1.0)
+    assert math.isnan(out["settling_time"])
+    # a single sample outside the band: nothing to settle in, not an index error
+    out, notes = metrics.step_metrics(np.array([0.0]), np.array([0.0]), 0.0, 1.0)
+    assert math.isnan(out["settling_time"])
+    assert notes["settling_time"] == "did not settle within ±2 % before the next step"
+
+
+def test_max_abs_error_of_a_negative_error() -> None:
+    v = metrics.compute(_t(3), np.zeros(3), np.array([3.0, -1.0, 0.0])).values
+    assert v["max_abs_error"] == pytest.approx(3.0)  # r − y = −3 is the largest |e|
+
+
+def test_saturation_threshold_is_inclusive() -> None:
+    limit = 2.0
+    u = np.array([limit * (1 - 1e-9), 0.0])
+    v = metrics.compute(_t(2), np.zeros(2), np.zeros(2), u=u, saturation_limit=limit).values
+    assert v["saturated_fraction"] == pytest.approx(0.5)
+
+
+def test_two_samples_are_enough_to_measure() -> None:
+    m = metrics.compute(_t(2), np.ones(2), np.ones(2))
+    assert m.values["iae"] == 0.0
+    assert m.messages["overshoot_pct"].id == "metrics.no_reference_step"
+    m = metrics.compute(_t(2), np.array([0.0, 1.0]), np.array([0.0, 1.0]))
+    assert m.messages["overshoot_pct"].id == "metrics.reference_not_stepwise"
+    # a disturbance in a two-sample run: at the second sample one is left (nothing to
+    # measure), at the first both are
+    m = metrics.compute(_t(2), np.ones(2), np.array([1.0, 0.5]), disturbance_at=0.005)
+    assert math.isnan(m.values["disturbance_peak"])
+    assert m.messages["disturbance_peak"].id == "metrics.run_ends_before_disturbance"
+    assert m.messages["overshoot_pct"].id == "metrics.disturbance_before_step"
+    m = metrics.compute(_t(2), np.ones(2), np.array([1.0, 0.5]), disturbance_at=0.0)
+    assert m.messages["overshoot_pct"].id == "metrics.disturbance_before_step"
+    assert m.values["disturbance_peak"] == pytest.approx(0.5)
+
+
+def test_disturbance_with_two_samples_after_it() -> None:
+    t = _t(10)
+    y = np.ones(10)
+    y[8:] = [0.5, 0.75]
+    m = metrics.compute(t, np.ones(10), y, disturbance_at=0.08)
+    assert m.values["disturbance_peak"] == pytest.approx(0.5)
+    assert m.values["final_error"] == pytest.approx(0.25)  # fewer than 50 samples: the last
+    assert math.isnan(m.values["recovery_time"])  # still outside at the last sample
+
+
+def test_recovery_band_is_inclusive_and_measured_from_the_last_sample_outside() -> None:
+    t = _t(101)
+    r = np.ones(101)
+    y = np.ones(101)
+    y[50] = 0.0  # e = 1 at t_d = 0.5 s
+    y[51:] = 1.0 - 0.1  # then exactly 10 % of the peak: within the band
+    m = metrics.compute(t, r, y, disturbance_at=0.5)
+    assert m.values["disturbance_peak"] == 1.0
+    assert m.values["recovery_time"] == pytest.approx(0.01)
+    # one sample outside (the peak, exactly 1.0): recovered one sample later, not at once
+    y[51:] = 1.0
+    m = metrics.compute(t, r, y, disturbance_at=0.5)
+    assert m.values["recovery_time"] == pytest.approx(0.01)
+    # outside again at the second-to-last sample only: recovered at the last
+    y[99] = 0.5
+    m = metrics.compute(t, r, y, disturbance_at=0.5)
+    assert m.values["recovery_time"] == pytest.approx(1.0 - 0.5)
+
+
+def test_a_two_segment_run_with_a_short_last_step() -> None:
+    r = np.r_[np.zeros(200), np.ones(50)]
+    m = metrics.compute(_t(250), r, r.copy())
+    assert m.steps == [] and m.messages["steps"].id == "metrics.last_step_cut_short"
+
+
+def test_typical_segment_is_the_median_of_all_but_the_last() -> None:
+    r = np.r_[np.zeros(300), np.ones(100), np.zeros(110)]  # median(300, 100) = 200
+    m = metrics.compute(_t(len(r)), r, r.copy())
+    assert len(m.steps) == 2 and "steps" not in m.notes  # 110 ≥ 0.5 · 200
+
+
+def test_a_start_already_at_the_reference_is_no_step() -> None:
+    for level in (1.0, 1000.0, -1000.0):
+        y = np.full(300, level)
+        y[0] = level + 4e-16 * max(1.0, abs(level))  # within 1e-15 of the level, relative
+        m = metrics.compute(_t(300), np.full(300, level), y)
+        assert m.steps == [], level
+    # a hundred times that is a (tiny) step
+    y = np.full(300, 1000.0)
+    y[0] = 1000.0 + 1e-10
+    assert len(metrics.compute(_t(300), np.full(300, 1000.0), y).steps) == 1
+    # exactly 1e-15 (at a level below 1) is a step; 1.5e-15 near 0 is one too
+    r = np.r_[np.zeros(300), np.full(300, 1e-15)]
+    assert len(metrics.compute(_t(600), r, np.zeros(600)).steps) == 1
+    y = np.zeros(300)
+    y[0] = 1.5e-15
+    assert len(metrics.compute(_t(300), np.zeros(300), y).steps) == 1
+
+
+def test_the_note_of_a_metric_names_the_first_step_that_failed() -> None:
+    n = 300
+    r = np.r_[np.zeros(n), np.ones(n), np.zeros(n), np.ones(n)]
+    y = np.r_[np.zeros(n), np.full(n, 0.5), np.zeros(n), np.full(n, 0.5)]
+    m = metrics.compute(_t(4 * n), r, y)
+    assert m.messages["rise_time"].params["t"] == pytest.approx(n * 0.01)
