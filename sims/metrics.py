@@ -130,7 +130,10 @@ def _disturbance_metrics(m: Metrics, t: np.ndarray, e: np.ndarray, t_d: float) -
     tail = max(1, len(e) // 50)
     m.values["final_error"] = float(np.mean(e[-tail:]))  # r − y at the end of the run
     outside = np.flatnonzero(np.abs(e) > 0.1 * peak)
-    if peak == 0.0 or len(outside) == 0:
+    if not math.isfinite(peak):  # a run that diverged after the disturbance never recovered
+        m.values["recovery_time"] = math.nan
+        m.note("recovery_time", message("metrics.not_recovered"))
+    elif peak == 0.0 or len(outside) == 0:
         m.values["recovery_time"] = 0.0
     elif outside[-1] >= len(e) - 1:
         m.values["recovery_time"] = math.nan

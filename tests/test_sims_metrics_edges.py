@@ -564,3 +564,12 @@ def test_the_note_of_a_metric_names_the_first_step_that_failed() -> None:
     y = np.r_[np.zeros(n), np.full(n, 0.5), np.zeros(n), np.full(n, 0.5)]
     m = metrics.compute(_t(4 * n), r, y)
     assert m.messages["rise_time"].params["t"] == pytest.approx(n * 0.01)
+
+
+def test_a_response_that_blows_up_after_the_disturbance_has_not_recovered() -> None:
+    y = np.ones(100)
+    y[60:] = [2.0] * 39 + [np.inf]
+    m = metrics.compute(_t(100), np.ones(100), y, disturbance_at=0.5)
+    assert m.values["disturbance_peak"] == math.inf
+    assert math.isnan(m.values["recovery_time"])
+    assert m.messages["recovery_time"].id == "metrics.not_recovered"
