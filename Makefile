@@ -17,7 +17,7 @@ help:
 	@echo "make setup     create .venv and pip install -e '.[test]' (idempotent)"
 	@echo "make chromium  apt-get install Debian's chromium if /usr/bin/chromium is missing"
 	@echo "make lint      ruff check ."
-	@echo "make bench     run bench/bench_engine.py and bench_scenarios.py, write bench/results/"
+	@echo "make bench     run bench/bench_{engine,scenarios,slider}.py, write bench/results/"
 	@echo "make mutation  mutation-test the core (bench/mutation.py), write bench/results/"
 
 $(PY):
@@ -55,9 +55,10 @@ test: setup chromium lint
 	$(MAKE) -C hardware test
 	$(PY) -m pytest -q
 
-bench: setup
+bench: setup chromium
 	$(PY) bench/bench_engine.py
 	$(PY) bench/bench_scenarios.py $(ARGS)
+	$(PY) bench/bench_slider.py
 
 # hours, not minutes: not part of `make test` (ARGS="--only metrics" for one target)
 mutation: setup
