@@ -543,3 +543,23 @@ def test_description_equations_are_typeset(server, browser, screen, sid):
         assert all(w > 4 and h > 8 and right <= width + 1 for w, h, right in boxes), boxes
     finally:
         _close(page)
+
+
+def test_an_unstable_design_says_which_lecture_facts_do_not_apply(server, browser):
+    """fig. 5.14 with T = 1e−4 (the sampled loop is unstable, issue 9): the page marks the
+    run unstable and the lecture's "converges"/"no overshoot" facts say they do not apply
+    instead of "as in the lecture"; at T = 0.5 they are compared again."""
+    page = open_page(browser, server, "/scenario.html?id=fig5.14&T=0.0001", "desktop", "ja")
+    try:
+        _wait_ready(page)
+        assert "不安定" in page.inner_text("[data-testid=metric-stable-current]")
+        for fid in ("converges", "no_overshoot"):
+            why = page.locator(f"[data-testid=fact-{fid}-why]")
+            assert why.is_visible(), fid
+            assert "不安定" in why.inner_text(), fid
+        page.goto(f"{server}/scenario.html?id=fig5.14&T=0.5")
+        _wait_ready(page)
+        assert page.locator("[data-testid=fact-converges-why]").count() == 0
+        assert page.js_errors == []
+    finally:
+        _close(page)
