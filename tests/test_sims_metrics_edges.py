@@ -452,6 +452,16 @@ def test_settling_exactly_5_percent_before_the_end_is_judged() -> None:
     assert out["settling_time"] == pytest.approx(96.0) and "settling_time" not in notes
 
 
+def test_settling_under_5_percent_before_the_end_of_a_uniform_grid() -> None:
+    # 22 samples: leaving the band at 20 of 21 s leaves 1 s, under 5 % (1.05 s)
+    t = _t(22, 1.0)
+    y = np.ones(22)
+    y[20] = 0.5
+    out, notes = metrics.step_metrics(t, y, 0.0, 1.0)
+    assert math.isnan(out["settling_time"])
+    assert notes["settling_time"] == "did not settle within ±2 % before the next step"
+
+
 def test_settling_in_a_short_segment() -> None:
     # 10 samples: the second-to-last outside, 1 s of 9 s remain (11 %): settled at 9 s
     t = _t(10, 1.0)
@@ -511,15 +521,17 @@ def test_disturbance_with_two_samples_after_it() -> None:
 
 def test_recovery_band_is_inclusive_and_measured_from_the_last_sample_outside() -> None:
     t = _t(101)
-    r = np.ones(101)
-    y = np.ones(101)
-    y[50] = 0.0  # e = 1 at t_d = 0.5 s
-    y[51:] = 1.0 - 0.1  # then exactly 10 % of the peak: within the band
+    r = np.zeros(101)
+    y = np.zeros(101)
+    y[50] = -1.0  # e = r − y = 1 at t_d = 0.5 s
+    y[51:] = -0.1  # then e = 0.1, exactly 10 % of the peak: within the band
     m = metrics.compute(t, r, y, disturbance_at=0.5)
     assert m.values["disturbance_peak"] == 1.0
     assert m.values["recovery_time"] == pytest.approx(0.01)
     # one sample outside (the peak, exactly 1.0): recovered one sample later, not at once
-    y[51:] = 1.0
+    r = np.ones(101)
+    y = np.ones(101)
+    y[50] = 0.0
     m = metrics.compute(t, r, y, disturbance_at=0.5)
     assert m.values["recovery_time"] == pytest.approx(0.01)
     # outside again at the second-to-last sample only: recovered at the last
