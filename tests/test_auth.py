@@ -5,15 +5,16 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
-from fastapi import FastAPI
+from fastapi import FastAPI, HTTPException
 from fastapi.testclient import TestClient
 
 from app import cli
 from app.config import Settings
 from app.main import create_app
-from app.routers.auth import CSRF_COOKIE, SESSION_COOKIE
+from app.routers.auth import CSRF_COOKIE, SESSION_COOKIE, rate_limit
 from app.services.accounts import RateLimiter
 
 PASSWORD = "correct horse 1"
@@ -93,7 +94,8 @@ def test_login_logout_wrong_password(app: FastAPI) -> None:
     assert r.status_code == 200, r.text
     assert c.get("/api/auth/me").status_code == 200
     old_session = c.cookies.get("cl_session")
-    assert c.post("/api/auth/logout", headers=csrf(c)).status_code == 200
+    r = c.post("/api/auth/logout", headers=csrf(c))
+    assert r.status_code == 200 and r.json() == {"ok": True}
     assert c.get("/api/auth/me").status_code == 401
     # the old token is dead on the server, not only deleted in the browser
     c2 = new_client(app)
@@ -207,3 +209,17 @@ def test_cli_database_options_in_either_position(command: list[str]) -> None:
                   "--data-dir", "B", *command[1:]])
     assert (args.data_dir, args.database_url) == (Path("B"), "sqlite:///x")
     assert parse(command).data_dir is None
+
+
+def test_rate_limit_refuses_even_a_sub_second_wait() -> None:
+    """A bucket refilled twice a second: the request after it is empty waits 0.5 s, and is
+    refused with Retry-After 1 (whole seconds, at least one), not let through."""
+    lim = RateLimiter(per_minute=120)
+    request = SimpleNamespace(app=SimpleNamespace(state=SimpleNamespace(login_limiter=lim)))
+    for _ in range(120):
+        rate_limit(request, "login", "10.0.0.1")  # type: ignore[arg-type]
+    with pytest.raises(HTTPException) as err:
+        rate_limit(request, "login", "10.0.0.1")  # type: ignore[arg-type]
+    assert err.value.status_code == 429
+    assert err.value.headers == {"Retry-After": "1"}
+    rate_limit(request, "login", "10.0.0.2")  # type: ignore[arg-type]  # another key: own bucket
