@@ -2,7 +2,7 @@
 
 Run against a running server (``python -m app``)::
 
-    .venv/bin/python bench/bench_slider.py --base http://127.0.0.1:8000
+    .venv/bin/python bench/bench_slider.py [--base http://127.0.0.1:8000]
 
 Writes ``bench/results/slider-<date>.json``. Drives ``scenario.html?id=fig5.14`` in Debian's
 Chromium through Playwright (1440×900) and measures, in the page:
@@ -29,12 +29,19 @@ Benchmarks never fail a test run: this script reports and exits 0 unless it cras
 from __future__ import annotations
 
 import argparse
+import contextlib
 import datetime as dt
 import json
 import os
 import platform
+import socket
 import statistics
+import subprocess
 import sys
+import tempfile
+import time
+import urllib.request
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -237,9 +244,42 @@ def _percent(share: float | None) -> float | None:
     return None if share is None else round(100 * share, 1)
 
 
+@contextlib.contextmanager
+def _server(base: str | None) -> Iterator[str]:
+    """``base``, or a ``python -m app`` of its own (temporary data dir, virtual device)."""
+    if base:
+        yield base
+        return
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    with tempfile.TemporaryDirectory() as data:
+        proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port),
+                                 "--data-dir", data], cwd=ROOT, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL)
+        url = f"http://127.0.0.1:{port}"
+        try:
+            deadline = time.monotonic() + 180
+            while True:
+                try:
+                    with urllib.request.urlopen(f"{url}/api/health", timeout=5) as r:
+                        if json.loads(r.read()).get("warm", True):
+                            break
+                except OSError:
+                    pass
+                if time.monotonic() > deadline or proc.poll() is not None:
+                    raise RuntimeError("the server did not start")
+                time.sleep(0.5)
+            yield url
+        finally:
+            proc.terminate()
+            proc.wait(10)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--base", default="http://127.0.0.1:8000", help="a running python -m app")
+    ap.add_argument("--base", default=None,
+                    help="a running python -m app (default: start one on a free port)")
     ap.add_argument("--scenario", default="fig5.14")
     ap.add_argument("--param", default="T_f", help="the slider that is moved")
     ap.add_argument("--changes", type=int, default=40, help="single changes timed")
@@ -247,8 +287,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--drags", type=int, default=3)
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
-    res = run(args.base.rstrip("/"), args.changes, args.drag_seconds, args.drags, args.param,
-              args.scenario)
+    with _server(args.base) as base:
+        res = run(base.rstrip("/"), args.changes, args.drag_seconds, args.drags, args.param,
+                  args.scenario)
     RESULTS.mkdir(parents=True, exist_ok=True)
     out = args.out or RESULTS / f"slider-{dt.date.today().isoformat()}.json"
     out.write_text(json.dumps(res, indent=2) + "\n")

@@ -97,21 +97,24 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
     out["overshoot_pct"] = max(0.0, float(np.max(z)) - 1.0) * 100.0
     out["undershoot_pct"] = max(0.0, -float(np.min(z))) * 100.0
     t_rel = t - t[0]
-    i10 = np.flatnonzero(z >= 0.1)
-    i90 = np.flatnonzero(z >= 0.9)
-    if len(i10) and len(i90):
-        out["rise_time"] = float(t_rel[i90[0]] - t_rel[i10[0]])
+    # first/last index by argmax of a mask (no index arrays: a slider re-measures 50 k samples)
+    reach90 = z >= 0.9
+    i90 = int(np.argmax(reach90))
+    if reach90[i90]:  # reaching 90 % means reaching 10 % no later
+        i10 = int(np.argmax(z >= 0.1))
+        out["rise_time"] = float(t_rel[i90] - t_rel[i10])
     else:
         out["rise_time"] = math.nan
         notes["rise_time"] = "did not reach 90 % of the step within the segment"
-    outside = np.flatnonzero(np.abs(z - 1.0) > SETTLING_BAND)
-    if len(outside) == 0:
+    outside = np.abs(z - 1.0) > SETTLING_BAND
+    last_out = len(z) - 1 - int(np.argmax(outside[::-1]))
+    if not outside[last_out]:
         out["settling_time"] = 0.0
-    elif outside[-1] >= len(z) - 1 or (t_rel[-1] - t_rel[outside[-1]]) < 0.05 * t_rel[-1]:
+    elif last_out >= len(z) - 1 or (t_rel[-1] - t_rel[last_out]) < 0.05 * t_rel[-1]:
         out["settling_time"] = math.nan
         notes["settling_time"] = "did not settle within ±2 % before the next step"
     else:
-        out["settling_time"] = float(t_rel[outside[-1] + 1])
+        out["settling_time"] = float(t_rel[last_out + 1])
     tail = max(1, len(y) // 50)
     out["steady_state_error"] = float(target - np.mean(y[-tail:]))
     return out, notes
@@ -182,10 +185,11 @@ def compute(
     t, r, y = t[:n], r[:n], y[:n]
     if n >= 2:
         e = r - y
+        abs_e = np.abs(e)
         dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
-        v["iae"] = float(np.sum(np.abs(e) * dt))
-        v["ise"] = float(np.sum(e * e * dt))
-        v["max_abs_error"] = float(np.max(np.abs(e)))
+        v["iae"] = float(np.dot(abs_e, dt))
+        v["ise"] = float(np.dot(e * e, dt))
+        v["max_abs_error"] = float(np.max(abs_e))
     else:
         v["iae"] = v["ise"] = v["max_abs_error"] = math.nan
         m.note("iae", message("metrics.too_few_samples"))
