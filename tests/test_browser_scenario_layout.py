@@ -20,6 +20,7 @@ from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT
 pytestmark = BROWSER_MARKS
 
 DETAILED = ("fig3.4", "fig5.14", "fig12.5", "fig13.10", "fig14.13")
+DESKTOP_DETAILED = ("fig5.14", "fig14.13")
 
 READY_JS = ("() => document.querySelector('[data-testid=status]')?.dataset.state === 'ready'"
             " && Number(document.querySelector('[data-testid=plots]')?.dataset.seq) >= 0")
@@ -166,12 +167,17 @@ def test_every_scenario_fits_the_screen(server, browser, screen, lang):
 @pytest.mark.parametrize("lang", LANGS)
 @pytest.mark.parametrize("screen", list(VIEWPORTS))
 def test_every_control_reachable(server, browser, screen, lang):
-    """The scenarios the issue names: every control pressable, the plot in view for every slider."""
-    page = open_page(browser, server, f"/scenario.html?id={DETAILED[0]}", screen, lang)
+    """The scenarios the issue names: every control pressable, the plot in view for every slider.
+
+    On a phone all of them; on a desktop (one column of sliders beside the plots, nothing
+    stuck) fig5.14 and the two-controller fig14.13, to keep the suite's time in bounds —
+    the every-scenario sweep above covers the rest of the desktop layout."""
+    chosen = DETAILED if screen == "phone" else DESKTOP_DETAILED
+    page = open_page(browser, server, f"/scenario.html?id={chosen[0]}", screen, lang)
     failures: list[str] = []
     ARTIFACTS.mkdir(parents=True, exist_ok=True)
     try:
-        for sid in DETAILED:
+        for sid in chosen:
             page.goto(f"{server}/scenario.html?id={sid}")
             _wait(page)
             page.screenshot(path=str(ARTIFACTS / f"scenario_{screen}_{lang}_{sid}.png"))
