@@ -74,7 +74,8 @@ EXERCISE_TESTS = _tests("test_exercises_ch*.py")
 GRADING_TESTS = [*_tests("test_grading_*.py"), *EXERCISE_TESTS]
 ACCOUNT_TESTS = ["tests/test_auth.py", "tests/test_exercises_api.py", "tests/test_gradebook.py"]
 KERNEL_TESTS = ("tests/test_sims_blocks.py", "tests/test_controller_steps.py",
-                "tests/test_controller_cards.py", "tests/test_sims_engine.py")
+                "tests/test_controller_cards.py", "tests/test_sims_controller_builders.py",
+                "tests/test_sims_engine.py")
 
 
 @dataclass(frozen=True)
