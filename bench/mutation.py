@@ -692,9 +692,15 @@ def main() -> None:
             rounds = [(list(mutants), timeout)]
             while rounds:
                 queue, limit = rounds.pop(0)
+                retry_later = args.retry_timeouts and limit == timeout
+
+                def keep_final(m: Mutant, retry_later: bool = retry_later) -> None:
+                    # a first-round timeout that gets a retry is written after the retry
+                    if not (retry_later and m.status == "timeout"):
+                        keep(m)
+
                 finished = _run_all(workers, target, queue, limit, line_tests,
-                                    on_done=None if args.retry_timeouts and limit == timeout
-                                    else keep)
+                                    on_done=keep_final)
                 timed_out = [m for m in finished if m.status == "timeout"]
                 if args.retry_timeouts and timed_out and limit == timeout:
                     print(f" (again with {4 * timeout:.0f} s: {len(timed_out)} timeouts)",
@@ -706,8 +712,6 @@ def main() -> None:
                 for m in finished:
                     m.explanation = explained.get(m.id)
                     results.append(m)
-                    if args.retry_timeouts and limit == timeout:
-                        keep(m)  # the first round's timeouts are written after their retry
             print(flush=True)
     finally:
         shutil.rmtree(base, ignore_errors=True)
