@@ -623,8 +623,9 @@ def main() -> None:
     ap.add_argument("--progress", type=Path, default=None,
                     help="append each mutant to this JSON-lines file as it finishes")
     ap.add_argument("--resume", type=Path, default=None,
-                    help="a --progress file of an interrupted run of the same commit: its "
-                         "finished mutants are not run again and go into this report")
+                    help="a --progress file of an interrupted run: its finished mutants (of "
+                         "an older commit: its kills, where the file is unchanged) are not "
+                         "run again and go into this report")
     ap.add_argument("--merge", nargs="+", type=Path,
                     help="combine the reports of partial runs into one (no mutants run)")
     args = ap.parse_args()
@@ -655,8 +656,21 @@ def main() -> None:
     resumed: list[Mutant] = []
     if args.resume and args.resume.exists():
         final = ("killed", "survived", "error") + (() if args.retry_timeouts else ("timeout",))
-        done = {m.id: m for m in _read_progress(args.resume)
-                if m.commit == commit and m.status in final}
+        unchanged: dict[tuple[str, str], bool] = {}
+
+        def reusable(m: Mutant) -> bool:
+            # the same commit: any verdict; an older one whose mutated file is unchanged:
+            # a kill (tests added since can only kill more), survivors are run again
+            if m.status not in final:
+                return False
+            if m.commit == commit:
+                return True
+            key = (m.path, m.commit)
+            if key not in unchanged:
+                unchanged[key] = bool(m.commit) and _unchanged(m.path, m.commit, commit)
+            return unchanged[key] and m.status == "killed"
+
+        done = {m.id: m for m in _read_progress(args.resume) if reusable(m)}
         resumed = [done[m.id] for _, ms in plan for m in ms if m.id in done]
         plan = [(t, [m for m in ms if m.id not in done]) for t, ms in plan]
         print(f"resumed {len(resumed)} finished mutants from {args.resume}", flush=True)
