@@ -97,3 +97,25 @@ def pressable(page: Any, selector: str) -> str | None:
       return `covered by ${hit.tagName.toLowerCase()}${hit.id ? "#" + hit.id : ""}` +
              `${typeof hit.className === "string" && hit.className ? "." + hit.className : ""}`;
     }""")
+
+
+# a link or button of the top bar two lines high or narrower than two letters: squashed
+_TOPBAR_JS = """() => {
+  const out = [];
+  for (const el of document.querySelectorAll('.topbar a, .topbar button')) {
+    const r = el.getBoundingClientRect();
+    if (!r.width) continue;
+    const fs = parseFloat(getComputedStyle(el).fontSize);
+    const text = el.textContent.trim();
+    if (r.height > 2.4 * fs) out.push(`${text} is ${Math.round(r.height)} px high`);
+    if (r.width < 1.5 * fs && text.length > 1) {
+      out.push(`${text} is ${Math.round(r.width)} px wide`);
+    }
+  }
+  return out;
+}"""
+
+
+def topbar_squashed(page: Any) -> list[str]:
+    """Top-bar links and buttons broken over lines or squeezed below two letters."""
+    return page.evaluate(_TOPBAR_JS)

@@ -22,7 +22,14 @@ import re
 import urllib.request
 
 import pytest
-from browser_layout import LANGS, VIEWPORTS, no_horizontal_overflow, open_page, pressable
+from browser_layout import (
+    LANGS,
+    VIEWPORTS,
+    no_horizontal_overflow,
+    open_page,
+    pressable,
+    topbar_squashed,
+)
 from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT
 
 pytestmark = BROWSER_MARKS
@@ -44,22 +51,6 @@ CONTROLS_JS = """() => {
     out.push([`[data-probe="${i}"]`, el.dataset.testid || el.id || el.textContent.trim()
       .slice(0, 30)]);
   });
-  return out;
-}"""
-
-# a link or button of the top bar two lines high or narrower than two letters: squashed
-TOPBAR_JS = """() => {
-  const out = [];
-  for (const el of document.querySelectorAll('.topbar a, .topbar button')) {
-    const r = el.getBoundingClientRect();
-    if (!r.width) continue;
-    const fs = parseFloat(getComputedStyle(el).fontSize);
-    const text = el.textContent.trim();
-    if (r.height > 2.4 * fs) out.push(`${text} is ${Math.round(r.height)} px high`);
-    if (r.width < 1.5 * fs && text.length > 1) {
-      out.push(`${text} is ${Math.round(r.width)} px wide`);
-    }
-  }
   return out;
 }"""
 
@@ -103,7 +94,7 @@ def _text_problems(pg, lang: str) -> list[str]:
 def _layout_problems(pg) -> list[str]:
     pg.evaluate("window.scrollTo(0, 0)")
     out = [f"overflow {o}" for o in no_horizontal_overflow(pg)]
-    out += [f"top bar: {o}" for o in pg.evaluate(TOPBAR_JS)]
+    out += [f"top bar: {o}" for o in topbar_squashed(pg)]
     for sel, name in pg.evaluate(CONTROLS_JS):
         why = pressable(pg, sel)
         if why:

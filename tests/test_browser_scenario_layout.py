@@ -14,7 +14,14 @@ import json
 import urllib.request
 
 import pytest
-from browser_layout import LANGS, VIEWPORTS, no_horizontal_overflow, open_page, pressable
+from browser_layout import (
+    LANGS,
+    VIEWPORTS,
+    no_horizontal_overflow,
+    open_page,
+    pressable,
+    topbar_squashed,
+)
 from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT
 
 pytestmark = BROWSER_MARKS
@@ -24,21 +31,6 @@ DESKTOP_DETAILED = ("fig5.14", "fig14.13")
 
 READY_JS = ("() => document.querySelector('[data-testid=status]')?.dataset.state === 'ready'"
             " && Number(document.querySelector('[data-testid=plots]')?.dataset.seq) >= 0")
-
-TOPBAR_JS = """() => {
-  const out = [];
-  for (const el of document.querySelectorAll('.topbar a, .topbar button')) {
-    const r = el.getBoundingClientRect();
-    if (!r.width) continue;
-    const fs = parseFloat(getComputedStyle(el).fontSize);
-    const text = el.textContent.trim();
-    if (r.height > 2.4 * fs) out.push(`${text} is ${Math.round(r.height)} px high`);
-    if (r.width < 1.5 * fs && text.length > 1) {
-      out.push(`${text} is ${Math.round(r.width)} px wide`);
-    }
-  }
-  return out;
-}"""
 
 # how much of the first plot is on screen and not covered (at its centre row): the part
 # inside the viewport and inside the plots' own scroll box (on a phone the plot panel
@@ -142,7 +134,7 @@ def test_every_scenario_fits_the_screen(server, browser, screen, lang):
             why = pressable(page, "[data-testid=lang-toggle]")
             if why:
                 failures.append(f"{sid}: language button {why}")
-            bar = page.evaluate(TOPBAR_JS)
+            bar = topbar_squashed(page)
             if bar:
                 failures.append(f"{sid}: top bar {bar}")
             tb = page.evaluate(TOOLBAR_JS)
