@@ -72,7 +72,8 @@ def _tests(pattern: str) -> list[str]:
 LECTURE_TESTS = ["tests/test_sims_facts.py", *_tests("test_sims_lecture_ch*.py")]
 EXERCISE_TESTS = _tests("test_exercises_ch*.py")
 GRADING_TESTS = [*_tests("test_grading_*.py"), *EXERCISE_TESTS]
-ACCOUNT_TESTS = ["tests/test_auth.py", "tests/test_exercises_api.py", "tests/test_gradebook.py"]
+ACCOUNT_TESTS = ["tests/test_accounts_service.py", "tests/test_auth.py",
+                 "tests/test_exercises_api.py", "tests/test_gradebook.py"]
 KERNEL_TESTS = ("tests/test_sims_blocks.py", "tests/test_controller_steps.py",
                 "tests/test_controller_cards.py", "tests/test_sims_controller_builders.py",
                 "tests/test_sims_engine.py")
@@ -88,6 +89,9 @@ class Target:
     functions: tuple[str, ...] = ()  # qualified names; empty: every function in the file
     kind: str = "python"  # "python" or "cpp"
     warm: bool = False  # compile every scenario's kernels before a kernel mutant's tests
+    # run the tests with NUMBA_DISABLE_JIT=1: the kernels' own source, interpreted (a
+    # mutated kernel would otherwise recompile every kernel, ~25 s a mutant)
+    interpreted: bool = False
 
 
 TARGETS: tuple[Target, ...] = (
@@ -100,10 +104,11 @@ TARGETS: tuple[Target, ...] = (
     # every kernel recompile, so the lists are the focused unit tests:
     # tests/test_controller_steps.py compares each step with the firmware's bit for bit on
     # thousands of random inputs, test_sims_blocks.py the blocks with closed forms)
-    *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)), KERNEL_TESTS)
+    *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)), KERNEL_TESTS,
+             interpreted=True)
       for p in sorted((ROOT / "sims" / "controllers").glob("*.py"))
       if p.stem not in ("__init__", "card", "cards")),
-    Target("blocks", "sims/blocks.py", KERNEL_TESTS),
+    Target("blocks", "sims/blocks.py", KERNEL_TESTS, interpreted=True),
     Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS,
                                           "tests/test_sims_robustness.py")),
     # parser and grader
@@ -410,8 +415,9 @@ def _copy_tree(dest: Path, rev: str) -> None:
     subprocess.run(["tar", "-x", "-C", str(dest)], input=archive, check=True)
 
 
-PYTEST = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", "--no-header",
-          "-W", "ignore::DeprecationWarning"]
+PYTEST_ARGS = ["-x", "-q", "-p", "no:cacheprovider", "--no-header",
+               "-W", "ignore::DeprecationWarning"]
+PYTEST = [sys.executable, "-m", "pytest", *PYTEST_ARGS]
 
 
 def _command(target: Target, workdir: Path, selection: list[str] | None = None) -> list[str]:
@@ -483,7 +489,7 @@ def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], flo
     return out, took
 
 
-def _env(workdir: Path) -> dict[str, str]:
+def _env(workdir: Path, interpreted: bool = False) -> dict[str, str]:
     # one numba cache root for every worker: its directories are keyed by a hash of the
     # kernel sources (sims/_numba_cache.py), so a worker whose mutant changes a kernel
     # compiles into a directory of its own and the unmutated kernels compile once for all
@@ -491,13 +497,18 @@ def _env(workdir: Path) -> dict[str, str]:
            "CONTROL_LAB_CACHE_DIR": str(workdir.parent / "numba-cache"),
            "PYTHONDONTWRITEBYTECODE": "1"}
     env.pop("NUMBA_CACHE_DIR", None)
+    env.pop("NUMBA_DISABLE_JIT", None)
+    if interpreted:
+        env["NUMBA_DISABLE_JIT"] = "1"
     return env
 
 
-def _run(cmd: list[str], workdir: Path, timeout: float) -> tuple[str, float, str]:
+def _run(cmd: list[str], workdir: Path, timeout: float,
+         interpreted: bool = False) -> tuple[str, float, str]:
     t0 = time.perf_counter()
     try:
-        p = subprocess.run(cmd, cwd=workdir, env=_env(workdir), capture_output=True,
+        p = subprocess.run(cmd, cwd=workdir, env=_env(workdir, interpreted),
+                           capture_output=True,
                            text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
         return "timeout", time.perf_counter() - t0, ""
@@ -510,16 +521,181 @@ def _run(cmd: list[str], workdir: Path, timeout: float) -> tuple[str, float, str
     return "killed", took, " | ".join(tail)
 
 
+# ------------------------------------------------------------------ the fork server
+
+#: third-party modules a worker's fork server imports once (each mutant's tests then fork
+#: from it and import only the project, fresh from the mutated copy)
+PRELOAD_THIRD_PARTY = (
+    "numpy", "scipy.linalg", "scipy.signal", "scipy.optimize", "scipy.integrate", "sympy",
+    "numba", "control", "fastapi", "fastapi.testclient", "starlette", "sqlalchemy",
+    "pydantic", "httpx", "alembic", "argon2", "orjson", "serial", "pytest", "_pytest.python",
+    "playwright.sync_api",
+)
+#: project packages a server may import too, for a target outside them: ``sims`` (with
+#: its compiled kernels) imports nothing of app/exercises/hardware (checked at start)
+PRELOAD_PROJECT = ("sims", "sims.scenarios", "sims.controllers.cards")
+PROJECT_PACKAGES = ("app", "exercises", "hardware", "sims", "bench", "tests")
+
+FORK_SERVER = r'''
+import json, os, sys, threading
+preload, project = json.loads(sys.argv[1]), json.loads(sys.argv[2])
+for name in preload:
+    try:
+        __import__(name)
+    except ImportError:
+        pass
+allowed = {p.split(".")[0] for p in preload}
+leaked = sorted({m.split(".")[0] for m in sys.modules} & (set(project) - allowed))
+if leaked or threading.active_count() != 1:
+    sys.exit(f"fork server: imported {leaked}, {threading.active_count()} threads")
+channel = os.fdopen(os.dup(1), "w")
+devnull = os.open(os.devnull, os.O_RDWR)
+os.dup2(devnull, 1)
+channel.write("ready\n"); channel.flush()
+for line in sys.stdin:
+    req = json.loads(line)
+    pid = os.fork()
+    if pid == 0:
+        os.setsid()  # its own process group: a timeout kills it and what it started
+        log = os.open(req["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        os.dup2(devnull, 0); os.dup2(log, 1); os.dup2(log, 2)
+        code = 3
+        try:
+            import pytest
+            code = int(pytest.main(req["args"]))
+        finally:
+            sys.stdout.flush(); sys.stderr.flush()
+            os._exit(code)
+    channel.write(json.dumps({"pid": pid}) + "\n"); channel.flush()
+    _, status = os.waitpid(pid, 0)
+    channel.write(json.dumps({"rc": os.waitstatus_to_exitcode(status)}) + "\n")
+    channel.flush()
+'''
+
+
+class ForkServer:
+    """A Python process that has imported the heavy third-party modules (and, for a target
+    outside ``sims``, ``sims`` with its kernels) once; every test run forks from it.
+
+    A forked child imports the project fresh from the worker's copy, so it sees the
+    mutated file exactly as a new ``python -m pytest`` would, ~3–6 s sooner.
+    """
+
+    def __init__(self, workdir: Path, preload: tuple[str, ...],
+                 interpreted: bool = False) -> None:
+        self.workdir, self.preload, self.interpreted = workdir, preload, interpreted
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", FORK_SERVER, json.dumps(list(preload)),
+             json.dumps(list(PROJECT_PACKAGES))],
+            cwd=workdir, env=_env(workdir, interpreted), stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE)
+        self._buffer = b""
+        line = self._readline(time.monotonic() + 300)
+        if line != "ready":
+            err = self.proc.stderr.read().decode() if self.proc.stderr else ""
+            raise SystemExit(f"fork server did not start: {line!r} {err[-500:]}")
+
+    def _readline(self, deadline: float) -> str | None:
+        """One line of the server's channel, or None at the deadline."""
+        import select
+
+        fd = self.proc.stdout.fileno()  # type: ignore[union-attr]
+        while b"\n" not in self._buffer:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None
+            ready, _, _ = select.select([fd], [], [], left)
+            if ready:
+                chunk = os.read(fd, 65536)
+                if not chunk:
+                    return ""
+                self._buffer += chunk
+        line, self._buffer = self._buffer.split(b"\n", 1)
+        return line.decode()
+
+    def pytest(self, args: list[str], timeout: float) -> tuple[int | None, float, str]:
+        """Run ``pytest.main(args)`` in a forked child: (exit code or None at the timeout,
+        seconds, the last lines of its output)."""
+        import signal
+
+        log = self.workdir / ".mutation-pytest.log"
+        t0 = time.perf_counter()
+        self.proc.stdin.write((json.dumps({"args": args, "log": str(log)}) + "\n").encode())
+        self.proc.stdin.flush()
+        pid = json.loads(self._readline(time.monotonic() + 60) or "{}")["pid"]
+        line = self._readline(time.monotonic() + timeout)
+        took = time.perf_counter() - t0
+        code: int | None
+        if line is None:
+            try:
+                os.killpg(pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            self._readline(time.monotonic() + 60)  # its exit status: stay in step
+            code = None
+        else:
+            code = int(json.loads(line)["rc"])
+        tail = log.read_text(errors="replace").strip().splitlines()[-3:] if log.exists() \
+            else []
+        return code, took, " | ".join(tail)
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.stdin.close()  # type: ignore[union-attr]
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+
+
+def _preload(target: Target) -> tuple[str, ...]:
+    """What a target's fork server imports: never a module the mutant can change."""
+    outside_sims = not target.path.startswith("sims/")
+    return PRELOAD_THIRD_PARTY + (PRELOAD_PROJECT if outside_sims else ())
+
+
 class Worker:
     """A private copy of the project where mutants are applied one at a time."""
 
-    def __init__(self, index: int, base: Path, rev: str) -> None:
+    def __init__(self, index: int, base: Path, rev: str, fork: bool = True) -> None:
         self.dir = base / f"w{index}"
         self.dir.mkdir(parents=True)
         _copy_tree(self.dir, rev)
+        self.fork = fork
+        self.server: ForkServer | None = None
+
+    def _server(self, target: Target) -> ForkServer:
+        """The fork server for ``target``'s preload set (started on first use)."""
+        preload = _preload(target)
+        if self.server is None or (self.server.preload, self.server.interpreted) != (
+                preload, target.interpreted):
+            self.close()
+            self.server = ForkServer(self.dir, preload, target.interpreted)
+        return self.server
+
+    def close(self) -> None:
+        if self.server is not None:
+            self.server.close()
+            self.server = None
+
+    def tests(self, target: Target, selection: list[str] | None,
+              timeout: float) -> tuple[str, float, str]:
+        """The target's tests (or ``selection``) on the copy as it is now: (status, s, tail)."""
+        cmd = _command(target, self.dir, selection)
+        if not (self.fork and cmd[:3] == PYTEST[:3]):
+            return _run(cmd, self.dir, timeout, target.interpreted)
+        code, took, tail = self._server(target).pytest(cmd[3:], timeout)
+        if code is None:
+            return "timeout", took, ""
+        if code == 0:
+            return "survived", took, ""
+        if code in (4, 5):  # usage error / no tests collected: the harness, not a kill
+            return "error", took, tail
+        return "killed", took, tail
 
     def baseline(self, target: Target) -> float:
-        status, took, detail = _run(_command(target, self.dir), self.dir, 3600)
+        status, took, detail = self.tests(target, None, 3600)
         if status != "survived":
             raise SystemExit(f"baseline of {target.name} fails in the copy: {detail}")
         return took
@@ -555,8 +731,8 @@ class Worker:
                     mutant.status, mutant.seconds = status, took
                     mutant.detail = f"compiling the kernels: {detail}"
                     return mutant
-            mutant.status, mutant.seconds, mutant.detail = _run(
-                _command(target, self.dir, selection), self.dir, timeout)
+            mutant.status, mutant.seconds, mutant.detail = self.tests(target, selection,
+                                                                      timeout)
         finally:
             path.write_bytes(original)
         return mutant
@@ -615,6 +791,9 @@ def main() -> None:
                     help="run every test of the target for every mutant (default: only the "
                          "tests whose coverage includes the mutated lines, for Python files "
                          "without numba kernels)")
+    ap.add_argument("--no-fork", dest="fork", action="store_false",
+                    help="start a new python for every test run (default: fork it from a "
+                         "server that has imported the third-party modules once)")
     ap.add_argument("--retry-timeouts", action="store_true",
                     help="run the mutants that timed out again with 4x the time limit")
     ap.add_argument("--ids", type=Path, default=None,
@@ -686,7 +865,7 @@ def main() -> None:
     base = Path(tempfile.mkdtemp(prefix="control-lab-mutation-"))
     results: list[Mutant] = []
     try:
-        workers = [Worker(i, base, args.rev) for i in range(args.jobs)]
+        workers = [Worker(i, base, args.rev, fork=args.fork) for i in range(args.jobs)]
         baselines: dict[tuple[str, ...], float] = {}
         for target, mutants in plan:
             # one baseline (the copies are identical and share the numba cache): under
@@ -728,6 +907,8 @@ def main() -> None:
                     results.append(m)
             print(flush=True)
     finally:
+        for w in locals().get("workers", []):
+            w.close()
         shutil.rmtree(base, ignore_errors=True)
     for m in resumed:
         m.explanation = explained.get(m.id)

@@ -57,7 +57,8 @@ def test_codec_enum_and_vector_ids_are_the_cards() -> None:
     for card in CARDS:
         assert by_name(card.name) is card and by_id(card.wire_id) is card
         assert for_step(card.step) is card
-        assert for_step(card.step.py_func) is card
+        # the plain function too (there is none apart under NUMBA_DISABLE_JIT=1)
+        assert for_step(getattr(card.step, "py_func", card.step)) is card
 
 
 def test_cpp_symbols_are_generated() -> None:
