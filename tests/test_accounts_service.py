@@ -150,3 +150,21 @@ def test_created_iso_is_timezone_aware_or_none() -> None:
     naive = datetime(2026, 12, 15, 9, 30)  # SQLite hands back naive UTC
     assert accounts.created_iso(naive) == "2026-12-15T09:30:00+00:00"
     assert accounts.created_iso(datetime(2026, 1, 2, 3, 4, tzinfo=UTC)).endswith("+00:00")
+
+
+def test_a_password_may_have_exactly_the_shortest_and_the_longest_length() -> None:
+    accounts.check_password("x" * accounts.MIN_PASSWORD)
+    accounts.check_password("x" * accounts.MAX_PASSWORD)
+    for n in (accounts.MIN_PASSWORD - 1, accounts.MAX_PASSWORD + 1):
+        with pytest.raises(AccountError) as err:
+            accounts.check_password("x" * n)
+        assert err.value.status == 422 and "8–256" in str(err.value)
+
+
+def test_a_student_is_named_by_the_display_name_cut_to_128_or_by_the_student_id(
+        db: Database) -> None:
+    accounts.ensure_course(db, "LAB1")
+    uid = accounts.register_student(db, "lab1", "s001", PASSWORD, "  ")
+    assert _rows(db, User, id=uid)[0].display_name == "s001"
+    uid2 = accounts.register_student(db, "lab1", "s002", PASSWORD, " " + "名" * 200)
+    assert _rows(db, User, id=uid2)[0].display_name == "名" * 128

@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import shutil
 import struct
 import subprocess
@@ -44,8 +45,19 @@ def test_vectors_follow_sims(case: mv.Case) -> None:
     ctrl, params, info = mv.build_case(case)
     stored = np.array([float(v) for v in meta["params"].split()])
     assert stored.shape == params.shape
-    assert np.array_equal(stored, params), "sims changed the controller's parameters: " \
+    # the design is LAPACK's arithmetic, which may differ in the last bits from one CPU to
+    # another (a parameter that is 0 in exact arithmetic came out 8.88e-16 on one machine
+    # and 8.94e-16 on another): equal to within that roundoff, and the step replayed bit
+    # for bit on the stored parameters, which are what the firmware is given
+    scale = float(np.max(np.abs(params[np.isfinite(params)])))
+    finite = np.isfinite(stored)
+    assert np.array_equal(finite, np.isfinite(params)) and np.array_equal(
+        stored[~finite], params[~finite])
+    assert np.allclose(stored[finite], params[finite], rtol=1e-12, atol=1e-13 * scale), \
+        "sims changed the controller's parameters: " \
         "update the firmware if needed and run `make -C hardware vectors`"
+    if ctrl is not None:
+        ctrl = dataclasses.replace(ctrl, params=stored)
     assert int(meta["controller"]) == mv.CONTROLLER_IDS[case.controller]
     assert int(meta["dt_us"]) == round(info["scenario"].dt * 1e6)
     n = min(500, len(data))

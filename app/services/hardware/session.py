@@ -168,8 +168,10 @@ class DeviceSession:
             raise DeviceError(502, f"cannot open {self.port}: {exc}") from exc
         self.link.start()
         self._write(b"\x00")  # flush the device's receiver (PROTOCOL.md §2.2)
+        # a Due answers within milliseconds; a virtual device is a thread of this process,
+        # sharing its GIL (and a loaded machine's cores): it gets 5 × 1 s
         reply = await self.request(pr.Msg.HELLO, pr.hello(), (pr.Msg.HELLO_REPLY, pr.Msg.NAK),
-                                   tries=5, timeout=0.2)
+                                   tries=5, timeout=0.2 if self.virtual is None else 1.0)
         if reply is None or reply.type != pr.Msg.HELLO_REPLY:
             await self.close("no_handshake")
             raise DeviceError(502, f"no Control Lab firmware answered on {self.port} "
