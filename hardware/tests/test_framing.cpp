@@ -148,6 +148,11 @@ void test_framing() {
     std::vector<uint8_t> too_big(kMaxPayload + 1, 1);
     CHECK_EQ(encode_frame(0x02, 0, too_big.data(), too_big.size(), out.data(), out.size()),
              size_t(0));
+    // the output buffer must hold the longest frame and its delimiter: one byte less
+    // is refused, whatever the payload
+    std::vector<uint8_t> one(1, 7);
+    CHECK_EQ(encode_frame(0x02, 0, one.data(), 1, out.data(), kMaxEncoded), size_t(0));
+    CHECK(encode_frame(0x02, 0, one.data(), 1, out.data(), kMaxEncoded + 1) > 0);
     std::vector<uint8_t> s(3 * kMaxEncoded, 0x11);
     s.push_back(0x00);
     append(s, wire(0x0A, 6, {}));
@@ -155,6 +160,25 @@ void test_framing() {
     CHECK_EQ(got.size(), size_t(1));
     CHECK(got.size() == 1 && got[0].tag == 6);
     CHECK_EQ(p.stats().overlong, 1u);
+  }
+
+  // COBS decoding stops at the input's end and at the output's capacity: a block that
+  // claims more bytes than were received fails (the byte after them is never read), and
+  // nothing is written past `cap` (a canary after it stays)
+  {
+    const uint8_t truncated[] = {0x03, 0x11, 0x22};  // only 2 of the 3 bytes received
+    uint8_t dec[8];
+    size_t m = 0;
+    CHECK(!cobs_decode(truncated, 2, dec, sizeof dec, &m));
+    CHECK(cobs_decode(truncated, 3, dec, sizeof dec, &m) && m == 2 && dec[1] == 0x22);
+    uint8_t small[2] = {0, 0xAA};  // cap 1, canary at [1]
+    CHECK(!cobs_decode(truncated, 3, small, 1, &m));
+    CHECK_EQ(small[1], 0xAA);
+    const uint8_t with_zero[] = {0x02, 0x11, 0x01};  // 0x11 0x00: the implicit zero
+    small[1] = 0xAA;
+    CHECK(!cobs_decode(with_zero, 3, small, 1, &m));
+    CHECK_EQ(small[1], 0xAA);
+    CHECK(cobs_decode(with_zero, 3, dec, 2, &m) && m == 2 && dec[0] == 0x11 && dec[1] == 0);
   }
 
   // random garbage never produces a frame that was not sent, and a frame after a
