@@ -181,6 +181,23 @@ void test_framing() {
     CHECK(cobs_decode(with_zero, 3, dec, 2, &m) && m == 2 && dec[0] == 0x11 && dec[1] == 0);
   }
 
+  // empty frames (a lone delimiter: the flush byte the app sends first) are no errors;
+  // exactly kMaxEncoded bytes is the longest frame, one more is overlong
+  {
+    FrameParser p;
+    CHECK(push_all(p, {0x00, 0x00, 0x00}).empty());
+    CHECK_EQ(p.stats().too_short + p.stats().cobs_errors + p.stats().crc_errors, 0u);
+    std::vector<uint8_t> s(kMaxEncoded + 1, 0x11);
+    s.push_back(0x00);
+    CHECK(push_all(p, s).empty());
+    CHECK_EQ(p.stats().overlong, 1u);
+    CHECK_EQ(p.stats().cobs_errors + p.stats().crc_errors, 0u);
+    s.assign(kMaxEncoded, 0x11);
+    s.push_back(0x00);
+    CHECK(push_all(p, s).empty());
+    CHECK_EQ(p.stats().overlong, 1u);  // not overlong: decoded (and refused by its CRC)
+  }
+
   // random garbage never produces a frame that was not sent, and a frame after a
   // delimiter always survives
   {
