@@ -196,6 +196,10 @@ void test_framing() {
     s.push_back(0x00);
     CHECK(push_all(p, s).empty());
     CHECK_EQ(p.stats().overlong, 1u);  // not overlong: decoded (and refused by its CRC)
+    CHECK_EQ(p.stats().frames_ok, 0u);
+    CHECK_EQ(push_all(p, wire(0x0A, 1, {})).size(), size_t(1));
+    CHECK_EQ(push_all(p, wire(0x0A, 2, {5})).size(), size_t(1));
+    CHECK_EQ(p.stats().frames_ok, 2u);
   }
 
   // random garbage never produces a frame that was not sent, and a frame after a
