@@ -90,7 +90,8 @@ class Target:
     kind: str = "python"  # "python" or "cpp"
     warm: bool = False  # compile every scenario's kernels before a kernel mutant's tests
     # run the tests with NUMBA_DISABLE_JIT=1: the kernels' own source, interpreted (a
-    # mutated kernel would otherwise recompile every kernel, ~25 s a mutant)
+    # mutated kernel would otherwise recompile every kernel, ~25 s a mutant), and visible
+    # to coverage, so each mutant runs only the tests that execute its lines
     interpreted: bool = False
 
 
@@ -100,8 +101,7 @@ TARGETS: tuple[Target, ...] = (
              (*_tests("test_sims_*.py"), *EXERCISE_TESTS))
       for p in sorted((ROOT / "sims" / "design").glob("*.py")) if p.stem != "__init__"),
     # controller steps and blocks
-    # (numba kernels: every listed test runs for every mutant, and a mutated kernel makes
-    # every kernel recompile, so the lists are the focused unit tests:
+    # (numba kernels, run interpreted, so the lists are the focused unit tests:
     # tests/test_controller_steps.py compares each step with the firmware's bit for bit on
     # thousands of random inputs, test_sims_blocks.py the blocks with closed forms)
     *(Target(f"controllers.{p.stem}", str(p.relative_to(ROOT)), KERNEL_TESTS,
@@ -448,11 +448,13 @@ def _kernel_file(source: str) -> bool:
 
 def _coverable(target: Target, workdir: Path) -> bool:
     """Whether line coverage can tell which tests run a line of the target: not for a file
-    of numba kernels (compiled code is invisible to coverage) nor for C++."""
-    return target.kind == "python" and "njit" not in (workdir / target.path).read_text()
+    of numba kernels (compiled code is invisible to coverage) unless the target runs
+    interpreted, nor for C++."""
+    return target.kind == "python" and (
+        target.interpreted or "njit" not in (workdir / target.path).read_text())
 
 
-_COVERAGE: dict[tuple[tuple[str, ...], str], tuple[Any, float]] = {}
+_COVERAGE: dict[tuple[tuple[str, ...], str, bool], tuple[Any, float]] = {}
 
 
 def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], float]:
@@ -465,12 +467,12 @@ def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], flo
     from coverage import CoverageData
 
     folder = str(Path(target.path).parent)
-    key = (target.tests, folder)
+    key = (target.tests, folder, target.interpreted)
     if key not in _COVERAGE:
         data_file = workdir / f".mutation-coverage-{len(_COVERAGE)}"
         tests = [t for t in target.tests if (workdir / t).exists()]
         cmd = [*PYTEST, f"--cov={folder}", "--cov-context=test", "--cov-report=", *tests]
-        env = {**_env(workdir), "COVERAGE_FILE": str(data_file)}
+        env = {**_env(workdir, target.interpreted), "COVERAGE_FILE": str(data_file)}
         t0 = time.perf_counter()
         p = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
         took = time.perf_counter() - t0

@@ -9,8 +9,9 @@ inlining LLVM keeps them in registers. Heap arrays in the same place cost ~7x (m
 
 from __future__ import annotations
 
+import numpy as np
 from numba import types
-from numba.core import cgutils
+from numba.core import cgutils, config
 from numba.extending import intrinsic
 from numba.np.arrayobj import populate_array
 
@@ -34,3 +35,9 @@ def stack_array(typingctx, size):
         return ary._getvalue()
 
     return array_type(size), codegen
+
+
+if config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1 (debugging, bench/mutation.py): plain numpy
+    def stack_array(size: int) -> np.ndarray:  # type: ignore[no-redef]  # noqa: F811
+        """``np.empty(size)``: the interpreted loop's per-sample vector."""
+        return np.empty(size)

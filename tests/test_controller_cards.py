@@ -86,7 +86,8 @@ def test_scenarios_build_what_their_card_says() -> None:
     for sc, ctrl in _built_controllers():
         card = for_step(ctrl.step)
         if card is None:
-            assert ctrl.step.py_func.__name__ == "pass_step", sc.id  # open loop only
+            # open loop only
+            assert getattr(ctrl.step, "py_func", ctrl.step).__name__ == "pass_step", sc.id
             continue
         seen.add(card.name)
         p = np.asarray(ctrl.params, float)
