@@ -20,7 +20,9 @@ How it works
   that execute its lines (all of them when a line runs at import time; none — a survivor —
   when no test executes it). ``--no-select`` runs every test for every mutant.
 * A mutant is killed when the tests fail or exceed ``--timeout-factor`` × the baseline
-  time (at least 60 s); it survives when they pass. For a target marked ``warm`` a mutant
+  time (at least 60 s; for a selection, of the selected tests, timed per test in the
+  coverage run, +30 s), or when its tests need more than 6 GiB; it survives when they
+  pass. For a target marked ``warm`` a mutant
   of a file of numba kernels first compiles every scenario's kernels, without that limit
   (a slow compilation on a busy machine is not a hang), and is killed if that fails.
   ``--retry-timeouts`` runs the mutants that timed out once more with 4× the limit: a
@@ -455,6 +457,10 @@ def _coverable(target: Target, workdir: Path) -> bool:
 
 
 _COVERAGE: dict[tuple[tuple[str, ...], str, bool], tuple[Any, float]] = {}
+#: seconds of each test (setup + call + teardown) in the coverage baselines, by
+#: (interpreted, node id): a mutant's time limit scales with the tests it runs
+_DURATIONS: dict[tuple[bool, str], float] = {}
+_DURATION_LINE = re.compile(r"^([0-9.]+)s (?:setup|call|teardown) +(\S.*)$")
 
 
 def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], float]:
@@ -471,7 +477,8 @@ def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], flo
     if key not in _COVERAGE:
         data_file = workdir / f".mutation-coverage-{len(_COVERAGE)}"
         tests = [t for t in target.tests if (workdir / t).exists()]
-        cmd = [*PYTEST, f"--cov={folder}", "--cov-context=test", "--cov-report=", *tests]
+        cmd = [*PYTEST, f"--cov={folder}", "--cov-context=test", "--cov-report=",
+               "--durations=0", "--durations-min=0", *tests]
         env = {**_env(workdir, target.interpreted), "COVERAGE_FILE": str(data_file)}
         t0 = time.perf_counter()
         p = subprocess.run(cmd, cwd=workdir, env=env, capture_output=True, text=True)
@@ -479,6 +486,11 @@ def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], flo
         if p.returncode != 0:
             tail = " | ".join((p.stdout + p.stderr).strip().splitlines()[-3:])
             raise SystemExit(f"baseline of {target.name} fails under coverage: {tail}")
+        for line in p.stdout.splitlines():
+            m = _DURATION_LINE.match(line.strip())
+            if m:
+                k = (target.interpreted, m.group(2).strip())
+                _DURATIONS[k] = _DURATIONS.get(k, 0.0) + float(m.group(1))
         data = CoverageData(str(data_file))
         data.read()
         _COVERAGE[key] = (data, took)
@@ -559,6 +571,10 @@ for line in sys.stdin:
     pid = os.fork()
     if pid == 0:
         os.setsid()  # its own process group: a timeout kills it and what it started
+        # a mutant that makes memory grow without bound fails (MemoryError) at 6 GiB
+        # instead of taking the machine down
+        import resource
+        resource.setrlimit(resource.RLIMIT_AS, (6 << 30, 6 << 30))
         log = os.open(req["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
         os.dup2(devnull, 0); os.dup2(log, 1); os.dup2(log, 2)
         code = 3
@@ -703,9 +719,12 @@ class Worker:
         return took
 
     def run(self, target: Target, mutant: Mutant, timeout: float,
-            line_tests: dict[int, set[str]] | None = None) -> Mutant:
+            line_tests: dict[int, set[str]] | None = None, factor: float = 4.0) -> Mutant:
         """Apply ``mutant``, run the tests that execute its lines (all of the target's when
-        ``line_tests`` is None or a line runs only at import), put the file back."""
+        ``line_tests`` is None or a line runs only at import), put the file back.
+
+        ``timeout`` is the limit for all the target's tests; a selection gets ``factor``
+        times its tests' baseline seconds (+30 s to start), at least 60 s, at most that."""
         selection: list[str] | None = None
         if line_tests is not None:
             ids: set[str] = set()
@@ -720,6 +739,10 @@ class Worker:
                 # in the order of the target's test files: its own unit tests come first
                 order = {f: i for i, f in enumerate(target.tests)}
                 selection = sorted(ids, key=lambda n: (order.get(n.split("::")[0], 99), n))
+                known = [_DURATIONS.get((target.interpreted, n)) for n in selection]
+                if all(k is not None for k in known):
+                    timeout = min(timeout, max(60.0 * factor / 4.0,
+                                               factor * sum(known) + 30.0))  # type: ignore
         path = self.dir / mutant.path
         original = path.read_bytes()
         try:
@@ -735,6 +758,8 @@ class Worker:
                     return mutant
             mutant.status, mutant.seconds, mutant.detail = self.tests(target, selection,
                                                                       timeout)
+            if mutant.status == "timeout":
+                mutant.detail = f"over {timeout:.0f} s"
         finally:
             path.write_bytes(original)
         return mutant
@@ -742,7 +767,8 @@ class Worker:
 
 def _run_all(workers: list[Worker], target: Target, mutants: list[Mutant], timeout: float,
              line_tests: dict[int, set[str]] | None,
-             on_done: Callable[[Mutant], None] | None = None) -> list[Mutant]:
+             on_done: Callable[[Mutant], None] | None = None,
+             factor: float = 4.0) -> list[Mutant]:
     """Run ``mutants`` on the workers, one at a time each; print a mark per mutant and
     hand each to ``on_done`` as it finishes (a run killed half-way keeps what it did)."""
     done_list: list[Mutant] = []
@@ -753,7 +779,8 @@ def _run_all(workers: list[Worker], target: Target, mutants: list[Mutant], timeo
         while queue or pending:
             while queue and free:
                 w = free.pop()
-                pending[pool.submit(w.run, target, queue.pop(0), timeout, line_tests)] = w
+                pending[pool.submit(w.run, target, queue.pop(0), timeout, line_tests,
+                                    factor)] = w
             done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
             for fut in done:
                 m = fut.result()
@@ -895,7 +922,8 @@ def main() -> None:
                         keep(m)
 
                 finished = _run_all(workers, target, queue, limit, line_tests,
-                                    on_done=keep_final)
+                                    on_done=keep_final,
+                                    factor=args.timeout_factor * limit / timeout)
                 timed_out = [m for m in finished if m.status == "timeout"]
                 if args.retry_timeouts and timed_out and limit == timeout:
                     print(f" (again with {4 * timeout:.0f} s: {len(timed_out)} timeouts)",
