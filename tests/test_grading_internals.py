@@ -252,6 +252,11 @@ def test_valid_skips_non_finite_and_near_poles_of_any_sign_or_phase() -> None:
                                   False, False, False, True]
 
 
+def test_valid_bound_is_exactly_1e12() -> None:
+    # |v| < 1e12 is a value; 1e12 itself, and anything above, is a point near a pole
+    assert _valid(np.array([1e12 - 1e-4, 1e12, 1e12 + 0.5])).tolist() == [True, False, False]
+
+
 def test_close_tolerances() -> None:
     def c(a: complex, b: complex, rel: float, abs_: float) -> bool:
         return bool(_close(np.array([a]), np.array([b]), rel, abs_)[0])
@@ -316,6 +321,27 @@ def test_compare_clear_threshold_follows_a_loose_tolerance() -> None:
     # with rel = 1e-6 (the matrix default) a difference below 100 * rel is borderline
     assert _compare_values(K * (1 + 5e-5), K, 1e-6, 1e-9).status == "inconclusive"
     assert _compare_values(K * (1 + 5e-4), K, 1e-6, 1e-9).status == "different"
+
+
+def test_compare_clear_threshold_edges() -> None:
+    # clear = max(1e-5, min(100 rel, 0.1)): a relative difference of exactly `clear` is
+    # still borderline, just above it is different (binary-exact values)
+    ten, nine = np.full(4, 10.0) + 0j, np.full(4, 9.0) + 0j
+    assert _compare_values(ten, nine, 1e-3, 1e-9).status == "inconclusive"  # 1/10 = 0.1
+    hundred = np.full(4, 100.0) + 0j
+    assert _compare_values(hundred, hundred - 1.0, 1e-4, 1e-9).status == "inconclusive"
+    assert _compare_values(hundred, hundred - 1.005, 1e-4, 1e-9).status == "different"
+
+
+def test_compare_ratio_ignores_key_points_at_zero_and_a_zero_ratio() -> None:
+    # a key value |k| <= 1e-12 is no point to take a ratio at: the answer is 2 × key
+    k = np.array([1e-12, 1.0, 2.0, 3.0]) + 0j
+    a = np.array([5.0, 2.0, 4.0, 6.0]) + 0j
+    assert _compare_values(a, k, 1e-8, 1e-15).ratio_const == 2
+    # a ratio of 1e-12 is no "constant factor" slip (the answer is just about zero)
+    k = np.array([1.0, 2.0, 4.0, 8.0]) + 0j
+    got = _compare_values(1e-12 * k, k, 1e-8, 1e-15)
+    assert got.status == "different" and got.ratio_const is None
 
 
 def test_compare_clear_at_one_point_is_different() -> None:
