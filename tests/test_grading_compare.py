@@ -157,6 +157,17 @@ def test_matrix_per_entry_credit() -> None:
     assert grade("[2wn; 2wn^2]", strict, key).verdict == "correct"
 
 
+def test_matrix_key_given_as_a_flat_list_is_a_column() -> None:
+    # a 1-D key (list or array) is the column vector of the lecture's x = [x1; x2]
+    strict = MatrixAnswer(orientation_matters=True)
+    for key in ([1.0, 2.0], np.array([1.0, 2.0, 3.0, 4.0])):
+        n = len(key)
+        column = "[" + "; ".join(str(v) for v in key) + "]"
+        assert grade(column, strict, key).verdict == "correct", key
+        r = grade(column.replace(";", ","), strict, key)
+        assert r.verdict == "incorrect" and "orientation" in r.feedback_en, n
+
+
 def test_matrix_numeric_and_transpose() -> None:
     kind = MatrixAnswer()
     key = np.array([[0.0, 1.0], [-2.0, -3.0]])

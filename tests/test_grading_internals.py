@@ -344,6 +344,12 @@ def test_compare_ratio_ignores_key_points_at_zero_and_a_zero_ratio() -> None:
     assert got.status == "different" and got.ratio_const is None
 
 
+def test_sign_slip_only_within_1e6_of_minus_one() -> None:
+    assert _slip_feedback(_Cmp("different", ratio_const=-1 + 0.9e-6j))[0] == "sign"
+    assert _slip_feedback(_Cmp("different", ratio_const=complex(-1, 1e-6)))[0] == "factor"
+    assert _slip_feedback(_Cmp("different", ratio_const=-2 + 0j))[0] == "factor"
+
+
 def test_compare_clear_at_one_point_is_different() -> None:
     a = K.copy()
     a[0] *= 1 + 1e-6
