@@ -207,6 +207,10 @@ def test_equation_up_to_factor() -> None:
     bare = EquationAnswer(symbols=specs("omega_n", "zeta", "s"), allow_bare_expression=True)
     assert grade("s^2+2 zeta wn s+wn^2", bare, key).verdict == "correct"
     assert grade("s = s", kind, key).details["slip"] == "trivial"
+    # "trivial" means 0 = 0 to within abs_tol + 1e-12, the edge included
+    exact = EquationAnswer(symbols=specs("omega_n", "zeta", "s"), abs_tol=0.0)
+    assert grade("s = s + 1e-12", exact, key).details["slip"] == "trivial"
+    assert grade("s = s + 1.1e-12", exact, key).details.get("slip") != "trivial"
 
 
 def test_true_false_and_choice() -> None:
