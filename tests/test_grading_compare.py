@@ -168,6 +168,14 @@ def test_matrix_key_given_as_a_flat_list_is_a_column() -> None:
         assert r.verdict == "incorrect" and "orientation" in r.feedback_en, n
 
 
+def test_matrix_sign_slip_only_within_1e6_of_minus_one() -> None:
+    kind, key = MatrixAnswer(), np.array([1.0, 2.0])
+    assert grade("[-1; -2]", kind, key).details["slip"] == "sign"
+    # every entry -(1 - 1e-6 j) times the key: |ratio + 1| = 1e-6 exactly is no sign slip
+    r = grade("[-1+0.000001j; -2+0.000002j]", kind, key)
+    assert r.verdict == "incorrect" and r.details.get("slip") != "sign"
+
+
 def test_matrix_numeric_and_transpose() -> None:
     kind = MatrixAnswer()
     key = np.array([[0.0, 1.0], [-2.0, -3.0]])
@@ -224,6 +232,9 @@ def test_true_false_and_choice() -> None:
     assert grade("b", ch, "b").verdict == "correct"
     assert grade("c", ch, "b").verdict == "incorrect"
     assert grade("d", ch, "b").verdict == "invalid"
+    # at most 500 characters (after NFKC), blanks included
+    assert grade("b" + " " * 499, ch, "b").verdict == "correct"
+    assert grade("b" + " " * 500, ch, "b").feedback_en == "answer too long"
     assert grade("a,b", ch, "b").verdict == "invalid"
     multi = ChoiceAnswer(choices=("a", "b", "c"), multiple=True, partial_credit=True)
     assert grade("b, a", multi, {"a", "b"}).verdict == "correct"
