@@ -519,14 +519,22 @@ def _env(workdir: Path, interpreted: bool = False) -> dict[str, str]:
 
 def _run(cmd: list[str], workdir: Path, timeout: float,
          interpreted: bool = False) -> tuple[str, float, str]:
+    import signal
+
     t0 = time.perf_counter()
+    # a session of its own: at the timeout the whole group goes (make's test binary too,
+    # which would otherwise spin on in the background)
+    proc = subprocess.Popen(cmd, cwd=workdir, env=_env(workdir, interpreted),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            start_new_session=True)
     try:
-        p = subprocess.run(cmd, cwd=workdir, env=_env(workdir, interpreted),
-                           capture_output=True,
-                           text=True, timeout=timeout)
+        out, _ = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
         return "timeout", time.perf_counter() - t0, ""
     took = time.perf_counter() - t0
+    p = subprocess.CompletedProcess(cmd, proc.returncode, out, "")
     tail = (p.stdout + p.stderr).strip().splitlines()[-3:]
     if p.returncode == 0:
         return "survived", took, ""
