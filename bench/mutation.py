@@ -111,7 +111,8 @@ TARGETS: tuple[Target, ...] = (
       for p in sorted((ROOT / "sims" / "controllers").glob("*.py"))
       if p.stem not in ("__init__", "card", "cards")),
     Target("blocks", "sims/blocks.py", KERNEL_TESTS, interpreted=True),
-    Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py", *LECTURE_TESTS,
+    Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py",
+                                          "tests/test_sims_metrics_edges.py", *LECTURE_TESTS,
                                           "tests/test_sims_robustness.py")),
     # parser and grader
     Target("parser", "exercises/parser.py", tuple(GRADING_TESTS)),
