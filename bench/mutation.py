@@ -999,8 +999,8 @@ def merge_parts(files: list[Path], rev: str) -> tuple[list[Mutant], float, list[
             seconds += part["duration_s"]
             ms = [Mutant(**{k: v for k, v in m.items() if k in Mutant.__dataclass_fields__})
                   for m in part["mutants"]]
-            for m in ms:
-                m.commit = part["commit"]
+            for m in ms:  # a resumed mutant keeps the commit it was run on
+                m.commit = m.commit or part["commit"]
         stale = sorted({m.path for m in ms if not _unchanged(m.path, m.commit, head)})
         if stale:
             raise SystemExit(f"{f}: {stale} changed since the part's commit: run them again")
