@@ -41,3 +41,41 @@ def test_cart_velocity_packs_gain_loop_gain_and_step() -> None:
     (card,) = cart_velocity.CARDS
     assert len(m.state0) == card.state_size(m.params) == 2
     assert np.all(m.state0 == 0.0)  # not primed: ẏ = 0 at the first sample (4.6)
+
+
+def test_mode_imc_packs_head_gains_and_exact_discrete_models() -> None:
+    from scipy.linalg import expm
+
+    from sims.controllers import mode_imc
+
+    # a third-order design model x = [x_1; x_2] with C = [C_1, 0, 0], as (2.11)–(2.13)
+    A = np.array([[0.0, 1.2, 0.0], [0.0, -2.0, 1.0], [0.0, 0.0, -5.0]])
+    B = np.array([0.0, 0.0, 5.0])
+    C = np.array([0.0012, 0.0, 0.0])
+    X, F_1, T0, dt = [1.2, 0.3], -0.05, 0.024, 0.1
+    p = mode_imc.pack(A, B, C, X, F_1, T0, v_max=0.8, dt=dt, T_f=4.0, e_max=0.015)
+    n2, n = 2, 3
+    assert p[:9].tolist() == pytest.approx(
+        [n2, F_1, 1.0 / T0, 0.8, math.exp(-dt / 4.0), 1.0, 0.015, 1.0 / 0.0012, n],
+        rel=1e-15)
+    assert p[9:11].tolist() == X
+    assert len(p) == mode_imc.n_params(n2)
+
+    def zoh(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        k = a.shape[0]
+        M = np.zeros((k + 1, k + 1))
+        M[:k, :k], M[:k, k:] = a, b.reshape(k, 1)
+        E = expm(M * dt)
+        return E[:k, :k], E[:k, k]
+
+    Ad22, Bd2 = zoh(A[1:, 1:], B[1:])  # the reduced observer's model, exact at Δt
+    Adm, Bdm = zoh(A, B)  # the IMC model P_M
+    rest = p[11:]
+    np.testing.assert_allclose(rest[:4], Ad22.ravel(), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rest[4:6], Bd2, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rest[6:15], Adm.ravel(), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(rest[15:18], Bdm, rtol=1e-12, atol=1e-15)
+    assert rest[18:].tolist() == C.tolist()
+    # without IMC and limits: a_f = 0, use_imc = 0, v_max = e_max = +inf
+    q = mode_imc.pack(A, B, C, X, F_1, T0, v_max=None, dt=dt)
+    assert q[3:7].tolist() == [math.inf, 0.0, 0.0, math.inf]
