@@ -79,3 +79,16 @@ def test_mode_imc_packs_head_gains_and_exact_discrete_models() -> None:
     # without IMC and limits: a_f = 0, use_imc = 0, v_max = e_max = +inf
     q = mode_imc.pack(A, B, C, X, F_1, T0, v_max=None, dt=dt)
     assert q[3:7].tolist() == [math.inf, 0.0, 0.0, math.inf]
+
+
+def test_mode_imc_state_is_the_observer_alone_without_imc() -> None:
+    from sims.controllers import mode_imc
+
+    A = np.array([[0.0, 1.2], [0.0, -2.0]])
+    B, C = np.array([0.0, 2.0]), np.array([0.5, 0.0])
+    loop_p = mode_imc.controller(A, B, C, [1.2], -0.05, 0.024, None, 0.1)
+    assert loop_p.state0.tolist() == [0.0]  # x̂_2 only
+    imc_loop = mode_imc.controller(A, B, C, [1.2], -0.05, 0.024, None, 0.1, T_f=4.0)
+    assert len(imc_loop.state0) == 1 + 1 + 2  # x̂_2, x_f, x_M
+    (card,) = mode_imc.CARDS
+    assert card.state_size(loop_p.params) == 1 and card.state_size(imc_loop.params) == 4
