@@ -713,11 +713,15 @@ class Worker:
         if not (self.fork and cmd[:3] == PYTEST[:3]):
             return _run(cmd, self.dir, timeout, target.interpreted)
         code, took, tail = self._server(target).pytest(cmd[3:], timeout)
+        log = self.dir / ".mutation-pytest.log"
+        log_text = log.read_text(errors="replace") if log.exists() else ""
         if code is None:
             return "timeout", took, ""
         if code == 0:
             return "survived", took, ""
-        if code in (4, 5):  # usage error / no tests collected: the harness, not a kill
+        if code == 5 or (code == 4 and "Error" not in log_text):
+            # no tests collected / a usage error: the harness, not a kill (a mutant that
+            # breaks the import of the conftest also ends in 4, with its traceback: killed)
             return "error", took, tail
         return "killed", took, tail
 

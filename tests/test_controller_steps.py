@@ -177,13 +177,15 @@ class Pair:
 
     def sims(self, params: np.ndarray, state: np.ndarray, y: float, r: float, t: float
              ) -> tuple[float, np.ndarray]:
-        u, log = np.zeros(1), np.zeros(max(self.n_log, 1))
+        # sentinels that differ from the firmware's: a slot either side leaves unwritten
+        # (the engine's log buffer is uninitialized memory) fails the bit-equality
+        u, log = np.full(1, np.nan), np.full(max(self.n_log, 1), np.nan)
         self.card.step(state, params, np.array([y]), np.array([r]), t, u, log)
         return float(u[0]), log[: self.n_log]
 
     def firmware(self, params: np.ndarray, state: np.ndarray, y: float, r: float
                  ) -> tuple[float, np.ndarray]:
-        u, log = np.zeros(1), np.zeros(max(self.n_log, 1))
+        u, log = np.full(1, -1.25e300), np.full(max(self.n_log, 1), -1.25e300)
         yy, rr = np.array([y]), np.array([r])
         rc = self.core.cl_controller_step(self.card.wire_id, _ptr(params), len(params),
                                           _ptr(state), _ptr(yy), _ptr(rr), _ptr(u),

@@ -92,3 +92,14 @@ def test_mode_imc_state_is_the_observer_alone_without_imc() -> None:
     assert len(imc_loop.state0) == 1 + 1 + 2  # x̂_2, x_f, x_M
     (card,) = mode_imc.CARDS
     assert card.state_size(loop_p.params) == 1 and card.state_size(imc_loop.params) == 4
+
+
+def test_pi_aw_packs_the_anti_windup_gain_as_1_over_T_t() -> None:
+    from sims.controllers import pi_aw
+
+    m = pi_aw.controller(K_P=2.0, T_I=0.5, dt=0.01, v_max=1.0, T_t=0.25)
+    assert m.params.tolist() == [2.0, 0.5, 1.0, 4.0, 0.01]  # [K_P, T_I, v_max, 1/T_t, Δt]
+    # no limit: +inf; no anti-windup: 1/T_t = 0 (3.10)
+    assert pi_aw.controller(K_P=2.0, T_I=0.5, dt=0.01).params.tolist() == [
+        2.0, 0.5, math.inf, 0.0, 0.01]
+    assert m.state0.tolist() == [0.0]
