@@ -20,6 +20,8 @@ def test_dead_zone_and_sgn():
     assert blocks.dead_zone(0.3, 0.1) == pytest.approx(0.2)
     assert blocks.dead_zone(-0.3, 0.1) == pytest.approx(-0.2)
     assert [blocks.sgn(x) for x in (-2.0, 0.0, 3.0)] == [-1.0, 0.0, 1.0]  # (5.7)
+    # the sign of any magnitude, tiny and below one included
+    assert [blocks.sgn(x) for x in (-1e-300, -0.5, 0.5, 1e-300)] == [-1.0, -1.0, 1.0, 1.0]
 
 
 def test_quantize_floors_to_counts():

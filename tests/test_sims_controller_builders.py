@@ -103,3 +103,13 @@ def test_pi_aw_packs_the_anti_windup_gain_as_1_over_T_t() -> None:
     assert pi_aw.controller(K_P=2.0, T_I=0.5, dt=0.01).params.tolist() == [
         2.0, 0.5, math.inf, 0.0, 0.01]
     assert m.state0.tolist() == [0.0]
+
+
+def test_pid_packs_gains_limit_and_step_with_the_documented_defaults() -> None:
+    from sims.controllers import pid
+
+    m = pid.controller("pi", F_1=2.0, F_0=3.0, v_max=0.015, dt=0.002)
+    assert m.params.tolist() == [2.0, 3.0, 0.015, 0.002]  # [F_1, F_0, v_max, Δt]
+    # defaults: F_0 = 0 (a P controller), no limit (+inf), Δt = 1 ms
+    assert pid.controller("p", F_1=2.0).params.tolist() == [2.0, 0.0, math.inf, 0.001]
+    assert m.state0.tolist() == [0.0]
