@@ -87,3 +87,55 @@ def test_discrete_state_space_double_integrator():
     # after 10 steps of unit acceleration the position output (before update) is t²/2
     assert y[0] == pytest.approx(0.5 * 0.9**2)
     assert ss.x[0] == pytest.approx(0.5 * 1.0**2)
+
+
+def test_rate_limited_lag_limits_falling_steps_too():
+    rl = blocks.RateLimitedLag(0.2, 0.04, 0.01, initial=1.0)
+    assert rl.step(0.0) == pytest.approx(1.0 - 0.04 * 0.01, rel=1e-15)  # -rate·Δt
+    assert rl.step(0.0) == pytest.approx(1.0 - 2 * 0.04 * 0.01, rel=1e-15)
+
+
+def test_block_wrappers_refuse_non_positive_constants():
+    for T in (0.0, -1.0):
+        with pytest.raises(ValueError):
+            blocks.FirstOrderLag(T, 0.01)
+        with pytest.raises(ValueError):
+            blocks.RateLimitedLag(T, 0.04, 0.01)
+        with pytest.raises(ValueError):
+            blocks.RateLimitedLag(0.2, T, 0.01)
+    with pytest.raises(ValueError):
+        blocks.DelayLine(-1)
+
+
+def test_block_wrappers_reset_to_their_initial_state():
+    lag = blocks.FirstOrderLag(0.2, 0.01, initial=0.5)
+    first = lag.step(1.0)
+    lag.step(1.0)
+    lag.reset()
+    assert lag.step(1.0) == first
+    rl = blocks.RateLimitedLag(0.2, 0.04, 0.01, initial=0.5)
+    first = rl.step(1.0)
+    rl.step(1.0)
+    rl.reset()
+    assert rl.step(1.0) == first
+    d = blocks.DelayLine(3)
+    for x in (1.0, 2.0, 3.0, 4.0):
+        d.step(x)
+    d.reset()
+    assert [d.step(9.0) for _ in range(3)] == [0.0, 0.0, 0.0]
+    ss = blocks.DiscreteStateSpace([[0, 1], [0, 0]], [[0], [1]], [[1, 0]], [[0]], 0.1)
+    ss.step(1.0)
+    ss.step(1.0)
+    ss.reset()
+    assert ss.x.tolist() == [0.0, 0.0]
+
+
+def test_state_space_input_and_feedthrough():
+    # x[k+1] = Ad x + Bd u with u = 2 (not 1, where u and 1/u agree); y = C x + D u
+    ss = blocks.DiscreteStateSpace([[-1.0]], [[1.0]], [[1.0]], [[0.5]], 0.1)
+    assert ss.step(2.0)[0] == pytest.approx(0.5 * 2.0)
+    assert ss.x[0] == pytest.approx(2.0 * (1 - math.exp(-0.1)), rel=1e-12)
+    x = np.zeros(1)
+    Ad, Bd = blocks.zoh(np.array([[-1.0]]), np.array([[1.0]]), 0.1)
+    blocks.ss_step(x, Ad, Bd, np.array([2.0]))
+    assert x[0] == pytest.approx(2.0 * Bd[0, 0], rel=1e-15)
