@@ -847,6 +847,8 @@ def main() -> None:
                     help="a --progress file of an interrupted run: its finished mutants (of "
                          "an older commit: its kills, where the file is unchanged) are not "
                          "run again and go into this report")
+    ap.add_argument("--readme", action="store_true",
+                    help="with --merge: put the report's summary table into README.md")
     ap.add_argument("--merge", nargs="+", type=Path,
                     help="combine the reports of partial runs into one (no mutants run)")
     args = ap.parse_args()
@@ -856,7 +858,9 @@ def main() -> None:
         merged, seconds, parts = merge_parts(args.merge, args.rev)
         for m in merged:
             m.explanation = explained.get(m.id)
-        report(merged, explained, seconds, args.out, _commit(args.rev), parts)
+        out = report(merged, explained, seconds, args.out, _commit(args.rev), parts)
+        if args.readme:
+            update_readme(out)
         return
     plan = collect(args.only, args.rev)
     if args.tests:
@@ -1016,7 +1020,7 @@ def merge_parts(files: list[Path], rev: str) -> tuple[list[Mutant], float, list[
 
 
 def report(results: list[Mutant], explained: dict[str, str], seconds: float,
-           out: Path | None, commit: str, parts: list[dict] | None = None) -> None:
+           out: Path | None, commit: str, parts: list[dict] | None = None) -> Path:
     killed = [m for m in results if m.status in ("killed", "timeout")]
     survivors = [m for m in results if m.status == "survived"]
     errors = [m for m in results if m.status == "error"]
@@ -1035,7 +1039,7 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
         # partial runs merged into this report: each mutated file is the same at their
         # commits as at ``commit`` (checked by merge_parts)
         "parts": parts or [],
-        "machine": {"cpu": platform.processor() or platform.machine(),
+        "machine": {"cpu": _cpu_name(),
                     "cores": os.cpu_count(), "python": platform.python_version(),
                     "platform": platform.platform()},
         "killed": len(killed),
@@ -1054,12 +1058,57 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
         "mutants": [{k: v for k, v in asdict(m).items() if k not in ("source", "detail")}
                     | {"commit": m.commit or commit} for m in results],
     }
+    body["summary_markdown"] = summary_markdown(body)
     out = out or RESULTS / f"mutation-{dt.date.today().isoformat()}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(body, indent=1, ensure_ascii=False) + "\n")
     print(f"killed {len(killed)}/{total} ({100 * len(killed) / max(total, 1):.1f} %), "
           f"{len(survivors)} survivors ({body['unexplained_survivors']} unexplained), "
           f"{len(errors)} errors -> {out}")
+    return out
+
+
+def _cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def summary_markdown(body: dict[str, Any]) -> str:
+    """The README's table of a report: per target and in all."""
+    rows = ["| target | mutants | killed | survivors (all explained?) | kill rate |",
+            "|---|---:|---:|---:|---:|"]
+    explained = {m["id"] for m in body["survivors"] if m.get("explanation")}
+    for name, d in sorted(body["by_target"].items()):
+        surv = [m for m in body["survivors"] if m["target"] == name]
+        ok = all(m["id"] in explained for m in surv)
+        rows.append(f"| {name} | {d['total']} | {d['killed']} | {d['survived']} "
+                    f"({'yes' if ok else '**no**'}) | "
+                    f"{100 * d['killed'] / max(d['total'], 1):.1f} % |")
+    rows.append(f"| **all** | {body['total']} | {body['killed']} | {len(body['survivors'])} "
+                f"({body['unexplained_survivors']} unexplained) | "
+                f"**{100 * (body['kill_rate'] or 0):.1f} %** |")
+    return "\n".join(rows)
+
+
+def update_readme(report_file: Path, readme: Path = ROOT / "README.md") -> None:
+    """Put the summary of ``report_file`` between the README's mutation-summary markers."""
+    body = json.loads(report_file.read_text())
+    text = readme.read_text()
+    start, end = "<!-- mutation-summary -->", "<!-- /mutation-summary -->"
+    head, rest = text.split(start, 1)
+    _, tail = rest.split(end, 1)
+    when = body["date"].replace("T", " ")[:16]
+    intro = (f"Run of {when} at commit `{body['commit'][:10]}` on "
+             f"{body['machine']['cpu']} ({body['machine']['cores']} cores), "
+             f"{body['duration_s'] / 3600:.1f} h of worker time "
+             f"([`{report_file.name}`](bench/results/{report_file.name})); timeouts count "
+             f"as killed ({body['timeouts']}), {len(body['errors'])} harness errors:")
+    readme.write_text(f"{head}{start}\n{intro}\n\n{body['summary_markdown']}\n{end}{tail}")
 
 
 if __name__ == "__main__":
