@@ -78,6 +78,15 @@ def test_delay_vectors_exist() -> None:
     assert {"fig6.5", "fig13.5"} <= delay_cases
 
 
+def test_python_cobs_decode_refuses_truncated_and_zero_blocks() -> None:
+    # the same rules as framing.cpp's cobs_decode (PROTOCOL.md §2.1)
+    assert pr.cobs_decode(bytes([0x03, 0x11, 0x22])) == bytes([0x11, 0x22])
+    for bad in (bytes([0x03, 0x11]), bytes([0x05]), bytes([0x00]), bytes([0x02, 0x11, 0x00]),
+                bytes([0x03, 0x00, 0x11])):
+        with pytest.raises(ValueError):
+            pr.cobs_decode(bad)
+
+
 def test_python_codec_roundtrip() -> None:
     """COBS/CRC of the host codec, including resync after garbage."""
     assert pr.crc16(b"123456789") == 0x29B1
