@@ -87,6 +87,32 @@ def test_python_cobs_decode_refuses_truncated_and_zero_blocks() -> None:
             pr.cobs_decode(bad)
 
 
+def test_python_parser_counts_what_it_drops_like_the_firmware() -> None:
+    # the rules of framing.cpp's FrameParser (test_framing.cpp): lone delimiters are no
+    # errors, MAX_ENCODED bytes is the longest frame, one more is one overlong error and
+    # everything up to the next delimiter is skipped; frames shorter than type + tag + CRC
+    # are errors, never frames
+    good = pr.encode_frame(pr.Msg.HELLO, 7, pr.hello())
+    p = pr.FrameParser()
+    assert list(p.feed(b"\x00\x00\x00")) == [] and p.errors == 0
+    over = bytes([0x11]) * (pr.MAX_ENCODED + 1) + b"\x22" * 5 + b"\x00"
+    got = list(p.feed(over + good))
+    assert p.errors == 1 and [(f.type, f.tag) for f in got] == [(pr.Msg.HELLO, 7)]
+    # a well-formed frame one byte too long on the wire is overlong, not a frame
+    body = bytes([0x0A, 1]) + bytes([0x11]) * (pr.MAX_DECODED - 3)
+    too_long = pr.cobs_encode(body + struct.pack("<H", pr.crc16(body)))
+    assert len(too_long) == pr.MAX_ENCODED + 1
+    assert list(p.feed(too_long + b"\x00")) == [] and p.errors == 2
+    longest = bytes([0x11]) * pr.MAX_ENCODED + b"\x00"  # decoded, refused by its CRC
+    assert list(p.feed(longest + good)) != [] and p.errors == 3
+    for raw in (b"\x01", b"\x01\x02", b"\x01\x02\x03"):
+        crc = pr.crc16(raw[:1]).to_bytes(2, "little")
+        for short in (raw, raw[:1] + crc):
+            before = p.errors
+            assert list(p.feed(pr.cobs_encode(short) + b"\x00")) == []
+            assert p.errors == before + 1, short
+
+
 def test_python_codec_roundtrip() -> None:
     """COBS/CRC of the host codec, including resync after garbage."""
     assert pr.crc16(b"123456789") == 0x29B1
