@@ -618,6 +618,7 @@ class ForkServer:
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE)
         self._buffer = b""
+        self.child: int | None = None
         line = self._readline(time.monotonic() + 300)
         if line != "ready":
             err = self.proc.stderr.read().decode() if self.proc.stderr else ""
@@ -651,7 +652,9 @@ class ForkServer:
         self.proc.stdin.write((json.dumps({"args": args, "log": str(log)}) + "\n").encode())
         self.proc.stdin.flush()
         pid = json.loads(self._readline(time.monotonic() + 60) or "{}")["pid"]
+        self.child = pid
         line = self._readline(time.monotonic() + timeout)
+        self.child = None
         took = time.perf_counter() - t0
         code: int | None
         if line is None:
@@ -668,6 +671,13 @@ class ForkServer:
         return code, took, " | ".join(tail)
 
     def close(self) -> None:
+        import signal
+
+        if self.child is not None:  # a test run in its own session outlives the server
+            try:
+                os.killpg(self.child, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
         if self.proc.poll() is None:
             self.proc.stdin.close()  # type: ignore[union-attr]
             try:
@@ -907,6 +917,11 @@ def main() -> None:
                 row = {k: v for k, v in asdict(m).items() if k != "source"}
                 fh.write(json.dumps(row | {"commit": commit}) + "\n")
 
+    import signal
+
+    # SIGTERM (kill, a CI timeout) ends the run through ``finally``: the workers' test runs
+    # are killed and the copies removed, the progress file keeps what finished
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     started = time.time()
     base = Path(tempfile.mkdtemp(prefix="control-lab-mutation-"))
     results: list[Mutant] = []
