@@ -432,7 +432,7 @@ def _command(target: Target, workdir: Path, selection: list[str] | None = None) 
         args = workdir / ".mutation-selection.txt"
         args.write_text("\n".join(selection) + "\n")
         return [*PYTEST, f"@{args}"]
-    tests = [t for t in target.tests if (workdir / t).exists()]
+    tests = [t for t in target.tests if (workdir / t.split("::")[0]).exists()]
     return [*PYTEST, *tests]
 
 
@@ -477,7 +477,7 @@ def _line_tests(target: Target, workdir: Path) -> tuple[dict[int, set[str]], flo
     key = (target.tests, folder, target.interpreted)
     if key not in _COVERAGE:
         data_file = workdir / f".mutation-coverage-{len(_COVERAGE)}"
-        tests = [t for t in target.tests if (workdir / t).exists()]
+        tests = [t for t in target.tests if (workdir / t.split("::")[0]).exists()]
         cmd = [*PYTEST, f"--cov={folder}", "--cov-context=test", "--cov-report=",
                "--durations=0", "--durations-min=0", *tests]
         env = {**_env(workdir, target.interpreted), "COVERAGE_FILE": str(data_file)}
