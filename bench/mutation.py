@@ -1084,13 +1084,10 @@ def report(results: list[Mutant], explained: dict[str, str], seconds: float,
 
 
 def _cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+    sys.path.insert(0, str(ROOT / "bench"))
+    from bench_grading import _cpu_model  # the benchmarks' own reading of the CPU
+
+    return _cpu_model()
 
 
 def summary_markdown(body: dict[str, Any]) -> str:
