@@ -5,6 +5,11 @@ segment is one step response, measured against its own start and target, so nega
 steps and square waves are handled like a single positive step. Aggregates are the worst
 case over steps. Anything that cannot be measured is NaN with a reason in ``notes`` —
 never an exception; each reason is a message of :mod:`sims.messages` (id, ja, en).
+
+A run has 50 000 samples and a slider re-measures it on every move, so each measurement
+is one compiled pass over the samples (:mod:`sims._metric_passes`) instead of a dozen
+numpy temporaries; :func:`compute` and :func:`step_metrics` turn what the passes find
+into metrics.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _metric_passes as _passes
 from .messages import Message, message
 
 SETTLING_BAND = 0.02  # ±2 % of the step size
@@ -57,13 +63,13 @@ def step_segments(r: np.ndarray, tol: float | None = None) -> list[tuple[int, in
 
     A reference counts as stepwise when it changes on fewer than 1 % of the samples.
     """
-    r = np.asarray(r, float)
+    r = np.ascontiguousarray(r, float)
     if r.size < 2:
         return None
-    scale = float(np.max(np.abs(r))) or 1.0
+    scale = _passes.max_abs(r) or 1.0
     tol = 1e-9 * scale if tol is None else tol
-    jumps = np.flatnonzero(np.abs(np.diff(r)) > tol) + 1
-    if len(jumps) > 0.01 * r.size:
+    jumps = _passes.jumps(r, tol, math.floor(0.01 * r.size))
+    if len(jumps) and jumps[0] < 0:
         return None
     edges = [0, *jumps.tolist(), r.size]
     return [(a, b) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
@@ -92,31 +98,24 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
                    settling_time=nan, steady_state_error=float(target - y[-1]))
         notes["overshoot_pct"] = "zero step size"
         return out, notes
-    # normalized response: 0 at the start, 1 at the target
-    z = (y - start) / size
-    out["overshoot_pct"] = max(0.0, float(np.max(z)) - 1.0) * 100.0
-    out["undershoot_pct"] = max(0.0, -float(np.min(z))) * 100.0
+    z_max, z_min, i10, i90, last_out, tail_mean = _passes.step_pass(
+        np.ascontiguousarray(y, float), start, size, SETTLING_BAND)
+    out["overshoot_pct"] = max(0.0, z_max - 1.0) * 100.0
+    out["undershoot_pct"] = max(0.0, -z_min) * 100.0
     t_rel = t - t[0]
-    # first/last index by argmax of a mask (no index arrays: a slider re-measures 50 k samples)
-    reach90 = z >= 0.9
-    i90 = int(np.argmax(reach90))
-    if reach90[i90]:  # reaching 90 % means reaching 10 % no later
-        i10 = int(np.argmax(z >= 0.1))
+    if i90 >= 0:
         out["rise_time"] = float(t_rel[i90] - t_rel[i10])
     else:
         out["rise_time"] = math.nan
         notes["rise_time"] = "did not reach 90 % of the step within the segment"
-    outside = np.abs(z - 1.0) > SETTLING_BAND
-    last_out = len(z) - 1 - int(np.argmax(outside[::-1]))
-    if not outside[last_out]:
+    if last_out < 0:
         out["settling_time"] = 0.0
-    elif last_out >= len(z) - 1 or (t_rel[-1] - t_rel[last_out]) < 0.05 * t_rel[-1]:
+    elif last_out >= len(y) - 1 or (t_rel[-1] - t_rel[last_out]) < 0.05 * t_rel[-1]:
         out["settling_time"] = math.nan
         notes["settling_time"] = "did not settle within ±2 % before the next step"
     else:
         out["settling_time"] = float(t_rel[last_out + 1])
-    tail = max(1, len(y) // 50)
-    out["steady_state_error"] = float(target - np.mean(y[-tail:]))
+    out["steady_state_error"] = float(target - tail_mean)
     return out, notes
 
 
@@ -184,27 +183,22 @@ def compute(
     n = min(len(t), len(r), len(y))
     t, r, y = t[:n], r[:n], y[:n]
     if n >= 2:
-        e = r - y
-        abs_e = np.abs(e)
-        dt = np.diff(t, append=t[-1] + (t[-1] - t[-2]))
-        # einsum: one pass in numpy's own loop; np.dot hands vectors this long to OpenBLAS,
-        # whose threads cost milliseconds on a busy machine (measured: 28 ms vs 0.04 ms)
-        v["iae"] = float(np.einsum("i,i->", abs_e, dt))
-        v["ise"] = float(np.einsum("i,i->", e * e, dt))
-        v["max_abs_error"] = float(np.max(abs_e))
+        v["iae"], v["ise"], v["max_abs_error"], y_finite = _passes.error_pass(
+            np.ascontiguousarray(t), np.ascontiguousarray(r), np.ascontiguousarray(y))
     else:
         v["iae"] = v["ise"] = v["max_abs_error"] = math.nan
         m.note("iae", message("metrics.too_few_samples"))
+        y_finite = bool(np.all(np.isfinite(y)))
     if u is not None and len(u):
-        ua = np.abs(np.asarray(u, float)[:n])
-        finite = ua[np.isfinite(ua)]  # a diverged run ends in inf/NaN: measure up to there
-        v["max_abs_u"] = float(np.max(finite)) if len(finite) else math.nan
-        if not len(finite):
+        limited = saturation_limit is not None and math.isfinite(saturation_limit)
+        ua = np.ascontiguousarray(np.asarray(u, float)[:n])
+        # a diverged run ends in inf/NaN: max |u| is measured up to there
+        peak, n_finite, n_saturated = _passes.input_pass(
+            ua, saturation_limit * (1 - 1e-9) if limited else math.inf)
+        v["max_abs_u"] = peak if n_finite else math.nan
+        if not n_finite:
             m.note("max_abs_u", message("metrics.input_not_finite"))
-        if saturation_limit is not None and math.isfinite(saturation_limit):
-            v["saturated_fraction"] = float(np.mean(ua >= saturation_limit * (1 - 1e-9)))
-        else:
-            v["saturated_fraction"] = 0.0
+        v["saturated_fraction"] = n_saturated / len(ua) if limited else 0.0
     n_steps = n
     if disturbance_at is not None and n >= 2:
         n_steps = int(np.searchsorted(t, disturbance_at - 1e-12))
@@ -247,7 +241,7 @@ def compute(
                 v[k] = math.nan if any(math.isnan(x) for x in vals) else float(max(vals))
             sse = [s["steady_state_error"] for s in m.steps]
             v["steady_state_error"] = float(max(sse, key=abs))
-    stable = diverged_at is None and bool(np.all(np.isfinite(y)))
+    stable = diverged_at is None and y_finite
     if design_stable is not None:
         stable = stable and design_stable
     v["stable"] = stable

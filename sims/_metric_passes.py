@@ -1,0 +1,113 @@
+"""Compiled single passes over a run's samples, for :mod:`sims.metrics`.
+
+Each pass computes in one loop what a few numpy expressions would in as many temporaries
+(a 50 000-sample run is re-measured on every slider move);
+``tests/test_sims_metrics_passes.py`` holds those expressions as the oracle. A NaN
+behaves as in ``np.max``: it sticks. Kept apart from ``metrics.py`` so that editing the
+metrics' messages does not invalidate the compiled kernels (``sims._numba_cache``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def jumps(r: np.ndarray, tol: float, max_jumps: int) -> np.ndarray:
+    """Indices ``i`` where ``|r[i] − r[i−1]| > tol``; ``[-1]`` once more than ``max_jumps``."""
+    found = np.empty(max_jumps + 1, np.int64)
+    count = 0
+    for i in range(1, len(r)):
+        if abs(r[i] - r[i - 1]) > tol:
+            if count == max_jumps:
+                found[0] = -1
+                return found[:1]
+            found[count] = i
+            count += 1
+    return found[:count]
+
+
+@njit(cache=True)
+def max_abs(x: np.ndarray) -> float:
+    """``max |x|`` of a non-empty ``x``; NaN if ``x`` holds a NaN (as ``np.max``)."""
+    peak = 0.0
+    for i in range(len(x)):
+        a = abs(x[i])
+        if a != a:
+            return a
+        if a > peak:
+            peak = a
+    return peak
+
+
+@njit(cache=True)
+def step_pass(y: np.ndarray, start: float, size: float, band: float
+              ) -> tuple[float, float, int, int, int, float]:
+    """One pass over a step response normalized to ``z = (y − start)/size``.
+
+    Returns ``max z`` and ``min z`` (NaN if ``z`` holds a NaN, as ``np.max``), the first
+    indices where ``z >= 0.1`` and ``z >= 0.9`` (−1: never), the last index where
+    ``|z − 1| > band`` (−1: never) and the mean of ``y`` over its last 2 %.
+    """
+    n = len(y)
+    z_max = -math.inf
+    z_min = math.inf
+    i10 = i90 = last_out = -1
+    for i in range(n):
+        z = (y[i] - start) / size
+        if z > z_max or z != z:  # a NaN sticks: nothing compares greater than it
+            z_max = z
+        if z < z_min or z != z:
+            z_min = z
+        if i90 < 0 and z >= 0.9:
+            i90 = i
+        if i10 < 0 and z >= 0.1:
+            i10 = i
+        if abs(z - 1.0) > band:
+            last_out = i
+    tail = max(1, n // 50)
+    total = 0.0
+    for i in range(n - tail, n):
+        total += y[i]
+    return z_max, z_min, i10, i90, last_out, total / tail
+
+
+@njit(cache=True)
+def error_pass(t: np.ndarray, r: np.ndarray, y: np.ndarray
+               ) -> tuple[float, float, float, bool]:
+    """IAE, ISE and ``max |e|`` of ``e = r − y``, and whether every ``y`` is finite.
+
+    The integrals weight each sample by the interval after it (the last sample by the
+    one before it); ``max |e|`` is NaN if ``e`` holds a NaN (as ``np.max``).
+    """
+    n = len(t)
+    iae = ise = peak = 0.0
+    finite = True
+    for i in range(n):
+        dt = t[i + 1] - t[i] if i < n - 1 else (t[n - 1] + (t[n - 1] - t[n - 2])) - t[n - 1]
+        e = r[i] - y[i]
+        iae += abs(e) * dt
+        ise += e * e * dt
+        if abs(e) > peak or e != e:  # a NaN sticks: nothing compares greater than it
+            peak = abs(e)
+        finite = finite and math.isfinite(y[i])
+    return iae, ise, peak, finite
+
+
+@njit(cache=True)
+def input_pass(u: np.ndarray, limit: float) -> tuple[float, int, int]:
+    """``max |u|`` over the finite samples, how many are finite, how many ``|u| >= limit``."""
+    peak = 0.0
+    n_finite = n_saturated = 0
+    for i in range(len(u)):
+        a = abs(u[i])
+        if math.isfinite(a):
+            n_finite += 1
+            if a > peak:
+                peak = a
+        if a >= limit:
+            n_saturated += 1
+    return peak, n_finite, n_saturated
