@@ -189,6 +189,46 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
+def _tree_cpu_seconds(root: int) -> float:
+    """CPU time (user + system) so far of process ``root`` and all its descendants."""
+    parent: dict[int, int] = {}
+    cpu: dict[int, float] = {}
+    tick = os.sysconf("SC_CLK_TCK")
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:  # the process ended meanwhile
+            continue
+        pid = int(stat.parent.name)
+        parent[pid] = int(fields[1])
+        cpu[pid] = (int(fields[11]) + int(fields[12])) / tick
+    total, todo = 0.0, [root]
+    while todo:
+        pid = todo.pop()
+        total += cpu.get(pid, 0.0)
+        todo.extend(child for child, ppid in parent.items() if ppid == pid)
+    return total
+
+
+def _wait_until_idle(root: int, limit_s: float = 180.0) -> float:
+    """Wait until the server and its workers have finished warming up; seconds waited.
+
+    The first answer comes before every worker of both pools and the grading worker has
+    compiled and warmed, and a warming worker takes a core of this 2-core machine: timing
+    then measures the warm-up, not a request. A lab's server is up long before the
+    first click, so the round trip is timed once the tree uses < 5 % CPU over a second.
+    """
+    t0 = time.monotonic()
+    before = _tree_cpu_seconds(root)
+    while time.monotonic() - t0 < limit_s:
+        time.sleep(1.0)
+        now = _tree_cpu_seconds(root)
+        if now - before < 0.05:
+            break
+        before = now
+    return time.monotonic() - t0
+
+
 def http_vs_python(reps: int) -> dict[str, Any]:
     plant, ctrl, ref, dt_ = fig514_setup()
     port = _free_port()
@@ -215,6 +255,7 @@ def http_vs_python(reps: int) -> dict[str, Any]:
                 if time.monotonic() > deadline:
                     raise RuntimeError("server did not answer")
                 time.sleep(0.5)
+            settled_s = _wait_until_idle(proc.pid)
             th, tp = [], []
             for _ in range(reps):
                 t0 = time.perf_counter()
@@ -231,7 +272,7 @@ def http_vs_python(reps: int) -> dict[str, Any]:
     return {"http_ms": _stats([t * 1e3 for t in th]),
             "plain_python_ms": _stats([t * 1e3 for t in tp]),
             "http_speedup_over_python": _stats([b / a for a, b in zip(th, tp, strict=True)]),
-            "response_bytes": len(payload)}
+            "response_bytes": len(payload), "server_settled_after_s": settled_s}
 
 
 def first_run(reps: int) -> dict[str, Any]:

@@ -311,9 +311,10 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
     if isinstance(built, FrequencyData):
         return _frequency_result(scenario, values, plant_values, duration, built)
     setup: Setup = built
-    sim = simulate(setup.plant, setup.controller, setup.ref, scenario.dt,
-                   sensor=setup.sensor, d_in=setup.d_in, d_out=setup.d_out,
-                   in_delay=setup.in_delay, out_delay=setup.out_delay, reuse_buffers=True)
+    sim = setup.sim if setup.sim is not None else simulate(
+        setup.plant, setup.controller, setup.ref, scenario.dt, sensor=setup.sensor,
+        d_in=setup.d_in, d_out=setup.d_out, in_delay=setup.in_delay,
+        out_delay=setup.out_delay, reuse_buffers=True)
     named = setup.signals(sim)
     design_stable = None
     design = setup.design.to_dict()

@@ -1,4 +1,4 @@
-"""The compiled passes of ``sims/metrics.py`` (``sims/_metric_passes.py``) against their numpy definitions.
+"""The compiled passes of ``sims/metrics.py`` against their numpy definitions.
 
 Each pass replaces a handful of numpy expressions (what ``metrics.py`` computed before it
 was compiled); here those expressions are the oracle, on random signals with NaN, ±inf,

@@ -82,3 +82,28 @@ def test_random_valid_inputs_never_crash(sid):
                        if v is None and k not in d["metric_notes"]]
         assert not unexplained, (case, unexplained)
         assert not _nonfinite(r.design, "design"), case
+
+
+def test_a_run_the_build_simulated_is_the_run_of_its_setup() -> None:
+    """``Setup.sim`` (a build that simulated to design) replaces the runner's simulation,
+    so it must be exactly what the runner would simulate from the setup's fields."""
+    from sims.engine import simulate
+    from sims.runner import get_scenario, validate_request
+
+    given = []
+    cases = [(sc, preset) for sc in list_scenarios() if sc.kind == "time"
+             for preset in preset_param(sc).choices]
+    for sc, preset in cases:
+        values, plant, duration, _ = validate_request(sc, {}, {"preset": preset}, None, None)
+        setup = sc.build(values, plant, sc.dt, duration)
+        if setup.sim is None:
+            continue
+        given.append(sc.id)
+        fresh = simulate(setup.plant, setup.controller, setup.ref, sc.dt, sensor=setup.sensor,
+                         d_in=setup.d_in, d_out=setup.d_out, in_delay=setup.in_delay,
+                         out_delay=setup.out_delay)
+        for name in ("t", "x", "y", "y_meas", "u", "u_applied", "log"):
+            assert np.array_equal(getattr(setup.sim, name), getattr(fresh, name),
+                                  equal_nan=True), (sc.id, name)
+        assert get_scenario(sc.id) is sc
+    assert {"fig12.5", "fig12.6", "fig14.5"} <= set(given)

@@ -259,6 +259,10 @@ class Setup:
     # the generator ``ref`` was sampled from, when it is one waveform of
     # sims.references (a device generates the reference itself from this: SET_REFERENCE)
     reference_spec: ReferenceSpec | None = None
+    # the run itself, when the build had to simulate it to design (calibration and
+    # identification scenarios read their design from the record): simulated from exactly
+    # the fields above, so the runner returns it instead of simulating the loop again
+    sim: SimResult | None = None
 
 
 @dataclass

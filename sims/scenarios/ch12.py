@@ -116,7 +116,7 @@ def _build_12_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
         return {"y": s.y[:, 0], "y_cal": fit(x_meas), "y_lecture": _lecture_level(x_meas),
                 "x": x_meas, "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals, sensor)
+    return Setup(model, ctrl, ref, design, signals, sensor, sim=sim)
 
 
 FIG_12_5 = Scenario(
@@ -245,7 +245,7 @@ def _build_12_6(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
         return {"y": _lecture_level(s.y_meas[:, 1]), "y_true": s.y[:, 0],
                 "y_model": float(y_meas[0]) + k_id * u0 * s.t, "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals, sensor)
+    return Setup(model, ctrl, ref, design, signals, sensor, sim=sim)
 
 
 FIG_12_6 = Scenario(

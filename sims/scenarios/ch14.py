@@ -174,7 +174,7 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
                 "y_lin": h_start + k_lin * du * (1.0 - np.exp(-s.t / T_lin)),  # (14.1)
                 "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals)
+    return Setup(model, ctrl, ref, design, signals, sim=sim)
 
 
 FIG_14_5 = Scenario(
