@@ -136,3 +136,53 @@ def test_margins_of_a_known_loop() -> None:  # (3.18)
     assert abs(polyval_tf([4.0], [1.0, 2.0, 1.0, 0.0], np.array([1j]))[0]) == \
         pytest.approx(2.0)
     assert math.isfinite(m["phase_margin_deg"])
+
+
+def _control_margins(num: list[float], den: list[float]) -> dict[str, float]:
+    import control
+
+    gm, pm, _sm, w_pc, w_gc, _ = control.stability_margins(control.tf(num, den))
+    return {"gain_margin": float(gm), "phase_margin_deg": float(pm),
+            "w_gain_crossover": float(w_gc), "w_phase_crossover": float(w_pc)}
+
+
+def _same_margins(got: dict[str, float], want: dict[str, float]) -> None:
+    assert got.keys() == want.keys()
+    for key, value in want.items():
+        if math.isnan(value) or math.isinf(value):
+            assert got[key] == value or (math.isnan(got[key]) and math.isnan(value)), key
+        else:
+            assert got[key] == pytest.approx(value, rel=1e-9, abs=1e-12), key
+
+
+def _random_loop(rng: np.random.Generator) -> tuple[list[float], list[float]]:
+    from sims.design.frequency import series
+    from sims.plants.delay import pade_tf
+
+    k, T, L = rng.uniform(0.1, 10), rng.uniform(0.1, 100), rng.uniform(0.01, 20)
+    parts = [([k], [T, 1.0]) if rng.random() < 0.7 else ([k], [1.0, 0.0])]
+    if rng.random() < 0.8:
+        K_P, T_I = rng.uniform(0.05, 20), rng.uniform(0.1, 100)
+        parts.append(([K_P * T_I, K_P], [T_I, 0.0]))  # PI (3.10)
+    if rng.random() < 0.8:
+        parts.append(pade_tf(L, int(rng.integers(1, 3))))
+    if rng.random() < 0.3:
+        parts.append(([1.0], [rng.uniform(0.01, 5), 1.0]))
+    return series(*parts)
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_margins_are_python_controls(seed: int) -> None:
+    """The polynomial method without python-control's objects gives its margins exactly."""
+    num, den = _random_loop(np.random.default_rng(seed))
+    _same_margins(margins(num, den), _control_margins(num, den))
+
+
+@pytest.mark.parametrize("loop", [([4.0], [1.0, 2.0, 1.0, 0.0]),  # G_M = 1/2 at ω = 1
+                                  ([0.5], [1.0, 1.0]),  # |L| < 1: no gain crossover
+                                  ([2.0], [1.0, 1.0]),  # phase never reaches −180°
+                                  ([1.0], [1.0, 0.0, 0.0]),  # double integrator: PM = 0
+                                  ([0.0, 0.0, 3.0], [0.0, 1.0, 2.0, 0.0])])  # leading zeros
+def test_margins_of_edge_loops_are_python_controls(loop) -> None:
+    num, den = loop
+    _same_margins(margins(num, den), _control_margins(num, den))
