@@ -114,6 +114,10 @@ TARGETS: tuple[Target, ...] = (
     Target("metrics", "sims/metrics.py", ("tests/test_sims_metrics.py",
                                           "tests/test_sims_metrics_edges.py", *LECTURE_TESTS,
                                           "tests/test_sims_robustness.py")),
+    # the compiled passes of the metrics (run interpreted, against their numpy oracle)
+    Target("metric_passes", "sims/_metric_passes.py",
+           ("tests/test_sims_metrics_passes.py", "tests/test_sims_metrics.py",
+            "tests/test_sims_metrics_edges.py"), interpreted=True),
     # parser and grader
     Target("parser", "exercises/parser.py", tuple(GRADING_TESTS)),
     Target("grading", "exercises/grading.py", tuple(GRADING_TESTS)),
