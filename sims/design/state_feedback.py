@@ -1,0 +1,166 @@
+"""State feedback, observers and LQR (lecture ch. 7, 8, 16): the generic design steps.
+
+Single-input pole placement by Ackermann's formula (any multiplicity: the lecture places
+double poles, (7.22)), observers by duality, LQR by the Riccati equation (7.19), and the
+feed-forward gain that makes a state-feedback loop track a constant reference (7.31)–(7.33).
+Chapter-specific designs (the pendulum's (7.18), (7.22), (7.29) ...) build on these.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import solve_continuous_are
+
+#: conjugate pairs must match to this, relative to the pole's size
+CONJUGATE_TOL = 1e-9
+
+
+class DesignError(ValueError):
+    """Parameters the design cannot realize (uncontrollable pair, no stabilizing LQR)."""
+
+
+def conjugate_closed(poles, tol: float = CONJUGATE_TOL) -> bool:
+    """Whether the multiset ``poles`` is closed under complex conjugation.
+
+    Examples
+    --------
+    >>> conjugate_closed([-1 + 2j, -1 - 2j, -3])
+    True
+    >>> conjugate_closed([-1 + 2j, -3])
+    False
+    """
+    left = [complex(p) for p in poles]
+    while left:
+        p = left.pop()
+        scale = tol * max(1.0, abs(p))
+        if abs(p.imag) <= scale:
+            continue
+        match = [i for i, q in enumerate(left) if abs(q - p.conjugate()) <= scale]
+        if not match:
+            return False
+        left.pop(match[0])
+    return True
+
+
+def characteristic_polynomial(poles) -> np.ndarray:
+    """Real coefficients (descending) of ``∏ (s − p_i)``.
+
+    Raises
+    ------
+    DesignError
+        If ``poles`` is not closed under conjugation (no real polynomial has them).
+    """
+    if not conjugate_closed(poles):
+        raise DesignError("the poles are not closed under complex conjugation")
+    return np.real(np.poly(np.asarray(poles, complex)))
+
+
+def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``[B, AB, …, A^{n−1}B]``."""
+    A, B = np.atleast_2d(A), np.asarray(B, float).reshape(len(A), -1)
+    blocks = [B]
+    for _ in range(len(A) - 1):
+        blocks.append(A @ blocks[-1])
+    return np.hstack(blocks)
+
+
+def ackermann(A: np.ndarray, B: np.ndarray, poles) -> np.ndarray:
+    """State-feedback gain ``F`` (1 × n) with ``eig(A − BF) = poles``, single input.
+
+    Ackermann's formula ``F = [0 … 0 1] W_c⁻¹ φ(A)``, ``W_c`` the controllability matrix
+    and ``φ`` the characteristic polynomial of the poles: unlike eigenvector methods it
+    places repeated poles ({−1/T, −1/T, −ω_n, −ω_n} of (7.22)).
+
+    Raises
+    ------
+    DesignError
+        If the number of poles is not the number of states, they are not closed under
+        conjugation, or ``(A, B)`` is not controllable.
+
+    Examples
+    --------
+    >>> A = np.array([[0.0, 1.0], [0.0, 0.0]]); B = np.array([[0.0], [1.0]])
+    >>> ackermann(A, B, [-2, -2]).round(12).tolist()
+    [[4.0, 4.0]]
+    """
+    A = np.atleast_2d(np.asarray(A, float))
+    n = len(A)
+    B = np.asarray(B, float).reshape(n, -1)
+    if B.shape[1] != 1:
+        raise DesignError("Ackermann's formula places the poles of a single-input system")
+    if len(poles) != n:
+        raise DesignError(f"{len(poles)} poles given for {n} states")
+    coeffs = characteristic_polynomial(poles)
+    W_c = controllability_matrix(A, B)
+    if np.linalg.matrix_rank(W_c) < n:
+        raise DesignError("(A, B) is not controllable: its poles cannot all be placed")
+    phi_A = np.zeros_like(A)
+    for c in coeffs:  # Horner: φ(A) = (…(A + c_1 I)A + …)A + c_n I
+        phi_A = phi_A @ A + c * np.eye(n)
+    last_row = np.linalg.solve(W_c.T, np.eye(n)[:, -1])  # e_nᵀ W_c⁻¹
+    return (last_row @ phi_A).reshape(1, n)
+
+
+def observer_gain(A: np.ndarray, C: np.ndarray, poles) -> np.ndarray:
+    """Observer gain ``K`` (n × 1) with ``eig(A − KC) = poles`` (7.30), by duality.
+
+    Raises
+    ------
+    DesignError
+        As :func:`ackermann` for ``(Aᵀ, Cᵀ)``: ``(A, C)`` not observable, wrong count.
+    """
+    try:
+        return ackermann(np.asarray(A, float).T, np.asarray(C, float).T, poles).T
+    except DesignError as err:
+        raise DesignError(str(err).replace("(A, B) is not controllable",
+                                           "(A, C) is not observable")) from None
+
+
+def lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
+        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gain ``F = R⁻¹BᵀP`` minimizing ``∫ (xᵀQx + vᵀRv) dt``; ``P`` solves (7.19).
+
+    Returns ``F``, ``P`` and the closed-loop poles ``eig(A − BF)``.
+
+    Raises
+    ------
+    DesignError
+        If ``R`` is not positive definite, ``Q`` not positive semidefinite, or the
+        Riccati equation has no stabilizing solution (an unstable mode ``Q`` does not see,
+        or one ``B`` cannot reach).
+    """
+    A = np.atleast_2d(np.asarray(A, float))
+    n = len(A)
+    B = np.asarray(B, float).reshape(n, -1)
+    Q, R = np.atleast_2d(np.asarray(Q, float)), np.atleast_2d(np.asarray(R, float))
+    if np.any(np.linalg.eigvalsh((R + R.T) / 2) <= 0):
+        raise DesignError("R must be positive definite")
+    if np.any(np.linalg.eigvalsh((Q + Q.T) / 2) < -1e-12 * max(1.0, np.abs(Q).max())):
+        raise DesignError("Q must be positive semidefinite")
+    try:
+        P = solve_continuous_are(A, B, Q, R)
+    except (np.linalg.LinAlgError, ValueError):
+        raise DesignError("the Riccati equation has no stabilizing solution for this "
+                          "Q and R") from None
+    F = np.linalg.solve(R, B.T @ P)
+    poles = np.linalg.eigvals(A - B @ F)
+    if not np.all(np.isfinite(P)) or np.any(poles.real >= 0):
+        raise DesignError("the Riccati equation has no stabilizing solution for this "
+                          "Q and R")
+    return F, P, poles
+
+
+def closed_loop_dc_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, F: np.ndarray) -> float:
+    """``T_{q,v0}(0) = C (0·I − (A − BF))⁻¹ B`` of (7.33): the loop's step-response end value.
+
+    Raises
+    ------
+    DesignError
+        If ``A − BF`` is singular (a closed-loop pole at 0: no constant reference works).
+    """
+    A_cl = np.asarray(A, float) - np.asarray(B, float).reshape(len(A), -1) @ np.atleast_2d(F)
+    try:
+        x = np.linalg.solve(-A_cl, np.asarray(B, float).reshape(len(A), -1))
+    except np.linalg.LinAlgError:
+        raise DesignError("A − BF is singular: the loop has a pole at 0") from None
+    return float((np.atleast_2d(C) @ x)[0, 0])

@@ -1,0 +1,214 @@
+"""Pole placement, observers and LQR (``sims/design/state_feedback.py``, ch. 7 designs of
+``sims/design/pendulum.py``) against python-control and the lecture's closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+
+from sims.design import pendulum as pd
+from sims.design.state_feedback import (
+    DesignError,
+    ackermann,
+    characteristic_polynomial,
+    closed_loop_dc_gain,
+    conjugate_closed,
+    controllability_matrix,
+    lqr,
+    observer_gain,
+)
+
+REL = 1e-8
+
+
+def _random_system(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+    while True:
+        A = rng.normal(size=(n, n))
+        B = rng.normal(size=(n, 1))
+        if np.linalg.cond(controllability_matrix(A, B)) < 1e4:
+            return A, B
+
+
+def _random_poles(rng: np.random.Generator, n: int, repeated: bool) -> list[complex]:
+    poles: list[complex] = []
+    if repeated and n >= 2:  # a double real pole, as (7.22) has
+        poles = [complex(-rng.uniform(0.2, 4))] * 2
+    while len(poles) < n:
+        if n - len(poles) >= 2 and rng.random() < 0.4:
+            p = complex(-rng.uniform(0.2, 4), rng.uniform(0.1, 3))
+            poles += [p, p.conjugate()]
+        else:
+            poles.append(complex(-rng.uniform(0.2, 4)))
+    return poles
+
+
+def _same_multiset(got, want, rel: float) -> None:
+    got, want = sorted(got, key=lambda z: (z.real, z.imag)), sorted(
+        want, key=lambda z: (z.real, z.imag))
+    scale = max(1.0, max(abs(z) for z in want))
+    assert np.allclose(got, want, rtol=0, atol=rel * scale), (got, want)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_ackermann_is_python_controls_acker(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 6))
+    A, B = _random_system(rng, n)
+    poles = _random_poles(rng, n, repeated=seed % 2 == 0)
+    F = ackermann(A, B, poles)
+    want = np.asarray(control.acker(A, B, poles))
+    assert F.shape == (1, n)
+    assert np.allclose(F, want, rtol=REL, atol=REL * np.abs(want).max())
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_ackermann_places_distinct_poles_as_place_does(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(2, 6))
+    A, B = _random_system(rng, n)
+    poles = sorted(set(_random_poles(rng, n, repeated=False)), key=abs)
+    if len(poles) != n:
+        pytest.skip("drew a repeated pole")
+    want = np.asarray(control.place(A, B, poles))
+    assert np.allclose(ackermann(A, B, poles), want, rtol=1e-7, atol=1e-7 * np.abs(want).max())
+
+
+def test_repeated_poles_are_placed() -> None:
+    """The lecture's double poles (7.22): exactly what place_poles refuses."""
+    A, B, _C = pd.cart_pendulum_model(pd.OMEGA_N, pd.T_CART)
+    poles = pd.method1_poles(pd.OMEGA_N, pd.T_CART)
+    F = ackermann(A, B, poles)
+    coeffs = np.real(np.poly(A - B @ F))
+    assert np.allclose(coeffs, characteristic_polynomial(poles), rtol=1e-10)
+
+
+def test_observer_gain_places_the_observer_poles() -> None:  # (7.30), ex. 7.4
+    A_u, _B_u, C_u = pd.pendulum_subsystem(pd.OMEGA_N)
+    K = observer_gain(A_u, C_u, [-pd.OMEGA_N, -pd.OMEGA_N])
+    w = pd.OMEGA_N
+    # eig(A_u − K C_u) = {−ω_n, −ω_n}: s² + k_1 s + (k_2 − ω_n²) = (s + ω_n)² → K = [2ω_n, 2ω_n²]
+    assert K[:, 0] == pytest.approx([2 * w, 2 * w**2], rel=1e-12)
+    want = np.asarray(control.acker(A_u.T, C_u.T, [-w, -w])).reshape(2, 1)
+    assert np.allclose(K, want, rtol=REL)
+
+
+@pytest.mark.parametrize("bad, why", [
+    ([-1.0, -2.0, -3.0], "3 poles given for 4 states"),
+    ([-1.0, -2.0, -3.0 + 1j, -3.0 + 1j], "not closed under complex conjugation"),
+])
+def test_pole_requests_that_cannot_be_placed(bad, why) -> None:
+    A, B, _C = pd.cart_pendulum_model(pd.OMEGA_N, pd.T_CART)
+    with pytest.raises(DesignError, match=why):
+        ackermann(A, B, bad)
+
+
+def test_an_uncontrollable_pair_is_refused() -> None:
+    A = np.diag([1.0, 2.0])
+    with pytest.raises(DesignError, match="not controllable"):
+        ackermann(A, np.array([[1.0], [0.0]]), [-1, -2])
+    with pytest.raises(DesignError, match="not observable"):
+        observer_gain(A, np.array([[1.0, 0.0]]), [-1, -2])
+
+
+def test_conjugate_closure() -> None:
+    assert conjugate_closed([])
+    assert conjugate_closed([-1 + 1j, -1 - 1j, -1 + 1j, -1 - 1j])
+    assert not conjugate_closed([-1 + 1j, -1 - 1j, -1 + 1j])
+    assert conjugate_closed([-2 + 1e-13j])  # real within rounding
+    assert not conjugate_closed([-2 + 1e-6j])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_lqr_is_python_controls(seed: int) -> None:
+    rng = np.random.default_rng(200 + seed)
+    n = int(rng.integers(1, 6))
+    A, B = _random_system(rng, n)
+    Q = np.diag(rng.uniform(0.01, 10, n))
+    R = np.array([[rng.uniform(0.01, 10)]])
+    F, P, poles = lqr(A, B, Q, R)
+    K_want, S_want, E_want = control.lqr(A, B, Q, R)
+    assert np.allclose(F, K_want, rtol=REL, atol=REL * np.abs(K_want).max())
+    assert np.allclose(P, S_want, rtol=REL, atol=REL * np.abs(S_want).max())
+    _same_multiset(poles, E_want, 1e-8)
+
+
+@pytest.mark.parametrize("rho", [1e-6, 0.1, 1.0, 30.0, 1e4])
+def test_the_pendulum_lqr_closed_form_is_the_riccati_solution(rho: float) -> None:  # (7.18)
+    A_u, B_u, C_u = pd.pendulum_subsystem(pd.OMEGA_N)
+    F, _P, _poles = lqr(A_u, B_u, rho * C_u.T @ C_u, np.eye(1))  # (7.14), (7.19)
+    assert np.allclose(pd.subsystem_lqr_gain(pd.OMEGA_N, rho), F, rtol=1e-9)
+
+
+def test_the_cheap_control_limit_has_poles_at_minus_omega_n() -> None:  # (7.20), (7.21)
+    w = pd.OMEGA_N
+    F_0 = pd.subsystem_lqr_gain(w, 0.0)
+    assert F_0[0] == pytest.approx([-2.0, -2.0 / w])
+    A_u, B_u, _ = pd.pendulum_subsystem(w)
+    assert np.allclose(A_u - B_u @ F_0, [[0.0, 1.0], [-w**2, -2 * w]])
+    _same_multiset(np.linalg.eigvals(A_u - B_u @ F_0), [-w, -w], 1e-6)
+
+
+def test_lqr_without_a_stabilizing_solution_is_a_design_error() -> None:
+    with pytest.raises(DesignError, match="no stabilizing solution"):
+        lqr(np.array([[1.0]]), np.array([[0.0]]), np.eye(1), np.eye(1))  # unreachable
+    with pytest.raises(DesignError, match="R must be positive definite"):
+        lqr(np.eye(1), np.eye(1), np.eye(1), np.zeros((1, 1)))
+    with pytest.raises(DesignError, match="Q must be positive semidefinite"):
+        lqr(np.eye(1), np.eye(1), -np.eye(1), np.eye(1))
+
+
+def test_the_mode_transform_diagonalizes_the_pendulum() -> None:  # (7.23), (7.24)
+    w = pd.OMEGA_N
+    S = pd.mode_transform(w)
+    A_u, B_u, _ = pd.pendulum_subsystem(w)
+    assert np.linalg.inv(S) == pytest.approx(np.array([[1.0, 1.0], [w, -w]]))
+    assert np.allclose(S @ A_u @ np.linalg.inv(S), np.diag([w, -w]))
+    assert (S @ B_u)[:, 0] == pytest.approx([-w / 2, w / 2])
+
+
+@pytest.mark.parametrize("mu", [0.1, 1.244, 5.0])
+def test_moving_only_the_unstable_mode(mu: float) -> None:  # (7.25), (7.26)
+    w = pd.OMEGA_N
+    A_u, B_u, _ = pd.pendulum_subsystem(w)
+    F_u = -(2.0 / w) * (w + mu) * pd.mode_transform(w)[:1, :]  # r = −F_u x_u (7.25)
+    _same_multiset(np.linalg.eigvals(A_u - B_u @ F_u), [-mu, -w], 1e-9)
+    assert np.allclose(F_u, ackermann(A_u, B_u, [-mu, -w]), rtol=1e-10)
+
+
+def test_the_state_space_model_is_exercise_7_2s() -> None:  # (7.11), A.7 ex. 2
+    from exercises.bank import ch07
+
+    A_sym, B_sym, C_sym = ch07.pendulum_state_space()
+    by_name = {"omega_n": pd.OMEGA_N, "T": pd.T_CART}
+    subs = {sym: by_name[sym.name] for sym in A_sym.free_symbols | B_sym.free_symbols}
+    A, B, C = pd.cart_pendulum_model(pd.OMEGA_N, pd.T_CART)
+    assert np.allclose(np.array(A_sym.subs(subs), float), A)
+    assert np.allclose(np.array(B_sym.subs(subs), float), B)
+    assert np.allclose(np.array(C_sym, float), C)
+
+
+def test_lecture_facts_of_ch7() -> None:  # ch. 7.3
+    assert pd.pendulum_length(pd.OMEGA_N) == pytest.approx(0.254, abs=5e-4)
+    assert [p.real for p in pd.method1_poles(pd.OMEGA_N, pd.T_CART)] == \
+        pytest.approx([-5, -5, -6.22, -6.22])
+    eps = 0.2 * pd.OMEGA_N
+    assert [p.real for p in pd.method2_poles(pd.OMEGA_N, pd.T_CART, eps)] == \
+        pytest.approx([-5, -5, -6.22, -1.244])
+
+
+@pytest.mark.parametrize("method", [1, 2])
+def test_pendulum_design_places_both_and_tracks(method: int) -> None:  # (7.13), (7.30)–(7.33)
+    w, T = pd.OMEGA_N, pd.T_CART
+    poles = pd.method1_poles(w, T) if method == 1 else pd.method2_poles(w, T, 0.2 * w)
+    d = pd.pendulum_state_feedback(w, T, poles, [-w, -w])
+    A, B, C = pd.cart_pendulum_model(w, T)
+    F = np.asarray(d.gains["F"]).reshape(1, 4)
+    _same_multiset(np.linalg.eigvals(A - B @ F), list(poles), 1e-5)
+    # v = −Fx + v0_gain·r_f drives q to r_f: the closed loop's end value is 1 per unit r_f
+    sys = control.ss(A - B @ F, B * d.gains["v0_gain"], C, 0)
+    assert float(control.dcgain(sys)) == pytest.approx(1.0, rel=1e-10)
+    assert d.extra["T_qv0"] == pytest.approx(closed_loop_dc_gain(A, B, C, F))
+    assert math.isfinite(d.gains["v0_gain"])
