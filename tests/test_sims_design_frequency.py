@@ -182,7 +182,18 @@ def test_margins_are_python_controls(seed: int) -> None:
                                   ([0.5], [1.0, 1.0]),  # |L| < 1: no gain crossover
                                   ([2.0], [1.0, 1.0]),  # phase never reaches −180°
                                   ([1.0], [1.0, 0.0, 0.0]),  # double integrator: PM = 0
-                                  ([0.0, 0.0, 3.0], [0.0, 1.0, 2.0, 0.0])])  # leading zeros
+                                  ([0.0, 0.0, 3.0], [0.0, 1.0, 2.0, 0.0]),  # leading zeros
+                                  # two phase crossovers, G_M 0.0004 (at ω = 0) and 0.906:
+                                  # the one closest to 1 in log
+                                  ([48.6, 190.5, -53.8], [1.0, 3.66, 2.2, 0.386, 0.0204]),
+                                  # two gain crossovers, P_M −97.7° and 90.3°: the smaller
+                                  ([10.0, 30.1, -6.09], [1.0, 8.4, 27.3, 42.8, 32.2, 9.3]),
+                                  # a zero on the axis (L(j2) = 0: G_M ∞) and a crossover
+                                  ([3.0, 0.0, 12.0], [1.0, 3.0, 3.0, 1.0, 0.0]),
+                                  # the only phase crossover is L(j0) = 0: no gain margin
+                                  ([1.0, 0.0], [1.0, 1.0]),
+                                  ([-2.0], [1.0, 1.0]),  # L(0) = −2: crossover at ω = 0
+                                  ([1.0], [1.0, 1.0])])  # |L(0)| = 1 is no gain crossover
 def test_margins_of_edge_loops_are_python_controls(loop) -> None:
     num, den = loop
     _same_margins(margins(num, den), _control_margins(num, den))
