@@ -94,8 +94,11 @@ def drive_output(x, u, p, y):
 
 
 @njit(cache=True)
-def _loop_voltage(v0, p):
-    # p = [k_true, dead_zone, F_v, K_a_design]; solve u = F_v (v0/K_a - k dz(u, d))
+def loop_voltage(v0, p):
+    """Driver voltage of fig. 4.11 for the command ``v0``, ``p[:4] = [k, d, F_v, K_a]``.
+
+    Solves the algebraic loop ``u = F_v (v0/K_a − k dz(u, d))`` (4.8)–(4.10), (4.16).
+    """
     k, d, F_v, K_a = p[0], p[1], p[2], p[3]
     g = F_v * v0 / K_a
     if g > d:
@@ -107,12 +110,12 @@ def _loop_voltage(v0, p):
 
 @njit(PLANT_FUNCTION, cache=True)
 def velocity_loop_rhs(x, u, p, dx):
-    dx[0] = p[0] * dead_zone(_loop_voltage(u[0], p), p[1])
+    dx[0] = p[0] * dead_zone(loop_voltage(u[0], p), p[1])
 
 
 @njit(PLANT_FUNCTION, cache=True)
 def velocity_loop_output(x, u, p, y):
-    volt = _loop_voltage(u[0], p)
+    volt = loop_voltage(u[0], p)
     y[0] = x[0]
     y[1] = p[0] * dead_zone(volt, p[1])
     y[2] = volt

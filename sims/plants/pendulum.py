@@ -1,0 +1,94 @@
+"""Inverted pendulum on the cart of ch. 4–5 (lecture ch. 7, 8).
+
+The cart is the velocity loop of fig. 4.11 (:func:`sims.plants.cart.velocity_loop`): its
+velocity ``ṙ`` follows the command ``v_0`` at once, ``ṙ = v_0`` (5.1) when the design
+gain matches. The pendulum obeys (7.1), ``Lθ̈ − g sin θ + r̈ cos θ = 0``; the cart force
+(7.2) is left out as the lecture does (``M ≫ m``, the velocity loop holds the cart).
+
+A velocity-source cart jumps in velocity whenever the command does (every Δt), so ``r̈``
+is a train of impulses. The state is therefore ``[r, θ, φ]`` with
+``φ = Lθ̇ + ṙ cos θ``, which the impulses leave continuous:
+
+* ``ṙ = w`` (``w`` the cart velocity the loop delivers),
+* ``θ̇ = (φ − w cos θ)/L``,
+* ``φ̇ = g sin θ − w θ̇ sin θ`` (``Lθ̈ + r̈ cos θ − ṙ θ̇ sin θ`` with (7.1)).
+
+Linearized ((7.3): ``sin θ ≈ θ``, ``cos θ ≈ 1``) this is ``θ̇ = (φ − w)/L``,
+``φ̇ = gθ``, and ``φ = q̇`` with ``q = r + Lθ`` (7.4), (7.6): the design model (7.11).
+
+Packed parameters ``[k_true, dead_zone, F_v, K_a, L, g, linear]`` (the first four those
+of the velocity loop). Outputs ``[r, θ, u]`` (``u`` the driver voltage).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..blocks import dead_zone
+from ..signatures import PLANT_FUNCTION
+from .base import PlantModel
+from .cart import CartParams, loop_voltage, velocity_loop_gain
+
+#: a run stops when the pendulum is beyond ±π/2 (it has fallen) or the cart off its rail
+FALLEN_ANGLE = math.pi / 2
+RAIL_HALF_LENGTH = 0.5  # m; ASSUMED: the lecture gives no rail length (r moves ±0.15 m)
+
+
+@njit(cache=True)
+def _cart_velocity(v0, p):
+    return p[0] * dead_zone(loop_voltage(v0, p), p[1])  # fig. 4.11 around (4.1)
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def pendulum_rhs(x, u, p, dx):
+    w = _cart_velocity(u[0], p)
+    L, g = p[4], p[5]
+    theta, phi = x[1], x[2]
+    dx[0] = w
+    if p[6] > 0.5:  # linearized (7.3)
+        dx[1] = (phi - w) / L
+        dx[2] = g * theta
+    else:  # (7.1) in φ = Lθ̇ + ṙ cos θ
+        theta_dot = (phi - w * math.cos(theta)) / L
+        dx[1] = theta_dot
+        dx[2] = g * math.sin(theta) - w * theta_dot * math.sin(theta)
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def pendulum_output(x, u, p, y):
+    y[0] = x[0]
+    y[1] = x[1]
+    y[2] = loop_voltage(u[0], p)
+
+
+def cart_pendulum(L: float, g: float = 9.81, linear: bool = False,
+                  F_v: float = CartParams.F_v, k: float = CartParams.k,
+                  k_true: float | None = None, dead_zone_V: float = 0.0,
+                  theta0: float = 0.0, substeps: int = 2) -> PlantModel:
+    """The pendulum of length ``L`` on the velocity-loop cart: ``v_0 → [r, θ, u]``.
+
+    Parameters
+    ----------
+    L : float
+        Equivalent pendulum length [m], ``g/ω_n²`` (7.5).
+    linear : bool
+        The linearized model (7.3) instead of (7.1).
+    F_v, k, k_true, dead_zone_V
+        The cart's velocity loop, as :func:`sims.plants.cart.velocity_loop`.
+    theta0 : float
+        Initial angle [rad] (the pendulum released off upright).
+    """
+    k_true = k if k_true is None else k_true
+    K_a = velocity_loop_gain(F_v, k)
+    p = np.array([k_true, dead_zone_V, F_v, K_a, L, g, 1.0 if linear else 0.0])
+    x0 = np.array([0.0, theta0, 0.0])
+    is_linear = linear and dead_zone_V == 0.0
+    gain = k_true * F_v / (1.0 + F_v * k_true) / K_a  # ṙ per unit v_0
+    A = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0 / L], [0.0, g, 0.0]])
+    B = np.array([[gain], [-gain / L], [0.0]])
+    return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p, x0, is_linear, A, B,
+                      substeps, np.array([RAIL_HALF_LENGTH, FALLEN_ANGLE, 1e3]),
+                      ("r", "theta", "phi"), ("v0",), ("r", "theta", "u"))
