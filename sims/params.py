@@ -11,6 +11,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from .poles import as_complex, conjugate_closed
+
 
 @dataclass(frozen=True)
 class Text:
@@ -39,8 +41,10 @@ class Param:
         Unit shown beside the input (``"s"``, ``"m/s"``, ``""``).
     label : Text
         What the parameter is, ja/en.
-    kind : {"float", "int", "bool", "choice"}
-        Wire kind per ``api.md``.
+    kind : {"float", "int", "bool", "choice", "poles"}
+        Wire kind per ``api.md``. A ``poles`` value is a list of ``count`` complex
+        numbers ``[re, im]``, closed under conjugation, with real parts in
+        ``[min, max]`` and ``|im| <= imag_max``.
     choices : tuple of str, optional
         Allowed values for ``choice``.
     choice_labels : mapping of str to Text, optional
@@ -51,6 +55,10 @@ class Param:
         Suggested slider step for the UI.
     log : bool
         Whether the UI slider should move on a log scale.
+    count : int
+        Number of poles of a ``poles`` parameter (the number of states they place).
+    imag_max : float, optional
+        Largest ``|im|`` of a ``poles`` parameter.
     """
 
     name: str
@@ -65,6 +73,8 @@ class Param:
     step: float | None = None
     log: bool = False
     choice_labels: Mapping[str, Text] = field(default_factory=dict)
+    count: int = 0
+    imag_max: float | None = None
 
     def __post_init__(self) -> None:
         unknown = set(self.choice_labels) - set(self.choices)
@@ -85,6 +95,8 @@ class Param:
             if self.step is not None:
                 out["step"] = self.step
             out["log"] = self.log
+        if self.kind == "poles":
+            out.update(min=self.min, max=self.max, count=self.count, imag_max=self.imag_max)
         if self.kind == "choice":
             out["choices"] = list(self.choices)
             out["choice_labels"] = {c: self.choice_labels[c].to_dict() for c in self.choices
@@ -104,6 +116,8 @@ class Param:
             if isinstance(raw, str) and raw in self.choices:
                 return raw
             raise ParamError([_err(loc, raw, f"must be one of {list(self.choices)}", allowed)])
+        if self.kind == "poles":
+            return self._coerce_poles(raw, loc, allowed)
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             raise ParamError([_err(loc, raw, "must be a number", allowed)])
         value = float(raw)
@@ -122,7 +136,44 @@ class Param:
             )
         return value
 
+    def _coerce_poles(self, raw: Any, loc: str, allowed: dict[str, Any]) -> list[list[float]]:
+        """``raw`` as ``[[re, im], …]``: a list of ``count`` numbers or pairs of numbers."""
+        def number(x: Any) -> bool:
+            return not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x)
+
+        shape = "must be a list of complex numbers [re, im]"
+        if not isinstance(raw, (list, tuple)):
+            raise ParamError([_err(loc, raw, shape, allowed)])
+        pairs: list[list[float]] = []
+        for item in raw:
+            if number(item):
+                pairs.append([float(item), 0.0])
+            elif (isinstance(item, (list, tuple)) and len(item) == 2
+                  and all(number(x) for x in item)):
+                pairs.append([float(item[0]), float(item[1])])
+            else:
+                raise ParamError([_err(loc, raw, f"{shape}; {item!r} is not one", allowed)])
+        if len(pairs) != self.count:
+            raise ParamError([_err(loc, raw, f"must have exactly {self.count} poles, not "
+                                             f"{len(pairs)}", allowed)])
+        lo = -math.inf if self.min is None else self.min
+        hi = math.inf if self.max is None else self.max
+        im_max = math.inf if self.imag_max is None else self.imag_max
+        for re, im in pairs:
+            if not (lo <= re <= hi and abs(im) <= im_max):
+                raise ParamError([_err(
+                    loc, raw, f"has the pole {re:g}{im:+g}j: real parts must be between "
+                              f"{self.min} and {self.max} {self.unit}, |imaginary parts| at "
+                              f"most {self.imag_max} {self.unit}".rstrip(), allowed)])
+        if not conjugate_closed(as_complex(pairs)):
+            raise ParamError([_err(loc, raw, "must pair every complex pole with its "
+                                             "conjugate (re, −im)", allowed)])
+        return pairs
+
     def allowed(self) -> dict[str, Any]:
+        if self.kind == "poles":
+            return {"count": self.count, "min": self.min, "max": self.max,
+                    "imag_max": self.imag_max, "unit": self.unit, "conjugate_pairs": True}
         if self.kind in ("float", "int"):
             return {"min": self.min, "max": self.max, "unit": self.unit}
         if self.kind == "choice":

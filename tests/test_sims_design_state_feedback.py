@@ -15,11 +15,11 @@ from sims.design.state_feedback import (
     ackermann,
     characteristic_polynomial,
     closed_loop_dc_gain,
-    conjugate_closed,
     controllability_matrix,
     lqr,
     observer_gain,
 )
+from sims.poles import conjugate_closed
 
 REL = 1e-8
 

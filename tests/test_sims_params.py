@@ -44,3 +44,45 @@ def test_aliases_resolve_to_their_scenario():
     assert get_scenario("fig4.13").id == "fig4.12"
     with pytest.raises(KeyError):
         get_scenario("fig99.1")
+
+
+# ---------------------------------------------------------------- poles (api.md kind)
+
+
+def _poles_param(count: int = 4):
+    from sims.params import Param, Text
+
+    return Param("poles", [[-5.0, 0.0]] * count, -50.0, 5.0, "1/s",
+                 Text("極", "poles"), kind="poles", count=count, imag_max=40.0)
+
+
+def test_poles_take_pairs_and_reals_and_keep_conjugates_paired() -> None:
+    p = _poles_param()
+    assert p.coerce([-5, -5.0, [-1, 2], [-1, -2]], "params.poles") == \
+        [[-5.0, 0.0], [-5.0, 0.0], [-1.0, 2.0], [-1.0, -2.0]]
+    assert p.coerce([[-6.22, 0], [-6.22, 0], [-5, 0], [-5, 0]], "params.poles")[0] == \
+        [-6.22, 0.0]
+    d = p.to_dict()
+    assert (d["kind"], d["count"], d["min"], d["max"], d["imag_max"]) == \
+        ("poles", 4, -50.0, 5.0, 40.0)
+
+
+@pytest.mark.parametrize("raw, says", [
+    ([-5, -5, [-1, 2], [-1, 2]], "must pair every complex pole with its conjugate"),
+    ([-5, -5, [-1, 2]], "must have exactly 4 poles, not 3"),
+    ([-5, -5, -5, -5, -5], "must have exactly 4 poles, not 5"),
+    ("-5,-5", "must be a list of complex numbers"),
+    ([-5, -5, -5, [1, True]], "[1, True] is not one"),
+    ([-5, -5, -5, [1, 2, 3]], "is not one"),
+    ([-5, -5, -5, float("nan")], "is not one"),
+    ([-5, -5, -5, 6], "real parts must be between -50.0 and 5.0 1/s"),
+    ([-5, -5, [-1, 41], [-1, -41]], "|imaginary parts| at most 40.0"),
+])
+def test_bad_poles_name_the_field_and_the_rule(raw, says) -> None:
+    with pytest.raises(ParamError) as err:
+        _poles_param().coerce(raw, "params.poles")
+    (e,) = err.value.errors
+    assert e["field"] == "poles" and e["loc"] == ["params", "poles"]
+    assert says in e["msg"]
+    assert e["allowed"] == {"count": 4, "min": -50.0, "max": 5.0, "imag_max": 40.0,
+                            "unit": "1/s", "conjugate_pairs": True}

@@ -11,35 +11,11 @@ from __future__ import annotations
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-#: conjugate pairs must match to this, relative to the pole's size
-CONJUGATE_TOL = 1e-9
+from ..poles import conjugate_closed
 
 
 class DesignError(ValueError):
     """Parameters the design cannot realize (uncontrollable pair, no stabilizing LQR)."""
-
-
-def conjugate_closed(poles, tol: float = CONJUGATE_TOL) -> bool:
-    """Whether the multiset ``poles`` is closed under complex conjugation.
-
-    Examples
-    --------
-    >>> conjugate_closed([-1 + 2j, -1 - 2j, -3])
-    True
-    >>> conjugate_closed([-1 + 2j, -3])
-    False
-    """
-    left = [complex(p) for p in poles]
-    while left:
-        p = left.pop()
-        scale = tol * max(1.0, abs(p))
-        if abs(p.imag) <= scale:
-            continue
-        match = [i for i, q in enumerate(left) if abs(q - p.conjugate()) <= scale]
-        if not match:
-            return False
-        left.pop(match[0])
-    return True
 
 
 def characteristic_polynomial(poles) -> np.ndarray:
