@@ -89,7 +89,11 @@ def kernel_source(step: Callable, rhs: Callable, output: Callable, sizes: Sizes,
     for alias, fn in (("controller_step", step), ("plant_output", output),
                       ("plant_rhs", rhs)):
         module, name = _qualified(fn)
-        lines.append(f"from {module} import {name} as {alias}")
+        # inlined at numba's level: a call to the separately compiled function passes
+        # four array structs and blocks every optimization across it (measured: RK4 on
+        # the pendulum 265 ns/step called, 40 ns/step inlined)
+        lines.append(f"from {module} import {name} as _{alias}")
+        lines.append(f"{alias} = njit(inline=\"always\")(_{alias}.py_func)")
     lines += ["", "NX, NU, NY, NR, NLOG = " + ", ".join(map(str, sizes[:5])),
               "NS, NCP, NPP = " + ", ".join(map(str, sizes[5:])), f"LINEAR = {bool(linear)}"]
     text = _TEMPLATE.read_text()
