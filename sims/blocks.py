@@ -90,18 +90,16 @@ def lag_step(state: np.ndarray, i: int, u: float, a: float) -> float:
 
 
 @njit(cache=True)
-def rate_limited_lag_step(
-    state: np.ndarray, i: int, u: float, T0: float, rate: float, dt: float
-) -> float:
+def rate_limited_lag_step(state: np.ndarray, i: int, u: float, a: float, limit: float
+                          ) -> float:
     """Rate-limited first-order lag (fig. 7.5 shape): ``ṙ_f = sat((r_0 - r_f)/T_0, rate)``.
 
-    Exact (ZOH) when the rate limit is inactive; limited to ``rate·Δt`` per sample
-    otherwise.
+    ``a = exp(-Δt/T_0)`` and ``limit = rate·Δt`` (computed once, by the caller: an
+    exponential per sample would cost more than the rest of a controller step). Exact
+    (ZOH) when the rate limit is inactive; limited to ``rate·Δt`` per sample otherwise.
     """
     x = state[i]
-    a = math.exp(-dt / T0)
     delta = (1.0 - a) * (u - x)
-    limit = rate * dt
     if delta > limit:
         delta = limit
     elif delta < -limit:
@@ -236,8 +234,8 @@ class RateLimitedLag:
         self._state[0] = self.initial
 
     def step(self, u: float) -> float:
-        return float(rate_limited_lag_step(self._state, 0, float(u), self.T0, self.rate,
-                                           self.dt))
+        return float(rate_limited_lag_step(self._state, 0, float(u),
+                                           math.exp(-self.dt / self.T0), self.rate * self.dt))
 
 
 class DelayLine:

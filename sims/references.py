@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -42,8 +43,9 @@ def rate_limited_lag_series(r0: np.ndarray, T0: float, rate: float, dt: float) -
     """Apply the rate-limited lag of fig. 7.5 to a whole sequence."""
     out = np.empty_like(r0)
     state = np.zeros(1)
+    a, limit = math.exp(-dt / T0), rate * dt
     for i in range(r0.shape[0]):
-        out[i] = rate_limited_lag_step(state, 0, r0[i], T0, rate, dt)
+        out[i] = rate_limited_lag_step(state, 0, r0[i], a, limit)
     return out
 
 
