@@ -18,7 +18,7 @@ G = 9.81
 
 
 def _rhs(plant, x, w) -> np.ndarray:
-    dx = np.zeros(3)
+    dx = np.zeros(plant.nx)
     plant.rhs(np.asarray(x, float), np.array([float(w)]), plant.p, dx)
     return dx
 
@@ -45,12 +45,28 @@ def test_the_linear_model_is_the_design_model_in_q() -> None:  # (7.4), (7.6)
         assert dphi == pytest.approx(pd.OMEGA_N**2 * (q - r), rel=1e-12)  # (7.6)
 
 
+def _nonlinear_state(r: float, theta: float, phi: float) -> np.ndarray:
+    return np.array([r, math.sin(theta), 1.0 - math.cos(theta), phi])
+
+
 def test_small_angles_are_the_linearization() -> None:  # (7.3)
     nonlinear, linear = cart_pendulum(L, G), cart_pendulum(L, G, linear=True)
-    x, w = np.array([0.1, 1e-4, 2e-3]), 1e-3
-    assert _rhs(nonlinear, x, w) == pytest.approx(_rhs(linear, x, w), rel=1e-6, abs=1e-12)
-    big = np.array([0.0, 0.5, 0.0])
-    assert _rhs(nonlinear, big, 0.0)[2] == pytest.approx(G * math.sin(0.5))
+    r, theta, phi, w = 0.1, 1e-4, 2e-3, 1e-3
+    d_r, d_sin, d_kappa, d_phi = _rhs(nonlinear, _nonlinear_state(r, theta, phi), w)
+    want = _rhs(linear, [r, theta, phi], w)
+    # σ̇ = θ̇ cos θ ≈ θ̇ and κ̇ = θ̇ sin θ ≈ 0 at small angles
+    assert [d_r, d_sin, d_phi] == pytest.approx(want, rel=1e-6, abs=1e-12)
+    assert abs(d_kappa) < 1e-6
+    big = _nonlinear_state(0.0, 0.5, 0.0)
+    assert _rhs(nonlinear, big, 0.0)[3] == pytest.approx(G * math.sin(0.5))
+
+
+def test_the_output_is_the_angle() -> None:
+    plant = cart_pendulum(L, G)
+    for theta in (-1.2, -0.3, 0.0, 0.2, 1.5):
+        y = np.zeros(3)
+        plant.output(_nonlinear_state(0.3, theta, 0.0), np.zeros(1), plant.p, y)
+        assert y[:2] == pytest.approx([0.3, theta], abs=1e-15)
 
 
 def test_the_state_phi_integrates_equation_7_1() -> None:  # (7.1)
@@ -72,23 +88,24 @@ def test_the_state_phi_integrates_equation_7_1() -> None:  # (7.1)
 
     theta0 = 0.05
     # φ(0) = Lθ̇(0) + ṙ(0) cos θ(0) with θ̇(0) = 0
-    x0 = [0.0, theta0, r_dot(0.0) * math.cos(theta0)]
+    x0 = _nonlinear_state(0.0, theta0, r_dot(0.0) * math.cos(theta0))
     ts = np.linspace(0.0, 0.6, 61)
     ours = solve_ivp(plant_ode, (0, 0.6), x0, t_eval=ts, rtol=1e-10, atol=1e-12)
     want = solve_ivp(direct, (0, 0.6), [theta0, 0.0], t_eval=ts, rtol=1e-10, atol=1e-12)
-    assert ours.y[1] == pytest.approx(want.y[0], abs=1e-7)
+    assert np.arctan2(ours.y[1], 1.0 - ours.y[2]) == pytest.approx(want.y[0], abs=1e-7)
+    assert ours.y[1] ** 2 + (1.0 - ours.y[2]) ** 2 == pytest.approx(1.0, abs=1e-9)
     assert abs(want.y[0][-1]) > 0.3  # it did swing far from upright: the nonlinear range
 
 
 def test_a_released_pendulum_falls_and_the_run_stops() -> None:
     """No control: energy ½θ̇² + (g/L) cos θ is kept while it falls; the run stops at π/2."""
-    plant = cart_pendulum(L, G, theta0=0.05, substeps=4)
+    plant = cart_pendulum(L, G, theta0=0.05)
     dt = 0.001
     sim = simulate(plant, feedforward.controller(), np.zeros((3000, 1)), dt)
     assert sim.diverged_at is not None and sim.diverged_at < 3.0
-    theta = sim.x[:, 1]
-    finite = np.isfinite(theta)
-    theta_dot = sim.x[finite, 2] / L  # φ = Lθ̇ when the cart stands still
-    energy = 0.5 * theta_dot**2 + G / L * np.cos(theta[finite])
+    finite = np.all(np.isfinite(sim.x), axis=1)
+    theta = sim.y[finite, 1]
+    theta_dot = sim.x[finite, 3] / L  # φ = Lθ̇ when the cart stands still
+    energy = 0.5 * theta_dot**2 + G / L * np.cos(theta)
     assert np.ptp(energy) < 1e-6 * abs(energy[0])
-    assert np.nanmax(np.abs(theta)) >= FALLEN_ANGLE * 0.9
+    assert np.max(np.abs(theta)) >= FALLEN_ANGLE * 0.9

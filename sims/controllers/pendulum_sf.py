@@ -17,7 +17,7 @@ Packed parameters (20)::
      a_11, a_12, a_21, a_22,      observer (7.30) over Δt (ZOH): x̂ ← A_o x̂ + B_o [r, q]
      b_11, b_12, b_21, b_22,
      L, F_1, F_0, v_max,          q = r + Lθ (7.4); IP (5.13), saturation (5.17)
-     T_0, rate, Δt]               fig. 7.5
+     a_0, rate·Δt, Δt]            fig. 7.5, a_0 = e^{−Δt/T_0}
 
 State ``[q̂, q̂̇, x_c, r_f]`` (``u_1 = F_0 x_c``). Logged: ``q``, ``qdot_hat``, ``v``,
 ``r_f``, ``u_1``.
@@ -40,10 +40,10 @@ N_PARAMS = 20
 
 @njit(CONTROLLER_STEP, cache=True)
 def pendulum_sf_step(s, p, y, r, t, u, log):
-    L, F_1, F_0, v_max, T_0, rate, dt = p[13], p[14], p[15], p[16], p[17], p[18], p[19]
+    L, F_1, F_0, v_max, a_0, rate_dt, dt = p[13], p[14], p[15], p[16], p[17], p[18], p[19]
     r_cart = y[0]
     q = r_cart + L * y[1]  # (7.4)
-    r_f = rate_limited_lag_step(s, 3, r[0], T_0, rate, dt)  # fig. 7.5
+    r_f = rate_limited_lag_step(s, 3, r[0], a_0, rate_dt)  # fig. 7.5
     qdot_hat = s[1]  # q̇ from the observer (7.30)
     u_1 = F_0 * s[2]
     v = -(p[0] * q + p[1] * qdot_hat + p[2] * r_cart + p[3] * u_1) + p[4] * r_f  # (7.31)
@@ -68,5 +68,5 @@ def controller(F, v0_gain: float, A_u, B_u, C_u, K, L: float, T: float, dt: floa
     Ad, Bd = zoh(A_o, B_o, dt)  # inputs [r, q] held over Δt
     limit = math.inf if v_max is None else float(v_max)
     params = np.array([*np.ravel(F), v0_gain, *Ad.ravel(), *Bd.ravel(), L, 2.0 / T,
-                       1.0 / T**2, limit, T_0, rate, dt])  # (5.15)
+                       1.0 / T**2, limit, math.exp(-dt / T_0), rate * dt, dt])  # (5.15)
     return ControllerModel(pendulum_sf_step, params, np.zeros(4), LOG_NAMES)

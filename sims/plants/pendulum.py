@@ -6,18 +6,26 @@ gain matches. The pendulum obeys (7.1), ``Lθ̈ − g sin θ + r̈ cos θ = 0``;
 (7.2) is left out as the lecture does (``M ≫ m``, the velocity loop holds the cart).
 
 A velocity-source cart jumps in velocity whenever the command does (every Δt), so ``r̈``
-is a train of impulses. The state is therefore ``[r, θ, φ]`` with
-``φ = Lθ̇ + ṙ cos θ``, which the impulses leave continuous:
+is a train of impulses. The state is therefore ``[r, σ, κ, φ]`` with ``σ = sin θ``,
+``κ = 1 − cos θ`` and ``φ = Lθ̇ + ṙ cos θ``, which the impulses leave continuous:
 
 * ``ṙ = w`` (``w`` the cart velocity the loop delivers),
 * ``θ̇ = (φ − w cos θ)/L``,
-* ``φ̇ = g sin θ − w θ̇ sin θ`` (``Lθ̈ + r̈ cos θ − ṙ θ̇ sin θ`` with (7.1)).
+* ``σ̇ = θ̇ cos θ``, ``κ̇ = θ̇ sin θ``,
+* ``φ̇ = (g − w θ̇) sin θ`` (``Lθ̈ + r̈ cos θ − ṙ θ̇ sin θ`` with (7.1)).
 
-Linearized ((7.3): ``sin θ ≈ θ``, ``cos θ ≈ 1``) this is ``θ̇ = (φ − w)/L``,
-``φ̇ = gθ``, and ``φ = q̇`` with ``q = r + Lθ`` (7.4), (7.6): the design model (7.11).
+Carrying ``sin θ`` and ``cos θ`` as states keeps trigonometry out of the four RK4 stages
+(``θ = atan2(σ, 1 − κ)`` once per sample, for the encoder); ``κ`` beyond 1 is
+``|θ| > π/2``: the pendulum has fallen and the run stops.
 
-Packed parameters ``[k_true, dead_zone, F_v, K_a, L, g, linear]`` (the first four those
-of the velocity loop). Outputs ``[r, θ, u]`` (``u`` the driver voltage).
+Linearized ((7.3): ``sin θ ≈ θ``, ``cos θ ≈ 1``) the state is ``[r, θ, φ]`` with
+``θ̇ = (φ − w)/L``, ``φ̇ = gθ``, and ``φ = q̇`` with ``q = r + Lθ`` (7.4), (7.6): the
+design model (7.11), integrated exactly.
+
+Packed parameters ``[k_true, dead_zone, F_v, K_a, L, g, linear, 1/L, ṙ/v_0]`` (the
+first four those of the velocity loop; the last two precomputed: a division or the
+loop's algebra in each of RK4's four stages would double the run time). Outputs
+``[r, θ, u]`` (``u`` the driver voltage).
 """
 
 from __future__ import annotations
@@ -39,35 +47,38 @@ RAIL_HALF_LENGTH = 0.5  # m; ASSUMED: the lecture gives no rail length (r moves 
 
 @njit(cache=True)
 def _cart_velocity(v0, p):
+    if p[1] == 0.0:  # no dead zone: the loop is the gain ṙ/v_0 of (4.12), (4.16)
+        return p[8] * v0
     return p[0] * dead_zone(loop_voltage(v0, p), p[1])  # fig. 4.11 around (4.1)
 
 
 @njit(PLANT_FUNCTION, cache=True)
 def pendulum_rhs(x, u, p, dx):
     w = _cart_velocity(u[0], p)
-    L, g = p[4], p[5]
-    theta, phi = x[1], x[2]
+    g, inv_L = p[5], p[7]
     dx[0] = w
-    if p[6] > 0.5:  # linearized (7.3)
-        dx[1] = (phi - w) / L
-        dx[2] = g * theta
-    else:  # (7.1) in φ = Lθ̇ + ṙ cos θ
-        theta_dot = (phi - w * math.cos(theta)) / L
-        dx[1] = theta_dot
-        dx[2] = g * math.sin(theta) - w * theta_dot * math.sin(theta)
+    if p[6] > 0.5:  # linearized (7.3), x = [r, θ, φ]
+        dx[1] = (x[2] - w) * inv_L
+        dx[2] = g * x[1]
+    else:  # (7.1), x = [r, sin θ, 1 − cos θ, φ]
+        sin_theta, cos_theta, phi = x[1], 1.0 - x[2], x[3]
+        theta_dot = (phi - w * cos_theta) * inv_L
+        dx[1] = theta_dot * cos_theta
+        dx[2] = theta_dot * sin_theta
+        dx[3] = (g - w * theta_dot) * sin_theta
 
 
 @njit(PLANT_FUNCTION, cache=True)
 def pendulum_output(x, u, p, y):
     y[0] = x[0]
-    y[1] = x[1]
+    y[1] = x[1] if p[6] > 0.5 else math.atan2(x[1], 1.0 - x[2])
     y[2] = loop_voltage(u[0], p)
 
 
 def cart_pendulum(L: float, g: float = 9.81, linear: bool = False,
                   F_v: float = CartParams.F_v, k: float = CartParams.k,
                   k_true: float | None = None, dead_zone_V: float = 0.0,
-                  theta0: float = 0.0, substeps: int = 2) -> PlantModel:
+                  theta0: float = 0.0, substeps: int = 1) -> PlantModel:
     """The pendulum of length ``L`` on the velocity-loop cart: ``v_0 → [r, θ, u]``.
 
     Parameters
@@ -83,12 +94,17 @@ def cart_pendulum(L: float, g: float = 9.81, linear: bool = False,
     """
     k_true = k if k_true is None else k_true
     K_a = velocity_loop_gain(F_v, k)
-    p = np.array([k_true, dead_zone_V, F_v, K_a, L, g, 1.0 if linear else 0.0])
-    x0 = np.array([0.0, theta0, 0.0])
-    is_linear = linear and dead_zone_V == 0.0
     gain = k_true * F_v / (1.0 + F_v * k_true) / K_a  # ṙ per unit v_0
-    A = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0 / L], [0.0, g, 0.0]])
-    B = np.array([[gain], [-gain / L], [0.0]])
-    return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p, x0, is_linear, A, B,
-                      substeps, np.array([RAIL_HALF_LENGTH, FALLEN_ANGLE, 1e3]),
-                      ("r", "theta", "phi"), ("v0",), ("r", "theta", "u"))
+    p = np.array([k_true, dead_zone_V, F_v, K_a, L, g, 1.0 if linear else 0.0, 1.0 / L, gain])
+    if linear:
+        A = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 1.0 / L], [0.0, g, 0.0]])
+        B = np.array([[gain], [-gain / L], [0.0]])
+        return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p,
+                          np.array([0.0, theta0, 0.0]), dead_zone_V == 0.0, A, B, substeps,
+                          np.array([RAIL_HALF_LENGTH, FALLEN_ANGLE, 1e3]),
+                          ("r", "theta", "phi"), ("v0",), ("r", "theta", "u"))
+    x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0])
+    return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p, x0, False, None, None,
+                      substeps, np.array([RAIL_HALF_LENGTH, 1.0, 1.0, 1e3]),  # κ > 1: fallen
+                      ("r", "sin_theta", "one_minus_cos_theta", "phi"), ("v0",),
+                      ("r", "theta", "u"))
