@@ -585,3 +585,24 @@ def test_a_response_that_blows_up_after_the_disturbance_has_not_recovered() -> N
     assert m.values["disturbance_peak"] == math.inf
     assert math.isnan(m.values["recovery_time"])
     assert m.messages["recovery_time"].id == "metrics.not_recovered"
+
+
+def test_an_empty_record_is_not_unstable() -> None:
+    """No sample diverged: an empty or one-sample record is stable (nothing to judge)."""
+    empty = np.zeros(0)
+    assert metrics.compute(empty, empty, empty).values["stable"] is True
+    one = np.array([0.0])
+    assert metrics.compute(one, one, one).values["stable"] is True
+    assert metrics.compute(one, one, np.array([math.nan])).values["stable"] is False
+
+
+def test_a_single_step_is_measured_without_a_warning() -> None:
+    """One segment: no 'typical' segment length is taken (the median of nothing warns)."""
+    import warnings
+
+    t = _t(200)
+    y = 1.0 - np.exp(-t / 0.2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        m = metrics.compute(t, np.ones(200), y)
+    assert len(m.steps) == 1

@@ -76,6 +76,8 @@ def test_jumps_and_max_abs_are_the_numpy_definition(seed: int) -> None:
     n = int(rng.integers(2, 2000))
     levels = rng.normal(size=int(rng.integers(1, 40)))
     r = np.repeat(levels, -(-n // len(levels)))[:n]
+    if seed % 3 == 0:  # a jump right after the first sample (a step at t = Δt)
+        r[0] = r[1] + 1.0
     if seed % 4 == 0:
         r[rng.integers(n)] = math.nan
     assert _same(passes.max_abs(r), float(np.max(np.abs(r))))
