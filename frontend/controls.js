@@ -1,8 +1,9 @@
 // Parameter controls built from the API's param specs:
 // float/int → slider + number input kept in sync; bool → checkbox; choice → select;
-// poles/vector/diag/matrix → JSON text field.
+// poles → the list in words (the page's s-plane editor edits it: scenario.js);
+// vector/diag/matrix → JSON text field.
 import { t, tr, has } from "./i18n.js";
-import { h, fmtShort, inputValue } from "./common.js";
+import { h, fmtShort, fmtPoles, inputValue } from "./common.js";
 import { renderRich } from "./lab/tex.js";
 import { choiceText, sourceText } from "./lab/labels.js";
 
@@ -29,6 +30,11 @@ export function choiceLabel(param, value) {
   if (has(`choice.${param}.${v}`)) return t(`choice.${param}.${v}`);
   if (has(`choice.${v}`)) return t(`choice.${v}`);
   return v;
+}
+
+/** A pole list in words: "−5 (×2), −6.22 (×2)". */
+export function polesText(poles) {
+  return fmtPoles(poles, 4).join(", ");
 }
 
 function unitText(u) {
@@ -195,8 +201,19 @@ export function makeControl(spec, group, onChange) {
     });
     row.append(label, h("div", { class: "param-ctrl" }, input), hint, err);
     ctl.set = (v) => { ctl.value = v; input.value = String(v); ctl.setError(null); markChanged(); };
+  } else if (spec.kind === "poles") {
+    // edited on the page's s-plane (drag, or type in its table); here the value in words
+    input = h("output", { id: `num-${sid}`, "data-testid": `param-${sid}`, class: "poles-text", "aria-describedby": `hint-${sid} err-${sid}` });
+    const paint = () => { input.textContent = polesText(ctl.value); };
+    resetBtn = h("button", { type: "button", class: "reset-btn", "data-testid": `reset-${sid}` });
+    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false, commit: true }); });
+    row.append(label, h("div", { class: "param-ctrl" }, input, resetBtn), hint, err);
+    ctl.set = (v) => { ctl.value = v; paint(); ctl.setError(null); markChanged(); if (ctl.onSet) ctl.onSet(v); };
+    /** A value from the editor: `live` while dragging, final on release or a typed value. */
+    ctl.edit = (v, live) => { ctl.value = v; paint(); accept(v, live); };
+    paint();
   } else {
-    // poles, vector, diag, matrix: JSON text
+    // vector, diag, matrix: JSON text
     input = h("input", { type: "text", id: `num-${sid}`, "data-testid": `param-${sid}`, class: "json", spellcheck: "false", "aria-describedby": `hint-${sid} err-${sid}` });
     input.value = JSON.stringify(spec.value);
     input.addEventListener("change", () => {
@@ -221,7 +238,8 @@ export function makeControl(spec, group, onChange) {
     if (slider) slider.setAttribute("aria-label", `${name} (${t("params.range")} ${fmtShort(spec.min)}–${fmtShort(spec.max)})`);
     const lectureText = spec.kind === "bool" ? (spec.value ? t("params.on") : t("params.off"))
       : numeric ? `${fmtShort(spec.value)}${spec.unit ? ` ${spec.unit}` : ""}`
-        : spec.kind === "choice" ? choiceLabel(spec, spec.value) : JSON.stringify(spec.value);
+        : spec.kind === "choice" ? choiceLabel(spec, spec.value)
+          : spec.kind === "poles" ? polesText(spec.value) : JSON.stringify(spec.value);
     const parts = [`${t("params.lecture")}: ${lectureText}`];
     if (hasRange) parts.push(`${t("params.range")} ${fmtShort(spec.min)} – ${fmtShort(spec.max)}${isLog ? ` (${t("params.log")})` : ""}`);
     if (spec.source) parts.push(sourceText(spec.source));

@@ -17,6 +17,8 @@ import { renderFacts } from "./lab/facts.js";
 import { HistorySync, readQuery } from "./lab/urlstate.js";
 import { tracesCsv } from "./lab/csv.js";
 import { figureSvg, figurePng, saveBlob, forget, isNarrow } from "./lab/plotkit.js";
+import { PoleEditor } from "./lab/poles.js";
+import { CartPendulum } from "./lab/apparatus.js";
 
 // samples per signal: about one per pixel of the widest plot (1500 on a desktop), fewer on a phone
 const MAX_POINTS = Math.max(500, Math.min(1500, Math.round(1.5 * (window.innerWidth || 1000))));
@@ -57,6 +59,9 @@ const state = {
   tablesTimer: null,
   tablesSeq: -1,
   timing: { lastInput: 0, paints: 0 },
+  poleEditor: null,    // the s-plane editor of a scenario with a poles parameter
+  anim: null,          // the apparatus animation of a pendulum scenario
+  animLinked: new WeakSet(), // plot divs whose hover drives the animation
 };
 
 const $ = (id) => document.getElementById(id);
@@ -365,6 +370,72 @@ async function renderResult(r, opts = { tables: true }) {
   }
   await plotsJob;
   renderKey(r);
+  renderAnimation(r);
+}
+
+// ---------------------------------------------------------------- state feedback
+
+/** The poles controls: the design's (`poles`) and the observer's, if any. */
+function poleControls() {
+  const all = state.params.filter((c) => c.spec.kind === "poles");
+  const design = all.find((c) => c.name === "poles") || all[0] || null;
+  return { design, observer: all.find((c) => c !== design) || null };
+}
+
+/** The s-plane editor: dragging or typing a pole sets its control and re-runs live. */
+function buildPoleEditor() {
+  const { design, observer } = poleControls();
+  if (!design) return;
+  $("statefb").hidden = false;
+  $("pole-panel").hidden = false;
+  const box = $("pole-box");
+  const width = Math.max(260, Math.min(440, (box.clientWidth || 420) - 4));
+  state.poleEditor = new PoleEditor(box, {
+    poles: design.value, observer: observer ? observer.value : [], lecture: design.lecture,
+    observerEditable: !!observer, width, height: Math.round(width * 0.72),
+    onChange: (poles, { which, final }) => {
+      const ctl = which === "observer" ? observer : design;
+      if (ctl) ctl.edit(poles, !final);
+    },
+  });
+  design.onSet = (v) => state.poleEditor.setPoles(v, "design");
+  if (observer) observer.onSet = (v) => state.poleEditor.setPoles(v, "observer");
+}
+
+/** The cart and pendulum drawn from the run (r_cart, theta), its time cursor on the plots. */
+function renderAnimation(r) {
+  const sig = r.signals || {};
+  if (state.detail.plant !== "cart_pendulum" || !sig.r_cart || !sig.theta || !r.t) return;
+  const traj = { t: r.t, x: sig.r_cart, theta: sig.theta };
+  const length = typeof (r.design || {}).L === "number" ? r.design.L : 0.25;
+  if (!state.anim) {
+    $("statefb").hidden = false;
+    $("anim-panel").hidden = false;
+    const box = $("anim-box");
+    const width = Math.max(260, Math.min(520, (box.clientWidth || 520) - 4));
+    state.anim = new CartPendulum(box, { trajectory: traj, length, width, height: Math.round(width * 0.45),
+      track: [-0.5, 0.5] });
+  } else {
+    state.anim.length = length;
+    state.anim.setTrajectory(traj);
+  }
+  const fresh = [...document.querySelectorAll("#plots .js-plotly-plot")].filter((d) => !state.animLinked.has(d));
+  if (fresh.length) {
+    for (const d of fresh) state.animLinked.add(d);
+    state.anim.linkPlots(fresh);
+  }
+}
+
+/** Rebuild the language-dependent drawings of the state-feedback panels. */
+function repaintStateFeedback() {
+  if (state.poleEditor) buildPoleEditor();
+  if (state.anim) {
+    const time = state.anim.time;
+    state.anim = null;
+    state.animLinked = new WeakSet();
+    if (state.result) renderAnimation(state.result);
+    if (state.anim) state.anim.setTime(time, { silent: true });
+  }
 }
 
 function settlePlots() {
@@ -687,6 +758,7 @@ function repaintLanguage() {
   renderHeader();
   renderPresets();
   for (const c of [...state.params, ...state.plant]) c.refreshLang();
+  repaintStateFeedback();
   paintStatus();
   renderPins();
   $("line-key").dataset.sig = "";
@@ -928,6 +1000,8 @@ async function main() {
   renderHeader();
   buildControls();
   wireTools();
+  $("layout").hidden = false;  // the editor measures its box
+  buildPoleEditor();
   paintToolTitles();
   const bad = applyQuery(location.search);
   state.history = new HistorySync(onPopState);

@@ -140,6 +140,7 @@ METHODS: dict[str, Text] = {
     "ip": Text("IP 制御", "IP control"),
     "imc": Text("IMC (内部モデル制御)", "IMC (internal model control)"),
     "calibration": Text("センサの較正", "sensor calibration"),
+    "pole_placement": Text("極配置による状態フィードバック", "state feedback by pole placement"),
 }
 
 #: the ``plant`` tag of a scenario
@@ -154,6 +155,7 @@ PLANTS: dict[str, Text] = {
     "cart_delay": Text("むだ時間のある台車", "cart with dead time"),
     "tank": Text("水槽 (流出孔なし)", "tank (no outflow hole)"),
     "tank_leaky": Text("流出孔のある水槽", "leaky tank"),
+    "cart_pendulum": Text("倒立振子 (台車と振り子)", "inverted pendulum (cart and pendulum)"),
 }
 
 #: the realism presets (``plant.preset``)

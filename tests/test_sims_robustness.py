@@ -22,7 +22,27 @@ SCENARIOS = [sc.id for sc in list_scenarios()]
 DRAWS = 6
 
 
+def _draw_poles(spec, rng, where: str) -> list[list[float]]:
+    """``count`` poles closed under conjugation: all at one end of the range, or random
+    (a random share in conjugate pairs, some repeated)."""
+    if where in ("min", "max"):
+        return [[getattr(spec, where), 0.0]] * spec.count
+    poles: list[list[float]] = []
+    while len(poles) < spec.count:
+        re = rng.uniform(spec.min, spec.max)
+        if spec.count - len(poles) >= 2 and rng.random() < 0.4:
+            im = rng.uniform(0.0, spec.imag_max)
+            poles += [[re, im], [re, -im]]
+        elif poles and rng.random() < 0.2:
+            poles.append(list(poles[-1]) if poles[-1][1] == 0.0 else [re, 0.0])
+        else:
+            poles.append([re, 0.0])
+    return poles
+
+
 def _draw(spec, rng, where: str = "random"):
+    if spec.kind == "poles":
+        return _draw_poles(spec, rng, where)
     if spec.kind == "bool":
         return bool(rng.integers(2))
     if spec.kind == "choice":

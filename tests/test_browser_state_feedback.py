@@ -1,0 +1,103 @@
+"""The state-feedback scenario page (fig. 7.6) in Chromium against the real server.
+
+* the poles are edited on the s-plane: dragging a pole re-runs the response live and the
+  gains F follow the pole; typing a value in the side table does the same;
+* a pole in the right half-plane makes the loop unstable: the run stops where the cart
+  leaves its rail or the pendulum falls, ``stable: false``, the divergence banner;
+* no JSON array of poles is shown anywhere (the values are in words), at 390 and 1440 px,
+  in Japanese and in English.
+"""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from browser_layout import no_horizontal_overflow, open_page
+from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT
+
+pytestmark = BROWSER_MARKS
+
+SID = "fig7.6"
+READY_JS = ("() => document.querySelector('[data-testid=status]')?.dataset.state === 'ready'"
+            " && Number(document.querySelector('[data-testid=plots]')?.dataset.seq) >= 0")
+SEQ_JS = "() => Number(document.querySelector('[data-testid=plots]').dataset.seq)"
+NEWER_JS = ("(s) => Number(document.querySelector('[data-testid=plots]').dataset.seq) > s"
+            " && document.querySelector('[data-testid=status]').dataset.state === 'ready'")
+RUN_JS = """() => { const r = window.labScenario.state.result;
+  return { poles: r.params.poles, F: r.design.F, stable: r.metrics.stable,
+           diverged_at: r.diverged_at, theta: r.signals.theta.slice(-1)[0],
+           r_cart: r.signals.r_cart.slice(-1)[0] }; }"""
+RAW_ARRAY = re.compile(r"\[\s*\[|\[\s*-?\d+(\.\d+)?\s*,")  # [[-5, 0], … or [-5, …
+
+
+def _wait_ready(page) -> int:
+    page.wait_for_function(READY_JS, timeout=RESULT_TIMEOUT)
+    return page.evaluate(SEQ_JS)
+
+
+def _type_pole(page, k: int, value: float) -> dict:
+    seq = page.evaluate(SEQ_JS)
+    box = page.locator(f"[data-testid='pole-design-{k}-re']")
+    box.scroll_into_view_if_needed()
+    box.fill(str(value))
+    box.dispatch_event("change")
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    return page.evaluate(RUN_JS)
+
+
+@pytest.mark.parametrize("screen, lang", [("desktop", "ja"), ("phone", "ja"), ("desktop", "en"),
+                                          ("phone", "en")])
+def test_the_pole_editor_and_the_animation_are_shown_without_raw_arrays(
+        browser, server, screen, lang) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={SID}", screen, lang)
+    _wait_ready(page)
+    assert page.locator("[data-testid=pole-plane]").is_visible()
+    assert page.locator(".pole-design").count() >= 2  # the double poles share a marker
+    assert page.locator("[data-testid=anim-panel]").is_visible()
+    text = page.locator("[data-testid=params-panel]").inner_text()
+    assert not RAW_ARRAY.search(text), text
+    assert "6.22" in text
+    assert not no_horizontal_overflow(page)
+    page.screenshot(path=str(ARTIFACTS / f"state-feedback-{screen}-{lang}.png"), full_page=True)
+    page.context.close()
+
+
+def test_dragging_a_pole_reruns_the_response(browser, server) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={SID}", "desktop", "ja")
+    _wait_ready(page)
+    before = page.evaluate(RUN_JS)
+    marker = page.locator(".pole-design").first
+    marker.scroll_into_view_if_needed()
+    box = marker.bounding_box()
+    assert box is not None
+    seq = page.evaluate(SEQ_JS)
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for dx in range(0, 61, 10):  # to the right: a pole nearer the imaginary axis
+        page.mouse.move(x + dx, y)
+    page.mouse.up()
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    after = page.evaluate(RUN_JS)
+    assert after["poles"] != before["poles"]
+    assert after["F"] != before["F"]
+    assert max(p[0] for p in after["poles"]) > max(p[0] for p in before["poles"]) - 1e-9
+    assert all(abs(p[1]) < 1e-12 for p in after["poles"])  # a real pole stays real
+    page.context.close()
+
+
+def test_a_typed_pole_sets_the_gains_and_a_right_half_plane_pole_falls(browser, server
+                                                                       ) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={SID}", "desktop", "ja")
+    _wait_ready(page)
+    slower = _type_pole(page, 1, -3.0)
+    assert sorted(p[0] for p in slower["poles"]) == pytest.approx([-6.22, -6.22, -5.0, -3.0])
+    assert slower["stable"] is True
+    fallen = _type_pole(page, 1, 0.5)
+    assert fallen["stable"] is False
+    assert fallen["diverged_at"] is not None
+    assert page.locator("[data-testid=diverged]").is_visible()
+    # the run stops at the lecture's physical limits: fallen (|θ| > π/2) or off the rail
+    assert abs(fallen["theta"]) > 1.0 or abs(fallen["r_cart"]) > 0.45
+    page.context.close()
