@@ -212,3 +212,19 @@ def test_pendulum_design_places_both_and_tracks(method: int) -> None:  # (7.13),
     assert float(control.dcgain(sys)) == pytest.approx(1.0, rel=1e-10)
     assert d.extra["T_qv0"] == pytest.approx(closed_loop_dc_gain(A, B, C, F))
     assert math.isfinite(d.gains["v0_gain"])
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.5, 7.0])
+def test_the_numeric_designs_are_the_exercise_keys(rho: float) -> None:  # ex. 7.3, 7.4
+    """The sympy keys of exercises 7.3 and 7.4 at numbers are the scenario's designs."""
+    from exercises.bank import ch07
+
+    F_sym = ch07.lqr_gain_limit() if rho == 0.0 else ch07.lqr_gain()
+    subs = {sym: {"omega_n": pd.OMEGA_N, "rho": rho}[sym.name] for sym in F_sym.free_symbols}
+    assert np.allclose(np.array(F_sym.subs(subs), float), pd.subsystem_lqr_gain(pd.OMEGA_N, rho),
+                       rtol=1e-12)
+    K_sym = ch07.observer_gain()
+    A_u, _B_u, C_u = pd.pendulum_subsystem(pd.OMEGA_N)
+    K = observer_gain(A_u, C_u, [-pd.OMEGA_N, -pd.OMEGA_N])
+    subs = {sym: pd.OMEGA_N for sym in K_sym.free_symbols}
+    assert np.allclose(np.array(K_sym.subs(subs), float), K, rtol=1e-12)
