@@ -228,3 +228,35 @@ def test_the_numeric_designs_are_the_exercise_keys(rho: float) -> None:  # ex. 7
     K = observer_gain(A_u, C_u, [-pd.OMEGA_N, -pd.OMEGA_N])
     subs = {sym: pd.OMEGA_N for sym in K_sym.free_symbols}
     assert np.allclose(np.array(K_sym.subs(subs), float), K, rtol=1e-12)
+
+
+def test_an_undamped_mode_q_does_not_see_is_no_stabilizing_solution() -> None:
+    """Riccati returns P = 0 on an undamped oscillator Q ignores: its poles stay at ±j
+    (real part ~1e-17), which is refused as 'no stabilizing solution'."""
+    oscillator = np.array([[0.0, 1.0], [-1.0, 0.0]])
+    with pytest.raises(DesignError, match="no stabilizing solution"):
+        lqr(oscillator, np.array([[0.0], [1.0]]), np.zeros((2, 2)), np.eye(1))
+    A = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
+    with pytest.raises(DesignError, match="no stabilizing solution"):  # one mode stable
+        lqr(A, np.array([[1.0], [0.0], [1.0]]), np.diag([1.0, 0.0, 0.0]), np.eye(1))
+
+
+@pytest.mark.parametrize("Q, ok", [
+    (np.diag([1.0, -0.5]), False),  # one negative eigenvalue is enough to refuse
+    (np.diag([1e3, -1e-10]), True),  # rounding, relative to the largest weight: accepted
+    (np.diag([0.5, -1.5e-12]), False),  # small weights: relative to 1, not to 0.5
+    (np.diag([1.0, -1e-12]), True),  # exactly at the tolerance: accepted
+])
+def test_q_must_be_positive_semidefinite_up_to_rounding(Q, ok: bool) -> None:
+    if ok:
+        lqr(np.eye(2), np.eye(2), Q, np.eye(2))
+    else:
+        with pytest.raises(DesignError, match="Q must be positive semidefinite"):
+            lqr(np.eye(2), np.eye(2), Q, np.eye(2))
+
+
+def test_r_must_be_positive_definite_in_every_direction() -> None:
+    with pytest.raises(DesignError, match="R must be positive definite"):
+        lqr(np.eye(2), np.eye(2), np.eye(2), np.diag([1.0, 0.0]))
+    F, _P, _poles = lqr(np.eye(2), np.eye(2), np.eye(2), np.diag([1.0, 2.0]))
+    assert F.shape == (2, 2)

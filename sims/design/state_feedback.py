@@ -120,7 +120,10 @@ def lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
                           "Q and R") from None
     F = np.linalg.solve(R, B.T @ P)
     poles = np.linalg.eigvals(A - B @ F)
-    if not np.all(np.isfinite(P)) or np.any(poles.real >= 0):
+    # a mode Q does not see and that is undamped stays on the imaginary axis (real part
+    # ~1e-17, not 0): that is no stabilizing solution either
+    on_axis = 1e-9 * max(1.0, float(np.max(np.abs(poles))))
+    if not np.all(np.isfinite(P)) or np.any(poles.real >= -on_axis):
         raise DesignError("the Riccati equation has no stabilizing solution for this "
                           "Q and R")
     return F, P, poles
