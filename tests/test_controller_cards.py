@@ -19,7 +19,7 @@ from hardware import protocol as pr
 from hardware.vectors import make_vectors as mv
 from sims import list_scenarios
 from sims.controllers.card import in_domain
-from sims.controllers.cards import CARDS, by_id, by_name, for_step
+from sims.controllers.cards import CARDS, SIMULATION_ONLY, by_id, by_name, for_step
 from sims.runner import validate_request
 from sims.scenarios.base import FrequencyData
 
@@ -86,8 +86,10 @@ def test_scenarios_build_what_their_card_says() -> None:
     for sc, ctrl in _built_controllers():
         card = for_step(ctrl.step)
         if card is None:
-            # open loop only
-            assert getattr(ctrl.step, "py_func", ctrl.step).__name__ == "pass_step", sc.id
+            # open loop, or a step the firmware cannot run yet (and says why)
+            py = getattr(ctrl.step, "py_func", ctrl.step)
+            assert (py.__name__ == "pass_step"
+                    or f"{py.__module__}.{py.__name__}" in SIMULATION_ONLY), sc.id
             continue
         seen.add(card.name)
         p = np.asarray(ctrl.params, float)
@@ -98,3 +100,23 @@ def test_scenarios_build_what_their_card_says() -> None:
         assert card.state_size(p) == len(ctrl.state0), (sc.id, card.name)
         assert tuple(ctrl.log_names) == card.log_names, (sc.id, card.name)
     assert seen == {c.name for c in CARDS} - {"cart_velocity"}
+
+
+def test_a_simulation_only_step_has_no_card_and_its_scenarios_no_device() -> None:
+    """A step the firmware cannot run yet is named with its reason, has no card, and the
+    scenarios that use it are not offered for a device."""
+    import importlib
+
+    from hardware.upload import runnable, support
+
+    for name, why in SIMULATION_ONLY.items():
+        module, func = name.rsplit(".", 1)
+        step = getattr(importlib.import_module(module), func)
+        assert for_step(step) is None and why
+    users = [sc for sc, ctrl in _built_controllers()
+             if f"{getattr(ctrl.step, 'py_func', ctrl.step).__module__}."
+                f"{getattr(ctrl.step, 'py_func', ctrl.step).__name__}" in SIMULATION_ONLY]
+    assert users
+    for sc in users:
+        assert support(sc.id) == (False, []), sc.id
+        assert runnable(sc.id), sc.id  # with the reason

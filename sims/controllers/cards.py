@@ -2,7 +2,9 @@
 
 Collected from the ``CARDS`` each controller module declares (:mod:`.card`). The open loop
 of :mod:`.feedforward` has no card: the firmware has no controller that forwards the
-reference, so its scenarios (identification runs) are not run on a device.
+reference, so its scenarios (identification runs) are not run on a device. The steps of
+:data:`SIMULATION_ONLY` have none yet either: they need what the firmware does not have
+(several measured signals: protocol v3), and their scenarios say ``runnable: false``.
 
 >>> [c.name for c in CARDS]
 ['cart_velocity', 'p', 'pi', 'ip', 'imc_p', 'mode_imc', 'pi_aw']
@@ -24,6 +26,12 @@ CARDS: tuple[ControllerCard, ...] = tuple(sorted(
 
 if len({c.wire_id for c in CARDS}) != len(CARDS) or len({c.name for c in CARDS}) != len(CARDS):
     raise RuntimeError("two controller cards share a wire id or a name")
+
+#: steps that run in the simulation only, for now, and why (``module.function``: reason)
+SIMULATION_ONLY: dict[str, str] = {
+    "sims.controllers.pendulum_sf.pendulum_sf_step":
+        "measures r and θ: needs several measured signals (protocol v3, issue 10)",
+}
 
 _BY_NAME = {c.name: c for c in CARDS}
 _BY_ID = {c.wire_id: c for c in CARDS}
