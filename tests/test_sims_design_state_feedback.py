@@ -260,3 +260,22 @@ def test_r_must_be_positive_definite_in_every_direction() -> None:
         lqr(np.eye(2), np.eye(2), np.eye(2), np.diag([1.0, 0.0]))
     F, _P, _poles = lqr(np.eye(2), np.eye(2), np.eye(2), np.diag([1.0, 2.0]))
     assert F.shape == (2, 2)
+
+
+def test_the_single_input_steps_refuse_several_inputs() -> None:
+    A = np.array([[0.0, 1.0], [-2.0, -3.0]])
+    B2 = np.array([[1.0, 0.0], [0.0, 1.0]])
+    W = controllability_matrix(A, B2)
+    assert W.shape == (2, 4) and np.allclose(W, np.hstack([B2, A @ B2]))
+    with pytest.raises(DesignError, match="single-input"):
+        ackermann(A, B2, [-1.0, -2.0])
+    with pytest.raises(DesignError, match="single input"):
+        closed_loop_dc_gain(A, B2, np.array([[1.0, 0.0]]), np.zeros((2, 2)))
+    with pytest.raises(DesignError, match="pole at 0"):
+        closed_loop_dc_gain(np.zeros((1, 1)), np.ones((1, 1)), np.ones((1, 1)), np.zeros((1, 1)))
+
+
+def test_the_dc_gain_of_a_first_order_loop() -> None:  # (7.33) by hand
+    # ẋ = −x + 2v, q = 3x, v = −0.5x + v0: A − BF = −2, T(0) = 3·2/2 = 3
+    assert closed_loop_dc_gain(np.array([[-1.0]]), np.array([[2.0]]), np.array([[3.0]]),
+                               np.array([[0.5]])) == pytest.approx(3.0)

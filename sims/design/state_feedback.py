@@ -135,11 +135,15 @@ def closed_loop_dc_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, F: np.ndarr
     Raises
     ------
     DesignError
-        If ``A − BF`` is singular (a closed-loop pole at 0: no constant reference works).
+        If ``A − BF`` is singular (a closed-loop pole at 0: no constant reference works),
+        or ``B`` has more than one input.
     """
-    A_cl = np.asarray(A, float) - np.asarray(B, float).reshape(len(A), -1) @ np.atleast_2d(F)
+    B = np.asarray(B, float).reshape(len(A), -1)
+    if B.shape[1] != 1:
+        raise DesignError("T_{q,v0}(0) of (7.33) is the gain of a single input")
+    A_cl = np.asarray(A, float) - B @ np.atleast_2d(F)
     try:
-        x = np.linalg.solve(-A_cl, np.asarray(B, float).reshape(len(A), -1))
+        x = np.linalg.solve(-A_cl, B)
     except np.linalg.LinAlgError:
         raise DesignError("A − BF is singular: the loop has a pole at 0") from None
     return float((np.atleast_2d(C) @ x)[0, 0])
