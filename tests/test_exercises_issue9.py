@@ -148,12 +148,17 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     assert [s["id"] for s in body["scenarios"]] == ["fig3.4", "fig3.7"]
     assert body["scenarios"][0]["figures"] == ["3.4", "3.5"]
     assert set(body["scenarios"][0]["title"]) == {"ja", "en"}
-    # a chapter without simulations: no links, no equations cited
+    # a chapter without simulations (yet): no links
+    body = c.get("/api/exercises/ex9.1").json()
+    assert body["scenarios"] == []
+    # ch. 7's exercises link to its scenarios; ex7.4 cites no equation
     body = c.get("/api/exercises/ex7.4").json()
-    assert body["scenarios"] == [] and body["equations"] == []
+    assert [s["id"] for s in body["scenarios"]] == ["fig7.6", "fig7.8"]
+    assert body["equations"] == []
     items = {e["id"]: e for e in c.get("/api/exercises").json()}
     assert items["ex1.1"]["scenarios"] == ["fig1.2"]
-    assert items["ex7.4"]["scenarios"] == []
+    assert items["ex7.4"]["scenarios"] == ["fig7.6", "fig7.8"]
+    assert items["ex9.1"]["scenarios"] == []
 
 
 def test_api_ex4_1b_typo_feedback(app: FastAPI) -> None:
