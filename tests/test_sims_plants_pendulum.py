@@ -46,17 +46,18 @@ def test_the_linear_model_is_the_design_model_in_q() -> None:  # (7.4), (7.6)
 
 
 def _nonlinear_state(r: float, theta: float, phi: float) -> np.ndarray:
-    return np.array([r, math.sin(theta), 1.0 - math.cos(theta), phi])
+    return np.array([r, math.sin(theta), 1.0 - math.cos(theta), phi, theta])
 
 
 def test_small_angles_are_the_linearization() -> None:  # (7.3)
     nonlinear, linear = cart_pendulum(L, G), cart_pendulum(L, G, linear=True)
     r, theta, phi, w = 0.1, 1e-4, 2e-3, 1e-3
-    d_r, d_sin, d_kappa, d_phi = _rhs(nonlinear, _nonlinear_state(r, theta, phi), w)
+    d_r, d_sin, d_kappa, d_phi, d_theta = _rhs(nonlinear, _nonlinear_state(r, theta, phi), w)
     want = _rhs(linear, [r, theta, phi], w)
     # σ̇ = θ̇ cos θ ≈ θ̇ and κ̇ = θ̇ sin θ ≈ 0 at small angles
     assert [d_r, d_sin, d_phi] == pytest.approx(want, rel=1e-6, abs=1e-12)
     assert abs(d_kappa) < 1e-6
+    assert d_theta == pytest.approx(want[1], rel=1e-6)
     big = _nonlinear_state(0.0, 0.5, 0.0)
     assert _rhs(nonlinear, big, 0.0)[3] == pytest.approx(G * math.sin(0.5))
 
@@ -93,6 +94,7 @@ def test_the_state_phi_integrates_equation_7_1() -> None:  # (7.1)
     ours = solve_ivp(plant_ode, (0, 0.6), x0, t_eval=ts, rtol=1e-10, atol=1e-12)
     want = solve_ivp(direct, (0, 0.6), [theta0, 0.0], t_eval=ts, rtol=1e-10, atol=1e-12)
     assert np.arctan2(ours.y[1], 1.0 - ours.y[2]) == pytest.approx(want.y[0], abs=1e-7)
+    assert ours.y[4] == pytest.approx(want.y[0], abs=1e-7)  # θ carried along agrees
     assert ours.y[1] ** 2 + (1.0 - ours.y[2]) ** 2 == pytest.approx(1.0, abs=1e-9)
     assert abs(want.y[0][-1]) > 0.3  # it did swing far from upright: the nonlinear range
 

@@ -6,17 +6,18 @@ gain matches. The pendulum obeys (7.1), ``Lθ̈ − g sin θ + r̈ cos θ = 0``;
 (7.2) is left out as the lecture does (``M ≫ m``, the velocity loop holds the cart).
 
 A velocity-source cart jumps in velocity whenever the command does (every Δt), so ``r̈``
-is a train of impulses. The state is therefore ``[r, σ, κ, φ]`` with ``σ = sin θ``,
+is a train of impulses. The state is therefore ``[r, σ, κ, φ, θ]`` with ``σ = sin θ``,
 ``κ = 1 − cos θ`` and ``φ = Lθ̇ + ṙ cos θ``, which the impulses leave continuous:
 
 * ``ṙ = w`` (``w`` the cart velocity the loop delivers),
 * ``θ̇ = (φ − w cos θ)/L``,
 * ``σ̇ = θ̇ cos θ``, ``κ̇ = θ̇ sin θ``,
-* ``φ̇ = (g − w θ̇) sin θ`` (``Lθ̈ + r̈ cos θ − ṙ θ̇ sin θ`` with (7.1)).
+* ``φ̇ = (g − w θ̇) sin θ`` (``Lθ̈ + r̈ cos θ − ṙ θ̇ sin θ`` with (7.1)),
+* and ``θ`` itself, ``θ̇`` being known in every stage (the encoder reads it).
 
-Carrying ``sin θ`` and ``cos θ`` as states keeps trigonometry out of the four RK4 stages
-(``θ = atan2(σ, 1 − κ)`` once per sample, for the encoder); ``κ`` beyond 1 is
-``|θ| > π/2``: the pendulum has fallen and the run stops.
+Carrying ``sin θ`` and ``cos θ`` as states keeps trigonometry out of the four RK4 stages,
+and carrying ``θ`` too keeps an ``atan2`` out of the output (they agree to RK4's error,
+~1e-13); ``κ`` beyond 1 is ``|θ| > π/2``: the pendulum has fallen and the run stops.
 
 Linearized ((7.3): ``sin θ ≈ θ``, ``cos θ ≈ 1``) the state is ``[r, θ, φ]`` with
 ``θ̇ = (φ − w)/L``, ``φ̇ = gθ``, and ``φ = q̇`` with ``q = r + Lθ`` (7.4), (7.6): the
@@ -60,18 +61,19 @@ def pendulum_rhs(x, u, p, dx):
     if p[6] > 0.5:  # linearized (7.3), x = [r, θ, φ]
         dx[1] = (x[2] - w) * inv_L
         dx[2] = g * x[1]
-    else:  # (7.1), x = [r, sin θ, 1 − cos θ, φ]
+    else:  # (7.1), x = [r, sin θ, 1 − cos θ, φ, θ]
         sin_theta, cos_theta, phi = x[1], 1.0 - x[2], x[3]
         theta_dot = (phi - w * cos_theta) * inv_L
         dx[1] = theta_dot * cos_theta
         dx[2] = theta_dot * sin_theta
         dx[3] = (g - w * theta_dot) * sin_theta
+        dx[4] = theta_dot
 
 
 @njit(PLANT_FUNCTION, cache=True)
 def pendulum_output(x, u, p, y):
     y[0] = x[0]
-    y[1] = x[1] if p[6] > 0.5 else math.atan2(x[1], 1.0 - x[2])
+    y[1] = x[1] if p[6] > 0.5 else x[4]
     y[2] = loop_voltage(u[0], p)
 
 
@@ -103,8 +105,8 @@ def cart_pendulum(L: float, g: float = 9.81, linear: bool = False,
                           np.array([0.0, theta0, 0.0]), dead_zone_V == 0.0, A, B, substeps,
                           np.array([RAIL_HALF_LENGTH, FALLEN_ANGLE, 1e3]),
                           ("r", "theta", "phi"), ("v0",), ("r", "theta", "u"))
-    x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0])
+    x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0, theta0])
     return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p, x0, False, None, None,
-                      substeps, np.array([RAIL_HALF_LENGTH, 1.0, 1.0, 1e3]),  # κ > 1: fallen
-                      ("r", "sin_theta", "one_minus_cos_theta", "phi"), ("v0",),
+                      substeps, np.array([RAIL_HALF_LENGTH, 1.0, 1.0, 1e3, 1e3]),  # κ > 1: fallen
+                      ("r", "sin_theta", "one_minus_cos_theta", "phi", "theta"), ("v0",),
                       ("r", "theta", "u"))
