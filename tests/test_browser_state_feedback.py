@@ -101,3 +101,27 @@ def test_a_typed_pole_sets_the_gains_and_a_right_half_plane_pole_falls(browser, 
     # the run stops at the lecture's physical limits: fallen (|θ| > π/2) or off the rail
     assert abs(fallen["theta"]) > 1.0 or abs(fallen["r_cart"]) > 0.45
     page.context.close()
+
+
+def test_two_real_poles_become_a_pair_and_split_again(browser, server) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={SID}", "phone", "ja")
+    _wait_ready(page)
+    seq = page.evaluate(SEQ_JS)
+    button = page.locator("[data-testid='pole-design-0-pair']")
+    button.scroll_into_view_if_needed()
+    button.click()
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    paired = page.evaluate(RUN_JS)
+    complex_poles = sorted(p[1] for p in paired["poles"] if abs(p[1]) > 0)
+    assert len(complex_poles) == 2 and complex_poles[0] == -complex_poles[1]
+    assert paired["stable"] is True
+    seq = page.evaluate(SEQ_JS)
+    im = page.locator("[data-testid='pole-design-0-im']")
+    im.fill("0")
+    im.dispatch_event("change")
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    split = page.evaluate(RUN_JS)
+    assert all(p[1] == 0 for p in split["poles"])
+    assert sorted(p[0] for p in split["poles"]) == pytest.approx([-6.22, -6.22, -5.0, -5.0])
+    assert not page.js_errors, page.js_errors
+    page.context.close()

@@ -220,10 +220,15 @@ export class PoleEditor {
         const cells = [h("td", {}, it.kind === "pair" ? t("pole.conjugate") : t("pole.real")), h("td", {}, re)];
         let imIn = null;
         if (it.kind === "pair") {
-          imIn = h("input", { type: "number", step: "any", min: "0", class: "num", value: String(Number(it.im.toPrecision(6))), "data-testid": `pole-${which}-${k}-im`, "aria-label": `${t("pole.im")} ${k + 1}` });
+          imIn = h("input", { type: "number", step: "any", min: "0", class: "num", value: String(Number(it.im.toPrecision(6))), "data-testid": `pole-${which}-${k}-im`, "aria-label": `${t("pole.im")} ${k + 1}`, title: t("pole.split") });
           cells.push(h("td", { class: "pm" }, "± j"), h("td", {}, imIn));
         } else {
-          cells.push(h("td"), h("td"));
+          // two real poles make a conjugate pair (and a pair whose imaginary part is set
+          // to 0 splits into two real poles): the table edits the structure too
+          const partner = this.sets[which].findIndex((o, m) => m > k && o.kind === "real");
+          const join = partner < 0 ? null : h("button", { type: "button", class: "small-btn pole-join", "data-testid": `pole-${which}-${k}-pair`, title: t("pole.pair.title") }, t("pole.pair"));
+          if (join) join.addEventListener("click", () => this.joinPair(which, k, partner));
+          cells.push(h("td"), h("td", {}, join));
         }
         const commit = () => {
           const a = Number(re.value);
@@ -234,6 +239,7 @@ export class PoleEditor {
           }
           re.setCustomValidity(""); if (imIn) imIn.setCustomValidity("");
           it.re = a;
+          if (it.kind === "pair" && b === 0 && it.idx[1] >= 0) { this.splitPair(which, k, a); return; }
           if (it.kind === "pair") it.im = Math.max(Math.abs(b), 1e-6);
           this.fitView();
           this.renderPlane();
@@ -245,6 +251,30 @@ export class PoleEditor {
       });
     }
     this.table.replaceChildren(h("thead", {}, h("tr", {}, h("th"), h("th"), h("th", {}, t("pole.re")), h("th"), h("th", {}, t("pole.im")))), h("tbody", {}, ...rows));
+  }
+
+  /** Real poles k and m of `which` become one conjugate pair re ± j·im (re their mean). */
+  joinPair(which, k, m) {
+    const set = this.sets[which];
+    const a = set[k]; const b = set[m];
+    const re = (a.re + b.re) / 2;
+    const im = Math.max(0.5, 0.25 * Math.abs(re));
+    const pair = { kind: "pair", re, im, idx: [a.idx[0], b.idx[0]] };
+    this.sets[which] = set.filter((_, i) => i !== k && i !== m);
+    this.sets[which].splice(k, 0, pair);
+    this.fitView();
+    this.render();
+    this.emit(which, true);
+  }
+
+  /** Pair k of `which` becomes two real poles at re. */
+  splitPair(which, k, re) {
+    const set = this.sets[which];
+    const [i, j] = set[k].idx;
+    set.splice(k, 1, { kind: "real", re, im: 0, idx: [i] }, { kind: "real", re, im: 0, idx: [j] });
+    this.fitView();
+    this.render();
+    this.emit(which, true);
   }
 
   emit(which, final) {
