@@ -93,7 +93,8 @@ def kernel_source(step: Callable, rhs: Callable, output: Callable, sizes: Sizes,
         # four array structs and blocks every optimization across it (measured: RK4 on
         # the pendulum 265 ns/step called, 40 ns/step inlined)
         lines.append(f"from {module} import {name} as _{alias}")
-        lines.append(f"{alias} = njit(inline=\"always\")(_{alias}.py_func)")
+        lines.append(f"{alias} = njit(inline=\"always\")(getattr(_{alias}, \"py_func\", "
+                     f"_{alias}))  # a plain function under NUMBA_DISABLE_JIT")
     lines += ["", "NX, NU, NY, NR, NLOG = " + ", ".join(map(str, sizes[:5])),
               "NS, NCP, NPP = " + ", ".join(map(str, sizes[5:])), f"LINEAR = {bool(linear)}"]
     text = _TEMPLATE.read_text()

@@ -71,3 +71,17 @@ def test_sensor_offset_quantization_and_seeded_noise():
     b = simulate(plant, feedforward.controller(), u, 0.01, sensor=noisy)
     assert np.array_equal(a.y_meas, b.y_meas)
     assert np.std(a.y_meas[:, 0] - a.y[:, 0]) == pytest.approx(1e-3, rel=0.3)
+
+
+def test_the_engine_runs_interpreted_under_numba_disable_jit() -> None:
+    """bench/mutation.py runs the kernels' tests with NUMBA_DISABLE_JIT=1: the generated
+    loop must bind plain functions too."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sims; r = sims.run('fig1.2', duration=1.0, max_points=None); "
+            "print(len(r.t))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "NUMBA_DISABLE_JIT": "1"}, timeout=300, check=True)
+    assert out.stdout.strip() == "11"
