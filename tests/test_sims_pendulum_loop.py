@@ -87,3 +87,27 @@ def test_a_pole_in_the_right_half_plane_lets_it_fall() -> None:
     plant = cart_pendulum(L, theta0=0.01)
     sim = simulate(plant, _controller(design), np.zeros((20001, 1)), DT)
     assert sim.diverged_at is not None
+
+
+def test_the_step_logs_what_it_computed_and_limits_what_it_sends() -> None:
+    """One step by hand: q (7.4), the observer's q̂̇, v (7.31), r_f (fig. 7.5), u_1; the
+    velocity command saturated at v_max (5.17); r_f limited to rate·Δt per sample."""
+    design = pd.pendulum_state_feedback(W, T, pd.method1_poles(W, T), [-W, -W])
+    A_u, B_u, C_u = pd.pendulum_subsystem(W)
+    F = np.asarray(design.gains["F"])
+    rate, v_max = 0.04, 0.01
+    ctrl = pendulum_sf.controller(F, design.gains["v0_gain"], A_u, B_u, C_u,
+                                  np.asarray(design.gains["K"]), L, T, DT, T_0, rate, v_max)
+    s = np.array([0.01, 0.2, 0.3, 0.0])  # q̂, q̂̇, x_c, r_f
+    y, r = np.array([0.05, 0.02, 0.0]), np.array([1.0])
+    u, log = np.zeros(1), np.zeros(len(pendulum_sf.LOG_NAMES))
+    pendulum_sf.pendulum_sf_step(s, ctrl.params, y, r, 0.0, u, log)
+    q = 0.05 + L * 0.02
+    r_f = rate * DT  # the lag asks for (1 − e^{−Δt/T_0})·1 ≫ rate·Δt: limited
+    u_1 = 0.3 / T**2
+    v = -(F @ [q, 0.2, 0.05, u_1]) + design.gains["v0_gain"] * r_f
+    assert dict(zip(pendulum_sf.LOG_NAMES, log, strict=True)) == pytest.approx(
+        {"q": q, "qdot_hat": 0.2, "v": v, "r_f": r_f, "u_1": u_1}, rel=1e-12)
+    assert abs(u_1 - 2.0 / T * 0.05) > v_max and u[0] == pytest.approx(v_max)
+    assert s[2] == pytest.approx(0.3 + DT * (v - 0.05), rel=1e-12)  # u̇_1 = F_0 (v − r)
+    assert ctrl.state0.shape == (4,)
