@@ -279,3 +279,18 @@ def test_the_dc_gain_of_a_first_order_loop() -> None:  # (7.33) by hand
     # ẋ = −x + 2v, q = 3x, v = −0.5x + v0: A − BF = −2, T(0) = 3·2/2 = 3
     assert closed_loop_dc_gain(np.array([[-1.0]]), np.array([[2.0]]), np.array([[3.0]]),
                                np.array([[0.5]])) == pytest.approx(3.0)
+
+
+def test_the_imaginary_axis_tolerance_is_relative_to_the_fastest_pole() -> None:
+    """LQR of ẋ = v with weight q puts the pole at −√q. A pole within 1e-9·max(1, max|p|)
+    of the axis is no stabilizing solution: with a fast pole at −100 beside it, −1e-8 is
+    too close and −1e-6 is not; alone, −1.5e-9 is far enough (the scale is at least 1)."""
+    A, B, R = np.diag([0.0, -100.0]), np.eye(2), np.eye(2)
+    with pytest.raises(DesignError, match="no stabilizing solution"):
+        lqr(A, B, np.diag([1e-16, 1.0]), R)  # poles −1e-8, −100.005
+    _F, _P, poles = lqr(A, B, np.diag([1e-12, 1.0]), R)  # −1e-6 is stable enough
+    assert min(abs(poles)) == pytest.approx(1e-6, rel=1e-4)
+    _F, _P, poles = lqr(np.zeros((1, 1)), np.eye(1), np.array([[2.25e-18]]), np.eye(1))
+    assert poles[0].real == pytest.approx(-1.5e-9, rel=1e-4)
+    with pytest.raises(DesignError, match="no stabilizing solution"):
+        lqr(np.zeros((1, 1)), np.eye(1), np.array([[1e-24]]), np.eye(1))  # −1e-12
