@@ -507,6 +507,14 @@ def converges(of: str = "r_f") -> Criterion:
                                    f"within {_pct(100 * b)} of {of})"))
 
 
+def does_not_converge(of: str = "a_0") -> Criterion:
+    """"収束しない" / "偏差が残る": more offset than :func:`converges` allows."""
+    b = CONVERGED_FRACTION
+    return Criterion(">", b, Text(f"基準: |偏差|/{of} > {b:g} (収束の基準の逆)",
+                                  f"criterion: |error|/{of} > {b:g} (the converse of the "
+                                  "convergence criterion)"))
+
+
 def saturates() -> Criterion:
     b = SATURATED_FRACTION
     return Criterion(">=", b, Text(f"基準: 入力が制限値にある時間の割合 ≥ {b:g} "

@@ -20,14 +20,13 @@ from ..plants import cart
 from ..plants.base import Sensor
 from ..references import ReferenceSpec
 from .base import (
-    CONVERGED_FRACTION,
-    Criterion,
     Fact,
     PresetNote,
     Scenario,
     Setup,
     Signal,
     converges,
+    does_not_converge,
     float_param,
     no_overshoot,
     visible_overshoot,
@@ -251,14 +250,6 @@ _IMC_DEAD_ZONE = PresetNote(Text(
     "dead zone) the twin does not overshoot either."), ("no_overshoot",))
 
 
-def _not_converged() -> Criterion:
-    """"目標値に収束しない": more offset than :func:`~.base.converges` allows."""
-    b = CONVERGED_FRACTION
-    return Criterion(">", b, Text(f"基準: |偏差|/a_0 > {b:g} (収束の基準の逆)",
-                                  f"criterion: |error|/a_0 > {b:g} (the converse of the "
-                                  "convergence criterion)"))
-
-
 SCENARIOS = (
     _scenario(
         "5.3", "p",
@@ -340,7 +331,7 @@ SCENARIOS = (
             Fact("exp_offset", Text("実験では目標値に収束しない", "the experiment does not reach "
                                     "the target"), "fig. 5.12",
                  "abs(metrics.steady_state_error/params.a0@apparatus)",
-                 criterion=_not_converged()),
+                 criterion=does_not_converge()),
         ),
     ),
     _scenario(

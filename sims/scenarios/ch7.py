@@ -25,7 +25,7 @@ from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..plants.pendulum import cart_pendulum
 from ..poles import as_complex, as_pairs
 from ..references import ReferenceSpec
-from .base import CONVERGED_FRACTION, Criterion, Fact, Scenario, Setup, Signal, float_param
+from .base import Criterion, Fact, Scenario, Setup, Signal, does_not_converge, float_param
 
 DT = cart.CartParams.dt  # 1 ms, the cart's Arduino program (4.6)
 DURATION = 40.0  # s: both steps of (7.34) (at 0 and π/ω = 20.9 s) and their settling; ASSUMED
@@ -181,14 +181,6 @@ def _upright() -> Criterion:
                                    f"criterion: |θ| ≤ {b:.4f} rad (1°) after the first second"))
 
 
-def _offset_remains() -> Criterion:
-    """"q(t) に追従誤差が残っている": more offset than convergence allows."""
-    b = CONVERGED_FRACTION
-    return Criterion(">", b, Text(f"基準: |偏差|/a_0 > {b:g} (収束の基準の逆)",
-                                  f"criterion: |error|/a_0 > {b:g} (the converse of the "
-                                  "convergence criterion)"))
-
-
 def _common_facts() -> tuple[Fact, ...]:
     return (
         Fact("L", Text("等価的な振り子長 L = g/ω_n² = 0.254 m", "equivalent pendulum length "
@@ -207,7 +199,7 @@ def _common_facts() -> tuple[Fact, ...]:
                             "(実機条件)", "without integral action the θ zero offset leaves a "
                             "tracking error in q(t) (apparatus)"), "ch. 7.3, figs. 7.6, 7.8",
              "abs(metrics.steady_state_error/params.a0@apparatus)",
-             criterion=_offset_remains()),
+             criterion=does_not_converge()),
     )
 
 
