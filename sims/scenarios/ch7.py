@@ -107,8 +107,8 @@ PANELS = {"main": Text("出力 q と台車の変位 r", "output q and cart posit
 DESIGN_KEYS = ("F", "K", "v0_gain", "T_qv0", "closed_loop_poles", "observer_poles", "L",
                "omega_n", "T", "A", "B", "sampled_closed_loop_poles", "theta_max_abs")
 DESIGN_LABELS = {
-    "F": design("状態フィードバックゲイン F = [f_1 f_2 f_3 f_4] (7.13)",
-                "state-feedback gain F = [f_1 f_2 f_3 f_4] (7.13)", "", "F", "vector"),
+    "F": design("状態フィードバックゲイン F = [f_1, f_2, f_3, f_4] (7.13)",
+                "state-feedback gain F = [f_1, f_2, f_3, f_4] (7.13)", "", "F", "vector"),
     "K": design("オブザーバゲイン K (7.30)", "observer gain K (7.30)", "", "K", "vector"),
     "v0_gain": design("v_0 = r_f / T_{q,v0}(0) の係数 (7.32)",
                       "factor of v_0 = r_f / T_{q,v0}(0) (7.32)", "", "1/T_{q,v_0}(0)"),
@@ -235,7 +235,7 @@ def _scenario(method: int) -> Scenario:
         "(7.34) through the rate-limited lag of fig. 7.5 (0.04 m/s, T_0 = 0.2 s). The "
         "pendulum follows the nonlinear equation (7.1) (or the linearization (7.3)); beyond "
         "|θ| = π/2 it has fallen and the run stops. The 'apparatus' preset adds the θ "
-        "resolution 0.00677 rad, a θ zero offset of 0.005 rad (assumed), the encoder "
+        "resolution 0.00677 rad, a zero offset of θ of 0.005 rad (assumed), the encoder "
         "resolution and the drive dead zone 0.12 V.")
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=7, plant="cart_pendulum",
