@@ -294,3 +294,12 @@ def test_the_imaginary_axis_tolerance_is_relative_to_the_fastest_pole() -> None:
     assert poles[0].real == pytest.approx(-1.5e-9, rel=1e-4)
     with pytest.raises(DesignError, match="no stabilizing solution"):
         lqr(np.zeros((1, 1)), np.eye(1), np.array([[1e-24]]), np.eye(1))  # −1e-12
+
+
+def test_a_placed_pole_at_0_has_no_dc_gain() -> None:  # (7.32) needs T_{q,v0}(0) ≠ 0, finite
+    A, B, C = pd.cart_pendulum_model(pd.OMEGA_N, pd.T_CART)
+    F = ackermann(A, B, [-5.0, -5.0, -6.22, 0.0])  # singular only up to rounding
+    with pytest.raises(DesignError, match="pole at 0"):
+        closed_loop_dc_gain(A, B, C, F)
+    F = ackermann(A, B, [-5.0, -5.0, -6.22, -1e-3])  # the slowest pole the page allows
+    assert np.isfinite(closed_loop_dc_gain(A, B, C, F))

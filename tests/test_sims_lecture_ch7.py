@@ -107,3 +107,10 @@ def test_bad_poles_are_refused_naming_the_field() -> None:
     with pytest.raises(sims.ParamError) as err:
         sims.run("fig7.6", observer_poles=[-6.0])
     assert err.value.errors[0]["field"] == "observer_poles"
+
+
+def test_a_pole_at_0_is_refused_naming_the_field() -> None:  # (7.32): no v_0 reaches r_f
+    with pytest.raises(sims.ParamError) as err:
+        sims.run("fig7.6", poles=[-5.0, -5.0, -W, 0.0])
+    (e,) = err.value.errors
+    assert e["field"] == "poles" and "pole at 0" in e["msg"] and "when" in e["allowed"]

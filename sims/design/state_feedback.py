@@ -142,8 +142,9 @@ def closed_loop_dc_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, F: np.ndarr
     if B.shape[1] != 1:
         raise DesignError("T_{q,v0}(0) of (7.33) is the gain of a single input")
     A_cl = np.asarray(A, float) - B @ np.atleast_2d(F)
-    try:
-        x = np.linalg.solve(-A_cl, B)
-    except np.linalg.LinAlgError:
-        raise DesignError("A − BF is singular: the loop has a pole at 0") from None
+    # a placed pole at 0 leaves A − BF singular only up to rounding: solve would return
+    # ~1e15 instead of failing, so the condition number decides
+    if not np.linalg.cond(A_cl) < 1e12:
+        raise DesignError("A − BF is singular: the loop has a pole at 0")
+    x = np.linalg.solve(-A_cl, B)
     return float((np.atleast_2d(C) @ x)[0, 0])
