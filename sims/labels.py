@@ -141,6 +141,7 @@ METHODS: dict[str, Text] = {
     "imc": Text("IMC (内部モデル制御)", "IMC (internal model control)"),
     "calibration": Text("センサの較正", "sensor calibration"),
     "pole_placement": Text("極配置による状態フィードバック", "state feedback by pole placement"),
+    "lqr": Text("最適レギュレータによる状態フィードバック", "state feedback by LQR"),
 }
 
 #: the ``plant`` tag of a scenario

@@ -41,10 +41,11 @@ class Param:
         Unit shown beside the input (``"s"``, ``"m/s"``, ``""``).
     label : Text
         What the parameter is, ja/en.
-    kind : {"float", "int", "bool", "choice", "poles"}
+    kind : {"float", "int", "bool", "choice", "poles", "diag"}
         Wire kind per ``api.md``. A ``poles`` value is a list of ``count`` complex
         numbers ``[re, im]``, closed under conjugation, with real parts in
-        ``[min, max]`` and ``|im| <= imag_max``.
+        ``[min, max]`` and ``|im| <= imag_max``. A ``diag`` value is the diagonal of a
+        weight matrix (``Q`` of (8.13)): ``count`` numbers in ``[min, max]``.
     choices : tuple of str, optional
         Allowed values for ``choice``.
     choice_labels : mapping of str to Text, optional
@@ -56,9 +57,15 @@ class Param:
     log : bool
         Whether the UI slider should move on a log scale.
     count : int
-        Number of poles of a ``poles`` parameter (the number of states they place).
+        Number of poles of a ``poles`` parameter (the number of states they place), or of
+        entries of a ``diag`` one.
     imag_max : float, optional
         Largest ``|im|`` of a ``poles`` parameter.
+    entries : tuple of str
+        What each entry of a ``diag`` weighs (the state's symbols, ``("q", "x_i")``).
+    log_min : float, optional
+        Smallest positive value of a log slider whose ``min`` is 0 (a ``diag`` weight
+        may be 0: the slider's left end).
     """
 
     name: str
@@ -75,8 +82,13 @@ class Param:
     choice_labels: Mapping[str, Text] = field(default_factory=dict)
     count: int = 0
     imag_max: float | None = None
+    entries: tuple[str, ...] = ()
+    log_min: float | None = None
 
     def __post_init__(self) -> None:
+        if self.kind == "diag" and (len(self.entries) != self.count
+                                    or len(self.value) != self.count):
+            raise ValueError(f"param {self.name}: a diag needs count entries and values")
         unknown = set(self.choice_labels) - set(self.choices)
         if unknown:
             raise ValueError(f"param {self.name}: labels of unknown choices {sorted(unknown)}")
@@ -97,6 +109,11 @@ class Param:
             out["log"] = self.log
         if self.kind == "poles":
             out.update(min=self.min, max=self.max, count=self.count, imag_max=self.imag_max)
+        if self.kind == "diag":
+            out.update(min=self.min, max=self.max, count=self.count, log=self.log,
+                       entries=list(self.entries))
+            if self.log_min is not None:
+                out["log_min"] = self.log_min
         if self.kind == "choice":
             out["choices"] = list(self.choices)
             out["choice_labels"] = {c: self.choice_labels[c].to_dict() for c in self.choices
@@ -118,6 +135,8 @@ class Param:
             raise ParamError([_err(loc, raw, f"must be one of {list(self.choices)}", allowed)])
         if self.kind == "poles":
             return self._coerce_poles(raw, loc, allowed)
+        if self.kind == "diag":
+            return self._coerce_diag(raw, loc, allowed)
         if isinstance(raw, bool) or not isinstance(raw, (int, float)):
             raise ParamError([_err(loc, raw, "must be a number", allowed)])
         value = float(raw)
@@ -170,7 +189,30 @@ class Param:
                                              "conjugate (re, −im)", allowed)])
         return pairs
 
+    def _coerce_diag(self, raw: Any, loc: str, allowed: dict[str, Any]) -> list[float]:
+        """``raw`` as a list of ``count`` numbers in ``[min, max]``."""
+        if not isinstance(raw, (list, tuple)) or not all(
+                not isinstance(x, bool) and isinstance(x, (int, float)) and math.isfinite(x)
+                for x in raw):
+            raise ParamError([_err(loc, raw, "must be a list of numbers (the diagonal)",
+                                   allowed)])
+        if len(raw) != self.count:
+            raise ParamError([_err(loc, raw, f"must have exactly {self.count} entries "
+                                             f"({', '.join(self.entries)}), not {len(raw)}",
+                                   allowed)])
+        lo = -math.inf if self.min is None else self.min
+        hi = math.inf if self.max is None else self.max
+        for name, x in zip(self.entries, raw, strict=True):
+            if not lo <= x <= hi:
+                raise ParamError([_err(loc, raw, f"has the entry {name} = {x:g}: every entry "
+                                                 f"must be between {self.min} and {self.max}",
+                                       allowed)])
+        return [float(x) for x in raw]
+
     def allowed(self) -> dict[str, Any]:
+        if self.kind == "diag":
+            return {"count": self.count, "min": self.min, "max": self.max,
+                    "entries": list(self.entries), "unit": self.unit}
         if self.kind == "poles":
             return {"count": self.count, "min": self.min, "max": self.max,
                     "imag_max": self.imag_max, "unit": self.unit, "conjugate_pairs": True}

@@ -3,6 +3,7 @@
 import pytest
 
 from sims import ParamError, get_scenario, run
+from sims.params import Param, Text
 
 
 def _errors(**kw):
@@ -50,8 +51,6 @@ def test_aliases_resolve_to_their_scenario():
 
 
 def _poles_param(count: int = 4):
-    from sims.params import Param, Text
-
     return Param("poles", [[-5.0, 0.0]] * count, -50.0, 5.0, "1/s",
                  Text("極", "poles"), kind="poles", count=count, imag_max=40.0)
 
@@ -86,3 +85,41 @@ def test_bad_poles_name_the_field_and_the_rule(raw, says) -> None:
     assert says in e["msg"]
     assert e["allowed"] == {"count": 4, "min": -50.0, "max": 5.0, "imag_max": 40.0,
                             "unit": "1/s", "conjugate_pairs": True}
+
+
+# ----------------------------------------------------------------- diag (api.md kind)
+
+
+def _diag_param():
+    return Param("Q", [0.0, 0.0, 1.0], 0.0, 1e4, "", Text("重み", "weights"), kind="diag",
+                 count=3, entries=("q", "r", "x_i"), log=True, log_min=1e-4)
+
+
+def test_a_diag_takes_count_numbers_and_says_its_entries() -> None:
+    p = _diag_param()
+    assert p.coerce([0, 2.5, 1e4], "params.Q") == [0.0, 2.5, 1e4]
+    d = p.to_dict()
+    assert (d["kind"], d["count"], d["min"], d["max"], d["log"], d["log_min"], d["entries"]) \
+        == ("diag", 3, 0.0, 1e4, True, 1e-4, ["q", "r", "x_i"])
+
+
+@pytest.mark.parametrize("raw, says", [
+    ([1.0, 2.0], "must have exactly 3 entries (q, r, x_i), not 2"),
+    ([1.0, -0.5, 2.0], "has the entry r = -0.5: every entry must be between 0.0 and 10000.0"),
+    ([1.0, 2.0, 2e4], "has the entry x_i = 20000"),
+    ([1.0, True, 2.0], "must be a list of numbers"),
+    ([1.0, float("nan"), 2.0], "must be a list of numbers"),
+    ("diag(1, 2, 3)", "must be a list of numbers"),
+])
+def test_a_bad_diag_names_the_field_and_the_rule(raw, says) -> None:
+    with pytest.raises(ParamError) as err:
+        _diag_param().coerce(raw, "params.Q")
+    (e,) = err.value.errors
+    assert e["field"] == "Q" and says in e["msg"]
+    assert e["allowed"] == {"count": 3, "min": 0.0, "max": 1e4, "entries": ["q", "r", "x_i"],
+                            "unit": ""}
+
+
+def test_a_diag_needs_as_many_entries_as_values() -> None:
+    with pytest.raises(ValueError, match="count entries"):
+        Param("Q", [1.0, 2.0], 0.0, 1.0, kind="diag", count=2, entries=("q",))

@@ -40,9 +40,21 @@ def _draw_poles(spec, rng, where: str) -> list[list[float]]:
     return poles
 
 
+def _draw_diag(spec, rng, where: str) -> list[float]:
+    """``count`` weights: all at one end of the range, or each 0 or log-uniform."""
+    if where in ("min", "max"):
+        return [spec.min if where == "min" else spec.max] * spec.count
+    lo = spec.log_min if spec.min == 0 else spec.min
+    return [0.0 if spec.min == 0 and rng.random() < 0.3
+            else math.exp(rng.uniform(math.log(lo), math.log(spec.max)))
+            for _ in range(spec.count)]
+
+
 def _draw(spec, rng, where: str = "random"):
     if spec.kind == "poles":
         return _draw_poles(spec, rng, where)
+    if spec.kind == "diag":
+        return _draw_diag(spec, rng, where)
     if spec.kind == "bool":
         return bool(rng.integers(2))
     if spec.kind == "choice":

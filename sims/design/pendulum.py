@@ -6,16 +6,21 @@ the state ``x = [q, q̇, r, u_1]`` (7.10) with ``A, B, C`` of (7.11), (7.12). Th
 method keeps the cart's poles ``{−1/T, −1/T}`` and moves the pendulum's ``{−ω_n, ω_n}``:
 by the LQR of the pendulum subsystem (method (1), (7.14)–(7.22)) or by moving only the
 unstable mode (method (2), (7.23)–(7.29)). ``q̇`` comes from the observer (7.30).
+
+Ch. 8 adds integral action to the same loop: the IP type augments the state with
+``x_i = ∫ (r_f − q) dt`` (8.2)–(8.7) and places five poles or solves the LQR (8.13); the
+IMC structure (8.8)–(8.11) wraps the loop of method (1) with its own model ``P_M``.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from .result import Design
-from .state_feedback import ackermann, closed_loop_dc_gain, observer_gain
+from .state_feedback import ackermann, closed_loop_dc_gain, lqr, observer_gain
 
 G = 9.81  # m/s², ch. 7.3
 OMEGA_N = 6.22  # rad/s, measured from the free oscillation (ch. 7.3)
@@ -96,3 +101,92 @@ def pendulum_state_feedback(omega_n: float, T: float, poles, observer_poles) -> 
                "observer_poles": [complex(p) for p in observer_poles],
                "A": A, "B": B[:, 0]},
     )
+
+
+def augmented_model(omega_n: float, T: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``A_a, B_a, B_r, C_a`` of (8.4), (8.5): the state ``x_a = [q, q̇, r, u_1, x_i]`` (8.3)
+    with ``ẋ_i = r_f − q`` (8.2)."""
+    A, B, C = cart_pendulum_model(omega_n, T)
+    A_a = np.block([[A, np.zeros((4, 1))], [-C, np.zeros((1, 1))]])
+    B_a = np.vstack([B, [[0.0]]])
+    B_r = np.vstack([np.zeros((4, 1)), [[1.0]]])
+    C_a = np.hstack([C, [[0.0]]])
+    return A_a, B_a, B_r, C_a
+
+
+def ip_type_poles(omega_n: float, T: float, epsilon: float) -> tuple[complex, ...]:
+    """``{−1/T, −1/T, −ω_n, −ω_n, −ε}`` of ch. 8.3 (ε = 0.2 ω_n: −1.244)."""
+    return method1_poles(omega_n, T) + (complex(-epsilon),)
+
+
+def _ip_type_design(omega_n: float, T: float, F_a: np.ndarray, poles, observer_poles,
+                    extra: dict) -> Design:
+    A_a, B_a, _B_r, _C_a = augmented_model(omega_n, T)
+    A_u, _B_u, C_u = pendulum_subsystem(omega_n)
+    K = observer_gain(A_u, C_u, observer_poles)  # (7.30)
+    F_a = np.asarray(F_a, float).reshape(1, 5)
+    return Design(
+        gains={"F_a": F_a[0], "F": F_a[0, :4], "F_i": float(F_a[0, 4]), "K": K[:, 0]},  # (8.7)
+        closed_loop_poles=tuple(complex(p) for p in poles),
+        extra={"omega_n": omega_n, "T": T, "L": pendulum_length(omega_n),
+               "observer_poles": [complex(p) for p in observer_poles],
+               "A_a": A_a, "B_a": B_a[:, 0], **extra},
+    )
+
+
+def ip_type_state_feedback(omega_n: float, T: float, poles, observer_poles) -> Design:
+    """``F_a`` of (8.6), (8.7) placing the five ``poles`` of ``A_a − B_a F_a`` (8.4).
+
+    Raises
+    ------
+    DesignError
+        Wrong number of poles or poles not closed under conjugation.
+    """
+    A_a, B_a, _B_r, _C_a = augmented_model(omega_n, T)
+    F_a = ackermann(A_a, B_a, poles)  # (8.6)
+    return _ip_type_design(omega_n, T, F_a, poles, observer_poles, {})
+
+
+def ip_type_lqr(omega_n: float, T: float, Q, R: float, observer_poles) -> Design:
+    """``F_a`` minimizing ``J = ∫ (x_aᵀ Q x_a + R v²) dt`` on (8.4); (8.13) is
+    ``Q = diag(0, 0, 0, 0, 1)``, ``R = 1``. The closed-loop poles come from the Riccati
+    solution (the lecture's {−5.822 ± j0.927, −6.755, −3.808, −1.082}).
+
+    Raises
+    ------
+    DesignError
+        ``R ≤ 0``, ``Q`` not positive semidefinite, or no stabilizing solution (a ``Q``
+        that does not see the pendulum's unstable mode: all weight on ``r`` or ``u_1``).
+    """
+    A_a, B_a, _B_r, _C_a = augmented_model(omega_n, T)
+    F_a, _P, poles = lqr(A_a, B_a, np.diag(np.asarray(Q, float)), np.array([[float(R)]]))
+    poles = sorted((complex(p) for p in poles), key=lambda p: (p.real, p.imag))
+    return _ip_type_design(omega_n, T, F_a, poles, observer_poles, {
+        "pole_real_parts": [p.real for p in poles],
+        "pole_imag_parts_abs": [abs(p.imag) for p in poles]})
+
+
+def imc_model(design: Design) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``P_M`` of (8.8), (8.9): the loop of ch. 7 from ``x_f`` to ``q`` as ``A − BF``,
+    ``B · v0_gain``, ``C``; ``P_M(0) = 1`` by (7.32), so ``C̄_0(0) = 1`` (8.10) makes the
+    IMC controller (8.11) integrate."""
+    A, B = np.asarray(design.extra["A"]), np.asarray(design.extra["B"]).reshape(-1, 1)
+    C = np.array([[1.0, 0.0, 0.0, 0.0]])
+    F = np.asarray(design.gains["F"]).reshape(1, -1)
+    return A - B @ F, B * design.gains["v0_gain"], C
+
+
+def imc_state_feedback(omega_n: float, T: float, poles, observer_poles) -> Design:
+    """The loop of ch. 7 (``poles``, ``observer_poles``) with the IMC structure of fig. 8.5
+    around it: :func:`pendulum_state_feedback` plus ``P_M(0)`` (``P_M_dc``, 1 by (7.32)).
+
+    Raises
+    ------
+    DesignError
+        As :func:`pendulum_state_feedback`.
+    """
+    d = pendulum_state_feedback(omega_n, T, poles, observer_poles)
+    A_M, B_M, C_M = imc_model(d)
+    dc = float((C_M @ np.linalg.solve(-A_M, B_M))[0, 0])  # P_M(0), (8.10)
+    return replace(d, extra={**d.extra, "P_M_dc": dc})

@@ -10,6 +10,7 @@ the student sets (by Ackermann's formula, repeated poles included), ``q̇`` from
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -35,9 +36,12 @@ THETA_RESOLUTION = 0.00677  # rad, "θ の計測の分解能は 0.00677 rad = 0.
 THETA_OFFSET = 0.005
 #: "θ はほぼ真上に保たれ": after the first second, within a degree of upright
 UPRIGHT_RAD = np.radians(1.0)
+#: a step of r_0 through the 0.04 m/s rate limit (0.3 m in 7.5 s) has settled 10 s after
+#: the switch; ASSUMED
+SETTLE = 10.0
 
 
-def _poles_param(name: str, value, count: int, ja: str, en: str, source: str) -> Param:
+def poles_param(name: str, value, count: int, ja: str, en: str, source: str) -> Param:
     return Param(name, as_pairs(value), -100.0, 20.0, "1/s", Text(ja, en), kind="poles",
                  count=count, imag_max=100.0, source=source)
 
@@ -46,23 +50,33 @@ def _params(method: int) -> tuple[Param, ...]:
     w, T = pd.OMEGA_N, pd.T_CART
     poles = pd.method1_poles(w, T) if method == 1 else pd.method2_poles(w, T, 0.2 * w)
     return (
-        _poles_param("poles", poles, 4, "状態フィードバックの極 (A − BF の固有値)",
-                     "state-feedback poles (eigenvalues of A − BF)",
-                     "(7.22)" if method == 1 else "(7.29)"),
-        _poles_param("observer_poles", (-w, -w), 2, "オブザーバの極 (A_u − K C_u の固有値)",
-                     "observer poles (eigenvalues of A_u − K C_u)", "ch. 7.3, (7.30)"),
+        poles_param("poles", poles, 4, "状態フィードバックの極 (A − BF の固有値)",
+                    "state-feedback poles (eigenvalues of A − BF)",
+                    "(7.22)" if method == 1 else "(7.29)"),
+        *loop_params(0.15, 0.04, "(7.34)", "fig. 7.5"),
+    )
+
+
+def loop_params(omega: float, rate: float, reference_source: str, lag_source: str
+                ) -> tuple[Param, ...]:
+    """The observer, pendulum, cart, reference and initial-angle parameters ch. 7 and 8
+    share (ch. 8 changes only ω and the rate limit)."""
+    w, T = pd.OMEGA_N, pd.T_CART
+    return (
+        poles_param("observer_poles", (-w, -w), 2, "オブザーバの極 (A_u − K C_u の固有値)",
+                    "observer poles (eigenvalues of A_u − K C_u)", "ch. 7.3, (7.30)"),
         float_param("omega_n", w, 1.0, 20.0, "rad/s", "振り子の固有角振動数 ω_n",
                     "pendulum natural frequency ω_n", "ch. 7.3"),
         float_param("T", T, 0.02, 2.0, "s", "台車系の時定数 T (1/(Ts+1)²)",
                     "cart time constant T (1/(Ts+1)²)", "(7.8), ch. 7.3", log=True),
         float_param("a0", 0.15, 0.0, 0.3, "m", "目標値の振幅 a_0", "reference amplitude a_0",
-                    "(7.34)"),
-        float_param("omega", 0.15, 0.01, 2.0, "rad/s", "矩形波目標値の角周波数 ω",
-                    "square-wave reference frequency ω", "(7.34)", log=True),
+                    reference_source),
+        float_param("omega", omega, 0.01, 2.0, "rad/s", "矩形波目標値の角周波数 ω",
+                    "square-wave reference frequency ω", reference_source, log=True),
         float_param("T_0", 0.2, 0.01, 5.0, "s", "目標値の 1 次遅れの時定数 T_0",
-                    "time constant T_0 of the reference lag", "fig. 7.5", log=True),
-        float_param("rate", 0.04, 0.001, 1.0, "m/s", "目標値の速度の上限",
-                    "reference rate limit", "fig. 7.5", log=True),
+                    "time constant T_0 of the reference lag", lag_source, log=True),
+        float_param("rate", rate, 0.001, 2.0, "m/s", "目標値の速度の上限",
+                    "reference rate limit", lag_source, log=True),
         float_param("theta0", 0.0, -0.3, 0.3, "rad", "振り子の初期角 θ(0)",
                     "initial pendulum angle θ(0)"),
         Param("linear", False, kind="bool",
@@ -83,7 +97,7 @@ PLANT_REALISM: tuple[Param, ...] = (
 )
 
 
-def _apparatus() -> dict[str, float]:
+def apparatus() -> dict[str, float]:
     pre = cart.apparatus_preset_positioning()
     return {"theta_offset": THETA_OFFSET, "theta_quantization": THETA_RESOLUTION,
             "quantization": pre["quantization"], "dead_zone": pre["dead_zone"]}
@@ -104,8 +118,21 @@ PANELS = {"main": Text("出力 q と台車の変位 r", "output q and cart posit
           "input": Text("速度指令 v_0", "velocity command v_0"),
           "voltage": Text("ドライバ電圧 u", "driver voltage u")}
 
+def settled_error_labels(settle: float) -> dict[str, Any]:
+    """Labels of ``settled_error_mean``/``_rms`` measured ``settle`` s after each switch."""
+    after_ja, after_en = f"(r_0 の切り替えから {settle:g} s 以降)", f"({settle:g} s after " \
+        "each switch of r_0 onward)"
+    return {"settled_error_mean": design(f"整定後の追従誤差 r_0 − q の平均 {after_ja}",
+                                         f"mean tracking error r_0 − q once settled "
+                                         f"{after_en}", "m", "", simulated=True),
+            "settled_error_rms": design(f"整定後の追従誤差 r_0 − q の実効値 {after_ja}",
+                                        f"RMS tracking error r_0 − q once settled {after_en}",
+                                        "m", "", simulated=True)}
+
+
 DESIGN_KEYS = ("F", "K", "v0_gain", "T_qv0", "closed_loop_poles", "observer_poles", "L",
-               "omega_n", "T", "A", "B", "sampled_closed_loop_poles", "theta_max_abs")
+               "omega_n", "T", "A", "B", "sampled_closed_loop_poles", "theta_max_abs",
+               "settled_error_mean", "settled_error_rms")
 DESIGN_LABELS = {
     "F": design("状態フィードバックゲイン F = [f_1, f_2, f_3, f_4] (7.13)",
                 "state-feedback gain F = [f_1, f_2, f_3, f_4] (7.13)", "", "F", "vector"),
@@ -128,7 +155,14 @@ DESIGN_LABELS = {
     "B": design("状態方程式の B (7.11)", "B of the state equation (7.11)", "", "B", "vector"),
     "theta_max_abs": design("1 s 以降の振り子角の最大値 |θ|", "largest |θ| after the first "
                             "second", "rad", "", simulated=True),
+    **settled_error_labels(SETTLE),
 }
+
+
+def design_error(field: str, value: Any, err: DesignError) -> ParamError:
+    """A design the parameters cannot realize, as a 422 naming ``field``."""
+    return ParamError([{"loc": ["params", field], "field": field, "value": value,
+                        "msg": f"params.{field}: {err}", "allowed": {"when": str(err)}}])
 
 
 def _design(values: dict[str, Any]):
@@ -137,20 +171,27 @@ def _design(values: dict[str, Any]):
                                           as_complex(values["poles"]),
                                           as_complex(values["observer_poles"]))
     except DesignError as err:  # e.g. a pole at 0: no v_0 reaches r_f (7.32)
-        raise ParamError([{"loc": ["params", "poles"], "field": "poles",
-                           "value": values["poles"], "msg": f"params.poles: {err}",
-                           "allowed": {"when": str(err)}}]) from None
+        raise design_error("poles", values["poles"], err) from None
 
 
-def _build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
-           ) -> Setup:
-    d = _design(values)
-    w, T = values["omega_n"], values["T"]
-    L = pd.pendulum_length(w)
+def controller_for(values: dict[str, Any], d, dt: float, **law: Any):
+    """The step of :mod:`~sims.controllers.pendulum_sf` for ``d``'s gains, observer ``K``,
+    the reference lag of ``values``; ``law`` picks ch. 8's (``F_i``, ``model``)."""
+    w = values["omega_n"]
     A_u, B_u, C_u = pd.pendulum_subsystem(w)
-    ctrl = pendulum_sf.controller(np.asarray(d.gains["F"]), d.gains["v0_gain"], A_u, B_u, C_u,
-                                  np.asarray(d.gains["K"]), L, T, dt, values["T_0"],
-                                  values["rate"])
+    return pendulum_sf.controller(np.asarray(d.gains["F"]), law.pop("v0_gain", 0.0), A_u,
+                                  B_u, C_u, np.asarray(d.gains["K"]), pd.pendulum_length(w),
+                                  values["T"], dt, values["T_0"], values["rate"], **law)
+
+
+def pendulum_setup(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float,
+                   d, ctrl, logs: Mapping[str, str] | None = None,
+                   settle: float = SETTLE) -> Setup:
+    """The cart and pendulum (nonlinear or (7.3)) behind ``ctrl``, the θ sensor of the
+    realism settings, the square wave (7.34)/(8.12); ``logs`` maps plotted signals to the
+    controller's logs (by default ``r_f``). ``settle`` is how long after each switch of
+    ``r_0`` the response counts as settled for ``settled_error_mean``/``_rms``."""
+    L = pd.pendulum_length(values["omega_n"])
     model = cart_pendulum(L, pd.G, values["linear"], dead_zone_V=plant["dead_zone"],
                           theta0=values["theta0"])
     ideal = cart_pendulum(L, pd.G, True)
@@ -158,24 +199,37 @@ def _build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: f
                     quantization=np.array([plant["quantization"], plant["theta_quantization"],
                                            0.0]),
                     noise_std=np.zeros(3), noise_seed=int(plant["noise_seed"]))
-    spec = ReferenceSpec("square", values["a0"], values["omega"])  # (7.34)
+    spec = ReferenceSpec("square", values["a0"], values["omega"])  # (7.34), (8.12)
 
     def signals(s: SimResult) -> dict[str, np.ndarray]:
-        log = {name: s.log[:, i] for i, name in enumerate(s.log_names)}
-        return {"r_0": s.ref[:, 0], "r_f": log["r_f"], "q": s.y[:, 0] + L * s.y[:, 1],
+        logged = {name: s.log[:, s.log_names.index(log)]
+                  for name, log in (logs or {"r_f": "r_f"}).items()}
+        return {"r_0": s.ref[:, 0], **logged, "q": s.y[:, 0] + L * s.y[:, 1],
                 "r_cart": s.y[:, 0], "theta": s.y[:, 1], "v0": s.u_applied[:, 0],
                 "u": s.y[:, 2]}
 
     def derived(s: SimResult) -> dict[str, float]:
         after = s.t >= 1.0
         theta = s.y[after, 1]
-        return {"theta_max_abs": float(np.max(np.abs(theta))) if len(theta) else None}
+        # r_0 = a_0 sgn(sin ωt) switches at kπ/ω: settled once ``settle`` has passed
+        settled = np.mod(s.t, np.pi / values["omega"]) >= settle
+        error = (s.ref[:, 0] - s.y[:, 0] - L * s.y[:, 1])[settled]
+        return {"theta_max_abs": float(np.max(np.abs(theta))) if len(theta) else None,
+                "settled_error_mean": float(np.mean(error)) if len(error) else None,
+                "settled_error_rms": float(np.sqrt(np.mean(error**2))) if len(error) else None}
 
     return Setup(model, ctrl, spec.sampled(duration, dt), d, signals, sensor,
                  stability_pair=(ideal, ctrl), derived=derived, reference_spec=spec)
 
 
-def _upright() -> Criterion:
+def _build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+           ) -> Setup:
+    d = _design(values)
+    ctrl = controller_for(values, d, dt, v0_gain=d.gains["v0_gain"])
+    return pendulum_setup(values, plant, dt, duration, d, ctrl)
+
+
+def upright() -> Criterion:
     b = float(UPRIGHT_RAD)
     return Criterion("<=", b, Text(f"基準: 1 s 以降 |θ| ≤ {b:.4f} rad (1°)",
                                    f"criterion: |θ| ≤ {b:.4f} rad (1°) after the first second"))
@@ -194,7 +248,7 @@ def _common_facts() -> tuple[Fact, ...]:
         Fact("upright", Text("θ はほぼ真上に保たれ、系は良好に安定化されている",
                              "θ is kept almost upright: the loop is well stabilized"),
              "ch. 7.3, figs. 7.7, 7.9", "design.theta_max_abs", unit="rad",
-             criterion=_upright()),
+             criterion=upright()),
         Fact("offset", Text("積分特性がないため、θ の基準点のずれで q(t) に追従誤差が残る "
                             "(実機条件)", "without integral action the θ zero offset leaves a "
                             "tracking error in q(t) (apparatus)"), "ch. 7.3, figs. 7.6, 7.8",
@@ -245,7 +299,7 @@ def _scenario(method: int) -> Scenario:
         description=Text(how.ja + common.ja, how.en + common.en),
         params=_params(method), plant_params=PLANT_REALISM, signals=SIGNALS, dt=DT,
         duration=DURATION, build=_build, facts=_common_facts() + extra,
-        presets={"apparatus": _apparatus}, output_signal="q", reference_signal="r_0",
+        presets={"apparatus": apparatus}, output_signal="q", reference_signal="r_0",
         input_signal="v0", design_keys=DESIGN_KEYS, design_labels=DESIGN_LABELS,
         panel_labels=PANELS,
     )
