@@ -117,9 +117,22 @@ def kernel(step: Callable, rhs: Callable, output: Callable, sizes: Sizes,
     mod = _KERNELS.get(key)
     if mod is not None:
         return mod
-    source = kernel_source(step, rhs, output, sizes, linear)
-    name = "sims_loop_" + hashlib.sha1(source.encode()).hexdigest()[:16]
-    folder = Path(_numba_cache.CACHE_DIR) / "loops"
+    mod = generated_module("loops", "sims_loop_", kernel_source(step, rhs, output, sizes,
+                                                               linear))
+    _KERNELS[key] = mod
+    return mod
+
+
+def generated_module(folder_name: str, prefix: str, source: str) -> ModuleType:
+    """Import ``source`` as a module next to numba's cache, named ``prefix`` + its hash.
+
+    numba caches a module's functions by its file (path and mtime): the file is written
+    once, atomically, with a fixed mtime, so every process compiles it once per machine.
+    """
+    name = prefix + hashlib.sha1(source.encode()).hexdigest()[:16]
+    if name in sys.modules:
+        return sys.modules[name]
+    folder = Path(_numba_cache.CACHE_DIR) / folder_name
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{name}.py"
     if not path.exists() or path.read_text() != source:
@@ -132,7 +145,6 @@ def kernel(step: Callable, rhs: Callable, output: Callable, sizes: Sizes,
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
-    _KERNELS[key] = mod
     return mod
 
 

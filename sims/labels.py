@@ -157,6 +157,7 @@ PLANTS: dict[str, Text] = {
     "tank": Text("水槽 (流出孔なし)", "tank (no outflow hole)"),
     "tank_leaky": Text("流出孔のある水槽", "leaky tank"),
     "cart_pendulum": Text("倒立振子 (台車と振り子)", "inverted pendulum (cart and pendulum)"),
+    "two_wheel": Text("二輪倒立振子", "two-wheeled inverted pendulum"),
 }
 
 #: the realism presets (``plant.preset``)

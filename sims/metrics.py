@@ -185,9 +185,10 @@ def compute(
     if n >= 2:
         v["iae"], v["ise"], v["max_abs_error"], y_finite = _passes.error_pass(
             np.ascontiguousarray(t), np.ascontiguousarray(r), np.ascontiguousarray(y))
-    else:
+    else:  # no interval to integrate over (a run that diverged at its first step)
         v["iae"] = v["ise"] = v["max_abs_error"] = math.nan
-        m.note("iae", message("metrics.too_few_samples"))
+        for key in ("iae", "ise", "max_abs_error"):
+            m.note(key, message("metrics.too_few_samples"))
         y_finite = bool(np.all(np.isfinite(y)))
     if u is not None and len(u):
         limited = saturation_limit is not None and math.isfinite(saturation_limit)

@@ -19,7 +19,7 @@ from hardware import protocol as pr
 from hardware.vectors import make_vectors as mv
 from sims import list_scenarios
 from sims.controllers.card import in_domain
-from sims.controllers.cards import CARDS, SIMULATION_ONLY, by_id, by_name, for_step
+from sims.controllers.cards import CARDS, SIMULATION_ONLY, by_id, by_name, for_step, step_name
 from sims.runner import validate_request
 from sims.scenarios.base import FrequencyData
 
@@ -87,9 +87,8 @@ def test_scenarios_build_what_their_card_says() -> None:
         card = for_step(ctrl.step)
         if card is None:
             # open loop, or a step the firmware cannot run yet (and says why)
-            py = getattr(ctrl.step, "py_func", ctrl.step)
-            assert (py.__name__ == "pass_step"
-                    or f"{py.__module__}.{py.__name__}" in SIMULATION_ONLY), sc.id
+            assert (step_name(ctrl.step).endswith(".pass_step")
+                    or step_name(ctrl.step) in SIMULATION_ONLY), sc.id
             continue
         seen.add(card.name)
         p = np.asarray(ctrl.params, float)
@@ -113,9 +112,7 @@ def test_a_simulation_only_step_has_no_card_and_its_scenarios_no_device() -> Non
         module, func = name.rsplit(".", 1)
         step = getattr(importlib.import_module(module), func)
         assert for_step(step) is None and why
-    users = [sc for sc, ctrl in _built_controllers()
-             if f"{getattr(ctrl.step, 'py_func', ctrl.step).__module__}."
-                f"{getattr(ctrl.step, 'py_func', ctrl.step).__name__}" in SIMULATION_ONLY]
+    users = [sc for sc, ctrl in _built_controllers() if step_name(ctrl.step) in SIMULATION_ONLY]
     assert users
     for sc in users:
         assert support(sc.id) == (False, []), sc.id

@@ -303,3 +303,37 @@ def test_a_placed_pole_at_0_has_no_dc_gain() -> None:  # (7.32) needs T_{q,v0}(0
         closed_loop_dc_gain(A, B, C, F)
     F = ackermann(A, B, [-5.0, -5.0, -6.22, -1e-3])  # the slowest pole the page allows
     assert np.isfinite(closed_loop_dc_gain(A, B, C, F))
+
+
+def test_the_fast_riccati_path_is_scipys_solution() -> None:
+    """Laub's Schur method (the live path) against scipy's balanced solver on random
+    stabilizable problems, Q semidefinite with zeros on its diagonal: where it answers it
+    agrees; it declines (and lqr falls back to scipy) only on ill-conditioned ones."""
+    from scipy.linalg import solve_continuous_are
+
+    from sims.design.state_feedback import _riccati_schur
+
+    answered = 0
+    for seed in range(24):
+        rng = np.random.default_rng(300 + seed)
+        n = int(rng.integers(2, 6))
+        A = rng.normal(size=(n, n))
+        B = rng.normal(size=(n, 1))
+        Q = np.diag(rng.uniform(0, 10, n) * (rng.random(n) < 0.7))
+        Q[0, 0] += 1.0
+        R = np.array([[10.0 ** rng.uniform(-2, 2)]])
+        P = _riccati_schur(A, B, Q, R)
+        want = solve_continuous_are(A, B, Q, R)
+        if P is None:
+            assert np.abs(want).max() > 1e4, seed  # declined: an ill-conditioned problem
+            continue
+        answered += 1
+        assert np.allclose(P, want, rtol=1e-8, atol=1e-10 * np.abs(want).max()), seed
+    assert answered >= 20
+
+
+def test_the_fast_riccati_path_declines_an_unstabilizable_problem() -> None:
+    from sims.design.state_feedback import _riccati_schur
+
+    A = np.array([[0.0, 1.0], [-1.0, 0.0]])  # undamped, and Q does not see it
+    assert _riccati_schur(A, np.array([[0.0], [0.0]]), np.zeros((2, 2)), np.eye(1)) is None

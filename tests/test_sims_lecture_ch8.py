@@ -138,26 +138,45 @@ def test_one_step_of_the_ip_and_imc_laws_by_hand() -> None:
     L, dt = pd.pendulum_length(W), 0.001
     ip = pendulum_sf.controller(d.gains["F"], 0.0, A_u, B_u, C_u, d.gains["K"], L, T, dt,
                                 0.2, 1e9, F_i=d.gains["F_i"])
-    s = np.zeros(9)
-    s[[1, 2, 3, 4]] = [0.2, 0.3, 0.05, 0.01]  # q̂̇, x_c, r_f, x_i
+    s = ip.state0.copy()
+    s[:5] = [0.05, 0.0, 0.2, 0.3, 0.01]  # r_f; w = [q̂, q̂̇, x_c, x_i]
     y, r = np.array([0.05, 0.02, 0.0]), np.array([0.1])
-    u, log = np.zeros(1), np.zeros(len(pendulum_sf.LOG_NAMES))
-    pendulum_sf.pendulum_sf_step(s, ip.params, y, r, 0.0, u, log)
+    u, log = np.zeros(1), np.zeros(len(ip.log_names))
+    ip.step(s, ip.params, y, r, 0.0, u, log)
+    logged = dict(zip(ip.log_names, log, strict=True))
     q = 0.05 + L * 0.02
     r_f = 0.05 + (1 - np.exp(-dt / 0.2)) * (0.1 - 0.05)
     v = -(d.gains["F"] @ [q, 0.2, 0.05, 0.3 / T**2]) - d.gains["F_i"] * 0.01  # (8.6)
-    assert log[2] == pytest.approx(v, rel=1e-12)
+    assert logged["v"] == pytest.approx(v, rel=1e-12) and logged["x_i"] == 0.01
     assert s[4] == pytest.approx(0.01 + dt * (r_f - q), rel=1e-12)  # (8.2)
 
     m = pd.imc_state_feedback(W, T, pd.method1_poles(W, T), [-W, -W])
     A_M, B_M, _C = pd.imc_model(m)
     imc = pendulum_sf.controller(m.gains["F"], m.gains["v0_gain"], A_u, B_u, C_u,
                                  m.gains["K"], L, T, dt, 0.2, 1e9, model=(A_M, B_M))
-    s = np.zeros(9)
-    s[5:] = [0.04, 0.1, 0.03, 0.5]  # x_M
-    pendulum_sf.pendulum_sf_step(s, imc.params, y, r, 0.0, u, log)
+    s = imc.state0.copy()
+    s[4:8] = [0.04, 0.1, 0.03, 0.5]  # x_M after r_f, q̂, q̂̇, x_c
+    log = np.zeros(len(imc.log_names))
+    imc.step(s, imc.params, y, r, 0.0, u, log)
+    logged = dict(zip(imc.log_names, log, strict=True))
     x_f = (1 - np.exp(-dt / 0.2)) * (0.1 - (q - 0.04))  # C_0(r_0 − (q − q_M))
-    assert log[3] == pytest.approx(x_f, rel=1e-12) and log[6] == 0.04
+    assert logged["r_f"] == pytest.approx(x_f, rel=1e-12) and logged["q_M"] == 0.04
     Md, Nd = sims.blocks.zoh(A_M, B_M, dt)
-    assert s[5:] == pytest.approx(Md @ [0.04, 0.1, 0.03, 0.5] + Nd[:, 0] * x_f, rel=1e-12)
-    assert log[5] == 0.0 and s[4] != 0.0  # x_i runs, but F_i = 0 leaves v alone
+    assert s[4:8] == pytest.approx(Md @ [0.04, 0.1, 0.03, 0.5] + Nd[:, 0] * x_f, rel=1e-12)
+    assert "x_i" not in imc.log_names
+
+
+def test_the_exercise_keys_and_the_scenarios_share_one_model() -> None:
+    """Ex. 8.1, 8.2 derive (7.11) and (8.4) symbolically from (7.3); the scenarios build
+    them numerically: at the lecture's ω_n, T they are the same matrices, and (8.14)'s
+    determinant ω_n²/T² is the numeric one."""
+    import sympy as sp
+
+    from exercises.bank import ch07, ch08
+
+    subs = {ch07.omega_n: sp.Rational(622, 100), ch07.T: sp.Rational(2, 10)}
+    for sym, num in zip(ch08.augmented_system(), pd.augmented_model(W, T), strict=True):
+        assert np.allclose(np.array(sym.subs(subs), dtype=float), num, rtol=1e-14)
+    A, B, C = pd.cart_pendulum_model(W, T)
+    det = np.linalg.det(np.block([[A, B], [-C, np.zeros((1, 1))]]))
+    assert float(ch08.servo_determinant().subs(subs)) == pytest.approx(det, rel=1e-12)

@@ -187,7 +187,7 @@ def test_too_few_samples_give_nan_errors_with_a_note() -> None:
     m = metrics.compute(np.array([0.0]), np.array([1.0]), np.array([0.0]))
     for k in ("iae", "ise", "max_abs_error"):
         assert math.isnan(m.values[k])
-    assert m.messages["iae"].id == "metrics.too_few_samples"
+        assert m.messages[k].id == "metrics.too_few_samples"  # every nan says why
     # the shortest of t, r, y decides
     m = metrics.compute(_t(5), np.ones(5), np.ones(1))
     assert math.isnan(m.values["iae"])

@@ -98,17 +98,18 @@ def test_the_step_logs_what_it_computed_and_limits_what_it_sends() -> None:
     rate, v_max = 0.04, 0.01
     ctrl = pendulum_sf.controller(F, design.gains["v0_gain"], A_u, B_u, C_u,
                                   np.asarray(design.gains["K"]), L, T, DT, T_0, rate, v_max)
-    s = np.array([0.01, 0.2, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # q̂, q̂̇, x_c, r_f, x_i, x_M
+    s = ctrl.state0.copy()
+    s[:4] = [0.0, 0.01, 0.2, 0.3]  # r_f, then w = [q̂, q̂̇, x_c]
     y, r = np.array([0.05, 0.02, 0.0]), np.array([1.0])
-    u, log = np.zeros(1), np.zeros(len(pendulum_sf.LOG_NAMES))
-    pendulum_sf.pendulum_sf_step(s, ctrl.params, y, r, 0.0, u, log)
+    u, log = np.zeros(1), np.zeros(len(ctrl.log_names))
+    ctrl.step(s, ctrl.params, y, r, 0.0, u, log)
     q = 0.05 + L * 0.02
     r_f = rate * DT  # the lag asks for (1 − e^{−Δt/T_0})·1 ≫ rate·Δt: limited
     u_1 = 0.3 / T**2
     v = -(F @ [q, 0.2, 0.05, u_1]) + design.gains["v0_gain"] * r_f
-    assert dict(zip(pendulum_sf.LOG_NAMES, log, strict=True)) == pytest.approx(
-        {"q": q, "qdot_hat": 0.2, "v": v, "r_f": r_f, "u_1": u_1, "x_i": 0.0, "q_M": 0.0},
-        rel=1e-12)
+    assert ctrl.log_names == pendulum_sf.LOG_NAMES
+    assert dict(zip(ctrl.log_names, log, strict=True)) == pytest.approx(
+        {"q": q, "qdot_hat": 0.2, "v": v, "r_f": r_f, "u_1": u_1}, rel=1e-12)
     assert abs(u_1 - 2.0 / T * 0.05) > v_max and u[0] == pytest.approx(v_max)
-    assert s[2] == pytest.approx(0.3 + DT * (v - 0.05), rel=1e-12)  # u̇_1 = F_0 (v − r)
-    assert ctrl.state0.shape == (9,)
+    assert s[3] == pytest.approx(0.3 + DT * (v - 0.05), rel=1e-12)  # u̇_1 = F_0 (v − r)
+    assert ctrl.state0.shape == (11,)  # r_f, w (3), z = [w; y; r_f] (7)

@@ -29,7 +29,7 @@ if len({c.wire_id for c in CARDS}) != len(CARDS) or len({c.name for c in CARDS})
 
 #: steps that run in the simulation only, for now, and why (``module.function``: reason)
 SIMULATION_ONLY: dict[str, str] = {
-    "sims.controllers.pendulum_sf.pendulum_sf_step":
+    "sims.controllers.state_feedback.state_feedback_step":
         "measures r and θ: needs several measured signals (protocol v3, issue 10)",
 }
 
@@ -51,5 +51,14 @@ def by_id(wire_id: int) -> ControllerCard:
 def for_step(step: Callable) -> ControllerCard | None:
     """The card whose step is ``step`` (a :class:`~sims.engine.ControllerModel`'s), or None
     when the firmware has no such controller."""
+    return _BY_STEP.get(step_name(step))
+
+
+def step_name(step: Callable) -> str:
+    """``module.function`` of a controller step; a step written out for one pattern
+    (:func:`~.state_feedback.specialized_step`) answers with the step it specializes."""
+    specializes = getattr(step, "specializes", None)
+    if specializes is not None:
+        return specializes
     py = getattr(step, "py_func", step)
-    return _BY_STEP.get(f"{getattr(py, '__module__', '')}.{getattr(py, '__name__', '')}")
+    return f"{getattr(py, '__module__', '')}.{getattr(py, '__name__', '')}"

@@ -9,7 +9,7 @@ Chapter-specific designs (the pendulum's (7.18), (7.22), (7.29) ...) build on th
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import solve_continuous_are
+from scipy.linalg import schur, solve_continuous_are
 
 from ..poles import conjugate_closed
 
@@ -113,11 +113,13 @@ def lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
         raise DesignError("R must be positive definite")
     if np.any(np.linalg.eigvalsh((Q + Q.T) / 2) < -1e-12 * max(1.0, np.abs(Q).max())):
         raise DesignError("Q must be positive semidefinite")
-    try:
-        P = solve_continuous_are(A, B, Q, R)
-    except (np.linalg.LinAlgError, ValueError):
-        raise DesignError("the Riccati equation has no stabilizing solution for this "
-                          "Q and R") from None
+    P = _riccati_schur(A, B, Q, R)
+    if P is None:  # ill-conditioned: scipy's balanced generalized-Schur solver
+        try:
+            P = solve_continuous_are(A, B, Q, R)
+        except (np.linalg.LinAlgError, ValueError):
+            raise DesignError("the Riccati equation has no stabilizing solution for this "
+                              "Q and R") from None
     F = np.linalg.solve(R, B.T @ P)
     poles = np.linalg.eigvals(A - B @ F)
     # a mode Q does not see and that is undamped stays on the imaginary axis (real part
@@ -127,6 +129,37 @@ def lqr(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
         raise DesignError("the Riccati equation has no stabilizing solution for this "
                           "Q and R")
     return F, P, poles
+
+
+def _riccati_schur(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray
+                   ) -> np.ndarray | None:
+    """The stabilizing ``P`` of (7.19) by Laub's method: the ordered Schur form of the
+    Hamiltonian ``[[A, −BR⁻¹Bᵀ], [−Q, −Aᵀ]]``, ``P = U₂₁ U₁₁⁻¹``.
+
+    A tenth of scipy's ``solve_continuous_are`` (no balancing, no QZ) on the lecture's
+    sizes, so Q/R sliders stay live. None when the residual of (7.19) is not at rounding
+    level (an ill-conditioned problem: the caller falls back to scipy).
+    """
+    n = len(A)
+    G = B @ np.linalg.solve(R, B.T)
+    H = np.block([[A, -G], [-Q, -A.T]])
+    try:
+        T, U, k = schur(H, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if k != n:  # eigenvalues on the imaginary axis: no stabilizing solution
+        return None
+    U11, U21 = U[:n, :n], U[n:, :n]
+    if not np.linalg.cond(U11) < 1e10:
+        return None
+    P = np.linalg.solve(U11.T, U21.T).T
+    P = (P + P.T) / 2
+    residual = A.T @ P + P @ A - P @ G @ P + Q
+    scale = max(1.0, float(np.abs(A.T @ P).max()), float(np.abs(Q).max()),
+                float(np.abs(P @ G @ P).max()))
+    if not np.all(np.isfinite(P)) or np.abs(residual).max() > 1e-11 * scale:
+        return None
+    return P
 
 
 def closed_loop_dc_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, F: np.ndarray) -> float:

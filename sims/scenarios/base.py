@@ -356,7 +356,8 @@ class Scenario:
             keys: tuple[str, ...] = self.metric_keys
         else:
             keys = labels.TIME_METRICS
-            if any(p.name == "t_d" for p in self.params):
+            # a disturbance time (ch. 5, 13) or switch (ch. 16): disturbance metrics too
+            if any(p.name in ("t_d", "disturbance") for p in self.params):
                 keys += labels.DISTURBANCE_METRICS
         y, u = self._unit_of(self.output_signal), self._unit_of(self.input_signal)
         return {k: labels.METRICS[k].resolve(y, u) for k in keys}

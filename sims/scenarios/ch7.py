@@ -209,17 +209,28 @@ def pendulum_setup(values: dict[str, Any], plant: dict[str, Any], dt: float, dur
                 "u": s.y[:, 2]}
 
     def derived(s: SimResult) -> dict[str, float]:
-        after = s.t >= 1.0
-        theta = s.y[after, 1]
-        # r_0 = a_0 sgn(sin ωt) switches at kπ/ω: settled once ``settle`` has passed
-        settled = np.mod(s.t, np.pi / values["omega"]) >= settle
-        error = (s.ref[:, 0] - s.y[:, 0] - L * s.y[:, 1])[settled]
-        return {"theta_max_abs": float(np.max(np.abs(theta))) if len(theta) else None,
-                "settled_error_mean": float(np.mean(error)) if len(error) else None,
-                "settled_error_rms": float(np.sqrt(np.mean(error**2))) if len(error) else None}
+        return settled_errors(s, values["omega"], settle, L, dt)
 
     return Setup(model, ctrl, spec.sampled(duration, dt), d, signals, sensor,
                  stability_pair=(ideal, ctrl), derived=derived, reference_spec=spec)
+
+
+def settled_errors(s: SimResult, omega: float, settle: float, L: float, dt: float
+                   ) -> dict[str, float | None]:
+    """``theta_max_abs`` after the first second, and the mean and RMS of ``r_0 − q``
+    (``q = y_0 + L y_1``) once ``settle`` seconds have passed after each switch of the
+    square wave ``r_0 = a_0 sgn(sin ωt)`` (at ``kπ/ω``)."""
+    theta = s.y[int(round(1.0 / dt)):, 1]
+    half = np.pi / omega
+    n, total, square = 0, 0.0, 0.0
+    for k in range(int(s.t[-1] / half) + 1 if len(s.t) else 0):
+        lo, hi = np.searchsorted(s.t, [k * half + settle, (k + 1) * half])
+        if hi > lo:
+            error = s.ref[lo:hi, 0] - s.y[lo:hi, 0] - L * s.y[lo:hi, 1]
+            n, total, square = n + hi - lo, total + error.sum(), square + error @ error
+    return {"theta_max_abs": float(np.max(np.abs(theta))) if len(theta) else None,
+            "settled_error_mean": float(total / n) if n else None,
+            "settled_error_rms": float(np.sqrt(square / n)) if n else None}
 
 
 def _build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float

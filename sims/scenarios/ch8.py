@@ -92,7 +92,9 @@ def _builder(law: str):
 
 
 def _signals(law: str) -> tuple[Signal, ...]:
-    base = ch7.SIGNALS
+    reference = Signal("r_0", Text("目標値 r_0 (8.12)", "reference r_0 (8.12)"), "m", "main",
+                       "dotted")
+    base = tuple(reference if s.name == "r_0" else s for s in ch7.SIGNALS)
     if law != "imc":
         return tuple(s if s.name != "r_f" else Signal(
             "r_f", Text("目標値 r_f (図 8.6)", "reference r_f (fig. 8.6)"), "m", "main",
@@ -220,13 +222,14 @@ _COMMON = Text(
 _HOW = {
     "ip": Text(
         "IP 型制御系 (図 8.3): 偏差の積分 x_i (8.2) を状態に加えた拡大系 (8.4) に v = −F_a x_a "
-        "(8.6) を施し、F_a を指定極 {−1/T, −1/T, −ω_n, −ω_n, −0.2ω_n} = {−5, −5, −6.22, −6.22, "
-        "−1.244} からアッカーマンの公式で求める。r_f は r_0 を図 8.6 の 1 次遅れ (T_0 = 0.2 s、"
-        "速度の上限 1 m/s) に通したもの。講義の実験では積分器の極を −ω_n へ近づけると応答が"
-        "振動的になったが、このシミュレーション (実機条件を含む) ではその振動は再現されない。",
+        "(8.6) を施し、F_a を指定極 {−1/T, −1/T, −ω_n, −ω_n, −0.2ω_n}、すなわち {−5, −5, "
+        "−6.22, −6.22, −1.244} からアッカーマンの公式で求める。r_f は r_0 を図 8.6 の "
+        "1 次遅れ (T_0 = 0.2 s、速度の上限 1 m/s) に通したもの。"
+        "講義の実験では積分器の極を −ω_n へ近づけると応答が振動的になったが、"
+        "このシミュレーション (実機条件を含む) ではその振動は再現されない。",
         "IP-type loop (fig. 8.3): the integral x_i of the error (8.2) joins the state (8.4) "
-        "and v = −F_a x_a (8.6); F_a places {−1/T, −1/T, −ω_n, −ω_n, −0.2ω_n} = {−5, −5, "
-        "−6.22, −6.22, −1.244} by Ackermann's formula. r_f is r_0 through the lag of fig. 8.6 "
+        "and v = −F_a x_a (8.6); F_a places {−1/T, −1/T, −ω_n, −ω_n, −0.2ω_n}, that is {−5, "
+        "−5, −6.22, −6.22, −1.244}, by Ackermann's formula. r_f is r_0 through the lag of fig. 8.6 "
         "(T_0 = 0.2 s, rate limit 1 m/s). In the lecture's experiment, moving the "
         "integrator's pole toward −ω_n made the response oscillate; this simulation "
         "(apparatus preset included) does not reproduce that oscillation. "),

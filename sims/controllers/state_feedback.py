@@ -1,0 +1,234 @@
+"""One step for every observer-based state feedback of the lecture (ch. 7, 8, 16).
+
+What the state-space chapters' controllers compute between two samples is, apart from
+the reference's rate-limited lag and the output's saturation, linear in the measurements:
+observers (7.30), inner loops (fig. 7.3), integrators (8.2), (16.27), IMC models (8.8),
+(16.25) and filters (16.26) are all states ``w`` of one discrete linear system. So one step
+serves them all, and the firmware has one controller to match:
+
+    e   = r_0 + c_eᵀ w + d_eᵀ y                      the lag's input (fig. 8.5: r_0 − (q − q_M))
+    r_f = rate-limited lag of e                      figs. 7.5, 8.6 (a_0 = 0, no limit: r_f = e)
+    u   = sat(Cᵀ w + Dᵀ [y; r_f], u_max)             the plant input
+    w  ← A w + B [y; r_f]                            ZOH / forward Euler of the continuous law
+    log = Λ [w; y; r_f]                              the signals the scenario plots
+
+Chapter modules (:mod:`.pendulum_sf`, :mod:`.two_wheel_sf`) assemble ``A, B, C, D`` from
+the lecture's equations and cite them; :class:`LinearLaw` holds the pieces.
+
+The rows are stored sparse (most entries are 0: the observer's rows see two states), in
+one list over ``z = [w; y; r_f]``: row 0 is ``e`` (its ``r_f`` entry must be 0), rows
+``1 … n_w`` the new ``w``, row ``n_w + 1`` is ``u``, then the ``n_log`` logged signals.
+
+Packed parameters::
+
+    [n_w, n_y, n_log, a_0, rate·Δt, u_max,     sizes; fig. 7.5 (a_0 = e^{−Δt/T_0}); (5.17)
+     start (n_rows + 1),                       row k holds entries start[k] … start[k+1] − 1
+     column (nnz), value (nnz)]                of z, n_rows = n_w + n_log + 2
+
+State ``[r_f, w (n_w), z (n_w + n_y + 1)]``: ``z`` is the step's scratch (the new ``w`` is
+computed from the old one).
+
+:func:`state_feedback_step` reads that list as it is: what the firmware runs. The
+simulation runs :func:`specialized_step` instead: the same additions in the same order,
+written out for one sparsity pattern (no index arithmetic per sample: 4× faster), one
+generated module per pattern, cached on disk like the engine's loops.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numba import njit
+
+from ..blocks import rate_limited_lag_step, saturation
+from ..engine import ControllerModel, generated_module
+from ..signatures import CONTROLLER_STEP
+
+HEADER = 6
+
+
+@njit(CONTROLLER_STEP, cache=True)
+def state_feedback_step(s, p, y, r, t, u, log):
+    n_w, n_y, n_log = int(p[0]), int(p[1]), int(p[2])
+    n_rows = n_w + n_log + 2
+    start = HEADER
+    nnz = int(p[start + n_rows])
+    col = start + n_rows + 1  # column of entry i at p[col + i], its value at p[val + i]
+    val = col + nnz
+    z = 1 + n_w  # z = [w; y; r_f] in the state, after r_f and w
+    for i in range(n_w):
+        s[z + i] = s[1 + i]
+    for j in range(n_y):
+        s[z + n_w + j] = y[j]
+    s[z + n_w + n_y] = 0.0  # r_f is not known yet: row 0 must not use it
+    e = r[0]
+    for i in range(int(p[start]), int(p[start + 1])):
+        e += p[val + i] * s[z + int(p[col + i])]
+    r_f = rate_limited_lag_step(s, 0, e, p[3], p[4])  # figs. 7.5, 8.6
+    s[z + n_w + n_y] = r_f
+    for k in range(1, n_rows):
+        acc = 0.0
+        for i in range(int(p[start + k]), int(p[start + k + 1])):
+            acc += p[val + i] * s[z + int(p[col + i])]
+        if k <= n_w:
+            s[k] = acc  # the new w (z keeps the old one)
+        elif k == n_w + 1:
+            u[0] = saturation(acc, p[5])  # (5.17)
+        else:
+            log[k - n_w - 2] = acc
+
+
+@dataclass
+class LinearLaw:
+    """The pieces of :func:`state_feedback_step`, built row by row by a chapter module.
+
+    Rows are indexed by the names of ``states``; inputs are the measurements ``y`` (by
+    position) and ``r_f``. :meth:`row` returns a zero row over ``[w; y; r_f]``.
+    """
+
+    states: tuple[str, ...]
+    n_y: int
+    A: np.ndarray = field(init=False)
+    B: np.ndarray = field(init=False)
+    C: np.ndarray = field(init=False)
+    D: np.ndarray = field(init=False)
+    c_e: np.ndarray = field(init=False)
+    d_e: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        n = len(self.states)
+        self.A = np.zeros((n, n))
+        self.B = np.zeros((n, self.n_y + 1))
+        self.C = np.zeros(n)
+        self.D = np.zeros(self.n_y + 1)
+        self.c_e = np.zeros(n)
+        self.d_e = np.zeros(self.n_y)
+
+    @property
+    def n_w(self) -> int:
+        return len(self.states)
+
+    def index(self, name: str) -> int:
+        return self.states.index(name)
+
+    def row(self) -> np.ndarray:
+        """A zero row over ``[w; y; r_f]``."""
+        return np.zeros(self.n_w + self.n_y + 1)
+
+    def w(self, name: str, value: float = 1.0) -> np.ndarray:
+        """The row picking state ``name`` (times ``value``)."""
+        out = self.row()
+        out[self.index(name)] = value
+        return out
+
+    def y(self, j: int, value: float = 1.0) -> np.ndarray:
+        out = self.row()
+        out[self.n_w + j] = value
+        return out
+
+    def r_f(self, value: float = 1.0) -> np.ndarray:
+        out = self.row()
+        out[-1] = value
+        return out
+
+    def set_update(self, name: str, row: np.ndarray) -> None:
+        """``w[name] ← row · [w; y; r_f]``."""
+        i = self.index(name)
+        self.A[i] = row[:self.n_w]
+        self.B[i] = row[self.n_w:]
+
+    def set_output(self, row: np.ndarray) -> None:
+        """``u = sat(row · [w; y; r_f])``."""
+        self.C = row[:self.n_w].copy()
+        self.D = row[self.n_w:].copy()
+
+    def set_lag_input(self, row: np.ndarray) -> None:
+        """``e = r_0 + row · [w; y]`` (``row``'s ``r_f`` entry must be 0: no algebraic loop)."""
+        if row[-1] != 0.0:
+            raise ValueError("the lag's input cannot depend on its own output")
+        self.c_e = row[:self.n_w].copy()
+        self.d_e = row[self.n_w:-1].copy()
+
+    def controller(self, logs: dict[str, np.ndarray], T_0: float | None, rate: float,
+                   dt: float, u_max: float | None = None) -> ControllerModel:
+        """The packed step. ``T_0 = None`` (or 0) passes ``e`` straight through as ``r_f``.
+
+        ``logs`` maps each logged name to its row over ``[w; y; r_f]``.
+        """
+        a_0 = 0.0 if not T_0 else math.exp(-dt / T_0)
+        names = tuple(logs)
+        e_row = np.concatenate([self.c_e, self.d_e, [0.0]])
+        u_row = np.concatenate([self.C, self.D])
+        rows = np.vstack([e_row, np.hstack([self.A, self.B]), u_row,
+                          *(logs[n] for n in names)])
+        nonzero = rows != 0.0
+        start = np.concatenate([[0], np.cumsum(nonzero.sum(axis=1))])
+        column = np.nonzero(nonzero)[1]  # row by row, columns ascending
+        value = rows[nonzero]
+        params = np.concatenate([
+            [self.n_w, self.n_y, len(names), a_0, rate * dt,
+             math.inf if u_max is None else float(u_max)],
+            start, column, value]).astype(float)
+        n_z = self.n_w + self.n_y + 1
+        return ControllerModel(specialized_step(params), params,
+                               np.zeros(1 + self.n_w + n_z), names)
+
+
+Pattern = tuple[int, int, int, tuple[int, ...], tuple[int, ...]]
+
+
+def pattern(params: np.ndarray) -> Pattern:
+    """``(n_w, n_y, n_log, start, column)`` of packed parameters: what the code depends on
+    (the values may change without recompiling)."""
+    n_w, n_y, n_log = (int(x) for x in params[:3])
+    n_rows = n_w + n_log + 2
+    start = tuple(int(x) for x in params[HEADER:HEADER + n_rows + 1])
+    col = HEADER + n_rows + 1
+    return n_w, n_y, n_log, start, tuple(int(x) for x in params[col:col + start[-1]])
+
+
+def specialized_source(params: np.ndarray) -> str:
+    """The source of :func:`state_feedback_step` written out for ``params``' pattern."""
+    n_w, n_y, n_log, start, column = pattern(params)
+    n_rows = n_w + n_log + 2
+    val = HEADER + n_rows + 1 + start[-1]
+    body = [f"    z{i} = s[{1 + i}]" for i in range(n_w)]
+    body += [f"    z{n_w + j} = y[{j}]" for j in range(n_y)]
+    r_f = n_w + n_y
+
+    def terms(acc: str, k: int) -> list[str]:
+        return [f"    {acc} += p[{val + i}] * z{column[i]}" for i in range(start[k], start[k + 1])]
+
+    body += ["    e = r[0]", *terms("e", 0),
+             f"    z{r_f} = rate_limited_lag_step(s, 0, e, p[3], p[4])  # figs. 7.5, 8.6"]
+    for k in range(1, n_rows):
+        body += [f"    a{k} = 0.0", *terms(f"a{k}", k)]
+    body += [f"    s[{k}] = a{k}" for k in range(1, n_w + 1)]
+    body += [f"    u[0] = saturation(a{n_w + 1}, p[5])  # (5.17)"]
+    body += [f"    log[{k}] = a{n_w + 2 + k}" for k in range(n_log)]
+    head = ["# generated by sims.controllers.state_feedback.specialized_source for",
+            f"# n_w={n_w} n_y={n_y} n_log={n_log} start={list(start)} column={list(column)}",
+            "from numba import njit", "",
+            "from sims.blocks import rate_limited_lag_step, saturation",
+            "from sims.signatures import CONTROLLER_STEP", "", "",
+            "@njit(CONTROLLER_STEP, cache=True)",
+            "def state_feedback_step(s, p, y, r, t, u, log):"]
+    return "\n".join(head + body) + "\n"
+
+
+_SPECIALIZED: dict[Pattern, object] = {}
+
+
+def specialized_step(params: np.ndarray):
+    """:func:`state_feedback_step` compiled for ``params``' pattern (generated once)."""
+    key = pattern(params)
+    step = _SPECIALIZED.get(key)
+    if step is None:
+        step = generated_module("steps", "sims_sf_", specialized_source(params)
+                                ).state_feedback_step
+        # the firmware's controller is the interpreter: cards know the step by its name
+        step.specializes = f"{__name__}.state_feedback_step"
+        _SPECIALIZED[key] = step
+    return step

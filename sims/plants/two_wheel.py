@@ -1,0 +1,91 @@
+"""The two-wheeled inverted pendulum of lecture ch. 16 behind its wheel loop.
+
+The body (mass ``m``, inertia ``I`` about the axle, centre of mass ``L`` above it) and the
+wheels (``M``, ``J``, radius ``R``) obey (16.7), (16.8); the wheel loop of fig. 16.3 makes
+the axle's travel ``r = Rφ`` follow ``v`` as ``1/(Ts + 1)`` (16.18): ``ṙ = (v − r)/T``.
+The torque ``τ`` is whatever the wheel loop needs, so it drops out of the sum of
+(16.7) and (16.8): with ``a(θ) = mL² + I + mLR cos θ`` and ``b(θ) = (M + m)R² + J +
+mLR cos θ`` the momentum ``p = a(θ)θ̇ + b(θ)ṙ/R`` obeys
+
+    ṗ = mgL sin θ − mL ṙ θ̇ sin θ,        θ̇ = (p − b(θ)ṙ/R)/a(θ),
+
+free of ``r̈`` (which a sampled ``v`` makes a train of impulses). As for the cart
+pendulum (:mod:`.pendulum`) the nonlinear state is ``[r, σ, κ, p, θ]`` with ``σ = sin θ``,
+``κ = 1 − cos θ`` (``κ > 1``: fallen); linearized ((16.9), (16.10)) it is ``[r, θ, p]``
+with ``a``, ``b`` at ``θ = 0`` and ``ṗ = mgLθ``, which is (16.11).
+
+Packed parameters ``[1/T, 1/R, mL² + I, (M + m)R² + J, mLR, mgL, mL, linear]``.
+Outputs ``[r, θ]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..design.two_wheel import APPARATUS, TwoWheelParams
+from ..signatures import PLANT_FUNCTION
+from .base import PlantModel
+
+FALLEN_ANGLE = math.pi / 2
+#: a run stops when the robot has run this far from its start; ASSUMED (a lab floor:
+#: the lecture's runs move ±0.15 m)
+TRAVEL_LIMIT = 1.0
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def two_wheel_rhs(x, u, p, dx):
+    inv_T, inv_R, a_1, b_1, c, mgL, mL = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
+    w = (u[0] - x[0]) * inv_T  # ṙ of the wheel loop (16.18)
+    dx[0] = w
+    if p[7] > 0.5:  # (16.9), (16.10): x = [r, θ, p]
+        dx[1] = (x[2] - (b_1 + c) * w * inv_R) / (a_1 + c)
+        dx[2] = mgL * x[1]
+    else:  # (16.7), (16.8): x = [r, sin θ, 1 − cos θ, p, θ]
+        sin_theta, cos_theta = x[1], 1.0 - x[2]
+        theta_dot = (x[3] - (b_1 + c * cos_theta) * w * inv_R) / (a_1 + c * cos_theta)
+        dx[1] = theta_dot * cos_theta
+        dx[2] = theta_dot * sin_theta
+        dx[3] = (mgL - mL * w * theta_dot) * sin_theta
+        dx[4] = theta_dot
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def two_wheel_output(x, u, p, y):
+    y[0] = x[0]
+    y[1] = x[1] if p[7] > 0.5 else x[4]
+
+
+def two_wheel(T: float, params: TwoWheelParams = APPARATUS, linear: bool = False,
+              theta0: float = 0.0, substeps: int = 1) -> PlantModel:
+    """The robot of fig. 16.2 with the wheel loop ``1/(Ts + 1)``: ``v → [r, θ]``.
+
+    Parameters
+    ----------
+    T : float
+        Time constant of the wheel loop (16.18), s.
+    params : TwoWheelParams
+        Masses, lengths and inertias (ch. 16.3).
+    linear : bool
+        Simulate (16.9), (16.10) instead of (16.7), (16.8).
+    theta0 : float
+        Initial body angle, rad (at rest: ``p = a(θ_0)·0``).
+    """
+    m, M, L, R, I, J, g = params.m, params.M, params.L, params.R, params.I, params.J, params.g
+    a_1, b_1, c = m * L**2 + I, (M + m) * R**2 + J, m * L * R
+    p = np.array([1.0 / T, 1.0 / R, a_1, b_1, c, m * g * L, m * L, 1.0 if linear else 0.0])
+    if linear:
+        k = (b_1 + c) / (R * T * (a_1 + c))  # θ̇ = p/(a_1 + c) + k r − k v
+        A = np.array([[-1.0 / T, 0.0, 0.0], [k, 0.0, 1.0 / (a_1 + c)], [0.0, m * g * L, 0.0]])
+        B = np.array([[1.0 / T], [-k], [0.0]])
+        return PlantModel("two_wheel", two_wheel_rhs, two_wheel_output, p,
+                          np.array([0.0, theta0, 0.0]), True, A, B, substeps,
+                          np.array([TRAVEL_LIMIT, FALLEN_ANGLE, 1e3]), ("r", "theta", "p"),
+                          ("v",), ("r", "theta"))
+    x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0, theta0])
+    return PlantModel("two_wheel", two_wheel_rhs, two_wheel_output, p, x0, False, None, None,
+                      substeps, np.array([TRAVEL_LIMIT, 1.0, 1.0, 1e3, 1e3]),
+                      ("r", "sin_theta", "one_minus_cos_theta", "p", "theta"), ("v",),
+                      ("r", "theta"))

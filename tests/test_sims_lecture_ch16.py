@@ -1,0 +1,151 @@
+"""Lecture ch. 16 (figs. 16.5–16.12): the two-wheeled inverted pendulum.
+
+The printed numbers are facts (``sims/scenarios/ch16.py``, checked by test_sims_facts.py);
+here the plant against the lecture's own equations, the gains at other poles against
+python-control, and what the text says in words.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import sims
+from sims.design import two_wheel as tw
+from sims.engine import simulate
+from sims.params import ParamError
+from sims.plants.two_wheel import two_wheel
+from sims.poles import as_complex
+
+P = tw.APPARATUS
+W = tw.natural_frequency(P)
+L1 = tw.length_L1(P)
+
+
+def test_the_linear_plant_is_g1_times_g2() -> None:  # (16.17), (16.18)
+    """From v to q = r + L_1θ the linearized plant (16.9), (16.10) behind the wheel loop is
+    −ω_n²/((s² − ω_n²)(Ts + 1)): L_0, L_1 of (16.12), (16.13) are the right ones."""
+    T = 1 / W
+    plant = two_wheel(T, linear=True)
+    got = control.ss(plant.A, plant.B, [[1.0, L1, 0.0]], 0)
+    want = control.tf([-W**2], np.polymul([1, 0, -W**2], [T, 1]))
+    for s in (0.3j, 1.0 + 2.0j, 7.0j, 20.0):
+        assert complex(got(s)) == pytest.approx(complex(want(s)), rel=1e-10)
+
+
+def test_the_nonlinear_plant_is_the_sum_of_16_7_and_16_8() -> None:
+    """The momentum form against (16.7) + (16.8) (τ eliminated) integrated directly, with
+    a smooth v so r̈ = (v̇ − ṙ)/T exists: θ̈ (a_1 + c cos θ) = mgL sin θ + c θ̇² sin θ
+    − (r̈/R)(b_1 + c cos θ)."""
+    m, M, L, R, I, J, g = P.m, P.M, P.L, P.R, P.I, P.J, P.g
+    a_1, b_1, c = m * L**2 + I, (M + m) * R**2 + J, m * L * R
+    T = 0.2
+
+    def v(t):
+        return 0.05 * np.sin(3 * t)
+
+    def rhs(t, x):
+        r, theta, theta_dot = x
+        r_dot = (v(t) - r) / T
+        r_ddot = (0.15 * np.cos(3 * t) - r_dot) / T
+        theta_ddot = (m * g * L * np.sin(theta) + c * theta_dot**2 * np.sin(theta)
+                      - r_ddot / R * (b_1 + c * np.cos(theta))) / (a_1 + c * np.cos(theta))
+        return [r_dot, theta_dot, theta_ddot]
+
+    from sims.controllers.feedforward import controller as open_loop
+
+    def error(dt: float) -> float:
+        t = np.arange(int(round(0.5 / dt)) + 1) * dt  # 0.5 s of the unstable open loop
+        direct = solve_ivp(rhs, (0, t[-1]), [0.0, 0.05, 0.0], t_eval=t, rtol=1e-11,
+                           atol=1e-13)
+        sim = simulate(two_wheel(T, theta0=0.05, substeps=2), open_loop(),
+                       v(t).reshape(-1, 1), dt)
+        return float(np.max(np.abs(sim.y[:, 1] - direct.y[1])) / np.max(np.abs(direct.y[1])))
+
+    # the engine holds v over each Δt (the smooth v of the direct integration does not
+    # jump): the gap is O(Δt), so it shrinks with Δt; it is not a model difference
+    coarse, fine = error(0.002), error(0.0005)
+    assert fine < 0.3 * coarse and fine < 0.02
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_gains_at_other_poles_are_python_controls(seed: int) -> None:
+    rng = np.random.default_rng(400 + seed)
+    re = -rng.uniform(0.5, 12.0, 4)
+    imc_poles = [[re[0], 0.0], [re[1], 0.0], [re[1], 0.0]]
+    ip_poles = [[re[0], 0.0], [re[1], 0.0], [re[2], 0.0], [re[3], 0.0]]
+    if seed % 2:
+        im = float(rng.uniform(0.5, 4.0))
+        imc_poles[1:] = [[re[1], im], [re[1], -im]]
+        ip_poles[2:] = [[re[2], im], [re[2], -im]]
+    T = float(rng.uniform(0.1, 0.4))
+    imc = sims.run("fig16.5", poles=imc_poles, T=T, duration=1.0)
+    A, B, C = tw.model(W, T)
+    F = np.asarray(control.acker(A, B, as_complex(imc_poles))).ravel()
+    assert np.allclose(imc.design["F"], F, rtol=1e-8, atol=1e-8 * np.abs(F).max())
+    k0 = -(C @ np.linalg.solve(A - B @ F.reshape(1, 3), B))[0, 0]  # (16.24)
+    assert imc.design["k0"] == pytest.approx(k0, rel=1e-8)
+    ip = sims.run("fig16.9", poles=ip_poles, T=T, duration=1.0)
+    A_a, B_a = tw.augmented_model(W, T)
+    F_a = np.asarray(control.acker(A_a, B_a, as_complex(ip_poles))).ravel()
+    assert np.allclose(ip.design["F_a"], F_a, rtol=1e-8, atol=1e-8 * np.abs(F_a).max())
+    K = np.asarray(control.acker(np.array([[0, 1], [W**2, 0]]).T, np.array([[1.0], [0.0]]),
+                                 [-W, -2 * W])).ravel()
+    assert np.allclose(imc.design["K"], K, rtol=1e-8)
+
+
+@pytest.mark.parametrize("sid", ["fig16.5", "fig16.7", "fig16.9", "fig16.11"])
+def test_the_robot_stays_up_and_tracks(sid: str) -> None:
+    run = sims.run(sid, max_points=None)
+    assert run.metrics["stable"] is True and run.diverged_at is None
+    assert run.design["theta_max_abs"] < 0.1
+    assert abs(run.design["settled_error_mean"]) < 1e-3 * 0.15
+
+
+def test_the_ip_type_is_slower_and_rejects_the_disturbance_worse() -> None:  # ch. 16.3
+    """"(1) の方法に比べ, 目標値追従性, 外乱抑制特性, 速応性とも悪くなった"."""
+    imc, ip = sims.run("fig16.5", max_points=None), sims.run("fig16.9", max_points=None)
+    assert ip.metrics["settling_time"] > 1.5 * imc.metrics["settling_time"]
+    imc_d = sims.run("fig16.7", max_points=None)
+    ip_d = sims.run("fig16.11", max_points=None)
+
+    def iae_after_the_disturbance(run) -> float:  # ∫|r_0 − q| dt over 10 s after it enters
+        t = run.t
+        k = (t > 10.0) & (t < 20.0)  # r_0 constant there (ω = 0.1: switch at 31.4 s)
+        return float(np.sum(np.abs(run.signals["r_0"][k] - run.signals["q"][k])) * 0.001)
+
+    assert iae_after_the_disturbance(ip_d) > 1.1 * iae_after_the_disturbance(imc_d)
+    assert imc_d.design["settled_error_rms"] < ip_d.design["settled_error_rms"]
+
+
+def test_the_disturbance_is_16_32() -> None:
+    from sims.scenarios.ch16 import disturbance
+
+    t = np.array([0.0, 9.999, 10.0, 10.5, 41.999, 42.0, 43.0])
+    want = [0, 0, 0, 0.05 * (1 - np.exp(-1.0)), 0.05 * (1 - np.exp(-2 * 31.999)), 0.05,
+            0.05 * np.exp(-2.0)]
+    assert disturbance(t) == pytest.approx(want, rel=1e-12, abs=1e-15)
+    run = sims.run("fig16.7", max_points=None)
+    assert run.signals["d"][np.searchsorted(run.t, 30.0)] == pytest.approx(0.05, rel=1e-9)
+
+
+def test_a_right_half_plane_pole_makes_it_fall() -> None:
+    run = sims.run("fig16.5", poles=[[-W, 0.0], [-W, 0.0], [0.5, 0.0]], theta0=0.02)
+    assert run.metrics["stable"] is False and run.diverged_at is not None
+
+
+def test_a_pole_at_0_is_a_422_naming_poles() -> None:  # no k_0 (16.24)
+    with pytest.raises(ParamError) as err:
+        sims.run("fig16.5", poles=[[-W, 0.0], [-W, 0.0], [0.0, 0.0]])
+    assert err.value.errors[0]["field"] == "poles"
+
+
+def test_the_lecture_numbers_from_the_data() -> None:
+    """L_0, ω_n, L_1, T from the data: the lecture's 0.305 and 5.67 are the rounding of
+    L_0 (the known gaps of the facts), its 0.224 and 0.176 hold."""
+    assert tw.length_L0(P) == pytest.approx(0.304096, abs=1e-6)
+    assert np.sqrt(9.81 / 0.305) == pytest.approx(5.67, abs=5e-3)  # the lecture's ω_n
+    assert W == pytest.approx(5.680, abs=5e-4)
+    assert L1 == pytest.approx(0.224, abs=5e-4) and 1 / W == pytest.approx(0.176, abs=5e-4)
