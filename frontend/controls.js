@@ -1,7 +1,8 @@
 // Parameter controls built from the API's param specs:
 // float/int → slider + number input kept in sync; bool → checkbox; choice → select;
 // poles → the list in words (the page's s-plane editor edits it: scenario.js);
-// vector/diag/matrix → JSON text field.
+// diag → one log slider + number per weight (0 at the slider's left end when allowed);
+// vector/matrix → JSON text field.
 import { t, tr, has } from "./i18n.js";
 import { h, fmtShort, fmtPoles, inputValue } from "./common.js";
 import { renderRich } from "./lab/tex.js";
@@ -35,6 +36,85 @@ export function choiceLabel(param, value) {
 /** A pole list in words: "−5 (×2), −6.22 (×2)". */
 export function polesText(poles) {
   return fmtPoles(poles, 4).join(", ");
+}
+
+/** A diagonal of weights in words: "0, 0, 0, 0, 1". */
+export function diagText(values) {
+  return values.map((v) => fmtShort(v)).join(", ");
+}
+
+/**
+ * The weights of a `diag` parameter: per entry a slider (log between log_min and max, its
+ * left end exactly 0 when min is 0) and a number box. onValue(list, live) on every change.
+ */
+function makeDiag(spec, sid, onValue) {
+  const zeroEnd = spec.min === 0;
+  const lo = zeroEnd ? (spec.log_min || spec.max * 1e-6) : spec.min;
+  const log = spec.log && lo > 0;
+  const value = [...spec.value];
+  const span = zeroEnd ? SLIDER_STEPS - 1 : SLIDER_STEPS; // position 0 is "0" itself
+  const toPos = (v) => {
+    if (zeroEnd && v <= 0) return 0;
+    const f = log ? (Math.log(v) - Math.log(lo)) / (Math.log(spec.max) - Math.log(lo)) : (v - lo) / (spec.max - lo);
+    return (zeroEnd ? 1 : 0) + Math.round(Math.min(1, Math.max(0, f)) * span);
+  };
+  const fromPos = (p) => {
+    p = Number(p);
+    if (zeroEnd && p === 0) return 0;
+    const f = (p - (zeroEnd ? 1 : 0)) / span;
+    if (f <= 0) return lo;
+    if (f >= 1) return spec.max;
+    const v = log ? Math.exp(Math.log(lo) + f * (Math.log(spec.max) - Math.log(lo))) : lo + f * (spec.max - lo);
+    return Number(v.toPrecision(3));
+  };
+  const boxes = [];
+  const el = h("div", { class: "diag-ctrl", "data-testid": `diag-${sid}` });
+  spec.value.forEach((v0, i) => {
+    const entry = (spec.entries || [])[i] || String(i + 1);
+    const name = h("span", { class: "diag-entry" });
+    const slider = h("input", { type: "range", class: "slider", min: 0, max: SLIDER_STEPS, step: 1, "data-testid": `slider-${sid}-${i}` });
+    const num = h("input", { type: "number", class: "num", step: "any", inputmode: "decimal", min: spec.min, max: spec.max, "data-testid": `param-${sid}-${i}` });
+    slider.value = toPos(v0);
+    num.value = inputValue(v0, false);
+    slider.addEventListener("input", () => {
+      value[i] = fromPos(slider.value);
+      num.value = inputValue(value[i], false);
+      num.setCustomValidity("");
+      onValue([...value], true);
+    });
+    slider.addEventListener("change", () => onValue([...value], false));
+    num.addEventListener("change", () => {
+      const v = Number(num.value);
+      if (num.value === "" || !Number.isFinite(v) || v < spec.min || v > spec.max) {
+        num.setCustomValidity(t("params.outOfRange", { min: fmtShort(spec.min), max: fmtShort(spec.max), unit: "" }).trim());
+        num.reportValidity();
+        return;
+      }
+      num.setCustomValidity("");
+      value[i] = v;
+      slider.value = toPos(v);
+      onValue([...value], false);
+    });
+    boxes.push({ slider, num, name, entry });
+    el.append(h("div", { class: "param-ctrl diag-row" }, name, slider, num));
+  });
+  return {
+    el,
+    first: boxes.length ? boxes[0].num : null,
+    set: (v) => {
+      v.forEach((x, i) => { value[i] = x; if (boxes[i]) { boxes[i].slider.value = toPos(x); boxes[i].num.value = inputValue(x, false); } });
+    },
+    /** Accessible names and the entry symbols ("q_1 (q)") in the page's language. */
+    refresh: (paramName) => {
+      const sym = spec.name.toLowerCase(); // Q's entries are q_1 … q_n
+      boxes.forEach((b, i) => {
+        renderRich(b.name, `${sym}_${i + 1} (${b.entry})`);
+        const what = `${paramName}: ${sym}_${i + 1} (${b.entry})`;
+        b.slider.setAttribute("aria-label", `${what} (${t("params.range")} ${fmtShort(spec.min)}–${fmtShort(spec.max)})`);
+        b.num.setAttribute("aria-label", what);
+      });
+    },
+  };
 }
 
 function unitText(u) {
@@ -212,8 +292,16 @@ export function makeControl(spec, group, onChange) {
     /** A value from the editor: `live` while dragging, final on release or a typed value. */
     ctl.edit = (v, live) => { ctl.value = v; paint(); accept(v, live); };
     paint();
+  } else if (spec.kind === "diag") {
+    const diag = makeDiag(spec, sid, (v, live) => accept(v, live));
+    input = diag.first;
+    resetBtn = h("button", { type: "button", class: "reset-btn", "data-testid": `reset-${sid}` });
+    resetBtn.addEventListener("click", () => { ctl.set(ctl.base); onChange(ctl, { live: false, commit: true }); });
+    row.append(label, diag.el, h("div", { class: "param-ctrl" }, resetBtn), hint, err);
+    ctl.set = (v) => { ctl.value = v; diag.set(v); ctl.setError(null); markChanged(); };
+    ctl.refreshEntries = diag.refresh;
   } else {
-    // vector, diag, matrix: JSON text
+    // vector, matrix: JSON text
     input = h("input", { type: "text", id: `num-${sid}`, "data-testid": `param-${sid}`, class: "json", spellcheck: "false", "aria-describedby": `hint-${sid} err-${sid}` });
     input.value = JSON.stringify(spec.value);
     input.addEventListener("change", () => {
@@ -239,8 +327,10 @@ export function makeControl(spec, group, onChange) {
     const lectureText = spec.kind === "bool" ? (spec.value ? t("params.on") : t("params.off"))
       : numeric ? `${fmtShort(spec.value)}${spec.unit ? ` ${spec.unit}` : ""}`
         : spec.kind === "choice" ? choiceLabel(spec, spec.value)
-          : spec.kind === "poles" ? polesText(spec.value) : JSON.stringify(spec.value);
+          : spec.kind === "poles" ? polesText(spec.value)
+            : spec.kind === "diag" ? diagText(spec.value) : JSON.stringify(spec.value);
     const parts = [`${t("params.lecture")}: ${lectureText}`];
+    if (spec.kind === "diag") parts.push(`${t("params.range")} ${fmtShort(spec.min)} – ${fmtShort(spec.max)}${spec.log ? ` (${t("params.log")})` : ""}`);
     if (hasRange) parts.push(`${t("params.range")} ${fmtShort(spec.min)} – ${fmtShort(spec.max)}${isLog ? ` (${t("params.log")})` : ""}`);
     if (spec.source) parts.push(sourceText(spec.source));
     hint.textContent = parts.join(" · ");
@@ -251,6 +341,7 @@ export function makeControl(spec, group, onChange) {
     }
     row.title = "";
     if (ctl.fillChoices) ctl.fillChoices();
+    if (ctl.refreshEntries) ctl.refreshEntries(name);
   };
   ctl.setBase = (v) => { ctl.base = v; markChanged(); };
   ctl.isChanged = () => !same(ctl.value, ctl.base);

@@ -370,6 +370,7 @@ async function renderResult(r, opts = { tables: true }) {
   }
   await plotsJob;
   renderKey(r);
+  renderPoleResult(r);
   renderAnimation(r);
 }
 
@@ -378,28 +379,63 @@ async function renderResult(r, opts = { tables: true }) {
 /** The poles controls: the design's (`poles`) and the observer's, if any. */
 function poleControls() {
   const all = state.params.filter((c) => c.spec.kind === "poles");
-  const design = all.find((c) => c.name === "poles") || all[0] || null;
+  // with Q/R weights the design's poles are the LQR's: the only poles control is the observer's
+  const weights = state.params.some((c) => c.spec.kind === "diag");
+  const design = all.find((c) => c.name === "poles") || (weights ? null : all[0]) || null;
   return { design, observer: all.find((c) => c !== design) || null };
 }
 
-/** The s-plane editor: dragging or typing a pole sets its control and re-runs live. */
+/** Whether the design's poles are a result of weights (Q/R: the LQR), not set directly. */
+function polesFromWeights() {
+  return !poleControls().design && state.params.some((c) => c.spec.kind === "diag");
+}
+
+/**
+ * The s-plane editor: dragging or typing a pole sets its control and re-runs live. For a
+ * Q/R scenario the closed-loop poles are the run's (the Riccati solution), drawn as results;
+ * the observer's stay editable.
+ */
 function buildPoleEditor() {
   const { design, observer } = poleControls();
-  if (!design) return;
+  const fromWeights = polesFromWeights();
+  if (!design && !fromWeights) return;
   $("statefb").hidden = false;
   $("pole-panel").hidden = false;
+  $("pole-hint").textContent = t(fromWeights ? "pole.fromWeights" : "pole.drag");
   const box = $("pole-box");
   const width = Math.max(260, Math.min(440, (box.clientWidth || 420) - 4));
+  const r = state.result;
+  const resultPoles = (x) => ((x && x.design && x.design.closed_loop_poles) || []);
   state.poleEditor = new PoleEditor(box, {
-    poles: design.value, observer: observer ? observer.value : [], lecture: design.lecture,
-    observerEditable: !!observer, width, height: Math.round(width * 0.72),
+    poles: design ? design.value : resultPoles(r),
+    observer: observer ? observer.value : [],
+    lecture: design ? design.lecture : resultPoles(r && r.reference),
+    designEditable: !!design, observerEditable: !!observer, width, height: Math.round(width * 0.72),
     onChange: (poles, { which, final }) => {
       const ctl = which === "observer" ? observer : design;
       if (ctl) ctl.edit(poles, !final);
     },
   });
-  design.onSet = (v) => state.poleEditor.setPoles(v, "design");
+  if (design) design.onSet = (v) => state.poleEditor.setPoles(v, "design");
   if (observer) observer.onSet = (v) => state.poleEditor.setPoles(v, "observer");
+  if (r) renderPoleResult(r);
+}
+
+/** The run's gains beside the editor (F or F_a, K) and, for Q/R, its closed-loop poles. */
+function renderPoleResult(r) {
+  if (!state.poleEditor || !r || !r.design) return;
+  if (polesFromWeights()) {
+    state.poleEditor.setPoles(r.design.closed_loop_poles || [], "design");
+    if (r.reference && r.reference.design) state.poleEditor.setLecture(r.reference.design.closed_loop_poles || []);
+  }
+  const info = state.detail.design_info || {};
+  const keys = ["F_a", "F", "K"].filter((k) => isNumericArray(r.design[k]) && !(k === "F" && r.design.F_a));
+  const lines = keys.map((k) => {
+    const sym = (info[k] && info[k].tex) || k;
+    return h("div", { class: "pole-gain", "data-testid": `pole-gain-${k}` },
+      texNode(`${sym} = ${matrixTex(r.design[k])}`, `${k} = ${r.design[k].map((x) => fmt(x, 4)).join(", ")}`));
+  });
+  $("pole-gains").replaceChildren(...lines);
 }
 
 /** The cart and pendulum drawn from the run (r_cart, theta), its time cursor on the plots. */
@@ -781,6 +817,12 @@ function paramSummary(run) {
     const v = params[c.name];
     if (v === undefined || JSON.stringify(v) === JSON.stringify(c.lecture)) continue;
     const unit = c.spec.unit ? ` ${c.spec.unit}` : "";
+    if (c.spec.kind === "diag" && Array.isArray(v)) {
+      // the weights that moved, by their symbols: "q_1 = 0.0901"
+      const sym = c.name.toLowerCase();
+      v.forEach((x, i) => { if (x !== (c.lecture || [])[i]) parts.push(`${sym}_${i + 1} = ${fmtShort(x)}`); });
+      continue;
+    }
     if (typeof v === "number" && SYMBOL_NAME.test(c.name)) {
       parts.push(`${c.name.replace(/^([A-Za-z]+)([0-9]+)$/, "$1_$2")} = ${fmtShort(v)}${unit}`);
       continue;

@@ -125,3 +125,78 @@ def test_two_real_poles_become_a_pair_and_split_again(browser, server) -> None:
     assert sorted(p[0] for p in split["poles"]) == pytest.approx([-6.22, -6.22, -5.0, -5.0])
     assert not page.js_errors, page.js_errors
     page.context.close()
+
+
+# ------------------------------------------------------------------ Q/R weights (fig. 8.9)
+
+LQR = "fig8.9"
+LQR_RUN_JS = """() => { const r = window.labScenario.state.result;
+  return { Q: r.params.Q, poles: r.design.closed_loop_poles, F_a: r.design.F_a,
+           stable: r.metrics.stable }; }"""
+RESULT_MARKERS_JS = """() => [...document.querySelectorAll('.pole-result')]
+  .map((g) => [Number(g.dataset.re), Number(g.dataset.im)])"""
+
+
+def _close(a, b, tol=1e-9) -> bool:
+    return all(abs(x - y) <= tol * max(1.0, abs(y)) for x, y in zip(a, b, strict=True))
+
+
+def _shown_poles(page) -> list[list[float]]:
+    return sorted(page.evaluate(RESULT_MARKERS_JS))
+
+
+def _run_poles(run) -> list[list[float]]:
+    return sorted([re, im] for re, im in run["poles"])
+
+
+@pytest.mark.parametrize("screen, lang", [("desktop", "ja"), ("phone", "ja"), ("desktop", "en"),
+                                          ("phone", "en")])
+def test_weights_move_the_lqr_poles_the_editor_shows(browser, server, screen, lang) -> None:
+    """Q, R as log sliders; the editor draws the Riccati solution's poles (not draggable)
+    and F_a beside it; a new weight moves them to the new run's poles."""
+    page = open_page(browser, server, f"/scenario.html?id={LQR}", screen, lang)
+    _wait_ready(page)
+    first = page.evaluate(LQR_RUN_JS)
+    assert first["Q"] == [0, 0, 0, 0, 1]
+    assert page.locator("[data-testid^=slider-Q-]").count() == 5
+    assert page.locator("[data-testid=pole-gain-F_a]").is_visible()
+    assert page.locator("[data-testid=pole-gain-K]").is_visible()
+    shown = _shown_poles(page)
+    assert len(shown) == 5, page.js_errors
+    assert all(_close(a, b) for a, b in zip(shown, _run_poles(first),
+                                                                    strict=True))
+    assert page.locator(".pole-result[role=button]").count() == 0  # a result: not dragged
+    text = page.locator("[data-testid=params-panel]").inner_text()
+    assert not RAW_ARRAY.search(text), text
+    seq = page.evaluate(SEQ_JS)
+    box = page.locator("[data-testid=param-Q-4]")
+    box.scroll_into_view_if_needed()
+    box.fill("100")
+    box.dispatch_event("change")
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    heavier = page.evaluate(LQR_RUN_JS)
+    assert heavier["Q"] == [0, 0, 0, 0, 100] and heavier["stable"] is True
+    assert heavier["F_a"] != first["F_a"]
+    page.wait_for_function(
+        "(n) => [...document.querySelectorAll('.pole-result')].some((g) =>"
+        " Math.abs(Number(g.dataset.re) - n) < 1e-9)",
+        arg=min(p[0] for p in heavier["poles"]), timeout=RESULT_TIMEOUT)
+    shown = _shown_poles(page)
+    assert all(_close(a, b) for a, b in zip(shown, _run_poles(heavier), strict=True))
+    assert not no_horizontal_overflow(page)
+    assert not page.js_errors, page.js_errors
+    page.screenshot(path=str(ARTIFACTS / f"lqr-{screen}-{lang}.png"), full_page=True)
+    page.context.close()
+
+
+def test_weights_without_a_stabilizing_solution_name_q(browser, server) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={LQR}", "desktop", "ja")
+    _wait_ready(page)
+    box = page.locator("[data-testid=param-Q-4]")
+    box.scroll_into_view_if_needed()
+    box.fill("0")
+    box.dispatch_event("change")
+    error = page.locator("[data-testid=error-Q]")
+    error.wait_for(state="visible", timeout=RESULT_TIMEOUT)
+    assert "Q" in error.inner_text() or "リッカチ" in error.inner_text()
+    page.context.close()

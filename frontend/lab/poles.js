@@ -2,6 +2,8 @@
 // conjugate pair moving together (its mirror image follows), a real pole staying on the
 // real axis; a side table to type exact values; observer poles (□, draggable when
 // `observerEditable`) and the lecture's poles (faint ○, fixed). SVG, no dependency.
+// With `designEditable: false` the design poles are a result (the LQR's, from Q and R):
+// drawn as ●, listed in the table, not dragged.
 //
 //   const ed = new PoleEditor(el, { poles: [[-2, 2], [-2, -2], [-5, 0]], observer: [...],
 //     lecture: [...], onChange: (poles, { which, final }) => ... });
@@ -71,6 +73,7 @@ export class PoleEditor {
     this.width = opts.width || 420;
     this.height = opts.height || 320;
     this.observerEditable = !!opts.observerEditable;
+    this.designEditable = opts.designEditable !== false;
     this.step = opts.step || null;
     this.sets = {
       design: groupPoles(opts.poles || []),
@@ -191,17 +194,21 @@ export class PoleEditor {
         const mirror = it.kind === "pair" ? [[it.im, 0], [-it.im, 1]] : [[0, 0]];
         for (const [im, half] of mirror) {
           const [x, y] = this.toPx(it.re, im);
-          const g = svg("g", { class: `pole-marker pole-${which}`, transform: `translate(${x} ${y})`, tabindex: which === "design" || this.observerEditable ? 0 : null,
+          const editable = which === "design" ? this.designEditable : this.observerEditable;
+          const result = which === "design" && !this.designEditable;
+          const g = svg("g", { class: `pole-marker pole-${which}${result ? " pole-result" : ""}`, transform: `translate(${x} ${y})`, tabindex: editable ? 0 : null,
             "data-testid": `pole-${which}-${k}${it.kind === "pair" ? (half ? "-lower" : "-upper") : ""}`, "data-re": it.re, "data-im": im,
-            role: "button", "aria-label": `${t(which === "design" ? "pole.design" : "pole.observer")} ${fmt(it.re)}${it.kind === "pair" ? ` ± ${fmt(it.im)}j` : ""}` });
+            role: editable ? "button" : "img", "aria-label": `${t(result ? "pole.result" : which === "design" ? "pole.design" : "pole.observer")} ${fmt(it.re)}${it.kind === "pair" ? ` ± ${fmt(it.im)}j` : ""}` });
           // a large transparent target for a finger, the marker drawn inside
           g.append(svg("circle", { r: 16, fill: "transparent" }));
-          if (which === "design") {
+          if (result) {
+            g.append(svg("circle", { r: 5.5, fill: "#1f5fbf", stroke: "#fff", "stroke-width": 1.2 }));
+          } else if (which === "design") {
             g.append(svg("path", { d: "M-6,-6 L6,6 M-6,6 L6,-6", stroke: "#1f5fbf", "stroke-width": 2.6, "stroke-linecap": "round" }));
           } else {
             g.append(svg("rect", { x: -5.5, y: -5.5, width: 11, height: 11, fill: "#fff", stroke: "#e67e00", "stroke-width": 2 }));
           }
-          if (which === "design" || this.observerEditable) {
+          if (editable) {
             g.style.cursor = "grab";
             g.addEventListener("pointerdown", (ev) => this.onDown(ev, which, k, half));
             g.addEventListener("keydown", (ev) => this.onKey(ev, which, k, half));
@@ -216,6 +223,15 @@ export class PoleEditor {
     const rows = [];
     for (const which of this.observerEditable ? ["design", "observer"] : ["design"]) {
       this.sets[which].forEach((it, k) => {
+        if (which === "design" && !this.designEditable) {
+          // a result: its value, not an input
+          const kind = it.kind === "pair" ? t("pole.conjugate") : t("pole.real");
+          rows.push(h("tr", { "data-pole": `${which}-${k}` }, h("th", { scope: "row" }, "\u25cf"), h("td", {}, kind),
+            h("td", { class: "num", "data-testid": `pole-${which}-${k}-re` }, fmt(it.re, 4)),
+            h("td", { class: "pm" }, it.kind === "pair" ? "± j" : ""),
+            h("td", { class: "num", "data-testid": `pole-${which}-${k}-im` }, it.kind === "pair" ? fmt(it.im, 4) : "")));
+          return;
+        }
         const re = h("input", { type: "number", step: "any", class: "num", value: String(Number(it.re.toPrecision(6))), "data-testid": `pole-${which}-${k}-re`, "aria-label": `${t("pole.re")} ${k + 1}` });
         const cells = [h("td", {}, it.kind === "pair" ? t("pole.conjugate") : t("pole.real")), h("td", {}, re)];
         let imIn = null;
