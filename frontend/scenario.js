@@ -441,16 +441,21 @@ function renderPoleResult(r) {
 /** The cart and pendulum drawn from the run (r_cart, theta), its time cursor on the plots. */
 function renderAnimation(r) {
   const sig = r.signals || {};
-  if (state.detail.plant !== "cart_pendulum" || !sig.r_cart || !sig.theta || !r.t) return;
-  const traj = { t: r.t, x: sig.r_cart, theta: sig.theta };
-  const length = typeof (r.design || {}).L === "number" ? r.design.L : 0.25;
+  const plant = state.detail.plant;
+  const wheels = plant === "two_wheel";
+  const x = wheels ? sig.r_wheel : sig.r_cart;
+  if (!(plant === "cart_pendulum" || wheels) || !x || !sig.theta || !r.t) return;
+  const traj = { t: r.t, x, theta: sig.theta };
+  // the pendulum drawn at its equivalent length: L (7.5), or L_0 (16.12) of the robot
+  const d = r.design || {};
+  const length = typeof d.L === "number" ? d.L : typeof d.L0 === "number" ? d.L0 : 0.25;
   if (!state.anim) {
     $("statefb").hidden = false;
     $("anim-panel").hidden = false;
     const box = $("anim-box");
     const width = Math.max(260, Math.min(520, (box.clientWidth || 520) - 4));
     state.anim = new CartPendulum(box, { trajectory: traj, length, width, height: Math.round(width * 0.45),
-      track: [-0.5, 0.5] });
+      track: wheels ? [-1, 1] : [-0.5, 0.5], body: wheels ? "wheels" : "cart" });
   } else {
     state.anim.length = length;
     state.anim.setTrajectory(traj);

@@ -27,7 +27,7 @@ NEWER_JS = ("(s) => Number(document.querySelector('[data-testid=plots]').dataset
 RUN_JS = """() => { const r = window.labScenario.state.result;
   return { poles: r.params.poles, F: r.design.F, stable: r.metrics.stable,
            diverged_at: r.diverged_at, theta: r.signals.theta.slice(-1)[0],
-           r_cart: r.signals.r_cart.slice(-1)[0] }; }"""
+           r_cart: (r.signals.r_cart || r.signals.r_wheel).slice(-1)[0] }; }"""
 RAW_ARRAY = re.compile(r"\[\s*\[|\[\s*-?\d+(\.\d+)?\s*,")  # [[-5, 0], … or [-5, …
 
 
@@ -199,4 +199,42 @@ def test_weights_without_a_stabilizing_solution_name_q(browser, server) -> None:
     error = page.locator("[data-testid=error-Q]")
     error.wait_for(state="visible", timeout=RESULT_TIMEOUT)
     assert "Q" in error.inner_text() or "リッカチ" in error.inner_text()
+    page.context.close()
+
+
+# ------------------------------------------------------------ two-wheeled pendulum (ch. 16)
+
+WHEELS = "fig16.5"
+
+
+@pytest.mark.parametrize("screen, lang", [("desktop", "ja"), ("phone", "ja"), ("desktop", "en"),
+                                          ("phone", "en")])
+def test_the_two_wheeled_robot_is_drawn_and_its_poles_edited(browser, server, screen,
+                                                             lang) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={WHEELS}", screen, lang)
+    _wait_ready(page)
+    assert page.locator("[data-testid=pole-plane]").is_visible()
+    assert page.locator("[data-testid=anim-panel]").is_visible()
+    assert page.locator("[data-testid=apparatus-cart] circle").count() >= 1  # the wheel
+    assert page.locator("[data-testid=pole-gain-F]").is_visible()
+    text = page.locator("[data-testid=params-panel]").inner_text()
+    assert not RAW_ARRAY.search(text), text
+    assert not no_horizontal_overflow(page)
+    assert not page.js_errors, page.js_errors
+    page.screenshot(path=str(ARTIFACTS / f"two-wheel-{screen}-{lang}.png"), full_page=True)
+    page.context.close()
+
+
+def test_the_robot_falls_with_a_right_half_plane_pole(browser, server) -> None:
+    page = open_page(browser, server, f"/scenario.html?id={WHEELS}", "phone", "ja")
+    _wait_ready(page)
+    fallen = _type_pole(page, 2, 0.5)  # the slow pole −ε, moved across the axis
+    assert fallen["stable"] is False and fallen["diverged_at"] is not None
+    assert page.locator("[data-testid=diverged]").is_visible()
+    # stopped at the robot's limits: fallen (|θ| > π/2) or run off (|r| > 1 m)
+    assert abs(fallen["theta"]) > 1.0 or abs(fallen["r_cart"]) > 0.9
+    page.locator("[data-testid=apparatus-time]").evaluate(
+        "(el) => { el.value = el.max; el.dispatchEvent(new Event('input')); }")
+    x = float(page.locator("[data-testid=apparatus-cart]").evaluate("(el) => el.dataset.x"))
+    assert x == pytest.approx(fallen["r_cart"], abs=0.05)  # drawn where the run stopped
     page.context.close()

@@ -8,6 +8,9 @@
 //
 // x is the cart position [m]; theta the pendulum angle [rad] from the upward vertical,
 // positive leaning towards +x. Without theta (or `pendulum: false`) only the cart is drawn.
+// `body: "wheels"` draws the two-wheeled robot of ch. 16 instead: a wheel of radius
+// `wheelRadius` [m] rolling on the floor (its spoke turns by x/R) and the body standing on
+// its axle.
 import { t as tr_ } from "../i18n.js";
 import { h, fmt } from "../common.js";
 
@@ -89,12 +92,24 @@ export class CartPendulum {
     this.svg.append(svg("line", { x1: 10, y1: ground + 14, x2: this.width - 10, y2: ground + 14, stroke: "#5b6675", "stroke-width": 3 }));
     this.ticks = svg("g", { "font-size": 10, fill: "#5b6675" });
     this.svg.append(this.ticks);
+    this.wheels = this.opts.body === "wheels";
     this.cart = svg("g", { class: "cart", "data-testid": "apparatus-cart" });
-    this.cart.append(svg("rect", { x: -32, y: -18, width: 64, height: 26, rx: 4, fill: "#1f5fbf", stroke: "#173f7a", "stroke-width": 1.5 }));
-    this.cart.append(svg("circle", { cx: -18, cy: 10, r: 5, fill: "#333" }), svg("circle", { cx: 18, cy: 10, r: 5, fill: "#333" }));
-    this.rod = svg("line", { x1: 0, y1: -18, x2: 0, y2: -100, stroke: "#d62728", "stroke-width": 4, "stroke-linecap": "round", "data-testid": "apparatus-rod" });
-    this.bob = svg("circle", { cx: 0, cy: -100, r: 8, fill: "#d62728", "data-testid": "apparatus-bob" });
-    this.pivot = svg("circle", { cx: 0, cy: -18, r: 3.5, fill: "#fff", stroke: "#333" });
+    if (this.wheels) {
+      // the axle sits one wheel radius above the floor (the line at ground + 14)
+      this.wheelPx = 14;
+      this.pivotY = 14 - this.wheelPx;
+      this.cart.append(svg("circle", { cx: 0, cy: this.pivotY, r: this.wheelPx, fill: "#333", stroke: "#111", "stroke-width": 1.5 }));
+      this.spoke = svg("line", { x1: 0, y1: this.pivotY, x2: 0, y2: this.pivotY - this.wheelPx + 3, stroke: "#ddd", "stroke-width": 2.5, "stroke-linecap": "round" });
+      this.cart.append(this.spoke);
+    } else {
+      this.pivotY = -18;
+      this.cart.append(svg("rect", { x: -32, y: -18, width: 64, height: 26, rx: 4, fill: "#1f5fbf", stroke: "#173f7a", "stroke-width": 1.5 }));
+      this.cart.append(svg("circle", { cx: -18, cy: 10, r: 5, fill: "#333" }), svg("circle", { cx: 18, cy: 10, r: 5, fill: "#333" }));
+    }
+    const y1 = this.pivotY;
+    this.rod = svg("line", { x1: 0, y1, x2: 0, y2: y1 - 82, stroke: this.wheels ? "#1f5fbf" : "#d62728", "stroke-width": this.wheels ? 12 : 4, "stroke-linecap": "round", "data-testid": "apparatus-rod" });
+    this.bob = svg("circle", { cx: 0, cy: y1 - 82, r: this.wheels ? 5 : 8, fill: "#d62728", "data-testid": "apparatus-bob" });
+    this.pivot = svg("circle", { cx: 0, cy: y1, r: 3.5, fill: "#fff", stroke: "#333" });
     this.pend = svg("g", { class: "pendulum" }, );
     this.pend.append(this.rod, this.bob, this.pivot);
     this.svg.append(this.cart, this.pend);
@@ -135,11 +150,16 @@ export class CartPendulum {
     const cy = this.ground;
     this.cart.setAttribute("transform", `translate(${cx.toFixed(2)} ${cy})`);
     this.cart.dataset.x = String(x);
+    if (this.wheels) {
+      // the spoke turns with the wheel: φ = r/R (rolling without slip)
+      const phi = x / (this.opts.wheelRadius || 0.028);
+      this.spoke.setAttribute("transform", `rotate(${(phi * 180 / Math.PI).toFixed(2)} 0 ${this.pivotY})`);
+    }
     let readout = `t = ${fmt(time, 3)} s   x = ${fmt(x, 3)} m`;
     if (this.hasPendulum()) {
       const th = sampleAt(tr.t, tr.theta, time);
       const len = this.length * this.scale();
-      const tipX = Math.sin(th) * len; const tipY = -18 - Math.cos(th) * len;
+      const tipX = Math.sin(th) * len; const tipY = this.pivotY - Math.cos(th) * len;
       this.rod.setAttribute("x2", tipX.toFixed(2)); this.rod.setAttribute("y2", tipY.toFixed(2));
       this.bob.setAttribute("cx", tipX.toFixed(2)); this.bob.setAttribute("cy", tipY.toFixed(2));
       this.pend.setAttribute("transform", `translate(${cx.toFixed(2)} ${cy})`);

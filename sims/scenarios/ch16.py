@@ -126,7 +126,7 @@ SIGNALS = (
     Signal("r_0", Text("目標値 r_0 (16.31)", "reference r_0 (16.31)"), "m", "main", "dotted"),
     Signal("r_f", Text("目標値 r_f (図 7.5)", "reference r_f (fig. 7.5)"), "m", "main",
            "dashed"),
-    Signal("q", Text("出力 q = r + L_1θ", "output q = r + L_1θ"), "m", "main"),
+    Signal("q", Text("出力 q = r + L_1 θ", "output q = r + L_1 θ"), "m", "main"),
     Signal("r_wheel", Text("車軸の移動距離 r", "axle travel r"), "m", "main"),
     Signal("theta", Text("姿勢角 θ", "body angle θ"), "rad", "angle"),
     Signal("v", Text("入力 v", "input v"), "m", "input"),
@@ -134,7 +134,7 @@ SIGNALS = (
 )
 PANELS = {"main": Text("出力 q と車軸の移動距離 r", "output q and axle travel r"),
           "angle": Text("姿勢角 θ", "body angle θ"),
-          "input": Text("入力 v と外乱 d", "input v and disturbance d")}
+          "input": Text("入力 v と外乱 d", "input v and d")}
 
 COMMON_KEYS = ("F", "K", "closed_loop_poles", "observer_poles", "L0", "L1", "omega_n", "T",
                "A", "B", "sampled_closed_loop_poles", "theta_max_abs", "settled_error_mean",
@@ -281,17 +281,17 @@ def _facts(law: str, with_disturbance: bool) -> tuple[Fact, ...]:
 
 
 _COMMON = Text(
-    "二輪倒立振子 (m = 0.770 kg, M = 0.181 kg, L = 0.099 m, R = 0.028 m, I = 0.0135 kgm², "
+    "二輪倒立振子 (m = 0.770 kg、M = 0.181 kg、L = 0.099 m、R = 0.028 m、I = 0.0135 kgm²、"
     "J = 1.77×10⁻⁵ kgm²) を非線形の運動方程式 (16.7), (16.8) で模擬する (線形化 (16.9), "
-    "(16.10) も選べる)。車輪系は図 16.3 の補償で 1/(Ts+1) (16.18)、T = 1/ω_n。q = r + L_1θ "
+    "(16.10) も選べる)。車輪系は図 16.3 の補償で 1/(Ts+1) (16.18)、T = 1/ω_n。q = r + L_1 θ "
     "(16.14)、q̇ は G_1 部分系のオブザーバ (極 {−ω_n, −2ω_n}) で推定する。目標値は r_0 = "
     "0.15 sgn(sin ωt) (16.31) を速度の上限 0.2 m/s、T_0 = 0.2 s の 1 次遅れに通した r_f。"
     "|θ| が π/2 を超えると倒れたとして止める。" + _ROUNDED.ja + "「実機条件」は θ の分解能 "
     "(2048 P/R)、r の分解能 (500 P/R)、θ の零点ずれ 0.01 rad (仮定)。",
-    "The two-wheeled pendulum (m = 0.770 kg, M = 0.181 kg, L = 0.099 m, R = 0.028 m, "
-    "I = 0.0135 kgm², J = 1.77×10⁻⁵ kgm²) follows the nonlinear equations (16.7), (16.8) "
+    "The two-wheeled pendulum (body m = 0.770 kg and I = 0.0135 kgm² at L = 0.099 m; "
+    "wheels M = 0.181 kg and J = 1.77×10⁻⁵ kgm² of radius R = 0.028 m) follows the nonlinear equations (16.7), (16.8) "
     "(or the linearization (16.9), (16.10)). The wheels are made 1/(Ts+1) (16.18) by the "
-    "loop of fig. 16.3, T = 1/ω_n. q = r + L_1θ (16.14); q̇ is estimated by the observer of "
+    "loop of fig. 16.3, T = 1/ω_n. q = r + L_1 θ (16.14); q̇ is estimated by the observer of "
     "the G_1 subsystem (poles {−ω_n, −2ω_n}). The reference is r_0 = 0.15 sgn(sin ωt) "
     "(16.31) through the lag of fig. 7.5 (0.2 m/s, T_0 = 0.2 s). Beyond |θ| = π/2 the robot "
     "has fallen and the run stops. " + _ROUNDED.en + " The 'apparatus' preset adds the θ "
