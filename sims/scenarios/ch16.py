@@ -289,9 +289,9 @@ _COMMON = Text(
     "|θ| が π/2 を超えると倒れたとして止める。" + _ROUNDED.ja + "「実機条件」は θ の分解能 "
     "(2048 P/R)、r の分解能 (500 P/R)、θ の零点ずれ 0.01 rad (仮定)。",
     "The two-wheeled pendulum (body m = 0.770 kg and I = 0.0135 kgm² at L = 0.099 m; "
-    "wheels M = 0.181 kg and J = 1.77×10⁻⁵ kgm² of radius R = 0.028 m) follows the nonlinear equations (16.7), (16.8) "
-    "(or the linearization (16.9), (16.10)). The wheels are made 1/(Ts+1) (16.18) by the "
-    "loop of fig. 16.3, T = 1/ω_n. q = r + L_1 θ (16.14); q̇ is estimated by the observer of "
+    "wheels M = 0.181 kg and J = 1.77×10⁻⁵ kgm² of radius R = 0.028 m) follows the "
+    "nonlinear equations (16.7), (16.8) (or the linearization (16.9), (16.10)). The "
+    "wheels are made 1/(Ts+1) (16.18) by the loop of fig. 16.3, T = 1/ω_n. q = r + L_1 θ (16.14); q̇ is estimated by the observer of "
     "the G_1 subsystem (poles {−ω_n, −2ω_n}). The reference is r_0 = 0.15 sgn(sin ωt) "
     "(16.31) through the lag of fig. 7.5 (0.2 m/s, T_0 = 0.2 s). Beyond |θ| = π/2 the robot "
     "has fallen and the run stops. " + _ROUNDED.en + " The 'apparatus' preset adds the θ "
