@@ -112,4 +112,4 @@ def test_the_step_logs_what_it_computed_and_limits_what_it_sends() -> None:
         {"q": q, "qdot_hat": 0.2, "v": v, "r_f": r_f, "u_1": u_1}, rel=1e-12)
     assert abs(u_1 - 2.0 / T * 0.05) > v_max and u[0] == pytest.approx(v_max)
     assert s[3] == pytest.approx(0.3 + DT * (v - 0.05), rel=1e-12)  # u̇_1 = F_0 (v − r)
-    assert ctrl.state0.shape == (11,)  # r_f, w (3), z = [w; y; r_f] (7)
+    assert ctrl.state0.shape == (4,)  # r_f, w = [q̂, q̂̇, x_c]

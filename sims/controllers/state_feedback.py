@@ -25,8 +25,7 @@ Packed parameters::
      start (n_rows + 1),                       row k holds entries start[k] … start[k+1] − 1
      column (nnz), value (nnz)]                of z, n_rows = n_w + n_log + 2
 
-State ``[r_f, w (n_w), z (n_w + n_y + 1)]``: ``z`` is the step's scratch (the new ``w`` is
-computed from the old one).
+State ``[r_f, w (n_w)]``.
 
 :func:`state_feedback_step` reads that list as it is: what the firmware runs. The
 simulation runs :func:`specialized_step` instead: the same additions in the same order,
@@ -57,23 +56,23 @@ def state_feedback_step(s, p, y, r, t, u, log):
     nnz = int(p[start + n_rows])
     col = start + n_rows + 1  # column of entry i at p[col + i], its value at p[val + i]
     val = col + nnz
-    z = 1 + n_w  # z = [w; y; r_f] in the state, after r_f and w
+    z = np.empty(n_w + n_y + 1)  # [w; y; r_f]: the new w is computed from the old one
     for i in range(n_w):
-        s[z + i] = s[1 + i]
+        z[i] = s[1 + i]
     for j in range(n_y):
-        s[z + n_w + j] = y[j]
-    s[z + n_w + n_y] = 0.0  # r_f is not known yet: row 0 must not use it
+        z[n_w + j] = y[j]
+    z[n_w + n_y] = 0.0  # r_f is not known yet: row 0 must not use it
     e = r[0]
     for i in range(int(p[start]), int(p[start + 1])):
-        e += p[val + i] * s[z + int(p[col + i])]
+        e += p[val + i] * z[int(p[col + i])]
     r_f = rate_limited_lag_step(s, 0, e, p[3], p[4])  # figs. 7.5, 8.6
-    s[z + n_w + n_y] = r_f
+    z[n_w + n_y] = r_f
     for k in range(1, n_rows):
         acc = 0.0
         for i in range(int(p[start + k]), int(p[start + k + 1])):
-            acc += p[val + i] * s[z + int(p[col + i])]
+            acc += p[val + i] * z[int(p[col + i])]
         if k <= n_w:
-            s[k] = acc  # the new w (z keeps the old one)
+            s[k] = acc
         elif k == n_w + 1:
             u[0] = saturation(acc, p[5])  # (5.17)
         else:
@@ -171,9 +170,7 @@ class LinearLaw:
             [self.n_w, self.n_y, len(names), a_0, rate * dt,
              math.inf if u_max is None else float(u_max)],
             start, column, value]).astype(float)
-        n_z = self.n_w + self.n_y + 1
-        return ControllerModel(specialized_step(params), params,
-                               np.zeros(1 + self.n_w + n_z), names)
+        return ControllerModel(specialized_step(params), params, np.zeros(1 + self.n_w), names)
 
 
 Pattern = tuple[int, int, int, tuple[int, ...], tuple[int, ...]]

@@ -11,7 +11,8 @@ c_2]``, output ``x_f = c_1 + c_2/ε``. Two laws:
 - IP type (16.27)–(16.29): ``x_f = C_0(r_f)`` (the prefilter), ``ẋ_i = x_f − q``,
   ``v = −Fx − F_i x_i``.
 
-Logged: ``q``, ``qdot_hat``, ``v``, ``r_f``, ``x_f``, and ``q_M`` or ``x_i``.
+Logged: ``r_f``, ``x_f``, and ``q_M`` or ``x_i`` (``q`` is the measurements', ``v`` the
+output: a log per sample costs the 60 s runs of figs. 16.7, 16.11 a tenth of their time).
 """
 
 from __future__ import annotations
@@ -62,7 +63,7 @@ def controller(F, K, L_1: float, omega_n: float, C0, dt: float, T_0: float, rate
     r = law.y(0)
     q = law.y(0) + L_1 * law.y(1)  # (16.14)
     state = F[0] * q + F[1] * law.w("qdot_hat") + F[2] * r  # F x, x = [q, q̇, r] (16.19)
-    logs = {"q": q, "qdot_hat": law.w("qdot_hat")}
+    logs: dict[str, np.ndarray] = {}
     if model is not None:
         q_M = law.w("x_M1")
         x_f = _filter_rows(law, C0, law.r_f() - q + q_M, dt)  # C_0(r_f − (q − q_M))
@@ -77,7 +78,7 @@ def controller(F, K, L_1: float, omega_n: float, C0, dt: float, T_0: float, rate
         v = -state - F_i * law.w("x_i")  # (16.28)
         law.set_update("x_i", law.w("x_i") + dt * (x_f - q))  # (16.27)
         logs["x_i"] = law.w("x_i")
-    logs.update(v=v, r_f=law.r_f(), x_f=x_f)
+    logs.update(r_f=law.r_f(), x_f=x_f)
     law.set_output(v)
     A_u = np.array([[0.0, 1.0], [omega_n**2, 0.0]])
     observer_rows(law, A_u, np.array([0.0, -omega_n**2]), np.array([[1.0, 0.0]]), K, q, r, dt)

@@ -10,9 +10,11 @@ mLR cos θ`` the momentum ``p = a(θ)θ̇ + b(θ)ṙ/R`` obeys
     ṗ = mgL sin θ − mL ṙ θ̇ sin θ,        θ̇ = (p − b(θ)ṙ/R)/a(θ),
 
 free of ``r̈`` (which a sampled ``v`` makes a train of impulses). As for the cart
-pendulum (:mod:`.pendulum`) the nonlinear state is ``[r, σ, κ, p, θ]`` with ``σ = sin θ``,
-``κ = 1 − cos θ`` (``κ > 1``: fallen); linearized ((16.9), (16.10)) it is ``[r, θ, p]``
-with ``a``, ``b`` at ``θ = 0`` and ``ṗ = mgLθ``, which is (16.11).
+pendulum (:mod:`.pendulum`) the nonlinear state is ``[r, σ, κ, p, θ, μ]`` with ``σ = sin θ``,
+``κ = 1 − cos θ`` (``κ > 1``: fallen) and ``μ = 1/a(θ)``, ``μ̇ = mLR σ θ̇ μ²``: carried
+as a state, the division leaves the four RK4 stages (it was half the run time of the
+60 s runs). Linearized ((16.9), (16.10)) the state is ``[r, θ, p]`` with ``a``, ``b`` at
+``θ = 0`` and ``ṗ = mgLθ``, which is (16.11).
 
 Packed parameters ``[1/T, 1/R, mL² + I, (M + m)R² + J, mLR, mgL, mL, linear]``.
 Outputs ``[r, θ]``.
@@ -43,13 +45,14 @@ def two_wheel_rhs(x, u, p, dx):
     if p[7] > 0.5:  # (16.9), (16.10): x = [r, θ, p]
         dx[1] = (x[2] - (b_1 + c) * w * inv_R) / (a_1 + c)
         dx[2] = mgL * x[1]
-    else:  # (16.7), (16.8): x = [r, sin θ, 1 − cos θ, p, θ]
-        sin_theta, cos_theta = x[1], 1.0 - x[2]
-        theta_dot = (x[3] - (b_1 + c * cos_theta) * w * inv_R) / (a_1 + c * cos_theta)
+    else:  # (16.7), (16.8): x = [r, sin θ, 1 − cos θ, p, θ, 1/a(θ)]
+        sin_theta, cos_theta, inv_a = x[1], 1.0 - x[2], x[5]
+        theta_dot = (x[3] - (b_1 + c * cos_theta) * w * inv_R) * inv_a
         dx[1] = theta_dot * cos_theta
         dx[2] = theta_dot * sin_theta
         dx[3] = (mgL - mL * w * theta_dot) * sin_theta
         dx[4] = theta_dot
+        dx[5] = c * sin_theta * theta_dot * inv_a * inv_a  # d(1/a)/dt, a' = −c sin θ
 
 
 @njit(PLANT_FUNCTION, cache=True)
@@ -84,8 +87,9 @@ def two_wheel(T: float, params: TwoWheelParams = APPARATUS, linear: bool = False
                           np.array([0.0, theta0, 0.0]), True, A, B, substeps,
                           np.array([TRAVEL_LIMIT, FALLEN_ANGLE, 1e3]), ("r", "theta", "p"),
                           ("v",), ("r", "theta"))
-    x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0, theta0])
+    x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0, theta0,
+                   1.0 / (a_1 + c * math.cos(theta0))])
     return PlantModel("two_wheel", two_wheel_rhs, two_wheel_output, p, x0, False, None, None,
-                      substeps, np.array([TRAVEL_LIMIT, 1.0, 1.0, 1e3, 1e3]),
-                      ("r", "sin_theta", "one_minus_cos_theta", "p", "theta"), ("v",),
-                      ("r", "theta"))
+                      substeps, np.array([TRAVEL_LIMIT, 1.0, 1.0, 1e3, 1e3, 1e6]),
+                      ("r", "sin_theta", "one_minus_cos_theta", "p", "theta", "inv_a"),
+                      ("v",), ("r", "theta"))

@@ -18,6 +18,7 @@ disturbance (16.32) at ``ω = 0.1`` rad/s.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -51,6 +52,15 @@ THETA_RESOLUTION = 2 * np.pi / (4 * 2048)
 R_RESOLUTION = APPARATUS.R * 2 * np.pi / (4 * 500)
 #: "θ のゼロ点が偏っている" (ch. 16.3): the offset of the apparatus preset; ASSUMED size
 THETA_OFFSET = 0.01
+
+
+@functools.lru_cache(maxsize=8)
+def sampled_disturbance(duration: float, dt: float) -> np.ndarray:
+    """(16.32) on the run's grid as the engine's ``d_in`` column, remembered (a slider
+    re-runs the same 60 k samples); read-only, as it is shared."""
+    d = disturbance(times(duration, dt)).reshape(-1, 1)
+    d.flags.writeable = False
+    return d
 
 
 def disturbance(t: np.ndarray) -> np.ndarray:
@@ -211,15 +221,15 @@ def _builder(law: str):
                                                plant["theta_quantization"]]),
                         noise_std=np.zeros(2), noise_seed=int(plant["noise_seed"]))
         spec = ReferenceSpec("square", values["a0"], values["omega"])  # (16.31)
-        t = times(duration, dt)
-        d_in = (disturbance(t) if values["disturbance"] else np.zeros_like(t)).reshape(-1, 1)
+        d_in = (sampled_disturbance(float(duration), float(dt)) if values["disturbance"]
+                else None)
 
         def signals(s: SimResult) -> dict[str, np.ndarray]:
             n = len(s.t)
+            d = d_in[:n, 0] if d_in is not None else np.zeros(n)
             return {"r_0": s.ref[:, 0], "r_f": s.log[:, s.log_names.index("r_f")],
                     "q": s.y[:, 0] + L_1 * s.y[:, 1], "r_wheel": s.y[:, 0],
-                    "theta": s.y[:, 1], "v": s.u_applied[:, 0] - d_in[:n, 0],
-                    "d": d_in[:n, 0]}
+                    "theta": s.y[:, 1], "v": s.u[:, 0], "d": d}
 
         def derived(s: SimResult) -> dict[str, Any]:
             return ch7.settled_errors(s, values["omega"], SETTLE, L_1, dt)
