@@ -209,7 +209,9 @@ def test_control_endpoints_need_the_lease(client: TestClient, action: str) -> No
         assert client.post(url, json={}).status_code == 401
         r = client.post(url, json={"lease": "not-the-lease"})
         assert r.status_code == 403 and "another client" in r.json()["detail"]
-        r = client.post(url, json={}, headers={"X-Lease": lease[:-1] + "x"})
+        # one character off (a lease that ends in "x" must not get "x" back: that is itself)
+        wrong = lease[:-1] + ("y" if lease.endswith("x") else "x")
+        r = client.post(url, json={}, headers={"X-Lease": wrong})
         assert r.status_code == 403
         if action == "arm":  # an e-stopped device (with a controller loaded) is what ARM is for
             run = _run(client, dev, lease, duration=5.0)

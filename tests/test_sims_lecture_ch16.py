@@ -149,3 +149,21 @@ def test_the_lecture_numbers_from_the_data() -> None:
     assert np.sqrt(9.81 / 0.305) == pytest.approx(5.67, abs=5e-3)  # the lecture's ω_n
     assert W == pytest.approx(5.680, abs=5e-4)
     assert L1 == pytest.approx(0.224, abs=5e-4) and 1 / W == pytest.approx(0.176, abs=5e-4)
+
+
+def test_the_exercise_keys_and_the_scenarios_share_one_model() -> None:
+    """Ex. 16 derives L_1, (16.20), F of (16.22) and k_0 symbolically from (16.7)–(16.10);
+    the scenarios build them numerically: at the apparatus' numbers they agree."""
+    from exercises.bank import ch16
+
+    data = {ch16.m: P.m, ch16.M: P.M, ch16.L: P.L, ch16.R: P.R, ch16.I: P.I, ch16.J: P.J}
+    assert float(ch16.q_relation()["L1"].subs(data)) == pytest.approx(L1, rel=1e-12)
+    T, eps = 1 / W, 0.2 * W
+    at = {ch16.omega_n: W, ch16.T: T, ch16.eps: eps}
+    for sym, num in zip(ch16.ss_1620(), tw.model(W, T), strict=True):
+        assert np.allclose(np.array(sym.subs(at), dtype=float).reshape(num.shape), num,
+                           rtol=1e-14)
+    d = tw.imc_state_feedback(W, T, tw.imc_poles(W, T, eps), [-W, -2 * W], eps, 0.2)
+    F = np.array(ch16.place_poles().subs(at), dtype=float).ravel()
+    assert np.allclose(F, d.gains["F"], rtol=1e-10)
+    assert float(ch16.k0_placed().subs(at)) == pytest.approx(d.gains["k0"], rel=1e-10)
