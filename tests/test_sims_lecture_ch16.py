@@ -167,3 +167,24 @@ def test_the_exercise_keys_and_the_scenarios_share_one_model() -> None:
     F = np.array(ch16.place_poles().subs(at), dtype=float).ravel()
     assert np.allclose(F, d.gains["F"], rtol=1e-10)
     assert float(ch16.k0_placed().subs(at)) == pytest.approx(d.gains["k0"], rel=1e-10)
+
+
+def test_the_identified_k0_is_the_apparatus_model_error() -> None:  # ch. 16.3
+    """The apparatus preset's wheel gain κ makes (16.24) on the plant the experiment's
+    k_0 = −3.5 for the lecture's F; there the computed k_0 = −5 leaves P(0) = 0.7 and a
+    slower response, the identified one restores P(0) = 1."""
+    from sims.design.state_feedback import closed_loop_dc_gain
+    from sims.scenarios import ch16
+
+    T, eps = 1 / W, 0.2 * W
+    A, B, C = tw.model(W, T)
+    d = tw.imc_state_feedback(W, T, tw.imc_poles(W, T, eps), [-W, -2 * W], eps, 0.2)
+    F = np.asarray(d.gains["F"]).reshape(1, 3)
+    assert closed_loop_dc_gain(A, ch16.KAPPA * B, C, F) == pytest.approx(-3.5, rel=1e-9)
+    assert ch16.P0_COMPUTED_K0 == pytest.approx(0.7, rel=1e-9)
+    computed = sims.run("fig16.5", plant={"preset": "apparatus"})
+    identified = sims.run("fig16.5", k0_source="experiment", plant={"preset": "apparatus"})
+    assert identified.metrics["settling_time"] < 0.8 * computed.metrics["settling_time"]
+    assert identified.metrics["stable"] and computed.metrics["stable"]
+    # the model P_M keeps P_M(0) = 1 either way: the IMC still integrates
+    assert identified.design["P_M_dc"] == pytest.approx(1.0, rel=1e-12)

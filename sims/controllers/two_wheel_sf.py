@@ -41,8 +41,8 @@ def _filter_rows(law: LinearLaw, C0: tuple[np.ndarray, np.ndarray, np.ndarray],
 def controller(F, K, L_1: float, omega_n: float, C0, dt: float, T_0: float, rate: float,
                k0: float | None = None, model: tuple[np.ndarray, np.ndarray] | None = None,
                F_i: float | None = None) -> ControllerModel:
-    """Pack the ch. 16 controller: IMC (``k0`` and ``model`` = ``(A − BF, B/k_0)``) or the
-    IP type (``F_i``).
+    """Pack the ch. 16 controller: IMC (``k0``, the one ``v`` uses, and ``model`` =
+    ``(A − BF, B/k_0)``) or the IP type (``F_i``).
 
     Parameters
     ----------

@@ -94,6 +94,26 @@ def imc_filter(epsilon: float, T_f: float) -> tuple[np.ndarray, np.ndarray, np.n
     return A, B, C
 
 
+#: k_0 the lecture's experiment identified (ch. 16.3: "k_0 = −3.5 と同定した")
+K0_IDENTIFIED = -3.5
+
+
+def wheel_gain_for_k0(k0: float, omega_n: float, T: float, poles) -> float:
+    """The wheel loop gain ``κ`` (``r/v = κ/(Ts + 1)``) under which (16.24) on the real
+    plant gives ``k0`` for the ``F`` designed on the model: a model error that explains an
+    identified ``k_0`` (the lecture: "k_0 は ... モデル誤差の影響を受けやすい")."""
+    from scipy.optimize import brentq
+
+    A, B, C = model(omega_n, T)
+    F = ackermann(A, B, poles)
+
+    def miss(kappa: float) -> float:
+        return closed_loop_dc_gain(A, kappa * B, C, F) - k0
+
+    return float(brentq(miss, 1.0, 1.5) if k0 > closed_loop_dc_gain(A, B, C, F)
+                 else brentq(miss, 0.85, 1.0))
+
+
 def _observer(omega_n: float, observer_poles) -> np.ndarray:
     """``K`` of the ``G_1`` subsystem's observer (ch. 16.2, as (7.30))."""
     A_u = np.array([[0.0, 1.0], [omega_n**2, 0.0]])

@@ -16,7 +16,10 @@ as a state, the division leaves the four RK4 stages (it was half the run time of
 60 s runs). Linearized ((16.9), (16.10)) the state is ``[r, θ, p]`` with ``a``, ``b`` at
 ``θ = 0`` and ``ṗ = mgLθ``, which is (16.11).
 
-Packed parameters ``[1/T, 1/R, mL² + I, (M + m)R² + J, mLR, mgL, mL, linear]``.
+A wheel loop whose DC gain is ``κ`` instead of 1 (``r/v = κ/(Ts + 1)``: a model error of
+the apparatus) is ``ṙ = (κv − r)/T``.
+
+Packed parameters ``[1/T, 1/R, mL² + I, (M + m)R² + J, mLR, mgL, mL, linear, κ]``.
 Outputs ``[r, θ]``.
 """
 
@@ -40,7 +43,7 @@ TRAVEL_LIMIT = 1.0
 @njit(PLANT_FUNCTION, cache=True)
 def two_wheel_rhs(x, u, p, dx):
     inv_T, inv_R, a_1, b_1, c, mgL, mL = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
-    w = (u[0] - x[0]) * inv_T  # ṙ of the wheel loop (16.18)
+    w = (p[8] * u[0] - x[0]) * inv_T  # ṙ of the wheel loop (16.18), gain κ
     dx[0] = w
     if p[7] > 0.5:  # (16.9), (16.10): x = [r, θ, p]
         dx[1] = (x[2] - (b_1 + c) * w * inv_R) / (a_1 + c)
@@ -62,7 +65,7 @@ def two_wheel_output(x, u, p, y):
 
 
 def two_wheel(T: float, params: TwoWheelParams = APPARATUS, linear: bool = False,
-              theta0: float = 0.0, substeps: int = 1) -> PlantModel:
+              theta0: float = 0.0, substeps: int = 1, wheel_gain: float = 1.0) -> PlantModel:
     """The robot of fig. 16.2 with the wheel loop ``1/(Ts + 1)``: ``v → [r, θ]``.
 
     Parameters
@@ -75,14 +78,17 @@ def two_wheel(T: float, params: TwoWheelParams = APPARATUS, linear: bool = False
         Simulate (16.9), (16.10) instead of (16.7), (16.8).
     theta0 : float
         Initial body angle, rad (at rest: ``p = a(θ_0)·0``).
+    wheel_gain : float
+        ``κ``: the wheel loop's DC gain (1 as designed).
     """
     m, M, L, R, I, J, g = params.m, params.M, params.L, params.R, params.I, params.J, params.g
     a_1, b_1, c = m * L**2 + I, (M + m) * R**2 + J, m * L * R
-    p = np.array([1.0 / T, 1.0 / R, a_1, b_1, c, m * g * L, m * L, 1.0 if linear else 0.0])
+    p = np.array([1.0 / T, 1.0 / R, a_1, b_1, c, m * g * L, m * L, 1.0 if linear else 0.0,
+                  wheel_gain])
     if linear:
-        k = (b_1 + c) / (R * T * (a_1 + c))  # θ̇ = p/(a_1 + c) + k r − k v
+        k = (b_1 + c) / (R * T * (a_1 + c))  # θ̇ = p/(a_1 + c) + k r − k κ v
         A = np.array([[-1.0 / T, 0.0, 0.0], [k, 0.0, 1.0 / (a_1 + c)], [0.0, m * g * L, 0.0]])
-        B = np.array([[1.0 / T], [-k], [0.0]])
+        B = np.array([[wheel_gain / T], [-k * wheel_gain], [0.0]])
         return PlantModel("two_wheel", two_wheel_rhs, two_wheel_output, p,
                           np.array([0.0, theta0, 0.0]), True, A, B, substeps,
                           np.array([TRAVEL_LIMIT, FALLEN_ANGLE, 1e3]), ("r", "theta", "p"),

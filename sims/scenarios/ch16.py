@@ -85,8 +85,15 @@ def _params(law: str, omega: float, with_disturbance: bool) -> tuple[Param, ...]
                                 "IP 型制御系の極 (A_a − B_a F_a の固有値)",
                                 "poles of the IP-type loop (eigenvalues of A_a − B_a F_a)",
                                 "(16.29)")
+    k0 = (Param("k0_source", "design", kind="choice", choices=("design", "experiment"),
+                label=Text("v = −Fx + x_f/k_0 の k_0", "k_0 of v = −Fx + x_f/k_0"),
+                source="(16.24), ch. 16.3",
+                choice_labels={"design": Text("(16.24) による計算値", "computed by (16.24)"),
+                               "experiment": Text(f"実験で同定した値 {tw.K0_IDENTIFIED:g}",
+                                                  f"identified in the experiment, "
+                                                  f"{tw.K0_IDENTIFIED:g}")}),)
     return (
-        poles,
+        poles, *(k0 if law == "imc" else ()),
         ch7.poles_param("observer_poles", (-w, -2 * w), 2,
                         "オブザーバの極", "observer poles", "ch. 16.3"),
         float_param("epsilon", eps, 0.05, 20.0, "1/s", "C_0 の零点 −ε の ε (16.26)",
@@ -117,6 +124,10 @@ def _params(law: str, omega: float, with_disturbance: bool) -> tuple[Param, ...]
 
 
 PLANT_REALISM: tuple[Param, ...] = (
+    Param("wheel_gain", 1.0, 0.85, 1.5, "",
+          Text("車輪系の直流ゲイン κ (r/v = κ/(Ts+1)、設計では 1)",
+               "wheel loop DC gain κ (r/v = κ/(Ts+1), 1 as designed)"),
+          source="ch. 16.3: k_0 = −3.5 identified"),
     realism_param("theta_offset", "rad", 0.05, "姿勢角 θ の零点ずれ",
                   "body angle θ zero offset", "ch. 16.3", lo=-0.05),
     realism_param("theta_quantization", "rad", 0.01, "姿勢角 θ の分解能",
@@ -127,9 +138,24 @@ PLANT_REALISM: tuple[Param, ...] = (
 )
 
 
+def _lecture_design() -> tuple[float, float]:
+    """``κ`` of the apparatus preset and ``P(0)`` the computed ``k_0`` leaves there."""
+    w = tw.natural_frequency(APPARATUS)
+    T, eps = 1.0 / w, 0.2 * w
+    poles = tw.imc_poles(w, T, eps)
+    k0 = tw.imc_state_feedback(w, T, poles, (-w, -2 * w), eps, 0.2).gains["k0"]
+    return tw.wheel_gain_for_k0(tw.K0_IDENTIFIED, w, T, poles), tw.K0_IDENTIFIED / k0
+
+
+KAPPA, P0_COMPUTED_K0 = _lecture_design()
+
+
 def _apparatus() -> dict[str, float]:
+    """The θ and r encoders, a θ offset, and the wheel gain that makes (16.24) on the
+    plant give the identified k_0 = −3.5 for the lecture's design (ASSUMED: the lecture
+    names no cause of the difference, only that k_0 is sensitive to model error)."""
     return {"theta_offset": THETA_OFFSET, "theta_quantization": THETA_RESOLUTION,
-            "r_quantization": R_RESOLUTION}
+            "r_quantization": R_RESOLUTION, "wheel_gain": KAPPA}
 
 
 SIGNALS = (
@@ -207,15 +233,17 @@ def _builder(law: str):
         if law == "imc":
             A, B, _C = tw.model(w, T)
             F = np.asarray(d.gains["F"]).reshape(1, 3)
-            k0 = d.gains["k0"]
+            k0 = d.gains["k0"]  # (16.24) on the model: P_M(0) = 1 whatever k_0 v uses
+            k0_used = tw.K0_IDENTIFIED if values["k0_source"] == "experiment" else k0
             ctrl = two_wheel_sf.controller(d.gains["F"], d.gains["K"], L_1, w, C0, dt,
-                                           values["T_0"], values["rate"], k0=k0,
+                                           values["T_0"], values["rate"], k0=k0_used,
                                            model=(A - B @ F, B / k0))  # (16.25)
         else:
             ctrl = two_wheel_sf.controller(d.gains["F"], d.gains["K"], L_1, w, C0, dt,
                                            values["T_0"], values["rate"],
                                            F_i=d.gains["F_i"])
-        model = two_wheel(T, APPARATUS, values["linear"], values["theta0"])
+        model = two_wheel(T, APPARATUS, values["linear"], values["theta0"],
+                          wheel_gain=plant["wheel_gain"])
         sensor = Sensor(offset=np.array([0.0, plant["theta_offset"]]),
                         quantization=np.array([plant["r_quantization"],
                                                plant["theta_quantization"]]),
@@ -297,7 +325,8 @@ _COMMON = Text(
     "(16.14)、q̇ は G_1 部分系のオブザーバ (極 {−ω_n, −2ω_n}) で推定する。目標値は r_0 = "
     "0.15 sgn(sin ωt) (16.31) を速度の上限 0.2 m/s、T_0 = 0.2 s の 1 次遅れに通した r_f。"
     "|θ| が π/2 を超えると倒れたとして止める。" + _ROUNDED.ja + "「実機条件」は θ の分解能 "
-    "(2048 P/R)、r の分解能 (500 P/R)、θ の零点ずれ 0.01 rad (仮定)。",
+    "(2048 P/R)、r の分解能 (500 P/R)、θ の零点ずれ 0.01 rad (仮定)、そして車輪系の直流ゲイン "
+    f"κ = {KAPPA:.4g} (仮定: 講義の設計の F で (16.24) が実験の k_0 = −3.5 になるモデル誤差)。",
     "The two-wheeled pendulum (body m = 0.770 kg and I = 0.0135 kgm² at L = 0.099 m; "
     "wheels M = 0.181 kg and J = 1.77×10⁻⁵ kgm² of radius R = 0.028 m) follows the "
     "nonlinear equations (16.7), (16.8) (or the linearization (16.9), (16.10)). The "
@@ -306,20 +335,23 @@ _COMMON = Text(
     "the G_1 subsystem (poles {−ω_n, −2ω_n}). The reference is r_0 = 0.15 sgn(sin ωt) "
     "(16.31) through the lag of fig. 7.5 (0.2 m/s, T_0 = 0.2 s). Beyond |θ| = π/2 the robot "
     "has fallen and the run stops. " + _ROUNDED.en + " The 'apparatus' preset adds the θ "
-    "resolution (2048 P/R), the r resolution (500 P/R) and a θ zero offset of 0.01 rad "
-    "(assumed).")
+    "resolution (2048 P/R), the r resolution (500 P/R), a θ zero offset of 0.01 rad "
+    f"(assumed) and a wheel loop DC gain κ = {KAPPA:.4g} (assumed: the model error under which "
+    "(16.24) with the lecture's F gives the experiment's k_0 = −3.5).")
 
 _HOW = {
     "imc": Text(
         "方法 (1) IMC 構造: 閉ループ極 {−1/T, −ω_n, −ε} (16.22) (ε = 0.2ω_n) に配置する "
         "v = −Fx + x_f/k_0 (16.23)、k_0 = −C(A − BF)⁻¹B (16.24)。その系を P (16.25) とし、"
         "IMC フィルタ C_0 = ((1/ε)s + 1)/(T_f s + 1)² (16.26) (T_f = 0.2 s) の零点が P の"
-        "極 −ε を打ち消す。講義の実験で同定した k_0 は −3.5 (計算値 −5)。",
+        "極 −ε を打ち消す。講義の実験で同定した k_0 は −3.5 (計算値 −5): k_0 を選べる。"
+        f"実機条件では計算値の k_0 だと P(0) = {P0_COMPUTED_K0:.2g} となり応答が遅くなる。",
         "Method (1), IMC structure: v = −Fx + x_f/k_0 (16.23) places {−1/T, −ω_n, −ε} "
         "(16.22) (ε = 0.2ω_n), k_0 = −C(A − BF)⁻¹B (16.24); that loop is P (16.25), and the "
         "zero of the IMC filter C_0 = ((1/ε)s + 1)/(T_f s + 1)² (16.26) (T_f = 0.2 s) "
         "cancels its pole −ε. The lecture's experiment identified k_0 = −3.5 (computed: "
-        "−5). "),
+        "−5): k_0 is a choice. On the apparatus preset the computed k_0 leaves "
+        f"P(0) = {P0_COMPUTED_K0:.2g} and a slower response. "),
     "ip": Text(
         "方法 (2) IP 型: 積分器 ẋ_i = r_f − q (16.27) を加え、v = −Fx − F_i x_i (16.28) で"
         "閉ループ極を {−1/T, −ω_n, −ε, p_1} (16.29) (p_1 = −ε = −0.2ω_n) に配置する。"
