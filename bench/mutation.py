@@ -78,7 +78,8 @@ ACCOUNT_TESTS = ["tests/test_accounts_service.py", "tests/test_auth.py",
                  "tests/test_exercises_api.py", "tests/test_gradebook.py"]
 KERNEL_TESTS = ("tests/test_sims_blocks.py", "tests/test_controller_steps.py",
                 "tests/test_controller_cards.py", "tests/test_sims_controller_builders.py",
-                "tests/test_sims_engine.py", "tests/test_sims_pendulum_loop.py")
+                "tests/test_sims_engine.py", "tests/test_sims_pendulum_loop.py",
+                "tests/test_sims_state_feedback_step.py")
 
 
 @dataclass(frozen=True)

@@ -92,3 +92,25 @@ def test_the_lag_cannot_read_its_own_output() -> None:
     law = LinearLaw(("a",), 1)
     with pytest.raises(ValueError, match="its own output"):
         law.set_lag_input(law.r_f())
+
+
+def test_a_law_without_an_output_row_packs_and_outputs_zero() -> None:
+    """The rows a chapter module does not set stay 0, sized like the ones it sets."""
+    law = LinearLaw(("a",), 2)
+    law.set_update("a", 0.5 * law.w("a") + law.y(1))
+    ctrl = law.controller({"a": law.w("a")}, None, 1e9, 0.001)
+    s, u, log = ctrl.state0.copy(), np.array([7.0]), np.zeros(1)
+    s[1] = 2.0
+    ctrl.step(s, ctrl.params, np.array([1.0, 3.0]), np.array([0.4]), 0.0, u, log)
+    assert u[0] == 0.0 and log[0] == 2.0 and s[1] == 4.0 and s[0] == 0.4
+
+
+def test_the_lag_row_never_reads_r_f() -> None:
+    """Row 0 (the lag's input) is computed before r_f exists: its packed entries stop
+    short of r_f's column, whatever the law."""
+    from sims.controllers.state_feedback import pattern
+
+    for seed in range(8):
+        law, logs = _random_law(np.random.default_rng(500 + seed))
+        n_w, n_y, _n_log, start, column = pattern(law.controller(logs, 0.2, 1e9, 0.001).params)
+        assert all(c < n_w + n_y for c in column[start[0]:start[1]])
