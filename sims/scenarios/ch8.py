@@ -201,8 +201,9 @@ def _facts(law: str) -> tuple[Fact, ...]:
         Fact("P_M_dc", Text("P_M(0) = 1 (v_0 = r_f/T_{q,v0}(0) (7.32) による)",
                             "P_M(0) = 1 (by v_0 = r_f/T_{q,v0}(0) (7.32))"), "ch. 8.2",
              "design.P_M_dc", "1", "", 1e-9),
-        Fact("small_offset", Text("C̄_0(0) = 1 (8.10) により C (8.11) が 0 極を持ち、偏差が"
-                                  "残らない (実機条件)", "C̄_0(0) = 1 (8.10) gives C (8.11) a "
+        Fact("small_offset", Text("C_0 の線形近似が C_0(0) = 1 (8.10) なので C (8.11) が 0 極を"
+                                  "持ち、偏差が残らない (実機条件)", "the linear approximation "
+                                  "of C_0 has C_0(0) = 1 (8.10), so C (8.11) has a "
                                   "pole at 0: no lasting error (apparatus)"), "(8.10), (8.11)",
              "abs(design.settled_error_mean/params.a0@apparatus)", criterion=_small_offset()),
     )
@@ -245,13 +246,14 @@ _HOW = {
     "imc": Text(
         "IMC 構造 (図 8.5): 7 章の方法 (1) (指定極 {−5, −5, −6.22, −6.22}) の制御系を P (8.8) "
         "とし、そのモデル P_M をコントローラ内で計算して、C_0 (図 8.6 の飽和のある 1 次遅れ、"
-        "T_0 = 0.2 s、1 m/s) に r_0 − (q − q_M) を通した x_f を P に入れる。C̄_0(0) = 1 (8.10) "
-        "なので C (8.11) は 0 極を持つ。r_f = r_0。0 極の追加がないので IP 型より速い。",
+        "T_0 = 0.2 s、1 m/s) に r_0 − (q − q_M) を通した x_f を P に入れる。"
+        "C_0 の線形近似は C_0(0) = 1 (8.10) なので C (8.11) は 0 極を持つ。r_f = r_0。"
+        "0 極の追加がないので IP 型より速い。",
         "IMC structure (fig. 8.5): the loop of ch. 7 method (1) (poles {−5, −5, −6.22, "
         "−6.22}) is P (8.8); its model P_M runs in the controller, and x_f = C_0(r_0 − (q − "
         "q_M)) drives P, C_0 the rate-limited lag of fig. 8.6 (T_0 = 0.2 s, 1 m/s). "
-        "C̄_0(0) = 1 (8.10), so C (8.11) has a pole at 0. r_f = r_0. No pole is added at 0: "
-        "faster than the IP type. "),
+        "The linear approximation of C_0 has C_0(0) = 1 (8.10), so C (8.11) has a pole "
+        "at 0. r_f = r_0. No pole is added at 0: faster than the IP type. "),
 }
 _TITLES = {"ip": Text("倒立振子の IP 型制御系 (極配置法)", "Inverted pendulum, IP-type loop "
                       "(pole placement)"),
