@@ -111,3 +111,33 @@ def input_pass(u: np.ndarray, limit: float) -> tuple[float, int, int]:
         if a >= limit:
             n_saturated += 1
     return peak, n_finite, n_saturated
+
+
+@njit(cache=True)
+def settled_error_pass(t: np.ndarray, ref: np.ndarray, y: np.ndarray, L: float,
+                       half_period: float, settle: float, first: int
+                       ) -> tuple[int, float, float, float]:
+    """One pass for the state-feedback scenarios' derived values (:mod:`sims.scenarios.ch7`).
+
+    ``e = ref[:, 0] − y[:, 0] − L·y[:, 1]`` over the samples with ``k·h + settle ≤ t <
+    (k + 1)·h`` for some ``k`` (``h = half_period``: the square wave switches at ``k·h``):
+    returns their count, ``Σ e``, ``Σ e²``, and ``max |y[i, 1]|`` over ``i ≥ first`` (NaN
+    sticks, as in ``np.max``; 0 when there is no such sample).
+    """
+    n = 0
+    total = 0.0
+    square = 0.0
+    peak = 0.0
+    for i in range(len(t)):
+        if i >= first and peak == peak:
+            a = abs(y[i, 1])
+            if a != a or a > peak:
+                peak = a
+        ti = t[i]
+        k = math.floor(ti / half_period)
+        if ti >= k * half_period + settle and ti < (k + 1) * half_period:
+            e = ref[i, 0] - y[i, 0] - L * y[i, 1]
+            n += 1
+            total += e
+            square += e * e
+    return n, total, square, peak

@@ -115,3 +115,28 @@ def test_step_pass_is_the_numpy_definition(seed: int) -> None:
     tail = max(1, n // 50)
     want = float(np.mean(y[-tail:]))
     assert _same(tail_mean, want) or tail_mean == pytest.approx(want, rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_settled_error_pass_is_the_numpy_definition(seed: int) -> None:
+    """The windows [k·h + settle, (k + 1)·h) found by searchsorted, the error and its
+    square summed there, max |θ| after `first` (with a NaN in some draws)."""
+    rng = np.random.default_rng(700 + seed)
+    n, dt = int(rng.integers(50, 3000)), 0.001
+    t = np.arange(n) * dt
+    ref, y = rng.normal(size=(n, 1)), rng.normal(size=(n, 3))
+    if seed % 3 == 2:
+        y[int(rng.integers(0, n)), 1] = np.nan
+    L, half, settle = 0.25, float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.01, 0.04))
+    first = int(rng.integers(0, n))
+    count, total, square, peak = passes.settled_error_pass(t, ref, y, L, half, settle, first)
+    parts = []
+    for k in range(int(t[-1] / half) + 1):
+        lo, hi = np.searchsorted(t, [k * half + settle, (k + 1) * half])
+        parts.append(ref[lo:hi, 0] - y[lo:hi, 0] - L * y[lo:hi, 1])
+    e = np.concatenate(parts)
+    assert count == len(e)
+    assert total == pytest.approx(e.sum(), rel=1e-12, abs=1e-12, nan_ok=True)
+    assert square == pytest.approx(e @ e, rel=1e-12, nan_ok=True)
+    want = np.max(np.abs(y[first:, 1])) if first < n else 0.0
+    assert (math.isnan(peak) and math.isnan(want)) or peak == want

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .._metric_passes import settled_error_pass
 from ..controllers import pendulum_sf
 from ..design import pendulum as pd
 from ..design.state_feedback import DesignError
@@ -220,15 +221,10 @@ def settled_errors(s: SimResult, omega: float, settle: float, L: float, dt: floa
     """``theta_max_abs`` after the first second, and the mean and RMS of ``r_0 − q``
     (``q = y_0 + L y_1``) once ``settle`` seconds have passed after each switch of the
     square wave ``r_0 = a_0 sgn(sin ωt)`` (at ``kπ/ω``)."""
-    theta = s.y[int(round(1.0 / dt)):, 1]
-    half = np.pi / omega
-    n, total, square = 0, 0.0, 0.0
-    for k in range(int(s.t[-1] / half) + 1 if len(s.t) else 0):
-        lo, hi = np.searchsorted(s.t, [k * half + settle, (k + 1) * half])
-        if hi > lo:
-            error = s.ref[lo:hi, 0] - s.y[lo:hi, 0] - L * s.y[lo:hi, 1]
-            n, total, square = n + hi - lo, total + error.sum(), square + error @ error
-    return {"theta_max_abs": float(np.max(np.abs(theta))) if len(theta) else None,
+    first = int(round(1.0 / dt))  # after the first second
+    n, total, square, peak = settled_error_pass(s.t, s.ref, s.y, L, np.pi / omega, settle,
+                                                first)
+    return {"theta_max_abs": float(peak) if len(s.t) > first else None,
             "settled_error_mean": float(total / n) if n else None,
             "settled_error_rms": float(np.sqrt(square / n)) if n else None}
 
