@@ -278,10 +278,12 @@ def _small_offset() -> Criterion:
 
 _ROUNDED = Text("講義は L_0 = 0.305 m と丸めて印刷し、ω_n = 5.67 rad/s もその丸めた値から"
                 "計算している。講義自身のデータ (m, M, L, R, I, J) からは (16.12) で "
-                "L_0 = 0.3041 m、(16.16) で ω_n = 5.680 rad/s。",
+                f"L_0 = {tw.length_L0(APPARATUS):.4f} m、(16.16) で "
+                f"ω_n = {tw.natural_frequency(APPARATUS):.3f} rad/s。",
                 "The lecture prints L_0 rounded to 0.305 m and computes ω_n = 5.67 rad/s "
                 "from the rounded value; its own data (m, M, L, R, I, J) give L_0 = "
-                "0.3041 m by (16.12) and ω_n = 5.680 rad/s by (16.16).")
+                f"{tw.length_L0(APPARATUS):.4f} m by (16.12) and ω_n = "
+                f"{tw.natural_frequency(APPARATUS):.3f} rad/s by (16.16).")
 
 
 _GAP = Text("双子は講義のデータから計算する。" + _ROUNDED.ja,
