@@ -78,7 +78,9 @@ def render_header(cards: tuple[ControllerCard, ...] = CARDS) -> str:
         "// dt_index: Δt is not a packed parameter",
         f"constexpr uint8_t kStateFromParams = 0x{NONE:02X};  "
         "// n_state: the size depends on the params",
-        f"constexpr size_t kMaxLog = {max(len(c.log_names) for c in cards)};  "
+        f"constexpr uint8_t kFromParams = 0x{NONE:02X};       "
+        "// n_y / n_log: the count is in the params",
+        f"constexpr size_t kMaxLog = {max(c.max_log for c in cards)};  "
         "// logged signals of the longest card",
         "",
         "struct ControllerInfo {",
@@ -88,7 +90,9 @@ def render_header(cards: tuple[ControllerCard, ...] = CARDS) -> str:
         "  uint8_t max_params;",
         "  uint8_t dt_index;  // index of Δt in the packed params, kImplicitDt if implicit",
         "  uint8_t n_state;   // state entries, kStateFromParams if they depend on the params",
-        "  uint8_t n_log;     // signals the step logs (the sims card's log_names)",
+        "  uint8_t n_log;     // signals the step logs (the sims card's log_names), or",
+        "                     // kFromParams",
+        "  uint8_t n_y;       // measured signals the step reads, or kFromParams",
         "};",
         "",
         "// Indexed by id.",
@@ -97,10 +101,12 @@ def render_header(cards: tuple[ControllerCard, ...] = CARDS) -> str:
     for c in cards:
         dt = "kImplicitDt" if c.dt_index is None else str(c.dt_index)
         ns = "kStateFromParams" if c.fixed_state is None else str(c.fixed_state)
+        nl = "kFromParams" if c.log_names is None else str(len(c.log_names))
+        ny = "kFromParams" if c.fixed_signals is None else str(c.fixed_signals)
         lo, hi = c.n_params
         lines += [f"    // {_names(c)} ({_count(c)})",
-                  f"    //   state {c.state_names}; log {', '.join(c.log_names)}",
-                  f"    {{{c.symbol}, \"{c.name}\", {lo}, {hi}, {dt}, {ns}, {len(c.log_names)}}},"]
+                  f"    //   state {c.state_names}; log {_logged(c, '')}",
+                  f"    {{{c.symbol}, \"{c.name}\", {lo}, {hi}, {dt}, {ns}, {nl}, {ny}}},"]
     lines += ["};", "", "}  // namespace cl", ""]
     return "\n".join(lines)
 
@@ -110,12 +116,18 @@ def _source(card: ControllerCard) -> str:
     return f"`{module.replace('.', '/')}.py` `{fn}`"
 
 
+def _logged(card: ControllerCard, quote: str = "`") -> str:
+    if card.log_names is None:
+        return f"the scenario's (n_log ≤ {card.max_log})"
+    return ", ".join(f"{quote}{n}{quote}" for n in card.log_names)
+
+
 def render_table(cards: tuple[ControllerCard, ...] = CARDS) -> str:
     """The PROTOCOL.md §5 table, markers included."""
     _check(cards)
     rows = [BEGIN, NOTE, "",
-            "| id | name | params (n) | Δt | state | logged | sims step, lecture |",
-            "|---|---|---|---|---|---|---|"]
+            "| id | name | params (n) | Δt | y | state | logged | sims step, lecture |",
+            "|---|---|---|---|---|---|---|---|"]
     for c in cards:
         params = f"`{_names(c)}` ({_count(c)})"
         if c.layout:
@@ -123,8 +135,9 @@ def render_table(cards: tuple[ControllerCard, ...] = CARDS) -> str:
         dt = "implicit" if c.dt_index is None else f"index {c.dt_index}"
         state = f"`{c.state_names}`"
         state += f" ({c.fixed_state})" if c.fixed_state is not None else " (from the params)"
-        logged = ", ".join(f"`{n}`" for n in c.log_names)
-        rows.append(f"| {c.wire_id} | {c.name} | {params} | {dt} | {state} | {logged} | "
+        logged = _logged(c)
+        n_y = "`n_y` (from the params)" if c.fixed_signals is None else str(c.fixed_signals)
+        rows.append(f"| {c.wire_id} | {c.name} | {params} | {dt} | {n_y} | {state} | {logged} | "
                     f"{_source(c)}, {c.equations} |")
     rows += ["", END]
     return "\n".join(rows)

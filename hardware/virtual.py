@@ -91,8 +91,10 @@ def load_core(build: bool = True) -> ctypes.CDLL:
         so.cl_controller_step.restype = ctypes.c_int
         so.cl_controller_state_size.argtypes = [ctypes.c_int, dp, sz]
         so.cl_controller_state_size.restype = sz
-        so.cl_controller_log_size.argtypes = [ctypes.c_int]
+        so.cl_controller_log_size.argtypes = [ctypes.c_int, dp, sz]
         so.cl_controller_log_size.restype = sz
+        so.cl_controller_signal_count.argtypes = [ctypes.c_int, dp, sz]
+        so.cl_controller_signal_count.restype = sz
         so.cl_controller_validate.argtypes = [ctypes.c_int, ctypes.c_uint32, dp, sz,
                                               ctypes.POINTER(ctypes.c_int)]
         so.cl_controller_validate.restype = ctypes.c_int

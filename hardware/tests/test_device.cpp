@@ -266,7 +266,7 @@ void test_output_delay() {
     bool same = true;
     for (int k = 0; k < 20; ++k) {
       double y = 1e-4 * k * k;
-      v.push_back(outer.step(y, 0.02, k * 0.001));
+      v.push_back(outer.step(&y, 0.02, k * 0.001));
       double want = inner.step(y, k < 3 ? 0.0 : v[size_t(k - 3)]);
       same = same && h.tick(y) == want;
     }

@@ -189,7 +189,7 @@ int test_vectors(const std::vector<std::string>& files) {
     for (size_t k = 0; k < v.rows.size(); ++k) {
       const std::vector<double>& row = v.rows[k];
       if (row.size() != 3 + v.n_log + (v.output_delay >= 0 ? 1 : 0)) { ++bad; continue; }
-      double u = c.step(row[0], row[1], double(k) * dt);
+      double u = c.step(&row[0], row[1], double(k) * dt);
       auto compare = [&](double got, double want) {
         double err = std::fabs(got - want);
         if (got == want) err = 0.0;  // equal infinities

@@ -22,6 +22,7 @@ DOMAINS: dict[str, str] = {
     "positive": "finite and > 0",
     "positive_inf": "> 0, +inf allowed (no limit / no integral action)",
     "nonneg": "finite and ≥ 0",
+    "nonneg_inf": "≥ 0, +inf allowed (no limit)",
     "fraction": "0 ≤ x < 1 (a filter pole e^{−Δt/T})",
     "nonzero": "finite and ≠ 0",
     "flag": "0 or 1",
@@ -42,6 +43,8 @@ def in_domain(value: float, domain: str, dt: float | None = None) -> bool:
         return value > 0.0
     if domain == "nonneg":
         return math.isfinite(value) and value >= 0.0
+    if domain == "nonneg_inf":
+        return value >= 0.0
     if domain == "fraction":
         return 0.0 <= value < 1.0
     if domain == "nonzero":
@@ -75,8 +78,10 @@ class ControllerCard:
         The :data:`DOMAINS` key of each entry of ``params``.
     n_params : (int, int)
         Fewest and most packed parameters.
-    log_names : tuple of str
-        The signals the step writes into ``log_out``, in order.
+    log_names : tuple of str or None
+        The signals the step writes into ``log_out``, in order; None when the scenario
+        names them (the state-feedback step: its ``ControllerModel.log_names``) and
+        ``log_count`` counts them from the parameters.
     state : int or callable
         Number of state entries (sims' ``state0`` size), or ``state(params) -> int``.
     state_names : str
@@ -87,6 +92,13 @@ class ControllerCard:
         What PROTOCOL.md says about the parameters beyond their names (may be empty).
     tail_domain : str
         Domain of the entries after ``params`` (variable layouts).
+    signals : int or callable
+        Measured signals the step reads (``y_meas`` entries, SET_CONTROLLER ``n_y``), or
+        ``signals(params) -> int``.
+    log_count : callable, optional
+        ``log_count(params) -> int`` when ``log_names`` is None.
+    max_log : int
+        Most logged signals (the firmware's log buffer); ``len(log_names)`` by default.
     """
 
     name: str
@@ -95,14 +107,21 @@ class ControllerCard:
     params: tuple[str, ...]
     domains: tuple[str, ...]
     n_params: tuple[int, int]
-    log_names: tuple[str, ...]
+    log_names: tuple[str, ...] | None
     state: int | Callable[[Sequence[float]], int]
     state_names: str
     equations: str
     layout: str = ""
     tail_domain: str = "real"
+    signals: int | Callable[[Sequence[float]], int] = 1
+    log_count: Callable[[Sequence[float]], int] | None = None
+    max_log: int = 0
 
     def __post_init__(self) -> None:
+        if (self.log_names is None) != (self.log_count is not None):
+            raise ValueError(f"card {self.name}: log names, or a log count from the params")
+        if self.log_names is not None:
+            object.__setattr__(self, "max_log", max(self.max_log, len(self.log_names)))
         if not self.name.isidentifier() or self.name != self.name.lower():
             raise ValueError(f"card {self.name!r}: the name is a lower-case identifier")
         if not 0 <= self.wire_id < 255:
@@ -132,6 +151,22 @@ class ControllerCard:
     def state_size(self, params: Sequence[float]) -> int:
         """Number of state entries the step uses with these packed parameters."""
         return self.state if isinstance(self.state, int) else int(self.state(params))
+
+    def n_log(self, params: Sequence[float]) -> int:
+        """Number of signals the step logs with these packed parameters."""
+        if self.log_names is not None:
+            return len(self.log_names)
+        assert self.log_count is not None
+        return int(self.log_count(params))
+
+    def n_signals(self, params: Sequence[float]) -> int:
+        """Measured signals the step reads with these packed parameters."""
+        return self.signals if isinstance(self.signals, int) else int(self.signals(params))
+
+    @property
+    def fixed_signals(self) -> int | None:
+        """The measured-signal count when it does not depend on the parameters."""
+        return self.signals if isinstance(self.signals, int) else None
 
     def domain(self, i: int) -> str:
         """Domain of packed parameter ``i``."""

@@ -2,12 +2,12 @@
 
 Collected from the ``CARDS`` each controller module declares (:mod:`.card`). The open loop
 of :mod:`.feedforward` has no card: the firmware has no controller that forwards the
-reference, so its scenarios (identification runs) are not run on a device. The steps of
-:data:`SIMULATION_ONLY` have none yet either: they need what the firmware does not have
-(several measured signals: protocol v3), and their scenarios say ``runnable: false``.
+reference, so its scenarios (identification runs) are not run on a device. A step of
+:data:`SIMULATION_ONLY` (none today) would have none either, with the reason, and its
+scenarios would say ``runnable: false``.
 
 >>> [c.name for c in CARDS]
-['cart_velocity', 'p', 'pi', 'ip', 'imc_p', 'mode_imc', 'pi_aw']
+['cart_velocity', 'p', 'pi', 'ip', 'imc_p', 'mode_imc', 'pi_aw', 'state_feedback']
 >>> by_name("pi_aw").dt_index
 4
 """
@@ -16,22 +16,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from . import cart_velocity, imc, mode_imc, pi_aw, pid
+from . import cart_velocity, imc, mode_imc, pi_aw, pid, state_feedback
 from .card import ControllerCard
 
 #: every card, ordered by wire id
 CARDS: tuple[ControllerCard, ...] = tuple(sorted(
-    (*cart_velocity.CARDS, *pid.CARDS, *imc.CARDS, *mode_imc.CARDS, *pi_aw.CARDS),
+    (*cart_velocity.CARDS, *pid.CARDS, *imc.CARDS, *mode_imc.CARDS, *pi_aw.CARDS,
+     *state_feedback.CARDS),
     key=lambda c: c.wire_id))
 
 if len({c.wire_id for c in CARDS}) != len(CARDS) or len({c.name for c in CARDS}) != len(CARDS):
     raise RuntimeError("two controller cards share a wire id or a name")
 
 #: steps that run in the simulation only, for now, and why (``module.function``: reason)
-SIMULATION_ONLY: dict[str, str] = {
-    "sims.controllers.state_feedback.state_feedback_step":
-        "measures r and θ: needs several measured signals (protocol v3, issue 10)",
-}
+SIMULATION_ONLY: dict[str, str] = {}
 
 _BY_NAME = {c.name: c for c in CARDS}
 _BY_ID = {c.wire_id: c for c in CARDS}

@@ -72,7 +72,7 @@ def controller(F, v0_gain: float, A_u, B_u, C_u, K, L: float, T: float, dt: floa
     if F.size != 4:
         raise ValueError(f"F must have 4 entries, not {F.size}")
     extra = ("x_i",) if F_i else MODEL_STATES if model is not None else ()
-    law = LinearLaw(("q_hat", "qdot_hat", "x_c", *extra), n_y=3)
+    law = LinearLaw(("q_hat", "qdot_hat", "x_c", *extra), n_y=2)  # [r, θ]: the encoders
     F_1, F_0 = 2.0 / T, 1.0 / T**2  # (5.15)
     r = law.y(0)
     q = law.y(0) + L * law.y(1)  # (7.4)

@@ -44,8 +44,12 @@ from numba import njit
 from ..blocks import rate_limited_lag_step, saturation
 from ..engine import ControllerModel, generated_module
 from ..signatures import CONTROLLER_STEP
+from .card import ControllerCard
 
 HEADER = 6
+#: the firmware's bounds (``controllers.hpp``): states ``1 + n_w ≤ 16``, measured signals
+#: ``n_y ≤ 4`` (TELEMETRY), logged signals, packed parameters (SET_CONTROLLER ``n:u8``)
+MAX_W, MAX_Y, MAX_LOG, MAX_PARAMS = 15, 4, 8, 240
 
 
 @njit(CONTROLLER_STEP, cache=True)
@@ -171,6 +175,27 @@ class LinearLaw:
              math.inf if u_max is None else float(u_max)],
             start, column, value]).astype(float)
         return ControllerModel(specialized_step(params), params, np.zeros(1 + self.n_w), names)
+
+
+def n_rows(params) -> int:
+    """Rows of the packed law: ``e``, the ``n_w`` updates, ``u``, the ``n_log`` logs."""
+    return int(params[0]) + int(params[2]) + 2
+
+
+CARDS = (
+    ControllerCard(
+        "state_feedback", 7, state_feedback_step,
+        ("n_w", "n_y", "n_log", "a_0", "rate·Δt", "u_max"),
+        ("layout", "layout", "layout", "fraction", "nonneg_inf", "positive_inf"),
+        (HEADER + 3, MAX_PARAMS), None, lambda p: 1 + int(p[0]), "[r_f, w (n_w)]",
+        "(7.30)(7.31), (8.2)(8.6), fig. 8.5, (16.25)–(16.27)",
+        "then `start` (n_rows + 1, n_rows = n_w + n_log + 2), `column` (nnz) and `value` "
+        "(nnz) of the sparse rows over `z = [w; y; r_f]`: `6 + n_rows + 1 + 2·nnz` values; "
+        f"`n_w ≤ {MAX_W}`, `1 ≤ n_y ≤ {MAX_Y}`, `n_log ≤ {MAX_LOG}`, `start` from 0 "
+        "non-decreasing to nnz, columns `< n_w + n_y + 1` (row 0 not the last); the log "
+        "names are the scenario's",
+        signals=lambda p: int(p[1]), log_count=lambda p: int(p[2]), max_log=MAX_LOG),
+)
 
 
 Pattern = tuple[int, int, int, tuple[int, ...], tuple[int, ...]]

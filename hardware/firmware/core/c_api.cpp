@@ -49,8 +49,9 @@ int cl_controller_step(int id, const double* params, size_t n_params, double* st
   cl::Validation v = cl::check_layout(cid, params, n_params);
   if (!v.ok()) return int(v.reason);
   double out_log[cl::kMaxLog];
-  u[0] = cl::controller_step(cid, params, state, y[0], r[0], out_log);
-  for (size_t i = 0; i < cl::kControllerInfo[cid].n_log; ++i) log[i] = out_log[i];
+  u[0] = cl::controller_step(cid, params, state, y, r[0], out_log);
+  const size_t n_log = cl::controller_log_size(cid, params, n_params);
+  for (size_t i = 0; i < n_log; ++i) log[i] = out_log[i];
   return 0;
 }
 
@@ -60,8 +61,16 @@ size_t cl_controller_state_size(int id, const double* params, size_t n_params) {
   return cl::controller_state_size(uint8_t(id), params, n_params);
 }
 
-size_t cl_controller_log_size(int id) {
-  return id < 0 || id >= cl::kNumControllers ? 0 : cl::kControllerInfo[id].n_log;
+size_t cl_controller_log_size(int id, const double* params, size_t n_params) {
+  if (id < 0 || id >= cl::kNumControllers) return 0;
+  if (!cl::check_layout(uint8_t(id), params, n_params).ok()) return 0;
+  return cl::controller_log_size(uint8_t(id), params, n_params);
+}
+
+size_t cl_controller_signal_count(int id, const double* params, size_t n_params) {
+  if (id < 0 || id >= cl::kNumControllers) return 0;
+  if (!cl::check_layout(uint8_t(id), params, n_params).ok()) return 0;
+  return cl::controller_signal_count(uint8_t(id), params, n_params);
 }
 
 int cl_controller_validate(int id, uint32_t dt_us, const double* params, size_t n_params,

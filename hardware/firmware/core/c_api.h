@@ -39,19 +39,22 @@ void cl_device_report_overrun(cl_device* dev);
 /* One firmware controller step outside a Device, for checking it against its sims card
  * (tests/test_controller_steps.py): exactly what a RUNNING device computes for the
  * controller output v of one sample, i.e. the card's njit
- * step(state, params, [y], [r], t, [u], log). `params` are the n_params packed parameters
+ * step(state, params, y, [r], t, [u], log). `params` are the n_params packed parameters
  * (not validated beyond their layout: see cl_controller_validate); `state` holds
- * cl_controller_state_size(...) entries and is updated in place; y[0], r[0] are the
- * measurement and the reference; u[0] gets the output and log[0 .. n_log-1] the card's
- * logged signals (n_log = cl_controller_log_size(id)). Returns 0, or a NAK reason
+ * cl_controller_state_size(...) entries and is updated in place; y[0 .. n_y-1]
+ * (n_y = cl_controller_signal_count(...)) the measured signals, r[0] the reference;
+ * u[0] gets the output and log[0 .. n_log-1] the card's
+ * logged signals (n_log = cl_controller_log_size(...)). Returns 0, or a NAK reason
  * (2 UNKNOWN_CONTROLLER, 3 BAD_PARAM_COUNT, 4 BAD_PARAM_VALUE for a mode_imc order that
  * does not fit the layout) without touching state, u or log. */
 int cl_controller_step(int id, const double* params, size_t n_params, double* state,
                        const double* y, const double* r, double* u, double* log);
 /* State entries the step of `id` uses with these params (0 for an unknown id). */
 size_t cl_controller_state_size(int id, const double* params, size_t n_params);
-/* Logged signals the step of `id` writes (0 for an unknown id). */
-size_t cl_controller_log_size(int id);
+/* Logged signals the step of `id` writes with these params, and the measured signals it
+ * reads (y[0 .. count-1]); 0 for an unknown id or a layout check_layout refuses. */
+size_t cl_controller_log_size(int id, const double* params, size_t n_params);
+size_t cl_controller_signal_count(int id, const double* params, size_t n_params);
 /* SET_CONTROLLER's validation of params at Δt = dt_us: 0 (accepted) or the NAK reason;
  * *detail (if not NULL) gets the offending parameter index, 0xFF for none. */
 int cl_controller_validate(int id, uint32_t dt_us, const double* params, size_t n_params,

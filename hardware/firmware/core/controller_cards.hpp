@@ -10,19 +10,21 @@
 namespace cl {
 
 enum ControllerId : uint8_t {
-  kCtrlCartVelocity = 0,  // cart_velocity: fig. 4.11, (4.6)(4.9)(4.15)(4.16)
-  kCtrlP = 1,             // p: (5.2)(5.17)
-  kCtrlPi = 2,            // pi: (5.8)(5.17)
-  kCtrlIp = 3,            // ip: (5.13)(5.17), fig. 5.9
-  kCtrlImcP = 4,          // imc_p: fig. 5.13, (5.20)–(5.24)
-  kCtrlModeImc = 5,       // mode_imc: figs. 2.2/2.3, 6.2/6.3, 13.3/13.4
-  kCtrlPiAw = 6,          // pi_aw: (3.10), fig. 13.9
-  kNumControllers = 7,
+  kCtrlCartVelocity = 0,   // cart_velocity: fig. 4.11, (4.6)(4.9)(4.15)(4.16)
+  kCtrlP = 1,              // p: (5.2)(5.17)
+  kCtrlPi = 2,             // pi: (5.8)(5.17)
+  kCtrlIp = 3,             // ip: (5.13)(5.17), fig. 5.9
+  kCtrlImcP = 4,           // imc_p: fig. 5.13, (5.20)–(5.24)
+  kCtrlModeImc = 5,        // mode_imc: figs. 2.2/2.3, 6.2/6.3, 13.3/13.4
+  kCtrlPiAw = 6,           // pi_aw: (3.10), fig. 13.9
+  kCtrlStateFeedback = 7,  // state_feedback: (7.30)(7.31), (8.2)(8.6), fig. 8.5, (16.25)–(16.27)
+  kNumControllers = 8,
 };
 
 constexpr uint8_t kImplicitDt = 0xFF;       // dt_index: Δt is not a packed parameter
 constexpr uint8_t kStateFromParams = 0xFF;  // n_state: the size depends on the params
-constexpr size_t kMaxLog = 4;  // logged signals of the longest card
+constexpr uint8_t kFromParams = 0xFF;       // n_y / n_log: the count is in the params
+constexpr size_t kMaxLog = 8;  // logged signals of the longest card
 
 struct ControllerInfo {
   uint8_t id;
@@ -31,32 +33,37 @@ struct ControllerInfo {
   uint8_t max_params;
   uint8_t dt_index;  // index of Δt in the packed params, kImplicitDt if implicit
   uint8_t n_state;   // state entries, kStateFromParams if they depend on the params
-  uint8_t n_log;     // signals the step logs (the sims card's log_names)
+  uint8_t n_log;     // signals the step logs (the sims card's log_names), or
+                     // kFromParams
+  uint8_t n_y;       // measured signals the step reads, or kFromParams
 };
 
 // Indexed by id.
 constexpr ControllerInfo kControllerInfo[kNumControllers] = {
     // [F_v, K_a, Δt] (3)
     //   state [y_prev, primed]; log ydot, v_1
-    {kCtrlCartVelocity, "cart_velocity", 3, 3, 2, 2, 2},
+    {kCtrlCartVelocity, "cart_velocity", 3, 3, 2, 2, 2, 1},
     // [F_1, F_0, v_max, Δt] (4)
     //   state [x_c]; log e, x_c, v1
-    {kCtrlP, "p", 4, 4, 3, 1, 3},
+    {kCtrlP, "p", 4, 4, 3, 1, 3, 1},
     // [F_1, F_0, v_max, Δt] (4)
     //   state [x_c]; log e, x_c, v1
-    {kCtrlPi, "pi", 4, 4, 3, 1, 3},
+    {kCtrlPi, "pi", 4, 4, 3, 1, 3, 1},
     // [F_1, F_0, v_max, Δt] (4)
     //   state [x_c]; log e, x_c, v1
-    {kCtrlIp, "ip", 4, 4, 3, 1, 3},
+    {kCtrlIp, "ip", 4, 4, 3, 1, 3, 1},
     // [F_1, v_max, a_f, Δt] (4)
     //   state [x_f, y_M]; log x_f, y_m, e_imc
-    {kCtrlImcP, "imc_p", 4, 4, 3, 2, 3},
+    {kCtrlImcP, "imc_p", 4, 4, 3, 2, 3, 1},
     // [n_2, F_1, 1/T(0), v_max, a_f, use_imc, e_max, 1/C_1, n, …] (12…48)
     //   state [x̂_2 (n₂), x_f, x_M (n)] (x̂_2 only without IMC); log v_l, z1_hat, x_f, y_m
-    {kCtrlModeImc, "mode_imc", 12, 48, kImplicitDt, kStateFromParams, 4},
+    {kCtrlModeImc, "mode_imc", 12, 48, kImplicitDt, kStateFromParams, 4, 1},
     // [K_P, T_I, v_max, 1/T_t, Δt] (5)
     //   state [I]; log e, I, u_l
-    {kCtrlPiAw, "pi_aw", 5, 5, 4, 1, 3},
+    {kCtrlPiAw, "pi_aw", 5, 5, 4, 1, 3, 1},
+    // [n_w, n_y, n_log, a_0, rate·Δt, u_max, …] (9…240)
+    //   state [r_f, w (n_w)]; log the scenario's (n_log ≤ 8)
+    {kCtrlStateFeedback, "state_feedback", 9, 240, kImplicitDt, kStateFromParams, kFromParams, kFromParams},
 };
 
 }  // namespace cl

@@ -154,7 +154,21 @@ size_t controller_state_size(uint8_t id, const double* p, size_t n) {
 double CartVelocityLoop::step(double y, double v0) {
   const double p[3] = {F_v, K_a, dt};
   double log[kMaxLog];
-  return controller_step(kCtrlCartVelocity, p, s, y, v0, log);
+  return controller_step(kCtrlCartVelocity, p, s, &y, v0, log);
+}
+
+size_t controller_log_size(uint8_t id, const double* p, size_t n) {
+  const ControllerInfo* info = controller_info(id);
+  if (!info) return 0;
+  if (info->n_log != kFromParams) return info->n_log;
+  return n > 2 ? size_t(p[2]) : 0;  // state_feedback: [n_w, n_y, n_log, ...]
+}
+
+size_t controller_signal_count(uint8_t id, const double* p, size_t n) {
+  const ControllerInfo* info = controller_info(id);
+  if (!info) return 0;
+  if (info->n_y != kFromParams) return info->n_y;
+  return n > 1 ? size_t(p[1]) : 0;  // state_feedback: [n_w, n_y, ...]
 }
 
 void Controller::configure(uint8_t id, uint32_t dt_us, const double* params, size_t n,
@@ -163,6 +177,8 @@ void Controller::configure(uint8_t id, uint32_t dt_us, const double* params, siz
   n_params_ = n;
   for (size_t i = 0; i < n; ++i) p_[i] = params[i];
   n_state_ = controller_state_size(id, params, n);
+  n_y_ = controller_signal_count(id, params, n);
+  n_log_ = controller_log_size(id, params, n);
   cascade_ = cascade && id != kCtrlCartVelocity;
   inner_.F_v = F_v;
   inner_.K_a = K_a;
@@ -177,20 +193,21 @@ void Controller::reset() {
   inner_.reset();
 }
 
-double Controller::step(double y, double r, double /*t*/) {
+double Controller::step(const double* y, double r, double /*t*/) {
   return actuate(y, output(y, r));
 }
 
-double Controller::output(double y, double r) {
+double Controller::output(const double* y, double r) {
   return controller_step(id_, p_, s_, y, r, log_);  // cart_velocity: r is v_0 (fig. 4.11)
 }
 
-double Controller::actuate(double y, double w) {
-  return cascade_ ? inner_.step(y, w) : w;
+double Controller::actuate(const double* y, double w) {
+  return cascade_ ? inner_.step(y[0], w) : w;
 }
 
-double controller_step(uint8_t id, const double* p, double* s, double y, double r,
+double controller_step(uint8_t id, const double* p, double* s, const double* ys, double r,
                        double* log) {
+  const double y = ys[0];  // the single-output controllers measure one signal
   switch (id) {
     case kCtrlCartVelocity: {  // cart_velocity.cart_velocity_step, fig. 4.11
       double F_v = p[0], K_a = p[1], dt = p[2];

@@ -15,7 +15,7 @@
 
 namespace cl {
 
-constexpr size_t kMaxParams = 64;
+constexpr size_t kMaxParams = 240;  // the state-feedback law's sparse rows (fig8.11: 120)
 constexpr size_t kMaxState = 16;
 constexpr int kModeImcMaxOrder = 4;  // n <= 4: 9 + 3 + 9 + 3 + 16 + 4 + 4 = 48 params
 
@@ -45,8 +45,9 @@ Validation check_layout(uint8_t id, const double* params, size_t n);
 
 // One step of controller `id` on packed params `p` (layout checked) and its state `s`
 // (controller_state_size entries, updated in place): the sims card's
-// step(s, p, [y], [r], t, [u], log). Returns u; writes the card's n_log signals to `log`.
-double controller_step(uint8_t id, const double* p, double* s, double y, double r,
+// step(s, p, y, [r], t, [u], log) with the measured signals y[0 .. n_y-1]
+// (controller_signal_count). Returns u; writes the card's n_log signals to `log`.
+double controller_step(uint8_t id, const double* p, double* s, const double* y, double r,
                        double* log);
 
 // Velocity feedback + gain compensation of fig. 4.11 as the Arduino program runs it:
@@ -68,27 +69,29 @@ class Controller {
   void configure(uint8_t id, uint32_t dt_us, const double* params, size_t n,
                  bool cascade, double F_v, double K_a);
   void reset();                                // state to zero (sims' state0)
-  // One sample without an output delay: actuate(y, output(y, r)).
-  double step(double y, double r, double t);
+  // One sample without an output delay: actuate(y, output(y, r)); y has n_y() entries.
+  double step(const double* y, double r, double t);
   // The controller output v of this sample (after the controller's own saturation): the
   // outer loop's v_0 when cascaded, the driver voltage of the cart_velocity controller.
-  double output(double y, double r);
+  double output(const double* y, double r);
   // What goes to the actuator for the (possibly delayed) controller output w: the fig. 4.11
   // velocity loop u = F_v (w/K_a − ẏ) when cascaded (it runs every sample, it is part of
-  // the compensated plant), else w itself.
-  double actuate(double y, double w);
+  // the compensated plant), else w itself. The loop measures y[0] (the cart position).
+  double actuate(const double* y, double w);
   bool cascade() const { return cascade_; }
   bool configured() const { return configured_; }
   uint8_t id() const { return id_; }
   const double* state() const { return s_; }
   const double* log() const { return log_; }  // the sims LOG_NAMES signals of the last step
   size_t n_state() const { return n_state_; }
+  size_t n_y() const { return n_y_; }      // measured signals the step reads
+  size_t n_log() const { return n_log_; }
 
  private:
   double p_[kMaxParams] = {};
   double s_[kMaxState] = {};
   double log_[kMaxLog] = {};
-  size_t n_params_ = 0, n_state_ = 0;
+  size_t n_params_ = 0, n_state_ = 0, n_y_ = 1, n_log_ = 0;
   uint8_t id_ = 0xFF;
   bool configured_ = false;
   bool cascade_ = false;
@@ -97,5 +100,8 @@ class Controller {
 
 // Number of controller states sims allocates (state0 size) for these params.
 size_t controller_state_size(uint8_t id, const double* params, size_t n);
+// Signals the step logs / measured signals it reads, for these (layout-checked) params.
+size_t controller_log_size(uint8_t id, const double* params, size_t n);
+size_t controller_signal_count(uint8_t id, const double* params, size_t n);
 
 }  // namespace cl

@@ -266,7 +266,7 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
   const double t = double(k_) * dt;  // sims: t = arange(n) * dt
   const double r = ref_.at(t);
   // controller output v (after its own saturation); the controller sees its own undelayed v
-  const double v = ctrl_.output(y, r);
+  const double v = ctrl_.output(&y, r);
   const bool hard_limit = limits_.u_fault > 0.0;
   // Checked before v enters the delay line (so a bad value never reaches the actuator).
   // Without the cascade v is the future actuator value: the hard limit applies to it now.
@@ -277,7 +277,7 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
   }
   // dead time made by the program: v of N samples ago (0 for the first N samples)
   const double w = delay_.step(v);
-  double u = ctrl_.actuate(y, w);  // cascade: fig. 4.11 velocity loop on the delayed v_0
+  double u = ctrl_.actuate(&y, w);  // cascade: fig. 4.11 velocity loop on the delayed v_0
   if (!finite(u) || (hard_limit && std::fabs(u) > limits_.u_fault)) {
     fault(FaultCode::kOutputLimit, u);
     return output_;
