@@ -28,7 +28,15 @@ kind            scenario the plant is from  what
 ``tank``        ``fig13.5`` (ch. 12/13)     closed (integrating) tank with the physical
                                             level limits ``[0, H]``; the dead time is
                                             the firmware's
+``pendulum``    ``fig7.6`` (ch. 7, 8)       inverted pendulum (7.1)–(7.3) on the
+                                            velocity-loop cart ``v_0 → [r, θ]``, two
+                                            encoders; it falls beyond ±π/2
+``two_wheel``   ``fig16.5`` (ch. 16)        two-wheeled inverted pendulum (16.7)(16.8)
+                                            with its wheel loop, ``v → [r, θ]``
 ==============  ==========================  ==========================================
+
+A kind measures ``len(signals)`` outputs of the plant (``y[0 .. n-1]``, the SET_CONTROLLER
+``n_y`` of its scenarios), each with the state window the app asks the firmware for.
 """
 
 from __future__ import annotations
@@ -40,6 +48,7 @@ import numpy as np
 
 from sims.blocks import quantize
 from sims.engine import plant_integrator
+from sims.plants.pendulum import FALLEN_ANGLE, RAIL_HALF_LENGTH
 from sims.runner import resolve_plant
 from sims.scenarios import get_scenario
 
@@ -60,6 +69,25 @@ class PlantKind:
     unit_y: str
     unit_u: str
     description: dict[str, str] = field(default_factory=dict)
+    # the measured signals as the scenario names them (None: its output signal), and the
+    # state windows of those after the first
+    signals: tuple[str, ...] | None = None
+    more_windows: tuple[tuple[float, float], ...] = ()
+    apparatus: str = ""  # the apparatus a real board for it reports ("" = the kind's name)
+
+    @property
+    def n_signals(self) -> int:
+        """Measured signals (sensors) of the apparatus."""
+        return 1 if self.signals is None else len(self.signals)
+
+    @property
+    def windows(self) -> tuple[tuple[float, float], ...]:
+        """One state window per measured signal."""
+        return (self.y_window, *self.more_windows)
+
+    @property
+    def apparatus_name(self) -> str:
+        return self.apparatus or self.name
 
 
 KINDS: dict[str, PlantKind] = {
@@ -70,7 +98,7 @@ KINDS: dict[str, PlantKind] = {
         "cart_delay", "fig6.5", {}, (-TRACK_END, TRACK_END), 3.3, "m", "V", {
             "ja": "駆動電圧 v で動く台車 k/s (第 6 章、むだ時間はファームウェアが作る)",
             "en": "cart k/s driven by the voltage v (ch. 6; the firmware makes the dead "
-                  "time)"}),
+                  "time)"}, apparatus="cart"),
     "rc": PlantKind("rc", "fig2.4", {}, (-1.0, 6.0), 10.0, "V", "V", {
         "ja": "むだ時間のある RC 回路 2 次遅れ系 (第 1〜3 章)",
         "en": "second-order RC circuit with dead time (ch. 1–3)"}),
@@ -78,6 +106,17 @@ KINDS: dict[str, PlantKind] = {
                       "V", {
                           "ja": "水位制限のある積分型タンク (第 12/13 章)",
                           "en": "integrating water tank with level limits (ch. 12/13)"}),
+    # the run stops where the lecture's does: θ beyond ±π/2 (fallen) or the cart at its rail
+    "pendulum": PlantKind(
+        "pendulum", "fig7.6", {}, (-RAIL_HALF_LENGTH, RAIL_HALF_LENGTH), 1.0, "m", "m/s", {
+            "ja": "速度フィードバックの台車に載った倒立振子 (第 7・8 章、v_0 → [r, θ])",
+            "en": "inverted pendulum on the velocity-loop cart (ch. 7, 8; v_0 → [r, θ])"},
+        ("r_cart", "theta"), ((-FALLEN_ANGLE, FALLEN_ANGLE),)),
+    "two_wheel": PlantKind(
+        "two_wheel", "fig16.5", {}, (-RAIL_HALF_LENGTH, RAIL_HALF_LENGTH), 10.0, "m", "m/s", {
+            "ja": "二輪倒立振子 (第 16 章、v → [r, θ])",
+            "en": "two-wheeled inverted pendulum (ch. 16; v → [r, θ])"},
+        ("r_wheel", "theta"), ((-FALLEN_ANGLE, FALLEN_ANGLE),)),
 }
 
 
@@ -122,8 +161,10 @@ class VirtualPlant:
         self.out_delay = int(setup.out_delay)
         s = setup.sensor
         ny = p.ny
-        self.offset = float(np.asarray(s.offset, float)[0]) if s is not None else 0.0
-        self.quant = float(np.asarray(s.quantization, float)[0]) if s is not None else 0.0
+        self.offset = np.broadcast_to(np.asarray(s.offset, float), (ny,)).copy() \
+            if s is not None else np.zeros(ny)
+        self.quant = np.broadcast_to(np.asarray(s.quantization, float), (ny,)).copy() \
+            if s is not None else np.zeros(ny)
         self.noise_std = np.asarray(s.noise_std, float) if s is not None else np.zeros(ny)
         self.noise_seed = int(s.noise_seed) if s is not None else 0
         self.ny = ny
@@ -148,18 +189,25 @@ class VirtualPlant:
     # ------------------------------------------------------------------ sample
 
     def measure(self) -> float:
-        """The sensor reading at the current sample (engine order: output, delay, sensor)."""
+        """The first sensor reading at the current sample (engine order: output, delay,
+        sensor)."""
+        return self.measure_all()[0]
+
+    def measure_all(self) -> list[float]:
+        """Every sensor reading of the kind's measured signals at the current sample."""
         self.model.output(self.x, self.ua, self.pp, self.y)
-        yv = float(self.y[0])
-        if self.out_delay > 0:
+        n = self.kind.n_signals
+        ys = [float(v) for v in self.y[:n]]
+        if self.out_delay > 0:  # single-output kinds only (a measured dead time)
             old = float(self.ybuf[self.yi])
-            self.ybuf[self.yi] = yv
+            self.ybuf[self.yi] = ys[0]
             self.yi = (self.yi + 1) % self.out_delay
-            yv = old
-        noise = 0.0
+            ys[0] = old
+        noise = np.zeros(self.ny)
         if self.rng is not None:
-            noise = float(self.rng.standard_normal(self.ny)[0] * self.noise_std[0])
-        return float(quantize(yv + self.offset + noise, self.quant))
+            noise = self.rng.standard_normal(self.ny) * self.noise_std
+        return [float(quantize(ys[i] + self.offset[i] + noise[i], self.quant[i]))
+                for i in range(n)]
 
     def advance(self, u: float) -> None:
         """Integrate over one Δt with the actuator value ``u`` held (the firmware's output,

@@ -1,4 +1,4 @@
-"""Host side of the Control Lab serial protocol v2 (``hardware/PROTOCOL.md``).
+"""Host side of the Control Lab serial protocol v3 (``hardware/PROTOCOL.md``).
 
 Framing (COBS + CRC-16/CCITT-FALSE, 0x00 delimiter), message builders for the host →
 device commands and decoders for the device → host replies. The firmware core
@@ -13,16 +13,26 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from enum import IntEnum
 
-PROTOCOL_VERSION = 2
-MAX_PAYLOAD = 512
-#: longest output delay line N of firmware 0.2 (samples of f64: 32 KB of the Due's SRAM)
+PROTOCOL_VERSION = 3
+MAX_PAYLOAD = 2048
+#: longest output delay line N of firmware 0.3 (samples of f64: 32 KB of the Due's SRAM)
 MAX_OUTPUT_DELAY = 4096
-#: sample periods firmware 0.2 accepts (HELLO_REPLY dt_min_us, dt_max_us)
+#: sample periods firmware 0.3 accepts (HELLO_REPLY dt_min_us, dt_max_us)
 DT_MIN_US, DT_MAX_US = 250, 100_000
-FIRMWARE_VERSION = "control-lab-fw 0.2.0"
-#: TELEMETRY sample: t_us:u32 y:f32 v:f32 u:f32 r:f32 flags:u8
-TELEMETRY_SAMPLE = struct.Struct("<IffffB")
-TELEMETRY_HEADER = 9
+#: measured signals per TELEMETRY sample (HELLO_REPLY max_signals)
+MAX_SIGNALS = 4
+FIRMWARE_VERSION = "control-lab-fw 0.3.0"
+#: TELEMETRY header: seq:u32 first_sample:u32 n:u8 n_y:u8
+TELEMETRY_HEADER = 10
+
+
+def telemetry_sample(n_y: int) -> struct.Struct:
+    """A TELEMETRY sample with ``n_y`` measured signals:
+    ``t_us:u32 y:f32[n_y] v:f32 u:f32 r:f32 flags:u8``."""
+    return struct.Struct(f"<I{n_y}ffffB")
+
+
+TELEMETRY_SAMPLE = telemetry_sample(1)
 MAX_DECODED = MAX_PAYLOAD + 4
 MAX_ENCODED = MAX_DECODED + MAX_DECODED // 254 + 1
 
@@ -89,10 +99,12 @@ class Nak(IntEnum):
     BAD_LIMITS = 12
     BAD_REFERENCE = 13
     BAD_DELAY = 14
+    BAD_VERSION = 15
+    BAD_SIGNALS = 16
 
 
 class Controller(IntEnum):
-    """Controller ids of firmware 0.2 (packed layouts: PROTOCOL.md §5).
+    """Controller ids of firmware 0.3 (packed layouts: PROTOCOL.md §5).
 
     The ids are the wire ids of the sims controller cards (``sims/controllers/cards.py``);
     ``tests/test_controller_cards.py`` checks this enum against them, so the codec stays
@@ -106,6 +118,7 @@ class Controller(IntEnum):
     IMC_P = 4
     MODE_IMC = 5
     PI_AW = 6
+    STATE_FEEDBACK = 7
 
 
 class Ref(IntEnum):
@@ -237,27 +250,36 @@ def hello(version: int = PROTOCOL_VERSION) -> bytes:
 
 def set_controller(controller: int, dt_us: int, params: Sequence[float],
                    cascade: tuple[float, float] | None = None,
-                   output_delay: int = 0) -> bytes:
-    """SET_CONTROLLER payload (v2).
+                   output_delay: int = 0, n_y: int = 1) -> bytes:
+    """SET_CONTROLLER payload (v3).
 
     ``cascade=(F_v, K_a)`` routes the output through fig. 4.11; ``output_delay`` is N, the
     samples the controller output is delayed by before it reaches the actuator (the plant's
-    dead time ``L = NΔt`` made by the program), ``0 ≤ N ≤ MAX_OUTPUT_DELAY``.
+    dead time ``L = NΔt`` made by the program), ``0 ≤ N ≤ MAX_OUTPUT_DELAY``; ``n_y`` the
+    measured signals the controller reads (its card's count for these params).
     """
     if not 0 <= int(output_delay) <= 0xFFFF:
         raise ValueError(f"output_delay {output_delay} does not fit u16")
+    if len(params) > 255:
+        raise ValueError(f"{len(params)} parameters: SET_CONTROLLER carries at most 255")
     flags = FLAG_CASCADE_VELOCITY_LOOP if cascade else 0
-    out = struct.pack("<BBIHB", controller, flags, dt_us, int(output_delay), len(params))
+    out = struct.pack("<BBIHBB", controller, flags, dt_us, int(output_delay), int(n_y),
+                      len(params))
     out += struct.pack(f"<{len(params)}d", *params)
     if cascade:
         out += struct.pack("<2d", *cascade)
     return out
 
 
-def set_limits(u_max: float, y_min: float, y_max: float, u_fault: float = 0.0,
+def set_limits(u_max: float, windows: Sequence[tuple[float, float]], u_fault: float = 0.0,
                watchdog_ms: int = 200) -> bytes:
-    """SET_LIMITS payload."""
-    return struct.pack("<4dH", u_max, u_fault, y_min, y_max, watchdog_ms)
+    """SET_LIMITS payload (v3): the clamp, the hard limit, the watchdog and one state window
+    ``(y_min, y_max)`` per measured signal (``y_0`` first; none, or fewer than the signals,
+    leaves the others unchecked but for finiteness)."""
+    out = struct.pack("<2dHB", u_max, u_fault, watchdog_ms, len(windows))
+    for lo, hi in windows:
+        out += struct.pack("<2d", lo, hi)
+    return out
 
 
 def set_reference(kind: int, a: float, b: float = 0.0) -> bytes:
@@ -271,8 +293,9 @@ def set_reference(kind: int, a: float, b: float = 0.0) -> bytes:
 
 @dataclass(frozen=True)
 class Sample:
-    """One telemetry sample: ``v`` the controller output, ``u`` the actuator value (``v``
-    delayed by the output delay N, then clamped)."""
+    """One telemetry sample: ``y`` the first measured signal (``ys`` all of them), ``v`` the
+    controller output, ``u`` the actuator value (``v`` delayed by the output delay N, then
+    clamped)."""
 
     t_us: int
     y: float
@@ -280,6 +303,7 @@ class Sample:
     u: float
     r: float
     flags: int
+    ys: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -293,13 +317,15 @@ class Telemetry:
 
 def parse_telemetry(payload: bytes) -> Telemetry:
     """Decode a TELEMETRY payload."""
-    seq, first, n = struct.unpack_from("<IIB", payload)
-    size = TELEMETRY_SAMPLE.size
-    if len(payload) != TELEMETRY_HEADER + size * n:
+    seq, first, n, n_y = struct.unpack_from("<IIBB", payload)
+    layout = telemetry_sample(n_y)
+    if not 1 <= n_y <= MAX_SIGNALS or len(payload) != TELEMETRY_HEADER + layout.size * n:
         raise ValueError("bad TELEMETRY length")
-    samples = tuple(Sample(*TELEMETRY_SAMPLE.unpack_from(payload, TELEMETRY_HEADER + size * i))
-                    for i in range(n))
-    return Telemetry(seq, first, samples)
+    samples = []
+    for i in range(n):
+        t_us, *ys, v, u, r, flags = layout.unpack_from(payload, TELEMETRY_HEADER + layout.size * i)
+        samples.append(Sample(t_us, ys[0], v, u, r, flags, tuple(ys)))
+    return Telemetry(seq, first, tuple(samples))
 
 
 @dataclass(frozen=True)
@@ -314,6 +340,9 @@ class HelloReply:
     state: State
     controllers: dict[str, tuple[int, int, int, int]]  # name -> (id, min, max, dt index)
     max_output_delay: int = 0  # v2: longest output delay N (0 from a v1 device)
+    max_signals: int = 1  # v3: measured signals per sample
+    sensors: int = 1  # v3: the apparatus's sensors
+    apparatus: str = ""  # v3: what the board is wired to ("cart", "pendulum", ...)
 
 
 def parse_hello_reply(payload: bytes) -> HelloReply:
@@ -330,8 +359,13 @@ def parse_hello_reply(payload: bytes) -> HelloReply:
         controllers[payload[i:i + name_len].decode()] = (cid, lo, hi, dt_index)
         i += name_len
     max_delay = struct.unpack_from("<H", payload, i)[0] if len(payload) >= i + 2 else 0
+    i += 2
+    max_signals, sensors, apparatus = 1, 1, ""
+    if len(payload) >= i + 3:  # v3
+        max_signals, sensors, name_len = payload[i], payload[i + 1], payload[i + 2]
+        apparatus = payload[i + 3:i + 3 + name_len].decode()
     return HelloReply(version, firmware, dt_min, dt_max, max_payload, State(state),
-                      controllers, max_delay)
+                      controllers, max_delay, max_signals, sensors, apparatus)
 
 
 @dataclass(frozen=True)

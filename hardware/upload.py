@@ -31,7 +31,10 @@ from sims.scenarios import get_scenario
 from sims.scenarios.base import FrequencyData, Scenario, Setup
 
 #: sims scenario plant -> virtual plant kind (its default limits and its virtual port)
-PLANT_KINDS = {"cart": "cart", "cart_delay": "cart_delay", "rc2_delay": "rc", "tank": "tank"}
+PLANT_KINDS = {"cart": "cart", "cart_delay": "cart_delay", "rc2_delay": "rc", "tank": "tank",
+               "cart_pendulum": "pendulum", "two_wheel": "two_wheel"}
+#: apparatus names a board may report without saying what it is wired to
+ANY_APPARATUS = ("", "generic")
 
 LIMIT_KEYS = ("u_max", "u_fault", "y_min", "y_max", "watchdog_ms")
 #: SET_LIMITS of a plant without a kind: only the firmware's own defaults
@@ -68,6 +71,9 @@ class Upload:
     n_samples: int
     signal_map: dict[str, str] = field(default_factory=dict)
     output_delay: int = 0  # N: controller output -> actuator delay of the firmware
+    n_y: int = 1  # measured signals (SET_CONTROLLER n_y, values per TELEMETRY sample)
+    #: SET_LIMITS state window of each measured signal (``limits`` y_min/y_max: the first)
+    windows: list[tuple[float, float]] = field(default_factory=list)
 
     def meta(self) -> dict[str, Any]:
         kind, a, b = self.reference
@@ -79,21 +85,25 @@ class Upload:
             "output_delay_samples": self.output_delay,
             "reference": {"kind": pr.Ref(kind).name.lower(), "a": a, "b": b},
             "limits": encoding.clean(self.limits),
+            "windows": encoding.clean([list(w) for w in self.windows]),
+            "n_y": self.n_y,
             "n_target": self.n_samples, "signal_map": self.signal_map,
         }
 
 
 def firmware_hello() -> pr.HelloReply:
-    """The HELLO_REPLY of the firmware this app ships (0.2), from the controller cards.
+    """The HELLO_REPLY of the firmware this app ships (0.3), from the controller cards.
 
-    What a real device answers once flashed with ``hardware/firmware``; the scenario list
-    uses it to say which scenarios a real device can run before one is connected
-    (``tests/test_controller_cards.py`` compares it with the core's own reply).
+    What a real device answers once flashed with ``hardware/firmware``, before one knows
+    what it is wired to (the sketch's apparatus: here "generic", every sensor); the
+    scenario list uses it to say which scenarios a real device can run before one is
+    connected (``tests/test_controller_cards.py`` compares it with the core's own reply).
     """
     controllers = {c.name: (c.wire_id, c.n_params[0], c.n_params[1],
                             0xFF if c.dt_index is None else c.dt_index) for c in CARDS}
     return pr.HelloReply(pr.PROTOCOL_VERSION, pr.FIRMWARE_VERSION, pr.DT_MIN_US, pr.DT_MAX_US,
-                         pr.MAX_PAYLOAD, pr.State.DISARMED, controllers, pr.MAX_OUTPUT_DELAY)
+                         pr.MAX_PAYLOAD, pr.State.DISARMED, controllers, pr.MAX_OUTPUT_DELAY,
+                         pr.MAX_SIGNALS, pr.MAX_SIGNALS, "generic")
 
 
 def reference_generator(spec: ReferenceSpec | None, ref: np.ndarray, dt: float
@@ -160,6 +170,16 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
     if not lo <= len(packed) <= hi:
         raise UploadError(f"controller {name!r} takes {lo}…{hi} parameters; the scenario "
                           f"builds {len(packed)}")
+    kind = KINDS.get(PLANT_KINDS.get(sc.plant, ""))
+    wired = hello.apparatus
+    if virtual_kind is None and kind is not None and wired not in ANY_APPARATUS \
+            and wired != kind.apparatus_name:
+        raise UploadError(f"this device is wired to the {wired!r} apparatus; {sc.id} runs on "
+                          f"the {kind.apparatus_name!r} ({kind.description['en']})")
+    n_y = card.n_signals(packed)
+    if n_y > hello.sensors or n_y > hello.max_signals:
+        raise UploadError(f"{sc.id} measures {n_y} signals; the device's apparatus "
+                          f"{wired or '?'!r} has {hello.sensors} sensor(s)")
     dt = float(sc.dt)
     dt_us = int(round(dt * 1e6))
     if not hello.dt_min_us <= dt_us <= hello.dt_max_us:
@@ -186,15 +206,20 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
         if key not in LIMIT_KEYS:
             raise UploadError(f"unknown limit {key!r} (allowed: {', '.join(LIMIT_KEYS)})")
         lim[key] = float(value)
+    # the first window is y_min/y_max (overridable); the kind's others follow, one per signal
+    more = list(kind.more_windows[:n_y - 1]) if kind is not None else []
+    windows = [(lim["y_min"], lim["y_max"]), *more]
     n = int(round(duration / dt)) + 1
     u_signal = "u" if casc else sc.input_signal
     # the firmware records the actuator, i.e. the controller output after the dead time:
     # compare it with the simulation's delayed input where the scenario draws one
     if n_delay > 0 and f"{u_signal}_delayed" in {sig.name for sig in sc.signals}:
         u_signal = f"{u_signal}_delayed"
+    measured = kind.signals if kind is not None and kind.signals else (sc.output_signal,)
+    signal_map = {("y" if i == 0 else f"y{i}"): measured[i] for i in range(n_y)}
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
-                  reference, lim, n, {"y": sc.output_signal, "u": u_signal,
-                                      "r": sc.reference_signal}, n_delay)
+                  reference, lim, n, {**signal_map, "u": u_signal, "r": sc.reference_signal},
+                  n_delay, n_y, windows)
 
 
 def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[str, Any] | None,

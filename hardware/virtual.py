@@ -65,6 +65,7 @@ def load_core(build: bool = True) -> ctypes.CDLL:
         vp, sz, u8p = ctypes.c_void_p, ctypes.c_size_t, ctypes.c_char_p
         so.cl_device_new.restype = vp
         so.cl_device_free.argtypes = [vp]
+        so.cl_device_set_apparatus.argtypes = [vp, ctypes.c_char_p, ctypes.c_uint8]
         so.cl_device_feed.argtypes = [vp, u8p, sz]
         so.cl_device_feed.restype = ctypes.c_double
         so.cl_device_tick.argtypes = [vp, ctypes.c_uint32, ctypes.POINTER(ctypes.c_double),
@@ -108,7 +109,9 @@ class VirtualDevice:
     Parameters
     ----------
     plant : str
-        ``cart``, ``rc`` or ``tank`` (:data:`hardware.plants.KINDS`).
+        ``cart``, ``cart_delay``, ``rc``, ``tank``, ``pendulum`` or ``two_wheel``
+        (:data:`hardware.plants.KINDS`); the device reports it as its apparatus, with the
+        kind's sensors (a pendulum measures ``[r, θ]``).
     speed : float
         Wall-clock speed factor (1 = real time).
     realism : dict, optional
@@ -144,8 +147,8 @@ class VirtualDevice:
         fl = fcntl.fcntl(self.master, fcntl.F_GETFL)
         fcntl.fcntl(self.master, fcntl.F_SETFL, fl | os.O_NONBLOCK)
         self.port = os.ttyname(self.slave)
-        self.dev = self.so.cl_device_new()
-        self._y = (ctypes.c_double * 1)()
+        self.dev = self._new_core()
+        self._y = (ctypes.c_double * self.plant.kind.n_signals)()
         self._rxbuf = ctypes.create_string_buffer(16384)
         self._out = bytearray()
         self._lock = threading.Lock()
@@ -165,6 +168,12 @@ class VirtualDevice:
         self._state = 0
         self._thread = threading.Thread(target=self._run, name=f"virtual-{plant}",
                                         daemon=True)
+
+    def _new_core(self) -> Any:
+        dev = self.so.cl_device_new()
+        kind = self.plant.kind
+        self.so.cl_device_set_apparatus(dev, kind.apparatus_name.encode(), kind.n_signals)
+        return dev
 
     # ------------------------------------------------------------------ lifecycle
 
@@ -230,7 +239,7 @@ class VirtualDevice:
     def reset(self) -> None:
         """Reset the device: the core is re-created (DISARMED, clock 0), the run is over."""
         with self._lock:
-            old, self.dev = self.dev, self.so.cl_device_new()
+            old, self.dev = self.dev, self._new_core()
             if old:
                 self.so.cl_device_free(old)
             self.clock_us = 0
@@ -328,8 +337,10 @@ class VirtualDevice:
         with self._lock:
             if have_prev:
                 plant.advance(float(self.so.cl_device_output(self.dev)))
-            self._y[0] = plant.measure()
-            self.so.cl_device_tick(self.dev, self.clock_us & 0xFFFFFFFF, self._y, 1)
+            for i, value in enumerate(plant.measure_all()):
+                self._y[i] = value
+            self.so.cl_device_tick(self.dev, self.clock_us & 0xFFFFFFFF, self._y,
+                                   len(self._y))
             state = int(self.so.cl_device_state(self.dev))
         if state != self._state:
             self._state = state
@@ -388,7 +399,8 @@ class VirtualDevice:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m hardware.virtual cart [--speed 1] [--dead-zone 0.12]``."""
+    """``python -m hardware.virtual cart [--speed 1] [--dead-zone 0.12]`` (or ``pendulum``,
+    ``two_wheel``, ...)."""
     from .plants import KINDS
 
     ap = argparse.ArgumentParser(prog="python -m hardware.virtual",

@@ -55,10 +55,10 @@ def _disconnect(client: TestClient, dev: str, lease: str) -> None:
     client.post(f"/api/hardware/{dev}/disconnect", json={"lease": lease})
 
 
-def _run(client: TestClient, dev: str, lease: str, duration: float = 2.0, **extra: Any
-         ) -> str:
+def _run(client: TestClient, dev: str, lease: str, duration: float = 2.0,
+         scenario: str = "fig5.14", **extra: Any) -> str:
     r = client.post(f"/api/hardware/{dev}/run", json={
-        "scenario": "fig5.14", "duration": duration, "lease": lease, **extra})
+        "scenario": scenario, "duration": duration, "lease": lease, **extra})
     assert r.status_code == 200, r.text
     return r.json()["run"]
 
@@ -180,6 +180,85 @@ def test_fig65_dead_time_in_firmware(client: TestClient) -> None:
         _disconnect(client, dev, lease)
 
 
+def test_fig76_pendulum_end_to_end(client: TestClient) -> None:
+    """Fig. 7.6 on virtual:pendulum: the state feedback with its observer runs in the
+    firmware on the two encoders [r, θ]; every sample arrives (no lost frame, no GAP), over
+    the websocket too, and the recording is the simulation of the same run."""
+    dev, lease = _connect(client, port="virtual:pendulum")
+    try:
+        assert _svc(client).devices[dev].hello.apparatus == "pendulum"
+        with client.websocket_connect(f"/ws/hardware/{dev}") as ws:
+            run = _run(client, dev, lease, duration=8.0, scenario="fig7.6")
+            seen: list[int] = []
+            while True:
+                msg = ws.receive_json()
+                if msg["type"] == "telemetry" and msg["run"] == run:
+                    assert set(msg["signals"]) == {"y", "y1", "u", "r"}
+                    seen += range(msg["seq_first"], msg["seq_first"] + msg["n"])
+                if msg["type"] == "run_end":
+                    break
+        assert seen == list(range(8001))  # gap-free, in order
+        meta = _wait(lambda: _ended(client, run))
+        assert meta["status"] == "completed" and meta["n_samples"] == 8001, meta
+        assert (meta["lost_frames"], meta["gap_flags"]) == (0, 0)
+        assert meta["n_y"] == 2 and meta["controller"] == "state_feedback"
+        assert meta["windows"][1] == [-np.pi / 2, np.pi / 2]  # the fallen pendulum stops it
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=9000").json()
+        assert detail["signal_map"] == {"y": "r_cart", "y1": "theta", "u": "v0", "r": "r_0"}
+        sim = detail["simulation"]
+        for dev_name, name in (("y", "r_cart"), ("y1", "theta"), ("u", "v0")):
+            rec = np.asarray(detail["signals"][dev_name])
+            want = np.interp(detail["t"], sim["t"], sim["signals"][name])
+            # float32 telemetry of the same double-precision loop
+            np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+        theta = np.asarray(detail["signals"]["y1"])
+        assert 1e-3 < np.abs(theta).max() < 0.2  # it balanced while the cart moved
+        lines = client.get(f"/api/hardware/runs/{run}.csv").text.strip().splitlines()
+        assert lines[1] == "k,t,t_device,y,u,r,flags,y1" and len(lines) == 8001 + 2
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_pendulum_falls_and_the_firmware_stops_it(client: TestClient) -> None:
+    """A right-half-plane pole: the pendulum falls, the firmware's θ window (±π/2) faults
+    the run at once; what was recorded up to the fall is kept."""
+    dev, lease = _connect(client, port="virtual:pendulum")
+    try:
+        poles = [[-5.0, 0.0], [-5.0, 0.0], [-6.22, 0.0], [0.5, 0.0]]
+        r = client.post(f"/api/hardware/{dev}/run", json={
+            "scenario": "fig7.6", "duration": 20.0, "lease": lease,
+            "params": {"poles": poles}})
+        assert r.status_code == 200, r.text
+        meta = _wait(lambda: _ended(client, r.json()["run"]), timeout=30)
+        assert (meta["status"], meta["end_reason"]) == ("aborted", "fault:state_limit"), meta
+        assert 0 < meta["n_samples"] < 20001
+        fault = next(f for f in meta["faults"] if f["code"] == "state_limit")
+        assert abs(fault["value"]) > np.pi / 2
+        # a cart board is no pendulum: the run is refused before anything is sent
+        r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14",
+                                                          "lease": lease})
+        assert r.status_code == 422 and "plant" in r.json()["detail"]
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_fig165_two_wheel_end_to_end(client: TestClient) -> None:
+    """Fig. 16.5 on virtual:two_wheel: the recording is the simulation."""
+    dev, lease = _connect(client, port="virtual:two_wheel")
+    try:
+        run = _run(client, dev, lease, duration=5.0, scenario="fig16.5")
+        meta = _wait(lambda: _ended(client, run), timeout=30)
+        assert meta["status"] == "completed" and meta["n_samples"] == 5001, meta
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=6000").json()
+        sim = detail["simulation"]
+        for dev_name, name in (("y", "r_wheel"), ("y1", "theta")):
+            rec = np.asarray(detail["signals"][dev_name])
+            want = np.interp(detail["t"], sim["t"], sim["signals"][name])
+            np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+    finally:
+        _disconnect(client, dev, lease)
+
+
 def test_lease_second_client_watches(client: TestClient) -> None:
     dev, lease = _connect(client)
     try:
@@ -263,11 +342,11 @@ def test_refused_runs_422(client: TestClient) -> None:
 def test_protocol_mismatch_refused(client: TestClient, monkeypatch) -> None:
     from hardware.virtual import VirtualDevice
 
-    monkeypatch.setattr(VirtualDevice, "hello_version", 1)  # a v1 firmware (no delay line)
+    monkeypatch.setattr(VirtualDevice, "hello_version", 2)  # a v2 firmware (one signal)
     r = client.post("/api/hardware/connect", json={"port": "virtual:cart"})
     assert r.status_code == 502
     assert "protocol version mismatch" in r.json()["detail"]
-    assert "v1" in r.json()["detail"] and "v2" in r.json()["detail"]
+    assert "v2" in r.json()["detail"] and "v3" in r.json()["detail"]
 
 
 def _fault_case(client: TestClient, inject: Callable[[Any], None], expect_state: str,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import ctypes
 import dataclasses
+import math
 import shutil
 import struct
 import subprocess
@@ -116,13 +117,17 @@ def test_python_parser_counts_what_it_drops_like_the_firmware() -> None:
 def test_python_codec_roundtrip() -> None:
     """COBS/CRC of the host codec, including resync after garbage."""
     assert pr.crc16(b"123456789") == 0x29B1
-    assert pr.PROTOCOL_VERSION == 2
-    assert pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()) == bytes.fromhex("06010102dfe800")
-    # PROTOCOL.md §6: SET_CONTROLLER v2 with output_delay_samples = 100 (u16 after dt_us)
+    assert pr.PROTOCOL_VERSION == 3
+    assert pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()) == bytes.fromhex("06010103fef800")
+    # PROTOCOL.md §6: SET_CONTROLLER v3, output_delay_samples = 100 then n_y = 1, n = 5
     sc = pr.set_controller(pr.Controller.PI_AW, 10000, [1.0, 4.0, 0.2, 0.0, 0.01],
                            output_delay=100)
-    assert sc[:9] == bytes.fromhex("06001027000064" "0005")
-    assert pr.encode_frame(pr.Msg.SET_CONTROLLER, 3, sc).hex().endswith("7b2600")
+    assert sc[:10] == bytes.fromhex("06001027000064" "000105")
+    assert pr.encode_frame(pr.Msg.SET_CONTROLLER, 3, sc).hex().endswith("b16f00")
+    # SET_LIMITS v3: two windows (the rail, the pendulum's ±π/2)
+    sl = pr.set_limits(0.1, [(-0.5, 0.5), (-math.pi / 2, math.pi / 2)])
+    assert len(sl) == 19 + 2 * 16 and sl[16:19] == bytes.fromhex("c80002")
+    assert pr.encode_frame(pr.Msg.SET_LIMITS, 4, sl).hex().endswith("e2dd00")
     with pytest.raises(ValueError):
         pr.set_controller(pr.Controller.P, 1000, [1.0, 0.0, 1.0, 0.001], output_delay=70000)
     for payload in (b"", b"\x00" * 300, bytes(range(256)) * 2):
@@ -261,7 +266,7 @@ def test_fig65_dead_time_through_c_abi(host: VirtualHost) -> None:
     assert _acked(host, host.send(pr.Msg.SET_CONTROLLER, pr.set_controller(
         pr.Controller.MODE_IMC, dt_us, params, output_delay=n_delay)))
     assert host.so.cl_device_output_delay(host.dev) == 100
-    assert _acked(host, host.send(pr.Msg.SET_LIMITS, pr.set_limits(3.3, -0.3, 0.3)))
+    assert _acked(host, host.send(pr.Msg.SET_LIMITS, pr.set_limits(3.3, [(-0.3, 0.3)])))
     assert _acked(host, host.send(pr.Msg.SET_REFERENCE,
                                   pr.set_reference(pr.Ref.CONSTANT, float(data[0, 1]))))
     assert _acked(host, host.send(pr.Msg.ARM))
@@ -311,7 +316,7 @@ def test_run_matches_sims_then_watchdog(host: VirtualHost) -> None:
     values = info["values"]
     assert _acked(host, host.send(pr.Msg.SET_CONTROLLER,
                                   pr.set_controller(pr.Controller.IMC_P, dt_us, params)))
-    assert _acked(host, host.send(pr.Msg.SET_LIMITS, pr.set_limits(1.0, -0.4, 0.4)))
+    assert _acked(host, host.send(pr.Msg.SET_LIMITS, pr.set_limits(1.0, [(-0.4, 0.4)])))
     assert _acked(host, host.send(pr.Msg.SET_REFERENCE, pr.set_reference(
         pr.Ref.SQUARE, values["a0"], values["omega"])))
     assert _acked(host, host.send(pr.Msg.ARM))
@@ -372,3 +377,31 @@ def test_invalid_params_refused(host: VirtualHost) -> None:
     assert (nak.payload[1], nak.payload[2]) == (pr.Nak.BAD_PARAM_VALUE, 1)
     nak = _reply(host.send(pr.Msg.ARM), host.tag)
     assert nak.payload[1] == pr.Nak.NO_CONTROLLER
+
+
+def test_protocol_examples_are_the_codec() -> None:
+    """Every wire example of PROTOCOL.md §6 is what the codec encodes."""
+    doc = (Path(__file__).resolve().parents[1] / "hardware" / "PROTOCOL.md").read_text()
+    examples = doc[doc.index("## 6. Examples"):]
+    flat = "".join(examples.split()).lower()
+    tel = struct.pack("<IIBB", 7, 170, 1, 1) + struct.pack("<IffffB", 1_700_000, 0.01, 0.2,
+                                                             0.15, 0.2, pr.SAMPLE_CLAMPED)
+    frames = [
+        pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()),
+        pr.encode_frame(pr.Msg.ARM, 3),
+        pr.encode_frame(pr.Msg.HEARTBEAT, 4),
+        pr.encode_frame(pr.Msg.SET_CONTROLLER, 2, pr.set_controller(
+            pr.Controller.P, 1000, [2.0, 0.0, 0.015, 0.001])),
+        pr.encode_frame(pr.Msg.SET_CONTROLLER, 3, pr.set_controller(
+            pr.Controller.PI_AW, 10000, [1.0, 4.0, 0.2, 0.0, 0.01], output_delay=100)),
+        pr.encode_frame(pr.Msg.SET_LIMITS, 4, pr.set_limits(
+            0.1, [(-0.5, 0.5), (-math.pi / 2, math.pi / 2)])),
+        pr.encode_frame(pr.Msg.ACK, 2, bytes([pr.Msg.SET_CONTROLLER])),
+        pr.encode_frame(pr.Msg.NAK, 2, bytes([pr.Msg.SET_CONTROLLER, pr.Nak.BAD_VERSION, 0xFF])),
+        pr.encode_frame(pr.Msg.NAK, 3, bytes([pr.Msg.SET_CONTROLLER, pr.Nak.BAD_DELAY, 0xFF])),
+        pr.encode_frame(pr.Msg.NAK, 5, bytes([pr.Msg.START, pr.Nak.ESTOP_LATCHED, 0xFF])),
+        pr.encode_frame(pr.Msg.TELEMETRY, 0, tel),
+    ]
+    for wire in frames:
+        assert wire.hex() in flat, wire.hex(" ")
+    assert pr.parse_telemetry(tel).samples[0].ys == (pytest.approx(0.01),)

@@ -39,6 +39,9 @@ RUNNABLE = {
     **{f"fig5.{n}": ["cart"] for n in (3, 6, 8, 10, 12, 14)},
     "fig6.5": ["cart_delay"], "fig6.8": ["cart_delay"],
     **{f"fig13.{n}": ["tank"] for n in (5, 7, 10, 12)},
+    # the state feedback (protocol v3: several measured signals)
+    **{f"fig{n}": ["pendulum"] for n in ("7.6", "7.8", "8.7", "8.9", "8.11")},
+    **{f"fig16.{n}": ["two_wheel"] for n in (5, 7, 9, 11)},
 }
 
 
@@ -117,6 +120,14 @@ def test_refusals() -> None:
         build_upload("fig14.6", None, None, None, hello, virtual_kind=None)
     with pytest.raises(UploadError, match="plant 'rc2_delay'"):
         build_upload("fig2.4", None, None, None, hello, virtual_kind="cart")
+    # a board wired to the cart runs neither pendulum, whatever it is told
+    cart_board = dataclasses.replace(hello, apparatus="cart", sensors=1)
+    with pytest.raises(UploadError, match="wired to the 'cart' apparatus; fig7.6"):
+        build_upload("fig7.6", None, None, None, cart_board, virtual_kind=None)
+    assert build_upload("fig5.14", None, None, None, cart_board, virtual_kind=None).n_y == 1
+    anonymous = dataclasses.replace(hello, apparatus="", sensors=1)
+    with pytest.raises(UploadError, match="measures 2 signals; .* has 1 sensor"):
+        build_upload("fig16.5", None, None, None, anonymous, virtual_kind=None)
     less = dataclasses.replace(hello, controllers={
         k: v for k, v in hello.controllers.items() if k != "mode_imc"})
     with pytest.raises(UploadError, match="does not offer controller 'mode_imc'"):

@@ -126,7 +126,7 @@ def _fig514(duration: float):
 
 
 def _upload(host: Host, setup, values, u_max: float = 0.1, watchdog_ms: int = 200) -> None:
-    host.ack(pr.Msg.SET_LIMITS, pr.set_limits(u_max, -0.3, 0.3, watchdog_ms=watchdog_ms))
+    host.ack(pr.Msg.SET_LIMITS, pr.set_limits(u_max, [(-0.3, 0.3)], watchdog_ms=watchdog_ms))
     host.ack(pr.Msg.SET_CONTROLLER, pr.set_controller(pr.Controller.IMC_P, 1000,
                                                       list(setup.controller.params)))
     host.ack(pr.Msg.SET_REFERENCE, pr.set_reference(pr.Ref.SQUARE, values["a0"],
@@ -208,7 +208,7 @@ def test_fig65_dead_time_made_by_firmware() -> None:
     dev = VirtualDevice("cart_delay", speed=10.0).start()
     host = Host(dev.port, heartbeat_s=0.05 / dev.speed)
     try:
-        host.ack(pr.Msg.SET_LIMITS, pr.set_limits(3.3, -0.3, 0.3))
+        host.ack(pr.Msg.SET_LIMITS, pr.set_limits(3.3, [(-0.3, 0.3)]))
         host.ack(pr.Msg.SET_CONTROLLER, pr.set_controller(
             pr.Controller.MODE_IMC, dt_us, list(setup.controller.params),
             output_delay=setup.in_delay))

@@ -111,7 +111,8 @@ async def runs(request: Request, limit: Annotated[int, Query(ge=1, le=1000)] = 2
 
 @router.get("/api/hardware/runs/{run_id}.csv")
 async def run_csv(request: Request, run_id: str) -> Response:
-    """Every recorded sample of a run as CSV (``k,t,t_device,y,u,r,flags``)."""
+    """Every recorded sample of a run as CSV (``k,t,t_device,y,u,r,flags``, then ``y1, …``
+    for the further measured signals)."""
     svc = _svc(request)
     meta = await asyncio.to_thread(svc.store.get_run, run_id)
     if meta is None:
@@ -121,11 +122,12 @@ async def run_csv(request: Request, run_id: str) -> Response:
     buf.write(f"# control-lab hardware run {run_id} scenario={meta['scenario']} "
               f"dt={meta['dt']!r} status={meta['status']} reason={meta['end_reason']}\n")
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["k", "t", "t_device", "y", "u", "r", "flags"])
+    extra = [f"y{i}" for i in range(1, rows.shape[1] - 5)] if rows.ndim == 2 else []
+    w.writerow(["k", "t", "t_device", "y", "u", "r", "flags", *extra])
     dt = float(meta["dt"])
-    for k, t_dev, y, u, r, fl in rows.tolist():
+    for k, t_dev, y, u, r, fl, *ys in rows.tolist():
         w.writerow([int(k), repr(round(k * dt, 9)), repr(t_dev * 1e-6), repr(y), repr(u),
-                    repr(r), int(fl)])
+                    repr(r), int(fl), *(repr(v) for v in ys)])
     return Response(buf.getvalue(), media_type="text/csv", headers={
         "Content-Disposition": f'attachment; filename="hardware-{run_id}.csv"'})
 
@@ -149,8 +151,9 @@ async def run_detail(request: Request, run_id: str,
         "run": clean(meta),
         "n_samples": len(rows),
         "t": np.round(sel[:, 0] * dt, 9).tolist(),
-        "signals": {name: sel[:, i].tolist() for i, name in enumerate(COLUMNS) if name in
-                    ("y", "u", "r")},
+        "signals": {**{name: sel[:, i].tolist() for i, name in enumerate(COLUMNS) if name in
+                       ("y", "u", "r")},
+                    **{f"y{i}": sel[:, 5 + i].tolist() for i in range(1, sel.shape[1] - 5)}},
         "flags": sel[:, 5].astype(int).tolist(),
         "signal_map": meta.get("signal_map"),
         "simulation": None,

@@ -57,25 +57,34 @@ struct Host {
 
 std::vector<uint8_t> set_controller(uint8_t id, uint32_t dt_us, const std::vector<double>& p,
                                     bool cascade = false, double F_v = 0, double K_a = 0,
-                                    uint16_t delay = 0) {
+                                    uint16_t delay = 0, uint8_t n_y = 1) {
   std::vector<uint8_t> b(kSetControllerHeaderBytes + 8 * p.size() + (cascade ? 16 : 0));
   Writer w(b.data(), b.size());
   w.u8(id);
   w.u8(cascade ? kFlagCascadeVelocityLoop : 0);
   w.u32(dt_us);
   w.u16(delay);
+  w.u8(n_y);
   w.u8(uint8_t(p.size()));
   for (double x : p) w.f64(x);
   if (cascade) { w.f64(F_v); w.f64(K_a); }
   return b;
 }
 
+// v3: u_max, u_fault, watchdog, then one (y_min, y_max) window per measured signal
+std::vector<uint8_t> set_limits(double u_max, double u_fault,
+                                const std::vector<std::pair<double, double>>& windows,
+                                uint16_t wd_ms) {
+  std::vector<uint8_t> b(kSetLimitsHeaderBytes + 16 * windows.size());
+  Writer w(b.data(), b.size());
+  w.f64(u_max); w.f64(u_fault); w.u16(wd_ms); w.u8(uint8_t(windows.size()));
+  for (const auto& win : windows) { w.f64(win.first); w.f64(win.second); }
+  return b;
+}
+
 std::vector<uint8_t> set_limits(double u_max, double u_fault, double y_min, double y_max,
                                 uint16_t wd_ms) {
-  std::vector<uint8_t> b(34);
-  Writer w(b.data(), b.size());
-  w.f64(u_max); w.f64(u_fault); w.f64(y_min); w.f64(y_max); w.u16(wd_ms);
-  return b;
+  return set_limits(u_max, u_fault, {{y_min, y_max}}, wd_ms);
 }
 
 std::vector<uint8_t> set_reference(uint8_t kind, double a, double b_) {
@@ -101,10 +110,12 @@ std::vector<Sample> samples(const Host& h) {
     rd.u32();
     rd.u32();
     uint8_t n = rd.u8();
+    uint8_t n_y = rd.u8();
     for (uint8_t i = 0; i < n; ++i) {
       Sample s;
       rd.u32();
       s.y = rd.f32();
+      for (uint8_t j = 1; j < n_y; ++j) rd.f32();
       s.v = rd.f32();
       s.u = rd.f32();
       s.r = rd.f32();
@@ -304,12 +315,13 @@ void test_output_delay() {
 }
 
 void test_output_delay();
+void test_protocol_v3();
 
 void test_device() {
   // handshake
   {
     Host h;
-    h.send(kHello, {1});
+    h.send(kHello, {kProtocolVersion});
     const Frame* f = h.reply(kHelloReply);
     CHECK(f != nullptr);
     if (f) {
@@ -318,9 +330,16 @@ void test_device() {
       uint8_t len = rd.u8();
       CHECK_EQ(std::string(reinterpret_cast<const char*>(f->payload + 2), len),
                std::string(kFirmwareVersion));
-      // v2: the maximum output delay is appended after the controller list
-      CHECK_EQ(uint16_t(f->payload[f->len - 2] | (f->payload[f->len - 1] << 8)),
-               kMaxOutputDelay);
+      // v3: after the controller list and v2's maximum output delay, the measured signals
+      // per sample, the apparatus's sensors and its name (the default: "generic", 4)
+      const std::string name = "generic";
+      const size_t tail = f->len - name.size();
+      CHECK_EQ(std::string(reinterpret_cast<const char*>(f->payload + tail), name.size()),
+               name);
+      CHECK_EQ(f->payload[tail - 1], uint8_t(name.size()));
+      CHECK_EQ(f->payload[tail - 2], uint8_t(kMaxSignals));  // sensors
+      CHECK_EQ(f->payload[tail - 3], uint8_t(kMaxSignals));  // signals per sample
+      CHECK_EQ(uint16_t(f->payload[tail - 5] | (f->payload[tail - 4] << 8)), kMaxOutputDelay);
     }
     h.send(kHello, {});
     CHECK_EQ(h.nak_reason(), NakReason::kBadLength);
@@ -386,9 +405,9 @@ void test_device() {
       CHECK_EQ(rd.u32(), 0u);   // seq
       CHECK_EQ(rd.u32(), 0u);   // first sample
       CHECK_EQ(rd.u8(), 10);
-      CHECK_EQ(tf->len, kTelemetryHeaderBytes + 10 * kTelemetrySampleBytes);
-      uint8_t flags1 = tf->payload[kTelemetryHeaderBytes + kTelemetrySampleBytes +
-                                   kSampleFlagsOffset];
+      CHECK_EQ(rd.u8(), 1);     // n_y
+      CHECK_EQ(tf->len, kTelemetryHeaderBytes + 10 * telemetry_sample_bytes(1));
+      uint8_t flags1 = tf->payload[kTelemetryHeaderBytes + 2 * telemetry_sample_bytes(1) - 1];
       CHECK(flags1 & kSampleClamped);
     }
     h.tick(0.0);
@@ -532,4 +551,137 @@ void test_device() {
   }
 
   test_output_delay();
+  test_protocol_v3();
+}
+
+// A state-feedback law over two measured signals: u = −y_0 − 2 y_1 (no states, no logs,
+// r_f unused): [n_w, n_y, n_log, a_0, rate·Δt, u_max, start (3), column (2), value (2)].
+const std::vector<double> kTwoSignalLaw = {0, 2, 0, 0, kInf, kInf, 0, 0, 2, 0, 1, -1, -2};
+
+struct MultiHost : Host {
+  double tick2(double y0, double y1) {
+    const double y[2] = {y0, y1};
+    double u = dev.tick(now, y, 2);
+    now += dev.dt_us();
+    drain();
+    return u;
+  }
+};
+
+void test_protocol_v3() {
+  // version negotiation: a v2 host gets the reply (protocol 3: it reports the mismatch)
+  // and then NAK BAD_VERSION for everything that configures or starts; STOP and ESTOP
+  // still work; a v3 HELLO lifts it
+  {
+    Host h;
+    h.send(kHello, {2});
+    const Frame* f = h.reply(kHelloReply);
+    CHECK(f != nullptr && f->payload[0] == kProtocolVersion);
+    CHECK(!h.dev.host_version_ok());
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadVersion);
+    h.send(kSetLimits, set_limits(1, 0, -1, 1, 200));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadVersion);
+    h.send(kArm);
+    CHECK_EQ(h.nak_reason(), NakReason::kBadVersion);
+    h.send(kEstop);
+    CHECK(h.acked());
+    CHECK(h.dev.state() == State::kEstopped);
+    h.send(kHello, {kProtocolVersion});
+    CHECK(h.dev.host_version_ok());
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}));
+    CHECK(h.acked());
+  }
+  // the v2 layouts are refused by their length, never misread
+  {
+    Host h;
+    std::vector<uint8_t> v2(9 + 8 * 4);
+    Writer w(v2.data(), v2.size());
+    w.u8(kCtrlP); w.u8(0); w.u32(1000); w.u16(0); w.u8(4);
+    for (double x : {2.0, 0.0, 1.0, 0.001}) w.f64(x);
+    h.send(kSetController, v2);
+    CHECK_EQ(h.nak_reason(), NakReason::kBadLength);
+    std::vector<uint8_t> lim2(34);
+    Writer wl(lim2.data(), lim2.size());
+    wl.f64(1); wl.f64(0); wl.f64(-1); wl.f64(1); wl.u16(200);
+    h.send(kSetLimits, lim2);
+    CHECK_EQ(h.nak_reason(), NakReason::kBadLength);
+    h.send(kSetLimits, set_limits(1, 0, {{-1, 1}, {-2, 2}, {-3, 3}, {-4, 4}, {-5, 5}}, 200));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadLimits);
+    h.send(kSetLimits, set_limits(1, 0, {{-1, 1}, {2, -2}}, 200));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadLimits);
+    CHECK_EQ(h.reply(kNak)->payload[2], 5);  // window 1
+  }
+  // n_y must be the controller's, and the apparatus must have the sensors
+  {
+    Host h;
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}, false, 0, 0,
+                                          0, 2));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadSignals);
+    h.send(kSetController, set_controller(kCtrlStateFeedback, 1000, kTwoSignalLaw, false, 0,
+                                          0, 0, 1));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadSignals);
+    h.send(kSetController, set_controller(kCtrlStateFeedback, 1000, kTwoSignalLaw, false, 0,
+                                          0, 0, 2));
+    CHECK(h.acked());
+  }
+  {
+    struct CartHost : Host {
+      CartHost() { dev = Device(Apparatus{"cart", 1}); }
+    } h;
+    h.send(kSetController, set_controller(kCtrlStateFeedback, 1000, kTwoSignalLaw, false, 0,
+                                          0, 0, 2));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadSignals);  // a cart has no angle encoder
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}));
+    CHECK(h.acked());
+  }
+  // two signals: both in the telemetry, the step sees both, the window of y_1 (the
+  // pendulum's ±π/2) faults the run, a missing sensor is a sensor fault
+  {
+    MultiHost h;
+    h.send(kHello, {kProtocolVersion});
+    h.send(kSetController, set_controller(kCtrlStateFeedback, 1000, kTwoSignalLaw, false, 0,
+                                          0, 0, 2));
+    h.send(kSetLimits, set_limits(100, 0, {{-0.5, 0.5}, {-1.5707963267948966,
+                                                         1.5707963267948966}}, 200));
+    CHECK(h.acked());
+    h.send(kSetReference, set_reference(kRefConstant, 0, 0));
+    h.send(kArm);
+    h.send(kStart);
+    CHECK(h.dev.state() == State::kRunning);
+    bool exact = true;
+    for (int k = 0; k < 10; ++k) {
+      const double y0 = 0.01 * k, y1 = -0.1 * k;
+      exact = exact && h.tick2(y0, y1) == -y0 - 2.0 * y1;
+    }
+    CHECK(exact);
+    const Frame* tf = nullptr;
+    for (const Frame& f : h.got)
+      if (f.type == kTelemetry) tf = &f;
+    CHECK(tf != nullptr);
+    if (tf) {
+      Reader rd(tf->payload, tf->len);
+      rd.u32(); rd.u32();
+      CHECK_EQ(rd.u8(), 10);
+      CHECK_EQ(rd.u8(), 2);
+      CHECK_EQ(tf->len, kTelemetryHeaderBytes + 10 * telemetry_sample_bytes(2));
+      bool values = true;
+      for (int k = 0; k < 10; ++k) {
+        rd.u32();
+        const float y0 = rd.f32(), y1 = rd.f32(), v = rd.f32(), u = rd.f32();
+        rd.f32(); rd.u8();
+        values = values && y0 == float(0.01 * k) && y1 == float(-0.1 * k) &&
+                 v == float(-0.01 * k - 2.0 * (-0.1 * k)) && u == v;
+      }
+      CHECK(values);
+    }
+    CHECK(h.tick2(0.0, 1.6) == 0.0);  // fallen: beyond π/2
+    CHECK(h.dev.state() == State::kFault);
+    CHECK(h.dev.last_fault() == FaultCode::kStateLimit);
+    h.send(kArm);
+    h.send(kStart);
+    CHECK(h.dev.state() == State::kRunning);
+    CHECK(h.tick(0.0) == 0.0);  // one sensor only: the second is missing
+    CHECK(h.dev.last_fault() == FaultCode::kSensor);
+  }
 }

@@ -89,17 +89,19 @@ void send(Device& d, uint8_t type, const uint8_t* payload, size_t len) {
 // The delay vector through the Device: tick() returns u_act, telemetry carries v and u_act.
 void replay_device(const Vector& v) {
   const size_t n = v.params.size();
+  const uint8_t n_y = uint8_t(controller_signal_count(uint8_t(v.controller), v.params.data(), n));
   std::vector<uint8_t> p(kSetControllerHeaderBytes + 8 * n);
   Writer w(p.data(), p.size());
   w.u8(uint8_t(v.controller));
   w.u8(0);
   w.u32(v.dt_us);
   w.u16(uint16_t(v.output_delay));
+  w.u8(n_y);
   w.u8(uint8_t(n));
   for (double x : v.params) w.f64(x);
-  uint8_t lim[34], ref[17];
+  uint8_t lim[kSetLimitsHeaderBytes], ref[17];
   Writer wl(lim, sizeof lim);
-  wl.f64(1e300); wl.f64(0.0); wl.f64(-1e300); wl.f64(1e300); wl.u16(200);
+  wl.f64(1e300); wl.f64(0.0); wl.u16(200); wl.u8(0);  // no state windows
   Writer wr(ref, sizeof ref);
   wr.u8(uint8_t(v.reference.at(0))); wr.f64(v.reference.at(1)); wr.f64(v.reference.at(2));
   Device d;  // 40 KB: fine on the host stack, a global on the Due
@@ -131,9 +133,11 @@ void replay_device(const Vector& v) {
         const Frame& f = rx.frame();
         Reader rd(f.payload, f.len);
         rd.u32(); rd.u32();
-        uint8_t cnt = rd.u8();
+        uint8_t cnt = rd.u8(), tel_n_y = rd.u8();
+        CHECK_EQ(tel_n_y, n_y);
         for (uint8_t j = 0; j < cnt; ++j) {
-          rd.u32(); rd.f32();
+          rd.u32();
+          for (uint8_t i = 0; i < tel_n_y; ++i) rd.f32();
           tel_v.push_back(rd.f32());
           tel_u.push_back(rd.f32());
           rd.f32(); rd.u8();

@@ -40,11 +40,21 @@ PUMP_S = 0.02  # websocket batches: <= 50 messages/s
 FLUSH_S = 0.5  # storage chunks: at least twice per second
 SUBSCRIBER_QUEUE = 2000
 
-#: protocol v2 TELEMETRY sample: v = controller output, u = actuator value (v delayed by the
-#: firmware's output delay N, then clamped); the recording keeps y, u (actuator), r, flags
-SAMPLE_DTYPE = np.dtype([("t", "<u4"), ("y", "<f4"), ("v", "<f4"), ("u", "<f4"),
-                         ("r", "<f4"), ("flags", "u1")])
-assert SAMPLE_DTYPE.itemsize == pr.TELEMETRY_SAMPLE.size
+
+
+def sample_dtype(n_y: int) -> np.dtype:
+    """A protocol v3 TELEMETRY sample with ``n_y`` measured signals: v = controller output,
+    u = actuator value (v delayed by the firmware's output delay N, then clamped); the
+    recording keeps y (each signal), u (actuator), r, flags."""
+    ys = [("y", "<f4")] + [(f"y{i}", "<f4") for i in range(1, n_y)]
+    dtype = np.dtype([("t", "<u4"), *ys, ("v", "<f4"), ("u", "<f4"), ("r", "<f4"),
+                      ("flags", "u1")])
+    assert dtype.itemsize == pr.telemetry_sample(n_y).size
+    return dtype
+
+
+SAMPLE_DTYPE = sample_dtype(1)
+_DTYPES = {n: sample_dtype(n) for n in range(1, pr.MAX_SIGNALS + 1)}
 
 STATE_WORDS: dict[str, dict[str, str]] = {
     "connecting": {"ja": "接続中", "en": "connecting"},
@@ -299,8 +309,9 @@ class DeviceSession:
                                "previous_state": rep.previous_state.name.lower()})
 
     def _on_telemetry(self, payload: bytes) -> None:
-        seq, first, n = struct.unpack_from("<IIB", payload)
-        if len(payload) != pr.TELEMETRY_HEADER + SAMPLE_DTYPE.itemsize * n:
+        seq, first, n, n_y = struct.unpack_from("<IIBB", payload)
+        dtype = _DTYPES.get(n_y)
+        if dtype is None or len(payload) != pr.TELEMETRY_HEADER + dtype.itemsize * n:
             self.parse_errors += 1
             return
         if self.telemetry_seq is not None and seq != self.telemetry_seq and seq != 0:
@@ -312,7 +323,10 @@ class DeviceSession:
         run = self.run
         if run is None or run.ended:
             return
-        s = np.frombuffer(payload, SAMPLE_DTYPE, count=n, offset=pr.TELEMETRY_HEADER)
+        if n_y != run.upload.n_y:  # not the run's controller: not its samples
+            self.parse_errors += 1
+            return
+        s = np.frombuffer(payload, dtype, count=n, offset=pr.TELEMETRY_HEADER)
         k = first + np.arange(n, dtype=np.int64)
         keep = k < run.upload.n_samples
         if not np.all(keep):
@@ -330,7 +344,9 @@ class DeviceSession:
         run.t_wrap = int(wraps[-1])
         run.t_last = int(t[-1])
         t_rel = t + wraps * (1 << 32) - run.t0_us
-        rows = np.column_stack([k, t_rel, s["y"], s["u"], s["r"], s["flags"]]).astype(float)
+        # rows of the store's COLUMNS, the further measured signals after them
+        rows = np.column_stack([k, t_rel, s["y"], s["u"], s["r"], s["flags"],
+                                *(s[f"y{i}"] for i in range(1, n_y))]).astype(float)
         run.gap_flags += int(np.count_nonzero(s["flags"] & pr.SAMPLE_GAP))
         run.clamped += int(np.count_nonzero(s["flags"] & pr.SAMPLE_CLAMPED))
         run.pending.append(rows)
@@ -495,7 +511,9 @@ class DeviceSession:
                 "t": np.round(block[:, 0] * dt, 9).tolist(),
                 "t_device": (block[:, 1] * 1e-6).tolist(),
                 "signals": {"y": block[:, 2].tolist(), "u": block[:, 3].tolist(),
-                            "r": block[:, 4].tolist()},
+                            "r": block[:, 4].tolist(),
+                            **{f"y{i}": block[:, 5 + i].tolist()
+                               for i in range(1, block.shape[1] - 5)}},
                 "flags": block[:, 5].astype(int).tolist(),
             })
 
@@ -577,12 +595,12 @@ class DeviceSession:
             if self.device_state in (pr.State.ARMED, pr.State.RUNNING):
                 await self.command(pr.Msg.STOP)
             lim = upload.limits
+            windows = upload.windows or [(lim["y_min"], lim["y_max"])]
             await self.command(pr.Msg.SET_LIMITS, pr.set_limits(
-                lim["u_max"], lim["y_min"], lim["y_max"], lim["u_fault"],
-                int(lim["watchdog_ms"])))
+                lim["u_max"], windows, lim["u_fault"], int(lim["watchdog_ms"])))
             await self.command(pr.Msg.SET_CONTROLLER, pr.set_controller(
                 upload.controller_id, upload.dt_us, upload.params, upload.cascade,
-                upload.output_delay))
+                upload.output_delay, upload.n_y))
             kind, a, b = upload.reference
             await self.command(pr.Msg.SET_REFERENCE, pr.set_reference(kind, a, b))
             run_id = uuid.uuid4().hex[:16]

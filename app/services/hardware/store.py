@@ -3,7 +3,9 @@
 Own tables on the app's engine (``hardware_runs``, ``hardware_chunks``). Samples arrive in
 chunks (at least once per second while running), so a crash of the server loses at most
 the last second; a run left ``running`` by a crash is marked ``interrupted`` at startup.
-Each chunk is a little-endian float64 array of rows ``k, t_device_us, y, u, r, flags``.
+Each chunk is a little-endian float64 array of rows ``k, t_device_us, y, u, r, flags``,
+followed by ``y1 … y{n_y−1}`` when the run measured several signals (protocol v3; a
+chunk's width is its byte length over its row count).
 
 The schema is Alembic's (``0002_hardware``); ``create_all`` here only serves a store opened
 on a database the app never migrated (scripts, tests).
@@ -156,11 +158,12 @@ class HardwareStore:
             return None if r is None else self._row(r)
 
     def samples(self, run_id: str) -> np.ndarray:
-        """All samples of a run in order, shape (n, 6)."""
+        """All samples of a run in order, shape (n, 5 + n_y): :data:`COLUMNS`, then the
+        further measured signals."""
         with self._session() as s:
             chunks = list(s.scalars(select(HardwareChunk).where(HardwareChunk.run_id == run_id)
                                     .order_by(HardwareChunk.idx)))
         if not chunks:
             return np.zeros((0, len(COLUMNS)))
-        return np.concatenate([np.frombuffer(c.data, "<f8").reshape(c.n, len(COLUMNS))
+        return np.concatenate([np.frombuffer(c.data, "<f8").reshape(c.n, -1)
                                for c in chunks])

@@ -7,7 +7,8 @@
 //
 // Wiring (the lecture's cart, ch. 4): quadrature encoder A/B on pins 2/13 (TC0 QDEC,
 // TIOA0/TIOB0), motor driver speed on DAC0 (0..3.3 V) and direction on pin 7, e-stop button
-// on pin 8 to GND (active low), analog sensor (RC circuit / water level) on A0.
+// on pin 8 to GND (active low), analog sensor (RC circuit / water level) on A0; the
+// pendulum's angle encoder (ch. 7, 8) A/B on pins 5/3 (TC2 QDEC, TIOA6/TIOB6).
 //
 // Timing: TC1 channel 0 (TC3_IRQn) fires every Δt; the ISR reads the sensors, calls
 // Device::tick() and writes the actuator. loop() moves bytes between SerialUSB and the
@@ -33,14 +34,23 @@ constexpr int kPinAnalog = A0;
 constexpr double kDacFullScaleV = 3.3;          // DAC0 0..4095 ~ 0..3.3 V at the driver input
 constexpr int kAdcBits = 12;  // analogReadResolution(kAdcBits) in setup(), 3.3 V reference
 
-cl::Device device;
+// sensors of the apparatus this board is wired to, a build-time choice named in
+// HELLO_REPLY (v3): the cart's encoder (ch. 4-6), A0 in volts (RC circuit, ch. 1-3), A0
+// through the level calibration (12.2) (water tanks, ch. 12-14), or the cart's encoder and
+// the pendulum's angle encoder, y = [r, θ] (ch. 7, 8). The device refuses a controller
+// that reads more signals than the apparatus has (NAK BAD_SIGNALS).
+enum class Sensor { kCartEncoder, kAdcVolts, kTankLevel, kPendulum };
+constexpr Sensor kSensor = Sensor::kCartEncoder;
+constexpr cl::Apparatus apparatus() {
+  return kSensor == Sensor::kPendulum      ? cl::Apparatus{"pendulum", 2}
+         : kSensor == Sensor::kCartEncoder ? cl::Apparatus{"cart", 1}
+         : kSensor == Sensor::kAdcVolts    ? cl::Apparatus{"rc", 1}
+                                           : cl::Apparatus{"tank", 1};
+}
+
+cl::Device device(apparatus());
 volatile bool in_tick = false;
 volatile uint32_t timer_dt_us = 0;  // the period the timer is programmed for
-// sensor of the apparatus this board is wired to, a build-time choice (the protocol
-// carries no sensor selection, v2): the cart's encoder (ch. 4-6), A0 in volts (RC
-// circuit, ch. 1-3), or A0 through the level calibration (12.2) (water tanks, ch. 12-14)
-enum class Sensor { kCartEncoder, kAdcVolts, kTankLevel };
-constexpr Sensor kSensor = Sensor::kCartEncoder;
 
 // ------------------------------------------------------------ encoder: TC0 in QDEC mode
 void encoder_begin() {
@@ -53,6 +63,18 @@ void encoder_begin() {
 }
 
 int32_t encoder_counts() { return int32_t(TC0->TC_CHANNEL[0].TC_CV); }  // 32-bit, signed
+
+// the pendulum's angle encoder: TC2 channel 0 in QDEC mode, pins 5 (PC25, TIOA6) and 3
+// (PC28, TIOB6)
+void angle_encoder_begin() {
+  pmc_enable_periph_clk(ID_TC6);
+  PIO_Configure(PIOC, PIO_PERIPH_B, PIO_PC25B_TIOA6 | PIO_PC28B_TIOB6, PIO_DEFAULT);
+  TC2->TC_CHANNEL[0].TC_CMR = TC_CMR_TCCLKS_XC0;
+  TC2->TC_BMR = TC_BMR_QDEN | TC_BMR_POSEN | TC_BMR_EDGPHA | TC_BMR_MAXFILT(1);
+  TC2->TC_CHANNEL[0].TC_CCR = TC_CCR_CLKEN | TC_CCR_SWTRG;
+}
+
+int32_t angle_counts() { return int32_t(TC2->TC_CHANNEL[0].TC_CV); }
 
 // ------------------------------------------------------------ Δt timer: TC1 channel 0
 void timer_begin(uint32_t dt_us) {
@@ -91,7 +113,8 @@ void TC3_Handler() {
     return;
   }
   in_tick = true;
-  double sensors[1];
+  double sensors[2] = {0.0, 0.0};
+  size_t n_sensors = 1;
   switch (kSensor) {
     case Sensor::kCartEncoder:  // y [m], ex. 4.3
       sensors[0] = cl::sensors::cart_position_m(encoder_counts());
@@ -103,8 +126,13 @@ void TC3_Handler() {
       sensors[0] = cl::sensors::tank_level_m(
           cl::sensors::a0_10bit_from_12bit(analogRead(kPinAnalog)));
       break;
+    case Sensor::kPendulum:  // y = [r [m], θ [rad]] (7.10)
+      sensors[0] = cl::sensors::cart_position_m(encoder_counts());
+      sensors[1] = cl::sensors::pendulum_angle_rad(angle_counts());
+      n_sensors = 2;
+      break;
   }
-  double u = device.tick(micros(), sensors, 1);
+  double u = device.tick(micros(), sensors, n_sensors);
   write_output(u);
   in_tick = false;
 }
@@ -116,6 +144,7 @@ void setup() {
   analogReadResolution(kAdcBits);
   write_output(0.0);
   encoder_begin();
+  if (kSensor == Sensor::kPendulum) angle_encoder_begin();
   SerialUSB.begin(0);  // native USB CDC: the baud rate is ignored
   timer_begin(device.dt_us());
 }

@@ -1,5 +1,6 @@
 #include "c_api.h"
 
+#include <cstring>
 #include <new>
 
 #include "controllers.hpp"
@@ -7,6 +8,7 @@
 
 struct cl_device {
   cl::Device dev;
+  char apparatus[32] = {};  // the name HELLO_REPLY points to
 };
 
 extern "C" {
@@ -16,6 +18,11 @@ const char* cl_firmware_version(void) { return cl::kFirmwareVersion; }
 
 cl_device* cl_device_new(void) { return new (std::nothrow) cl_device(); }
 void cl_device_free(cl_device* d) { delete d; }
+
+void cl_device_set_apparatus(cl_device* d, const char* name, uint8_t n_sensors) {
+  std::strncpy(d->apparatus, name, sizeof d->apparatus - 1);
+  d->dev.set_apparatus(cl::Apparatus{d->apparatus, n_sensors});
+}
 
 double cl_device_feed(cl_device* d, const uint8_t* data, size_t n) {
   d->dev.feed(data, n);

@@ -17,9 +17,13 @@ const char* cl_firmware_version(void);
 
 cl_device* cl_device_new(void);
 void cl_device_free(cl_device* dev);
+/* What the device is wired to (HELLO_REPLY apparatus, at most 31 bytes) and how many
+ * sensors it reads: a controller reading more signals is refused (NAK BAD_SIGNALS). */
+void cl_device_set_apparatus(cl_device* dev, const char* name, uint8_t n_sensors);
 /* Feed received bytes; returns the actuator output now (0 at once after ESTOP). */
 double cl_device_feed(cl_device* dev, const uint8_t* data, size_t n);
-/* One sample at Δt: sensors in SI units (sensors[0] = y); returns the actuator output. */
+/* One sample at Δt: n sensor readings in SI units (y[0 .. n-1]); returns the actuator
+ * output. */
 double cl_device_tick(cl_device* dev, uint32_t now_us, const double* sensors, size_t n);
 double cl_device_output(const cl_device* dev);
 /* Drain up to cap outgoing bytes into out; returns how many. */

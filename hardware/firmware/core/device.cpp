@@ -22,6 +22,7 @@ double Reference::at(double t) const {
 }
 
 Device::Device() {}
+Device::Device(Apparatus apparatus) : apparatus_(apparatus) {}
 
 // ---------------------------------------------------------------- receive
 
@@ -33,6 +34,11 @@ void Device::feed(const uint8_t* data, size_t n) {
 
 void Device::handle(const Frame& f) {
   rx_since_tick_ = true;  // any valid frame feeds the watchdog (stamped at the next tick)
+  // A host that said HELLO with another version is not configured or started (v3 §4):
+  // only what makes the apparatus safe (STOP, ESTOP) and the status still work.
+  if (!host_ok_ && (f.type == kSetController || f.type == kSetLimits ||
+                    f.type == kSetReference || f.type == kArm || f.type == kStart))
+    return nak(f, NakReason::kBadVersion);
   switch (f.type) {
     case kHello: on_hello(f); break;
     case kSetController: on_set_controller(f); break;
@@ -55,6 +61,10 @@ void Device::handle(const Frame& f) {
 
 void Device::on_hello(const Frame& f) {
   if (f.len != 1) return nak(f, NakReason::kBadLength);
+  // The reply is sent whatever the host's version: its prefix is the v1 one, so an older
+  // host reads protocol = 3 and reports the mismatch; until it says HELLO 3 this device
+  // refuses its configuration (NAK BAD_VERSION).
+  host_ok_ = f.payload[0] == kProtocolVersion;
   uint8_t buf[kMaxPayload];
   Writer w(buf, sizeof buf);
   w.u8(kProtocolVersion);
@@ -73,6 +83,9 @@ void Device::on_hello(const Frame& f) {
     w.str(info->name);
   }
   w.u16(kMaxOutputDelay);  // v2: appended, so the v1 prefix still parses
+  w.u8(uint8_t(kMaxSignals));  // v3: measured signals per sample, the apparatus
+  w.u8(apparatus_.n_sensors);
+  w.str(apparatus_.name);
   send(kHelloReply, f.tag, buf, w.size());
 }
 
@@ -82,13 +95,14 @@ static bool configurable(State s) {
 
 void Device::on_set_controller(const Frame& f) {
   if (!configurable(state_)) return nak(f, NakReason::kBadState);
-  // v2: id:u8 flags:u8 dt_us:u32 output_delay_samples:u16 n:u8 params:f64[n] [F_v K_a].
-  // A v1 frame (no delay field) has length 7 + 8n (+16), never 9 + 8n' (+16): BAD_LENGTH.
+  // v3: id:u8 flags:u8 dt_us:u32 output_delay_samples:u16 n_y:u8 n:u8 params:f64[n]
+  // [F_v K_a]. A v2 frame has length 9 + 8n' (+16), never 10 + 8n (+16): BAD_LENGTH.
   if (f.len < kSetControllerHeaderBytes) return nak(f, NakReason::kBadLength);
   Reader rd(f.payload, f.len);
   uint8_t id = rd.u8(), flags = rd.u8();
   uint32_t dt_us = rd.u32();
   uint16_t delay = rd.u16();
+  uint8_t n_y = rd.u8();
   uint8_t n = rd.u8();
   bool cascade = (flags & kFlagCascadeVelocityLoop) != 0;
   size_t expect = kSetControllerHeaderBytes + 8 * size_t(n) + (cascade ? 16 : 0);
@@ -108,6 +122,10 @@ void Device::on_set_controller(const Frame& f) {
   }
   Validation v = validate_controller(id, dt_us, p, n);
   if (!v.ok()) return nak(f, v.reason, v.detail);
+  // the apparatus must have the sensors the controller reads (a cart cannot run the
+  // pendulum's state feedback), and n_y must be what the params say
+  if (n_y == 0 || n_y > apparatus_.n_sensors || n_y != controller_signal_count(id, p, n))
+    return nak(f, NakReason::kBadSignals);
   ctrl_.configure(id, dt_us, p, n, cascade, F_v, K_a);
   delay_.set_length(delay);  // validated above: always succeeds
   dt_us_ = dt_us;
@@ -118,20 +136,27 @@ void Device::on_set_controller(const Frame& f) {
 
 void Device::on_set_limits(const Frame& f) {
   if (!configurable(state_)) return nak(f, NakReason::kBadState);
-  if (f.len != 34) return nak(f, NakReason::kBadLength);
+  // v3: u_max:f64 u_fault:f64 watchdog_ms:u16 n:u8 then n x (y_min:f64 y_max:f64)
+  if (f.len < kSetLimitsHeaderBytes) return nak(f, NakReason::kBadLength);
   Reader rd(f.payload, f.len);
   Limits l;
   l.u_max = rd.f64();
   l.u_fault = rd.f64();
-  l.y_min = rd.f64();
-  l.y_max = rd.f64();
   l.watchdog_ms = rd.u16();
+  const uint8_t n = rd.u8();
+  if (f.len != kSetLimitsHeaderBytes + 16 * size_t(n)) return nak(f, NakReason::kBadLength);
   if (!(finite(l.u_max) && l.u_max > 0.0)) return nak(f, NakReason::kBadLimits, 0);
   if (!(finite(l.u_fault) && l.u_fault >= 0.0)) return nak(f, NakReason::kBadLimits, 1);
-  if (std::isnan(l.y_min) || std::isnan(l.y_max) || !(l.y_min < l.y_max))
-    return nak(f, NakReason::kBadLimits, 2);
   if (l.watchdog_ms < kWatchdogMinMs || l.watchdog_ms > kWatchdogMaxMs)
-    return nak(f, NakReason::kBadLimits, 4);
+    return nak(f, NakReason::kBadLimits, 2);
+  if (n > kMaxSignals) return nak(f, NakReason::kBadLimits, 3);
+  l.n_windows = n;
+  for (uint8_t i = 0; i < n; ++i) {
+    l.y_min[i] = rd.f64();
+    l.y_max[i] = rd.f64();
+    if (std::isnan(l.y_min[i]) || std::isnan(l.y_max[i]) || !(l.y_min[i] < l.y_max[i]))
+      return nak(f, NakReason::kBadLimits, uint8_t(4 + i));  // window i
+  }
   limits_ = l;
   ack(f);
 }
@@ -253,20 +278,27 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
     flags |= kSampleRefChanged;
   }
   if (2 * quiet_us > timeout_us) flags |= kSampleHostQuiet;
-  const double y = n_sensors > 0 ? sensors[0] : NAN;
-  if (!finite(y)) {
-    fault(FaultCode::kSensor, y);
-    return output_;
+  const size_t n_y = ctrl_.n_y();
+  double y[kMaxSignals];
+  for (size_t i = 0; i < n_y; ++i) {
+    y[i] = i < n_sensors ? sensors[i] : NAN;  // a missing sensor is a sensor fault
+    if (!finite(y[i])) {
+      fault(FaultCode::kSensor, y[i]);
+      return output_;
+    }
   }
-  if (y < limits_.y_min || y > limits_.y_max) {  // track ends, water level window
-    fault(FaultCode::kStateLimit, y);
-    return output_;
+  for (size_t i = 0; i < n_y && i < limits_.n_windows; ++i) {
+    // track ends, water level window, the pendulum beyond ±π/2
+    if (y[i] < limits_.y_min[i] || y[i] > limits_.y_max[i]) {
+      fault(FaultCode::kStateLimit, y[i]);
+      return output_;
+    }
   }
   const double dt = double(dt_us_) / 1e6;
   const double t = double(k_) * dt;  // sims: t = arange(n) * dt
   const double r = ref_.at(t);
   // controller output v (after its own saturation); the controller sees its own undelayed v
-  const double v = ctrl_.output(&y, r);
+  const double v = ctrl_.output(y, r);
   const bool hard_limit = limits_.u_fault > 0.0;
   // Checked before v enters the delay line (so a bad value never reaches the actuator).
   // Without the cascade v is the future actuator value: the hard limit applies to it now.
@@ -277,7 +309,7 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
   }
   // dead time made by the program: v of N samples ago (0 for the first N samples)
   const double w = delay_.step(v);
-  double u = ctrl_.actuate(&y, w);  // cascade: fig. 4.11 velocity loop on the delayed v_0
+  double u = ctrl_.actuate(y, w);  // cascade: fig. 4.11 velocity loop on the delayed v_0
   if (!finite(u) || (hard_limit && std::fabs(u) > limits_.u_fault)) {
     fault(FaultCode::kOutputLimit, u);
     return output_;
@@ -347,17 +379,17 @@ void Device::send_status(uint8_t tag) {
   send(kStatus, tag, buf, w.size());
 }
 
-void Device::push_sample(uint32_t t_us, double y, double v, double u, double r,
+void Device::push_sample(uint32_t t_us, const double* y, double v, double u, double r,
                          uint8_t flags) {
   if (batch_n_ == 0) batch_first_ = k_;
   if (gap_) {
     flags |= kSampleGap;
     gap_ = false;
   }
-  Writer w(batch_ + kTelemetryHeaderBytes + batch_n_ * kTelemetrySampleBytes,
-           kTelemetrySampleBytes);
+  const size_t n_y = ctrl_.n_y(), size = telemetry_sample_bytes(n_y);
+  Writer w(batch_ + kTelemetryHeaderBytes + batch_n_ * size, size);
   w.u32(t_us);
-  w.f32(float(y));
+  for (size_t i = 0; i < n_y; ++i) w.f32(float(y[i]));
   w.f32(float(v));
   w.f32(float(u));
   w.f32(float(r));
@@ -371,8 +403,10 @@ void Device::flush_telemetry() {
   w.u32(telemetry_seq_++);
   w.u32(batch_first_);
   w.u8(uint8_t(batch_n_));
+  w.u8(uint8_t(ctrl_.n_y()));
   size_t before = tx_dropped_;
-  send(kTelemetry, 0, batch_, kTelemetryHeaderBytes + batch_n_ * kTelemetrySampleBytes);
+  send(kTelemetry, 0, batch_,
+       kTelemetryHeaderBytes + batch_n_ * telemetry_sample_bytes(ctrl_.n_y()));
   if (tx_dropped_ != before) gap_ = true;
   batch_n_ = 0;
 }

@@ -2,7 +2,8 @@
 //
 // The Arduino sketch (and the virtual device) only glue it to the world:
 //   feed(bytes)                  every byte received from the host
-//   tick(now_us, sensors)        at every Δt with the sensor readings in SI units;
+//   tick(now_us, sensors, n)     at every Δt with the n sensor readings in SI units
+//                                (y[0 .. n_y-1]: cart/wheel position, angle, ...);
 //                                returns the actuator value to write (0 unless RUNNING)
 //                                = the controller output v delayed by N samples (the
 //                                plant's dead time made by the program), then clamped
@@ -26,9 +27,18 @@ namespace cl {
 struct Limits {
   double u_max = 10.0;      // |u| clamp (actuator units: V for the DAC, m/s for v_0)
   double u_fault = 0.0;     // |controller output| above this -> FAULT output_limit; 0 = off
-  double y_min = -1e300;    // state window on y (track ends ±x_max, water level window)
-  double y_max = 1e300;
+  // state window of measured signal i < n_windows (track ends ±x_max, water level window,
+  // the pendulum's ±π/2); signals without a window are only checked for finiteness
+  uint8_t n_windows = 0;
+  double y_min[kMaxSignals] = {};
+  double y_max[kMaxSignals] = {};
   uint32_t watchdog_ms = kWatchdogDefaultMs;
+};
+
+// What the sketch is built for: its name (HELLO_REPLY) and how many sensors it reads.
+struct Apparatus {
+  const char* name = "generic";
+  uint8_t n_sensors = kMaxSignals;
 };
 
 struct Reference {
@@ -40,6 +50,9 @@ struct Reference {
 class Device {
  public:
   Device();
+  explicit Device(Apparatus apparatus);
+  // What the board is wired to (the sketch's build choice; the virtual device's plant).
+  void set_apparatus(Apparatus apparatus) { apparatus_ = apparatus; }
   void feed(const uint8_t* data, size_t n);
   double tick(uint32_t now_us, const double* sensors, size_t n_sensors);
   double output() const { return output_; }
@@ -58,6 +71,8 @@ class Device {
   const ParserStats& rx_stats() const { return parser_.stats(); }
   uint32_t tx_dropped() const { return tx_dropped_; }
   const Controller& controller() const { return ctrl_; }
+  const Apparatus& apparatus() const { return apparatus_; }
+  bool host_version_ok() const { return host_ok_; }
   const DelayLine& delay_line() const { return delay_; }
   size_t output_delay() const { return delay_.length(); }
   double controller_output() const { return v_; }  // v of the last sample (0 if none)
@@ -78,11 +93,14 @@ class Device {
   void set_state(State s);
   void send(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len);
   void send_status(uint8_t tag);
-  void push_sample(uint32_t t_us, double y, double v, double u, double r, uint8_t flags);
+  void push_sample(uint32_t t_us, const double* y, double v, double u, double r,
+                   uint8_t flags);
   void zero_output();  // actuator 0 and the delay line cleared, at once
   void flush_telemetry();
 
   FrameParser parser_;
+  Apparatus apparatus_;
+  bool host_ok_ = true;  // false after a HELLO of another version, until a v3 HELLO
   Controller ctrl_;
   DelayLine delay_;  // controller output -> actuator, N = output_delay_samples
   double v_ = 0.0;
@@ -100,7 +118,7 @@ class Device {
   uint32_t k_ = 0;  // sample index since START
 
   // telemetry batch
-  uint8_t batch_[kTelemetryHeaderBytes + kMaxBatch * kTelemetrySampleBytes] = {};
+  uint8_t batch_[kTelemetryHeaderBytes + kMaxBatch * kMaxTelemetrySampleBytes] = {};
   size_t batch_n_ = 0, batch_size_ = 10;
   uint32_t telemetry_seq_ = 0, batch_first_ = 0;
   bool gap_ = false;

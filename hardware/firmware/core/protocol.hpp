@@ -1,4 +1,4 @@
-// Control Lab serial protocol v2: message types, codes and sizes (hardware/PROTOCOL.md).
+// Control Lab serial protocol v3: message types, codes and sizes (hardware/PROTOCOL.md).
 // Portable C++17, no Arduino headers: the same file builds for the Due and the host.
 #pragma once
 
@@ -9,13 +9,16 @@
 
 namespace cl {
 
-// v2 (firmware 0.2): SET_CONTROLLER carries the output delay N, HELLO_REPLY reports its
-// maximum, TELEMETRY samples carry the controller output v next to the actuator value u.
-constexpr uint8_t kProtocolVersion = 2;
-constexpr const char* kFirmwareVersion = "control-lab-fw 0.2.0";
+// v3 (firmware 0.3): several measured signals y[0 .. n_y-1] (SET_CONTROLLER n_y, a state
+// window per signal in SET_LIMITS, n_y values per TELEMETRY sample), the state-feedback
+// controller, HELLO negotiates the version (a host of another version is refused), the
+// apparatus is named in HELLO_REPLY, payloads up to 2048 bytes (the state-feedback laws).
+// v2 (firmware 0.2): SET_CONTROLLER carries the output delay N, TELEMETRY the output v.
+constexpr uint8_t kProtocolVersion = 3;
+constexpr const char* kFirmwareVersion = "control-lab-fw 0.3.0";
 
 // Decoded frame: [type u8][tag u8][payload 0..kMaxPayload][crc16 u16 LE].
-constexpr size_t kMaxPayload = 512;
+constexpr size_t kMaxPayload = 2048;
 constexpr size_t kFrameOverhead = 4;  // type + tag + crc
 constexpr size_t kMaxDecoded = kMaxPayload + kFrameOverhead;
 // COBS adds one code byte per started block of 254 data bytes (+1 for the first).
@@ -77,6 +80,8 @@ enum class NakReason : uint8_t {
   kBadLimits = 12,        // detail = index of the offending field
   kBadReference = 13,
   kBadDelay = 14,         // output_delay_samples > kMaxOutputDelay
+  kBadVersion = 15,       // the host's HELLO asked for another protocol version
+  kBadSignals = 16,       // n_y beyond the apparatus's sensors, or not the controller's
 };
 
 // Controller ids (kCtrl*, kNumControllers) and layouts: controller_cards.hpp, generated
@@ -98,10 +103,13 @@ constexpr uint32_t kDtMaxUs = 100000;
 constexpr uint32_t kWatchdogDefaultMs = 200;
 constexpr uint32_t kWatchdogMaxMs = 250;
 constexpr uint32_t kWatchdogMinMs = 20;
-// u32 t_us, f32 y, f32 v (controller output), f32 u (actuator), f32 r, u8 flags
-constexpr size_t kTelemetrySampleBytes = 21;
-constexpr size_t kSampleFlagsOffset = 20;
-constexpr size_t kTelemetryHeaderBytes = 9;   // u32 seq, u32 first_sample, u8 n
+// Measured signals per sample (the pendulums: cart or wheel position r and angle θ).
+constexpr size_t kMaxSignals = 4;
+// A sample: u32 t_us, f32 y[n_y], f32 v (controller output), f32 u (actuator), f32 r,
+// u8 flags: 17 + 4 n_y bytes.
+constexpr size_t telemetry_sample_bytes(size_t n_y) { return 17 + 4 * n_y; }
+constexpr size_t kMaxTelemetrySampleBytes = 17 + 4 * kMaxSignals;
+constexpr size_t kTelemetryHeaderBytes = 10;  // u32 seq, u32 first_sample, u8 n, u8 n_y
 constexpr size_t kMaxBatch = 16;
 
 // Dead time made by the program (lecture ch. 2, 6, 13, 14: "入力 v(t) を Arduino プログラム
@@ -109,6 +117,9 @@ constexpr size_t kMaxBatch = 16;
 // reaches the actuator. Stored as IEEE double (bit-exact with sims' delay line):
 // 4096 × 8 B = 32 KB of the Due's 96 KB SRAM; L up to 4.096 s at Δt = 1 ms, 40.96 s at 10 ms.
 constexpr uint16_t kMaxOutputDelay = 4096;
-constexpr size_t kSetControllerHeaderBytes = 9;  // id, flags, dt_us, output_delay, n
+// id, flags, dt_us, output_delay, n_y, n: a v2 frame (9 + 8n') never has this length
+constexpr size_t kSetControllerHeaderBytes = 10;
+// u_max, u_fault, watchdog_ms, n, then n × (y_min, y_max): a v2 frame (34 B) never fits
+constexpr size_t kSetLimitsHeaderBytes = 19;
 
 }  // namespace cl

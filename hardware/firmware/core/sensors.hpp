@@ -16,6 +16,11 @@ constexpr double kMetersPerCount = kPi * kWheelDiameterM / (kEncoderCountsPerRev
 
 inline double cart_position_m(long counts) { return double(counts) * kMetersPerCount; }
 
+// Pendulum angle encoder (ch. 7.3: "θ の計測の分解能は 0.00677 rad = 0.388°"), θ = 0 upright
+// at power-up (the pendulum is held upright when the board starts).
+constexpr double kPendulumRadPerCount = 0.00677;
+inline double pendulum_angle_rad(long counts) { return double(counts) * kPendulumRadPerCount; }
+
 // Arduino Due ADC: `bits`-bit reading over the 3.3 V reference (RC circuit, ch. 1-3).
 inline double adc_volts(long count, int bits) {
   return double(count) * 3.3 / double((1L << bits) - 1);
