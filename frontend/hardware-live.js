@@ -1,10 +1,11 @@
-// Live telemetry plot of the hardware page: y and r on top, the output u below, one Plotly
-// figure fed with Plotly.extendTraces once per animation frame (sliding window).
+// Live telemetry plot of the hardware page: y and r on top (a second measured signal, the
+// pendulum's θ, on its own right-hand axis), the output u below, one Plotly figure fed with
+// Plotly.extendTraces once per animation frame (sliding window).
 import { t } from "./i18n.js";
 
 export const WINDOW_S = 20;          // the plot keeps the last 20 s
 const DISPLAY_DT = 0.005;            // at most 200 plotted samples per second and trace
-const COLORS = { r: "#333333", y: "#1f5fbf", u: "#d62728" }; // as plots.js colours them
+const COLORS = { r: "#333333", y: "#1f5fbf", u: "#d62728", y1: "#2ca02c", y2: "#9467bd", y3: "#8c564b" };
 const CONFIG = { responsive: true, displaylogo: false, modeBarButtonsToRemove: ["lasso2d", "select2d"] };
 const NARROW = 560; // px: below, the plot's margins and height shrink (a phone)
 
@@ -21,6 +22,7 @@ export class LivePlot {
     this.points = 0;
     this.labels = { y: "y", r: "r", u: "u" };
     this.units = { y: "", u: "" };
+    this.extra = []; // further measured signals: "y1", ...
     this.stride = 1;
     this.maxPoints = 4000;
     this.duration = WINDOW_S;
@@ -28,10 +30,14 @@ export class LivePlot {
     this.marks = [];
   }
 
-  /** Start a fresh plot for a run: dt [s], duration [s], labels/units per device signal. */
-  reset({ dt = 0.001, duration = WINDOW_S, labels, units } = {}) {
+  /**
+   * Start a fresh plot for a run: dt [s], duration [s], labels/units per device signal,
+   * extra: the measured signals after y ("y1", ...).
+   */
+  reset({ dt = 0.001, duration = WINDOW_S, labels, units, extra = [] } = {}) {
     if (labels) this.labels = labels;
     if (units) this.units = units;
+    this.extra = extra;
     this.stride = Math.max(1, Math.round(DISPLAY_DT / dt));
     this.maxPoints = Math.ceil(WINDOW_S / (dt * this.stride)) + 2;
     this.duration = duration;
@@ -51,7 +57,12 @@ export class LivePlot {
       line: { color: COLORS[sig], width: sig === "r" ? 1.8 : 2.2, ...extra },
       hovertemplate: `${this.labels[sig]}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>`,
     });
-    return [line("r", { dash: "dot" }), line("y"), { ...line("u"), xaxis: "x", yaxis: "y2" }];
+    return [line("r", { dash: "dot" }), line("y"), { ...line("u"), xaxis: "x", yaxis: "y2" },
+      ...this.extra.map((sig) => ({ ...line(sig), yaxis: "y3" }))];
+  }
+
+  get traceIndices() {
+    return [0, 1, 2, ...this.extra.map((_, i) => 3 + i)];
   }
 
   layout() {
@@ -65,11 +76,16 @@ export class LivePlot {
     const narrow = (this.div.clientWidth || 1000) < NARROW;
     return {
       height: narrow ? 360 : 420,
-      margin: narrow ? { l: 58, r: 8, t: 30, b: 42 } : { l: 78, r: 14, t: 30, b: 44 },
+      // a right-hand axis (θ) needs room for its ticks and title
+      margin: narrow ? { l: 58, r: this.extra.length ? 52 : 8, t: 30, b: 42 }
+        : { l: 78, r: this.extra.length ? 72 : 14, t: 30, b: 44 },
       font: { family: "system-ui, 'Noto Sans CJK JP', 'Noto Sans JP', 'Hiragino Sans', 'Yu Gothic', sans-serif", size: 13 },
       xaxis: { title: { text: t("plots.time"), standoff: 4 }, range, autorange: !range, zeroline: false, gridcolor: "#e6e6e6", anchor: "y2" },
       yaxis: { domain: [0.42, 1], title: { text: `${t("panel.main")}${unit(this.units.y)}`, font: { size: 13 } }, gridcolor: "#e6e6e6", zerolinecolor: "#bbb", exponentformat: "power" },
       yaxis2: { domain: [0, 0.32], title: { text: `${t("hw.live.output")}${unit(this.units.u)}`, font: { size: 13 } }, gridcolor: "#e6e6e6", zerolinecolor: "#999", exponentformat: "power" },
+      ...(this.extra.length ? { yaxis3: { overlaying: "y", side: "right", showgrid: false, zeroline: false,
+        title: { text: `${this.extra.map((s) => this.labels[s] || s).join(", ")}${unit(this.units[this.extra[0]])}`, font: { size: 12 } },
+        exponentformat: "power" } } : {}),
       legend: { orientation: "h", x: 0, xanchor: "left", y: 1.0, yanchor: "bottom", font: { size: 12 } },
       hovermode: "closest",
       shapes, annotations,
@@ -80,12 +96,13 @@ export class LivePlot {
 
   /** Queue one telemetry message (contiguous samples from seq_first). */
   push(msg) {
-    const p = this.pending || (this.pending = { x: [[], [], []], y: [[], [], []] });
+    const n = 3 + this.extra.length;
+    const p = this.pending || (this.pending = { x: Array.from({ length: n }, () => []), y: Array.from({ length: n }, () => []) });
     const { t: ts, signals } = msg;
+    const rows = [signals.r, signals.y, signals.u, ...this.extra.map((s) => signals[s] || [])];
     for (let i = 0; i < ts.length; i++) {
       if ((msg.seq_first + i) % this.stride !== 0) continue;
-      p.x[0].push(ts[i]); p.x[1].push(ts[i]); p.x[2].push(ts[i]);
-      p.y[0].push(signals.r[i]); p.y[1].push(signals.y[i]); p.y[2].push(signals.u[i]);
+      for (let j = 0; j < n; j++) { p.x[j].push(ts[i]); p.y[j].push(rows[j][i] ?? null); }
     }
     this.lastT = ts.length ? ts[ts.length - 1] : this.lastT;
     this.schedule();
@@ -100,7 +117,7 @@ export class LivePlot {
     const p = this.pending;
     this.pending = null;
     if (!p || !p.x[0].length || !this.div.data) return;
-    window.Plotly.extendTraces(this.div, p, [0, 1, 2], this.maxPoints);
+    window.Plotly.extendTraces(this.div, p, this.traceIndices, this.maxPoints);
     this.points = Math.min(this.maxPoints, this.points + p.x[0].length);
     this.div.dataset.points = String(this.points);
   }
@@ -124,9 +141,11 @@ export class LivePlot {
   relabel(labels) {
     if (labels) this.labels = labels;
     if (!this.div.data) return;
-    window.Plotly.restyle(this.div, { name: [this.labels.r, this.labels.y, this.labels.u] }, [0, 1, 2]);
+    window.Plotly.restyle(this.div, { name: [this.labels.r, this.labels.y, this.labels.u, ...this.extra.map((s) => this.labels[s] || s)] },
+      this.traceIndices);
     const l = this.layout();
     window.Plotly.relayout(this.div, { "xaxis.title.text": l.xaxis.title.text, "yaxis.title.text": l.yaxis.title.text,
-      "yaxis2.title.text": l.yaxis2.title.text, annotations: l.annotations });
+      "yaxis2.title.text": l.yaxis2.title.text, annotations: l.annotations,
+      ...(l.yaxis3 ? { "yaxis3.title.text": l.yaxis3.title.text } : {}) });
   }
 }

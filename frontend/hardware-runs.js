@@ -5,6 +5,7 @@
 import { t, tr } from "./i18n.js";
 import { h, fmt, fetchJSON } from "./common.js";
 import { Plots } from "./plots.js";
+import { isNarrow } from "./lab/plotkit.js";
 
 const RUN_POINTS = 4000;
 
@@ -22,6 +23,16 @@ export class RunPlots extends Plots {
       return { ...tr_, name: `${label}${t("hw.run.recSuffix")}`, meta: { ...m, role: "recorded" },
         hovertemplate: `${label}${t("hw.run.recSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>` };
     });
+  }
+
+  /** Room above each panel for its legend (recording and simulation double the entries):
+   * a row per entry on a phone, two entries a row on a wide screen. */
+  layout(result, panel, isLast) {
+    const l = super.layout(result, panel, isLast);
+    const entries = this.traces(result, panel).filter((x) => x.showlegend !== false).length;
+    const rows = isNarrow() ? entries : Math.ceil(entries / 2);
+    const extra = Math.max(0, rows - 1) * 19;
+    return { ...l, height: l.height + extra, margin: { ...l.margin, t: l.margin.t + extra } };
   }
 }
 

@@ -276,8 +276,11 @@ function onMessage(msg) {
   }
 }
 
-function deviceLabels(scn, cascade) {
-  const map = { y: scn.output_signal || "y", r: scn.reference_signal || "r", u: cascade ? "u" : (scn.input_signal || "u") };
+/** Labels and units of the device signals: the run's signal map (the server's: y, y1, … are
+ * the measured signals by their scenario names), else the scenario's output/input. */
+function deviceLabels(scn, cascade, signalMap) {
+  const map = signalMap ? { ...signalMap }
+    : { y: scn.output_signal || "y", r: scn.reference_signal || "r", u: cascade ? "u" : (scn.input_signal || "u") };
   const info = new Map((scn.signal_info || []).map((s) => [s.name, s]));
   const labels = {}; const units = {};
   for (const [k, name] of Object.entries(map)) {
@@ -285,7 +288,8 @@ function deviceLabels(scn, cascade) {
     labels[k] = s ? tr(s.label) : name;
     units[k] = s ? s.unit : "";
   }
-  return { labels, units };
+  const extra = Object.keys(map).filter((k) => /^y\d+$/.test(k)).sort();
+  return { labels, units, extra };
 }
 
 /** The telemetry of run runId starts: fresh plot and counters (once per run). */
@@ -303,7 +307,7 @@ function ensureRun(runId, info) {
     if (r.scenario) {
       try {
         const scn = await scenarioDetail(r.scenario);
-        lab = deviceLabels(scn, r.cascade);
+        lab = deviceLabels(scn, r.cascade, r.signal_map);
         if (!r.dt) r.dt = scn.dt;
         if (!r.duration) r.duration = r.n_samples ? (r.n_samples - 1) * r.dt : scn.duration;
       } catch (_) { /* plain labels */ }
@@ -322,12 +326,14 @@ function ensureRun(runId, info) {
 function runContext(runId) {
   if (state.expecting) return { ...state.expecting };
   const cur = state.dev && state.dev.run && state.dev.run.run === runId ? state.dev.run : null;
-  if (cur) return { scenario: cur.scenario, n_samples: cur.n_target };
+  if (cur) return { scenario: cur.scenario, n_samples: cur.n_target, signal_map: cur.signal_map };
   return { scenario: state.scenario ? state.scenario.id : null };
 }
 
 function onTelemetry(msg) {
-  if (!state.run || state.run.run !== msg.run) ensureRun(msg.run, runContext(msg.run));
+  if (!state.run || state.run.run !== msg.run) {
+    ensureRun(msg.run, { ...runContext(msg.run), signal_map: msg.signal_map || undefined });
+  }
   if (!state.run.isReady) { state.run.queue.push(msg); return; }
   consume(msg);
 }
@@ -578,11 +584,12 @@ async function start() {
     if (matchMedia(PHONE).matches) $("live-panel").scrollIntoView({ block: "start" });
     state.runs.refresh(); // the new run is listed (running) at once
     const had = state.run && state.run.run === res.run; // its telemetry came first
-    await ensureRun(res.run, { scenario, duration: dur, dt: res.dt, cascade: res.cascade, n_samples: res.n_samples });
+    await ensureRun(res.run, { scenario, duration: dur, dt: res.dt, cascade: res.cascade, n_samples: res.n_samples,
+      signal_map: res.signal_map });
     if (had && res.cascade) {
       state.run.cascade = res.cascade;
       const scn = await scenarioDetail(scenario);
-      state.live.relabel(deviceLabels(scn, res.cascade).labels);
+      state.live.relabel(deviceLabels(scn, res.cascade, res.signal_map).labels);
     }
   } catch (e) {
     const d = errDetail(e);
@@ -681,7 +688,7 @@ async function repaintLanguage() {
   const p = labelsNow();
   if (p) {
     const scn = await p;
-    state.live.relabel(deviceLabels(scn, state.run.cascade).labels);
+    state.live.relabel(deviceLabels(scn, state.run.cascade, state.run.signal_map).labels);
   } else state.live.relabel();
   paintDevice();
   state.runs.repaint();

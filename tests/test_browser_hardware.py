@@ -169,3 +169,65 @@ def test_hardware_live_estop_and_overlay(server, browser, page):
     page.click("[data-testid=disconnect]")
     _wait_state(page, "none")
     assert page.js_errors == []
+
+
+def test_hardware_page_runs_the_pendulum(server, browser, page):
+    """virtual:pendulum runs fig. 7.6 from the hardware page: the live plot draws both
+    measured signals (r and θ, θ on its own axis), every sample arrives, and the recorded
+    run overlays the simulation of r and θ. At a phone's width too."""
+    page.goto(f"{server}/hardware.html")
+    _wait_option(page, "port-select", "virtual:pendulum")
+    page.select_option("[data-testid=port-select]", "virtual:pendulum")
+    page.click("[data-testid=connect]")
+    _wait_state(page, "disarmed")
+    assert "state_feedback" in page.inner_text("[data-testid=controllers]")
+    _wait_option(page, "scenario-select", "fig7.6")
+    page.select_option("[data-testid=scenario-select]", "fig7.6")
+    page.wait_for_selector("[data-testid=param-poles]")
+    page.fill("[data-testid=duration]", "4")
+    page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
+    page.click("[data-testid=start]")
+    page.wait_for_function(
+        "() => Number(document.querySelector('[data-testid=samples-received]').dataset.value)"
+        " > 1000", timeout=RESULT_TIMEOUT)
+    live = page.evaluate(LIVE_JS)
+    assert set(live) == {"r", "y", "u", "y1"}
+    names = page.evaluate("() => document.querySelector('[data-testid=plot-live]').data"
+                          ".map(t => t.name)")
+    assert any("θ" in n for n in names) and any("台車" in n for n in names), names
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=plot-run]').dataset.run",
+        timeout=RESULT_TIMEOUT)
+    assert _int(page, "samples-received") == 4001 and _int(page, "seq-gaps") == 0
+    run_id = page.get_attribute("[data-testid=plot-run]", "data-run")
+    page.wait_for_function(
+        "(id) => document.querySelector('[data-testid=plot-run]').dataset.run === id",
+        arg=run_id, timeout=RESULT_TIMEOUT)
+    traces = page.evaluate(RUN_JS)
+    for signal in ("r_cart", "theta"):
+        roles = {tr["role"] for tr in traces if tr["signal"] == signal}
+        assert roles == {"recorded", "simulation"}, (signal, traces)
+    page.screenshot(path=str(ARTIFACTS / "hardware_pendulum.png"), full_page=True)
+    # on a phone (the page opened at 390 px): the recorded run from the list
+    ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
+    phone = ctx.new_page()
+    phone_errors: list[str] = []
+    phone.on("pageerror", lambda e: phone_errors.append(str(e)))
+    phone.goto(f"{server}/hardware.html")
+    phone.wait_for_selector(f"[data-testid=run-item-{run_id}]", timeout=RESULT_TIMEOUT)
+    phone.click(f"[data-testid=run-item-{run_id}]")
+    phone.wait_for_function(
+        "(id) => document.querySelector('[data-testid=plot-run]').dataset.run === id",
+        arg=run_id, timeout=RESULT_TIMEOUT)
+    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
+    # each panel keeps a plot area below its legend (recording + simulation entries)
+    areas = phone.evaluate("""() => Array.from(document.querySelectorAll(
+        '[data-testid=plot-run] .js-plotly-plot')).map(d => d._fullLayout._size.h)""")
+    assert areas and min(areas) >= 80, areas
+    phone.locator("[data-testid=plot-run]").scroll_into_view_if_needed()
+    phone.screenshot(path=str(ARTIFACTS / "hardware_pendulum_phone.png"), full_page=True)
+    ctx.close()
+    assert phone_errors == []
+    page.click("[data-testid=disconnect]")
+    _wait_state(page, "none")
+    assert page.js_errors == []

@@ -220,20 +220,34 @@ def test_fig76_pendulum_end_to_end(client: TestClient) -> None:
 
 
 def test_pendulum_falls_and_the_firmware_stops_it(client: TestClient) -> None:
-    """A right-half-plane pole: the pendulum falls, the firmware's θ window (±π/2) faults
-    the run at once; what was recorded up to the fall is kept."""
+    """A right-half-plane pole: the loop diverges and the firmware's state windows (the rail
+    ±0.5 m, θ ±π/2) fault the run at the sample where the simulation says it diverged; what
+    was recorded up to there is kept."""
+    import sims
+
+    poles = [[-5.0, 0.0], [-5.0, 0.0], [3.0, 0.0], [-6.22, 0.0]]
+    sim = sims.run("fig7.6", poles=poles, duration=20.0)
+    assert sim.metrics["stable"] is False and sim.diverged_at is not None
     dev, lease = _connect(client, port="virtual:pendulum")
     try:
-        poles = [[-5.0, 0.0], [-5.0, 0.0], [-6.22, 0.0], [0.5, 0.0]]
         r = client.post(f"/api/hardware/{dev}/run", json={
             "scenario": "fig7.6", "duration": 20.0, "lease": lease,
             "params": {"poles": poles}})
         assert r.status_code == 200, r.text
         meta = _wait(lambda: _ended(client, r.json()["run"]), timeout=30)
         assert (meta["status"], meta["end_reason"]) == ("aborted", "fault:state_limit"), meta
-        assert 0 < meta["n_samples"] < 20001
         fault = next(f for f in meta["faults"] if f["code"] == "state_limit")
-        assert abs(fault["value"]) > np.pi / 2
+        assert abs(fault["value"]) >= 0.5  # the cart reached its rail (before θ did π/2)
+        assert meta["n_samples"] == fault["sample"]  # every sample up to the fault kept
+        detail = client.get(f"/api/hardware/runs/{r.json()['run']}?max_points=30000").json()
+        t, y = np.asarray(detail["t"]), np.asarray(detail["signals"]["y"])
+        clamped = np.flatnonzero(np.asarray(detail["flags"]) & pr.SAMPLE_CLAMPED)
+        # the same loop as the simulation until the firmware's clamp |v_0| ≤ u_max acts
+        # (the simulation has none), which then slows the run-away to the rail
+        assert len(clamped) and 0 < clamped[0] < len(t)
+        want = np.interp(t[:clamped[0]], sim.t, sim.signals["r_cart"])
+        np.testing.assert_allclose(y[:clamped[0]], want, atol=1e-6)
+        assert fault["sample"] * 1e-3 >= sim.diverged_at - 1e-3
         # a cart board is no pendulum: the run is refused before anything is sent
         r = client.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14",
                                                           "lease": lease})

@@ -206,7 +206,8 @@ async def run(request: Request, device: str, body: RunBody,
                          "n_samples": upload.n_samples, "dt": upload.dt,
                          "reference": upload.meta()["reference"],
                          "limits": upload.meta()["limits"],
-                         "cascade": upload.meta()["cascade"]})
+                         "cascade": upload.meta()["cascade"],
+                         "signal_map": upload.signal_map})
 
 
 async def _control(request: Request, device: str, body: LeaseBody | None,

@@ -507,6 +507,7 @@ class DeviceSession:
         for block in np.split(rows, cuts):
             self._broadcast({
                 "type": "telemetry", "run": run.id if run else None,
+                "signal_map": run.upload.signal_map if run else None,
                 "seq_first": int(block[0, 0]), "n": len(block),
                 "t": np.round(block[:, 0] * dt, 9).tolist(),
                 "t_device": (block[:, 1] * 1e-6).tolist(),
@@ -570,7 +571,7 @@ class DeviceSession:
                 "run": run.id, "scenario": run.upload.scenario, "ended": run.ended,
                 "samples": run.n, "n_target": run.upload.n_samples,
                 "lost_frames": run.lost_frames, "gap_flags": run.gap_flags,
-                "clamped": run.clamped},
+                "clamped": run.clamped, "signal_map": run.upload.signal_map},
             "last_run": self.last_run_id,
             "faults": list(self.faults)[-10:],
             "status": self.status,
