@@ -9,6 +9,15 @@ namespace {
 constexpr size_t kHead = 9;  // mode_imc header: n2, F_1, 1/T(0), v_max, a_f, use_imc,
                              // e_max, 1/C_1, n
 
+// state_feedback header: n_w, n_y, n_log, a_0, rate·Δt, u_max; then start (n_rows + 1),
+// column (nnz), value (nnz) of the sparse rows over z = [w; y; r_f]
+// (sims/controllers/state_feedback.py: HEADER, MAX_W, MAX_Y, MAX_LOG)
+constexpr size_t kSfHeader = 6;
+constexpr int kSfMaxW = int(kMaxState) - 1;  // state [r_f, w (n_w)]
+constexpr int kSfMaxY = 4;                   // measured signals (TELEMETRY)
+constexpr int kSfMaxLog = int(kMaxLog);
+constexpr size_t kSfMaxZ = size_t(kSfMaxW) + size_t(kSfMaxY) + 1;  // [w; y; r_f]
+
 bool finite(double x) { return std::isfinite(x); }
 bool positive_or_inf(double x) { return x > 0.0 && !std::isnan(x); }  // a limit: > 0, inf ok
 
@@ -22,6 +31,54 @@ Validation bad(NakReason r, size_t i = 0xFF) {
   v.reason = r;
   v.detail = uint8_t(i);
   return v;
+}
+
+// An integer in [lo, hi] (false for NaN and ±inf).
+bool integer_in(double x, double lo, double hi) {
+  return x >= lo && x <= hi && x == std::floor(x);
+}
+
+// The state_feedback layout (n within the card's counts already): sizes within the
+// firmware's bounds, exactly 6 + n_rows + 1 + 2·nnz values, `start` from 0 non-decreasing,
+// every column inside z = [w; y; r_f] and row 0 (the lag's input e) not reading r_f.
+// Everything state_feedback's step needs to stay inside p, s, y, log and its z.
+Validation state_feedback_layout(const double* p, size_t n) {
+  if (!integer_in(p[0], 0.0, kSfMaxW)) return bad(NakReason::kBadParamValue, 0);
+  if (!integer_in(p[1], 1.0, kSfMaxY)) return bad(NakReason::kBadParamValue, 1);
+  if (!integer_in(p[2], 0.0, kSfMaxLog)) return bad(NakReason::kBadParamValue, 2);
+  const int n_w = int(p[0]), n_y = int(p[1]), n_log = int(p[2]);
+  const size_t n_rows = size_t(n_w + n_log + 2);
+  const size_t col = kSfHeader + n_rows + 1;  // first column entry
+  if (n < col) return bad(NakReason::kBadParamCount);  // start[n_rows] is not there
+  if (p[kSfHeader] != 0.0) return bad(NakReason::kBadParamValue, kSfHeader);
+  for (size_t i = kSfHeader + 1; i < col; ++i) {  // start[k] <= kMaxParams: int() defined
+    if (!integer_in(p[i], p[i - 1], double(kMaxParams)))
+      return bad(NakReason::kBadParamValue, i);
+  }
+  const size_t nnz = size_t(p[kSfHeader + n_rows]);
+  if (n != col + 2 * nnz) return bad(NakReason::kBadParamCount);
+  const double r_f = double(n_w + n_y);  // r_f's column of z
+  const size_t row0_end = col + size_t(p[kSfHeader + 1]);
+  for (size_t i = col; i < col + nnz; ++i) {
+    if (!integer_in(p[i], 0.0, r_f) || (i < row0_end && p[i] == r_f))
+      return bad(NakReason::kBadParamValue, i);
+  }
+  return Validation{};
+}
+
+// Rate-limited first-order lag of sims.blocks.rate_limited_lag_step (figs. 7.5, 8.6):
+// ṙ_f = sat((r_0 − r_f)/T_0, rate), a = e^{−Δt/T_0}, limit = rate·Δt per sample.
+double rate_limited_lag_step(double* s, size_t i, double u, double a, double limit) {
+  double x = s[i];
+  double delta = (1.0 - a) * (u - x);
+  if (delta > limit) {
+    delta = limit;
+  } else if (delta < -limit) {
+    delta = -limit;
+  }
+  x = x + delta;
+  s[i] = x;
+  return x;
 }
 
 // Forward-Euler integrator of sims.blocks.integrator_step: returns ∫e up to the previous
@@ -77,6 +134,7 @@ Validation check_layout(uint8_t id, const double* p, size_t n) {
     if (!(nd == n2d + 1.0)) return bad(NakReason::kBadParamValue, 8);
     if (n != mode_imc_count(int(n2d), int(nd))) return bad(NakReason::kBadParamCount);
   }
+  if (id == kCtrlStateFeedback) return state_feedback_layout(p, n);
   return Validation{};
 }
 
@@ -135,6 +193,18 @@ Validation validate_controller(uint8_t id, uint32_t dt_us, const double* p, size
         if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
       break;
     }
+    case kCtrlStateFeedback: {
+      Validation layout = state_feedback_layout(p, n);
+      if (!layout.ok()) return layout;
+      if (!(p[3] >= 0.0 && p[3] < 1.0)) return bad(NakReason::kBadParamValue, 3);  // a_0
+      if (!(p[4] >= 0.0)) return bad(NakReason::kBadParamValue, 4);  // rate·Δt, inf ok
+      if (!positive_or_inf(p[5])) return bad(NakReason::kBadParamValue, 5);  // u_max
+      const size_t n_rows = size_t(p[0]) + size_t(p[2]) + 2;
+      const size_t nnz = size_t(p[kSfHeader + n_rows]);
+      for (size_t i = n - nnz; i < n; ++i)  // the values
+        if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
+      break;
+    }
     default:
       return bad(NakReason::kUnknownController);
   }
@@ -145,6 +215,7 @@ size_t controller_state_size(uint8_t id, const double* p, size_t n) {
   const ControllerInfo* info = controller_info(id);
   if (!info) return 0;
   if (info->n_state != kStateFromParams) return info->n_state;
+  if (id == kCtrlStateFeedback) return n > 0 ? 1 + size_t(p[0]) : 0;  // [r_f, w (n_w)]
   if (id != kCtrlModeImc || n < kHead) return 0;
   // mode_imc.state_size: n_2 observer states, plus x_f and the model's n with IMC
   size_t n2 = size_t(p[0]), no = size_t(p[8]);
@@ -289,6 +360,39 @@ double controller_step(uint8_t id, const double* p, double* s, const double* ys,
       }
       log[0] = v_l; log[1] = z1; log[2] = xf; log[3] = y_m;
       return v;
+    }
+    case kCtrlStateFeedback: {  // state_feedback.state_feedback_step
+      // observers (7.30)(7.31), integrators (8.2)(16.27), IMC models (8.8)(16.25) and
+      // filters (16.26): the states w of one discrete linear system, its rows sparse over z
+      const int n_w = int(p[0]), n_y = int(p[1]), n_log = int(p[2]);
+      const int n_rows = n_w + n_log + 2;
+      const size_t start = kSfHeader;
+      const int nnz = int(p[start + size_t(n_rows)]);
+      const size_t col = start + size_t(n_rows) + 1;  // entry i: column p[col + i]
+      const size_t val = col + size_t(nnz);           // and value p[val + i]
+      double z[kSfMaxZ];  // [w; y; r_f]: the new w is computed from the old one
+      for (int i = 0; i < n_w; ++i) z[i] = s[1 + i];
+      for (int j = 0; j < n_y; ++j) z[n_w + j] = ys[j];
+      z[n_w + n_y] = 0.0;  // r_f is not known yet: row 0 must not use it
+      double e = r;        // the lag's input (fig. 8.5: r_0 − (q − q_M))
+      for (int i = int(p[start]); i < int(p[start + 1]); ++i)
+        e += p[val + size_t(i)] * z[int(p[col + size_t(i)])];
+      const double r_f = rate_limited_lag_step(s, 0, e, p[3], p[4]);  // figs. 7.5, 8.6
+      z[n_w + n_y] = r_f;
+      double u = 0.0;
+      for (int k = 1; k < n_rows; ++k) {
+        double acc = 0.0;
+        for (int i = int(p[start + size_t(k)]); i < int(p[start + size_t(k) + 1]); ++i)
+          acc += p[val + size_t(i)] * z[int(p[col + size_t(i)])];
+        if (k <= n_w) {
+          s[k] = acc;  // w ← A w + B [y; r_f]
+        } else if (k == n_w + 1) {
+          u = saturation(acc, p[5]);  // (5.17)
+        } else {
+          log[k - n_w - 2] = acc;  // the scenario's logged signals
+        }
+      }
+      return u;
     }
     default:
       return 0.0;
