@@ -7,9 +7,13 @@ controller, parameters drawn across their domains with the saturation edges
 (``|v|`` at, one ulp below and one ulp above ``v_max``; ``v_max = e_max = +inf``; the
 modified IMC's ``|y − y_M|`` at ``e_max``), zero, negative and tiny errors, random initial
 states carried over several steps — and must give the same output, state and log as
-IEEE-754 bit patterns (so ``-0.0`` and ``0.0`` differ too). The drawn parameters are also
-accepted by the firmware's SET_CONTROLLER validation, and each parameter pushed out of its
-card's domain is refused with its index.
+IEEE-754 bit patterns (so ``-0.0`` and ``0.0`` differ too). The state-feedback step gets
+random sparse laws of every size the firmware takes (``n_w ≤ 15``, ``n_y ≤ 4``,
+``n_log ≤ 8``, up to 240 packed values), ``a_0`` from 0 to one ulp below 1, the reference
+lag's rate limit at 0, at the sample's ``|Δr_f|`` and at +inf, ``u_max`` at the output's
+edge, and ``n_y`` measured signals. The drawn parameters are also accepted by the
+firmware's SET_CONTROLLER validation, and each parameter pushed out of its card's domain
+(or, for the state-feedback law, out of its layout) is refused with its index.
 """
 
 from __future__ import annotations
@@ -24,9 +28,9 @@ import numpy as np
 import pytest
 
 from hardware.vectors import make_vectors as mv
-from sims.controllers import cart_velocity, mode_imc
+from sims.controllers import cart_velocity, mode_imc, state_feedback
 from sims.controllers.card import ControllerCard, in_domain
-from sims.controllers.cards import CARDS, by_name
+from sims.controllers.cards import CARDS, by_name, for_step
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("make") is None,
                                 reason="g++ or make missing (the core is built on demand)")
@@ -79,6 +83,9 @@ def _draw(domain: str, rng: np.random.Generator, dt: float) -> float:
         return math.inf if rng.random() < 0.25 else _positive(rng)
     if domain == "nonneg":
         return 0.0 if rng.random() < 0.3 else _positive(rng)
+    if domain == "nonneg_inf":
+        k = rng.integers(4)
+        return 0.0 if k == 0 else math.inf if k == 1 else _positive(rng)
     if domain == "fraction":
         return float(rng.choice([0.0, rng.random(), 1.0 - 10.0 ** rng.uniform(-12, -1),
                                  math.nextafter(1.0, 0.0)]))
@@ -112,12 +119,64 @@ def _mode_imc_params(card: ControllerCard, rng: np.random.Generator, dt: float
     return p
 
 
+def pack_law(rows: list[list[tuple[int, float]]], n_w: int, n_y: int, head: list[float]
+             ) -> np.ndarray:
+    """The packed parameters of sparse ``rows`` (entries ``(column, value)`` over
+    ``z = [w; y; r_f]``, in the stored order): the layout of
+    :func:`sims.controllers.state_feedback.state_feedback_step`. ``head`` holds
+    ``a_0, rate·Δt, u_max``."""
+    n_log = len(rows) - n_w - 2
+    start = np.concatenate([[0], np.cumsum([len(row) for row in rows])])
+    column = [c for row in rows for c, _ in row]
+    value = [v for row in rows for _, v in row]
+    return np.array([n_w, n_y, n_log, *head, *start, *column, *value], float)
+
+
+def _state_feedback_params(card: ControllerCard, rng: np.random.Generator, dt: float
+                           ) -> np.ndarray:
+    """A random sparse law of any size the firmware takes, within 240 packed values.
+
+    The ``w`` rows are scaled to an absolute row sum ≤ 0.9 in the ``w`` columns (a
+    contraction: the carried states stay finite); entries may be 0 or repeat a column,
+    rows may be empty; row 0 (the lag's input) never reads ``r_f``.
+    """
+    sf = state_feedback
+    n_w = int(rng.choice([0, sf.MAX_W, int(rng.integers(sf.MAX_W + 1))]))
+    n_y = int(rng.choice([1, sf.MAX_Y, int(rng.integers(1, sf.MAX_Y + 1))]))
+    n_log = int(rng.choice([0, sf.MAX_LOG, int(rng.integers(sf.MAX_LOG + 1))]))
+    n_rows, width = n_w + n_log + 2, n_w + n_y + 1
+    budget = (sf.MAX_PARAMS - sf.HEADER - n_rows - 1) // 2  # most stored entries
+    density = float(rng.choice([0.1, 0.3, 0.6, 1.0]))
+    rows: list[list[tuple[int, float]]] = []
+    for k in range(n_rows):
+        cols = [c for c in range(width - (k == 0)) if rng.random() < density]
+        if cols and rng.random() < 0.2:  # a column twice: the step just adds
+            cols.append(int(rng.choice(cols)))
+        if rng.random() < 0.3:
+            rng.shuffle(cols)
+        rows.append([(c, _real(rng, 1.0)) for c in cols])
+    while sum(map(len, rows)) > budget:  # drop random entries until the law fits
+        full = [k for k, row in enumerate(rows) if row]
+        row = rows[int(rng.choice(full))]
+        row.pop(int(rng.integers(len(row))))
+    for k in range(1, n_w + 1):  # the w rows: a contraction in the w columns
+        gain = sum(abs(v) for c, v in rows[k] if c < n_w)
+        if gain > 0.9:
+            rows[k] = [(c, v * 0.9 / gain if c < n_w else v) for c, v in rows[k]]
+    head = [_draw(d, rng, dt) for d in card.domains[3:]]
+    p = pack_law(rows, n_w, n_y, head)
+    assert len(p) <= sf.MAX_PARAMS
+    return p
+
+
 def draw_params(card: ControllerCard, rng: np.random.Generator) -> tuple[np.ndarray, int]:
     """Packed parameters inside the card's domains, and the Δt [µs] they are valid at."""
     dt_us = int(rng.choice([250, 1000, 10000, 100000, int(rng.integers(250, 100001))]))
     dt = dt_us / 1e6
     if card.name == "mode_imc":
         return _mode_imc_params(card, rng, dt), dt_us
+    if card.name == "state_feedback":
+        return _state_feedback_params(card, rng, dt), dt_us
     return np.array([_draw(d, rng, dt) for d in card.domains]), dt_us
 
 
@@ -133,12 +192,13 @@ def draw_state(card: ControllerCard, params: np.ndarray, rng: np.random.Generato
     return s
 
 
-def draw_inputs(rng: np.random.Generator, y_prev: float) -> tuple[float, float]:
-    """``y, r``: zero errors, sign changes, tiny and large errors, a slowly moving y."""
-    k = rng.integers(6)
-    y = y_prev + _real(rng, 0.05) if k < 3 else _real(rng, 1.0)
-    r = {0: y, 1: 0.0, 2: -y}.get(int(rng.integers(5)), _real(rng, 1.0))
-    return float(y), float(r)
+def draw_inputs(rng: np.random.Generator, y_prev: np.ndarray) -> tuple[np.ndarray, float]:
+    """``y`` (as many signals as ``y_prev``), ``r``: zero errors, sign changes, tiny and
+    large errors, slowly moving signals."""
+    y = np.array([float(v) + _real(rng, 0.05) if rng.integers(6) < 3 else _real(rng, 1.0)
+                  for v in y_prev])
+    r = {0: y[0], 1: 0.0, 2: -y[0]}.get(int(rng.integers(5)), _real(rng, 1.0))
+    return y, float(r)
 
 
 #: the pre-saturation output of this sample from a probe step's log (the same arithmetic
@@ -151,6 +211,25 @@ PRE_SATURATION: dict[str, Callable[[np.ndarray, np.ndarray, float], float]] = {
     "mode_imc": lambda log, p, y: float(log[0]),
     "pi_aw": lambda log, p, y: float(log[2]),
 }
+#: the output limit of each saturating card (the state-feedback step's pre-saturation
+#: output is a probe step's u with u_max = +inf)
+LIMIT = {**{name: "v_max" for name in PRE_SATURATION}, "state_feedback": "u_max"}
+
+
+def _lag_delta(p: np.ndarray, s: np.ndarray, y: np.ndarray, r: float) -> float:
+    """The state-feedback step's ``(1 − a_0)(e − r_f)`` of this sample before its rate
+    limit: ``e = r_0 + row 0 · z`` in the step's order of additions (Python floats round
+    like the step: no fused multiply-add), so ``rate·Δt`` can be put exactly at it."""
+    n_w, n_y, n_log = int(p[0]), int(p[1]), int(p[2])
+    start = state_feedback.HEADER
+    n_rows = n_w + n_log + 2
+    col = start + n_rows + 1
+    val = col + int(p[start + n_rows])
+    z = [*map(float, s[1:1 + n_w]), *map(float, y[:n_y]), 0.0]
+    e = r
+    for i in range(int(p[start]), int(p[start + 1])):
+        e += float(p[val + i]) * z[int(p[col + i])]
+    return (1.0 - float(p[3])) * (e - float(s[0]))
 
 
 def _edge(x: float, rng: np.random.Generator) -> float:
@@ -172,26 +251,34 @@ class Pair:
 
     def __init__(self, card: ControllerCard, core: ctypes.CDLL):
         self.card, self.core = card, core
-        self.n_log = len(card.log_names)
-        assert core.cl_controller_log_size(card.wire_id) == self.n_log
 
-    def sims(self, params: np.ndarray, state: np.ndarray, y: float, r: float, t: float
+    def counts(self, params: np.ndarray) -> tuple[int, int]:
+        """``n_y, n_log`` of these params; the firmware's C ABI counts the same."""
+        n_y, n_log = self.card.n_signals(params), self.card.n_log(params)
+        args = (self.card.wire_id, _ptr(params), len(params))
+        assert self.core.cl_controller_signal_count(*args) == n_y, (self.card.name, params)
+        assert self.core.cl_controller_log_size(*args) == n_log, (self.card.name, params)
+        return n_y, n_log
+
+    def sims(self, params: np.ndarray, state: np.ndarray, y: np.ndarray, r: float, t: float
              ) -> tuple[float, np.ndarray]:
         # sentinels that differ from the firmware's: a slot either side leaves unwritten
         # (the engine's log buffer is uninitialized memory) fails the bit-equality
-        u, log = np.full(1, np.nan), np.full(max(self.n_log, 1), np.nan)
-        self.card.step(state, params, np.array([y]), np.array([r]), t, u, log)
-        return float(u[0]), log[: self.n_log]
+        n_log = self.card.n_log(params)
+        u, log = np.full(1, np.nan), np.full(max(n_log, 1), np.nan)
+        self.card.step(state, params, np.array(y, float), np.array([r]), t, u, log)
+        return float(u[0]), log[:n_log]
 
-    def firmware(self, params: np.ndarray, state: np.ndarray, y: float, r: float
+    def firmware(self, params: np.ndarray, state: np.ndarray, y: np.ndarray, r: float
                  ) -> tuple[float, np.ndarray]:
-        u, log = np.full(1, -1.25e300), np.full(max(self.n_log, 1), -1.25e300)
-        yy, rr = np.array([y]), np.array([r])
+        n_log = self.card.n_log(params)
+        u, log = np.full(1, -1.25e300), np.full(max(n_log, 1), -1.25e300)
+        yy, rr = np.array(y, float), np.array([r])
         rc = self.core.cl_controller_step(self.card.wire_id, _ptr(params), len(params),
                                           _ptr(state), _ptr(yy), _ptr(rr), _ptr(u),
                                           _ptr(log))
         assert rc == 0, f"cl_controller_step refused the layout: NAK {rc}"
-        return float(u[0]), log[: self.n_log]
+        return float(u[0]), log[:n_log]
 
     def validate(self, params: np.ndarray, dt_us: int) -> tuple[int, int]:
         detail = ctypes.c_int(-1)
@@ -200,18 +287,26 @@ class Pair:
         return rc, detail.value
 
 
-def _set_edges(pair: Pair, params: np.ndarray, state: np.ndarray, y: float, r: float,
+def _set_edges(pair: Pair, params: np.ndarray, state: np.ndarray, y: np.ndarray, r: float,
                rng: np.random.Generator) -> np.ndarray:
-    """Put this sample's |y − y_M| at e_max and its |v| at v_max (each sometimes)."""
+    """Put this sample's |y − y_M| at e_max, its |Δr_f| at rate·Δt and its |v| at v_max
+    (each sometimes)."""
     card = pair.card
     p = params.copy()
     if card.name == "mode_imc" and p[5] == 1.0 and rng.random() < 0.5:
         _, log = pair.sims(p, state.copy(), y, r, 0.0)
-        p[6] = _edge(y - log[3], rng)  # modified IMC: sat(y − y_M, e_max), fig. 13.4
-    if card.name in PRE_SATURATION and rng.random() < 0.6:
-        i = card.params.index("v_max")
-        _, log = pair.sims(p, state.copy(), y, r, 0.0)
-        p[i] = _edge(PRE_SATURATION[card.name](log, p, y), rng)
+        p[6] = _edge(y[0] - log[3], rng)  # modified IMC: sat(y − y_M, e_max), fig. 13.4
+    if card.name == "state_feedback" and rng.random() < 0.3:
+        delta = _lag_delta(p, state, y, r)  # the rate limit of figs. 7.5, 8.6
+        p[4] = abs(delta) if rng.random() < 0.5 else _edge(delta, rng)
+    if card.name in LIMIT and rng.random() < 0.6:
+        i = card.params.index(LIMIT[card.name])
+        probe = p.copy()
+        if card.name == "state_feedback":
+            probe[i] = math.inf
+        u, log = pair.sims(probe, state.copy(), y, r, 0.0)
+        pre = u if card.name == "state_feedback" else PRE_SATURATION[card.name](log, p, y[0])
+        p[i] = _edge(pre, rng)
     return p
 
 
@@ -220,14 +315,15 @@ def test_firmware_step_is_the_sims_step(card: ControllerCard, core: ctypes.CDLL)
     """Random trajectories: output, state and log bit-equal at every sample."""
     rng = np.random.default_rng(zlib.crc32(card.name.encode()))
     pair = Pair(card, core)
-    samples = edges = saturated = 0
+    samples = edges = saturated = limited = 0
     for _ in range(TRAJECTORIES):
         params, dt_us = draw_params(card, rng)
         s_py = draw_state(card, params, rng)
         assert core.cl_controller_state_size(card.wire_id, _ptr(params), len(params)) \
             == len(s_py)
         s_c = s_py.copy()
-        y_prev = _real(rng, 0.1)
+        n_y, _ = pair.counts(params)
+        y_prev = np.array([_real(rng, 0.1) for _ in range(n_y)])
         for k in range(STEPS):
             y, r = draw_inputs(rng, y_prev)
             y_prev = y
@@ -237,6 +333,9 @@ def test_firmware_step_is_the_sims_step(card: ControllerCard, core: ctypes.CDLL)
             assert rc == 0, f"{card.name}: firmware refused drawn params {p} (NAK {rc} " \
                             f"at {detail})"
             before = s_py.copy()
+            if card.name == "state_feedback":  # a rate limit > 0 active or at its edge
+                delta = abs(_lag_delta(p, before, y, r))
+                limited += int(0.0 < p[4] < math.inf and delta >= p[4])
             u_py, log_py = pair.sims(p, s_py, y, r, k * dt_us * 1e-6)
             u_c, log_c = pair.firmware(p, s_c, y, r)
             where = (f"{card.name}: params {p.tolist()}, state {before.tolist()}, "
@@ -247,13 +346,15 @@ def test_firmware_step_is_the_sims_step(card: ControllerCard, core: ctypes.CDLL)
                 f"state: firmware {s_c.tolist()} != sims {s_py.tolist()}; {where}"
             assert np.array_equal(_bits(log_c), _bits(log_py)), \
                 f"log: firmware {log_c.tolist()} != sims {log_py.tolist()}; {where}"
-            if card.name in PRE_SATURATION:
-                vmax = p[card.params.index("v_max")]
+            if card.name in LIMIT:
+                vmax = p[card.params.index(LIMIT[card.name])]
                 saturated += int(abs(u_py) == vmax)
             samples += 1
     assert samples == TRAJECTORIES * STEPS
-    if card.name in PRE_SATURATION:  # the edges were really exercised
+    if card.name in LIMIT:  # the edges were really exercised
         assert edges > samples // 4 and saturated > samples // 20
+    if card.name == "state_feedback":
+        assert limited > samples // 10
 
 
 @pytest.mark.parametrize("card", CARDS, ids=[c.name for c in CARDS])
@@ -264,9 +365,13 @@ def test_firmware_refuses_what_the_card_excludes(card: ControllerCard,
     rng = np.random.default_rng(7)
     pair = Pair(card, core)
     params, dt_us = draw_params(card, rng)
+    sf = state_feedback
+    while card.name == "state_feedback" and params[sf.HEADER + sf.n_rows(params)] < 4:
+        params, dt_us = draw_params(card, rng)  # a law with entries to spoil
     assert pair.validate(params, dt_us) == (0, 0xFF)
     outside = {"real": [math.nan, math.inf, -math.inf], "positive": [0.0, -1.0, math.inf],
                "positive_inf": [0.0, -1.0, -math.inf, math.nan], "nonneg": [-1e-9, math.inf],
+               "nonneg_inf": [-1e-9, -math.inf, math.nan],
                "fraction": [1.0, -1e-9, math.nan], "nonzero": [0.0, math.inf],
                "flag": [0.5, 2.0], "dt": [params[card.dt_index or 0] * 1.001, math.nan],
                "layout": [0.5, -1.0, 17.0]}
@@ -277,7 +382,9 @@ def test_firmware_refuses_what_the_card_excludes(card: ControllerCard,
             bad[i] = value
             rc, detail = pair.validate(bad, dt_us)
             assert rc != 0, f"{card.name}: {card.params[i]} = {value} accepted"
-            if domain == "layout":
+            if domain == "layout" and card.name == "state_feedback":
+                assert (rc, detail) == (4, i), (card.params[i], value, rc, detail)
+            elif domain == "layout":
                 assert rc in (3, 4)  # BAD_PARAM_COUNT or BAD_PARAM_VALUE
             elif not math.isnan(value):
                 assert (rc, detail) in ((4, i), (8, i)), (card.params[i], value, rc, detail)
@@ -294,6 +401,137 @@ def test_firmware_refuses_what_the_card_excludes(card: ControllerCard,
     assert core.cl_controller_step(200, _ptr(params), len(params), _ptr(np.zeros(16)),
                                    _ptr(np.zeros(1)), _ptr(np.zeros(1)), _ptr(u),
                                    _ptr(np.zeros(4))) == 2
+
+
+def _small_law() -> np.ndarray:
+    """``n_w = 2, n_y = 1, n_log = 1`` over ``z = [w_0, w_1, y, r_f]``: 28 values, the
+    ``start`` at 6…11, columns at 12…19, values at 20…27."""
+    rows = [[(2, -1.0)],  # e = r_0 − y
+            [(0, 0.5), (3, 0.1)], [(1, 0.9), (2, 0.2)],  # w
+            [(0, 1.0), (3, -2.0)],  # u
+            [(3, 1.0)]]  # log r_f
+    return pack_law(rows, 2, 1, [0.5, 0.01, 3.0])
+
+
+#: a spoiled entry of :func:`_small_law` -> (NAK reason, detail): 3 BAD_PARAM_COUNT,
+#: 4 BAD_PARAM_VALUE
+LAYOUT_REFUSALS: tuple[tuple[str, dict[int, float], tuple[int, int]], ...] = (
+    ("n_w above 15", {0: 16.0}, (4, 0)),
+    ("no measured signal", {1: 0.0}, (4, 1)),
+    ("n_y above 4", {1: 5.0}, (4, 1)),
+    ("n_log above 8", {2: 9.0}, (4, 2)),
+    ("n_log NaN", {2: math.nan}, (4, 2)),
+    ("start not from 0", {6: 1.0}, (4, 6)),
+    ("start decreasing", {8: 0.0}, (4, 8)),
+    ("start not an integer", {9: 4.5}, (4, 9)),
+    ("start beyond every layout", {11: 1e6}, (4, 11)),
+    ("nnz not the count", {11: 7.0}, (3, 0xFF)),
+    ("a column outside z", {15: 4.0}, (4, 15)),
+    ("a negative column", {17: -1.0}, (4, 17)),
+    ("a column not an integer", {13: 0.5}, (4, 13)),
+    ("row 0 reading r_f", {12: 3.0}, (4, 12)),
+)
+
+
+@pytest.mark.parametrize("what, spoil, nak", LAYOUT_REFUSALS,
+                         ids=[w for w, _, _ in LAYOUT_REFUSALS])
+def test_firmware_refuses_a_state_feedback_law_it_cannot_run(
+        what: str, spoil: dict[int, float], nak: tuple[int, int], core: ctypes.CDLL) -> None:
+    """The layout rules of the card: SET_CONTROLLER's validation and ``cl_controller_step``
+    (``check_layout``) both refuse, the step without touching state, output or log."""
+    card = by_name("state_feedback")
+    pair = Pair(card, core)
+    good = _small_law()
+    assert pair.validate(good, 1000) == (0, 0xFF)
+    bad = good.copy()
+    for i, v in spoil.items():
+        bad[i] = v
+    assert pair.validate(bad, 1000) == nak, what
+    s, u, log = np.full(16, 0.25), np.full(1, 0.5), np.full(8, 0.75)
+    rc = core.cl_controller_step(card.wire_id, _ptr(bad), len(bad), _ptr(s),
+                                 _ptr(np.zeros(4)), _ptr(np.ones(1)), _ptr(u), _ptr(log))
+    assert rc == nak[0], what
+    assert (s == 0.25).all() and u[0] == 0.5 and (log == 0.75).all()
+    assert core.cl_controller_log_size(card.wire_id, _ptr(bad), len(bad)) == 0
+    assert core.cl_controller_state_size(card.wire_id, _ptr(bad), len(bad)) == 0
+
+
+def test_firmware_refuses_a_state_feedback_count_that_does_not_fit(core: ctypes.CDLL) -> None:
+    """One value more or less than ``6 + n_rows + 1 + 2·nnz``, or a ``start`` cut off:
+    BAD_PARAM_COUNT."""
+    pair = Pair(by_name("state_feedback"), core)
+    good = _small_law()
+    for bad in (good[:-1], np.append(good, 0.0), good[:11], good[:9]):
+        assert pair.validate(bad, 1000) == (3, 0xFF), len(bad)
+
+
+def test_the_largest_state_feedback_law_runs(core: ctypes.CDLL) -> None:
+    """``n_w = 15``, ``n_y = 4``, ``n_log = 8`` and 240 packed values (the firmware's
+    bounds, sims' ``MAX_*``): accepted and bit-equal to sims; one more entry is refused."""
+    sf, card = state_feedback, by_name("state_feedback")
+    pair = Pair(card, core)
+    rng = np.random.default_rng(11)
+    n_w, n_y, n_log = sf.MAX_W, sf.MAX_Y, sf.MAX_LOG
+    n_rows, width = n_w + n_log + 2, n_w + n_y + 1
+    nnz = (sf.MAX_PARAMS - sf.HEADER - n_rows - 1) // 2
+    cells = [(k, c) for k in range(n_rows) for c in range(width - (k == 0))]
+    chosen = sorted(cells[i] for i in rng.choice(len(cells), nnz, replace=False))
+    rows: list[list[tuple[int, float]]] = [[] for _ in range(n_rows)]
+    for k, c in chosen:
+        rows[k].append((c, float(rng.normal()) * (0.2 if 1 <= k <= n_w and c < n_w else 1)))
+    p = pack_law(rows, n_w, n_y, [0.9, 0.02, 2.0])
+    assert len(p) == sf.MAX_PARAMS
+    assert pair.validate(p, 1000) == (0, 0xFF)
+    assert pair.counts(p) == (n_y, n_log)
+    s_py, s_c = np.zeros(1 + n_w), np.zeros(1 + n_w)
+    for _ in range(50):
+        y, r = rng.normal(size=n_y), float(rng.normal())
+        u_py, log_py = pair.sims(p, s_py, y, r, 0.0)
+        u_c, log_c = pair.firmware(p, s_c, y, r)
+        assert _bits(np.array([u_c]))[0] == _bits(np.array([u_py]))[0]
+        assert np.array_equal(_bits(s_c), _bits(s_py))
+        assert np.array_equal(_bits(log_c), _bits(log_py))
+    rows[-1].append((0, 1.0))  # 242 values
+    assert pair.validate(pack_law(rows, n_w, n_y, [0.9, 0.02, 2.0]), 1000) == (3, 0xFF)
+
+
+#: every scenario whose controller is the state-feedback step
+STATE_FEEDBACK_SCENARIOS = ("fig7.6", "fig7.8", "fig8.7", "fig8.9", "fig8.11", "fig16.5",
+                            "fig16.7", "fig16.9", "fig16.11")
+
+
+@pytest.mark.parametrize("scenario_id", STATE_FEEDBACK_SCENARIOS)
+def test_the_state_feedback_scenarios_run_on_the_firmware(scenario_id: str,
+                                                          core: ctypes.CDLL) -> None:
+    """The law a scenario builds is accepted at its Δt, and the firmware's step, the card's
+    interpreter and the simulation's written-out step agree bit for bit on it."""
+    from sims.runner import validate_request
+    from sims.scenarios import get_scenario
+
+    sc = get_scenario(scenario_id)
+    values, plant, _, _ = validate_request(sc, None, None, None, None)
+    ctrl = sc.build(values, plant, sc.dt, 20 * sc.dt).controller
+    card = for_step(ctrl.step)
+    assert card is by_name("state_feedback") and ctrl.step is not card.step
+    pair = Pair(card, core)
+    params = np.ascontiguousarray(ctrl.params, float)
+    assert pair.validate(params, round(sc.dt * 1e6)) == (0, 0xFF)
+    n_y, n_log = pair.counts(params)
+    assert n_log == len(ctrl.log_names) and len(ctrl.state0) == 1 + int(params[0])
+    rng = np.random.default_rng(zlib.crc32(scenario_id.encode()))
+    s_gen, s_py, s_c = (np.array(ctrl.state0, float) for _ in range(3))
+    y = np.zeros(n_y)
+    for k in range(300):
+        y, r = draw_inputs(rng, y * 0.5)
+        u_gen, log_gen = np.zeros(1), np.zeros(max(n_log, 1))
+        ctrl.step(s_gen, params, y, np.array([r]), k * sc.dt, u_gen, log_gen)
+        u_py, log_py = pair.sims(params, s_py, y, r, k * sc.dt)
+        u_c, log_c = pair.firmware(params, s_c, y, r)
+        assert _bits(np.array([u_c, u_gen[0]])).tolist() == [_bits(np.array([u_py]))[0]] * 2
+        assert np.array_equal(_bits(s_c), _bits(s_py)) and np.array_equal(_bits(s_gen), _bits(s_py))
+        assert np.array_equal(_bits(log_c), _bits(log_py))
+        assert np.array_equal(_bits(log_gen[:n_log]), _bits(log_py))
+    assert np.isfinite(s_c).all() and s_c[1:].any()
 
 
 def test_cart_velocity_card_is_the_vector_program() -> None:
