@@ -70,40 +70,83 @@ def test_cpp_symbols_are_generated() -> None:
         assert f"case {card.symbol}:" in used
 
 
-def _built_controllers():
+#: the scenarios whose controller is the state-feedback step (chs. 7, 8, 16)
+STATE_FEEDBACK_SCENARIOS = {"fig7.6", "fig7.8", "fig8.7", "fig8.9", "fig8.11", "fig16.5",
+                            "fig16.7", "fig16.9", "fig16.11"}
+
+
+def _built_setups():
     for sc in list_scenarios():
         values, plant, duration, _ = validate_request(sc, None, None, None, None)
         setup = sc.build(values, plant, sc.dt, min(duration, 20 * sc.dt))
         if isinstance(setup, FrequencyData):
             continue
+        yield sc, setup
+
+
+def _built_controllers():
+    for sc, setup in _built_setups():
         yield sc, setup.controller
 
 
 def test_scenarios_build_what_their_card_says() -> None:
     """Every controller a scenario builds with a card fits it: count, domains at the
-    scenario's Δt, state size, logged signals."""
-    seen = set()
-    for sc, ctrl in _built_controllers():
+    scenario's Δt, state size, logged signals (named by the card, or by the scenario within
+    the card's count), measured signals the plant has."""
+    seen: dict[str, set[str]] = {}
+    for sc, setup in _built_setups():
+        ctrl = setup.controller
         card = for_step(ctrl.step)
         if card is None:
             # open loop, or a step the firmware cannot run yet (and says why)
             assert (step_name(ctrl.step).endswith(".pass_step")
                     or step_name(ctrl.step) in SIMULATION_ONLY), sc.id
             continue
-        seen.add(card.name)
+        seen.setdefault(card.name, set()).add(sc.id)
         p = np.asarray(ctrl.params, float)
         lo, hi = card.n_params
         assert lo <= len(p) <= hi, (sc.id, card.name)
         for i, v in enumerate(p):
             assert in_domain(float(v), card.domain(i), sc.dt), (sc.id, card.name, i, v)
         assert card.state_size(p) == len(ctrl.state0), (sc.id, card.name)
-        assert tuple(ctrl.log_names) == card.log_names, (sc.id, card.name)
-    assert seen == {c.name for c in CARDS} - {"cart_velocity"}
+        if card.log_names is None:  # the scenario names them, the params count them
+            assert len(ctrl.log_names) == card.n_log(p) <= card.max_log, (sc.id, card.name)
+        else:
+            assert tuple(ctrl.log_names) == card.log_names, (sc.id, card.name)
+        assert 1 <= card.n_signals(p) <= setup.plant.ny, (sc.id, card.name)
+    assert set(seen) == {c.name for c in CARDS} - {"cart_velocity"}
+    assert seen["state_feedback"] == STATE_FEEDBACK_SCENARIOS
 
 
-def test_a_simulation_only_step_has_no_card_and_its_scenarios_no_device() -> None:
-    """A step the firmware cannot run yet is named with its reason, has no card, and the
-    scenarios that use it are not offered for a device."""
+def test_the_state_feedback_scenarios_fit_the_firmware_bounds() -> None:
+    """The laws of chs. 7, 8, 16 within the card's layout: sizes within ``MAX_*``,
+    ``6 + n_rows + 1 + 2·nnz`` values, the measured signals q and θ."""
+    from sims.controllers import state_feedback as sf
+
+    card = by_name("state_feedback")
+    for sc, setup in _built_setups():
+        if sc.id not in STATE_FEEDBACK_SCENARIOS:
+            continue
+        p = np.asarray(setup.controller.params, float)
+        n_w, n_y, n_log, start, column = sf.pattern(p)
+        assert (0 <= n_w <= sf.MAX_W and 1 <= n_y <= sf.MAX_Y and 0 <= n_log <= sf.MAX_LOG
+                ), sc.id
+        assert len(p) == sf.HEADER + sf.n_rows(p) + 1 + 2 * start[-1] <= sf.MAX_PARAMS, sc.id
+        assert start[0] == 0 and list(start) == sorted(start), sc.id
+        assert all(0 <= c <= n_w + n_y for c in column), sc.id
+        assert all(c < n_w + n_y for c in column[start[0]:start[1]]), sc.id
+        # y = the plant's first outputs: the position and the angle
+        assert setup.plant.output_names[:n_y] == ("r", "theta"), sc.id
+        assert card.n_signals(p) == n_y, sc.id
+        assert card.state_size(p) == 1 + n_w and card.n_log(p) == n_log, sc.id
+
+
+def test_every_closed_loop_step_has_a_card() -> None:
+    """Every controller a scenario builds is a firmware controller (its card), or the open
+    loop of the identification runs (no firmware controller forwards the reference); a
+    step the firmware cannot run yet (:data:`SIMULATION_ONLY`) is named with its reason and
+    has no card; scenarios without a card are not offered for a device, the
+    state-feedback scenarios are."""
     import importlib
 
     from hardware.upload import runnable, support
@@ -112,8 +155,16 @@ def test_a_simulation_only_step_has_no_card_and_its_scenarios_no_device() -> Non
         module, func = name.rsplit(".", 1)
         step = getattr(importlib.import_module(module), func)
         assert for_step(step) is None and why
-    users = [sc for sc, ctrl in _built_controllers() if step_name(ctrl.step) in SIMULATION_ONLY]
-    assert users
-    for sc in users:
+    open_loop = []
+    for sc, ctrl in _built_controllers():
+        if for_step(ctrl.step) is not None:
+            continue
+        name = step_name(ctrl.step)
+        assert name.endswith(".pass_step") or name in SIMULATION_ONLY, (sc.id, name)
+        if name.endswith(".pass_step"):
+            open_loop.append(sc.id)
         assert support(sc.id) == (False, []), sc.id
         assert runnable(sc.id), sc.id  # with the reason
+    assert open_loop  # the identification runs of chs. 1, 4, 6, 12, 14
+    for sid in sorted(STATE_FEEDBACK_SCENARIOS):
+        assert runnable(sid) is None, (sid, runnable(sid))
