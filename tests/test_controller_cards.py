@@ -120,7 +120,8 @@ def test_scenarios_build_what_their_card_says() -> None:
 
 def test_the_state_feedback_scenarios_fit_the_firmware_bounds() -> None:
     """The laws of chs. 7, 8, 16 within the card's layout: sizes within ``MAX_*``,
-    ``6 + n_rows + 1 + 2·nnz`` values, the measured signals q and θ."""
+    ``6 + n_rows + 1 + 2·nnz`` values, the measured signals r and θ (q = r + Lθ (7.4),
+    (16.14) is computed in the law)."""
     from sims.controllers import state_feedback as sf
 
     card = by_name("state_feedback")
@@ -135,7 +136,7 @@ def test_the_state_feedback_scenarios_fit_the_firmware_bounds() -> None:
         assert start[0] == 0 and list(start) == sorted(start), sc.id
         assert all(0 <= c <= n_w + n_y for c in column), sc.id
         assert all(c < n_w + n_y for c in column[start[0]:start[1]]), sc.id
-        # y = the plant's first outputs: the position and the angle
+        # y = the plant's first outputs: the cart (wheel) position r and the angle θ
         assert setup.plant.output_names[:n_y] == ("r", "theta"), sc.id
         assert card.n_signals(p) == n_y, sc.id
         assert card.state_size(p) == 1 + n_w and card.n_log(p) == n_log, sc.id
