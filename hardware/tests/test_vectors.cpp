@@ -2,9 +2,13 @@
 // with an output delay (header output_delay=N, last column u_act) also through the whole
 // Device: SET_CONTROLLER with N, ARM, START, one tick per sample, comparing the controller
 // output v and the delayed actuator value u (returned by tick and in the telemetry).
+// Format v2 (make_vectors.py): rows y_0 .. y_{n_y-1}, r, u, log..., [u_act]; header n_y
+// (absent in v1 files: n_y = 1). rtol = atol = 0 asks for the same IEEE-754 bit patterns.
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -18,16 +22,21 @@ using namespace cl;
 
 namespace {
 
+constexpr const char* kFormat = "# control-lab test vector v";
+constexpr int kMaxFormat = 2;
+
 struct Vector {
+  int format = 0;  // 1 or 2
   std::string name;
   int controller = -1;
   uint32_t dt_us = 0;
   double rtol = 0, atol = 0;
   std::vector<double> params;
+  size_t n_y = 1;  // measured signals: the first n_y columns
   size_t n_log = 0;
   int output_delay = -1;         // >= 0: the rows end with u_act (device replay)
   std::vector<double> reference;  // kind a b (SET_REFERENCE) of a delay vector
-  std::vector<std::vector<double>> rows;  // y, r, u, log..., [u_act]
+  std::vector<std::vector<double>> rows;  // y (n_y), r, u, log..., [u_act]
 };
 
 std::vector<double> split_doubles(const std::string& s, char sep) {
@@ -45,6 +54,10 @@ bool load(const std::string& path, Vector& v) {
   std::string line;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
+    if (line.rfind(kFormat, 0) == 0) {
+      v.format = std::atoi(line.c_str() + std::strlen(kFormat));
+      continue;
+    }
     if (line[0] == '#') {
       size_t eq = line.find('=');
       if (eq == std::string::npos) continue;
@@ -55,6 +68,7 @@ bool load(const std::string& path, Vector& v) {
       else if (key == "rtol") v.rtol = std::strtod(value.c_str(), nullptr);
       else if (key == "atol") v.atol = std::strtod(value.c_str(), nullptr);
       else if (key == "params") v.params = split_doubles(value, ' ');
+      else if (key == "n_y") v.n_y = size_t(std::atoi(value.c_str()));
       else if (key == "n_log") v.n_log = size_t(std::atoi(value.c_str()));
       else if (key == "output_delay") v.output_delay = std::atoi(value.c_str());
       else if (key == "reference") v.reference = split_doubles(value, ' ');
@@ -64,7 +78,15 @@ bool load(const std::string& path, Vector& v) {
       v.rows.push_back(split_doubles(line, ','));
     }
   }
-  return v.controller >= 0 && !v.params.empty() && !v.rows.empty();
+  return v.format >= 1 && v.format <= kMaxFormat && (v.format >= 2 || v.n_y == 1) &&
+         v.n_y >= 1 && v.controller >= 0 && !v.params.empty() && !v.rows.empty();
+}
+
+bool same_bits(double a, double b) {
+  uint64_t x, y;
+  std::memcpy(&x, &a, sizeof x);
+  std::memcpy(&y, &b, sizeof y);
+  return x == y;
 }
 
 struct Tolerance {
@@ -183,31 +205,41 @@ int test_vectors(const std::vector<std::string>& files) {
     Controller c;
     c.configure(uint8_t(v.controller), v.dt_us, v.params.data(), v.params.size(), false, 0,
                 0);
+    CHECK_EQ(c.n_y(), v.n_y);  // the step reads the vector's measured signals
+    CHECK(v.n_log <= c.n_log());  // the velocity loop's vector holds no logs
     const double dt = double(v.dt_us) / 1e6;
+    const bool exact = v.rtol == 0.0 && v.atol == 0.0;  // bit for bit: -0.0 != 0.0
+    const size_t col_r = v.n_y, col_u = v.n_y + 1, col_log = v.n_y + 2;
     double max_err = 0.0, max_rel = 0.0;
     size_t bad = 0, first_bad = 0;
     for (size_t k = 0; k < v.rows.size(); ++k) {
       const std::vector<double>& row = v.rows[k];
-      if (row.size() != 3 + v.n_log + (v.output_delay >= 0 ? 1 : 0)) { ++bad; continue; }
-      double u = c.step(&row[0], row[1], double(k) * dt);
+      if (row.size() != col_log + v.n_log + (v.output_delay >= 0 ? 1 : 0)) {
+        if (bad++ == 0) first_bad = k;
+        continue;
+      }
+      double u = c.step(&row[0], row[col_r], double(k) * dt);
       auto compare = [&](double got, double want) {
         double err = std::fabs(got - want);
         if (got == want) err = 0.0;  // equal infinities
         max_err = std::fmax(max_err, err);
         if (want != 0.0) max_rel = std::fmax(max_rel, err / std::fabs(want));
-        if (!(err <= v.rtol * std::fabs(want) + v.atol) && got != want) {
-          if (bad++ == 0) first_bad = k;
-        }
+        bool ok = exact ? same_bits(got, want)
+                        : (err <= v.rtol * std::fabs(want) + v.atol) || got == want;
+        if (!ok && bad++ == 0) first_bad = k;
       };
-      compare(u, row[2]);
-      for (size_t j = 0; j < v.n_log; ++j) compare(c.log()[j], row[3 + j]);
+      compare(u, row[col_u]);
+      for (size_t j = 0; j < v.n_log; ++j) compare(c.log()[j], row[col_log + j]);
     }
     CHECK_EQ(bad, size_t(0));
-    std::printf("vector %-26s %5zu samples  max|err| %.3g  max rel %.3g  %s", v.name.c_str(),
-                v.rows.size(), max_err, max_rel, bad ? "FAIL" : "ok");
+    std::printf("vector %-26s %5zu samples  n_y %zu  max|err| %.3g  max rel %.3g  %s%s",
+                v.name.c_str(), v.rows.size(), v.n_y, max_err, max_rel,
+                exact ? "bit-equal " : "", bad ? "FAIL" : "ok");
     if (bad) std::printf(" (%zu mismatches, first at sample %zu)", bad, first_bad);
     std::printf("\n");
-    if (v.output_delay >= 0 && bad == 0) replay_device(v);
+    // the device replay reads one measured signal in column 0 (a delay vector has n_y = 1)
+    if (v.output_delay >= 0) CHECK_EQ(v.n_y, size_t(1));
+    if (v.output_delay >= 0 && v.n_y == 1 && bad == 0) replay_device(v);
   }
   return n_files;
 }
