@@ -13,6 +13,13 @@ controller output ``u`` through sims' delay line (``sims.blocks.delay_step``): t
 reaches the actuator. The host test replays these through the whole ``Device``
 (SET_CONTROLLER with N, ARM, START, ticks) and compares both sequences.
 
+A controller that reads more than one measured signal (the state-feedback step of
+chs. 7, 8, 16 reads the cart position and the pendulum angle) gets ``n_y`` input columns
+``y0 … y{n_y−1}`` (format v2: header ``n_y=``, absent in v1 files, which read as
+``n_y = 1``). Its vectors are compared bit for bit (``rtol = atol = 0``): the firmware
+repeats the step's operations in order, and the expected values are the step's the
+simulation runs (checked equal to the card's interpreter step while writing).
+
 The cart velocity loop of fig. 4.11 runs in no scenario as a controller (sims solves it as
 the lecture's algebraic loop, see ``sims/plants/cart.py``); its expected outputs come from
 :func:`velocity_loop_reference`, the discrete program (4.6)/(4.9)/(4.16) written here in
@@ -38,18 +45,20 @@ if str(ROOT) not in sys.path:
 
 from hardware.upload import reference_generator  # noqa: E402
 from sims.controllers import mode_imc, pi_aw  # noqa: E402
-from sims.controllers.cards import CARDS  # noqa: E402
+from sims.controllers.cards import CARDS, for_step  # noqa: E402
 from sims.engine import ControllerModel, simulate  # noqa: E402
 from sims.runner import validate_request  # noqa: E402
 from sims.scenarios import get_scenario  # noqa: E402
 
 VECTOR_DIR = Path(__file__).resolve().parent
-FORMAT = "control-lab test vector v1"
+#: v2: ``n_y`` measured-signal columns (header ``n_y=``); a v1 file is a v2 file with n_y = 1
+FORMAT = "control-lab test vector v2"
 
 #: firmware controller ids: the wire ids of the sims controller cards (PROTOCOL.md §5)
 CONTROLLER_IDS = {card.name: card.wire_id for card in CARDS}
 
-#: tolerance per controller: |u_c++ - u_sims| <= rtol·|u_sims| + atol (double on the host)
+#: default tolerance: |u_c++ - u_sims| <= rtol·|u_sims| + atol (double on the host); a case
+#: may ask for 0 and 0: the same IEEE-754 bit patterns
 RTOL = 1e-12
 ATOL = 1e-15
 
@@ -69,6 +78,8 @@ class Case:
     note: str = ""
     # also replay through the Device with the scenario's true input delay N (u_act column)
     delay: bool = False
+    rtol: float = RTOL
+    atol: float = ATOL
 
 
 CASES: tuple[Case, ...] = (
@@ -100,6 +111,14 @@ CASES: tuple[Case, ...] = (
          note="SIMC PI (6.27), plain (T_t = inf)"),
     Case("pi_aw_bc_fig6.8", "fig6.8", "pi_aw", duration=30.0, variant="back_calculation",
          note="the fig. 6.8 PI with back-calculation anti-windup T_t = T_I (fig. 13.9)"),
+    Case("state_feedback_fig7.6", "fig7.6", "state_feedback", duration=3.0, rtol=0.0,
+         atol=0.0, note="inverted pendulum, state feedback (7.31)(7.32) with the observer "
+                        "(7.30) and the reference lag of fig. 7.5; y = (r, θ)"),
+    Case("state_feedback_fig8.9", "fig8.9", "state_feedback", duration=3.0, rtol=0.0,
+         atol=0.0, note="inverted pendulum, IP-type loop (8.2)(8.6) with the LQR gains; "
+                        "y = (r, θ)"),
+    Case("state_feedback_fig16.5", "fig16.5", "state_feedback", duration=3.0, rtol=0.0,
+         atol=0.0, note="two-wheeled pendulum, IMC structure (16.23)–(16.26); y = (r, θ)"),
 )
 
 
@@ -177,13 +196,22 @@ def _ch6_design_model(values: dict[str, Any]):
     return _design_model(values["k"], values["L"])
 
 
-def record_inputs(info: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Run the scenario's closed loop: measured ``y``, reference ``r``, controller ``u``."""
+def n_signals(ctrl: ControllerModel | None, params: np.ndarray) -> int:
+    """Measured signals the case's step reads (its card's ``n_y``; 1 for the velocity
+    loop)."""
+    card = None if ctrl is None else for_step(ctrl.step)
+    return 1 if card is None else card.n_signals(params)
+
+
+def record_inputs(info: dict[str, Any], n_y: int = 1
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the scenario's closed loop: measured ``y`` (shape ``(n, n_y)``: the plant's first
+    ``n_y`` outputs), reference ``r``, controller ``u``."""
     setup = info["setup"]
     sim = simulate(setup.plant, setup.controller, setup.ref, info["scenario"].dt,
                    sensor=setup.sensor, d_in=setup.d_in, d_out=setup.d_out,
                    in_delay=setup.in_delay, out_delay=setup.out_delay)
-    return (np.ascontiguousarray(sim.y_meas[:, 0]), np.ascontiguousarray(sim.ref[:, 0]),
+    return (np.ascontiguousarray(sim.y_meas[:, :n_y]), np.ascontiguousarray(sim.ref[:, 0]),
             np.ascontiguousarray(sim.u[:, 0]))
 
 
@@ -199,6 +227,9 @@ def replay(ctrl: ControllerModel, y: np.ndarray, r: np.ndarray, dt: float
            ) -> tuple[np.ndarray, np.ndarray]:
     """Call the sims step ``ctrl.step(state, params, y, r, t, u, log)`` sample by sample.
 
+    ``y`` has shape ``(n,)`` (one measured signal) or ``(n, n_y)``, at least as many
+    signals as the step reads.
+
     Returns
     -------
     u : ndarray, shape (n,)
@@ -206,13 +237,17 @@ def replay(ctrl: ControllerModel, y: np.ndarray, r: np.ndarray, dt: float
     """
     state = np.array(ctrl.state0, float, copy=True)
     params = np.ascontiguousarray(ctrl.params, float)
-    y_buf, r_buf = np.zeros(1), np.zeros(1)
+    ys = np.ascontiguousarray(np.asarray(y, float).reshape(len(y), -1))
+    if ys.shape[1] < n_signals(ctrl, params):
+        raise ValueError(f"the step reads {n_signals(ctrl, params)} measured signals; "
+                         f"y has {ys.shape[1]}")
+    r_buf = np.zeros(1)
     u_buf, log_buf = np.zeros(1), np.zeros(max(len(ctrl.log_names), 1))
-    u = np.empty(len(y))
-    log = np.empty((len(y), len(ctrl.log_names)))
-    for k in range(len(y)):
-        y_buf[0], r_buf[0] = y[k], r[k]
-        ctrl.step(state, params, y_buf, r_buf, k * dt, u_buf, log_buf)
+    u = np.empty(len(ys))
+    log = np.empty((len(ys), len(ctrl.log_names)))
+    for k in range(len(ys)):
+        r_buf[0] = r[k]
+        ctrl.step(state, params, ys[k], r_buf, k * dt, u_buf, log_buf)
         u[k] = u_buf[0]
         log[k] = log_buf[: len(ctrl.log_names)]
     return u, log
@@ -220,8 +255,10 @@ def replay(ctrl: ControllerModel, y: np.ndarray, r: np.ndarray, dt: float
 
 def expected(case: Case, ctrl: ControllerModel | None, params: np.ndarray, y: np.ndarray,
              r: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:
-    """Expected ``u`` and logs of the case on inputs ``y``, ``r``."""
+    """Expected ``u`` and logs of the case on inputs ``y`` (shape ``(n,)`` or
+    ``(n, n_y)``), ``r``."""
     if ctrl is None:
+        y = np.asarray(y, float).reshape(len(y), -1)[:, 0]  # the cart position
         u = velocity_loop_reference(y, r, params[0], params[1], params[2])
         return u, np.zeros((len(y), 0)), ()
     u, log = replay(ctrl, y, r, dt)
@@ -232,18 +269,47 @@ def _fmt(x: float) -> str:
     return repr(float(x))  # shortest round-trip text: strtod reads back the same double
 
 
+def _same_bits(a: np.ndarray, b: np.ndarray) -> bool:
+    a, b = np.ascontiguousarray(a, np.float64), np.ascontiguousarray(b, np.float64)
+    return a.shape == b.shape and np.array_equal(a.view(np.uint64), b.view(np.uint64))
+
+
+def y_columns(n_y: int) -> tuple[str, ...]:
+    """The measured-signal columns: ``y`` (v1), or ``y0 … y{n_y−1}``."""
+    return ("y",) if n_y == 1 else tuple(f"y{j}" for j in range(n_y))
+
+
+def split_columns(meta: dict[str, str], data: np.ndarray) -> dict[str, np.ndarray | None]:
+    """The columns of a loaded vector (:func:`load_csv`) by role: ``y`` (shape
+    ``(n, n_y)``), ``r``, ``u``, ``log`` (shape ``(n, n_log)``), ``u_act`` (None without
+    an output delay)."""
+    n_y, n_log = int(meta.get("n_y", "1")), int(meta["n_log"])
+    return {"y": data[:, :n_y], "r": data[:, n_y], "u": data[:, n_y + 1],
+            "log": data[:, n_y + 2:n_y + 2 + n_log],
+            "u_act": data[:, -1] if "output_delay" in meta else None}
+
+
 def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
     """Simulate, replay and write ``<name>.csv``; returns the index entry."""
     ctrl, params, info = build_case(case)
     dt = info["scenario"].dt
-    y, r, u_sim = record_inputs(info)
+    n_y = n_signals(ctrl, params)
+    y, r, u_sim = record_inputs(info, n_y)
     if ctrl is None:
         r = u_sim  # the velocity loop's input is the outer loop's v_0
     u, log, log_names = expected(case, ctrl, params, y, r, dt)
     if ctrl is not None and case.variant is None and not np.array_equal(u, u_sim):
         raise RuntimeError(f"{case.name}: replay differs from the closed-loop run")
+    card = None if ctrl is None else for_step(ctrl.step)
+    if card is not None and card.step is not ctrl.step:
+        # the simulation's step written out for one pattern: the card's step (what the
+        # firmware repeats) must give the same bits
+        u_card, log_card = replay(ControllerModel(card.step, ctrl.params, ctrl.state0,
+                                                  ctrl.log_names), y, r, dt)
+        if not (_same_bits(u_card, u) and _same_bits(log_card, log)):
+            raise RuntimeError(f"{case.name}: the card's step differs from the simulation's")
     dt_us = int(round(dt * 1e6))
-    cols = ("y", "r", "u", *log_names)
+    cols = (*y_columns(n_y), "r", "u", *log_names)
     extra_meta: list[str] = []
     columns = [y, r, u, log] if log.shape[1] else [y, r, u]
     n_delay = 0
@@ -273,9 +339,10 @@ def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
         f"# name={case.name}",
         f"# controller={CONTROLLER_IDS[case.controller]}",
         f"# dt_us={dt_us}",
-        f"# rtol={RTOL!r}",
-        f"# atol={ATOL!r}",
+        f"# rtol={case.rtol!r}",
+        f"# atol={case.atol!r}",
         "# params=" + " ".join(_fmt(p) for p in params),
+        f"# n_y={n_y}",
         f"# n_log={len(log_names)}",
         *extra_meta,
         ",".join(cols),
@@ -288,7 +355,8 @@ def write_case(case: Case, directory: Path = VECTOR_DIR) -> dict[str, Any]:
         "controller": case.controller, "controller_id": CONTROLLER_IDS[case.controller],
         "params_override": case.params, "plant": case.plant, "duration": info["duration"],
         "variant": case.variant, "note": case.note, "dt_us": dt_us, "n_samples": len(y),
-        "columns": list(cols), "rtol": RTOL, "atol": ATOL, "output_delay": n_delay,
+        "n_y": n_y, "measured": list(info["setup"].plant.output_names[:n_y]),
+        "columns": list(cols), "rtol": case.rtol, "atol": case.atol, "output_delay": n_delay,
         "packed_params": [p if math.isfinite(p) else str(p) for p in map(float, params)],
     }
 
