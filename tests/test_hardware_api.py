@@ -180,15 +180,17 @@ def test_fig65_dead_time_in_firmware(client: TestClient) -> None:
         _disconnect(client, dev, lease)
 
 
-def test_fig76_pendulum_end_to_end(client: TestClient) -> None:
-    """Fig. 7.6 on virtual:pendulum: the state feedback with its observer runs in the
-    firmware on the two encoders [r, θ]; every sample arrives (no lost frame, no GAP), over
-    the websocket too, and the recording is the simulation of the same run."""
+@pytest.mark.parametrize("scenario", ["fig7.6", "fig8.9"])
+def test_pendulum_end_to_end(client: TestClient, scenario: str) -> None:
+    """Figs. 7.6 (method (1)) and 8.9 (LQR with integral action) on virtual:pendulum: the
+    state feedback with its observer runs in the firmware on the two encoders [r, θ];
+    every sample arrives (no lost frame, no GAP), over the websocket too, and the recording
+    is the simulation of the same run."""
     dev, lease = _connect(client, port="virtual:pendulum")
     try:
         assert _svc(client).devices[dev].hello.apparatus == "pendulum"
         with client.websocket_connect(f"/ws/hardware/{dev}") as ws:
-            run = _run(client, dev, lease, duration=8.0, scenario="fig7.6")
+            run = _run(client, dev, lease, duration=8.0, scenario=scenario)
             seen: list[int] = []
             while True:
                 msg = ws.receive_json()

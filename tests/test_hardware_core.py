@@ -62,10 +62,11 @@ def test_vectors_follow_sims(case: mv.Case) -> None:
     assert int(meta["controller"]) == mv.CONTROLLER_IDS[case.controller]
     assert int(meta["dt_us"]) == round(info["scenario"].dt * 1e6)
     n = min(500, len(data))
-    y, r = np.ascontiguousarray(data[:n, 0]), np.ascontiguousarray(data[:n, 1])
+    col = mv.split_columns(meta, data)  # y (n_y columns), r, u, log
+    y, r = np.ascontiguousarray(col["y"][:n]), np.ascontiguousarray(col["r"][:n])
     u, log, _ = mv.expected(case, ctrl, params, y, r, info["scenario"].dt)
-    assert np.array_equal(u, data[:n, 2]), "sims' step arithmetic changed"
-    assert np.array_equal(log, data[:n, 3:3 + log.shape[1]])
+    assert np.array_equal(u, col["u"][:n]), "sims' step arithmetic changed"
+    assert np.array_equal(log, col["log"][:n, :log.shape[1]])
     if case.delay:  # the actuator column is the controller output through sims' delay line
         n_delay = int(meta["output_delay"])
         assert n_delay == info["setup"].in_delay > 0
