@@ -49,6 +49,7 @@ import numpy as np
 from sims.blocks import quantize
 from sims.engine import plant_integrator
 from sims.plants.pendulum import FALLEN_ANGLE, RAIL_HALF_LENGTH
+from sims.plants.two_wheel import TRAVEL_LIMIT
 from sims.runner import resolve_plant
 from sims.scenarios import get_scenario
 
@@ -113,7 +114,7 @@ KINDS: dict[str, PlantKind] = {
             "en": "inverted pendulum on the velocity-loop cart (ch. 7, 8; v_0 → [r, θ])"},
         ("r_cart", "theta"), ((-FALLEN_ANGLE, FALLEN_ANGLE),)),
     "two_wheel": PlantKind(
-        "two_wheel", "fig16.5", {}, (-RAIL_HALF_LENGTH, RAIL_HALF_LENGTH), 10.0, "m", "m/s", {
+        "two_wheel", "fig16.5", {}, (-TRAVEL_LIMIT, TRAVEL_LIMIT), 10.0, "m", "m/s", {
             "ja": "二輪倒立振子 (第 16 章、v → [r, θ])",
             "en": "two-wheeled inverted pendulum (ch. 16; v → [r, θ])"},
         ("r_wheel", "theta"), ((-FALLEN_ANGLE, FALLEN_ANGLE),)),

@@ -184,7 +184,10 @@ def test_the_identified_k0_is_the_apparatus_model_error() -> None:  # ch. 16.3
     assert ch16.P0_COMPUTED_K0 == pytest.approx(0.7, rel=1e-9)
     computed = sims.run("fig16.5", plant={"preset": "apparatus"})
     identified = sims.run("fig16.5", k0_source="experiment", plant={"preset": "apparatus"})
-    assert identified.metrics["settling_time"] < 0.8 * computed.metrics["settling_time"]
+    # rise time and IAE, not the settling time: under the apparatus's encoder quantization
+    # the ±2 % band's last exit moves by a second with a rounding-level change of the plant
+    assert identified.metrics["rise_time"] < 0.8 * computed.metrics["rise_time"]
+    assert identified.metrics["iae"] < 0.9 * computed.metrics["iae"]
     assert identified.metrics["stable"] and computed.metrics["stable"]
     # the model P_M keeps P_M(0) = 1 either way: the IMC still integrates
     assert identified.design["P_M_dc"] == pytest.approx(1.0, rel=1e-12)

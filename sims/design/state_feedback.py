@@ -28,7 +28,15 @@ def characteristic_polynomial(poles) -> np.ndarray:
     """
     if not conjugate_closed(poles):
         raise DesignError("the poles are not closed under complex conjugation")
-    return np.real(np.poly(np.asarray(poles, complex)))
+    # ∏ (s − p_i) term by term in complex arithmetic: np.poly's own is ~10× slower for the
+    # few poles of a lecture design (the builds of a live slider run it twice per move)
+    coeffs = [1.0 + 0.0j]
+    for pole in (complex(x) for x in poles):
+        nxt = coeffs + [0.0j]
+        for i in range(1, len(nxt)):
+            nxt[i] -= pole * coeffs[i - 1]
+        coeffs = nxt
+    return np.array([c.real for c in coeffs])
 
 
 def controllability_matrix(A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -68,13 +76,16 @@ def ackermann(A: np.ndarray, B: np.ndarray, poles) -> np.ndarray:
         raise DesignError(f"{len(poles)} poles given for {n} states")
     coeffs = characteristic_polynomial(poles)
     W_c = controllability_matrix(A, B)
-    if np.linalg.matrix_rank(W_c) < n:
+    sv = np.linalg.svd(W_c, compute_uv=False)  # the rank test of np.linalg.matrix_rank
+    if sv[-1] <= sv[0] * n * np.finfo(float).eps:
         raise DesignError("(A, B) is not controllable: its poles cannot all be placed")
-    phi_A = np.zeros_like(A)
-    for c in coeffs:  # Horner: φ(A) = (…(A + c_1 I)A + …)A + c_n I
-        phi_A = phi_A @ A + c * np.eye(n)
     last_row = np.linalg.solve(W_c.T, np.eye(n)[:, -1])  # e_nᵀ W_c⁻¹
-    return (last_row @ phi_A).reshape(1, n)
+    # e_nᵀ W_c⁻¹ φ(A) by Horner on the row: (…(w A + c_1 w)A + …)A + c_n w, w = e_nᵀ W_c⁻¹
+    # (row times matrix, n² per step instead of n³)
+    out = np.zeros(n)
+    for c in coeffs:
+        out = out @ A + c * last_row
+    return out.reshape(1, n)
 
 
 def observer_gain(A: np.ndarray, C: np.ndarray, poles) -> np.ndarray:

@@ -19,8 +19,11 @@ as a state, the division leaves the four RK4 stages (it was half the run time of
 A wheel loop whose DC gain is ``κ`` instead of 1 (``r/v = κ/(Ts + 1)``: a model error of
 the apparatus) is ``ṙ = (κv − r)/T``.
 
-Packed parameters ``[1/T, 1/R, mL² + I, (M + m)R² + J, mLR, mgL, mL, linear, κ]``.
-Outputs ``[r, θ]``.
+Packed parameters ``[1/T, (b(0))/R, mLR/R, mLR, mgL, mL, linear, κ, 1/a(0)]``: with
+``cos θ = 1 − κ_θ`` (the state ``κ``), ``b(θ)/R = b(0)/R − (mLR/R) κ_θ``, one multiply and one
+subtraction on the path to ``θ̇``, and ``μ̇ = (mLR σ μ²) θ̇`` with the bracket formed beside
+``θ̇``: every stage of RK4 waits on that path (the runs are latency-bound, not
+throughput-bound). Outputs ``[r, θ]``.
 """
 
 from __future__ import annotations
@@ -42,26 +45,29 @@ TRAVEL_LIMIT = 1.0
 
 @njit(PLANT_FUNCTION, cache=True)
 def two_wheel_rhs(x, u, p, dx):
-    inv_T, inv_R, a_1, b_1, c, mgL, mL = p[0], p[1], p[2], p[3], p[4], p[5], p[6]
-    w = (p[8] * u[0] - x[0]) * inv_T  # ṙ of the wheel loop (16.18), gain κ
+    inv_T, b_R0, c_R, c, mgL, mL = p[0], p[1], p[2], p[3], p[4], p[5]
+    w = (p[7] * u[0] - x[0]) * inv_T  # ṙ of the wheel loop (16.18), gain κ
     dx[0] = w
-    if p[7] > 0.5:  # (16.9), (16.10): x = [r, θ, p]
-        dx[1] = (x[2] - (b_1 + c) * w * inv_R) / (a_1 + c)
+    if p[6] > 0.5:  # (16.9), (16.10): x = [r, θ, p]
+        dx[1] = (x[2] - b_R0 * w) * p[8]
         dx[2] = mgL * x[1]
     else:  # (16.7), (16.8): x = [r, sin θ, 1 − cos θ, p, θ, 1/a(θ)]
-        sin_theta, cos_theta, inv_a = x[1], 1.0 - x[2], x[5]
-        theta_dot = (x[3] - (b_1 + c * cos_theta) * w * inv_R) * inv_a
+        sin_theta, inv_a = x[1], x[5]
+        cos_theta = 1.0 - x[2]
+        b_R = b_R0 - c_R * x[2]  # b(θ)/R = ((M + m)R² + J + mLR cos θ)/R
+        inv_a_rate = c * sin_theta * inv_a * inv_a  # formed beside θ̇, not after it
+        theta_dot = (x[3] - b_R * w) * inv_a
         dx[1] = theta_dot * cos_theta
         dx[2] = theta_dot * sin_theta
         dx[3] = (mgL - mL * w * theta_dot) * sin_theta
         dx[4] = theta_dot
-        dx[5] = c * sin_theta * theta_dot * inv_a * inv_a  # d(1/a)/dt, a' = −c sin θ
+        dx[5] = inv_a_rate * theta_dot  # d(1/a)/dt, a' = −c sin θ
 
 
 @njit(PLANT_FUNCTION, cache=True)
 def two_wheel_output(x, u, p, y):
     y[0] = x[0]
-    y[1] = x[1] if p[7] > 0.5 else x[4]
+    y[1] = x[1] if p[6] > 0.5 else x[4]
 
 
 def two_wheel(T: float, params: TwoWheelParams = APPARATUS, linear: bool = False,
@@ -83,8 +89,8 @@ def two_wheel(T: float, params: TwoWheelParams = APPARATUS, linear: bool = False
     """
     m, M, L, R, I, J, g = params.m, params.M, params.L, params.R, params.I, params.J, params.g
     a_1, b_1, c = m * L**2 + I, (M + m) * R**2 + J, m * L * R
-    p = np.array([1.0 / T, 1.0 / R, a_1, b_1, c, m * g * L, m * L, 1.0 if linear else 0.0,
-                  wheel_gain])
+    p = np.array([1.0 / T, (b_1 + c) / R, c / R, c, m * g * L, m * L, 1.0 if linear else 0.0,
+                  wheel_gain, 1.0 / (a_1 + c)])
     if linear:
         k = (b_1 + c) / (R * T * (a_1 + c))  # θ̇ = p/(a_1 + c) + k r − k κ v
         A = np.array([[-1.0 / T, 0.0, 0.0], [k, 0.0, 1.0 / (a_1 + c)], [0.0, m * g * L, 0.0]])
