@@ -128,16 +128,47 @@ def settled_error_pass(t: np.ndarray, ref: np.ndarray, y: np.ndarray, L: float,
     total = 0.0
     square = 0.0
     peak = 0.0
+    # k = floor(t/h) is recomputed only near the next switch: t increases, so below
+    # (k + 1)h(1 − 1e-12) the quotient cannot round up to k + 1 (nor drop below k) and the
+    # division per sample (a third of the pass) is not needed
+    k = -1.0
+    lo = hi = near = -math.inf
     for i in range(len(t)):
         if i >= first and peak == peak:
             a = abs(y[i, 1])
             if a != a or a > peak:
                 peak = a
         ti = t[i]
-        k = math.floor(ti / half_period)
-        if ti >= k * half_period + settle and ti < (k + 1) * half_period:
+        if ti >= near or ti < lo - settle:
+            k = math.floor(ti / half_period)
+            lo = k * half_period + settle
+            hi = (k + 1) * half_period
+            near = hi * (1.0 - 1e-12) if hi > 0 else hi * (1.0 + 1e-12)
+        if ti >= lo and ti < hi:
             e = ref[i, 0] - y[i, 0] - L * y[i, 1]
             n += 1
             total += e
             square += e * e
     return n, total, square, peak
+
+
+@njit(cache=True)
+def disturbance_pass(r: np.ndarray, y: np.ndarray, frac: float) -> tuple[int, int]:
+    """``i = argmax |e|`` of ``e = r − y`` (the first NaN if any, as ``np.argmax``) and the
+    last index where ``|e| > frac·|e[i]|`` (−1: none, or ``|e[i]|`` not finite)."""
+    peak_i = 0
+    peak = -1.0
+    for i in range(len(r)):
+        a = abs(r[i] - y[i])
+        if a != a:
+            return i, -1
+        if a > peak:
+            peak, peak_i = a, i
+    last = -1
+    if math.isfinite(peak):
+        bound = frac * peak
+        for i in range(len(r) - 1, -1, -1):
+            if abs(r[i] - y[i]) > bound:
+                last = i
+                break
+    return peak_i, last

@@ -119,29 +119,32 @@ def step_metrics(t: np.ndarray, y: np.ndarray, start: float, target: float
     return out, notes
 
 
-def _disturbance_metrics(m: Metrics, t: np.ndarray, e: np.ndarray, t_d: float) -> None:
-    if len(e) < 2:
+def _disturbance_metrics(m: Metrics, t: np.ndarray, r: np.ndarray, y: np.ndarray,
+                         t_d: float) -> None:
+    """Peak, recovery and final error of ``e = r − y`` over the samples after ``t_d``."""
+    if len(r) < 2:
         for key in ("disturbance_peak", "recovery_time", "final_error"):
             m.values[key] = math.nan
             m.note(key, message("metrics.run_ends_before_disturbance"))
         return
-    i = int(np.argmax(np.abs(e)))
-    peak = float(abs(e[i]))
+    r, y = np.ascontiguousarray(r), np.ascontiguousarray(y)
+    i, last_outside = _passes.disturbance_pass(r, y, 0.1)  # |e| beyond 10 % of its peak
+    e_peak = float(r[i] - y[i])
+    peak = abs(e_peak)
     m.values["disturbance_peak"] = peak
-    m.values["disturbance_peak_signed"] = float(-e[i])  # y − r at the peak
-    tail = max(1, len(e) // 50)
-    m.values["final_error"] = float(np.mean(e[-tail:]))  # r − y at the end of the run
-    outside = np.flatnonzero(np.abs(e) > 0.1 * peak)
+    m.values["disturbance_peak_signed"] = -e_peak  # y − r at the peak
+    tail = max(1, len(r) // 50)
+    m.values["final_error"] = float(np.mean(r[-tail:] - y[-tail:]))  # r − y at the end
     if not math.isfinite(peak):  # a run that diverged after the disturbance never recovered
         m.values["recovery_time"] = math.nan
         m.note("recovery_time", message("metrics.not_recovered"))
-    elif peak == 0.0 or len(outside) == 0:
+    elif peak == 0.0 or last_outside < 0:
         m.values["recovery_time"] = 0.0
-    elif outside[-1] >= len(e) - 1:
+    elif last_outside >= len(r) - 1:
         m.values["recovery_time"] = math.nan
         m.note("recovery_time", message("metrics.not_recovered"))
     else:
-        m.values["recovery_time"] = float(t[outside[-1] + 1] - t_d)
+        m.values["recovery_time"] = float(t[last_outside + 1] - t_d)
 
 
 def compute(
@@ -203,7 +206,7 @@ def compute(
     n_steps = n
     if disturbance_at is not None and n >= 2:
         n_steps = int(np.searchsorted(t, disturbance_at - 1e-12))
-        _disturbance_metrics(m, t[n_steps:], r[n_steps:] - y[n_steps:], disturbance_at)
+        _disturbance_metrics(m, t[n_steps:], r[n_steps:], y[n_steps:], disturbance_at)
     segs = step_segments(r[:n_steps]) if n_steps >= 2 else None
     keys = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
             "steady_state_error")

@@ -117,10 +117,11 @@ def test_step_pass_is_the_numpy_definition(seed: int) -> None:
     assert _same(tail_mean, want) or tail_mean == pytest.approx(want, rel=1e-12)
 
 
-@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("seed", range(12))
 def test_settled_error_pass_is_the_numpy_definition(seed: int) -> None:
     """The windows [k·h + settle, (k + 1)·h) found by searchsorted, the error and its
-    square summed there, max |θ| after `first` (with a NaN in some draws)."""
+    square summed there, max |θ| after `first` (with a NaN in some draws); in some draws
+    the switches fall on sample times (h, settle multiples of Δt: the rounding edges)."""
     rng = np.random.default_rng(700 + seed)
     n, dt = int(rng.integers(50, 3000)), 0.001
     t = np.arange(n) * dt
@@ -128,6 +129,8 @@ def test_settled_error_pass_is_the_numpy_definition(seed: int) -> None:
     if seed % 3 == 2:
         y[int(rng.integers(0, n)), 1] = np.nan
     L, half, settle = 0.25, float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.01, 0.04))
+    if seed >= 8:
+        half, settle = int(rng.integers(7, 400)) * dt, int(rng.integers(1, 7)) * dt
     first = int(rng.integers(0, n))
     count, total, square, peak = passes.settled_error_pass(t, ref, y, L, half, settle, first)
     parts = []
@@ -140,3 +143,20 @@ def test_settled_error_pass_is_the_numpy_definition(seed: int) -> None:
     assert square == pytest.approx(e @ e, rel=1e-12, nan_ok=True)
     want = np.max(np.abs(y[first:, 1])) if first < n else 0.0
     assert (math.isnan(peak) and math.isnan(want)) or peak == want
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_disturbance_pass_is_the_numpy_definition(seed: int) -> None:
+    """argmax |e| (the first NaN if any) and the last |e| beyond 10 % of the peak."""
+    rng = np.random.default_rng(900 + seed)
+    n = int(rng.integers(1, 400))
+    r, y = _signal(rng, n, False), _signal(rng, n, seed % 3 == 1)
+    if seed % 5 == 0:
+        y = r.copy()  # no error at all
+    i, last = passes.disturbance_pass(r, y, 0.1)
+    e = r - y
+    assert i == int(np.argmax(np.abs(e)))
+    peak = abs(e[i])
+    outside = np.flatnonzero(np.abs(e) > 0.1 * peak)
+    want = int(outside[-1]) if math.isfinite(peak) and len(outside) else -1
+    assert last == want
