@@ -111,6 +111,26 @@ def test_an_uncontrollable_pair_is_refused() -> None:
         ackermann(A, np.array([[1.0], [0.0]]), [-1, -2])
     with pytest.raises(DesignError, match="not observable"):
         observer_gain(A, np.array([[1.0, 0.0]]), [-1, -2])
+    # no input at all: every singular value of W_c is 0 (the bound's equality case)
+    with pytest.raises(DesignError, match="not controllable"):
+        ackermann(A, np.zeros((2, 1)), [-1, -2])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_imc_model_is_the_loop_at_any_poles(seed: int) -> None:  # (8.8)–(8.10)
+    """P_M = (A − BF, B·v0_gain, C) with C = [1, 0, 0, 0] picking q (7.12): P_M(0) = 1 at
+    poles where v0_gain (7.32) is not ±1 (at the lecture's it is −1)."""
+    rng = np.random.default_rng(80 + seed)
+    w, T = 6.22, float(rng.uniform(0.1, 0.5))
+    poles = sorted(-rng.uniform(0.5, 12.0, size=4))
+    d = pd.imc_state_feedback(w, T, poles, [-w, -w])
+    assert abs(abs(d.gains["v0_gain"]) - 1.0) > 1e-3
+    A_M, B_M, C_M = pd.imc_model(d)
+    assert C_M.tolist() == [[1.0, 0.0, 0.0, 0.0]]
+    A, B = np.asarray(d.extra["A"]), np.asarray(d.extra["B"]).reshape(4, 1)
+    np.testing.assert_allclose(A_M, A - B @ np.asarray(d.gains["F"]).reshape(1, 4))
+    np.testing.assert_allclose(B_M, B * d.gains["v0_gain"])
+    assert d.extra["P_M_dc"] == pytest.approx(1.0, rel=1e-9)
 
 
 def test_conjugate_closure() -> None:

@@ -51,6 +51,10 @@ def test_lqr_gains_at_other_weights_are_python_controls(seed: int) -> None:
     assert np.allclose(run.design["F_a"], want, rtol=1e-8, atol=1e-8 * np.abs(want).max())
     got = np.sort_complex(as_complex(run.design["closed_loop_poles"]))
     assert np.allclose(got, np.sort_complex(E), rtol=1e-8)
+    # the keys the facts read: real parts and |imaginary parts| of the same poles
+    assert run.design["pole_real_parts"] == pytest.approx([p.real for p in got], rel=1e-12)
+    assert run.design["pole_imag_parts_abs"] == pytest.approx(
+        [abs(p.imag) for p in got], rel=1e-12, abs=1e-12)
 
 
 def test_the_lecture_lqr_is_the_riccati_solution_of_8_13() -> None:
@@ -61,6 +65,8 @@ def test_the_lecture_lqr_is_the_riccati_solution_of_8_13() -> None:
     want = [-5.822 + 0.927j, -5.822 - 0.927j, -6.755, -3.808, -1.082]  # ch. 8.3
     got = np.sort_complex(np.linalg.eigvals(A_a - B_a @ F_a))
     assert np.allclose(got, np.sort_complex(want), atol=5e-4)
+    imag = run.design["pole_imag_parts_abs"]  # the pair −5.822 ± j0.927: both 0.927
+    assert sorted(imag) == pytest.approx([0, 0, 0, 0.927, 0.927], abs=5e-4)
 
 
 @pytest.mark.parametrize("Q, why", [
