@@ -116,6 +116,22 @@ def test_an_uncontrollable_pair_is_refused() -> None:
         ackermann(A, np.zeros((2, 1)), [-1, -2])
 
 
+@pytest.mark.parametrize("k", [1, 2, 3, 4, 6, 8, 12, 20, 40])
+def test_controllable_only_to_rounding_is_refused_as_matrix_rank_says(k: int) -> None:
+    """Two modes δ = k·ε apart, both driven: W_c's singular values are about δ/4 relative
+    apart, around the rank tolerance n·ε; refused exactly when np.linalg.matrix_rank
+    finds W_c singular."""
+    delta = k * np.finfo(float).eps
+    A, B = np.diag([1.0, 1.0 + delta]), np.array([[1.0], [1.0]])
+    singular = np.linalg.matrix_rank(controllability_matrix(A, B)) < 2
+    if singular:
+        with pytest.raises(DesignError, match="not controllable"):
+            ackermann(A, B, [-1.0, -2.0])
+    else:
+        F = ackermann(A, B, [-1.0, -2.0])
+        assert np.all(np.isfinite(F))
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_imc_model_is_the_loop_at_any_poles(seed: int) -> None:  # (8.8)–(8.10)
     """P_M = (A − BF, B·v0_gain, C) with C = [1, 0, 0, 0] picking q (7.12): P_M(0) = 1 at
