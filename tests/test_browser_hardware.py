@@ -187,9 +187,17 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     page.fill("[data-testid=duration]", "4")
     page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
     page.click("[data-testid=start]")
+    # samples arriving, or the run over already (then say why it ended)
     page.wait_for_function(
         "() => Number(document.querySelector('[data-testid=samples-received]').dataset.value)"
-        " > 1000", timeout=RESULT_TIMEOUT)
+        " > 1000 || document.querySelector('[data-testid=plot-run]').dataset.run"
+        " || !document.querySelector('[data-testid=run-error]').hidden",
+        timeout=RESULT_TIMEOUT)
+    assert page.is_hidden("[data-testid=run-error]"), page.inner_text(
+        "[data-testid=run-error]")
+    if _int(page, "samples-received") <= 1000:
+        with urllib.request.urlopen(f"{server}/api/hardware/runs?limit=1") as r:
+            raise AssertionError(f"the run ended early: {json.loads(r.read())}")
     live = page.evaluate(LIVE_JS)
     assert set(live) == {"r", "y", "u", "y1"}
     names = page.evaluate("() => document.querySelector('[data-testid=plot-live]').data"
