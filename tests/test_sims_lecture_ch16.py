@@ -191,3 +191,29 @@ def test_the_identified_k0_is_the_apparatus_model_error() -> None:  # ch. 16.3
     assert identified.metrics["stable"] and computed.metrics["stable"]
     # the model P_M keeps P_M(0) = 1 either way: the IMC still integrates
     assert identified.design["P_M_dc"] == pytest.approx(1.0, rel=1e-12)
+
+
+@pytest.mark.parametrize("k0", [-6.0, -4.2, -3.5])
+def test_the_wheel_gain_for_an_identified_k0_on_either_side(k0: float) -> None:
+    """κ with (16.24) on the plant κ/(Ts + 1) equal to an identified k_0 below (κ < 1) or
+    above (κ > 1) the model's k_0 = −5."""
+    from sims.design.state_feedback import ackermann, closed_loop_dc_gain
+
+    w = tw.natural_frequency(tw.APPARATUS)
+    T, eps = 1 / w, 0.2 * w
+    poles = tw.imc_poles(w, T, eps)
+    kappa = tw.wheel_gain_for_k0(k0, w, T, poles)
+    A, B, C = tw.model(w, T)
+    F = ackermann(A, B, poles)
+    assert closed_loop_dc_gain(A, kappa * B, C, F) == pytest.approx(k0, rel=1e-9)
+    assert (kappa < 1.0) == (k0 < closed_loop_dc_gain(A, B, C, F))
+
+
+def test_the_ip_type_gains_split_f_a() -> None:  # (16.28)
+    """F_a = [F, F_i]: F the three state gains, F_i the integrator's."""
+    w = tw.natural_frequency(tw.APPARATUS)
+    T, eps = 1 / w, 0.2 * w
+    d = tw.ip_state_feedback(w, T, tw.ip_poles(w, T, eps, -eps), [-w, -2 * w], eps)
+    assert len(d.gains["F"]) == 3 and len(d.gains["F_a"]) == 4
+    assert list(d.gains["F"]) == list(d.gains["F_a"][:3])
+    assert d.gains["F_i"] == d.gains["F_a"][3]
