@@ -215,6 +215,7 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     for signal in ("r_cart", "theta"):
         roles = {tr["role"] for tr in traces if tr["signal"] == signal}
         assert roles == {"recorded", "simulation"}, (signal, traces)
+    page.set_viewport_size({"width": 1440, "height": 900})
     page.screenshot(path=str(ARTIFACTS / "hardware_pendulum.png"), full_page=True)
     # on a phone (the page opened at 390 px): the recorded run from the list
     ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
@@ -234,6 +235,11 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     assert areas and min(areas) >= 80, areas
     phone.locator("[data-testid=plot-run]").scroll_into_view_if_needed()
     phone.screenshot(path=str(ARTIFACTS / "hardware_pendulum_phone.png"), full_page=True)
+    phone.click("[data-testid=lang-toggle]")  # English: the same run, relabelled
+    phone.wait_for_timeout(300)
+    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
+    assert "pendulum angle" in phone.inner_text("[data-testid=plot-run]")
+    phone.screenshot(path=str(ARTIFACTS / "hardware_pendulum_phone_en.png"), full_page=True)
     ctx.close()
     assert phone_errors == []
     page.click("[data-testid=disconnect]")
