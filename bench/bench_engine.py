@@ -116,7 +116,8 @@ def kernel_vs_cpp(reps: int) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         cpp, _ = cpp_reference(Path(tmp))
         sizes = (plant.nx, plant.nu, plant.ny, 1, len(ctrl.log_names), 2, 4, len(plant.p))
-        loop = engine.kernel(ctrl.step, plant.rhs, plant.output, sizes, plant.linear)
+        loop = engine.kernel(ctrl.step, plant.rhs, plant.output, sizes, plant.linear,
+                             plant.rk4_step)
         nb_state, nb_x = z(2), z(1)
         nb_outs = [z((n, 1)), z((n, 3)), z((n, 3)), z((n, 1)), z((n, 1)), z((n, 3))]
         nb_args = (nb_state, ctrl.params, nb_x, plant.p, Ad, Bd, 1, ref, z((n, 1)),

@@ -16,7 +16,6 @@ delay lines are passed in, and RK4 and the ZOH step work in place.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from sims._stack import stack_array
@@ -24,12 +23,14 @@ from sims.blocks import quantize
 
 # --- bound: the lines below are replaced per (controller, plant, sizes) ---
 from sims.controllers.feedforward import pass_step as controller_step
+from sims.plants.base import no_rk4_step as plant_rk4_step
 from sims.plants.lti import lti_output as plant_output
 from sims.plants.lti import lti_rhs as plant_rhs
 
 NX, NU, NY, NR, NLOG = 1, 1, 1, 1, 0  # plant state, input, output; reference; logged
 NS, NCP, NPP = 1, 1, 7  # controller state, controller parameters, plant parameters
 LINEAR = True  # exact ZOH step, else RK4
+OWN_RK4 = False  # RK4 by the plant's own ``rk4_step`` (PlantModel), else the generic one
 # --- end bound ---
 LOG_SLOTS = max(NLOG, 1)  # a controller without logged signals may still write log[0]
 
@@ -52,6 +53,10 @@ def zoh_step(x, Ad, Bd, u, tmp):
 def rk4(x, u, p, h, n_sub, k1, k2, k3, k4, tmp):
     """Classical RK4 over ``h`` in ``n_sub`` substeps with ``u`` held, in place."""
     hs = h / n_sub
+    if OWN_RK4:  # the same stages, arranged by the plant for a shorter dependency chain
+        for _ in range(n_sub):
+            plant_rk4_step(x, u, p, hs)
+        return
     for _ in range(n_sub):
         plant_rhs(x, u, p, k1)
         for i in range(NX):
@@ -158,7 +163,7 @@ def closed_loop(cs_io, cp_in, x_io, pp_in, Ad, Bd, n_sub, ref, d_in, d_out, nois
             rk4(x, ua, pp, dt, n_sub, k1, k2, k3, k4, tmp)
         bad = False
         for j in range(NX):
-            if not np.isfinite(x[j]) or abs(x[j]) > limit[j]:
+            if not abs(x[j]) <= limit[j]:  # also NaN and inf: ``limit`` is finite
                 bad = True
         if bad:
             done = k + 1

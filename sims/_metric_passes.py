@@ -81,20 +81,27 @@ def error_pass(t: np.ndarray, r: np.ndarray, y: np.ndarray
     """IAE, ISE and ``max |e|`` of ``e = r − y``, and whether every ``y`` is finite.
 
     The integrals weight each sample by the interval after it (the last sample by the
-    one before it); ``max |e|`` is NaN if ``e`` holds a NaN (as ``np.max``).
+    one before it); ``max |e|`` is NaN if ``e`` holds a NaN (as ``np.max``). Written
+    without a branch per sample (a NaN is remembered, not tested for): the pass is
+    bound by the branches it takes, not by its arithmetic.
     """
     n = len(t)
     iae = ise = peak = 0.0
+    nan_seen = False
     finite = True
     for i in range(n):
-        dt = t[i + 1] - t[i] if i < n - 1 else (t[n - 1] + (t[n - 1] - t[n - 2])) - t[n - 1]
+        if i < n - 1:
+            dt = t[i + 1] - t[i]
+        else:
+            dt = (t[n - 1] + (t[n - 1] - t[n - 2])) - t[n - 1]
         e = r[i] - y[i]
-        iae += abs(e) * dt
+        a = abs(e)
+        iae += a * dt
         ise += e * e * dt
-        if abs(e) > peak or e != e:  # a NaN sticks: nothing compares greater than it
-            peak = abs(e)
-        finite = finite and math.isfinite(y[i])
-    return iae, ise, peak, finite
+        peak = a if a > peak else peak
+        nan_seen |= e != e
+        finite &= math.isfinite(y[i])
+    return iae, ise, math.nan if nan_seen else peak, finite
 
 
 @njit(cache=True)

@@ -14,6 +14,8 @@ _mat = types.float64[:, ::1]
 CONTROLLER_STEP = types.void(_vec, _vec, _vec, _vec, types.float64, _vec, _vec)
 #: ``rhs(x, u, p, dx)`` and ``output(x, u, p, y)`` of a plant
 PLANT_FUNCTION = types.void(_vec, _vec, _vec, _vec)
+#: ``rk4_step(x, u, p, h)`` of a plant: one RK4 step over ``h`` in place
+PLANT_RK4_STEP = types.void(_vec, _vec, _vec, types.float64)
 
 CONTROLLER_STEP_TYPE = types.FunctionType(CONTROLLER_STEP)
 PLANT_FUNCTION_TYPE = types.FunctionType(PLANT_FUNCTION)

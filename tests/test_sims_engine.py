@@ -59,6 +59,23 @@ def test_divergence_stops_the_run_and_says_when():
     assert len(sim.t) < 5000
 
 
+@pytest.mark.parametrize("nonlinear", [False, True])
+def test_a_state_that_overflows_stops_the_run_even_without_a_limit(nonlinear: bool) -> None:
+    """An infinite divergence limit still stops a state that became inf or NaN."""
+    import dataclasses
+    import math
+
+    from sims.plants.lti import lti
+
+    plant = lti([[2000.0]], [[1.0]], [[1.0]], divergence_limit=math.inf)  # e^{2k} per sample
+    if nonlinear:  # the RK4 path (and its inf − inf = NaN)
+        plant = dataclasses.replace(plant, linear=False)
+    sim = simulate(plant, feedforward.controller(), np.ones(2000), 0.001)
+    assert sim.diverged_at is not None and len(sim.t) < 2000
+    assert np.all(np.isfinite(sim.x[:-1]))  # it ran until the state stopped being finite
+    assert not np.isfinite(sim.final_plant_state[0])
+
+
 def test_sensor_offset_quantization_and_seeded_noise():
     plant = cart.drive(k=1.0)
     u = np.full(100, 0.5)

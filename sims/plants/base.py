@@ -6,8 +6,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from ..params import Param, Text
+from ..signatures import PLANT_RK4_STEP
 
 
 @dataclass(frozen=True)
@@ -35,6 +37,12 @@ class PlantModel:
     divergence_limit : ndarray
         Per-state magnitude beyond which the run is declared diverged.
     state_names, input_names, output_names : tuple of str
+    rk4_step : compiled function ``rk4_step(x, u, p, h) -> None``, optional
+        The classical RK4 step of ``rhs`` over ``h`` with ``u`` held, in place, written
+        out for this plant: the same four stages, the same result up to rounding, with
+        the algebra arranged so that each stage waits on fewer operations of the one
+        before (a run is a chain of dependent samples: its time is the chain's latency,
+        not its operation count). The engine then uses it instead of its generic RK4.
     """
 
     name: str
@@ -50,6 +58,7 @@ class PlantModel:
     state_names: tuple[str, ...]
     input_names: tuple[str, ...]
     output_names: tuple[str, ...]
+    rk4_step: Callable | None = None
 
     @property
     def nx(self) -> int:
@@ -62,6 +71,11 @@ class PlantModel:
     @property
     def ny(self) -> int:
         return len(self.output_names)
+
+
+@njit(PLANT_RK4_STEP, cache=True)
+def no_rk4_step(x, u, p, h):
+    """What the engine binds when a plant has no ``rk4_step`` of its own (never called)."""
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,13 @@ Carrying ``sin θ`` and ``cos θ`` as states keeps trigonometry out of the four 
 and carrying ``θ`` too keeps an ``atan2`` out of the output (they agree to RK4's error,
 ~1e-13); ``κ`` beyond 1 is ``|θ| > π/2``: the pendulum has fallen and the run stops.
 
+Within one sample the cart's velocity ``w`` is held, so ``r̈ = 0`` and the pendulum swings
+freely: ``d(φ − w cos θ)/dt = g sin θ``, ``θ̇ = θ̇(t_k) + (g/L)∫ sin θ``.
+:func:`pendulum_rk4_step` is RK4 of :func:`pendulum_rhs` written with that identity (in
+each stage ``θ̇ = θ̇_1 + c (g/L) σ`` of the previous stage, the ``φ`` and ``κ`` terms of
+``w`` cancelling exactly in RK4's own stage arithmetic): the same result up to rounding,
+a third of the dependent operations per stage.
+
 Linearized ((7.3): ``sin θ ≈ θ``, ``cos θ ≈ 1``) the state is ``[r, θ, φ]`` with
 ``θ̇ = (φ − w)/L``, ``φ̇ = gθ``, and ``φ = q̇`` with ``q = r + Lθ`` (7.4), (7.6): the
 design model (7.11), integrated exactly.
@@ -37,7 +44,7 @@ import numpy as np
 from numba import njit
 
 from ..blocks import dead_zone
-from ..signatures import PLANT_FUNCTION
+from ..signatures import PLANT_FUNCTION, PLANT_RK4_STEP
 from .base import PlantModel
 from .cart import CartParams, loop_voltage, velocity_loop_gain
 
@@ -68,6 +75,45 @@ def pendulum_rhs(x, u, p, dx):
         dx[2] = theta_dot * sin_theta
         dx[3] = (g - w * theta_dot) * sin_theta
         dx[4] = theta_dot
+
+
+@njit(PLANT_RK4_STEP, cache=True)
+def pendulum_rk4_step(x, u, p, h):
+    w = _cart_velocity(u[0], p)  # held over the step
+    g, inv_L = p[5], p[7]
+    half, sixth = 0.5 * h, h / 6.0
+    r = x[0]
+    x[0] = r + sixth * (w + 2.0 * w + 2.0 * w + w)
+    if p[6] > 0.5:  # linearized (7.3), x = [r, θ, φ]: RK4 written out
+        theta, phi = x[1], x[2]
+        td1, pd1 = (phi - w) * inv_L, g * theta
+        td2, pd2 = (phi + half * pd1 - w) * inv_L, g * (theta + half * td1)
+        td3, pd3 = (phi + half * pd2 - w) * inv_L, g * (theta + half * td2)
+        td4, pd4 = (phi + h * pd3 - w) * inv_L, g * (theta + h * td3)
+        x[1] = theta + sixth * (td1 + 2.0 * td2 + 2.0 * td3 + td4)
+        x[2] = phi + sixth * (pd1 + 2.0 * pd2 + 2.0 * pd3 + pd4)
+        return
+    # (7.1), x = [r, σ, κ, φ, θ]; stage i at x + c_i k_{i−1} with c = h/2, h/2, h
+    sin1, cos1, phi, theta = x[1], 1.0 - x[2], x[3], x[4]
+    td1 = phi * inv_L - w * (cos1 * inv_L)  # w, from the controller's v_0, enters last
+    free_half, free_full = half * g * inv_L, h * g * inv_L  # c (g/L): the free swing
+    td2 = td1 + free_half * sin1  # (φ_2 − w cos θ_2)/L = θ̇_1 + (h/2)(g/L) σ_1
+    sin2 = sin1 + (half * cos1) * td1
+    cos2 = cos1 - (half * sin1) * td1
+    td3 = td1 + free_half * sin2
+    sin3 = sin1 + (half * td2) * cos2
+    cos3 = cos1 - (half * td2) * sin2
+    td4 = td1 + free_full * sin3
+    sin4 = sin1 + (h * td3) * cos3
+    cos4 = cos1 - (h * td3) * sin3
+    # the last stage's term added last: the next sample waits on it alone
+    x[1] = (sin1 + sixth * (td1 * cos1 + 2.0 * td2 * cos2 + 2.0 * td3 * cos3)
+            ) + sixth * (td4 * cos4)
+    ds1, ds2, ds3, ds4 = td1 * sin1, td2 * sin2, td3 * sin3, td4 * sin4  # κ̇ of each stage
+    x[2] = (x[2] + sixth * (ds1 + 2.0 * ds2 + 2.0 * ds3)) + sixth * ds4
+    x[3] = (phi + sixth * ((g * sin1 - w * ds1) + 2.0 * (g * sin2 - w * ds2)
+                           + 2.0 * (g * sin3 - w * ds3))) + sixth * (g * sin4 - w * ds4)
+    x[4] = (theta + sixth * (td1 + 2.0 * td2 + 2.0 * td3)) + sixth * td4
 
 
 @njit(PLANT_FUNCTION, cache=True)
@@ -104,9 +150,10 @@ def cart_pendulum(L: float, g: float = 9.81, linear: bool = False,
         return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p,
                           np.array([0.0, theta0, 0.0]), dead_zone_V == 0.0, A, B, substeps,
                           np.array([RAIL_HALF_LENGTH, FALLEN_ANGLE, 1e3]),
-                          ("r", "theta", "phi"), ("v0",), ("r", "theta", "u"))
+                          ("r", "theta", "phi"), ("v0",), ("r", "theta", "u"),
+                          pendulum_rk4_step)
     x0 = np.array([0.0, math.sin(theta0), 1.0 - math.cos(theta0), 0.0, theta0])
     return PlantModel("cart_pendulum", pendulum_rhs, pendulum_output, p, x0, False, None, None,
                       substeps, np.array([RAIL_HALF_LENGTH, 1.0, 1.0, 1e3, 1e3]),  # κ > 1: fallen
                       ("r", "sin_theta", "one_minus_cos_theta", "phi", "theta"), ("v0",),
-                      ("r", "theta", "u"))
+                      ("r", "theta", "u"), pendulum_rk4_step)
