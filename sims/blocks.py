@@ -23,7 +23,7 @@ from scipy.linalg import expm
 # ---------------------------------------------------------------- static kernels
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def saturation(x: float, a: float) -> float:
     """sat(x, a) of (5.18): clip ``x`` to ``[-a, a]``."""
     if x > a:
@@ -33,7 +33,7 @@ def saturation(x: float, a: float) -> float:
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dead_zone(x: float, d: float) -> float:
     """Dead zone of half-width ``d``: 0 inside ``|x| <= d``, shifted by ``d`` outside.
 
@@ -46,7 +46,7 @@ def dead_zone(x: float, d: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def quantize(x: float, q: float) -> float:
     """Quantize to a multiple of ``q`` the way an up/down counter does (floor)."""
     if q <= 0.0:
@@ -54,7 +54,7 @@ def quantize(x: float, q: float) -> float:
     return q * math.floor(x / q)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sgn(x: float) -> float:
     """sgn of (5.7): 1, 0 or -1."""
     if x > 0.0:
@@ -67,7 +67,7 @@ def sgn(x: float) -> float:
 # --------------------------------------------------------------- stateful kernels
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def integrator_step(state: np.ndarray, i: int, e: float, dt: float) -> float:
     """Forward-Euler integrator: returns ∫e up to the previous sample, then adds e·Δt.
 
@@ -78,7 +78,7 @@ def integrator_step(state: np.ndarray, i: int, e: float, dt: float) -> float:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lag_step(state: np.ndarray, i: int, u: float, a: float) -> float:
     """First-order lag ``1/(T s + 1)`` discretized exactly (ZOH), ``a = exp(-Δt/T)``.
 
@@ -89,7 +89,7 @@ def lag_step(state: np.ndarray, i: int, u: float, a: float) -> float:
     return x
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rate_limited_lag_step(state: np.ndarray, i: int, u: float, a: float, limit: float
                           ) -> float:
     """Rate-limited first-order lag (fig. 7.5 shape): ``ṙ_f = sat((r_0 - r_f)/T_0, rate)``.

@@ -174,6 +174,39 @@ def plant_integrator(plant: PlantModel, dt: float) -> Callable[[np.ndarray, np.n
     return advance
 
 
+def sample_map(plant: PlantModel, controller: ControllerModel, dt: float, nr: int = 1
+               ) -> Callable[[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+    """``step(x, c) -> (x', c')``: one sample of :func:`simulate` from plant state ``x``
+    and controller state ``c``, with ``r = 0``, an ideal sensor, no delay or disturbance.
+
+    The same kernel and arguments as ``simulate(plant, controller, zeros((1, nr)), dt)``
+    from that state (so the same arithmetic), prepared once: the linearization of the
+    sampled loop (:func:`sims.runner.sampled_loop_stable`) calls it twice per state.
+    """
+    nx, nu, ny = plant.nx, plant.nu, plant.ny
+    if plant.linear:
+        Ad, Bd = (_mat(a) for a in zoh(plant.A, plant.B, dt))
+    else:
+        Ad, Bd = np.eye(nx), np.zeros((nx, nu))
+    cp, pp = _vec(controller.params), _vec(plant.p)
+    n_log, ns = len(controller.log_names), _vec(controller.state0).shape[0]
+    sizes = (nx, nu, ny, nr, n_log, ns, cp.shape[0], pp.shape[0])
+    loop = kernel(controller.step, plant.rhs, plant.output, sizes, bool(plant.linear),
+                  plant.rk4_step)
+    ideal = Sensor.ideal(ny)
+    fixed = (int(plant.substeps), np.zeros((1, nr)), np.zeros((1, nu)), np.zeros((1, ny)),
+             np.zeros((1, ny)), _vec(ideal.offset), _vec(ideal.quantization), 0, 0, float(dt),
+             _finite_limit(plant.divergence_limit), np.zeros((1, nu)), np.zeros((1, ny)),
+             *_fresh(1, (nx, ny, ny, nu, nu, n_log)))
+
+    def step(x: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        x_io, c_io = _vec(x).copy(), _vec(c).copy()
+        loop.closed_loop(c_io, cp, x_io, pp, Ad, Bd, *fixed)
+        return x_io, c_io
+
+    return step
+
+
 _POOL = threading.local()
 
 

@@ -8,7 +8,6 @@ True
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -19,7 +18,7 @@ import orjson
 
 from . import encoding
 from . import metrics as metrics_mod
-from .engine import ControllerModel, simulate
+from .engine import ControllerModel, sample_map, simulate
 from .labels import PRESETS
 from .messages import Message, notes_i18n
 from .params import Param, ParamError, Text, validate
@@ -148,16 +147,13 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
     n = nx + nc
     h = 1e-7
     J = np.zeros((n, n))
-    ref = np.zeros((1, nr))
+    step = sample_map(plant, controller, dt, nr)
     for i in range(n):
         cols = []
         for sign in (1.0, -1.0):
             z = np.zeros(n)
             z[i] = sign * h
-            p = dataclasses.replace(plant, x0=z[:nx].copy())
-            c = ControllerModel(controller.step, controller.params, z[nx:].copy(),
-                                controller.log_names)
-            x_next, c_next = _one_step(p, c, ref, dt)
+            x_next, c_next = step(z[:nx], z[nx:])
             cols.append(np.concatenate([x_next, c_next]))
         J[:, i] = (cols[0] - cols[1]) / (2 * h)
     eig = np.linalg.eigvals(J) if n else np.zeros(0)
@@ -168,12 +164,6 @@ def sampled_loop_stable(plant: PlantModel, controller: ControllerModel, dt: floa
 
 
 _STABILITY: dict[tuple, tuple[bool, np.ndarray]] = {}
-
-
-def _one_step(plant: PlantModel, controller: ControllerModel, ref: np.ndarray,
-              dt: float) -> tuple[np.ndarray, np.ndarray]:
-    sim = simulate(plant, controller, ref, dt)  # the same kernel as every run, one sample
-    return sim.final_plant_state, sim.final_controller_state
 
 
 @lru_cache(maxsize=64)

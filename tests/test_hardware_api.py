@@ -63,7 +63,9 @@ def _run(client: TestClient, dev: str, lease: str, duration: float = 2.0,
     return r.json()["run"]
 
 
-def _wait(pred: Callable[[], Any], timeout: float = 10.0) -> Any:
+def _wait(pred: Callable[[], Any], timeout: float = 60.0) -> Any:
+    # a ceiling, not a duration: a run's end may wait for numba to compile the overlay's
+    # kernel on a fresh machine (seconds, more under load); a stuck run still fails here
     end = time.monotonic() + timeout
     while time.monotonic() < end:
         v = pred()

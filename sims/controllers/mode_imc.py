@@ -34,7 +34,7 @@ LOG_NAMES = ("v_l", "z1_hat", "x_f", "y_m")
 _HEAD = 9  # n2, F_1, 1/T(0), v_max, a_f, use_imc, e_max, 1/C_1, n
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _loop_input(x1, x2, p, n2, ref):
     # v_l = F_1 (x_1 + X x_2) + ref / T(0); X is stored right after the header
     z1 = x1
@@ -43,7 +43,7 @@ def _loop_input(x1, x2, p, n2, ref):
     return p[1] * z1 + ref * p[2], z1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ss_update(x, off, n, A0, B0, p, v):
     # x[off:off+n] <- Ad x + Bd v with Ad, Bd stored at p[A0:], p[B0:]
     tmp = np.empty(n)

@@ -93,7 +93,7 @@ def drive_output(x, u, p, y):
     y[0] = x[0]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def loop_voltage(v0, p):
     """Driver voltage of fig. 4.11 for the command ``v0``, ``p[:4] = [k, d, F_v, K_a]``.
 

@@ -53,7 +53,7 @@ FALLEN_ANGLE = math.pi / 2
 RAIL_HALF_LENGTH = 0.5  # m; ASSUMED: the lecture gives no rail length (r moves ±0.15 m)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cart_velocity(v0, p):
     if p[1] == 0.0:  # no dead zone: the loop is the gain ṙ/v_0 of (4.12), (4.16)
         return p[8] * v0

@@ -130,12 +130,12 @@ def sensor_branch(coeffs=P.calibration) -> tuple[float, float]:
     return float(roots[0]), float(roots[-1])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cubic(x, c0, c1, c2, c3):
     return c0 + x * (c1 + x * (c2 + x * c3))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sensor_voltage(h, c0, c1, c2, c3, xa, xb):
     # bisection for g(x) = h on [xa, xb] where g decreases; clamped outside its range
     if h >= _cubic(xa, c0, c1, c2, c3):
