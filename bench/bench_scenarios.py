@@ -10,6 +10,10 @@ What is timed
   check, metrics on every sample and decimation. One warm-up call first (numba loads or
   compiles its kernels), then ``--reps`` timed calls. Frequency-kind scenarios have no
   time steps and are timed in a separate table.
+* The same call as a slider move makes it: the sampled-loop stability check is cached by
+  the plant's and controller's parameters (:func:`sims.runner.sampled_loop_stable`), which
+  a repeated call hits and a moved slider never does; so each rep is also timed with that
+  cache emptied first (``slider_*`` keys). The target holds for both.
 * The baseline: the same fig. 5.14 closed loop (IMC around the saturated P loop) as one
   continuous-time ``control.nlsys`` with state ``[y, y_M, x_f]``, simulated by
   ``control.input_output_response`` on the same 1 ms grid (``t_eval``). Several solver
@@ -40,6 +44,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import sims  # noqa: E402
+from sims import runner  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results"
 TARGET_MEDIAN_S = 0.005  # every time scenario, median server-side run time
@@ -95,11 +100,15 @@ def bench_scenarios(reps: int, cpp: Any = None) -> list[dict[str, Any]]:
         t0 = time.perf_counter()
         first = call()
         warmup = time.perf_counter() - t0
-        samples, ref = [], []
+        samples, moved, ref = [], [], []
         for _ in range(reps):
             t0 = time.perf_counter()
             call()
             samples.append(time.perf_counter() - t0)
+            runner._STABILITY.clear()  # as after a slider move: new parameters, no hit
+            t0 = time.perf_counter()
+            call()
+            moved.append(time.perf_counter() - t0)
             if cpp is not None:
                 t0 = time.perf_counter()
                 cpp()
@@ -114,14 +123,15 @@ def bench_scenarios(reps: int, cpp: Any = None) -> list[dict[str, Any]]:
         if ref:  # the same load: per-rep ratio to the C++ reference loop
             row["cpp_fig514_median_s"] = float(np.median(ref))
             row["over_cpp_fig514"] = float(np.median(np.array(samples) / np.array(ref)))
+        row.update({f"slider_{k}": v for k, v in _stats(moved).items()})
         if kind == "time":
             target = TARGET_FIG514_S if sc.id == "fig5.14" else TARGET_MEDIAN_S
             row["target_median_s"] = target
-            row["meets_target"] = row["median_s"] <= target
+            row["meets_target"] = max(row["median_s"], row["slider_median_s"]) <= target
         rows.append(row)
         print(f"  {sc.id:10s} {kind:9s} median {row['median_s'] * 1e3:7.2f} ms "
-              f"(p10 {row['p10_s'] * 1e3:.2f}, p90 {row['p90_s'] * 1e3:.2f}, "
-              f"first call {warmup:.2f} s)", flush=True)
+              f"(p10 {row['p10_s'] * 1e3:.2f}, p90 {row['p90_s'] * 1e3:.2f}; slider move "
+              f"{row['slider_median_s'] * 1e3:.2f}; first call {warmup:.2f} s)", flush=True)
     return rows
 
 
@@ -225,6 +235,11 @@ def _ms(s: float) -> str:
     return f"{s * 1e3:.1f}"
 
 
+def _worst(row: dict[str, Any]) -> float:
+    """The slower median of a row: repeated call or slider move (older files: the first)."""
+    return max(row["median_s"], row.get("slider_median_s", 0.0))
+
+
 def summarize(result: dict[str, Any]) -> dict[str, Any]:
     rows = result["scenarios"]
     timed = [r for r in rows if r.get("target_median_s") is not None]
@@ -236,8 +251,8 @@ def summarize(result: dict[str, Any]) -> dict[str, Any]:
     speedup = best["median_s"] / best["ours_interleaved_median_s"] if best else math.nan
     return {
         "all_within_target": bool(timed) and all(r["meets_target"] for r in timed),
-        "worst_median_s": max((r["median_s"] for r in timed), default=math.nan),
-        "worst_scenario": max(timed, key=lambda r: r["median_s"])["id"] if timed else None,
+        "worst_median_s": max((_worst(r) for r in timed), default=math.nan),
+        "worst_scenario": max(timed, key=_worst)["id"] if timed else None,
         "fig514_median_s": best["ours_interleaved_median_s"] if best else ours["median_s"],
         "baseline_best_matching": best["name"] if best else None,
         "baseline_best_matching_median_s": best["median_s"] if best else None,
@@ -270,9 +285,9 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
         "repetitions: validation, build, closed-loop simulation, sampled-loop stability "
         "check, metrics on every sample, decimation (no JSON encoding, no HTTP).",
         "",
-        "| scenario | method | steps | median [ms] | p10–p90 [ms] | min [ms] | first call [s] "
-        "| ÷ C++ fig5.14 | within target |",
-        "|---|---|---:|---:|---:|---:|---:|---:|---|",
+        "| scenario | method | steps | median [ms] | p10–p90 [ms] | min [ms] "
+        "| slider move [ms] | first call [s] | ÷ C++ fig5.14 | within target |",
+        "|---|---|---:|---:|---:|---:|---:|---:|---:|---|",
     ]
     for r in result["scenarios"]:
         if r["kind"] != "time":
@@ -281,6 +296,7 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
         lines.append(
             f"| {r['id']} | {r['method']} | {r['steps']} | {_ms(r['median_s'])} | "
             f"{_ms(r['p10_s'])}–{_ms(r['p90_s'])} | {_ms(r['min_s'])} | "
+            f"{_ms(r['slider_median_s'])} | "
             f"{r['first_call_s']:.2f} | {r.get('over_cpp_fig514', math.nan):.1f} | {ok} |")
     freq = [r for r in result["scenarios"] if r["kind"] != "time"]
     if freq:
@@ -290,6 +306,9 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
                   for r in freq]
     lines += [
         "",
+        "'slider move' is the median of the same call with the sampled-loop stability "
+        "check's cache emptied first, as every call after a moved slider finds it; the "
+        "target holds for both medians. "
         "'first call' is the warm-up: numba loads its on-disk cache (or compiles, the first "
         "time on a machine, several seconds) and the scenario module is imported. "
         "'÷ C++ fig5.14' is each run's time over that of fig5.14's closed loop written in "
@@ -369,14 +388,16 @@ def update_readme_summary(result: dict[str, Any], readme: Path = ROOT / "README.
     s = result["summary"]
     rows = [f"Run of {result['date']} on {result['machine']['cpu']} "
             f"({result['machine']['cores']} cores), median of {result['reps']}:", "",
-            "| scenario | steps | median [ms] | p10–p90 [ms] | within target |",
-            "|---|---:|---:|---:|---|"]
+            "| scenario | steps | median [ms] | p10–p90 [ms] | slider move [ms] "
+            "| within target |",
+            "|---|---:|---:|---:|---:|---|"]
     for r in result["scenarios"]:
         if r["kind"] != "time":
             continue
         ok = ("yes" if r["meets_target"] else "**no**") if "meets_target" in r else "–"
         rows.append(f"| {r['id']} | {r['steps']} | {_ms(r['median_s'])} | "
-                    f"{_ms(r['p10_s'])}–{_ms(r['p90_s'])} | {ok} |")
+                    f"{_ms(r['p10_s'])}–{_ms(r['p90_s'])} | {_ms(r['slider_median_s'])} | "
+                    f"{ok} |")
     if s["baseline_best_matching"]:
         rows += ["", f"fig5.14 vs python-control ({s['baseline_best_matching']}, the fastest "
                  f"setting within {ACCURACY_BOUND:g} m): "
