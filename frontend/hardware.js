@@ -7,6 +7,7 @@ import { fetchMe, renderUserBox } from "./auth.js";
 import { makeControl } from "./controls.js";
 import { LivePlot } from "./hardware-live.js";
 import { RunsView, reasonWord } from "./hardware-runs.js";
+import { plotlyText } from "./lab/tex.js";
 
 const LEASE_KEY = "controlLab.hwLease";
 const MAX_DEFAULT_DURATION = 60;
@@ -285,7 +286,7 @@ function deviceLabels(scn, cascade, signalMap) {
   const labels = {}; const units = {};
   for (const [k, name] of Object.entries(map)) {
     const s = info.get(name);
-    labels[k] = s ? tr(s.label) : name;
+    labels[k] = plotlyText(s ? tr(s.label) : name); // r_0 → r₀, as the scenario page's plots
     units[k] = s ? s.unit : "";
   }
   const extra = Object.keys(map).filter((k) => /^y\d+$/.test(k)).sort();

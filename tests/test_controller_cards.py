@@ -129,10 +129,11 @@ def test_the_state_feedback_scenarios_fit_the_firmware_bounds() -> None:
         if sc.id not in STATE_FEEDBACK_SCENARIOS:
             continue
         p = np.asarray(setup.controller.params, float)
-        n_w, n_y, n_log, start, column = sf.pattern(p)
+        n_w, n_y, n_log, n_s, start, column = sf.pattern(p)
         assert (0 <= n_w <= sf.MAX_W and 1 <= n_y <= sf.MAX_Y and 0 <= n_log <= sf.MAX_LOG
                 ), sc.id
-        assert len(p) == sf.HEADER + sf.n_rows(p) + 1 + 2 * start[-1] <= sf.MAX_PARAMS, sc.id
+        assert len(p) == sf.start_index(p) + sf.n_rows(p) + 1 + 2 * start[-1] \
+            <= sf.MAX_PARAMS, sc.id
         assert start[0] == 0 and list(start) == sorted(start), sc.id
         assert all(0 <= c <= n_w + n_y for c in column), sc.id
         assert all(c < n_w + n_y for c in column[start[0]:start[1]]), sc.id

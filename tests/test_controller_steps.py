@@ -119,17 +119,26 @@ def _mode_imc_params(card: ControllerCard, rng: np.random.Generator, dt: float
     return p
 
 
-def pack_law(rows: list[list[tuple[int, float]]], n_w: int, n_y: int, head: list[float]
-             ) -> np.ndarray:
+def pack_law(rows: list[list[tuple[int, float]]], n_w: int, n_y: int, head: list[float],
+             limits: tuple[float, ...] = ()) -> np.ndarray:
     """The packed parameters of sparse ``rows`` (entries ``(column, value)`` over
-    ``z = [w; y; r_f]``, in the stored order): the layout of
+    ``z = [w; y; r_f; s]``, in the stored order): the layout of
     :func:`sims.controllers.state_feedback.state_feedback_step`. ``head`` holds
-    ``a_0, rate·Δt, u_max``."""
-    n_log = len(rows) - n_w - 2
+    ``a_0, rate·Δt, u_max``; ``limits`` those of the saturated signals (rows 1 … n_s)."""
+    n_s = len(limits)
+    n_log = len(rows) - n_s - n_w - 2
     start = np.concatenate([[0], np.cumsum([len(row) for row in rows])])
     column = [c for row in rows for c, _ in row]
     value = [v for row in rows for _, v in row]
-    return np.array([n_w, n_y, n_log, *head, *start, *column, *value], float)
+    return np.array([n_w, n_y, n_log, *head, n_s, *limits, *start, *column, *value], float)
+
+
+def row_width(k: int, n_w: int, n_y: int, n_s: int) -> int:
+    """The columns row ``k`` of a state-feedback law may read: ``[w; y]`` for ``e``,
+    ``[w; y; r_f; s_1 … s_{k−1}]`` for the saturated signal ``s_k``, all of ``z`` after."""
+    if k == 0:
+        return n_w + n_y
+    return n_w + n_y + k if k <= n_s else n_w + n_y + 1 + n_s
 
 
 def _state_feedback_params(card: ControllerCard, rng: np.random.Generator, dt: float
@@ -144,12 +153,16 @@ def _state_feedback_params(card: ControllerCard, rng: np.random.Generator, dt: f
     n_w = int(rng.choice([0, sf.MAX_W, int(rng.integers(sf.MAX_W + 1))]))
     n_y = int(rng.choice([1, sf.MAX_Y, int(rng.integers(1, sf.MAX_Y + 1))]))
     n_log = int(rng.choice([0, sf.MAX_LOG, int(rng.integers(sf.MAX_LOG + 1))]))
-    n_rows, width = n_w + n_log + 2, n_w + n_y + 1
-    budget = (sf.MAX_PARAMS - sf.HEADER - n_rows - 1) // 2  # most stored entries
+    n_s = int(rng.choice([0, sf.MAX_S, int(rng.integers(sf.MAX_S + 1))]))
+    # limits about the size of the sums (they saturate often), one ulp off, or none
+    limits = tuple(float(rng.choice([0.05, 0.3, 1.0, math.inf, rng.uniform(1e-3, 2.0)]))
+                   for _ in range(n_s))
+    n_rows = n_s + n_w + n_log + 2
+    budget = (sf.MAX_PARAMS - sf.HEADER - n_s - n_rows - 1) // 2  # most stored entries
     density = float(rng.choice([0.1, 0.3, 0.6, 1.0]))
     rows: list[list[tuple[int, float]]] = []
     for k in range(n_rows):
-        cols = [c for c in range(width - (k == 0)) if rng.random() < density]
+        cols = [c for c in range(row_width(k, n_w, n_y, n_s)) if rng.random() < density]
         if cols and rng.random() < 0.2:  # a column twice: the step just adds
             cols.append(int(rng.choice(cols)))
         if rng.random() < 0.3:
@@ -159,12 +172,12 @@ def _state_feedback_params(card: ControllerCard, rng: np.random.Generator, dt: f
         full = [k for k, row in enumerate(rows) if row]
         row = rows[int(rng.choice(full))]
         row.pop(int(rng.integers(len(row))))
-    for k in range(1, n_w + 1):  # the w rows: a contraction in the w columns
+    for k in range(n_s + 1, n_s + n_w + 1):  # the w rows: a contraction in the w columns
         gain = sum(abs(v) for c, v in rows[k] if c < n_w)
         if gain > 0.9:
             rows[k] = [(c, v * 0.9 / gain if c < n_w else v) for c, v in rows[k]]
-    head = [_draw(d, rng, dt) for d in card.domains[3:]]
-    p = pack_law(rows, n_w, n_y, head)
+    head = [_draw(d, rng, dt) for d in card.domains[3:6]]  # a_0, rate·Δt, u_max
+    p = pack_law(rows, n_w, n_y, head, limits)
     assert len(p) <= sf.MAX_PARAMS
     return p
 
@@ -220,16 +233,35 @@ def _lag_delta(p: np.ndarray, s: np.ndarray, y: np.ndarray, r: float) -> float:
     """The state-feedback step's ``(1 − a_0)(e − r_f)`` of this sample before its rate
     limit: ``e = r_0 + row 0 · z`` in the step's order of additions (Python floats round
     like the step: no fused multiply-add), so ``rate·Δt`` can be put exactly at it."""
-    n_w, n_y, n_log = int(p[0]), int(p[1]), int(p[2])
-    start = state_feedback.HEADER
-    n_rows = n_w + n_log + 2
+    n_w, n_y = int(p[0]), int(p[1])
+    start = state_feedback.start_index(p)
+    n_rows = state_feedback.n_rows(p)
     col = start + n_rows + 1
     val = col + int(p[start + n_rows])
-    z = [*map(float, s[1:1 + n_w]), *map(float, y[:n_y]), 0.0]
+    z = [*map(float, s[1:1 + n_w]), *map(float, y[:n_y])]
     e = r
     for i in range(int(p[start]), int(p[start + 1])):
         e += float(p[val + i]) * z[int(p[col + i])]
     return (1.0 - float(p[3])) * (e - float(s[0]))
+
+
+def _saturated_signals(p: np.ndarray, s: np.ndarray, y: np.ndarray, r_f: float) -> int:
+    """How many of this sample's saturated signals ``s_k`` were clipped: their sums redone
+    in Python floats in the step's order (no fused multiply-add), given ``r_f``."""
+    n_w, n_y, n_s = int(p[0]), int(p[1]), int(p[6])
+    start = state_feedback.start_index(p)
+    col = start + state_feedback.n_rows(p) + 1
+    val = col + int(p[start + state_feedback.n_rows(p)])
+    z = [*map(float, s[1:1 + n_w]), *map(float, y[:n_y]), r_f]
+    clipped = 0
+    for k in range(1, n_s + 1):
+        acc = 0.0
+        for i in range(int(p[start + k]), int(p[start + k + 1])):
+            acc += float(p[val + i]) * z[int(p[col + i])]
+        limit = float(p[state_feedback.HEADER + k - 1])
+        clipped += int(abs(acc) > limit)
+        z.append(min(max(acc, -limit), limit))
+    return clipped
 
 
 def _edge(x: float, rng: np.random.Generator) -> float:
@@ -315,7 +347,7 @@ def test_firmware_step_is_the_sims_step(card: ControllerCard, core: ctypes.CDLL)
     """Random trajectories: output, state and log bit-equal at every sample."""
     rng = np.random.default_rng(zlib.crc32(card.name.encode()))
     pair = Pair(card, core)
-    samples = edges = saturated = limited = 0
+    samples = edges = saturated = limited = clipped = 0
     for _ in range(TRAJECTORIES):
         params, dt_us = draw_params(card, rng)
         s_py = draw_state(card, params, rng)
@@ -337,6 +369,8 @@ def test_firmware_step_is_the_sims_step(card: ControllerCard, core: ctypes.CDLL)
                 delta = abs(_lag_delta(p, before, y, r))
                 limited += int(0.0 < p[4] < math.inf and delta >= p[4])
             u_py, log_py = pair.sims(p, s_py, y, r, k * dt_us * 1e-6)
+            if card.name == "state_feedback":  # r_f is the new state's first entry
+                clipped += _saturated_signals(p, before, y, float(s_py[0]))
             u_c, log_c = pair.firmware(p, s_c, y, r)
             where = (f"{card.name}: params {p.tolist()}, state {before.tolist()}, "
                      f"y {y!r}, r {r!r}")
@@ -355,6 +389,7 @@ def test_firmware_step_is_the_sims_step(card: ControllerCard, core: ctypes.CDLL)
         assert edges > samples // 4 and saturated > samples // 20
     if card.name == "state_feedback":
         assert limited > samples // 10
+        assert clipped > samples // 10  # nested saturations (10.18) were exercised
 
 
 @pytest.mark.parametrize("card", CARDS, ids=[c.name for c in CARDS])
@@ -366,7 +401,8 @@ def test_firmware_refuses_what_the_card_excludes(card: ControllerCard,
     pair = Pair(card, core)
     params, dt_us = draw_params(card, rng)
     sf = state_feedback
-    while card.name == "state_feedback" and params[sf.HEADER + sf.n_rows(params)] < 4:
+    while card.name == "state_feedback" and params[sf.start_index(params)
+                                                   + sf.n_rows(params)] < 4:
         params, dt_us = draw_params(card, rng)  # a law with entries to spoil
     assert pair.validate(params, dt_us) == (0, 0xFF)
     outside = {"real": [math.nan, math.inf, -math.inf], "positive": [0.0, -1.0, math.inf],
@@ -390,7 +426,9 @@ def test_firmware_refuses_what_the_card_excludes(card: ControllerCard,
                 assert (rc, detail) in ((4, i), (8, i)), (card.params[i], value, rc, detail)
     for i in range(len(card.domains), len(params)):  # a variable layout's matrices
         bad = params.copy()
-        bad[i] = math.inf
+        # the saturated signals' limits may be ∞, not 0
+        limit = card.name == "state_feedback" and i < sf.start_index(params)
+        bad[i] = 0.0 if limit else math.inf
         assert pair.validate(bad, dt_us) == (4, i)
     short = params[:-1]
     u = np.zeros(1)
@@ -404,8 +442,8 @@ def test_firmware_refuses_what_the_card_excludes(card: ControllerCard,
 
 
 def _small_law() -> np.ndarray:
-    """``n_w = 2, n_y = 1, n_log = 1`` over ``z = [w_0, w_1, y, r_f]``: 28 values, the
-    ``start`` at 6…11, columns at 12…19, values at 20…27."""
+    """``n_w = 2, n_y = 1, n_log = 1, n_s = 0`` over ``z = [w_0, w_1, y, r_f]``: 29
+    values, the ``start`` at 7…12, columns at 13…20, values at 21…28."""
     rows = [[(2, -1.0)],  # e = r_0 − y
             [(0, 0.5), (3, 0.1)], [(1, 0.9), (2, 0.2)],  # w
             [(0, 1.0), (3, -2.0)],  # u
@@ -413,23 +451,45 @@ def _small_law() -> np.ndarray:
     return pack_law(rows, 2, 1, [0.5, 0.01, 3.0])
 
 
-#: a spoiled entry of :func:`_small_law` -> (NAK reason, detail): 3 BAD_PARAM_COUNT,
-#: 4 BAD_PARAM_VALUE
+def _small_saturated_law() -> np.ndarray:
+    """:func:`_small_law` with two nested saturated signals (10.18): ``s_1 = sat(w_0 +
+    0.5 r_f, 0.5)``, ``s_2 = sat(w_1 + 2 s_1, ∞)`` over ``z = [w_0, w_1, y, r_f, s_1,
+    s_2]``: the limits at 7, 8, ``start`` at 9…16, columns at 17…28, values at 29…40."""
+    rows = [[(2, -1.0)],  # e = r_0 − y
+            [(0, 1.0), (3, 0.5)], [(1, 1.0), (4, 2.0)],  # s_1, s_2
+            [(0, 0.5), (4, 0.1)], [(1, 0.9), (5, 0.2)],  # w
+            [(5, -1.0), (2, 0.3)],  # u
+            [(4, 1.0)]]  # log s_1
+    return pack_law(rows, 2, 1, [0.5, 0.01, 3.0], (0.5, math.inf))
+
+
+#: a spoiled entry of :func:`_small_law` (or, "saturated", of :func:`_small_saturated_law`)
+#: -> (NAK reason, detail): 3 BAD_PARAM_COUNT, 4 BAD_PARAM_VALUE
 LAYOUT_REFUSALS: tuple[tuple[str, dict[int, float], tuple[int, int]], ...] = (
     ("n_w above 15", {0: 16.0}, (4, 0)),
     ("no measured signal", {1: 0.0}, (4, 1)),
     ("n_y above 4", {1: 5.0}, (4, 1)),
     ("n_log above 8", {2: 9.0}, (4, 2)),
     ("n_log NaN", {2: math.nan}, (4, 2)),
-    ("start not from 0", {6: 1.0}, (4, 6)),
-    ("start decreasing", {8: 0.0}, (4, 8)),
-    ("start not an integer", {9: 4.5}, (4, 9)),
-    ("start beyond every layout", {11: 1e6}, (4, 11)),
-    ("nnz not the count", {11: 7.0}, (3, 0xFF)),
-    ("a column outside z", {15: 4.0}, (4, 15)),
-    ("a negative column", {17: -1.0}, (4, 17)),
-    ("a column not an integer", {13: 0.5}, (4, 13)),
-    ("row 0 reading r_f", {12: 3.0}, (4, 12)),
+    ("n_s above 4", {6: 5.0}, (4, 6)),
+    ("n_s not an integer", {6: 0.5}, (4, 6)),
+    ("start not from 0", {7: 1.0}, (4, 7)),
+    ("start decreasing", {9: 0.0}, (4, 9)),
+    ("start not an integer", {10: 4.5}, (4, 10)),
+    ("start beyond every layout", {12: 1e6}, (4, 12)),
+    ("nnz not the count", {12: 7.0}, (3, 0xFF)),
+    ("a column outside z", {16: 4.0}, (4, 16)),
+    ("a negative column", {18: -1.0}, (4, 18)),
+    ("a column not an integer", {14: 0.5}, (4, 14)),
+    ("row 0 reading r_f", {13: 3.0}, (4, 13)),
+    ("saturated: a limit of 0", {7: 0.0}, (4, 7)),
+    ("saturated: a negative limit", {8: -1.0}, (4, 8)),
+    ("saturated: a NaN limit", {8: math.nan}, (4, 8)),
+    ("saturated: row 0 reading s_1", {17: 4.0}, (4, 17)),
+    ("saturated: s_1 reading s_2", {18: 5.0}, (4, 18)),
+    ("saturated: s_1 reading itself", {19: 4.0}, (4, 19)),
+    ("saturated: s_2 reading itself", {21: 5.0}, (4, 21)),
+    ("saturated: a column beyond s", {28: 6.0}, (4, 28)),
 )
 
 
@@ -441,7 +501,7 @@ def test_firmware_refuses_a_state_feedback_law_it_cannot_run(
     (``check_layout``) both refuse, the step without touching state, output or log."""
     card = by_name("state_feedback")
     pair = Pair(card, core)
-    good = _small_law()
+    good = _small_saturated_law() if what.startswith("saturated") else _small_law()
     assert pair.validate(good, 1000) == (0, 0xFF)
     bad = good.copy()
     for i, v in spoil.items():
@@ -457,30 +517,36 @@ def test_firmware_refuses_a_state_feedback_law_it_cannot_run(
 
 
 def test_firmware_refuses_a_state_feedback_count_that_does_not_fit(core: ctypes.CDLL) -> None:
-    """One value more or less than ``6 + n_rows + 1 + 2·nnz``, or a ``start`` cut off:
-    BAD_PARAM_COUNT."""
+    """One value more or less than ``7 + n_s + n_rows + 1 + 2·nnz``, or a ``start`` cut
+    off: BAD_PARAM_COUNT."""
     pair = Pair(by_name("state_feedback"), core)
     good = _small_law()
-    for bad in (good[:-1], np.append(good, 0.0), good[:11], good[:9]):
+    for bad in (good[:-1], np.append(good, 0.0), good[:12], good[:10]):
+        assert pair.validate(bad, 1000) == (3, 0xFF), len(bad)
+    saturated = _small_saturated_law()
+    for bad in (saturated[:-1], np.append(saturated, 0.0), saturated[:16]):
         assert pair.validate(bad, 1000) == (3, 0xFF), len(bad)
 
 
 def test_the_largest_state_feedback_law_runs(core: ctypes.CDLL) -> None:
-    """``n_w = 15``, ``n_y = 4``, ``n_log = 8`` and 240 packed values (the firmware's
-    bounds, sims' ``MAX_*``): accepted and bit-equal to sims; one more entry is refused."""
+    """``n_w = 15``, ``n_y = 4``, ``n_log = 8``, ``n_s = 4`` and 239 packed values (the
+    firmware's bounds, sims' ``MAX_*``; with these sizes the count is odd, 240 is not a
+    layout): accepted and bit-equal to sims; one more entry (241) is refused."""
     sf, card = state_feedback, by_name("state_feedback")
     pair = Pair(card, core)
     rng = np.random.default_rng(11)
-    n_w, n_y, n_log = sf.MAX_W, sf.MAX_Y, sf.MAX_LOG
-    n_rows, width = n_w + n_log + 2, n_w + n_y + 1
-    nnz = (sf.MAX_PARAMS - sf.HEADER - n_rows - 1) // 2
-    cells = [(k, c) for k in range(n_rows) for c in range(width - (k == 0))]
+    n_w, n_y, n_log, n_s = sf.MAX_W, sf.MAX_Y, sf.MAX_LOG, sf.MAX_S
+    n_rows = n_s + n_w + n_log + 2
+    limits = (0.5, 1.0, 2.0, math.inf)
+    nnz = (sf.MAX_PARAMS - sf.HEADER - n_s - n_rows - 1) // 2
+    cells = [(k, c) for k in range(n_rows) for c in range(row_width(k, n_w, n_y, n_s))]
     chosen = sorted(cells[i] for i in rng.choice(len(cells), nnz, replace=False))
     rows: list[list[tuple[int, float]]] = [[] for _ in range(n_rows)]
     for k, c in chosen:
-        rows[k].append((c, float(rng.normal()) * (0.2 if 1 <= k <= n_w and c < n_w else 1)))
-    p = pack_law(rows, n_w, n_y, [0.9, 0.02, 2.0])
-    assert len(p) == sf.MAX_PARAMS
+        w_row = n_s < k <= n_s + n_w and c < n_w
+        rows[k].append((c, float(rng.normal()) * (0.2 if w_row else 1)))
+    p = pack_law(rows, n_w, n_y, [0.9, 0.02, 2.0], limits)
+    assert len(p) == sf.MAX_PARAMS - 1
     assert pair.validate(p, 1000) == (0, 0xFF)
     assert pair.counts(p) == (n_y, n_log)
     s_py, s_c = np.zeros(1 + n_w), np.zeros(1 + n_w)
@@ -491,8 +557,9 @@ def test_the_largest_state_feedback_law_runs(core: ctypes.CDLL) -> None:
         assert _bits(np.array([u_c]))[0] == _bits(np.array([u_py]))[0]
         assert np.array_equal(_bits(s_c), _bits(s_py))
         assert np.array_equal(_bits(log_c), _bits(log_py))
-    rows[-1].append((0, 1.0))  # 242 values
-    assert pair.validate(pack_law(rows, n_w, n_y, [0.9, 0.02, 2.0]), 1000) == (3, 0xFF)
+    rows[-1].append((0, 1.0))  # 241 values
+    assert pair.validate(pack_law(rows, n_w, n_y, [0.9, 0.02, 2.0], limits), 1000) \
+        == (3, 0xFF)
 
 
 #: every scenario whose controller is the state-feedback step

@@ -555,8 +555,9 @@ void test_device() {
 }
 
 // A state-feedback law over two measured signals: u = −y_0 − 2 y_1 (no states, no logs,
-// r_f unused): [n_w, n_y, n_log, a_0, rate·Δt, u_max, start (3), column (2), value (2)].
-const std::vector<double> kTwoSignalLaw = {0, 2, 0, 0, kInf, kInf, 0, 0, 2, 0, 1, -1, -2};
+// no saturated signals, r_f unused): [n_w, n_y, n_log, a_0, rate·Δt, u_max, n_s,
+// start (3), column (2), value (2)].
+const std::vector<double> kTwoSignalLaw = {0, 2, 0, 0, kInf, kInf, 0, 0, 0, 2, 0, 1, -1, -2};
 
 struct MultiHost : Host {
   double tick2(double y0, double y1) {

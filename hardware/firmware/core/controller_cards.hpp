@@ -17,7 +17,7 @@ enum ControllerId : uint8_t {
   kCtrlImcP = 4,           // imc_p: fig. 5.13, (5.20)–(5.24)
   kCtrlModeImc = 5,        // mode_imc: figs. 2.2/2.3, 6.2/6.3, 13.3/13.4
   kCtrlPiAw = 6,           // pi_aw: (3.10), fig. 13.9
-  kCtrlStateFeedback = 7,  // state_feedback: (7.30)(7.31), (8.2)(8.6), fig. 8.5, (16.25)–(16.27)
+  kCtrlStateFeedback = 7,  // state_feedback: (7.30)(7.31), (8.2)(8.6), fig. 8.5, (9.23), (10.18)–(10.22), (16.25)–(16.27)
   kNumControllers = 8,
 };
 
@@ -61,9 +61,9 @@ constexpr ControllerInfo kControllerInfo[kNumControllers] = {
     // [K_P, T_I, v_max, 1/T_t, Δt] (5)
     //   state [I]; log e, I, u_l
     {kCtrlPiAw, "pi_aw", 5, 5, 4, 1, 3, 1},
-    // [n_w, n_y, n_log, a_0, rate·Δt, u_max, …] (9…240)
+    // [n_w, n_y, n_log, a_0, rate·Δt, u_max, n_s, …] (10…240)
     //   state [r_f, w (n_w)]; log the scenario's (n_log ≤ 8)
-    {kCtrlStateFeedback, "state_feedback", 9, 240, kImplicitDt, kStateFromParams, kFromParams, kFromParams},
+    {kCtrlStateFeedback, "state_feedback", 10, 240, kImplicitDt, kStateFromParams, kFromParams, kFromParams},
 };
 
 }  // namespace cl

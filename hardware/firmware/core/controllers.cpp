@@ -9,14 +9,17 @@ namespace {
 constexpr size_t kHead = 9;  // mode_imc header: n2, F_1, 1/T(0), v_max, a_f, use_imc,
                              // e_max, 1/C_1, n
 
-// state_feedback header: n_w, n_y, n_log, a_0, rate·Δt, u_max; then start (n_rows + 1),
-// column (nnz), value (nnz) of the sparse rows over z = [w; y; r_f]
-// (sims/controllers/state_feedback.py: HEADER, MAX_W, MAX_Y, MAX_LOG)
-constexpr size_t kSfHeader = 6;
+// state_feedback header: n_w, n_y, n_log, a_0, rate·Δt, u_max, n_s; then the limits a
+// (n_s), start (n_rows + 1), column (nnz), value (nnz) of the sparse rows over
+// z = [w; y; r_f; s] (sims/controllers/state_feedback.py: HEADER, MAX_W, MAX_Y, MAX_LOG,
+// MAX_S)
+constexpr size_t kSfHeader = 7;
 constexpr int kSfMaxW = int(kMaxState) - 1;  // state [r_f, w (n_w)]
 constexpr int kSfMaxY = 4;                   // measured signals (TELEMETRY)
 constexpr int kSfMaxLog = int(kMaxLog);
-constexpr size_t kSfMaxZ = size_t(kSfMaxW) + size_t(kSfMaxY) + 1;  // [w; y; r_f]
+constexpr int kSfMaxS = 4;                   // saturated signals (nested: (10.18)–(10.22))
+constexpr size_t kSfMaxZ =
+    size_t(kSfMaxW) + size_t(kSfMaxY) + 1 + size_t(kSfMaxS);  // [w; y; r_f; s]
 
 bool finite(double x) { return std::isfinite(x); }
 bool positive_or_inf(double x) { return x > 0.0 && !std::isnan(x); }  // a limit: > 0, inf ok
@@ -39,29 +42,39 @@ bool integer_in(double x, double lo, double hi) {
 }
 
 // The state_feedback layout (n within the card's counts already): sizes within the
-// firmware's bounds, exactly 6 + n_rows + 1 + 2·nnz values, `start` from 0 non-decreasing,
-// every column inside z = [w; y; r_f] and row 0 (the lag's input e) not reading r_f.
-// Everything state_feedback's step needs to stay inside p, s, y, log and its z.
+// firmware's bounds, n_s limits each > 0 (∞ allowed), exactly 7 + n_s + n_rows + 1 + 2·nnz
+// values, `start` from 0 non-decreasing, every column inside z = [w; y; r_f; s], row 0
+// (the lag's input e) reading only [w; y] and the saturated signal s_k's row only
+// [w; y; r_f; s_1 … s_{k−1}]. Everything state_feedback's step needs to stay inside p, s,
+// y, log and its z.
 Validation state_feedback_layout(const double* p, size_t n) {
   if (!integer_in(p[0], 0.0, kSfMaxW)) return bad(NakReason::kBadParamValue, 0);
   if (!integer_in(p[1], 1.0, kSfMaxY)) return bad(NakReason::kBadParamValue, 1);
   if (!integer_in(p[2], 0.0, kSfMaxLog)) return bad(NakReason::kBadParamValue, 2);
-  const int n_w = int(p[0]), n_y = int(p[1]), n_log = int(p[2]);
-  const size_t n_rows = size_t(n_w + n_log + 2);
-  const size_t col = kSfHeader + n_rows + 1;  // first column entry
+  if (!integer_in(p[6], 0.0, kSfMaxS)) return bad(NakReason::kBadParamValue, 6);
+  const int n_w = int(p[0]), n_y = int(p[1]), n_log = int(p[2]), n_s = int(p[6]);
+  const size_t first = kSfHeader + size_t(n_s);  // start[0]
+  const size_t n_rows = size_t(n_s + n_w + n_log + 2);
+  const size_t col = first + n_rows + 1;  // first column entry
   if (n < col) return bad(NakReason::kBadParamCount);  // start[n_rows] is not there
-  if (p[kSfHeader] != 0.0) return bad(NakReason::kBadParamValue, kSfHeader);
-  for (size_t i = kSfHeader + 1; i < col; ++i) {  // start[k] <= kMaxParams: int() defined
+  for (size_t i = kSfHeader; i < first; ++i) {
+    if (!positive_or_inf(p[i])) return bad(NakReason::kBadParamValue, i);
+  }
+  if (p[first] != 0.0) return bad(NakReason::kBadParamValue, first);
+  for (size_t i = first + 1; i < col; ++i) {  // start[k] <= kMaxParams: int() defined
     if (!integer_in(p[i], p[i - 1], double(kMaxParams)))
       return bad(NakReason::kBadParamValue, i);
   }
-  const size_t nnz = size_t(p[kSfHeader + n_rows]);
+  const size_t nnz = size_t(p[first + n_rows]);
   if (n != col + 2 * nnz) return bad(NakReason::kBadParamCount);
-  const double r_f = double(n_w + n_y);  // r_f's column of z
-  const size_t row0_end = col + size_t(p[kSfHeader + 1]);
-  for (size_t i = col; i < col + nnz; ++i) {
-    if (!integer_in(p[i], 0.0, r_f) || (i < row0_end && p[i] == r_f))
-      return bad(NakReason::kBadParamValue, i);
+  const double width = double(n_w + n_y + 1 + n_s);  // columns of z
+  for (size_t k = 0; k < n_rows; ++k) {
+    // row 0: [w; y]; row k <= n_s: [w; y; r_f; s_1 … s_{k−1}]; the others: all of z
+    const double end = k == 0 ? double(n_w + n_y)
+                       : k <= size_t(n_s) ? double(n_w + n_y + int(k)) : width;
+    for (size_t i = col + size_t(p[first + k]); i < col + size_t(p[first + k + 1]); ++i) {
+      if (!integer_in(p[i], 0.0, end - 1.0)) return bad(NakReason::kBadParamValue, i);
+    }
   }
   return Validation{};
 }
@@ -199,8 +212,9 @@ Validation validate_controller(uint8_t id, uint32_t dt_us, const double* p, size
       if (!(p[3] >= 0.0 && p[3] < 1.0)) return bad(NakReason::kBadParamValue, 3);  // a_0
       if (!(p[4] >= 0.0)) return bad(NakReason::kBadParamValue, 4);  // rate·Δt, inf ok
       if (!positive_or_inf(p[5])) return bad(NakReason::kBadParamValue, 5);  // u_max
-      const size_t n_rows = size_t(p[0]) + size_t(p[2]) + 2;
-      const size_t nnz = size_t(p[kSfHeader + n_rows]);
+      const size_t n_s = size_t(p[6]);
+      const size_t n_rows = n_s + size_t(p[0]) + size_t(p[2]) + 2;
+      const size_t nnz = size_t(p[kSfHeader + n_s + n_rows]);
       for (size_t i = n - nnz; i < n; ++i)  // the values
         if (!finite(p[i])) return bad(NakReason::kBadParamValue, i);
       break;
@@ -362,18 +376,19 @@ double controller_step(uint8_t id, const double* p, double* s, const double* ys,
       return v;
     }
     case kCtrlStateFeedback: {  // state_feedback.state_feedback_step
-      // observers (7.30)(7.31), integrators (8.2)(16.27), IMC models (8.8)(16.25) and
-      // filters (16.26): the states w of one discrete linear system, its rows sparse over z
-      const int n_w = int(p[0]), n_y = int(p[1]), n_log = int(p[2]);
-      const int n_rows = n_w + n_log + 2;
-      const size_t start = kSfHeader;
+      // observers (7.30)(7.31)(9.23), integrators (8.2)(16.27), IMC models (8.8)(16.25),
+      // filters (16.26) and nested saturations (10.18)–(10.22): the states w of one
+      // discrete linear system and n_s saturated signals, the rows sparse over z
+      const int n_w = int(p[0]), n_y = int(p[1]), n_log = int(p[2]), n_s = int(p[6]);
+      const int n_rows = n_s + n_w + n_log + 2;
+      const size_t start = kSfHeader + size_t(n_s);
       const int nnz = int(p[start + size_t(n_rows)]);
       const size_t col = start + size_t(n_rows) + 1;  // entry i: column p[col + i]
       const size_t val = col + size_t(nnz);           // and value p[val + i]
-      double z[kSfMaxZ];  // [w; y; r_f]: the new w is computed from the old one
+      double z[kSfMaxZ];  // [w; y; r_f; s]: the new w is computed from the old one
       for (int i = 0; i < n_w; ++i) z[i] = s[1 + i];
       for (int j = 0; j < n_y; ++j) z[n_w + j] = ys[j];
-      z[n_w + n_y] = 0.0;  // r_f is not known yet: row 0 must not use it
+      for (int j = 0; j <= n_s; ++j) z[n_w + n_y + j] = 0.0;  // r_f, s: not known yet
       double e = r;        // the lag's input (fig. 8.5: r_0 − (q − q_M))
       for (int i = int(p[start]); i < int(p[start + 1]); ++i)
         e += p[val + size_t(i)] * z[int(p[col + size_t(i)])];
@@ -384,12 +399,14 @@ double controller_step(uint8_t id, const double* p, double* s, const double* ys,
         double acc = 0.0;
         for (int i = int(p[start + size_t(k)]); i < int(p[start + size_t(k) + 1]); ++i)
           acc += p[val + size_t(i)] * z[int(p[col + size_t(i)])];
-        if (k <= n_w) {
-          s[k] = acc;  // w ← A w + B [y; r_f]
-        } else if (k == n_w + 1) {
+        if (k <= n_s) {
+          z[n_w + n_y + k] = saturation(acc, p[kSfHeader + size_t(k) - 1]);  // (5.18)
+        } else if (k <= n_s + n_w) {
+          s[k - n_s] = acc;  // w ← A w + B [y; r_f; s]
+        } else if (k == n_s + n_w + 1) {
           u = saturation(acc, p[5]);  // (5.17)
         } else {
-          log[k - n_w - 2] = acc;  // the scenario's logged signals
+          log[k - n_s - n_w - 2] = acc;  // the scenario's logged signals
         }
       }
       return u;
