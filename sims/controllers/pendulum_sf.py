@@ -32,15 +32,17 @@ MODEL_STATES = ("x_M1", "x_M2", "x_M3", "x_M4")
 
 
 def observer_rows(law: LinearLaw, A_u, B_u, C_u, K, q: np.ndarray, r: np.ndarray,
-                  dt: float) -> None:
+                  dt: float, names: tuple[str, str] = ("q_hat", "qdot_hat")) -> None:
     """``[q̂, q̂̇] ← A_o [q̂, q̂̇] + B_o [r, q]``: the observer (7.30) of the subsystem
-    (7.16), ``ZOH`` over Δt with ``r`` and the measured ``q`` held (``q``, ``r`` are rows)."""
+    (7.16), ``ZOH`` over Δt with the input ``r`` and the measured ``q`` held (``q``, ``r``
+    are rows); the two states are ``names`` of ``law`` (the ball's (9.23): ``r̂, ṙ̂`` with
+    input ``θ``)."""
     K = np.asarray(K, float).reshape(2, 1)
     A_o = np.asarray(A_u, float) - K @ np.asarray(C_u, float)
     B_o = np.hstack([np.asarray(B_u, float).reshape(2, 1), K])
     Ad, Bd = zoh(A_o, B_o, dt)
-    for i, name in enumerate(("q_hat", "qdot_hat")):
-        law.set_update(name, Ad[i, 0] * law.w("q_hat") + Ad[i, 1] * law.w("qdot_hat")
+    for i, name in enumerate(names):
+        law.set_update(name, Ad[i, 0] * law.w(names[0]) + Ad[i, 1] * law.w(names[1])
                        + Bd[i, 0] * r + Bd[i, 1] * q)
 
 

@@ -1,0 +1,63 @@
+"""State feedback of the ball & beam (ch. 9, method (1)) on the one step of
+:mod:`.state_feedback`.
+
+Measurements ``y = [r, θ]`` (the laser sensor and the beam's encoder). The IP loop of
+fig. 9.5 runs in the controller (``F_1 = 2/T``, ``F_0 = 1/T²`` as (5.15)): ``u_0 = u_1 −
+(2/T)θ``, ``u_1 = F_0 x_c``, ``x_c ← x_c + Δt (v̄ − θ)``, so that ``θ/v = 1/(Ts + 1)²``
+(9.6). Around it ``v = −F(x − x_e)`` (9.11), (9.13) with ``x = [r, ṙ̂, θ, u_1]`` (9.8) and
+``x_e = [r_f, 0, 0, 0]``; ``v̄ = sat(v, v_max)``, a saturated signal of the step: with
+``|v̄| ≤ v_max`` the compensated drive keeps ``|θ| ≤ v_max`` (9.7) (ch. 9.3: 0.05).
+``ṙ̂`` comes from the observer (9.23) of the ball subsystem (9.22), ``r_f`` from the
+rate-limited lag of fig. 9.10.
+
+States ``w = [r̂, ṙ̂, x_c]``. Logged: ``r_f``, ``v`` (after the saturation), ``rdot_hat``,
+``u_1``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..design.ball_beam import ball_subsystem
+from ..engine import ControllerModel
+from ..plants.ball_beam import M0, G
+from .pendulum_sf import observer_rows
+from .state_feedback import LinearLaw
+
+LOG_NAMES = ("r_f", "v", "rdot_hat", "u_1")
+
+
+def controller(F, K, T: float, dt: float, T_0: float, rate: float,
+               v_max: float | None = None, M_0: float = M0, g: float = G) -> ControllerModel:
+    """Pack the ch. 9 method (1) controller.
+
+    Parameters
+    ----------
+    F, K : array_like
+        ``F`` of (9.11) (4 entries) and the observer gain of (9.23) (2 entries).
+    T : float
+        The compensated drive's time constant (9.6).
+    dt, T_0, rate : float
+        Sample time; the reference lag's time constant and rate limit (fig. 9.10).
+    v_max : float, optional
+        ``|v| ≤ v_max`` (ch. 9.3: 0.05); none by default.
+    M_0, g : float
+        The ball subsystem (9.22) of the observer.
+    """
+    F = np.ravel(np.asarray(F, float))
+    if F.size != 4:
+        raise ValueError(f"F must have 4 entries, not {F.size}")
+    law = LinearLaw(("r_hat", "rdot_hat", "x_c"), n_y=2)
+    r, theta = law.y(0), law.y(1)
+    u_1 = (1.0 / T**2) * law.w("x_c")  # F_0 x_c (5.15)
+    v = -(F[0] * (r - law.r_f()) + F[1] * law.w("rdot_hat") + F[2] * theta
+          + F[3] * u_1)  # (9.11), (9.13)
+    v_bar = law.saturated("v", v, math.inf if v_max is None else float(v_max))  # (9.7)
+    law.set_output(u_1 - (2.0 / T) * theta)  # u_0, fig. 9.5
+    law.set_update("x_c", law.w("x_c") + dt * (v_bar - theta))  # u̇_1 = (v − θ)/T²
+    A_b, B_b, C_b = ball_subsystem(M_0, g)
+    observer_rows(law, A_b, B_b, C_b, K, r, theta, dt, names=("r_hat", "rdot_hat"))  # (9.23)
+    logs = {"r_f": law.r_f(), "v": v_bar, "rdot_hat": law.w("rdot_hat"), "u_1": u_1}
+    return law.controller(logs, T_0, rate, dt)

@@ -1,0 +1,127 @@
+"""The ball & beam of ch. 9: plant (9.1)–(9.5), design (9.8)–(9.13), (9.22), (9.23) and the
+controller with the IP loop of fig. 9.5 and ``|v| ≤ 0.05`` (9.7)."""
+
+from __future__ import annotations
+
+import math
+
+import control as ct
+import numpy as np
+import pytest
+
+from sims.controllers import ball_beam_sf
+from sims.design import ball_beam as bb
+from sims.engine import simulate
+from sims.plants.ball_beam import M0, ball_beam
+from sims.references import ReferenceSpec
+
+DT = 0.001
+
+
+def test_M0_is_five_sevenths_from_the_ball() -> None:  # ch. 9.1
+    M, R = 0.05, 0.01  # any ball: J_b = (2/5) M R²
+    J_b = 2.0 / 5.0 * M * R**2
+    assert M / (J_b / R**2 + M) == pytest.approx(5.0 / 7.0, rel=1e-15) == M0
+
+
+def test_the_model_is_G1_times_G2() -> None:  # (9.4), (9.6), (9.9)
+    """``C(sI − A)⁻¹B = M_0 g / (s² (Ts + 1)²)`` at a few complex frequencies."""
+    T = bb.T_DRIVE
+    A, B, C = bb.method1_model(T)
+    for s in (0.3 + 1.0j, 2.0 - 0.5j, 7.0j, -1.0 + 3.0j):
+        got = (C @ np.linalg.solve(s * np.eye(4) - A, B))[0, 0]
+        assert got == pytest.approx(M0 * 9.81 / (s**2 * (T * s + 1.0) ** 2), rel=1e-12)
+
+
+def test_the_lecture_poles_are_placed() -> None:  # (9.12), ch. 9.3
+    d = bb.method1_state_feedback(bb.T_DRIVE, bb.method1_poles(bb.T_DRIVE, bb.MU),
+                                  (bb.OBSERVER_POLE, bb.OBSERVER_POLE))
+    assert d.closed_loop_poles == (-5, -5, -2.5, -2.5)
+    A, B = np.asarray(d.extra["A"]), np.asarray(d.extra["B"]).reshape(4, 1)
+    eig = np.sort(np.linalg.eigvals(A - B @ d.gains["F"].reshape(1, 4)).real)
+    assert eig == pytest.approx([-5, -5, -2.5, -2.5], abs=1e-5)  # double poles: √ε
+    assert d.gains["K"] == pytest.approx([16.0, 64.0], rel=1e-12)  # exercise 9.3, μ_1 = 8
+
+
+@pytest.mark.parametrize("mu_1", [0.5, 3.0, 8.0, 40.0])
+def test_the_observer_gain_is_the_exercise_key(mu_1: float) -> None:  # exercise 9.3
+    assert bb.observer_gain_double_pole(mu_1) == pytest.approx([2 * mu_1, mu_1**2],
+                                                               rel=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_gains_at_other_poles_agree_with_python_control(seed: int) -> None:
+    """Distinct poles (a conjugate pair sometimes): ``F`` equals ``control.place`` to
+    1e-8 relative; ``control.acker`` too."""
+    rng = np.random.default_rng(seed)
+    T = float(rng.uniform(0.05, 0.5))
+    re = -rng.uniform(0.5, 12.0, size=4)
+    poles = [complex(x) for x in re]
+    if seed % 2:
+        poles[2], poles[3] = complex(re[2], 1.5), complex(re[2], -1.5)
+    d = bb.method1_state_feedback(T, poles, (-8.0, -8.0))
+    A, B, _C = bb.method1_model(T)
+    want = ct.place(A, B, poles)
+    assert d.gains["F"] == pytest.approx(np.ravel(want), rel=1e-8)
+    assert d.gains["F"] == pytest.approx(np.ravel(ct.acker(A, B, poles)), rel=1e-8)
+
+
+def _run(linear: bool, v_max: float | None, a0: float = 0.15, duration: float = 40.0,
+         disturbance: float = 0.0, T_0: float = 0.5, rate: float = 0.05):
+    T = bb.T_DRIVE
+    d = bb.method1_state_feedback(T, bb.method1_poles(T, bb.MU),
+                                  (bb.OBSERVER_POLE, bb.OBSERVER_POLE))
+    ctrl = ball_beam_sf.controller(d.gains["F"], d.gains["K"], T, DT, T_0, rate, v_max)
+    ref = ReferenceSpec("square", a0, 0.2).sampled(duration, DT)  # (9.39)
+    plant = ball_beam(linear=linear, r0=disturbance)
+    return simulate(plant, ctrl, ref, DT), ctrl
+
+
+def test_the_ball_follows_the_square_wave_within_the_beam_limit() -> None:  # figs. 9.11, 9.12
+    """Nonlinear (9.1), the reference of fig. 9.10 (0.05 m/s, T_0 = 0.5 s): the ball settles
+    at ±0.15 m after each switch of r_0 (at 0 and π/0.2 s), θ within 0.05 rad."""
+    sim, ctrl = _run(False, bb.V_MAX)
+    assert sim.diverged_at is None
+    r, theta = sim.y[:, 0], sim.y[:, 1]
+    assert np.max(np.abs(theta)) <= bb.V_MAX
+    switch = int(round(math.pi / 0.2 / DT))  # r_0 switches at kπ/ω (15.7 s, 31.4 s)
+    assert r[switch - 1] == pytest.approx(0.15, abs=2e-3)  # settled before each switch
+    assert r[2 * switch - 1] == pytest.approx(-0.15, abs=2e-3)
+    rdot_hat = sim.log[:, ctrl.log_names.index("rdot_hat")]
+    assert np.max(np.abs(rdot_hat[2000:] - sim.x[2000:, 1])) < 1e-3  # (9.23) converged
+
+
+def test_the_limit_on_v_bounds_the_beam_angle() -> None:  # (9.7), ch. 9.3
+    """A fast reference (no rate limit to speak of): with ``|v| ≤ 0.05`` the bound is reached
+    and ``|θ| ≤ 0.05`` at every sample; without it the beam tilts beyond (so the bound is
+    the saturation's doing)."""
+    fast = {"a0": 0.15, "duration": 20.0, "T_0": 0.01, "rate": 10.0}
+    sim, ctrl = _run(False, bb.V_MAX, **fast)
+    v = sim.log[:, ctrl.log_names.index("v")]
+    assert np.max(np.abs(v)) == bb.V_MAX and np.mean(np.abs(v) == bb.V_MAX) > 0.01
+    assert np.max(np.abs(sim.y[:, 1])) <= bb.V_MAX
+    free, _ = _run(False, None, **fast)
+    assert np.max(np.abs(free.y[:, 1])) > 1.2 * bb.V_MAX
+
+
+def test_small_motions_are_the_linear_model() -> None:  # (9.3)
+    a, b = _run(False, None, a0=0.01, duration=10.0)[0], _run(True, None, a0=0.01,
+                                                           duration=10.0)[0]
+    assert np.max(np.abs(a.y[:, 0] - b.y[:, 0])) < 1e-3 * 0.01 * 10
+
+
+def test_a_push_returns_to_the_reference() -> None:  # figs. 9.13, 9.14
+    """The ball pushed 5 cm off with r_f = 0: back without overshoot beyond a few mm."""
+    sim, _ = _run(False, bb.V_MAX, a0=0.0, duration=15.0, disturbance=0.05)
+    r = sim.y[:, 0]
+    assert abs(r[-1]) < 1e-3 and np.min(r) > -0.01
+
+
+def test_the_plant_rhs_is_equation_9_1() -> None:
+    plant = ball_beam()
+    x = np.array([0.1, 0.2, math.sin(0.03), 1 - math.cos(0.03), 0.03])
+    dx = np.zeros(5)
+    plant.rhs(x, np.array([0.4]), plant.p, dx)
+    assert dx[1] == pytest.approx(M0 * (9.81 * math.sin(0.03) + 0.1 * 0.4**2), rel=1e-14)
+    assert dx[2] == pytest.approx(0.4 * math.cos(0.03), rel=1e-14)
+    assert dx[3] == pytest.approx(0.4 * math.sin(0.03), rel=1e-14) and dx[4] == 0.4
