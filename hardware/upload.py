@@ -194,6 +194,9 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
         raise UploadError(f"the dead time of {sc.id} is N = {n_delay} samples; firmware "
                           f"{hello.firmware!r} delays its output by at most {max_delay} "
                           f"(L ≤ {max_delay * dt:g} s at Δt = {dt:g} s)")
+    if kind is None:  # no sensors, state windows or limits to give the firmware
+        raise UploadError(f"no apparatus is described for the {sc.plant!r} plant of {sc.id} "
+                          "(its sensors, limits and virtual twin): it runs in simulation only")
     reference = reference_generator(setup.reference_spec, setup.ref, dt)
     use_cascade = cascade_default(sc, virtual_kind) if cascade is None else cascade
     casc = None
@@ -207,7 +210,7 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
             raise UploadError(f"unknown limit {key!r} (allowed: {', '.join(LIMIT_KEYS)})")
         lim[key] = float(value)
     # the first window is y_min/y_max (overridable); the kind's others follow, one per signal
-    more = list(kind.more_windows[:n_y - 1]) if kind is not None else []
+    more = list(kind.more_windows[:n_y - 1])
     windows = [(lim["y_min"], lim["y_max"]), *more]
     n = int(round(duration / dt)) + 1
     u_signal = "u" if casc else sc.input_signal
@@ -215,7 +218,7 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
     # compare it with the simulation's delayed input where the scenario draws one
     if n_delay > 0 and f"{u_signal}_delayed" in {sig.name for sig in sc.signals}:
         u_signal = f"{u_signal}_delayed"
-    measured = kind.signals if kind is not None and kind.signals else (sc.output_signal,)
+    measured = kind.signals if kind.signals else (sc.output_signal,)
     signal_map = {("y" if i == 0 else f"y{i}"): measured[i] for i in range(n_y)}
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
                   reference, lim, n, {**signal_map, "u": u_signal, "r": sc.reference_signal},

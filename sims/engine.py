@@ -132,22 +132,33 @@ def generated_module(folder_name: str, prefix: str, source: str) -> ModuleType:
     once, atomically, with a fixed mtime, so every process compiles it once per machine.
     """
     name = prefix + hashlib.sha1(source.encode()).hexdigest()[:16]
-    if name in sys.modules:
-        return sys.modules[name]
-    folder = Path(_numba_cache.CACHE_DIR) / folder_name
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{name}.py"
-    if not path.exists() or path.read_text() != source:
-        tmp = folder / f".{name}.{os.getpid()}.tmp"
-        tmp.write_text(source)
-        os.utime(tmp, (_FIXED_MTIME, _FIXED_MTIME))
-        os.replace(tmp, path)  # atomic; a concurrent writer writes the same bytes
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    # one thread imports it, the others wait: a module is in sys.modules before its code
+    # has run (numba compiles it then, seconds on a fresh machine), and a second thread
+    # (the app checks scenarios in a pool) must not take it half made
+    with _IMPORT_LOCK:
+        if name in sys.modules:
+            return sys.modules[name]
+        folder = Path(_numba_cache.CACHE_DIR) / folder_name
+        folder.mkdir(parents=True, exist_ok=True)
+        path = folder / f"{name}.py"
+        if not path.exists() or path.read_text() != source:
+            tmp = folder / f".{name}.{os.getpid()}.{threading.get_ident()}.tmp"
+            tmp.write_text(source)
+            os.utime(tmp, (_FIXED_MTIME, _FIXED_MTIME))
+            os.replace(tmp, path)  # atomic; a concurrent writer writes the same bytes
+        spec = importlib.util.spec_from_file_location(name, path)
+        assert spec is not None and spec.loader is not None
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        try:
+            spec.loader.exec_module(mod)
+        except BaseException:
+            del sys.modules[name]  # no half-made module for the next caller
+            raise
+        return mod
+
+
+_IMPORT_LOCK = threading.RLock()
 
 
 def plant_integrator(plant: PlantModel, dt: float) -> Callable[[np.ndarray, np.ndarray], None]:

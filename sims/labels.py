@@ -158,6 +158,7 @@ PLANTS: dict[str, Text] = {
     "tank_leaky": Text("流出孔のある水槽", "leaky tank"),
     "cart_pendulum": Text("倒立振子 (台車と振り子)", "inverted pendulum (cart and pendulum)"),
     "two_wheel": Text("二輪倒立振子", "two-wheeled inverted pendulum"),
+    "ball_beam": Text("ボールビーム系", "ball and beam"),
 }
 
 #: the realism presets (``plant.preset``)

@@ -71,7 +71,8 @@ def test_cpp_symbols_are_generated() -> None:
 
 
 #: the scenarios whose controller is the state-feedback step (chs. 7, 8, 16)
-STATE_FEEDBACK_SCENARIOS = {"fig7.6", "fig7.8", "fig8.7", "fig8.9", "fig8.11", "fig16.5",
+STATE_FEEDBACK_SCENARIOS = {"fig7.6", "fig7.8", "fig8.7", "fig8.9", "fig8.11", "fig9.11",
+                            "fig9.13", "fig16.5",
                             "fig16.7", "fig16.9", "fig16.11"}
 
 
@@ -119,7 +120,7 @@ def test_scenarios_build_what_their_card_says() -> None:
 
 
 def test_the_state_feedback_scenarios_fit_the_firmware_bounds() -> None:
-    """The laws of chs. 7, 8, 16 within the card's layout: sizes within ``MAX_*``,
+    """The laws of chs. 7, 8, 9, 16 within the card's layout: sizes within ``MAX_*``,
     ``6 + n_rows + 1 + 2·nnz`` values, the measured signals r and θ (q = r + Lθ (7.4),
     (16.14) is computed in the law)."""
     from sims.controllers import state_feedback as sf
@@ -135,7 +136,8 @@ def test_the_state_feedback_scenarios_fit_the_firmware_bounds() -> None:
         assert len(p) == sf.start_index(p) + sf.n_rows(p) + 1 + 2 * start[-1] \
             <= sf.MAX_PARAMS, sc.id
         assert start[0] == 0 and list(start) == sorted(start), sc.id
-        assert all(0 <= c <= n_w + n_y for c in column), sc.id
+        assert all(0 <= c < n_w + n_y + 1 + n_s for c in column), sc.id
+        assert 0 <= n_s <= sf.MAX_S, sc.id
         assert all(c < n_w + n_y for c in column[start[0]:start[1]]), sc.id
         # y = the plant's first outputs: the cart (wheel) position r and the angle θ
         assert setup.plant.output_names[:n_y] == ("r", "theta"), sc.id
@@ -152,6 +154,7 @@ def test_every_closed_loop_step_has_a_card() -> None:
     import importlib
 
     from hardware.upload import runnable, support
+    from sims.scenarios import get_scenario
 
     for name, why in SIMULATION_ONLY.items():
         module, func = name.rsplit(".", 1)
@@ -169,4 +172,7 @@ def test_every_closed_loop_step_has_a_card() -> None:
         assert runnable(sc.id), sc.id  # with the reason
     assert open_loop  # the identification runs of chs. 1, 4, 6, 12, 14
     for sid in sorted(STATE_FEEDBACK_SCENARIOS):
+        if get_scenario(sid).plant == "ball_beam":  # no virtual twin yet: said so
+            assert "runs in simulation only" in (runnable(sid) or ""), sid
+            continue
         assert runnable(sid) is None, (sid, runnable(sid))

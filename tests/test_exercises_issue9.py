@@ -149,8 +149,11 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     assert body["scenarios"][0]["figures"] == ["3.4", "3.5"]
     assert set(body["scenarios"][0]["title"]) == {"ja", "en"}
     # a chapter without simulations (yet): no links
-    body = c.get("/api/exercises/ex9.1").json()
+    body = c.get("/api/exercises/ex10.1").json()
     assert body["scenarios"] == []
+    # ch. 9's exercises link to its scenarios
+    body = c.get("/api/exercises/ex9.3").json()
+    assert [s["id"] for s in body["scenarios"]] == ["fig9.11", "fig9.13"]
     # ch. 7's exercises link to its scenarios; ex7.4 cites no equation
     body = c.get("/api/exercises/ex7.4").json()
     assert [s["id"] for s in body["scenarios"]] == ["fig7.6", "fig7.8"]
@@ -158,7 +161,8 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     items = {e["id"]: e for e in c.get("/api/exercises").json()}
     assert items["ex1.1"]["scenarios"] == ["fig1.2"]
     assert items["ex7.4"]["scenarios"] == ["fig7.6", "fig7.8"]
-    assert items["ex9.1"]["scenarios"] == []
+    assert items["ex9.1"]["scenarios"] == ["fig9.11", "fig9.13"]
+    assert items["ex10.1"]["scenarios"] == []
 
 
 def test_api_ex4_1b_typo_feedback(app: FastAPI) -> None:
