@@ -58,6 +58,22 @@ def _params(method: int) -> tuple[Param, ...]:
     )
 
 
+def reference_params(a0: float, omega: float, T_0: float, rate: float,
+                     reference_source: str, lag_source: str) -> tuple[Param, ...]:
+    """``a_0``, ``ω`` of the square wave ``r_0 = a_0 sgn(sin ωt)`` and ``T_0``, the rate
+    limit of the lag it goes through (figs. 7.5, 8.6, 9.10)."""
+    return (
+        float_param("a0", a0, 0.0, 0.3, "m", "目標値の振幅 a_0", "reference amplitude a_0",
+                    reference_source),
+        float_param("omega", omega, 0.01, 2.0, "rad/s", "矩形波目標値の角周波数 ω",
+                    "square-wave reference frequency ω", reference_source, log=True),
+        float_param("T_0", T_0, 0.01, 5.0, "s", "目標値の 1 次遅れの時定数 T_0",
+                    "time constant T_0 of the reference lag", lag_source, log=True),
+        float_param("rate", rate, 0.001, 2.0, "m/s", "目標値の速度の上限",
+                    "reference rate limit", lag_source, log=True),
+    )
+
+
 def loop_params(omega: float, rate: float, reference_source: str, lag_source: str
                 ) -> tuple[Param, ...]:
     """The observer, pendulum, cart, reference and initial-angle parameters ch. 7 and 8
@@ -70,14 +86,7 @@ def loop_params(omega: float, rate: float, reference_source: str, lag_source: st
                     "pendulum natural frequency ω_n", "ch. 7.3"),
         float_param("T", T, 0.02, 2.0, "s", "台車系の時定数 T (1/(Ts+1)²)",
                     "cart time constant T (1/(Ts+1)²)", "(7.8), ch. 7.3", log=True),
-        float_param("a0", 0.15, 0.0, 0.3, "m", "目標値の振幅 a_0", "reference amplitude a_0",
-                    reference_source),
-        float_param("omega", omega, 0.01, 2.0, "rad/s", "矩形波目標値の角周波数 ω",
-                    "square-wave reference frequency ω", reference_source, log=True),
-        float_param("T_0", 0.2, 0.01, 5.0, "s", "目標値の 1 次遅れの時定数 T_0",
-                    "time constant T_0 of the reference lag", lag_source, log=True),
-        float_param("rate", rate, 0.001, 2.0, "m/s", "目標値の速度の上限",
-                    "reference rate limit", lag_source, log=True),
+        *reference_params(0.15, omega, 0.2, rate, reference_source, lag_source),
         float_param("theta0", 0.0, -0.3, 0.3, "rad", "振り子の初期角 θ(0)",
                     "initial pendulum angle θ(0)"),
         Param("linear", False, kind="bool",

@@ -27,7 +27,13 @@ from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..poles import as_complex
 from ..references import ReferenceSpec
 from .base import Criterion, Fact, PresetNote, Scenario, Setup, Signal, float_param
-from .ch7 import design_error, poles_param, settled_error_labels, settled_errors
+from .ch7 import (
+    design_error,
+    poles_param,
+    reference_params,
+    settled_error_labels,
+    settled_errors,
+)
 
 DT = 0.001  # s; ASSUMED: the Arduino Due program's sample time, as in chs. 7 and 15
 DURATION = {"track": 40.0, "push": 15.0}  # s: both switches of (9.39) (15.7 s, 31.4 s)
@@ -53,14 +59,8 @@ def _params(kind: str) -> tuple[Param, ...]:
                     "drive time constant T (1/(Ts+1)²)", "(9.6), ch. 9.3", log=True),
         float_param("v_max", bb.V_MAX, 0.005, 0.5, "rad", "入力 v の制限 |v| ≤ v_max",
                     "input limit |v| ≤ v_max", "(9.7), ch. 9.3", log=True),
-        float_param("a0", 0.15 if kind == "track" else 0.0, 0.0, 0.3, "m",
-                    "目標値の振幅 a_0", "reference amplitude a_0", "(9.39)"),
-        float_param("omega", 0.2, 0.01, 2.0, "rad/s", "矩形波目標値の角周波数 ω",
-                    "square-wave reference frequency ω", "(9.39)", log=True),
-        float_param("T_0", 0.5, 0.01, 5.0, "s", "目標値の 1 次遅れの時定数 T_0",
-                    "time constant T_0 of the reference lag", "fig. 9.10", log=True),
-        float_param("rate", 0.05, 0.001, 2.0, "m/s", "目標値の速度の上限",
-                    "reference rate limit", "fig. 9.10", log=True),
+        *reference_params(0.15 if kind == "track" else 0.0, 0.2, 0.5, 0.05, "(9.39)",
+                          "fig. 9.10"),
         float_param("push", PUSH if kind == "push" else 0.0, -0.2, 0.2, "m",
                     "指で押したボールの初期位置 r(0)", "ball position r(0) after the push",
                     "fig. 9.13"),
