@@ -186,7 +186,9 @@ class LinearLaw:
         signals) is padded with zeros."""
         row = np.asarray(row, float)
         width = self.n_w + self.n_y + 1 + MAX_S
-        if row.shape != (width,) and not (row.ndim == 1 and width - MAX_S <= len(row) < width):
+        if row.shape == (width,):
+            return row  # the rows of :meth:`row`, :meth:`w` … (a build makes dozens)
+        if not (row.ndim == 1 and width - MAX_S <= len(row) < width):
             raise ValueError(f"a row has {width - MAX_S} to {width} entries, not {row.shape}")
         return np.concatenate([row, np.zeros(width - len(row))])
 
