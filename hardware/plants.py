@@ -33,6 +33,8 @@ kind            scenario the plant is from  what
                                             encoders; it falls beyond ±π/2
 ``two_wheel``   ``fig16.5`` (ch. 16)        two-wheeled inverted pendulum (16.7)(16.8)
                                             with its wheel loop, ``v → [r, θ]``
+``ball_beam``   ``fig9.11`` (ch. 9)         ball (9.1) on the beam whose drive is
+                                            ``θ/u_0 = 1/s`` (9.5), ``u_0 → [r, θ]``
 ==============  ==========================  ==========================================
 
 A kind measures ``len(signals)`` outputs of the plant (``y[0 .. n-1]``, the SET_CONTROLLER
@@ -48,6 +50,7 @@ import numpy as np
 
 from sims.blocks import quantize
 from sims.engine import plant_integrator
+from sims.plants.ball_beam import BALL_OFF_BEAM, BEAM_STOP
 from sims.plants.pendulum import FALLEN_ANGLE, RAIL_HALF_LENGTH
 from sims.plants.two_wheel import TRAVEL_LIMIT
 from sims.runner import resolve_plant
@@ -118,6 +121,14 @@ KINDS: dict[str, PlantKind] = {
             "ja": "二輪倒立振子 (第 16 章、v → [r, θ])",
             "en": "two-wheeled inverted pendulum (ch. 16; v → [r, θ])"},
         ("r_wheel", "theta"), ((-FALLEN_ANGLE, FALLEN_ANGLE),)),
+    # the ball leaves the beam beyond ±0.5 m, the beam stops at ±0.2 rad; the drive's
+    # angular velocity command is clamped at 1 rad/s (ASSUMED: |θ| ≤ 0.05 under |v| ≤ 0.05
+    # needs a few tenths of rad/s)
+    "ball_beam": PlantKind(
+        "ball_beam", "fig9.11", {}, (-BALL_OFF_BEAM, BALL_OFF_BEAM), 1.0, "m", "rad/s", {
+            "ja": "ビームの駆動系を補償したボールビーム系 (第 9 章、u_0 → [r, θ])",
+            "en": "ball and beam behind its compensated beam drive (ch. 9; u_0 → [r, θ])"},
+        ("r", "theta"), ((-BEAM_STOP, BEAM_STOP),)),
 }
 
 

@@ -154,7 +154,6 @@ def test_every_closed_loop_step_has_a_card() -> None:
     import importlib
 
     from hardware.upload import runnable, support
-    from sims.scenarios import get_scenario
 
     for name, why in SIMULATION_ONLY.items():
         module, func = name.rsplit(".", 1)
@@ -172,7 +171,4 @@ def test_every_closed_loop_step_has_a_card() -> None:
         assert runnable(sc.id), sc.id  # with the reason
     assert open_loop  # the identification runs of chs. 1, 4, 6, 12, 14
     for sid in sorted(STATE_FEEDBACK_SCENARIOS):
-        if get_scenario(sid).plant == "ball_beam":  # no virtual twin yet: said so
-            assert "runs in simulation only" in (runnable(sid) or ""), sid
-            continue
         assert runnable(sid) is None, (sid, runnable(sid))

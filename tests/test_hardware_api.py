@@ -277,6 +277,28 @@ def test_fig165_two_wheel_end_to_end(client: TestClient) -> None:
         _disconnect(client, dev, lease)
 
 
+def test_fig911_ball_beam_end_to_end(client: TestClient) -> None:
+    """Fig. 9.11 on virtual:ball_beam: the state feedback with its IP loop and |v| ≤ 0.05 in
+    the firmware on [r, θ], every sample recorded, the recording the simulation."""
+    dev, lease = _connect(client, port="virtual:ball_beam")
+    try:
+        assert _svc(client).devices[dev].hello.apparatus == "ball_beam"
+        run = _run(client, dev, lease, duration=5.0, scenario="fig9.11")
+        meta = _wait(lambda: _ended(client, run), timeout=30)
+        assert meta["status"] == "completed" and meta["n_samples"] == 5001, meta
+        assert (meta["lost_frames"], meta["gap_flags"]) == (0, 0) and meta["n_y"] == 2
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=6000").json()
+        assert detail["signal_map"] == {"y": "r", "y1": "theta", "u": "u0", "r": "r_0"}
+        sim = detail["simulation"]
+        for dev_name, name in (("y", "r"), ("y1", "theta"), ("u", "u0")):
+            rec = np.asarray(detail["signals"][dev_name])
+            want = np.interp(detail["t"], sim["t"], sim["signals"][name])
+            np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+        assert 0.01 < np.max(np.asarray(detail["signals"]["y"])) < 0.2  # the ball moved
+    finally:
+        _disconnect(client, dev, lease)
+
+
 def test_lease_second_client_watches(client: TestClient) -> None:
     dev, lease = _connect(client)
     try:

@@ -243,7 +243,7 @@ def _scenario(kind: str) -> Scenario:
         params=_params(kind), plant_params=PLANT_REALISM, signals=SIGNALS, dt=DT,
         duration=DURATION[kind], build=_build, facts=_facts(kind),
         presets={"apparatus": apparatus}, output_signal="r", reference_signal="r_0",
-        input_signal="v", design_keys=DESIGN_KEYS, design_labels=DESIGN_LABELS,
+        input_signal="u0", design_keys=DESIGN_KEYS, design_labels=DESIGN_LABELS,
         panel_labels=PANELS, preset_notes={"apparatus": _PUSH_NOTE} if kind == "push" else {},
     )
 
