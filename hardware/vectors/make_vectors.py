@@ -119,6 +119,10 @@ CASES: tuple[Case, ...] = (
                         "y = (r, θ)"),
     Case("state_feedback_fig16.5", "fig16.5", "state_feedback", duration=3.0, rtol=0.0,
          atol=0.0, note="two-wheeled pendulum, IMC structure (16.23)–(16.26); y = (r, θ)"),
+    Case("state_feedback_fig9.13", "fig9.13", "state_feedback", duration=3.0, rtol=0.0,
+         atol=0.0, note="ball and beam after the push, method (1) (9.11)(9.13) with the IP "
+                        "loop of fig. 9.5 in the controller, the observer (9.23) and "
+                        "|v| ≤ 0.05 as a saturated signal (9.7); y = (r, θ)"),
 )
 
 
