@@ -75,6 +75,17 @@ def _wait(pred: Callable[[], Any], timeout: float = 60.0) -> Any:
     raise AssertionError("condition not met in time")
 
 
+def _assert_recorded_is_simulated(detail: dict[str, Any], signals: dict[str, str]) -> None:
+    """Each recorded device signal (``y``, ``y1``, ``u``) equals the run detail's simulation
+    of its scenario signal: float32 telemetry of the same double-precision loop."""
+    sim = detail["simulation"]
+    assert sim is not None
+    for dev_name, name in signals.items():
+        rec = np.asarray(detail["signals"][dev_name])
+        want = np.interp(detail["t"], sim["t"], sim["signals"][name])
+        np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+
+
 def _state(client: TestClient, dev: str) -> dict[str, Any]:
     r = client.get(f"/api/hardware/{dev}")
     assert r.status_code == 200
@@ -209,12 +220,7 @@ def test_pendulum_end_to_end(client: TestClient, scenario: str) -> None:
         assert meta["windows"][1] == [-np.pi / 2, np.pi / 2]  # the fallen pendulum stops it
         detail = client.get(f"/api/hardware/runs/{run}?max_points=9000").json()
         assert detail["signal_map"] == {"y": "r_cart", "y1": "theta", "u": "v0", "r": "r_0"}
-        sim = detail["simulation"]
-        for dev_name, name in (("y", "r_cart"), ("y1", "theta"), ("u", "v0")):
-            rec = np.asarray(detail["signals"][dev_name])
-            want = np.interp(detail["t"], sim["t"], sim["signals"][name])
-            # float32 telemetry of the same double-precision loop
-            np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+        _assert_recorded_is_simulated(detail, {"y": "r_cart", "y1": "theta", "u": "v0"})
         theta = np.asarray(detail["signals"]["y1"])
         assert 1e-3 < np.abs(theta).max() < 0.2  # it balanced while the cart moved
         lines = client.get(f"/api/hardware/runs/{run}.csv").text.strip().splitlines()
@@ -268,11 +274,7 @@ def test_fig165_two_wheel_end_to_end(client: TestClient) -> None:
         meta = _wait(lambda: _ended(client, run), timeout=30)
         assert meta["status"] == "completed" and meta["n_samples"] == 5001, meta
         detail = client.get(f"/api/hardware/runs/{run}?max_points=6000").json()
-        sim = detail["simulation"]
-        for dev_name, name in (("y", "r_wheel"), ("y1", "theta")):
-            rec = np.asarray(detail["signals"][dev_name])
-            want = np.interp(detail["t"], sim["t"], sim["signals"][name])
-            np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+        _assert_recorded_is_simulated(detail, {"y": "r_wheel", "y1": "theta"})
     finally:
         _disconnect(client, dev, lease)
 
@@ -289,11 +291,7 @@ def test_fig911_ball_beam_end_to_end(client: TestClient) -> None:
         assert (meta["lost_frames"], meta["gap_flags"]) == (0, 0) and meta["n_y"] == 2
         detail = client.get(f"/api/hardware/runs/{run}?max_points=6000").json()
         assert detail["signal_map"] == {"y": "r", "y1": "theta", "u": "u0", "r": "r_0"}
-        sim = detail["simulation"]
-        for dev_name, name in (("y", "r"), ("y1", "theta"), ("u", "u0")):
-            rec = np.asarray(detail["signals"][dev_name])
-            want = np.interp(detail["t"], sim["t"], sim["signals"][name])
-            np.testing.assert_allclose(rec, want, atol=2e-6 * max(1.0, np.abs(want).max()))
+        _assert_recorded_is_simulated(detail, {"y": "r", "y1": "theta", "u": "u0"})
         assert 0.01 < np.max(np.asarray(detail["signals"]["y"])) < 0.2  # the ball moved
     finally:
         _disconnect(client, dev, lease)

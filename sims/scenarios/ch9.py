@@ -22,7 +22,7 @@ from ..design.state_feedback import DesignError
 from ..engine import SimResult
 from ..labels import design, relabel
 from ..params import Param, Text
-from ..plants.ball_beam import M0, ball_beam
+from ..plants.ball_beam import ball_beam
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..poles import as_complex
 from ..references import ReferenceSpec
@@ -229,9 +229,9 @@ def _scenario(kind: str) -> Scenario:
         "on x = [r, ṙ, θ, u_1] (9.8) places {−1/T, −1/T, −μ, −μ} = {−5, −5, −2.5, −2.5} (9.12) "
         "by Ackermann's formula; ṙ is estimated by the subsystem's observer (9.23) (poles "
         "{−8, −8}). |v| ≤ 0.05 keeps |θ| ≤ 0.05 rad (9.7). The ball follows the nonlinear "
-        "equation (9.1) (or the linearization (9.3)). The 'apparatus' preset adds a θ zero "
-        "error of 0.002 rad (assumed: what gives the lecture's ≈1 cm offset; the rolling "
-        "friction the lecture also names is not modelled).")
+        "equation (9.1) (or the linearization (9.3)). The 'apparatus' preset adds an error "
+        "of 0.002 rad in the zero of θ (assumed: what gives the offset of about 1 cm the "
+        "lecture reports; the rolling friction it also names is not modelled).")
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=9, plant="ball_beam",
         method="pole_placement",
@@ -250,4 +250,3 @@ def _scenario(kind: str) -> Scenario:
 
 SCENARIOS = (_scenario("track"), _scenario("push"))
 
-__all__ = ["M0", "SCENARIOS"]
