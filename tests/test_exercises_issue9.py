@@ -153,7 +153,8 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     assert body["scenarios"] == []
     # ch. 9's exercises link to its scenarios
     body = c.get("/api/exercises/ex9.3").json()
-    assert [s["id"] for s in body["scenarios"]] == ["fig9.11", "fig9.13"]
+    assert [s["id"] for s in body["scenarios"]] == ["fig9.11", "fig9.13", "fig9.15",
+                                                    "fig9.17"]
     # ch. 7's exercises link to its scenarios; ex7.4 cites no equation
     body = c.get("/api/exercises/ex7.4").json()
     assert [s["id"] for s in body["scenarios"]] == ["fig7.6", "fig7.8"]
@@ -161,7 +162,7 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     items = {e["id"]: e for e in c.get("/api/exercises").json()}
     assert items["ex1.1"]["scenarios"] == ["fig1.2"]
     assert items["ex7.4"]["scenarios"] == ["fig7.6", "fig7.8"]
-    assert items["ex9.1"]["scenarios"] == ["fig9.11", "fig9.13"]
+    assert items["ex9.1"]["scenarios"] == ["fig9.11", "fig9.13", "fig9.15", "fig9.17"]
     assert items["ex10.1"]["scenarios"] == []
 
 

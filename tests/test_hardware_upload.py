@@ -42,7 +42,7 @@ RUNNABLE = {
     # the state feedback (protocol v3: several measured signals)
     **{f"fig{n}": ["pendulum"] for n in ("7.6", "7.8", "8.7", "8.9", "8.11")},
     **{f"fig16.{n}": ["two_wheel"] for n in (5, 7, 9, 11)},
-    "fig9.11": ["ball_beam"], "fig9.13": ["ball_beam"],
+    **{f"fig9.{n}": ["ball_beam"] for n in (11, 13, 15, 17)},
 }
 
 

@@ -123,6 +123,10 @@ CASES: tuple[Case, ...] = (
          atol=0.0, note="ball and beam after the push, method (1) (9.11)(9.13) with the IP "
                         "loop of fig. 9.5 in the controller, the observer (9.23) and "
                         "|v| ≤ 0.05 as a saturated signal (9.7); y = (r, θ)"),
+    Case("state_feedback_fig9.15", "fig9.15", "state_feedback", duration=3.0, rtol=0.0,
+         atol=0.0, note="ball and beam, method (2) (9.17): the drive θ̈ = v integrated in "
+                        "the controller, x_d and r_f⁽⁴⁾ from the C⁴ smoother of the "
+                        "reference, the observer (9.23); y = (r, θ)"),
 )
 
 

@@ -1,4 +1,4 @@
-"""State feedback of the ball & beam (ch. 9, method (1)) on the one step of
+"""State feedback of the ball & beam (ch. 9, methods (1) and (2)) on the one step of
 :mod:`.state_feedback`.
 
 Measurements ``y = [r, θ]`` (the laser sensor and the beam's encoder). The IP loop of
@@ -12,6 +12,14 @@ rate-limited lag of fig. 9.10.
 
 States ``w = [r̂, ṙ̂, x_c]``. Logged: ``r_f``, ``v`` (after the saturation), ``rdot_hat``,
 ``u_1``.
+
+Method (2) (:func:`method2_controller`): the drive made ``θ̈ = v`` (fig. 9.7) by
+integrating ``v`` into the velocity command, ``u_0 = θ̇``, ``θ̇ ← θ̇ + Δt v`` (``θ̇`` is the
+controller's own, as the lecture says); ``v = (r_f⁽⁴⁾ − F(x − x_d))/(M_0g)`` (9.17) with
+``x = [r, ṙ̂, M_0gθ, M_0gθ̇]`` (9.14); ``x_d`` (9.18) and ``r_f⁽⁴⁾`` from the smoothing
+filter (:func:`sims.design.ball_beam.reference_smoother`) driven by fig. 9.10's lag. States
+``w = [r̂, ṙ̂, θ̇, x_d (4)]``; logged: ``r_f`` (the smoothed one, which ``r`` tracks),
+``v``, ``rdot_hat``.
 """
 
 from __future__ import annotations
@@ -20,13 +28,16 @@ import math
 
 import numpy as np
 
-from ..design.ball_beam import ball_subsystem
+from ..blocks import zoh
+from ..design.ball_beam import ball_subsystem, reference_smoother
 from ..engine import ControllerModel
 from ..plants.ball_beam import M0, G
 from .pendulum_sf import observer_rows
 from .state_feedback import LinearLaw
 
 LOG_NAMES = ("r_f", "v", "rdot_hat", "u_1")
+METHOD2_LOG_NAMES = ("r_f", "v", "rdot_hat")
+X_D = ("x_d1", "x_d2", "x_d3", "x_d4")
 
 
 def controller(F, K, T: float, dt: float, T_0: float, rate: float,
@@ -60,4 +71,42 @@ def controller(F, K, T: float, dt: float, T_0: float, rate: float,
     A_b, B_b, C_b = ball_subsystem(M_0, g)
     observer_rows(law, A_b, B_b, C_b, K, r, theta, dt, names=("r_hat", "rdot_hat"))  # (9.23)
     logs = {"r_f": law.r_f(), "v": v_bar, "rdot_hat": law.w("rdot_hat"), "u_1": u_1}
+    return law.controller(logs, T_0, rate, dt)
+
+
+def method2_controller(F, K, dt: float, T_0: float, rate: float, T_s: float,
+                       M_0: float = M0, g: float = G) -> ControllerModel:
+    """Pack the ch. 9 method (2) controller.
+
+    Parameters
+    ----------
+    F, K : array_like
+        ``F`` of (9.17) (4 entries, on (9.14)) and the observer gain of (9.23) (2 entries).
+    dt, T_0, rate : float
+        Sample time; the reference lag's time constant and rate limit (fig. 9.10).
+    T_s : float
+        Time constant of the filter ``1/(T_s s + 1)⁴`` that makes ``r_f`` ``C⁴``.
+    M_0, g : float
+        ``M_0 g`` of (9.14)–(9.17) and the ball subsystem (9.22) of the observer.
+    """
+    F = np.ravel(np.asarray(F, float))
+    if F.size != 4:
+        raise ValueError(f"F must have 4 entries, not {F.size}")
+    law = LinearLaw(("r_hat", "rdot_hat", "theta_dot", *X_D), n_y=2)
+    r, theta = law.y(0), law.y(1)
+    M0g = M_0 * g
+    A_s, B_s, c_4, d_4 = reference_smoother(T_s)
+    x_d = [law.w(name) for name in X_D]  # (9.18)
+    r_f4 = sum(c_4[0, k] * x_d[k] for k in range(4)) + d_4 * law.r_f()  # r_f⁽⁴⁾
+    x = [r, law.w("rdot_hat"), M0g * theta, M0g * law.w("theta_dot")]  # (9.14)
+    v = (1.0 / M0g) * (r_f4 - sum(F[k] * (x[k] - x_d[k]) for k in range(4)))  # (9.17)
+    law.set_output(law.w("theta_dot"))  # u_0 = θ̇: the drive θ/u_0 = 1/s (9.5)
+    law.set_update("theta_dot", law.w("theta_dot") + dt * v)  # θ̈ = v (fig. 9.7)
+    Ad, Bd = zoh(A_s, B_s, dt)  # the smoother, fig. 9.10's r_f held over the sample
+    for i, name in enumerate(X_D):
+        law.set_update(name, sum(Ad[i, k] * x_d[k] for k in range(4))
+                       + Bd[i, 0] * law.r_f())
+    A_b, B_b, C_b = ball_subsystem(M_0, g)
+    observer_rows(law, A_b, B_b, C_b, K, r, theta, dt, names=("r_hat", "rdot_hat"))  # (9.23)
+    logs = {"r_f": x_d[0], "v": v, "rdot_hat": law.w("rdot_hat")}
     return law.controller(logs, T_0, rate, dt)

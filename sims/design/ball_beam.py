@@ -1,4 +1,4 @@
-"""Designs of lecture ch. 9: the ball & beam by pole placement.
+"""Designs of lecture ch. 9: the ball & beam by pole placement, methods (1) and (2).
 
 The beam drive, compensated to ``θ/u_0 = 1/s`` (9.5), is made ``G_2 = θ/v = 1/(Ts + 1)²``
 (9.6) by an IP loop (fig. 9.5: ``u_0 = u_1 − (2/T)θ``, ``u̇_1 = (v − θ)/T²``); the ball is
@@ -8,6 +8,13 @@ The beam drive, compensated to ``θ/u_0 = 1/s`` (9.5), is made ``G_2 = θ/v = 1/
 ``−μ``. ``ṙ`` comes from the observer (9.23) of the ball subsystem (9.22); ``θ`` and ``u_1``
 are measured or the controller's own. Under ``|v| ≤ θ_max`` the compensated drive keeps
 ``|θ| ≤ θ_max`` from rest (9.7).
+
+Method (2) (ch. 9.2 (2), fig. 9.7) makes the drive ``θ/v = 1/s²`` (``u_0 = θ̇ = ∫v``) and
+tracks a ``C⁴`` reference ``r_f``: ``x = [r, ṙ, M_0gθ, M_0gθ̇]`` (9.14), ``A, B, C`` of
+(9.15), (9.16), ``v = (r_f⁽⁴⁾ − F(x − x_d))/(M_0 g)`` (9.17) with ``x_d = [r_f, ṙ_f, r̈_f,
+r_f⁽³⁾]`` (9.18), so that ``ė = (A − BF)e`` (9.21). The same poles for both (ch. 9.3).
+The lecture's own ``r_f`` (fig. 9.10) is not ``C⁴`` (its slope jumps where the rate limit
+starts and ends); :func:`reference_smoother` makes it so.
 """
 
 from __future__ import annotations
@@ -43,8 +50,9 @@ def ball_subsystem(M_0: float = M0, g: float = G
             np.array([[1.0, 0.0]]))
 
 
-def method1_poles(T: float, mu: float) -> tuple[complex, ...]:
-    """``{−1/T, −1/T, −μ, −μ}`` (9.12); ``{−5, −5, −2.5, −2.5}`` at ``T = 0.2``, ``μ = 2.5``."""
+def placed_poles(T: float, mu: float) -> tuple[complex, ...]:
+    """``{−1/T, −1/T, −μ, −μ}`` (9.12), both methods (ch. 9.3); ``{−5, −5, −2.5, −2.5}`` at
+    ``T = 0.2``, ``μ = 2.5``."""
     return (complex(-1.0 / T), complex(-1.0 / T), complex(-mu), complex(-mu))
 
 
@@ -77,3 +85,69 @@ def method1_state_feedback(T: float, poles, observer_poles, M_0: float = M0,
         extra={"T": T, "M0": M_0, "observer_poles": [complex(p) for p in observer_poles],
                "A": A, "B": B[:, 0]},
     )
+
+
+#: ASSUMED: the time constant of the filter that makes fig. 9.10's r_f four times
+#: differentiable for method (2) (the lecture does not say how its r_f was made C⁴)
+T_SMOOTH = 0.2
+
+
+def method2_model(M_0: float = M0, g: float = G
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``A, B, C`` of (9.15), (9.16) for ``x = [r, ṙ, M_0gθ, M_0gθ̇]`` (9.14), the drive
+    compensated to ``θ̈ = v`` (fig. 9.7): a chain of four integrators."""
+    A = np.diag([1.0, 1.0, 1.0], k=1)  # r̈ = M_0gθ (9.3), d/dt M_0gθ̇ = M_0g v
+    B = np.array([[0.0], [0.0], [0.0], [M_0 * g]])
+    C = np.array([[1.0, 0.0, 0.0, 0.0]])
+    return A, B, C
+
+
+def method2_state_feedback(poles, observer_poles, M_0: float = M0, g: float = G) -> Design:
+    """``F`` of (9.17) placing ``poles`` as the eigenvalues of the error dynamics, ``K`` of
+    (9.23) placing ``observer_poles``.
+
+    The lecture's (9.21) ``ė = (A − BF)e`` drops a factor: (9.19) minus (9.20) with its own
+    ``B = [0, 0, 0, M_0g]'`` (9.15) (which (9.20) needs, ``ẋ_{d4} = r_f⁽⁴⁾``) is
+    ``ė = (A − B F/(M_0g))e``. So ``F`` places the poles of ``A − B_1 F``, ``B_1 = B/(M_0g)
+    = [0, 0, 0, 1]'``; placed for ``(A, B)`` the loop would be unstable at the lecture's
+    poles.
+
+    Gains: ``F`` (4 entries, on ``x − x_d`` of (9.14), (9.18)), ``K`` (2 entries).
+
+    Raises
+    ------
+    DesignError
+        Wrong number of poles or poles not closed under conjugation.
+    """
+    A, B, _C = method2_model(M_0, g)
+    A_b, _B_b, C_b = ball_subsystem(M_0, g)
+    F = ackermann(A, B / (M_0 * g), poles)  # (9.21) as (9.19) − (9.20) gives it
+    K = observer_gain(A_b, C_b, observer_poles)  # (9.23)
+    return Design(
+        gains={"F": F[0], "K": K[:, 0]},
+        closed_loop_poles=tuple(complex(p) for p in poles),
+        extra={"M0": M_0, "observer_poles": [complex(p) for p in observer_poles],
+               "A": A, "B": B[:, 0]},
+    )
+
+
+def reference_smoother(T_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """``r_f = w/(T_s s + 1)⁴`` with its derivatives as the state: ``ż = A z + B w``,
+    ``z = [r_f, ṙ_f, r̈_f, r_f⁽³⁾]`` = ``x_d`` (9.18), ``r_f⁽⁴⁾ = c z + d w`` (9.17).
+
+    ``w`` (fig. 9.10's rate-limited lag) is continuous, so ``r_f⁽⁴⁾`` is too: ``r_f`` is
+    ``C⁴`` as method (2) needs (ch. 9.2 (2)); ``r_f(0) = 0``, DC gain 1.
+
+    Returns
+    -------
+    A, B, c : ndarray
+        Controllable form of ``1/(T_s s + 1)⁴`` and the row of ``r_f⁽⁴⁾``.
+    d : float
+        ``1/T_s⁴``.
+    """
+    # (T_s s + 1)⁴ = T_s⁴ s⁴ + 4T_s³ s³ + 6T_s² s² + 4T_s s + 1
+    coeffs = np.array([1.0, 4.0 * T_s, 6.0 * T_s**2, 4.0 * T_s**3]) / T_s**4
+    c = -coeffs.reshape(1, 4)
+    A = np.vstack([np.diag([1.0, 1.0, 1.0], k=1)[:3], c])
+    B = np.array([[0.0], [0.0], [0.0], [1.0 / T_s**4]])
+    return A, B, c, 1.0 / T_s**4

@@ -1,4 +1,4 @@
-"""Lecture ch. 9: the ball & beam by state feedback, method (1) (figs. 9.11–9.14).
+"""Lecture ch. 9: the ball & beam by state feedback, methods (1) and (2) (figs. 9.11–9.18).
 
 Plant: the ball (9.1) on the beam whose drive is compensated to ``θ/u_0 = 1/s`` (9.5)
 (:mod:`sims.plants.ball_beam`), nonlinear by default, the linearization (9.3) on request.
@@ -46,24 +46,32 @@ SETTLE = 10.0
 PUSH = 0.05  # m: the finger moves the ball 5 cm and lets go (fig. 9.13); ASSUMED
 
 
-def _params(kind: str) -> tuple[Param, ...]:
+def _params(kind: str, method: int) -> tuple[Param, ...]:
     T = bb.T_DRIVE
+    source = "(9.12), ch. 9.3" if method == 1 else "(9.21), ch. 9.3"
+    if method == 1:
+        own = (float_param("T", T, 0.02, 2.0, "s", "駆動系の時定数 T (1/(Ts+1)²)",
+                           "drive time constant T (1/(Ts+1)²)", "(9.6), ch. 9.3", log=True),
+               float_param("v_max", bb.V_MAX, 0.005, 0.5, "rad", "入力 v の制限 |v| ≤ v_max",
+                           "input limit |v| ≤ v_max", "(9.7), ch. 9.3", log=True))
+    else:
+        own = (float_param("T_s", bb.T_SMOOTH, 0.02, 2.0, "s",
+                           "目標値を C⁴ 級にするフィルタ 1/(T_s s+1)⁴ の時定数 T_s",
+                           "time constant T_s of the filter 1/(T_s s+1)⁴ that makes the "
+                           "reference C⁴", "(9.17), assumed", log=True),)
     return (
-        poles_param("poles", bb.method1_poles(T, bb.MU), 4,
+        poles_param("poles", bb.placed_poles(T, bb.MU), 4,
                     "状態フィードバックの極 (A − BF の固有値)",
-                    "state-feedback poles (eigenvalues of A − BF)", "(9.12), ch. 9.3"),
+                    "state-feedback poles (eigenvalues of A − BF)", source),
         poles_param("observer_poles", (bb.OBSERVER_POLE, bb.OBSERVER_POLE), 2,
                     "オブザーバの極 (A_b − K C_b の固有値)",
                     "observer poles (eigenvalues of A_b − K C_b)", "(9.23), ch. 9.3"),
-        float_param("T", T, 0.02, 2.0, "s", "駆動系の時定数 T (1/(Ts+1)²)",
-                    "drive time constant T (1/(Ts+1)²)", "(9.6), ch. 9.3", log=True),
-        float_param("v_max", bb.V_MAX, 0.005, 0.5, "rad", "入力 v の制限 |v| ≤ v_max",
-                    "input limit |v| ≤ v_max", "(9.7), ch. 9.3", log=True),
+        *own,
         *reference_params(0.15 if kind == "track" else 0.0, 0.2, 0.5, 0.05, "(9.39)",
                           "fig. 9.10"),
         float_param("push", PUSH if kind == "push" else 0.0, -0.2, 0.2, "m",
                     "指で押したボールの初期位置 r(0)", "ball position r(0) after the push",
-                    "fig. 9.13"),
+                    "fig. 9.13" if method == 1 else "fig. 9.17"),
         Param("linear", False, kind="bool",
               label=Text("線形化したモデル (9.3) でボールを模擬する",
                          "simulate the ball by the linearization (9.3)"), source="(9.3)"),
@@ -83,16 +91,24 @@ def apparatus() -> dict[str, float]:
     return {"theta_offset": THETA_OFFSET}
 
 
-SIGNALS = (
-    Signal("r_0", Text("目標値 r_0 (9.39)", "reference r_0 (9.39)"), "m", "main", "dotted"),
-    Signal("r_f", Text("目標値 r_f (図 9.10)", "reference r_f (fig. 9.10)"), "m", "main",
-           "dashed"),
-    Signal("r", Text("ボールの位置 r", "ball position r"), "m", "main"),
-    Signal("theta", Text("ビーム角 θ", "beam angle θ"), "rad", "angle"),
-    Signal("v", Text("入力 v (|v| ≤ v_max)", "input v (|v| ≤ v_max)"), "rad", "input"),
-    Signal("u0", Text("ビームの角速度指令 u_0", "beam angular velocity command u_0"),
-           "rad/s", "drive"),
-)
+def _signals(method: int) -> tuple[Signal, ...]:
+    v = (Signal("v", Text("入力 v (|v| ≤ v_max)", "input v (|v| ≤ v_max)"), "rad", "input")
+         if method == 1 else
+         Signal("v", Text("入力 v = θ̈ の指令 (9.17)", "input v, the command of θ̈ (9.17)"),
+                "rad/s²", "input"))
+    r_f = (Text("目標値 r_f (図 9.10)", "reference r_f (fig. 9.10)") if method == 1 else
+           Text("目標値 r_f (図 9.10 を C⁴ 級に平滑化)", "reference r_f (fig. 9.10 made C⁴)"))
+    return (
+        Signal("r_0", Text("目標値 r_0 (9.39)", "reference r_0 (9.39)"), "m", "main", "dotted"),
+        Signal("r_f", r_f, "m", "main", "dashed"),
+        Signal("r", Text("ボールの位置 r", "ball position r"), "m", "main"),
+        Signal("theta", Text("ビーム角 θ", "beam angle θ"), "rad", "angle"),
+        v,
+        Signal("u0", Text("ビームの角速度指令 u_0", "beam angular velocity command u_0"),
+               "rad/s", "drive"),
+    )
+
+
 PANELS = {"main": Text("ボールの位置 r", "ball position r"),
           "angle": Text("ビーム角 θ", "beam angle θ"),
           "input": Text("入力 v", "input v"),
@@ -100,57 +116,81 @@ PANELS = {"main": Text("ボールの位置 r", "ball position r"),
 
 DESIGN_KEYS = ("F", "K", "closed_loop_poles", "observer_poles", "M0", "T", "A", "B",
                "sampled_closed_loop_poles", "theta_max_abs", "settled_error_mean",
-               "settled_error_rms")
-DESIGN_LABELS = {
-    "F": design("状態フィードバックゲイン F = [f_1, f_2, f_3, f_4] (9.11)",
-                "state-feedback gain F = [f_1, f_2, f_3, f_4] (9.11)", "", "F", "vector"),
-    "K": design("オブザーバゲイン K (9.23)", "observer gain K (9.23)", "", "K", "vector"),
-    "closed_loop_poles": relabel("closed_loop_poles", "指定極 (A − BF の固有値)",
-                                 "placed poles (eigenvalues of A − BF)"),
-    "observer_poles": design("オブザーバの極 (A_b − K C_b の固有値)",
-                             "observer poles (eigenvalues of A_b − K C_b)", "1/s", "",
-                             "complex_list"),
-    "M0": design("M_0 = M/(J_b/R² + M)", "M_0 = M/(J_b/R² + M)", "", "M_0"),
-    "T": relabel("T", "駆動系の時定数 T (9.6)", "drive time constant T (9.6)"),
-    "A": design("状態方程式の A (9.9)", "A of the state equation (9.9)", "", "A", "matrix"),
-    "B": design("状態方程式の B (9.9)", "B of the state equation (9.9)", "", "B", "vector"),
-    "theta_max_abs": design("1 s 以降のビーム角の最大値 |θ|", "largest |θ| after the first "
-                            "second", "rad", "", simulated=True),
-    **settled_error_labels(SETTLE),
-}
+               "settled_error_rms", "tracking_error_max")
 
 
-def _design(values: dict[str, Any]):
+def _design_labels(method: int) -> dict:
+    eq, state = ("(9.11)", "(9.9)") if method == 1 else ("(9.17)", "(9.15)")
+    return {
+        "F": design(f"状態フィードバックゲイン F = [f_1, f_2, f_3, f_4] {eq}",
+                    f"state-feedback gain F = [f_1, f_2, f_3, f_4] {eq}", "", "F", "vector"),
+        "K": design("オブザーバゲイン K (9.23)", "observer gain K (9.23)", "", "K", "vector"),
+        "closed_loop_poles": relabel("closed_loop_poles", "指定極 (A − BF の固有値)",
+                                     "placed poles (eigenvalues of A − BF)"),
+        "observer_poles": design("オブザーバの極 (A_b − K C_b の固有値)",
+                                 "observer poles (eigenvalues of A_b − K C_b)", "1/s", "",
+                                 "complex_list"),
+        "M0": design("M_0 = M/(J_b/R² + M)", "M_0 = M/(J_b/R² + M)", "", "M_0"),
+        "T": relabel("T", "駆動系の時定数 T (9.6)", "drive time constant T (9.6)"),
+        "A": design(f"状態方程式の A {state}", f"A of the state equation {state}", "", "A",
+                    "matrix"),
+        "B": design(f"状態方程式の B {state}", f"B of the state equation {state}", "", "B",
+                    "vector"),
+        "theta_max_abs": design("1 s 以降のビーム角の最大値 |θ|", "largest |θ| after the "
+                                "first second", "rad", "", simulated=True),
+        "tracking_error_max": design("1 s 以降の追従誤差の最大値 |r − r_f|", "largest "
+                                     "tracking error |r − r_f| after the first second", "m",
+                                     "", simulated=True),
+        **settled_error_labels(SETTLE),
+    }
+
+
+def _design(values: dict[str, Any], method: int):
+    poles, observer = as_complex(values["poles"]), as_complex(values["observer_poles"])
     try:
-        return bb.method1_state_feedback(values["T"], as_complex(values["poles"]),
-                                         as_complex(values["observer_poles"]))
+        if method == 1:
+            return bb.method1_state_feedback(values["T"], poles, observer)
+        return bb.method2_state_feedback(poles, observer)
     except DesignError as err:
         raise design_error("poles", values["poles"], err) from None
 
 
-def _build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
-           ) -> Setup:
-    d = _design(values)
-    ctrl = ball_beam_sf.controller(d.gains["F"], d.gains["K"], values["T"], dt,
-                                   values["T_0"], values["rate"], values["v_max"])
-    model = ball_beam(values["linear"], r0=values["push"])
-    sensor = Sensor(offset=np.array([0.0, plant["theta_offset"]]),
-                    quantization=np.zeros(2),
-                    noise_std=np.array([plant["r_noise"], 0.0]),
-                    noise_seed=int(plant["noise_seed"]))
-    spec = ReferenceSpec("square", values["a0"], values["omega"])  # (9.39)
+def _controller(values: dict[str, Any], d, method: int, dt: float):
+    if method == 1:
+        return ball_beam_sf.controller(d.gains["F"], d.gains["K"], values["T"], dt,
+                                       values["T_0"], values["rate"], values["v_max"])
+    return ball_beam_sf.method2_controller(d.gains["F"], d.gains["K"], dt, values["T_0"],
+                                           values["rate"], values["T_s"])
 
-    def signals(s: SimResult) -> dict[str, np.ndarray]:
-        return {"r_0": s.ref[:, 0], "r_f": s.log[:, s.log_names.index("r_f")],
-                "r": s.y[:, 0], "theta": s.y[:, 1], "v": s.log[:, s.log_names.index("v")],
-                "u0": s.u_applied[:, 0]}
 
-    def derived(s: SimResult) -> dict[str, float | None]:
-        return settled_errors(s, values["omega"], SETTLE, 0.0, dt)
+def _builder(method: int):
+    def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+              ) -> Setup:
+        d = _design(values, method)
+        ctrl = _controller(values, d, method, dt)
+        model = ball_beam(values["linear"], r0=values["push"])
+        sensor = Sensor(offset=np.array([0.0, plant["theta_offset"]]),
+                        quantization=np.zeros(2),
+                        noise_std=np.array([plant["r_noise"], 0.0]),
+                        noise_seed=int(plant["noise_seed"]))
+        spec = ReferenceSpec("square", values["a0"], values["omega"])  # (9.39)
 
-    return Setup(model, ctrl, spec.sampled(duration, dt), d, signals, sensor,
-                 stability_pair=(ball_beam(True), ctrl), derived=derived,
-                 reference_spec=spec)
+        def signals(s: SimResult) -> dict[str, np.ndarray]:
+            return {"r_0": s.ref[:, 0], "r_f": s.log[:, s.log_names.index("r_f")],
+                    "r": s.y[:, 0], "theta": s.y[:, 1],
+                    "v": s.log[:, s.log_names.index("v")], "u0": s.u_applied[:, 0]}
+
+        def derived(s: SimResult) -> dict[str, float | None]:
+            first = int(round(1.0 / dt))
+            gap = s.y[first:, 0] - s.log[first:, s.log_names.index("r_f")]
+            return {**settled_errors(s, values["omega"], SETTLE, 0.0, dt),
+                    "tracking_error_max": float(np.max(np.abs(gap))) if gap.size else None}
+
+        return Setup(model, ctrl, spec.sampled(duration, dt), d, signals, sensor,
+                     stability_pair=(ball_beam(True), ctrl), derived=derived,
+                     reference_spec=spec)
+
+    return build
 
 
 def _beam_limit() -> Criterion:
@@ -159,36 +199,45 @@ def _beam_limit() -> Criterion:
                                    f"criterion: |θ| ≤ {b:g} rad after the first second"))
 
 
-def _facts(kind: str) -> tuple[Fact, ...]:
+def _facts(kind: str, method: int) -> tuple[Fact, ...]:
+    placed = "(9.12), ch. 9.3" if method == 1 else "(9.21), ch. 9.3"
+    track_fig, push_fig = ("fig. 9.11", "fig. 9.13") if method == 1 else ("fig. 9.15",
+                                                                          "fig. 9.17")
     common = (
         Fact("drive_pole", Text("指定極に −1/T = −5 が含まれる", "the placed poles contain "
-                                "−1/T = −5"), "(9.12), ch. 9.3", "design.closed_loop_poles",
+                                "−1/T = −5"), placed, "design.closed_loop_poles",
              "−5", "1/s", 1e-9, relation="∋"),
         Fact("ball_pole", Text("指定極に −μ = −2.5 が含まれる", "the placed poles contain "
-                               "−μ = −2.5"), "(9.12), ch. 9.3", "design.closed_loop_poles",
+                               "−μ = −2.5"), placed, "design.closed_loop_poles",
              "−2.5", "1/s", 1e-9, relation="∋"),
-        Fact("beam_limit", Text("|v(t)| ≤ 0.05 と制限することで |θ(t)| ≤ 0.05 rad を確保した",
-                                "limiting |v(t)| ≤ 0.05 kept |θ(t)| ≤ 0.05 rad"),
-             "ch. 9.3, (9.7)", "design.theta_max_abs", unit="rad", criterion=_beam_limit()),
     )
+    if method == 1:
+        common += (
+            Fact("beam_limit", Text("|v(t)| ≤ 0.05 と制限することで |θ(t)| ≤ 0.05 rad を確保"
+                                    "した", "limiting |v(t)| ≤ 0.05 kept |θ(t)| ≤ 0.05 rad"),
+                 "ch. 9.3, (9.7)", "design.theta_max_abs", unit="rad",
+                 criterion=_beam_limit()),)
     if kind == "track":
-        return common + (
-            Fact("offset", Text("目標値が一定になるところで出力 r(t) に約 1 cm の偏差が見られる "
-                                "(実機条件: θ の零点誤差)", "where the reference is constant "
-                                "the output r(t) is off by about 1 cm (apparatus: θ zero "
-                                "error)"), "ch. 9.3, fig. 9.11",
-                 "abs(design.settled_error_mean@apparatus)", "1", "m", printed_unit="cm"),
-        )
+        text = (Text("目標値が一定になるところで出力 r(t) に約 1 cm の偏差が見られる "
+                     "(実機条件: θ の零点誤差)", "where the reference is constant the output "
+                     "r(t) is off by about 1 cm (apparatus: θ zero error)") if method == 1
+                else Text("目標値が一定のときには出力に (1) の場合と同様の偏差 (約 1 cm) が生じた "
+                          "(実機条件: θ の零点誤差)", "where the reference is constant the "
+                          "output is off as with method (1) (about 1 cm; apparatus: θ zero "
+                          "error)"))
+        return common + (Fact("offset", text, f"ch. 9.3, {track_fig}",
+                              "abs(design.settled_error_mean@apparatus)", "1", "m",
+                              printed_unit="cm"),)
     after = f"{SETTLE:g} s"
     return common + (
         Fact("returns", Text("ボールはほぼ元の位置に戻る", "the ball returns almost to where "
-                             "it was"), "ch. 9.3, fig. 9.13", "abs(design.settled_error_mean)",
-             unit="m", criterion=Criterion("<=", 0.001, Text(
-                 f"基準: {after} 以降の |r| の平均 ≤ 1 mm",
-                 f"criterion: mean |r| after {after} ≤ 1 mm"))),
+                             "it was"), f"ch. 9.3, {push_fig}",
+             "abs(design.settled_error_mean)", unit="m", criterion=Criterion(
+                 "<=", 0.001, Text(f"基準: {after} 以降の |r| の平均 ≤ 1 mm",
+                                   f"criterion: mean |r| after {after} ≤ 1 mm"))),
         Fact("offset", Text("出力に (目標値追従と) 同程度の偏差が残った (実機条件: θ の零点誤差)",
                             "an offset of the same size (as in tracking) remained "
-                            "(apparatus: θ zero error)"), "ch. 9.3, fig. 9.13",
+                            "(apparatus: θ zero error)"), f"ch. 9.3, {push_fig}",
              "abs(design.settled_error_mean@apparatus)", "1", "m", printed_unit="cm"),
     )
 
@@ -205,48 +254,85 @@ _PUSH_NOTE = PresetNote(Text(
     "feedback without integral action."), ("returns",))
 
 
-def _scenario(kind: str) -> Scenario:
-    figs = ("9.11", "9.12") if kind == "track" else ("9.13", "9.14")
-    how = (Text("目標値 r_0 = 0.15 sgn(sin 0.2t) (9.39) を図 9.10 の 1 次遅れ (T_0 = 0.5 s、速度の"
-                "上限 0.05 m/s) に通した r_f への追従。",
-                "Tracking r_f, the square wave r_0 = 0.15 sgn(sin 0.2t) (9.39) through the lag "
-                "of fig. 9.10 (T_0 = 0.5 s, rate limit 0.05 m/s).")
-           if kind == "track" else
-           Text("r_f = 0 でボールを指で押す外乱: 押されたボールが r(0) = 0.05 m (仮定) から静止"
-                "状態で離されたとして模擬する。",
-                "The finger push with r_f = 0: the ball, pushed to r(0) = 0.05 m (assumed), is "
-                "let go at rest."))
-    common = Text(
+_HOW = {
+    "track": Text("目標値 r_0 = 0.15 sgn(sin 0.2t) (9.39) を図 9.10 の 1 次遅れ (T_0 = 0.5 s、速度"
+                  "の上限 0.05 m/s) に通した r_f への追従。",
+                  "Tracking r_f, the square wave r_0 = 0.15 sgn(sin 0.2t) (9.39) through the "
+                  "lag of fig. 9.10 (T_0 = 0.5 s, rate limit 0.05 m/s)."),
+    "push": Text("r_f = 0 でボールを指で押す外乱: 押されたボールが r(0) = 0.05 m (仮定) から静止"
+                 "状態で離されたとして模擬する。",
+                 "The finger push with r_f = 0: the ball, pushed to r(0) = 0.05 m (assumed), "
+                 "is let go at rest."),
+}
+_METHOD = {
+    1: Text(
         " ビームの駆動系を速度フィードバックで θ/u_0 = 1/s (9.5) とし、図 9.5 の IP 制御で 1/"
         "(Ts+1)² (9.6) に補償する (T = 0.2 s)。状態 x = [r, ṙ, θ, u_1] (9.8) の状態フィードバ"
         "ック v = −F(x − x_e) (9.11)(9.13) の F を指定極 {−1/T, −1/T, −μ, −μ} = {−5, −5, −2.5"
         ", −2.5} (9.12) からアッカーマンの公式で計算し、ṙ は部分系のオブザーバ (9.23) (極 {−8"
-        ", −8}) で推定する。|v| ≤ 0.05 と制限して |θ| ≤ 0.05 rad (9.7)。ボールは非線形の運動"
-        "方程式 (9.1) で模擬する (線形化 (9.3) も選べる)。「実機条件」は θ の零点誤差 0.002 r"
-        "ad (仮定: 講義の約 1 cm の偏差を与える値。講義が挙げる転がり摩擦は模擬していない)。",
+        ", −8}) で推定する。|v| ≤ 0.05 と制限して |θ| ≤ 0.05 rad (9.7)。",
         " The beam drive is made θ/u_0 = 1/s (9.5) by velocity feedback and 1/(Ts+1)² (9.6) "
-        "by the IP loop of fig. 9.5 (T = 0.2 s). The state feedback v = −F(x − x_e) (9.11)(9.13) "
-        "on x = [r, ṙ, θ, u_1] (9.8) places {−1/T, −1/T, −μ, −μ} = {−5, −5, −2.5, −2.5} (9.12) "
-        "by Ackermann's formula; ṙ is estimated by the subsystem's observer (9.23) (poles "
-        "{−8, −8}). |v| ≤ 0.05 keeps |θ| ≤ 0.05 rad (9.7). The ball follows the nonlinear "
-        "equation (9.1) (or the linearization (9.3)). The 'apparatus' preset adds an error "
-        "of 0.002 rad in the zero of θ (assumed: what gives the offset of about 1 cm the "
-        "lecture reports; the rolling friction it also names is not modelled).")
+        "by the IP loop of fig. 9.5 (T = 0.2 s). The state feedback v = −F(x − x_e) "
+        "(9.11)(9.13) on x = [r, ṙ, θ, u_1] (9.8) places {−1/T, −1/T, −μ, −μ} = {−5, −5, "
+        "−2.5, −2.5} (9.12) by Ackermann's formula; ṙ is estimated by the subsystem's "
+        "observer (9.23) (poles {−8, −8}). |v| ≤ 0.05 keeps |θ| ≤ 0.05 rad (9.7)."),
+    2: Text(
+        " ビームの駆動系を θ/u_0 = 1/s (9.5) とし、v を積分して u_0 = θ̇ とすることで θ̈ = v (図 "
+        "9.7) に補償する。状態 x = [r, ṙ, M_0gθ, M_0gθ̇] (9.14) の制御 v = {r_f⁽⁴⁾ − F(x − x_d)}"
+        "/(M_0g) (9.17)、x_d = [r_f, ṙ_f, r̈_f, r_f⁽³⁾] (9.18) で誤差は ė = (A − BF)e (9.21) に"
+        "従う。F は方法 (1) と同じ指定極 {−5, −5, −2.5, −2.5} から計算し、ṙ はオブザーバ (9.23)"
+        " (極 {−8, −8}) で推定する。この方法は r_f が 4 回連続微分可能 (C⁴ 級) であることを要す"
+        "るが、図 9.10 の r_f は速度制限の始まりと終わりで傾きが跳ぶので C⁴ 級ではない。そこで"
+        "図 9.10 の出力を 1/(T_s s+1)⁴ (T_s = 0.2 s、仮定) に通したものを r_f とし、このフィルタ"
+        "の状態を x_d、その入力と状態から r_f⁽⁴⁾ を得る (入力が連続なので r_f⁽⁴⁾ も連続)。θ の振幅"
+        "を抑える工夫はしていない (講義)。",
+        " The beam drive θ/u_0 = 1/s (9.5) is made θ̈ = v (fig. 9.7) by integrating v into "
+        "u_0 = θ̇. On the state x = [r, ṙ, M_0gθ, M_0gθ̇] (9.14) the law v = {r_f⁽⁴⁾ − F(x − "
+        "x_d)}/(M_0g) (9.17), x_d = [r_f, ṙ_f, r̈_f, r_f⁽³⁾] (9.18), leaves the error ė = (A − "
+        "BF)e (9.21); F places the same poles as method (1), {−5, −5, −2.5, −2.5}, and ṙ "
+        "comes from the observer (9.23) (poles {−8, −8}). The method needs an r_f four times "
+        "continuously differentiable (C⁴); fig. 9.10's r_f is not (its slope jumps where the "
+        "rate limit starts and ends). So r_f here is fig. 9.10's output through 1/(T_s s+1)⁴ "
+        "(T_s = 0.2 s, assumed): the filter's state is x_d, and its input and state give "
+        "r_f⁽⁴⁾ (continuous, as the input is). Nothing limits the amplitude of θ (the "
+        "lecture)."),
+}
+_PLANT = Text(
+    "ボールは非線形の運動方程式 (9.1) で模擬する (線形化 (9.3) も選べる)。「実機条件」は θ の零点"
+    "誤差 0.002 rad (仮定: 講義の約 1 cm の偏差を与える値。講義が挙げる転がり摩擦は模擬していな"
+    "い)。",
+    " The ball follows the nonlinear equation (9.1) (or the linearization (9.3)). The "
+    "'apparatus' preset adds an error of 0.002 rad in the zero of θ (assumed: what gives the "
+    "offset of about 1 cm the lecture reports; the rolling friction it also names is not "
+    "modelled).")
+_FIGURES = {(1, "track"): ("9.11", "9.12"), (1, "push"): ("9.13", "9.14"),
+            (2, "track"): ("9.15", "9.16"), (2, "push"): ("9.17", "9.18")}
+_TITLES = {
+    (1, "track"): Text("ボールビーム系の状態フィードバック: 方法 (1)",
+                       "Ball and beam, state feedback: method (1)"),
+    (1, "push"): Text("ボールビーム系: 指で押した外乱に対する応答",
+                      "Ball and beam: response to a push"),
+    (2, "track"): Text("ボールビーム系の状態フィードバック: 方法 (2) (目標値の微分を使う)",
+                       "Ball and beam, state feedback: method (2) (reference derivatives)"),
+    (2, "push"): Text("ボールビーム系 方法 (2): 指で押した外乱に対する応答",
+                      "Ball and beam, method (2): response to a push"),
+}
+
+
+def _scenario(kind: str, method: int) -> Scenario:
+    figs = _FIGURES[method, kind]
+    how, law = _HOW[kind], _METHOD[method]
+    keys = DESIGN_KEYS if method == 1 else tuple(k for k in DESIGN_KEYS if k != "T")
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=9, plant="ball_beam",
-        method="pole_placement",
-        title=Text("ボールビーム系の状態フィードバック: 方法 (1)" if kind == "track" else
-                   "ボールビーム系: 指で押した外乱に対する応答",
-                   "Ball and beam, state feedback: method (1)" if kind == "track" else
-                   "Ball and beam: response to a push"),
-        description=Text(how.ja + common.ja, how.en + common.en),
-        params=_params(kind), plant_params=PLANT_REALISM, signals=SIGNALS, dt=DT,
-        duration=DURATION[kind], build=_build, facts=_facts(kind),
+        method="pole_placement", title=_TITLES[method, kind],
+        description=Text(how.ja + law.ja + _PLANT.ja, how.en + law.en + _PLANT.en),
+        params=_params(kind, method), plant_params=PLANT_REALISM, signals=_signals(method),
+        dt=DT, duration=DURATION[kind], build=_builder(method), facts=_facts(kind, method),
         presets={"apparatus": apparatus}, output_signal="r", reference_signal="r_0",
-        input_signal="u0", design_keys=DESIGN_KEYS, design_labels=DESIGN_LABELS,
+        input_signal="u0", design_keys=keys, design_labels=_design_labels(method),
         panel_labels=PANELS, preset_notes={"apparatus": _PUSH_NOTE} if kind == "push" else {},
     )
 
 
-SCENARIOS = (_scenario("track"), _scenario("push"))
-
+SCENARIOS = tuple(_scenario(kind, method) for method in (1, 2) for kind in ("track", "push"))
