@@ -9,7 +9,7 @@ What is timed
   JSON encoding: validation, build, closed-loop simulation, the sampled-loop stability
   check, metrics on every sample and decimation. One warm-up call first (numba loads or
   compiles its kernels), then ``--reps`` timed calls. Frequency-kind scenarios have no
-  time steps and are timed in a separate table.
+  time steps and are timed in a separate table, as are static-kind ones (a fit, fig9.9).
 * The same call as a slider move makes it: the sampled-loop stability check is cached by
   the plant's and controller's parameters (:func:`sims.runner.sampled_loop_stable`), which
   a repeated call hits and a moved slider never does; so each rep is also timed with that
@@ -300,10 +300,11 @@ def write_readme(result: dict[str, Any], json_name: str) -> str:
             f"{r['first_call_s']:.2f} | {r.get('over_cpp_fig514', math.nan):.1f} | {ok} |")
     freq = [r for r in result["scenarios"] if r["kind"] != "time"]
     if freq:
-        lines += ["", "Frequency-kind scenarios (no time steps):", "",
-                  "| scenario | median [ms] | p10–p90 [ms] |", "|---|---:|---:|"]
-        lines += [f"| {r['id']} | {_ms(r['median_s'])} | {_ms(r['p10_s'])}–{_ms(r['p90_s'])} |"
-                  for r in freq]
+        lines += ["", "Frequency- and static-kind scenarios (no time steps: a Bode plot, a fit "
+                  "to the lecture's data):", "",
+                  "| scenario | kind | median [ms] | p10–p90 [ms] |", "|---|---|---:|---:|"]
+        lines += [f"| {r['id']} | {r['kind']} | {_ms(r['median_s'])} | "
+                  f"{_ms(r['p10_s'])}–{_ms(r['p90_s'])} |" for r in freq]
     lines += [
         "",
         "'slider move' is the median of the same call with the sampled-loop stability "

@@ -183,7 +183,7 @@ export class Plots {
     for (const s of this.detail.signal_info || []) if (names.includes(s.name)) add(s.panel || "main", s.name);
     for (const n of names) if (!this.info.has(n)) add("other", n);
     const out = order.map((key) => ({ key, title: key, signals: byPanel.get(key) }));
-    if (this.band && calibrationOf(result)) out.unshift({ key: "calibration", title: "calibration", signals: [], own: true });
+    if ((this.band || this.detail.kind === "static") && calibrationOf(result)) out.unshift({ key: "calibration", title: "calibration", signals: [], own: true });
     return out;
   }
 
@@ -350,25 +350,44 @@ export class Plots {
     return out;
   }
 
+  /**
+   * Texts of the calibration panel from the scenario's labels of design.calibration_curve
+   * (fields: x, y, y_fit, y_lecture, axis_x, axis_y), each falling back to fig. 12.5's.
+   */
+  calibrationText() {
+    const info = (this.detail.design_info || {}).calibration_curve || {};
+    const f = info.fields || {};
+    const text = (key, fallback) => (f[key] ? tr(f[key].label) : fallback);
+    const axis = (key, fallback) => (f[key] ? `${tr(f[key].label)}${f[key].unit ? ` [${f[key].unit}]` : ""}` : fallback);
+    const unit = (key, fallback) => (f[key] ? f[key].unit || "" : fallback);
+    return {
+      x: axis("axis_x", t("plots.calib.x")), y: axis("axis_y", t("plots.calib.y")),
+      xUnit: unit("axis_x", "V"), yUnit: unit("axis_y", "m"),
+      samples: text("y", t("plots.calib.samples")), fit: text("y_fit", t("plots.calib.fit")),
+      lecture: text("y_lecture", t("plots.calib.lecture")),
+    };
+  }
+
   calibrationTraces(result) {
     const cur = calibrationOf(result);
+    const txt = this.calibrationText();
     // the lecture's (12.2) at the fit's points when the run carries it, else the lecture run's fit
     const lectureCurve = Array.isArray(cur.y_lecture) ? { x_fit: cur.x_fit, y_fit: cur.y_lecture } : null;
     const ref = lectureCurve || (result.reference ? calibrationOf(result.reference) : null);
     const color = PALETTE[0];
     const out = [];
-    const x = t("plots.calib.x"); const y = t("plots.calib.y");
+    const at = `x=%{x:.3f}${txt.xUnit ? ` ${txt.xUnit}` : ""}<br>y=%{y:.4f}${txt.yUnit ? ` ${txt.yUnit}` : ""}<extra></extra>`;
     if (ref) {
-      out.push({ type: "scatter", mode: "lines", x: ref.x_fit, y: ref.y_fit, name: t("plots.calib.lecture"),
-        legendgroup: "calib-ref", line: { color: withAlpha(color, 0.25), width: 7 }, meta: { signal: "calibration", role: "reference", legend: t("plots.calib.lecture") },
-        legendrank: 200, hovertemplate: `${t("plots.calib.lecture")}<br>x=%{x:.3f} V<br>y=%{y:.4f} m<extra></extra>` });
+      out.push({ type: "scatter", mode: "lines", x: ref.x_fit, y: ref.y_fit, name: plotlyText(txt.lecture),
+        legendgroup: "calib-ref", line: { color: withAlpha(color, 0.25), width: 7 }, meta: { signal: "calibration", role: "reference", legend: txt.lecture },
+        legendrank: 200, hovertemplate: `${plotlyText(txt.lecture)}<br>${at}` });
     }
-    out.push({ type: "scatter", mode: "markers", x: cur.x, y: cur.y, name: t("plots.calib.samples"), legendgroup: "calib-samples",
-      marker: { symbol: "circle-open", size: 7, color: "#d62728", line: { width: 1.4 } }, meta: { signal: "samples", role: "current", legend: t("plots.calib.samples") },
-      legendrank: 101, hovertemplate: `${t("plots.calib.samples")}<br>x=%{x:.3f} V<br>y=%{y:.4f} m<extra></extra>` });
-    out.push({ type: "scatter", mode: "lines", x: cur.x_fit, y: cur.y_fit, name: t("plots.calib.fit"), legendgroup: "calib-fit",
-      line: { color, width: 2.2 }, meta: { signal: "calibration", role: "current", legend: t("plots.calib.fit") }, legendrank: 100,
-      hovertemplate: `${t("plots.calib.fit")}<br>${x}=%{x:.3f}<br>${y}=%{y:.4f}<extra></extra>` });
+    out.push({ type: "scatter", mode: "markers", x: cur.x, y: cur.y, name: plotlyText(txt.samples), legendgroup: "calib-samples",
+      marker: { symbol: "circle-open", size: 7, color: "#d62728", line: { width: 1.4 } }, meta: { signal: "samples", role: "current", legend: txt.samples },
+      legendrank: 101, hovertemplate: `${plotlyText(txt.samples)}<br>${at}` });
+    out.push({ type: "scatter", mode: "lines", x: cur.x_fit, y: cur.y_fit, name: plotlyText(txt.fit), legendgroup: "calib-fit",
+      line: { color, width: 2.2 }, meta: { signal: "calibration", role: "current", legend: txt.fit }, legendrank: 100,
+      hovertemplate: `${plotlyText(txt.fit)}<br>${at}` });
     return out;
   }
 
@@ -380,8 +399,9 @@ export class Plots {
       ytitle = panel.key === "main" ? t("plots.magnitude") : t("plots.phase");
       xaxis = { type: "log", title: { text: isLast ? t("plots.omega") : "" }, exponentformat: "power" };
     } else if (panel.key === "calibration") {
-      ytitle = t("plots.calib.y");
-      xaxis = { title: { text: t("plots.calib.x") }, zeroline: false };
+      const txt = this.calibrationText();
+      ytitle = plotlyText(txt.y);
+      xaxis = { title: { text: plotlyText(txt.x) }, zeroline: false };
     } else {
       const unit = panelUnit(this.detail, panel.title, panel.signals, (n) => (this.info.get(n) || {}).unit);
       ytitle = `${plotlyText(panelLabel(this.detail, panel.title))}${unit ? ` [${unit}]` : ""}`;

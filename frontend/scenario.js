@@ -522,8 +522,8 @@ function keyItems(r) {
     { id: "current", label: t("plots.key.current"), color: "#333", width: 2.2 },
     { id: "reference", label: t("plots.key.reference"), color: "#333", width: 7, opacity: 0.25 },
   ];
-  if (d.kind !== "frequency" && d.reference_signal) items.push({ id: "r", label: t("plots.key.r"), color: "#333", width: 2, dash: "dot" });
-  if (d.kind !== "frequency") {
+  if (d.kind === "time" && d.reference_signal) items.push({ id: "r", label: t("plots.key.r"), color: "#333", width: 2, dash: "dot" });
+  if (d.kind === "time") {
     // the lecture's own solid/dashed meaning (two controllers in one figure, model outputs),
     // said for the panels where both are drawn
     const info = (d.signal_info || []).filter((s) => s.name !== d.reference_signal);
@@ -615,6 +615,8 @@ function differs(a, b) {
 
 function renderMetrics(r) {
   const table = $("metrics-table");
+  // a fit to the lecture's data (static kind) has no response to measure
+  table.closest("section").hidden = state.detail.kind === "static";
   const cur = r.metrics || {};
   const ref = (r.reference && r.reference.metrics) || {};
   const notes = r.metric_notes || {};

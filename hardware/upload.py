@@ -271,6 +271,8 @@ def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[st
     setup = sc.build(values, plant_values, sc.dt, duration)
     if isinstance(setup, FrequencyData):
         raise UploadError(f"{sc.id} is a frequency-response scenario: nothing to run live")
+    if not isinstance(setup, Setup):
+        raise UploadError(f"{sc.id} is a fit to the lecture's data: nothing to run live")
     return plan_upload(sc, values, plant_values, duration, setup, hello,
                        virtual_kind=virtual_kind, cascade=cascade, limits=limits)
 

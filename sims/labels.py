@@ -217,6 +217,9 @@ class DesignLabel:
         Labels of the members of a ``group`` or ``curve``.
     unit_param : str
         The parameter whose unit :data:`PARAM_UNIT` takes (the key itself by default).
+    present_when : Text, optional
+        The key is in the design only at some parameters, these (``a_5`` of a fit of order
+        ``n ≥ 5``).
     """
 
     label: Text
@@ -228,6 +231,7 @@ class DesignLabel:
     instead: tuple[str, ...] = ()
     fields: Mapping[str, DesignLabel] = field(default_factory=dict)
     unit_param: str = ""
+    present_when: Text | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in DESIGN_KINDS:
@@ -246,6 +250,8 @@ class DesignLabel:
                 out["instead"] = list(self.instead)
         if self.fields:
             out["fields"] = {k: f.to_dict(f.unit or "") for k, f in self.fields.items()}
+        if self.present_when is not None:
+            out["present_when"] = self.present_when.to_dict()
         return out
 
 

@@ -24,7 +24,7 @@ from .messages import Message, notes_i18n
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
 from .scenarios import get_scenario
-from .scenarios.base import FrequencyData, Scenario, Setup
+from .scenarios.base import FrequencyData, Scenario, Setup, StaticData
 
 DEFAULT_MAX_POINTS = 2000
 PRESET = "preset"
@@ -300,6 +300,12 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
     built = scenario.build(values, plant_values, scenario.dt, duration)
     if isinstance(built, FrequencyData):
         return _frequency_result(scenario, values, plant_values, duration, built)
+    if isinstance(built, StaticData):
+        return RunResult(
+            scenario=scenario.id, params=values, plant=plant_values, duration=duration,
+            design=built.design.to_dict(), t=np.zeros(0), signals={},
+            metrics={"stable": True, **built.metrics},  # the wire's one always-present metric
+            metric_notes={}, steps=[], diverged_at=None)
     setup: Setup = built
     sim = setup.sim if setup.sim is not None else simulate(
         setup.plant, setup.controller, setup.ref, scenario.dt, sensor=setup.sensor,

@@ -21,7 +21,7 @@ from sims import list_scenarios
 from sims.controllers.card import in_domain
 from sims.controllers.cards import CARDS, SIMULATION_ONLY, by_id, by_name, for_step, step_name
 from sims.runner import validate_request
-from sims.scenarios.base import FrequencyData
+from sims.scenarios.base import Setup
 
 ROOT = Path(__file__).resolve().parents[1]
 STALE = "stale: run `make -C hardware cards` and commit the result"
@@ -80,7 +80,7 @@ def _built_setups():
     for sc in list_scenarios():
         values, plant, duration, _ = validate_request(sc, None, None, None, None)
         setup = sc.build(values, plant, sc.dt, min(duration, 20 * sc.dt))
-        if isinstance(setup, FrequencyData):
+        if not isinstance(setup, Setup):  # frequency and static kinds: no controller
             continue
         yield sc, setup
 

@@ -154,7 +154,7 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     # ch. 9's exercises link to its scenarios
     body = c.get("/api/exercises/ex9.3").json()
     assert [s["id"] for s in body["scenarios"]] == ["fig9.11", "fig9.13", "fig9.15",
-                                                    "fig9.17"]
+                                                    "fig9.17"]  # both methods' observer
     # ch. 7's exercises link to its scenarios; ex7.4 cites no equation
     body = c.get("/api/exercises/ex7.4").json()
     assert [s["id"] for s in body["scenarios"]] == ["fig7.6", "fig7.8"]
@@ -162,7 +162,8 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     items = {e["id"]: e for e in c.get("/api/exercises").json()}
     assert items["ex1.1"]["scenarios"] == ["fig1.2"]
     assert items["ex7.4"]["scenarios"] == ["fig7.6", "fig7.8"]
-    assert items["ex9.1"]["scenarios"] == ["fig9.11", "fig9.13", "fig9.15", "fig9.17"]
+    assert items["ex9.1"]["scenarios"] == ["fig9.11", "fig9.13"]  # method (1)'s model
+    assert items["ex9.2"]["scenarios"] == ["fig9.15", "fig9.17"]  # method (2)'s
     assert items["ex10.1"]["scenarios"] == []
 
 

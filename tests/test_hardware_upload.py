@@ -31,7 +31,7 @@ from sims.controllers.cards import for_step
 from sims.references import ReferenceSpec, times
 from sims.runner import validate_request
 from sims.scenarios import get_scenario
-from sims.scenarios.base import FrequencyData
+from sims.scenarios.base import Setup
 
 #: who runs what at the default parameters (real device with firmware 0.2, virtual kinds)
 RUNNABLE = {
@@ -50,7 +50,7 @@ def _setups():
     for sc in list_scenarios():
         values, plant, duration, _ = validate_request(sc, None, None, None, None)
         setup = sc.build(values, plant, sc.dt, duration)
-        if not isinstance(setup, FrequencyData):
+        if isinstance(setup, Setup):
             yield sc, values, setup
 
 

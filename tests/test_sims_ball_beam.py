@@ -223,3 +223,39 @@ def test_method2_offset_is_the_same_as_method1() -> None:  # ch. 9.3 "同様の�
 def test_method2_push_returns() -> None:  # figs. 9.17, 9.18
     sim, _ = _run2(False, a0=0.0, duration=15.0, push=0.05)
     assert sim.diverged_at is None and abs(sim.y[-1, 0]) < 1e-3
+
+
+# --- example 9.2: the laser sensor's calibration (table 9.1 → (9.29)) -----------------
+
+
+def test_the_calibration_solves_the_normal_equations() -> None:  # (9.34)–(9.38)
+    """The coefficients solve ``X'Xa = X'y`` (9.38) built here from table 9.1, and round to
+    the printed (9.29)."""
+    x = np.array(bb.TABLE_9_1_DATA) / 1000.0
+    y = np.array(bb.TABLE_9_1_POSITION_MM) / 1000.0
+    X = np.column_stack([x**k for k in range(5)])  # (9.34)
+    a = np.linalg.solve(X.T @ X, X.T @ y)  # (9.38)
+    d = bb.laser_calibration(4)
+    got = np.array([d.gains[f"a{k}"] for k in range(5)])
+    assert got == pytest.approx(a, rel=1e-9, abs=1e-12)
+    assert np.round(got, 3).tolist() == [-0.237, 0.464, 0.94, -1.394, 0.664]  # (9.29)
+
+
+@pytest.mark.parametrize("order", range(1, 8))
+def test_every_order_is_the_least_squares_fit(order: int) -> None:
+    """Against numpy's polyfit; the residual is orthogonal to the columns of X (9.37)."""
+    x = np.array(bb.TABLE_9_1_DATA) / 1000.0
+    y = np.array(bb.TABLE_9_1_POSITION_MM) / 1000.0
+    d = bb.laser_calibration(order)
+    a = np.array(d.extra["calibration_coefficients"])
+    assert a == pytest.approx(np.polyfit(x, y, order)[::-1], rel=1e-7, abs=1e-9)
+    X = np.column_stack([x**k for k in range(order + 1)])
+    assert np.max(np.abs(X.T @ (X @ a - y))) < 1e-10  # ∂E/∂a = 0 (9.37)
+    if order == 7:  # 8 points: the polynomial passes through each
+        assert d.extra["max_fit_error"] < 1e-10
+
+
+def test_an_order_the_table_cannot_fit_is_refused_by_name() -> None:
+    with pytest.raises(sims.ParamError) as err:
+        sims.run("fig9.9", order=8)
+    assert err.value.errors[0]["field"] == "order" and "between 1 and 7" in str(err.value)

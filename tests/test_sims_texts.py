@@ -273,8 +273,10 @@ def test_every_design_key_has_a_label(sid: str, reached: dict[str, dict[str, Any
     info = get_scenario(sid).detail()["design_info"]
     produced = reached[sid]["design"]
     assert set(produced) <= set(info), set(produced) - set(info)
-    # nothing declared that no run produces (the notes appear only when a fit fails)
-    optional = {"identification_notes", "identification_notes_i18n"}
+    # nothing declared that no run produces (the notes appear only when a fit fails; a
+    # key may say at which parameters it appears)
+    optional = {"identification_notes", "identification_notes_i18n",
+                *(k for k, v in info.items() if "present_when" in v)}
     assert set(info) - optional <= set(produced), set(info) - optional - set(produced)
     for key, entry in info.items():
         where = f"{sid}.design_info.{key}"

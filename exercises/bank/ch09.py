@@ -167,7 +167,7 @@ EX9_1 = Exercise(
       "Give $A, B, C$ in terms of $M_0, g, T$."),
     abc_parts(ss_fig96, _BALL, (
         "[[0,1,0,0],[0,0,M0g,0],[0,0,-2/T,1],[0,0,-1/T^2,0]]", "[0;0;0;1/T^2]", "[1 0 0 0]")),
-    "ch. 9.4, exercise 1; A.9")
+    "ch. 9.4, exercise 1; A.9", scenarios=("fig9.11", "fig9.13"))
 
 EX9_2 = Exercise(
     9, 2, t("状態方程式 (9.15), (9.16)", "State equations (9.15), (9.16)"),
@@ -178,7 +178,7 @@ EX9_2 = Exercise(
       "are (9.15), (9.16). Give $A, B, C$."),
     abc_parts(ss_fig97, _BALL, (
         "[[0,1,0,0],[0,0,1,0],[0,0,0,1],[0,0,0,0]]", "[0;0;0;M0g]", "[1 0 0 0]")),
-    "ch. 9.4, exercise 2; A.9")
+    "ch. 9.4, exercise 2; A.9", scenarios=("fig9.15", "fig9.17"))
 
 EX9_3 = Exercise(
     9, 3, t("オブザーバゲイン", "Observer gain"),
@@ -190,6 +190,6 @@ EX9_3 = Exercise(
           MatrixAnswer(symbols=specs("mu_1")), cached_key(observer_gain),
           appendix="k_1 = 2μ_1, k_2 = μ_1²"),),
     "ch. 9.4, exercise 3; A.9",
-    equations=cite("9.22", "9.23"))
+    equations=cite("9.22", "9.23"), scenarios=("fig9.11", "fig9.13", "fig9.15", "fig9.17"))
 
 EXERCISES: tuple[Exercise, ...] = (EX9_1, EX9_2, EX9_3)

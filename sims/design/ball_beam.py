@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..plants.ball_beam import M0, G
+from .calibration import fit_polynomial
 from .result import Design
 from .state_feedback import ackermann, observer_gain
 
@@ -151,3 +152,39 @@ def reference_smoother(T_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     A = np.vstack([np.diag([1.0, 1.0, 1.0], k=1)[:3], c])
     B = np.array([[0.0], [0.0], [0.0], [1.0 / T_s**4]])
     return A, B, c, 1.0 / T_s**4
+
+
+#: Table 9.1: ball position [mm] (from one end of the board that carries the beam) and the
+#: laser sensor's voltage data (× 3.3/1024 → V), Hokuyo LX2-257AG (example 9.2)
+TABLE_9_1_POSITION_MM = (447.5, 348.0, 247.5, 147.0, 47.5, -53.5, -152.0, -203.0)
+TABLE_9_1_DATA = (1012.3, 880.6, 729.0, 571.0, 429.1, 292.3, 144.0, 68.0)
+CALIBRATION_ORDER = 4  # (9.29)
+CALIBRATION_MAX_ORDER = 7  # m − 1 for the 8 points of table 9.1
+
+
+def laser_calibration(order: int = CALIBRATION_ORDER, curve_points: int = 81) -> Design:
+    """The calibration curve of example 9.2: the least-squares polynomial (9.30)–(9.38) of
+    ``order`` through table 9.1 with ``x`` = data/1000 and ``y`` = position in m; order 4
+    is (9.29).
+
+    Gains: ``a0`` … ``a<order>`` (ascending powers). Extra: ``calibration_coefficients``,
+    ``max_fit_error`` [m], ``calibration_curve`` (``x``, ``y`` of the table, ``x_fit``,
+    ``y_fit`` of the polynomial over the table's range).
+
+    Raises
+    ------
+    ValueError
+        ``order`` not below the 8 points of the table.
+    """
+    x = np.asarray(TABLE_9_1_DATA) / 1000.0
+    y = np.asarray(TABLE_9_1_POSITION_MM) / 1000.0
+    fit = fit_polynomial(x, y, order)
+    x_fit = np.linspace(float(x.min()), float(x.max()), curve_points)
+    return Design(
+        gains={f"a{k}": c for k, c in enumerate(fit.coefficients)},
+        extra={"calibration_coefficients": list(fit.coefficients),
+               "max_fit_error": fit.max_error,
+               "calibration_curve": {"x": x.tolist(), "y": y.tolist(),
+                                     "x_fit": x_fit.tolist(),
+                                     "y_fit": np.asarray(fit(x_fit)).tolist()}},
+    )

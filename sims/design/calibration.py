@@ -1,4 +1,5 @@
-"""Level-sensor calibration (12.1)/(12.2) and the identifications of the lecture: first-order
+"""Sensor calibrations — the tank's level sensor (12.1)/(12.2), the ball's laser sensor
+(table 9.1, (9.29)) — and the identifications of the lecture: first-order
 step response (1.2), (14.28), integrator slope (12.4), drive gain and dead zone (4.7).
 
 An identification that cannot be done on the given record returns NaN (with the reason in
@@ -28,33 +29,51 @@ def sample_times(n: int = N_SAMPLES, t1: float = DRAIN_TIME) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class CubicFit:
-    """Least-squares cubic ``y = c_0 + c_1 x + c_2 x² + c_3 x³`` of (12.2)."""
+class PolyFit:
+    """Least-squares polynomial ``y = a_0 + a_1 x + … + a_n xⁿ`` (9.30): the cubic (12.2),
+    the quartic (9.29)."""
 
-    coefficients: tuple[float, float, float, float]  # ascending powers
+    coefficients: tuple[float, ...]  # ascending powers a_0 … a_n
     residuals: np.ndarray  # y − fit(x) at the samples
-    max_error: float  # max |residual| [m]
+    max_error: float  # max |residual|
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        """Level from sensor voltage through the fitted cubic."""
+        """``y`` from ``x`` through the fitted polynomial."""
         return np.polyval(np.asarray(self.coefficients)[::-1], np.asarray(x, float))
 
 
-def fit_cubic(x: np.ndarray, y: np.ndarray) -> CubicFit:
-    """Fit (12.2) by least squares (``numpy.polyfit``, degree 3).
+def fit_polynomial(x: np.ndarray, y: np.ndarray, n: int) -> PolyFit:
+    """The ``n``-th order least-squares polynomial of ``m > n`` points (9.30)–(9.38).
+
+    ``a`` solves the normal equations ``X'X a = X'y`` (9.38), ``X_i = [1, x_i, …, x_iⁿ]``
+    (9.34) — by a least-squares solver on ``X`` itself (the same ``a``, without squaring
+    the condition number of ``X``).
+
+    Raises
+    ------
+    ValueError
+        Not more points than the order (``m ≤ n``): (9.38) has no unique solution.
 
     Examples
     --------
     >>> x = np.linspace(0.66, 1.02, 41)
     >>> y = 0.160 + 0.369 * x - 0.664 * x**2 + 0.190 * x**3
-    >>> [round(c, 3) for c in fit_cubic(x, y).coefficients]
+    >>> [round(c, 3) for c in fit_polynomial(x, y, 3).coefficients]
     [0.16, 0.369, -0.664, 0.19]
     """
     x = np.asarray(x, float)
     y = np.asarray(y, float)
-    desc = np.polyfit(x, y, 3)
-    res = y - np.polyval(desc, x)
-    return CubicFit(tuple(float(c) for c in desc[::-1]), res, float(np.max(np.abs(res))))
+    if not 0 <= n < len(x):
+        raise ValueError(f"order {n} needs more than {n} points, got {len(x)}")
+    X = np.vander(x, n + 1, increasing=True)  # (9.34)
+    a = np.linalg.lstsq(X, y, rcond=None)[0]  # the a of (9.38)
+    res = y - X @ a
+    return PolyFit(tuple(float(c) for c in a), res, float(np.max(np.abs(res))))
+
+
+def fit_cubic(x: np.ndarray, y: np.ndarray) -> PolyFit:
+    """Fit (12.2) by least squares: :func:`fit_polynomial` of order 3."""
+    return fit_polynomial(x, y, 3)
 
 
 def integrator_gain(y0: float, y1: float, t1: float, u: float) -> float:

@@ -276,6 +276,15 @@ class FrequencyData:
     metrics: dict[str, Any] = field(default_factory=dict)
 
 
+@dataclass
+class StaticData:
+    """What a static-kind scenario's build returns: a design with its curves (a fit to
+    the lecture's data, fig. 9.9), no time signals and no frequency response."""
+
+    design: Any
+    metrics: dict[str, Any] = field(default_factory=dict)
+
+
 @dataclass(frozen=True)
 class PresetNote:
     """Why a realism preset makes some of the lecture's claims fail.
@@ -323,7 +332,7 @@ class Scenario:
     build: Callable[..., Any]
     facts: tuple[Fact, ...] = ()
     presets: dict[str, Callable[[], dict[str, Any]]] = field(default_factory=dict)
-    kind: str = "time"  # "time" or "frequency"
+    kind: str = "time"  # "time", "frequency" or "static"
     output_signal: str = "y"
     reference_signal: str = "r"
     input_signal: str = "u"
@@ -423,7 +432,7 @@ class Scenario:
         out["panel_info"] = self.panel_info()
         if self.kind == "time":
             out["step_info"] = self.step_info()
-        else:
+        elif self.kind == "frequency":
             out["frequency_info"] = {k: {"label": v.to_dict()}
                                      for k, v in self.frequency_labels.items()}
         out["max_duration"] = self.max_duration

@@ -71,10 +71,12 @@ def _coefficient(i: int, unit: str) -> tuple[str, object]:
 
 _CURVE_FIELDS = {
     "x": design("サンプルのセンサ電圧 x", "sensor voltage x of the samples", "V"),
-    "y": design("サンプルの水位 (12.1)", "level of the samples (12.1)", "m"),
+    "y": design("排水実験のサンプル (12.1)", "samples of the draining experiment (12.1)", "m"),
     "x_fit": design("近似曲線のセンサ電圧 x", "sensor voltage x of the fitted curve", "V"),
-    "y_fit": design("近似した 3 次多項式の水位", "level of the fitted cubic", "m"),
-    "y_lecture": design("講義の (12.2) の水位", "level of the lecture's (12.2)", "m"),
+    "y_fit": design("3 次近似 (最小二乗)", "cubic fit (least squares)", "m"),
+    "y_lecture": design("講義の近似曲線 (12.2)", "lecture's fitted curve (12.2)", "m"),
+    "axis_x": design("センサ電圧 x", "sensor voltage x", "V"),
+    "axis_y": design("水位 y", "level y", "m"),
 }
 
 

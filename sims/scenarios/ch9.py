@@ -1,4 +1,5 @@
-"""Lecture ch. 9: the ball & beam by state feedback, methods (1) and (2) (figs. 9.11–9.18).
+"""Lecture ch. 9: the ball & beam by state feedback, methods (1) and (2) (figs. 9.11–9.18),
+and the calibration of its laser sensor (example 9.2, fig. 9.9).
 
 Plant: the ball (9.1) on the beam whose drive is compensated to ``θ/u_0 = 1/s`` (9.5)
 (:mod:`sims.plants.ball_beam`), nonlinear by default, the linearization (9.3) on request.
@@ -20,13 +21,22 @@ from ..controllers import ball_beam_sf
 from ..design import ball_beam as bb
 from ..design.state_feedback import DesignError
 from ..engine import SimResult
-from ..labels import design, relabel
+from ..labels import DesignLabel, design, hidden, relabel
 from ..params import Param, Text
 from ..plants.ball_beam import ball_beam
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..poles import as_complex
 from ..references import ReferenceSpec
-from .base import Criterion, Fact, PresetNote, Scenario, Setup, Signal, float_param
+from .base import (
+    Criterion,
+    Fact,
+    PresetNote,
+    Scenario,
+    Setup,
+    Signal,
+    StaticData,
+    float_param,
+)
 from .ch7 import (
     design_error,
     poles_param,
@@ -335,4 +345,82 @@ def _scenario(kind: str, method: int) -> Scenario:
     )
 
 
-SCENARIOS = tuple(_scenario(kind, method) for method in (1, 2) for kind in ("track", "push"))
+# ------------------------------------------------------------------ fig. 9.9, example 9.2
+
+#: the printed (9.29), y = 0.664x⁴ − 1.394x³ + 0.940x² + 0.464x − 0.237: facts only
+_PRINTED_9_29 = ("−0.237", "0.464", "0.940", "−1.394", "0.664")
+
+_CALIBRATION_FIELDS = {
+    "x": design("表 9.1 の電圧データ x (値/1000)", "voltage data x of table 9.1 (value/1000)",
+                ""),
+    "y": design("表 9.1 のデータ", "data of table 9.1", "m"),
+    "x_fit": design("近似曲線の電圧データ x", "voltage data x of the fitted curve", ""),
+    "y_fit": design("n 次の最小二乗近似 (9.30)", "least-squares polynomial of order n (9.30)",
+                    "m"),
+    "y_lecture": design("講義の設定 (n = 4、(9.29))", "the lecture's setting (n = 4, (9.29))",
+                        "m"),
+    "axis_x": design("電圧データ x (値/1000)", "voltage data x (value/1000)", ""),
+    "axis_y": design("ボールの位置 y", "ball position y", "m"),
+}
+
+
+def _coefficient_label(k: int) -> DesignLabel:
+    when = (Text(f"次数 n ≥ {k} のとき", f"for an order n ≥ {k}")
+            if k > bb.CALIBRATION_ORDER else None)
+    return design(f"多項式の係数 a_{k} (x^{k} の係数)", f"polynomial coefficient a_{k} (of x^{k})",
+                  "m", f"a_{k}", simulated=True, present_when=when)
+
+
+def _build_calibration(values: dict[str, Any], plant: dict[str, Any], dt: float,
+                       duration: float) -> StaticData:
+    d = bb.laser_calibration(int(values["order"]))
+    return StaticData(d)
+
+
+FIG_9_9 = Scenario(
+    id="fig9.9", figures=("9.9",), chapter=9, plant="ball_beam", method="calibration",
+    title=Text("レーザー距離センサの較正 (例題 9.2)", "Calibrating the laser distance sensor "
+               "(example 9.2)"),
+    description=Text(
+        "表 9.1 のボールの位置 y [m] と電圧データ x (値/1000) の 8 組に、最小二乗法で n 次の多"
+        "項式 (9.30) を当てはめる: 係数 a は正規方程式 X'Xa = X'y (9.38) の解。n = 4 が講義の "
+        "(9.29)。係数は表のデータから計算しており、(9.29) の印刷された値は照合にだけ使う。次数を"
+        "上げると表の点には近づくが、点の間で曲線が波打つ (n = 7 で 8 点を通る)。",
+        "Fits the n-th order polynomial (9.30) by least squares to the 8 pairs of table 9.1, "
+        "ball position y [m] against voltage data x (value/1000): the coefficients a solve "
+        "the normal equations X'Xa = X'y (9.38). n = 4 is the lecture's (9.29). The "
+        "coefficients are computed from the table's data; the printed (9.29) only checks "
+        "them. A higher order comes closer to the table's points but waves between them "
+        "(n = 7 passes through all 8)."),
+    params=(Param("order", bb.CALIBRATION_ORDER, 1, bb.CALIBRATION_MAX_ORDER, "",
+                  Text("多項式の次数 n", "polynomial order n"), kind="int",
+                  source="(9.29), (9.30)"),),
+    plant_params=(), signals=(), dt=DT, duration=0.0, build=_build_calibration,
+    facts=tuple(
+        Fact(f"a{k}", Text(f"(9.29) の x^{k} の係数は {_PRINTED_9_29[k]}",
+                           f"the coefficient of x^{k} in (9.29) is {_PRINTED_9_29[k]}"),
+             "(9.29), table 9.1", f"design.a{k}", _PRINTED_9_29[k], "m")
+        for k in range(5)),
+    kind="static", metric_keys=("stable",), reference_signal="", output_signal="", input_signal="",
+    design_keys=(*(f"a{k}" for k in range(bb.CALIBRATION_MAX_ORDER + 1)),
+                 "calibration_coefficients", "max_fit_error", "calibration_curve"),
+    design_labels={
+        **{f"a{k}": _coefficient_label(k) for k in range(bb.CALIBRATION_MAX_ORDER + 1)},
+        "calibration_coefficients": design(
+            "近似多項式の係数 [a_0, …, a_n]", "coefficients of the fitted polynomial [a_0, …, "
+            "a_n]", "", "", "vector", simulated=True, **hidden(
+                "a_0〜a_n として 1 つずつ示す", "shown one by one as a_0 … a_n",
+                tuple(f"a{k}" for k in range(bb.CALIBRATION_MAX_ORDER + 1)))),
+        "max_fit_error": design("表 9.1 の点での近似の最大誤差", "largest fit error at the "
+                                "points of table 9.1", "m", simulated=True),
+        "calibration_curve": design(
+            "較正曲線: 電圧データ x に対するボールの位置 (表 9.1 の点と近似多項式、(9.29))",
+            "calibration curve: ball position against voltage data x (the points of table "
+            "9.1 and the fitted polynomial, (9.29))", "", "", "curve", simulated=True,
+            fields=_CALIBRATION_FIELDS),
+    },
+)
+
+
+SCENARIOS = (*(_scenario(kind, method) for method in (1, 2) for kind in ("track", "push")),
+             FIG_9_9)
