@@ -443,8 +443,9 @@ function renderAnimation(r) {
   const sig = r.signals || {};
   const plant = state.detail.plant;
   const wheels = plant === "two_wheel";
-  const x = wheels ? sig.r_wheel : sig.r_cart;
-  if (!(plant === "cart_pendulum" || wheels) || !x || !sig.theta || !r.t) return;
+  const beam = plant === "ball_beam";
+  const x = wheels ? sig.r_wheel : beam ? sig.r : sig.r_cart;
+  if (!(plant === "cart_pendulum" || wheels || beam) || !x || !sig.theta || !r.t || !r.t.length) return;
   const traj = { t: r.t, x, theta: sig.theta };
   // the pendulum drawn at its equivalent length: L (7.5), or L_0 (16.12) of the robot
   const d = r.design || {};
@@ -455,7 +456,7 @@ function renderAnimation(r) {
     const box = $("anim-box");
     const width = Math.max(260, Math.min(520, (box.clientWidth || 520) - 4));
     state.anim = new CartPendulum(box, { trajectory: traj, length, width, height: Math.round(width * 0.45),
-      track: wheels ? [-1, 1] : [-0.5, 0.5], body: wheels ? "wheels" : "cart" });
+      track: wheels ? [-1, 1] : [-0.5, 0.5], body: wheels ? "wheels" : beam ? "beam" : "cart" });
   } else {
     state.anim.length = length;
     state.anim.setTrajectory(traj);

@@ -238,3 +238,30 @@ def test_the_robot_falls_with_a_right_half_plane_pole(browser, server) -> None:
     x = float(page.locator("[data-testid=apparatus-cart]").evaluate("(el) => el.dataset.x"))
     assert x == pytest.approx(fallen["r_cart"], abs=0.05)  # drawn where the run stopped
     page.context.close()
+
+
+# ------------------------------------------------------------ ball & beam (ch. 9)
+
+PUSH = "fig9.17"
+
+
+@pytest.mark.parametrize("screen, lang", [("desktop", "ja"), ("phone", "en")])
+def test_the_ball_rolls_on_the_tilting_beam(browser, server, screen, lang) -> None:
+    """The ball drawn where the run has it along the beam, the beam at the run's angle (at
+    the time the slider sets), on a phone and a desktop."""
+    page = open_page(browser, server, f"/scenario.html?id={PUSH}", screen, lang)
+    _wait_ready(page)
+    assert page.locator("[data-testid=anim-panel]").is_visible()
+    assert page.locator("[data-testid=apparatus-ball]").is_visible()
+    page.locator("[data-testid=apparatus-time]").evaluate(
+        "(el) => { el.value = '0.6'; el.dispatchEvent(new Event('input')); }")
+    drawn = page.locator("[data-testid=apparatus-cart]").evaluate(
+        "(el) => [Number(el.dataset.x), Number(el.dataset.theta), el.getAttribute('transform')]")
+    readout = page.text_content("[data-testid=apparatus-readout]") or ""
+    assert "r = " in readout and "θ = " in readout
+    assert 0.0 < drawn[0] < 0.05  # rolling back from the push at r(0) = 0.05 m
+    assert drawn[1] != 0.0 and "rotate(" in drawn[2]  # the beam tilts to catch it
+    assert not no_horizontal_overflow(page)
+    assert not page.js_errors, page.js_errors
+    page.screenshot(path=str(ARTIFACTS / f"ball-beam-{screen}-{lang}.png"), full_page=True)
+    page.context.close()

@@ -10,7 +10,9 @@
 // positive leaning towards +x. Without theta (or `pendulum: false`) only the cart is drawn.
 // `body: "wheels"` draws the two-wheeled robot of ch. 16 instead: a wheel of radius
 // `wheelRadius` [m] rolling on the floor (its spoke turns by x/R) and the body standing on
-// its axle.
+// its axle. `body: "beam"` draws the ball & beam of ch. 9: x is the ball's position r along
+// the beam [m] (0 at the pivot), theta the beam's angle (positive: the +r end down, so the
+// ball rolls towards +r (9.1)), drawn at its true angle.
 import { t as tr_ } from "../i18n.js";
 import { h, fmt } from "../common.js";
 
@@ -57,7 +59,7 @@ export class CartPendulum {
     this.t1 = ts[ts.length - 1] ?? 1;
     const xs = (traj.x || []).filter((v) => typeof v === "number");
     const [lo, hi] = this.opts.track || [Math.min(0, ...xs), Math.max(0, ...xs)];
-    const reach = this.hasPendulum() ? this.length : 0;
+    const reach = this.hasPendulum() && this.opts.body !== "beam" ? this.length : 0;
     const pad = Math.max(0.1 * (hi - lo), reach + 0.06, 0.05);
     this.range = [lo - pad, hi + pad];
     this.slider.min = String(this.t0);
@@ -93,7 +95,12 @@ export class CartPendulum {
     this.ticks = svg("g", { "font-size": 10, fill: "#5b6675" });
     this.svg.append(this.ticks);
     this.wheels = this.opts.body === "wheels";
+    this.beam = this.opts.body === "beam";
     this.cart = svg("g", { class: "cart", "data-testid": "apparatus-cart" });
+    if (this.beam) {
+      this.buildBeam(ground);
+      return;
+    }
     if (this.wheels) {
       // the axle sits one wheel radius above the floor (the line at ground + 14)
       this.wheelPx = 14;
@@ -113,6 +120,23 @@ export class CartPendulum {
     this.pend = svg("g", { class: "pendulum" }, );
     this.pend.append(this.rod, this.bob, this.pivot);
     this.svg.append(this.cart, this.pend);
+    this.buildControls();
+  }
+
+  /** The beam on its pivot (the middle of the track) and the ball on it. */
+  buildBeam(ground) {
+    this.pivotY = ground - 40;
+    const mid = this.width / 2;
+    this.svg.append(svg("path", { d: `M ${mid} ${this.pivotY} L ${mid - 16} ${ground + 14} L ${mid + 16} ${ground + 14} Z`,
+      fill: "#8a94a3", stroke: "#5b6675", "stroke-width": 1.5 }));
+    this.beamBar = svg("rect", { x: -10, y: -4, width: 20, height: 8, rx: 2, fill: "#1f5fbf", stroke: "#173f7a", "stroke-width": 1.2, "data-testid": "apparatus-beam" });
+    this.ball = svg("circle", { cx: 0, cy: -13, r: 9, fill: "#d62728", stroke: "#8b1a1a", "stroke-width": 1.2, "data-testid": "apparatus-ball" });
+    this.cart.append(this.beamBar, this.ball, svg("circle", { cx: 0, cy: 0, r: 3.5, fill: "#fff", stroke: "#333" }));
+    this.svg.append(this.cart);
+    this.buildControls();
+  }
+
+  buildControls() {
     this.readout = svg("text", { x: 12, y: 18, "font-size": 13, fill: "#1c2430", "data-testid": "apparatus-readout" });
     this.readout.style.whiteSpace = "pre"; // the gaps between t, x and θ (SVG collapses spaces)
     this.svg.append(this.readout);
@@ -146,6 +170,7 @@ export class CartPendulum {
     if (!this.ticksFor || this.ticksFor !== this.range) { this.drawTicks(); this.ticksFor = this.range; }
     const tr = this.traj;
     const x = sampleAt(tr.t, tr.x, time);
+    if (this.beam) { this.drawBeam(time, x, silent); return; }
     const cx = this.xPx(x);
     const cy = this.ground;
     this.cart.setAttribute("transform", `translate(${cx.toFixed(2)} ${cy})`);
@@ -169,6 +194,25 @@ export class CartPendulum {
     } else {
       this.pend.style.display = "none";
     }
+    this.finishFrame(time, readout, silent);
+  }
+
+  /** The beam tilted by θ about its pivot, the ball at r along it (both in beam coordinates). */
+  drawBeam(time, r, silent) {
+    const th = sampleAt(this.traj.t, this.traj.theta, time);
+    const [lo, hi] = this.opts.track || [-0.5, 0.5];
+    const s = this.scale();
+    const x0 = lo * s; const x1 = hi * s;
+    this.beamBar.setAttribute("x", x0.toFixed(2));
+    this.beamBar.setAttribute("width", (x1 - x0).toFixed(2));
+    this.ball.setAttribute("cx", (r * s).toFixed(2));
+    this.cart.setAttribute("transform", `translate(${this.xPx(0).toFixed(2)} ${this.pivotY}) rotate(${(th * 180 / Math.PI).toFixed(3)})`);
+    this.cart.dataset.x = String(r);
+    this.cart.dataset.theta = String(th);
+    this.finishFrame(time, `t = ${fmt(time, 3)} s   r = ${fmt(r, 3)} m   θ = ${fmt(th * 180 / Math.PI, 3)}°`, silent);
+  }
+
+  finishFrame(time, readout, silent) {
     this.readout.textContent = readout;
     this.svg.dataset.time = String(time);
     if (Number(this.slider.value) !== time) this.slider.value = String(time);
