@@ -142,6 +142,7 @@ METHODS: dict[str, Text] = {
     "calibration": Text("センサの較正", "sensor calibration"),
     "pole_placement": Text("極配置による状態フィードバック", "state feedback by pole placement"),
     "lqr": Text("最適レギュレータによる状態フィードバック", "state feedback by LQR"),
+    "saturating": Text("飽和制御則 (モード分解)", "saturating law (mode decomposition)"),
 }
 
 #: the ``plant`` tag of a scenario

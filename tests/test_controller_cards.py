@@ -72,7 +72,8 @@ def test_cpp_symbols_are_generated() -> None:
 
 #: the scenarios whose controller is the state-feedback step (chs. 7, 8, 16)
 STATE_FEEDBACK_SCENARIOS = {"fig7.6", "fig7.8", "fig8.7", "fig8.9", "fig8.11", "fig9.11",
-                            "fig9.13", "fig9.15", "fig9.17", "fig16.5",
+                            "fig9.13", "fig9.15", "fig9.17", "fig10.6", "fig10.8", "fig10.10",
+                            "fig10.12", "fig16.5",
                             "fig16.7", "fig16.9", "fig16.11"}
 
 

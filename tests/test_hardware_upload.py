@@ -43,6 +43,7 @@ RUNNABLE = {
     **{f"fig{n}": ["pendulum"] for n in ("7.6", "7.8", "8.7", "8.9", "8.11")},
     **{f"fig16.{n}": ["two_wheel"] for n in (5, 7, 9, 11)},
     **{f"fig9.{n}": ["ball_beam"] for n in (11, 13, 15, 17)},
+    **{f"fig10.{n}": ["ball_beam"] for n in (6, 8, 10, 12)},
 }
 
 

@@ -127,6 +127,14 @@ CASES: tuple[Case, ...] = (
          atol=0.0, note="ball and beam, method (2) (9.17): the drive θ̈ = v integrated in "
                         "the controller, x_d and r_f⁽⁴⁾ from the C⁴ smoother of the "
                         "reference, the observer (9.23); y = (r, θ)"),
+    Case("state_feedback_fig10.8", "fig10.8", "state_feedback", {"push": 0.2}, duration=3.0,
+         rtol=0.0, atol=0.0, note="ball and beam, Teel's law (10.18): z_u = S_u(x − x_e) "
+                                  "(10.6), both nested saturations active after a 0.2 m "
+                                  "push; y = (r, θ)"),
+    Case("state_feedback_fig10.12", "fig10.12", "state_feedback", {"push": 0.2},
+         duration=3.0, rtol=0.0, atol=0.0,
+         note="ball and beam, the maximum-speed law (10.22) (f_0 = 3.50, f_1 = 2), "
+              "saturated after a 0.2 m push; y = (r, θ)"),
 )
 
 

@@ -60,12 +60,26 @@ def controller(F, K, T: float, dt: float, T_0: float, rate: float,
     F = np.ravel(np.asarray(F, float))
     if F.size != 4:
         raise ValueError(f"F must have 4 entries, not {F.size}")
+    limit = math.inf if v_max is None else float(v_max)
+
+    def state_feedback(law: LinearLaw, error: list[np.ndarray]) -> np.ndarray:
+        v = -sum(F[k] * error[k] for k in range(4))  # (9.11), (9.13)
+        return law.saturated("v", v, limit)  # (9.7)
+
+    return compensated_drive_controller(state_feedback, K, T, dt, T_0, rate, M_0, g)
+
+
+def compensated_drive_controller(v_law, K, T: float, dt: float, T_0: float, rate: float,
+                                 M_0: float = M0, g: float = G) -> ControllerModel:
+    """The loop chs. 9 (method (1)), 10 and 11 share: the IP loop of fig. 9.5 (10.2), the
+    observer (9.23), the reference lag; ``v_law(law, e)`` returns the row of ``v̄`` (made a
+    saturated signal of ``law``) from the error state ``e = x − x_e = [r − r_f, ṙ̂, θ,
+    u_1]`` (rows), ``x_e`` of (9.13), (10.24).
+    """
     law = LinearLaw(("r_hat", "rdot_hat", "x_c"), n_y=2)
     r, theta = law.y(0), law.y(1)
     u_1 = (1.0 / T**2) * law.w("x_c")  # F_0 x_c (5.15)
-    v = -(F[0] * (r - law.r_f()) + F[1] * law.w("rdot_hat") + F[2] * theta
-          + F[3] * u_1)  # (9.11), (9.13)
-    v_bar = law.saturated("v", v, math.inf if v_max is None else float(v_max))  # (9.7)
+    v_bar = v_law(law, [r - law.r_f(), law.w("rdot_hat"), theta, u_1])
     law.set_output(u_1 - (2.0 / T) * theta)  # u_0, fig. 9.5
     law.set_update("x_c", law.w("x_c") + dt * (v_bar - theta))  # u̇_1 = (v − θ)/T²
     A_b, B_b, C_b = ball_subsystem(M_0, g)
@@ -110,3 +124,39 @@ def method2_controller(F, K, dt: float, T_0: float, rate: float, T_s: float,
     observer_rows(law, A_b, B_b, C_b, K, r, theta, dt, names=("r_hat", "rdot_hat"))  # (9.23)
     logs = {"r_f": x_d[0], "v": v, "rdot_hat": law.w("rdot_hat")}
     return law.controller(logs, T_0, rate, dt)
+
+
+def saturating_controller(law_name: str, S_u, K, T: float, dt: float, T_0: float, rate: float,
+                          a: float, inner: float | None = None, f_0: float | None = None,
+                          f_1: float | None = None, M_0: float = M0,
+                          g: float = G) -> ControllerModel:
+    """Pack a ch. 10 saturating law around the compensated drive.
+
+    ``z_u = S_u e`` (10.5), (10.24) with ``e = x − x_e``; ``v`` by (10.18)/(10.19)
+    (``law_name`` ``"teel"``/``"sussmann"``, ``inner`` = ``a_1``/``a_2``) or (10.22)
+    (``"max_speed"``, ``f_0``, ``f_1``), each saturation a saturated signal of the step (so
+    ``|v| ≤ a`` holds at every sample by construction). ``sat`` is odd: ``−sat(q, a) =
+    sat(−q, a)``.
+
+    Parameters
+    ----------
+    S_u : array_like
+        Rows 1–2 of ``S`` (10.6).
+    K : array_like
+        The observer gain of (9.23) (2 entries).
+    T, dt, T_0, rate : float
+        The drive's time constant (10.2), the sample time, the reference lag (fig. 10.5).
+    a : float
+        ``|v| ≤ a`` (10.16), so ``|θ| ≤ a`` (10.4).
+    """
+    S_u = np.asarray(S_u, float).reshape(2, 4)
+
+    def saturating(law: LinearLaw, error: list[np.ndarray]) -> np.ndarray:
+        z_1, z_2 = (sum(S_u[i, k] * error[k] for k in range(4)) for i in range(2))  # (10.5)
+        if law_name == "max_speed":
+            inner_sat = law.saturated("v_inner", f_0 * f_1 * (z_1 - z_2) + f_1 * z_2, a)
+            return law.saturated("v", -(f_0 * z_2 + inner_sat), a)  # (10.22)
+        inner_sat = law.saturated("v_inner", z_1, inner)
+        return law.saturated("v", -(z_2 + inner_sat), a)  # (10.18), (10.19)
+
+    return compensated_drive_controller(saturating, K, T, dt, T_0, rate, M_0, g)

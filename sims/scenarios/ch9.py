@@ -101,8 +101,9 @@ def apparatus() -> dict[str, float]:
     return {"theta_offset": THETA_OFFSET}
 
 
-def _signals(method: int) -> tuple[Signal, ...]:
-    v = (Signal("v", Text("入力 v (|v| ≤ v_max)", "input v (|v| ≤ v_max)"), "rad", "input")
+def _signals(method: int, v_label: Text | None = None) -> tuple[Signal, ...]:
+    v = (Signal("v", v_label or Text("入力 v (|v| ≤ v_max)", "input v (|v| ≤ v_max)"), "rad",
+                "input")
          if method == 1 else
          Signal("v", Text("入力 v = θ̈ の指令 (9.17)", "input v, the command of θ̈ (9.17)"),
                 "rad/s²", "input"))
@@ -174,10 +175,18 @@ def _controller(values: dict[str, Any], d, method: int, dt: float):
 
 
 def _builder(method: int):
+    return builder(lambda values: _design(values, method),
+                   lambda values, d, dt: _controller(values, d, method, dt))
+
+
+def builder(design_of, controller_of):
+    """The build of a ball & beam scenario (chs. 9, 10): ``design_of(values)`` and
+    ``controller_of(values, design, dt)`` give the law; the plant (9.1), its sensors, the
+    reference (9.39), (10.25) and the derived keys are the same for all."""
     def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
               ) -> Setup:
-        d = _design(values, method)
-        ctrl = _controller(values, d, method, dt)
+        d = design_of(values)
+        ctrl = controller_of(values, d, dt)
         model = ball_beam(values["linear"], r0=values["push"])
         sensor = Sensor(offset=np.array([0.0, plant["theta_offset"]]),
                         quantization=np.zeros(2),
