@@ -413,6 +413,15 @@ export class Plots {
       shapes.push({ type: "line", xref: "x", yref: "paper", x0: result.diverged_at, x1: result.diverged_at, y0: 0, y1: 1,
         line: { color: "#c0392b", width: 2, dash: "dot" } });
     }
+    // a bound the law keeps (|v| ≤ a (10.16), |θ| ≤ a (10.4)): dashed at ±bound on its panel
+    const bounds = (result.design && result.design.signal_bounds) || {};
+    const bound = Math.max(0, ...(panel.signals || []).map((n) => (Number.isFinite(bounds[n]) ? bounds[n] : 0)));
+    if (!this.frequency && bound > 0) {
+      for (const y of [bound, -bound]) {
+        shapes.push({ type: "line", xref: "paper", yref: "y", x0: 0, x1: 1, y0: y, y1: y, name: "signal-bound",
+          line: { color: "#7f8c8d", width: 1.2, dash: "dash" } });
+      }
+    }
     const diverged = !this.frequency && result.diverged_at !== null && result.diverged_at !== undefined;
     const yaxis = { title: { text: ytitle, font: { size: narrow ? 12 : 13 } }, exponentformat: "power", gridcolor: "#e6e6e6", zerolinecolor: "#bbb" };
     if (diverged && result.reference && result.reference.signals && panel.key !== "calibration") {

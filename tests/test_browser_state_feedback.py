@@ -265,3 +265,24 @@ def test_the_ball_rolls_on_the_tilting_beam(browser, server, screen, lang) -> No
     assert not page.js_errors, page.js_errors
     page.screenshot(path=str(ARTIFACTS / f"ball-beam-{screen}-{lang}.png"), full_page=True)
     page.context.close()
+
+
+def test_a_saturating_law_shows_its_bound_on_the_input_and_angle(browser, server) -> None:
+    """Ch. 10: ``|v| ≤ a`` (10.16) and ``|θ| ≤ a`` (10.4) drawn dashed at ±a on the input and
+    beam-angle panels (not on the ball's); a moved ``a`` moves them."""
+    page = open_page(browser, server, "/scenario.html?id=fig10.12", "phone", "ja")
+    _wait_ready(page)
+    js = """(key) => { const d = document.querySelector(`[data-testid=plot-${key}]`);
+      return ((d && d.layout && d.layout.shapes) || []).filter((s) => s.name === 'signal-bound')
+        .map((s) => s.y0).sort((a, b) => a - b); }"""
+    assert page.evaluate(js, "input") == pytest.approx([-0.05, 0.05])
+    assert page.evaluate(js, "angle") == pytest.approx([-0.05, 0.05])
+    assert page.evaluate(js, "main") == []
+    seq = page.evaluate(SEQ_JS)
+    box = page.locator("[data-testid=param-a]")
+    box.fill("0.03")
+    box.dispatch_event("change")
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    page.wait_for_function(f"() => ({js})('input')[1] === 0.03", timeout=RESULT_TIMEOUT)
+    assert not page.js_errors, page.js_errors
+    page.context.close()

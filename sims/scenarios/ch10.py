@@ -111,7 +111,8 @@ def _controller(values: dict[str, Any], d, family: str, dt: float):
 
 DESIGN_KEYS = ("S_u", "K", "F_u", "a_1", "f0", "f1", "closed_loop_poles", "observer_poles",
                "a", "M0", "T", "S", "A", "B", "sampled_closed_loop_poles", "theta_max_abs",
-               "settled_error_mean", "settled_error_rms", "tracking_error_max")
+               "settled_error_mean", "settled_error_rms", "tracking_error_max",
+               "signal_bounds")
 
 
 def _design_labels(family: str) -> dict:
@@ -290,7 +291,8 @@ def _scenario(kind: str, family: str) -> Scenario:
         params=_params(kind, family), plant_params=ch9.PLANT_REALISM,
         signals=ch9._signals(1, V_SIGNAL), dt=ch9.DT, duration=ch9.DURATION[kind],
         build=ch9.builder(lambda values: _design(values, family),
-                          lambda values, d, dt: _controller(values, d, family, dt)),
+                          lambda values, d, dt: _controller(values, d, family, dt),
+                          lambda values: {"v": values["a"], "theta": values["a"]}),
         facts=_facts(kind, family), presets={"apparatus": apparatus},
         output_signal="r", reference_signal="r_0", input_signal="u0", design_keys=keys,
         design_labels=_design_labels(family), panel_labels=ch9.PANELS,

@@ -127,7 +127,7 @@ PANELS = {"main": Text("ボールの位置 r", "ball position r"),
 
 DESIGN_KEYS = ("F", "K", "closed_loop_poles", "observer_poles", "M0", "T", "A", "B",
                "sampled_closed_loop_poles", "theta_max_abs", "settled_error_mean",
-               "settled_error_rms", "tracking_error_max")
+               "settled_error_rms", "tracking_error_max", "signal_bounds")
 
 
 def _design_labels(method: int) -> dict:
@@ -153,7 +153,17 @@ def _design_labels(method: int) -> dict:
                                      "tracking error |r − r_f| after the first second", "m",
                                      "", simulated=True),
         **settled_error_labels(SETTLE),
+        "signal_bounds": bounds_label(),
     }
+
+
+def bounds_label() -> DesignLabel:
+    """``signal_bounds``: the bounds a law keeps, drawn as dashed lines on the plots."""
+    return design("制御則が守る制限 (|v|、|θ|)", "bounds the law keeps (|v|, |θ|)", "", "",
+                  "group", fields={"v": design("入力 v の制限", "bound on the input v", "rad"),
+                                   "theta": design("ビーム角 θ の制限", "bound on the beam "
+                                                   "angle θ", "rad")},
+                  **hidden("グラフに破線 (±) で描く", "drawn on the plots as dashed lines (±)"))
 
 
 def _design(values: dict[str, Any], method: int):
@@ -175,17 +185,23 @@ def _controller(values: dict[str, Any], d, method: int, dt: float):
 
 
 def _builder(method: int):
+    # method (1): |v| ≤ v_max, so |θ| ≤ v_max (9.7); method (2) bounds nothing
+    bounds = (lambda values: {"v": values["v_max"], "theta": values["v_max"]}) \
+        if method == 1 else None
     return builder(lambda values: _design(values, method),
-                   lambda values, d, dt: _controller(values, d, method, dt))
+                   lambda values, d, dt: _controller(values, d, method, dt), bounds)
 
 
-def builder(design_of, controller_of):
+def builder(design_of, controller_of, bounds_of=None):
     """The build of a ball & beam scenario (chs. 9, 10): ``design_of(values)`` and
-    ``controller_of(values, design, dt)`` give the law; the plant (9.1), its sensors, the
-    reference (9.39), (10.25) and the derived keys are the same for all."""
+    ``controller_of(values, design, dt)`` give the law, ``bounds_of(values)`` the bounds it
+    keeps (``{signal: bound}``, drawn on the plots as ``design.signal_bounds``); the plant
+    (9.1), its sensors, the reference (9.39), (10.25) and the derived keys are the same."""
     def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
               ) -> Setup:
         d = design_of(values)
+        if bounds_of is not None:
+            d.extra["signal_bounds"] = bounds_of(values)
         ctrl = controller_of(values, d, dt)
         model = ball_beam(values["linear"], r0=values["push"])
         sensor = Sensor(offset=np.array([0.0, plant["theta_offset"]]),
@@ -341,7 +357,8 @@ _TITLES = {
 def _scenario(kind: str, method: int) -> Scenario:
     figs = _FIGURES[method, kind]
     how, law = _HOW[kind], _METHOD[method]
-    keys = DESIGN_KEYS if method == 1 else tuple(k for k in DESIGN_KEYS if k != "T")
+    keys = DESIGN_KEYS if method == 1 else tuple(k for k in DESIGN_KEYS
+                                                 if k not in ("T", "signal_bounds"))
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=9, plant="ball_beam",
         method="pole_placement", title=_TITLES[method, kind],
