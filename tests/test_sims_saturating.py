@@ -123,8 +123,8 @@ def test_the_scenarios_run_each_law() -> None:
     """Teel's scenario runs Sussmann's law on request (its own inner level a_2)."""
     teel = sims.run("fig10.8", push=0.2, linear=True, duration=20.0)
     suss = sims.run("fig10.8", push=0.2, linear=True, duration=20.0, law="sussmann")
-    assert teel.design["a_1"] == pytest.approx(0.025 - 1e-6)
-    assert suss.design["a_1"] == pytest.approx((2 - math.sqrt(3)) * 0.05)
+    assert teel.design["a1"] == pytest.approx(0.025 - 1e-6) and "a2" not in teel.design
+    assert suss.design["a2"] == pytest.approx((2 - math.sqrt(3)) * 0.05)
     assert np.max(np.abs(teel.signals["v"])) <= 0.05 and np.max(np.abs(suss.signals["v"])) <= 0.05
 
 

@@ -72,7 +72,7 @@ def saturating_design(law: str, T: float, a: float, observer_poles, inner: float
                       M_0: float = M0, g: float = G) -> Design:
     """``S_u`` (rows 1–2 of (10.6)), the law's levels and gains, and the observer ``K``.
 
-    Gains: ``S_u`` (2 × 4), ``K``; ``a_1`` (Teel, Sussmann: the inner level) or ``f0``,
+    Gains: ``S_u`` (2 × 4), ``K``; the inner level ``a1`` (Teel) or ``a2`` (Sussmann), or ``f0``,
     ``f1`` (the maximum-speed law); ``F_u`` the near-origin gain (10.20)/(10.23).
     ``closed_loop_poles``: the near-origin eigenvalues of the ``z_u`` subsystem with the
     drive's ``{−1/T, −1/T}`` (the ``z_s`` subsystem, which no law moves).
@@ -102,7 +102,7 @@ def saturating_design(law: str, T: float, a: float, observer_poles, inner: float
             raise DesignError(f"the inner level must satisfy {which}: at most {bound:.6g} "
                               f"for a = {a:g}, not {inner}")
         F_u = near_origin_gain(law)
-        gains["a_1"] = float(inner)
+        gains["a1" if law == "teel" else "a2"] = float(inner)
     S = mode_transform(T, M_0, g)
     A_b, _B_b, C_b = ball_subsystem(M_0, g)
     K = observer_gain(A_b, C_b, observer_poles)  # (9.23), ch. 10.3

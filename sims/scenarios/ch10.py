@@ -109,7 +109,7 @@ def _controller(values: dict[str, Any], d, family: str, dt: float):
                                               values["a"], **levels)
 
 
-DESIGN_KEYS = ("S_u", "K", "F_u", "a_1", "f0", "f1", "closed_loop_poles", "observer_poles",
+DESIGN_KEYS = ("S_u", "K", "F_u", "a1", "a2", "f0", "f1", "closed_loop_poles", "observer_poles",
                "a", "M0", "T", "S", "A", "B", "sampled_closed_loop_poles", "theta_max_abs",
                "settled_error_mean", "settled_error_rms", "tracking_error_max",
                "signal_bounds")
@@ -129,8 +129,12 @@ def _design_labels(family: str) -> dict:
         "F_u": design(f"原点近くの線形制御 v = −F_u z_u のゲイン F_u {near}",
                       f"gain F_u of the linear law v = −F_u z_u near the origin {near}", "",
                       "F_u", "vector"),
-        "a_1": design("内側の飽和の大きさ (a_1 または a_2)", "inner saturation level (a_1 or "
-                      "a_2)", "rad", "a_1"),
+        "a1": design("ティールの内側の飽和の大きさ a_1 (10.18)", "Teel's inner saturation level "
+                     "a_1 (10.18)", "rad", "a_1",
+                     present_when=Text("ティールの制御則のとき", "under Teel's law")),
+        "a2": design("サスマンの内側の飽和の大きさ a_2 (10.19)", "Sussmann's inner saturation "
+                     "level a_2 (10.19)", "rad", "a_2",
+                     present_when=Text("サスマンの制御則のとき", "under Sussmann's law")),
         "f0": design("f_0 = M_0 g a / v_max (10.21)", "f_0 = M_0 g a / v_max (10.21)", "1/s",
                      "f_0"),
         "f1": design("f_1 (10.21)", "f_1 (10.21)", "1/s", "f_1"),
@@ -283,7 +287,7 @@ def _scenario(kind: str, family: str) -> Scenario:
     how, law = _HOW[kind], _LAW[family]
     keys = tuple(k for k in DESIGN_KEYS
                  if not (family == "nested" and k in ("f0", "f1"))
-                 and not (family == "max_speed" and k == "a_1"))
+                 and not (family == "max_speed" and k in ("a1", "a2")))
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=10, plant="ball_beam",
         method="saturating", title=_TITLES[family, kind],
