@@ -471,7 +471,7 @@ LAYOUT_REFUSALS: tuple[tuple[str, dict[int, float], tuple[int, int]], ...] = (
     ("n_y above 4", {1: 5.0}, (4, 1)),
     ("n_log above 8", {2: 9.0}, (4, 2)),
     ("n_log NaN", {2: math.nan}, (4, 2)),
-    ("n_s above 4", {6: 5.0}, (4, 6)),
+    ("n_s above 6", {6: 7.0}, (4, 6)),
     ("n_s not an integer", {6: 0.5}, (4, 6)),
     ("start not from 0", {7: 1.0}, (4, 7)),
     ("start decreasing", {9: 0.0}, (4, 9)),
@@ -529,7 +529,7 @@ def test_firmware_refuses_a_state_feedback_count_that_does_not_fit(core: ctypes.
 
 
 def test_the_largest_state_feedback_law_runs(core: ctypes.CDLL) -> None:
-    """``n_w = 15``, ``n_y = 4``, ``n_log = 8``, ``n_s = 4`` and 239 packed values (the
+    """``n_w = 15``, ``n_y = 4``, ``n_log = 8``, ``n_s = 6`` and 239 packed values (the
     firmware's bounds, sims' ``MAX_*``; with these sizes the count is odd, 240 is not a
     layout): accepted and bit-equal to sims; one more entry (241) is refused."""
     sf, card = state_feedback, by_name("state_feedback")
@@ -537,7 +537,7 @@ def test_the_largest_state_feedback_law_runs(core: ctypes.CDLL) -> None:
     rng = np.random.default_rng(11)
     n_w, n_y, n_log, n_s = sf.MAX_W, sf.MAX_Y, sf.MAX_LOG, sf.MAX_S
     n_rows = n_s + n_w + n_log + 2
-    limits = (0.5, 1.0, 2.0, math.inf)
+    limits = (0.5, 1.0, 2.0, 0.1, 3.0, math.inf)
     nnz = (sf.MAX_PARAMS - sf.HEADER - n_s - n_rows - 1) // 2
     cells = [(k, c) for k in range(n_rows) for c in range(row_width(k, n_w, n_y, n_s))]
     chosen = sorted(cells[i] for i in rng.choice(len(cells), nnz, replace=False))

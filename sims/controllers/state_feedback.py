@@ -56,7 +56,7 @@ HEADER = 7
 #: the firmware's bounds (``controllers.hpp``): states ``1 + n_w ≤ 16``, measured signals
 #: ``n_y ≤ 4`` (TELEMETRY), logged signals, saturated signals, packed parameters
 #: (SET_CONTROLLER ``n:u8``)
-MAX_W, MAX_Y, MAX_LOG, MAX_S, MAX_PARAMS = 15, 4, 8, 4, 240
+MAX_W, MAX_Y, MAX_LOG, MAX_S, MAX_PARAMS = 15, 4, 8, 6, 240
 
 
 def start_index(params) -> int:

@@ -17,7 +17,7 @@ constexpr size_t kSfHeader = 7;
 constexpr int kSfMaxW = int(kMaxState) - 1;  // state [r_f, w (n_w)]
 constexpr int kSfMaxY = 4;                   // measured signals (TELEMETRY)
 constexpr int kSfMaxLog = int(kMaxLog);
-constexpr int kSfMaxS = 4;                   // saturated signals (nested: (10.18)–(10.22))
+constexpr int kSfMaxS = 6;                   // saturated signals: nested (10.18)–(10.22), IMC (11.20)
 constexpr size_t kSfMaxZ =
     size_t(kSfMaxW) + size_t(kSfMaxY) + 1 + size_t(kSfMaxS);  // [w; y; r_f; s]
 
