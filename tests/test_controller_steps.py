@@ -565,7 +565,8 @@ def test_the_largest_state_feedback_law_runs(core: ctypes.CDLL) -> None:
 #: every scenario whose controller is the state-feedback step
 STATE_FEEDBACK_SCENARIOS = ("fig7.6", "fig7.8", "fig8.7", "fig8.9", "fig8.11", "fig9.11",
                             "fig9.13", "fig9.15", "fig9.17", "fig10.6", "fig10.8", "fig10.10",
-                            "fig10.12", "fig16.5", "fig16.7", "fig16.9", "fig16.11")
+                            "fig10.12", "fig11.7", "fig11.10", "fig11.14", "fig11.17",
+                            "fig11.21", "fig16.5", "fig16.7", "fig16.9", "fig16.11")
 
 
 @pytest.mark.parametrize("scenario_id", STATE_FEEDBACK_SCENARIOS)

@@ -149,7 +149,7 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     assert body["scenarios"][0]["figures"] == ["3.4", "3.5"]
     assert set(body["scenarios"][0]["title"]) == {"ja", "en"}
     # a chapter without simulations (yet): no links
-    body = c.get("/api/exercises/ex11.1").json()
+    body = c.get("/api/exercises/ex15.1").json()
     assert body["scenarios"] == []
     # ch. 9's exercises link to its scenarios
     body = c.get("/api/exercises/ex9.3").json()
@@ -164,7 +164,7 @@ def test_api_detail_has_equations_and_scenarios(app: FastAPI) -> None:
     assert items["ex7.4"]["scenarios"] == ["fig7.6", "fig7.8"]
     assert items["ex9.1"]["scenarios"] == ["fig9.11", "fig9.13"]  # method (1)'s model
     assert items["ex9.2"]["scenarios"] == ["fig9.15", "fig9.17"]  # method (2)'s
-    assert items["ex11.1"]["scenarios"] == []
+    assert items["ex15.1"]["scenarios"] == []
     assert items["ex10.1"]["scenarios"] == ["fig10.6", "fig10.8", "fig10.10", "fig10.12"]
 
 

@@ -44,6 +44,7 @@ RUNNABLE = {
     **{f"fig16.{n}": ["two_wheel"] for n in (5, 7, 9, 11)},
     **{f"fig9.{n}": ["ball_beam"] for n in (11, 13, 15, 17)},
     **{f"fig10.{n}": ["ball_beam"] for n in (6, 8, 10, 12)},
+    **{f"fig11.{n}": ["ball_beam"] for n in (7, 10, 14, 17, 21)},
 }
 
 

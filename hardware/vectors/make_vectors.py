@@ -135,6 +135,15 @@ CASES: tuple[Case, ...] = (
          duration=3.0, rtol=0.0, atol=0.0,
          note="ball and beam, the maximum-speed law (10.22) (f_0 = 3.50, f_1 = 2), "
               "saturated after a 0.2 m push; y = (r, θ)"),
+    Case("state_feedback_fig11.10", "fig11.10", "state_feedback", {"push": 0.2},
+         duration=3.0, rtol=0.0, atol=0.0,
+         note="ball and beam, the saturated IP type (11.8) with its integrator (11.4), "
+              "saturated after a 0.2 m push; y = (r, θ)"),
+    Case("state_feedback_fig11.21", "fig11.21", "state_feedback", {"push": 0.2},
+         duration=3.0, rtol=0.0, atol=0.0,
+         note="ball and beam, the modified IMC (fig. 11.20): six saturated signals (the "
+              "feedback path, the rate of C_0, the law on the plant and on the model P_M); "
+              "y = (r, θ)"),
 )
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from ..plants.ball_beam import M0, G
 from .ball_beam import ball_subsystem, method1_model
 from .result import Design
-from .state_feedback import DesignError, observer_gain
+from .state_feedback import DesignError, ackermann, observer_gain
 
 A_LIMIT = 0.05  # rad, |θ| ≤ a (ch. 10.3)
 OBSERVER_POLE = -5.0  # eig(A_o − K C_o) = {−5, −5} (ch. 10.3)
@@ -114,5 +114,53 @@ def saturating_design(law: str, T: float, a: float, observer_poles, inner: float
                                        key=lambda p: (p.real, p.imag)))
         + (complex(-1.0 / T), complex(-1.0 / T)),
         extra={"T": T, "a": a, "M0": M_0, "S": S, "A": A, "B": B[:, 0],
+               "observer_poles": [complex(p) for p in observer_poles]},
+    )
+
+
+# ------------------------------------------------------------------ ch. 11: integral action
+
+IP_SLOW_POLES = (-4.0, -4.0, -1.0)  # with {−1/T, −1/T}: {−5, −5, −4, −4, −1} (ch. 11.3)
+IMC_T_F = 0.5  # s, C_0's time constant = ch. 11 (1)'s T_0 (ch. 11.3)
+IMC_RATE = 0.05  # m/s, C_0's rate limit (fig. 11.13)
+IMC_FEEDBACK_LIMIT = 0.02  # m, the saturation in the IMC feedback path (fig. 11.20)
+
+
+def ip_poles(T: float) -> tuple[complex, ...]:
+    """``{−1/T, −1/T, −4, −4, −1}`` (ch. 11.3)."""
+    return (complex(-1.0 / T), complex(-1.0 / T), *(complex(p) for p in IP_SLOW_POLES))
+
+
+def ip_model(T: float, M_0: float = M0, g: float = G
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``A_a, B_a, B_r, C_a`` of (11.6), (11.7): (10.2) with ``ẋ_i = r_f − r`` (11.4)."""
+    A, B, C = method1_model(T, M_0, g)
+    A_a = np.block([[A, np.zeros((4, 1))], [-C, np.zeros((1, 1))]])
+    B_a = np.vstack([B, [[0.0]]])
+    B_r = np.array([[0.0], [0.0], [0.0], [0.0], [1.0]])
+    C_a = np.hstack([C, [[0.0]]])
+    return A_a, B_a, B_r, C_a
+
+
+def ip_state_feedback(T: float, a: float, poles, observer_poles, M_0: float = M0,
+                      g: float = G) -> Design:
+    """``F_a = [F, F_i]`` (11.9) placing ``poles`` for ``A_a − B_a F_a`` (11.6), and ``K``.
+
+    The law is ``v = sat(−Fx − F_i x_i, a)`` (11.8): the linear one saturated, whose
+    stability the lecture says is not guaranteed once it saturates.
+
+    Raises
+    ------
+    DesignError
+        Wrong number of poles or not closed under conjugation.
+    """
+    A_a, B_a, _B_r, _C_a = ip_model(T, M_0, g)
+    F_a = ackermann(A_a, B_a, poles)  # (11.9)
+    A_b, _B_b, C_b = ball_subsystem(M_0, g)
+    K = observer_gain(A_b, C_b, observer_poles)
+    return Design(
+        gains={"F_a": F_a[0], "F": F_a[0, :4], "F_i": float(F_a[0, 4]), "K": K[:, 0]},
+        closed_loop_poles=tuple(complex(p) for p in poles),
+        extra={"T": T, "a": a, "M0": M_0, "A": A_a, "B": B_a[:, 0],
                "observer_poles": [complex(p) for p in observer_poles]},
     )

@@ -192,11 +192,14 @@ def _builder(method: int):
                    lambda values, d, dt: _controller(values, d, method, dt), bounds)
 
 
-def builder(design_of, controller_of, bounds_of=None):
-    """The build of a ball & beam scenario (chs. 9, 10): ``design_of(values)`` and
+def builder(design_of, controller_of, bounds_of=None, logged: tuple[str, ...] = (),
+            derived_of=None):
+    """The build of a ball & beam scenario (chs. 9–11): ``design_of(values)`` and
     ``controller_of(values, design, dt)`` give the law, ``bounds_of(values)`` the bounds it
-    keeps (``{signal: bound}``, drawn on the plots as ``design.signal_bounds``); the plant
-    (9.1), its sensors, the reference (9.39), (10.25) and the derived keys are the same."""
+    keeps (``{signal: bound}``, drawn on the plots as ``design.signal_bounds``), ``logged``
+    the controller's logs shown as signals too, ``derived_of(values, sim)`` more derived
+    keys; the plant (9.1), its sensors, the reference (9.39), (10.25), (11.14) and the
+    settled errors are the same for all."""
     def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
               ) -> Setup:
         d = design_of(values)
@@ -213,13 +216,15 @@ def builder(design_of, controller_of, bounds_of=None):
         def signals(s: SimResult) -> dict[str, np.ndarray]:
             return {"r_0": s.ref[:, 0], "r_f": s.log[:, s.log_names.index("r_f")],
                     "r": s.y[:, 0], "theta": s.y[:, 1],
-                    "v": s.log[:, s.log_names.index("v")], "u0": s.u_applied[:, 0]}
+                    "v": s.log[:, s.log_names.index("v")], "u0": s.u_applied[:, 0],
+                    **{name: s.log[:, s.log_names.index(name)] for name in logged}}
 
         def derived(s: SimResult) -> dict[str, float | None]:
             first = int(round(1.0 / dt))
             gap = s.y[first:, 0] - s.log[first:, s.log_names.index("r_f")]
             return {**settled_errors(s, values["omega"], SETTLE, 0.0, dt),
-                    "tracking_error_max": float(np.max(np.abs(gap))) if gap.size else None}
+                    "tracking_error_max": float(np.max(np.abs(gap))) if gap.size else None,
+                    **(derived_of(values, s) if derived_of is not None else {})}
 
         return Setup(model, ctrl, spec.sampled(duration, dt), d, signals, sensor,
                      stability_pair=(ball_beam(True), ctrl), derived=derived,
