@@ -255,8 +255,9 @@ def test_every_scenario_page_is_japanese(server, browser, screen: str, full: boo
     finally:
         page.context.close()
     elapsed = time.monotonic() - t0
+    # the walk's time is reported, not asserted (speed is bench/'s business)
+    print(f"walked {len(ids)} scenarios ({screen}) in {elapsed:.0f} s")
     assert not failures, f"{len(failures)} problems:\n" + "\n".join(failures)
-    assert elapsed < 240, f"the walk took {elapsed:.0f} s"
 
 
 

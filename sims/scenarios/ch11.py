@@ -122,7 +122,7 @@ def _undershoot(values: dict[str, Any], s: SimResult) -> dict[str, float | None]
 
 
 def _signals(family: str) -> tuple[Signal, ...]:
-    base = ch9._signals(1, V_SIGNAL)
+    base = ch9._signals(1, V_SIGNAL, "(11.14)", "11.6")
     if family == "ip":
         return base
     r_f = Signal("r_f", Text("IMC フィルタの出力 x_f (P の入力)", "IMC filter output x_f (the "
@@ -232,7 +232,7 @@ _LAW = {
         "enters P_M, hence a large undershoot."),
 }
 _LAW["modified"] = Text(
-    _LAW["imc"].ja + " IMC のフィードバック経路に飽和 (振幅制限 0.02 m) を入れた修正 IMC 構造"
+    _LAW["imc"].ja + "IMC のフィードバック経路に飽和 (振幅制限 0.02 m) を入れた修正 IMC 構造"
     " (図 11.20): 大きな外乱ではフィードバックを絞って IMC を弱め、アンダーシュートを抑える。",
     _LAW["imc"].en + " The modified IMC puts a saturation (0.02 m) in the IMC feedback path "
     "(fig. 11.20): under a large disturbance less is fed back, the IMC is weakened and the "

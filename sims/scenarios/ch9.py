@@ -101,16 +101,19 @@ def apparatus() -> dict[str, float]:
     return {"theta_offset": THETA_OFFSET}
 
 
-def _signals(method: int, v_label: Text | None = None) -> tuple[Signal, ...]:
+def _signals(method: int, v_label: Text | None = None, reference: str = "(9.39)",
+             lag_figure: str = "9.10") -> tuple[Signal, ...]:
     v = (Signal("v", v_label or Text("入力 v (|v| ≤ v_max)", "input v (|v| ≤ v_max)"), "rad",
                 "input")
          if method == 1 else
          Signal("v", Text("入力 v = θ̈ の指令 (9.17)", "input v, the command of θ̈ (9.17)"),
                 "rad/s²", "input"))
-    r_f = (Text("目標値 r_f (図 9.10)", "reference r_f (fig. 9.10)") if method == 1 else
+    r_f = (Text(f"目標値 r_f (図 {lag_figure})", f"reference r_f (fig. {lag_figure})")
+           if method == 1 else
            Text("目標値 r_f (図 9.10 を C⁴ 級に平滑化)", "reference r_f (fig. 9.10 made C⁴)"))
     return (
-        Signal("r_0", Text("目標値 r_0 (9.39)", "reference r_0 (9.39)"), "m", "main", "dotted"),
+        Signal("r_0", Text(f"目標値 r_0 {reference}", f"reference r_0 {reference}"), "m",
+               "main", "dotted"),
         Signal("r_f", r_f, "m", "main", "dashed"),
         Signal("r", Text("ボールの位置 r", "ball position r"), "m", "main"),
         Signal("theta", Text("ビーム角 θ", "beam angle θ"), "rad", "angle"),
