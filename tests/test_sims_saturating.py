@@ -115,8 +115,11 @@ def test_the_inner_level_is_refused_outside_its_range() -> None:
     sd.saturating_design("sussmann", 0.2, 0.05, (-5.0, -5.0),
                          inner=(2 - math.sqrt(3)) * 0.05)  # the bound itself is allowed
     with pytest.raises(sims.ParamError) as err:
-        sims.run("fig10.6", a_1=0.03)
-    assert err.value.errors[0]["field"] == "a_1" and "a/2" in str(err.value)
+        sims.run("fig10.6", a_1_over_a=0.6)
+    assert err.value.errors[0]["field"] == "a_1_over_a" and "0.4999" in str(err.value)
+    for a in (0.005, 0.2):  # any a the slider allows keeps the inner levels valid
+        for law in ("teel", "sussmann"):
+            assert sims.run("fig10.8", a=a, law=law, duration=1.0).design["a"] == a
 
 
 def test_the_scenarios_run_each_law() -> None:

@@ -38,6 +38,8 @@ def apparatus() -> dict[str, float]:
     return {"theta_offset": THETA_OFFSET}
 
 
+TEEL_MAX_RATIO = 0.4999  # a_1/a < 1/2 (10.18): the slider's end stays inside
+SUSSMANN_RATIO = sd.inner_limit_bound("sussmann", 1.0)  # 2 − √3 (10.19), included
 V_SIGNAL = Text("入力 v (|v| ≤ a)", "input v (|v| ≤ a)")
 
 
@@ -47,13 +49,15 @@ def _params(kind: str, family: str) -> tuple[Param, ...]:
             Param("law", "teel", kind="choice", choices=("teel", "sussmann"),
                   label=Text("飽和制御則", "saturating law"), source="(10.18), (10.19)",
                   choice_labels=LAW_LABELS),
-            float_param("a_1", 0.5 * A - sd.TEEL_MARGIN, 1e-4, 0.25, "rad",
-                        "ティールの内側の飽和の大きさ a_1 (0 < a_1 < a/2)",
-                        "Teel's inner saturation level a_1 (0 < a_1 < a/2)",
+            # relative to a, so that every a keeps them in their ranges (the lecture's
+            # a_1 = a/2 − 10⁻⁶ at a = 0.05 is a_1/a = 0.49998)
+            float_param("a_1_over_a", (0.5 * A - sd.TEEL_MARGIN) / A, 0.01, TEEL_MAX_RATIO,
+                        "", "ティールの内側の飽和の大きさ a_1/a (0 < a_1 < a/2)",
+                        "Teel's inner saturation level a_1/a (0 < a_1 < a/2)",
                         "(10.18), ch. 10.3"),
-            float_param("a_2", sd.inner_limit_bound("sussmann", A), 1e-4, 0.25, "rad",
-                        "サスマンの内側の飽和の大きさ a_2 (0 < a_2 ≤ (2 − √3)a)",
-                        "Sussmann's inner saturation level a_2 (0 < a_2 ≤ (2 − √3)a)",
+            float_param("a_2_over_a", SUSSMANN_RATIO, 0.01, SUSSMANN_RATIO, "",
+                        "サスマンの内側の飽和の大きさ a_2/a (0 < a_2 ≤ (2 − √3)a)",
+                        "Sussmann's inner saturation level a_2/a (0 < a_2 ≤ (2 − √3)a)",
                         "(10.19)"),
         )
     else:
@@ -89,7 +93,8 @@ def _law(values: dict[str, Any], family: str) -> tuple[str, dict[str, float]]:
         f_0 = sd.max_speed_f0(values["a"], values["v_max"])  # (10.21)
         return "max_speed", {"f_0": f_0, "f_1": values["f_1"]}
     law = values["law"]
-    return law, {"inner": values["a_1"] if law == "teel" else values["a_2"]}
+    ratio = values["a_1_over_a"] if law == "teel" else values["a_2_over_a"]
+    return law, {"inner": ratio * values["a"]}
 
 
 def _design(values: dict[str, Any], family: str):
@@ -98,7 +103,8 @@ def _design(values: dict[str, Any], family: str):
         return sd.saturating_design(law, values["T"], values["a"],
                                     as_complex(values["observer_poles"]), **levels)
     except DesignError as err:
-        field = "v_max" if family == "max_speed" else ("a_1" if law == "teel" else "a_2")
+        field = ("v_max" if family == "max_speed" else
+                 "a_1_over_a" if law == "teel" else "a_2_over_a")
         raise design_error(field, values[field], err) from None
 
 
