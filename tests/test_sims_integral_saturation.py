@@ -135,3 +135,12 @@ def test_the_scenarios_report_the_undershoot() -> None:
     assert r.design["undershoot"] > 0.005
     assert sims.run("fig11.17").design["undershoot"] > r.design["undershoot"]
     assert "undershoot" not in sims.run("fig11.7").design
+
+
+def test_the_threshold_the_description_names() -> None:
+    """fig11.10's description: unstable from a push of about 0.25 m (its own run, nonlinear
+    ball): 0.2 m is recovered, 0.25 m is not; IMC (fig11.17) recovers both."""
+    assert sims.run("fig11.10", push=0.2).diverged_at is None
+    assert sims.run("fig11.10", push=0.25).diverged_at is not None
+    for push in (0.2, 0.25):
+        assert sims.run("fig11.17", push=push).diverged_at is None

@@ -14,7 +14,6 @@ from __future__ import annotations
 from typing import Any
 
 from ..controllers import ball_beam_sf
-from ..design import ball_beam as bb
 from ..design import saturating as sd
 from ..design.state_feedback import DesignError
 from ..labels import design, relabel
@@ -75,16 +74,10 @@ def _params(kind: str, family: str) -> tuple[Param, ...]:
         poles_param("observer_poles", (sd.OBSERVER_POLE, sd.OBSERVER_POLE), 2,
                     "オブザーバの極 (A_o − K C_o の固有値)",
                     "observer poles (eigenvalues of A_o − K C_o)", "ch. 10.3"),
-        float_param("T", bb.T_DRIVE, 0.02, 2.0, "s", "駆動系の時定数 T (1/(Ts+1)²)",
-                    "drive time constant T (1/(Ts+1)²)", "(10.2), ch. 10.3", log=True),
+        ch9.drive_param("(10.2), ch. 10.3"),
         *reference_params(0.15 if kind == "track" else 0.0, 0.2, 0.5, 0.05, "(10.25)",
                           "fig. 10.5"),
-        float_param("push", ch9.PUSH if kind == "push" else 0.0, -0.2, 0.2, "m",
-                    "指で押したボールの初期位置 r(0)", "ball position r(0) after the push",
-                    "figs. 10.8, 10.12"),
-        Param("linear", False, kind="bool",
-              label=Text("線形化したモデル (9.3) でボールを模擬する",
-                         "simulate the ball by the linearization (9.3)"), source="(9.3)"),
+        *ch9.push_params(kind, "figs. 10.8, 10.12"),
     )
 
 

@@ -43,20 +43,12 @@ def _common(kind: str) -> tuple[Param, ...]:
         poles_param("observer_poles", (sd.OBSERVER_POLE, sd.OBSERVER_POLE), 2,
                     "オブザーバの極 (A_o − K C_o の固有値)",
                     "observer poles (eigenvalues of A_o − K C_o)", "ch. 11.3"),
-        float_param("T", bb.T_DRIVE, 0.02, 2.0, "s", "駆動系の時定数 T (1/(Ts+1)²)",
-                    "drive time constant T (1/(Ts+1)²)", "(11.1), ch. 11.3", log=True),
+        ch9.drive_param("(11.1), ch. 11.3"),
     )
 
 
 def _tail(kind: str) -> tuple[Param, ...]:
-    return (
-        float_param("push", ch9.PUSH if kind == "push" else 0.0, -PUSH_RANGE, PUSH_RANGE, "m",
-                    "指で押したボールの初期位置 r(0)", "ball position r(0) after the push",
-                    "figs. 11.10, 11.17, 11.21"),
-        Param("linear", False, kind="bool",
-              label=Text("線形化したモデル (9.3) でボールを模擬する",
-                         "simulate the ball by the linearization (9.3)"), source="(9.3)"),
-    )
+    return ch9.push_params(kind, "figs. 11.10, 11.17, 11.21", PUSH_RANGE)
 
 
 def _params(kind: str, family: str) -> tuple[Param, ...]:

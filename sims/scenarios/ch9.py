@@ -56,12 +56,30 @@ SETTLE = 10.0
 PUSH = 0.05  # m: the finger moves the ball 5 cm and lets go (fig. 9.13); ASSUMED
 
 
+def drive_param(source: str) -> Param:
+    """``T`` of the drive compensated to ``1/(Ts + 1)²`` (chs. 9 (1), 10, 11)."""
+    return float_param("T", bb.T_DRIVE, 0.02, 2.0, "s", "駆動系の時定数 T (1/(Ts+1)²)",
+                       "drive time constant T (1/(Ts+1)²)", source, log=True)
+
+
+def push_params(kind: str, source: str, limit: float = 0.2) -> tuple[Param, ...]:
+    """The finger push (``r(0)``, within ``±limit``) and the linear-ball toggle (9.3) every
+    ball & beam scenario has."""
+    return (
+        float_param("push", PUSH if kind == "push" else 0.0, -limit, limit, "m",
+                    "指で押したボールの初期位置 r(0)", "ball position r(0) after the push",
+                    source),
+        Param("linear", False, kind="bool",
+              label=Text("線形化したモデル (9.3) でボールを模擬する",
+                         "simulate the ball by the linearization (9.3)"), source="(9.3)"),
+    )
+
+
 def _params(kind: str, method: int) -> tuple[Param, ...]:
     T = bb.T_DRIVE
     source = "(9.12), ch. 9.3" if method == 1 else "(9.21), ch. 9.3"
     if method == 1:
-        own = (float_param("T", T, 0.02, 2.0, "s", "駆動系の時定数 T (1/(Ts+1)²)",
-                           "drive time constant T (1/(Ts+1)²)", "(9.6), ch. 9.3", log=True),
+        own = (drive_param("(9.6), ch. 9.3"),
                float_param("v_max", bb.V_MAX, 0.005, 0.5, "rad", "入力 v の制限 |v| ≤ v_max",
                            "input limit |v| ≤ v_max", "(9.7), ch. 9.3", log=True))
     else:
@@ -79,12 +97,7 @@ def _params(kind: str, method: int) -> tuple[Param, ...]:
         *own,
         *reference_params(0.15 if kind == "track" else 0.0, 0.2, 0.5, 0.05, "(9.39)",
                           "fig. 9.10"),
-        float_param("push", PUSH if kind == "push" else 0.0, -0.2, 0.2, "m",
-                    "指で押したボールの初期位置 r(0)", "ball position r(0) after the push",
-                    "fig. 9.13" if method == 1 else "fig. 9.17"),
-        Param("linear", False, kind="bool",
-              label=Text("線形化したモデル (9.3) でボールを模擬する",
-                         "simulate the ball by the linearization (9.3)"), source="(9.3)"),
+        *push_params(kind, "fig. 9.13" if method == 1 else "fig. 9.17"),
     )
 
 
