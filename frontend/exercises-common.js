@@ -1,6 +1,6 @@
 // Shared pieces of the exercise pages: text with $…$ TeX rendered by the vendored KaTeX,
 // verdict badges, score formatting, variant names as TeX.
-import { t, tr } from "./i18n.js";
+import { t, tr, has } from "./i18n.js";
 import { h } from "./common.js";
 
 const KATEX_OPTS = { throwOnError: false, strict: "ignore", trust: false, output: "htmlAndMathml" };
@@ -114,9 +114,26 @@ export function verdictBadge(verdict, attrs = {}) {
     t(`verdict.${verdict}`));
 }
 
-/** "演習 7.4" / "Exercise 7.4". */
-export function exerciseLabel(ex) {
+/** "演習 7.4" / "Exercise 7.4"; a paper's exercise "並列振子 演習 1" / "Parallel pendulum,
+ * exercise 1" (short: "演習 1", in a list already grouped by the paper). */
+export function exerciseLabel(ex, short = false) {
+  if (ex.paper) {
+    return short ? t("ex.label", { n: ex.number })
+      : t("ex.label.paper", { paper: t(`paper.${ex.paper}.short`), n: ex.number });
+  }
   return t("ex.label", { n: `${ex.chapter}.${ex.number}` });
+}
+
+/** The group of an exercise in lists: "chapter-7", or "paper-smc" for a paper's. */
+export function exerciseGroup(ex) {
+  return ex.paper ? `paper-${ex.paper}` : `chapter-${ex.chapter}`;
+}
+
+/** A group's short name ("第7章", "並列振子") and its title ("第7章 倒立振子系 (1)", the paper's). */
+export function groupName(ex, long = false) {
+  if (ex.paper) return t(long ? `paper.${ex.paper}` : `paper.${ex.paper}.short`);
+  if (long && has(`chapter.${ex.chapter}`)) return t(`chapter.${ex.chapter}`);
+  return t("chapter.n", { n: ex.chapter });
 }
 
 /** A local date-time for people. */
@@ -181,7 +198,8 @@ export function kindLabel(kind) {
 /** "図 3.4, 3.5" / "Fig. 3.4, 3.5" of a scenario summary ({id, figures}). */
 export function figureLabel(sc) {
   const figs = sc.figures && sc.figures.length ? sc.figures : [String(sc.id).replace(/^fig/, "")];
-  return t("ex.scenarios.fig", { figs: figs.join(", ") });
+  // a paper's figures (smc-fig2 …): their numbers, as the scenario list shows them
+  return t("ex.scenarios.fig", { figs: figs.map((f) => (/^[a-z]+-fig(\d+)$/.exec(f) || [])[1] || f).join(", ") });
 }
 
 /** A link to a scenario page: "図 3.4, 3.5 title" (compact: the figures only, title as tooltip). */

@@ -4,7 +4,8 @@ import { t, tr } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, ApiError, errorMessage, renderUserBox, requireUser } from "./auth.js";
 import {
-  exerciseLabel, fmtScore, fmtTime, kindLabel, mathText, messageBox, scoreOf, texToText, verdictBadge,
+  exerciseGroup, exerciseLabel, fmtScore, fmtTime, groupName, kindLabel, mathText, messageBox, scoreOf, texToText,
+  verdictBadge,
 } from "./exercises-common.js";
 
 const state = {
@@ -72,7 +73,7 @@ function paintBook() {
       const ex = titles.get(e.id);
       return h("th", { class: "num gb-ex", title: ex ? `${exerciseLabel(ex)} ${texToText(tr(ex.title))}` : e.id },
         h("button", { type: "button", class: "link-btn", "data-testid": `gb-col-${e.id}`, onclick: () => selectExercise(e.id, true) },
-          e.id.replace(/^ex/, "")),
+          columnLabel(e.id, ex)),
         h("div", { class: "muted gb-max" }, `/${fmtScore(e.max_score)}`));
     }),
     h("th", { class: "num" }, t("gb.col.total")));
@@ -113,8 +114,14 @@ async function selectExercise(id, scroll = false) {
   if (scroll) document.getElementById("ex-tools").scrollIntoView({ block: "start" });
 }
 
+/** A column's short name: "7.4"; a paper's exercise "並列振子 1" (never the raw id). */
+function columnLabel(id, ex) {
+  if (ex && ex.paper) return `${groupName(ex)} ${ex.number}`;
+  return id.replace(/^ex/, "");
+}
+
 /** The exercise menu: a disclosure whose entries show the titles typeset (a native
- * <select> can only hold plain text), grouped by chapter. */
+ * <select> can only hold plain text), grouped by chapter (a paper's exercises by paper). */
 function paintSelect() {
   const picker = document.getElementById("ex-picker");
   const open = picker.open;
@@ -124,14 +131,15 @@ function paintSelect() {
   h("span", { class: "ex-picker-caption muted small" }, t("gb.picker")),
   cur ? h("span", { class: "ex-picker-current" }, h("strong", {}, exerciseLabel(cur)), " ", ...mathText(tr(cur.title)))
     : h("span", { class: "muted" }, "—"));
-  const byChapter = new Map();
+  const byGroup = new Map(); // the chapters, then a group per paper
   for (const e of state.exercises) {
-    if (!byChapter.has(e.chapter)) byChapter.set(e.chapter, []);
-    byChapter.get(e.chapter).push(e);
+    const g = exerciseGroup(e);
+    if (!byGroup.has(g)) byGroup.set(g, []);
+    byGroup.get(g).push(e);
   }
   const list = h("div", { class: "ex-picker-list", role: "list" },
-    ...[...byChapter.entries()].map(([ch, exs]) => h("div", { class: "ex-picker-group", role: "listitem" },
-      h("div", { class: "ex-picker-chapter muted small" }, t("chapter.n", { n: ch })),
+    ...[...byGroup.values()].map((exs) => h("div", { class: "ex-picker-group", role: "listitem" },
+      h("div", { class: "ex-picker-chapter muted small" }, groupName(exs[0])),
       ...exs.map((e) => h("button", { type: "button", class: `ex-picker-item${e.id === state.selected ? " current" : ""}`,
         "data-testid": `ex-pick-${e.id}`, "aria-current": e.id === state.selected ? "true" : null,
         onclick: () => { picker.open = false; selectExercise(e.id); picker.querySelector("summary").focus(); } },

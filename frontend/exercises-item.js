@@ -5,8 +5,8 @@ import { t, tr, getLang } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, ApiError, errorMessage, renderUserBox, requireUser, toLogin } from "./auth.js";
 import {
-  exerciseLabel, fmtScore, fmtTime, mathEl, mathText, messageBox, nameTex, numberTex, scenarioLink, scoreOf, texNode,
-  texToText, verdictBadge,
+  exerciseLabel, fmtScore, fmtTime, groupName, mathEl, mathText, messageBox, nameTex, numberTex, scenarioLink, scoreOf,
+  texNode, texToText, verdictBadge,
 } from "./exercises-common.js";
 
 const PREVIEW_DELAY = 300; // ms
@@ -262,8 +262,13 @@ function paintHeader() {
   document.title = `Control Lab — ${exerciseLabel(ex)} ${texToText(tr(ex.title))}`;
   const back = document.querySelector("[data-testid=back]");
   if (back) {
-    back.href = `exercises.html?chapter=${ex.chapter}#chapter-${ex.chapter}`;
-    back.textContent = t("ex.backChapter", { n: ex.chapter });
+    if (ex.paper) {
+      back.href = `exercises.html?paper=${encodeURIComponent(ex.paper)}#paper-${ex.paper}`;
+      back.textContent = t("ex.backPaper", { paper: groupName(ex) });
+    } else {
+      back.href = `exercises.html?chapter=${ex.chapter}#chapter-${ex.chapter}`;
+      back.textContent = t("ex.backChapter", { n: ex.chapter });
+    }
   }
   const st = document.getElementById("statement");
   st.replaceChildren(h("h2", {}, t("ex.statement")), mathEl("p", { class: "statement-text", "data-testid": "statement" }, tr(ex.statement)),

@@ -265,6 +265,48 @@ def test_exercise_list_from_a_scenario(site, browser, screen: str, lang: str) ->
         pg.context.close()
 
 
+PAPER_TITLES = {"ja": "論文: スライディングモード制御による倒立振子のロバスト制御",
+                "en": "Paper: robust control of an inverted pendulum by sliding mode control"}
+
+
+@pytest.mark.parametrize("lang", LANGS)
+@pytest.mark.parametrize("screen", SCREENS)
+def test_paper_exercises(site, browser, screen: str, lang: str) -> None:
+    """A paper's exercises: their own group after the chapters (titled by the paper), the
+    paper's scenarios, an exercise page that leads back to the group."""
+    base, student, _ = site
+    pg = _open(browser, base, "/exercises.html?paper=smc", screen, lang, student)
+    try:
+        pg.wait_for_selector("[data-testid=paper-smc][aria-current=true]",
+                             timeout=RESULT_TIMEOUT)
+        groups = pg.eval_on_selector_all("section.chapter", "els => els.map(e => e.id)")
+        assert groups[-2:] == ["paper-parallel", "paper-smc"] and groups[0] == "chapter-1"
+        head = pg.inner_text("[data-testid=paper-smc] h2")
+        assert head.startswith(PAPER_TITLES[lang])
+        chips = pg.locator("[data-testid=paper-scenarios-smc] a")
+        assert [chips.nth(i).get_attribute("href") for i in range(chips.count())] == [
+            f"scenario.html?id={sid}" for sid in ("smc-fig2", "smc-fig4", "smc-fig6")]
+        text = pg.inner_text("[data-testid=paper-smc]")
+        assert "smc-fig" not in text and "ex-smc" not in text  # numbers, never the ids
+        if lang == "ja":
+            assert not re.findall(r"[A-Za-z]{4,}", text), text
+        label = pg.locator("[data-testid=exercise-link-ex-smc\\.1] .fig-id")
+        lh = label.evaluate("e => parseFloat(getComputedStyle(e).lineHeight)")
+        assert label.bounding_box()["height"] < 1.9 * lh
+        _check_layout(pg, [*_topbar_controls("student"), "[data-testid=exercise-link-ex-smc\\.1]",
+                           "[data-testid=exercise-link-ex-parallel\\.2]"])
+        pg.click("[data-testid=exercise-link-ex-smc\\.1]")
+        pg.wait_for_selector("[data-testid=statement] .katex", timeout=RESULT_TIMEOUT)
+        back = pg.locator("[data-testid=back]")
+        assert back.get_attribute("href") == "exercises.html?paper=smc#paper-smc"
+        assert pg.locator("[data-testid=scenario-smc-fig2]").count() == 1
+        assert pg.locator("[data-testid=cited-equations] [data-testid=eq-18]").count() == 1
+        assert _overflow(pg) == []
+        assert pg.js_errors == []
+    finally:
+        pg.context.close()
+
+
 @pytest.mark.parametrize("lang", LANGS)
 @pytest.mark.parametrize("screen", SCREENS)
 def test_gradebook(site, browser, screen: str, lang: str) -> None:
@@ -344,7 +386,8 @@ def test_login_page(site, browser, screen: str, lang: str) -> None:
 
 @pytest.mark.parametrize("lang", LANGS)
 def test_every_exercise_fits_a_phone(site, browser, lang: str) -> None:
-    """All 61 exercise pages as the instructor sees them (model answers open: the widest)."""
+    """Every exercise page (the 61 of the lecture, the papers' 5) as the instructor sees them
+    (model answers open: the widest)."""
     base, _, instructor = site
     pg = _open(browser, base, "/login.html", "phone", lang, instructor)
     try:

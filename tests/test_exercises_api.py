@@ -109,8 +109,12 @@ def test_list(app: FastAPI) -> None:
     fake = next(e for e in items if e["id"] == FAKE_ID)
     # the self-check part is worth no points: 1 (rational function) + 2 (free text)
     assert fake["parts"] == 3 and fake["max_score"] == 3.0 and fake["best_score"] is None
-    assert [(e["chapter"], e["number"]) for e in items] == sorted(
-        (e["chapter"], e["number"]) for e in items)
+    # the chapters by number, then the papers' exercises (chapter None, a paper id)
+    order = [(e["chapter"] is None, e["chapter"] or 0, e["number"]) for e in items
+             if e.get("paper") is None]
+    assert order == sorted(order)
+    papers = [i for i, e in enumerate(items) if e.get("paper") is not None]
+    assert papers == list(range(len(items) - len(papers), len(items)))
     submit(c, {"a": key_for(c)})
     fake = next(e for e in c.get("/api/exercises").json() if e["id"] == FAKE_ID)
     assert fake["best_score"] == 1.0 and fake["attempts"] == 1

@@ -213,7 +213,7 @@ def _autograded(ex: Exercise) -> list[str]:
 
 
 def test_every_exercise_of_ch1_to_8_exists() -> None:
-    ids = tuple(e.id for e in list_exercises() if e.chapter <= 8)
+    ids = tuple(e.id for e in list_exercises() if e.chapter is not None and e.chapter <= 8)
     assert ids == LECTURE_IDS
     for ex_id in LECTURE_IDS:
         ex = _ex(ex_id)

@@ -283,10 +283,10 @@ def _lecture(ex_id: str) -> dict[str, float]:
 
 
 def test_every_exercise_of_ch9_to_16_exists() -> None:
-    found = [ex.id for ex in list_exercises() if 9 <= ex.chapter <= 16]
+    found = [ex.id for ex in list_exercises() if ex.chapter is not None and 9 <= ex.chapter <= 16]
     assert found == EXPECTED_IDS
     for ex in list_exercises():
-        if ex.chapter >= 9:
+        if ex.chapter is not None and ex.chapter >= 9:
             assert ex.statement.ja and ex.statement.en and ex.parts
             assert len({p.id for p in ex.parts}) == len(ex.parts)
 
@@ -294,7 +294,7 @@ def test_every_exercise_of_ch9_to_16_exists() -> None:
 def test_every_autograded_part_has_a_case() -> None:
     cased = {(e, p) for e, p, *_ in CASES}
     for ex in list_exercises():
-        if ex.chapter < 9:
+        if ex.chapter is None or ex.chapter < 9:  # the papers' own test checks theirs
             continue
         for p in ex.parts:
             if not isinstance(p.kind, (FreeTextAnswer, SelfCheckAnswer)):
@@ -438,7 +438,7 @@ def test_self_check_shows_the_model_answer(ex_id: str, part_id: str, shown: str)
 
 def test_render_never_contains_a_key() -> None:
     for ex in list_exercises():
-        if ex.chapter < 9:
+        if ex.chapter is None or ex.chapter < 9:  # the papers' own test checks theirs
             continue
         out = ex.render(ex.variant_for(None))
         assert set(out) == {"id", "chapter", "number", "title", "source", "statement",

@@ -75,7 +75,7 @@ class ExerciseError(Exception):
 
 
 def all_exercises() -> list[Exercise]:
-    """Every exercise of the bank, by chapter and number."""
+    """Every exercise of the bank, by chapter and number, then the papers'."""
     return bank.list_exercises()
 
 
@@ -120,14 +120,21 @@ def model_answer(ex: Exercise, part_id: str, variant: Mapping[str, Any]) -> dict
 
 
 def related_scenarios(ex: Exercise) -> list[dict[str, Any]]:
-    """The scenarios an exercise links to: its own list, else every scenario of its chapter.
+    """The scenarios an exercise links to: its own list, else every scenario of its chapter
+    (a paper's exercise: every scenario of its paper, the ids ``{paper}-…``).
 
     Each is ``{"id", "chapter", "figures", "title"}`` (the fields of ``GET /api/scenarios``
     a link needs); an id the registry does not know is left out.
     """
     scenarios = list_scenarios()
     by_id = {sc.id: sc for sc in scenarios}
-    ids = ex.scenarios or tuple(sc.id for sc in scenarios if sc.chapter == ex.chapter)
+    if ex.scenarios:
+        ids = ex.scenarios
+    elif ex.paper is not None:
+        ids = tuple(sc.id for sc in scenarios
+                    if sc.chapter is None and sc.id.startswith(f"{ex.paper}-"))
+    else:
+        ids = tuple(sc.id for sc in scenarios if sc.chapter == ex.chapter)
     return [{"id": sc.id, "chapter": sc.chapter, "figures": list(sc.figures),
              "title": sc.title.to_dict()} for sc in (by_id.get(i) for i in ids) if sc]
 
@@ -299,11 +306,14 @@ class ExerciseService:
         out = []
         for ex in all_exercises():
             score, n = best.get((user.id, ex.id), (None, 0))
-            out.append({"id": ex.id, "chapter": ex.chapter, "number": ex.number,
-                        "title": ex.title.to_dict(), "source": ex.source,
-                        "parts": len(ex.parts), "max_score": exercise_max(ex),
-                        "best_score": score, "attempts": n,
-                        "scenarios": [sc["id"] for sc in related_scenarios(ex)]})
+            item = {"id": ex.id, "chapter": ex.chapter, "number": ex.number,
+                    "title": ex.title.to_dict(), "source": ex.source,
+                    "parts": len(ex.parts), "max_score": exercise_max(ex),
+                    "best_score": score, "attempts": n,
+                    "scenarios": [sc["id"] for sc in related_scenarios(ex)]}
+            if ex.paper is not None:  # a paper's exercise: chapter None, the paper's id
+                item["paper"] = ex.paper
+            out.append(item)
         return out
 
     def model_answers_for(self, ex: Exercise, user: CurrentUser, variant: Mapping[str, Any],

@@ -1,25 +1,32 @@
-"""The exercise bank: every 演習問題 of lecture chapters 1–16.
+"""The exercise bank: every 演習問題 of lecture chapters 1–16, and short exercises on the
+papers (seed 000 ``parallel``, seed 001 ``smc``).
 
-Each chapter module ``chNN`` defines ``EXERCISES``; this registry reads them all.
+Each chapter module ``chNN`` and each paper module (``parallel``, ``smc``: the names of
+:data:`~exercises.bank.base.PAPERS`) defines ``EXERCISES``; this registry reads them all.
 """
 
 from __future__ import annotations
 
 import importlib
 
-from .base import Exercise, KnownSlip, Part, variant_seed
+from .base import PAPERS, Exercise, KnownSlip, Part, variant_seed
 
 _REGISTRY: dict[str, Exercise] = {}
+
+
+def _modules() -> list[str]:
+    """The bank's modules: the chapters ``ch01`` … ``ch16``, then the papers."""
+    return [f"ch{chapter:02d}" for chapter in range(1, 17)] + list(PAPERS)
 
 
 def _load() -> None:
     if _REGISTRY:
         return
-    for chapter in range(1, 17):
+    for name in _modules():
         try:
-            module = importlib.import_module(f"{__name__}.ch{chapter:02d}")
+            module = importlib.import_module(f"{__name__}.{name}")
         except ModuleNotFoundError as exc:
-            if exc.name != f"{__name__}.ch{chapter:02d}":
+            if exc.name != f"{__name__}.{name}":
                 raise
             continue
         for ex in module.EXERCISES:
@@ -29,15 +36,16 @@ def _load() -> None:
 
 
 def list_exercises() -> list[Exercise]:
-    """All exercises by chapter and number."""
+    """All exercises by chapter and number, then the papers' (in the order of ``PAPERS``)."""
     _load()
-    return sorted(_REGISTRY.values(), key=lambda e: (e.chapter, e.number))
+    return sorted(_REGISTRY.values(), key=lambda e: e.sort_key)
 
 
 def get_exercise(exercise_id: str) -> Exercise:
-    """The exercise ``ex{chapter}.{n}``; KeyError if unknown."""
+    """The exercise ``ex{chapter}.{n}`` or ``ex-{paper}.{n}``; KeyError if unknown."""
     _load()
     return _REGISTRY[exercise_id]
 
 
-__all__ = ["Exercise", "KnownSlip", "Part", "get_exercise", "list_exercises", "variant_seed"]
+__all__ = ["PAPERS", "Exercise", "KnownSlip", "Part", "get_exercise", "list_exercises",
+           "variant_seed"]

@@ -87,13 +87,21 @@ class Part:
     known_slips: tuple[KnownSlip, ...] = ()
 
 
+PAPERS: tuple[str, ...] = ("parallel", "smc")
+"""The papers an exercise may belong to instead of a chapter, in listing order: ``parallel``
+is seed 000 (parallel rotary inverted pendulum), ``smc`` seed 001 (sliding-mode control of
+a rotary inverted pendulum); their scenarios are ``parallel-*`` and ``smc-*``."""
+
+
 @dataclass(frozen=True)
 class Exercise:
-    """One lecture exercise ``ex{chapter}.{number}``.
+    """One lecture exercise ``ex{chapter}.{number}``, or a paper's ``ex-{paper}.{number}``.
 
     Parameters
     ----------
-    chapter, number : int
+    chapter : int or None
+        The lecture chapter; None for a paper's exercise (then ``paper`` is set).
+    number : int
     title, statement : Text
         Statement in Japanese (lecture wording) and English, TeX between ``$...$``;
         ``{name}`` placeholders are filled from the variant.
@@ -109,10 +117,14 @@ class Exercise:
         shown under the statement (:func:`exercises.bank.equations.cite`).
     scenarios : tuple of str
         Ids of the simulation scenarios that show what the exercise is about (``fig3.4``);
-        empty: every scenario of the chapter (``app.services.exercises`` resolves them).
+        empty: every scenario of the chapter, or of the paper (ids ``{paper}-…``)
+        (``app.services.exercises`` resolves them).
+    paper : str, optional
+        One of :data:`PAPERS` for an exercise on a paper (``chapter`` None): its
+        ``lecture_variant`` holds the paper's numbers.
     """
 
-    chapter: int
+    chapter: int | None
     number: int
     title: Text
     statement: Text
@@ -122,10 +134,26 @@ class Exercise:
     lecture_variant: dict[str, float] = field(default_factory=dict)
     equations: tuple[CitedEquation, ...] = ()
     scenarios: tuple[str, ...] = ()
+    paper: str | None = None
+
+    def __post_init__(self) -> None:
+        if (self.chapter is None) == (self.paper is None):
+            raise ValueError("an exercise has a chapter or a paper, not both or neither")
+        if self.paper is not None and self.paper not in PAPERS:
+            raise ValueError(f"unknown paper {self.paper!r} (papers: {', '.join(PAPERS)})")
 
     @property
     def id(self) -> str:
+        if self.paper is not None:
+            return f"ex-{self.paper}.{self.number}"
         return f"ex{self.chapter}.{self.number}"
+
+    @property
+    def sort_key(self) -> tuple[int, int, int]:
+        """Chapters by number, then the papers in the order of :data:`PAPERS`."""
+        if self.paper is not None:
+            return (1, PAPERS.index(self.paper), self.number)
+        return (0, int(self.chapter or 0), self.number)
 
     def variant_for(self, student: str | None) -> dict[str, float]:
         """The student's numbers, seeded by student and exercise (the lecture's if None)."""
@@ -141,13 +169,16 @@ class Exercise:
 
     def render(self, variant: Variant) -> dict[str, Any]:
         """Statement and parts for a student: never contains a key."""
-        return {
+        out: dict[str, Any] = {
             "id": self.id, "chapter": self.chapter, "number": self.number,
             "title": self.title.to_dict(), "source": self.source,
             "statement": _fill(self.statement, variant),
             "variant": dict(variant),
             "parts": [_render_part(p, variant) for p in self.parts],
         }
+        if self.paper is not None:  # a chapter's exercise keeps the fields it always had
+            out["paper"] = self.paper
+        return out
 
     def grade(self, part_id: str, answer: str, variant: Variant) -> GradeResult:
         """Grade one part's answer against the key computed for ``variant``."""

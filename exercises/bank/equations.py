@@ -6,6 +6,9 @@ copied from the lecture text (its ``$$ … (N.M)$$`` displays, the number droppe
 unnumbered "ただし …" displays printed right after an equation are its ``where``). Only
 equations an exercise is *given* are cited — never the ones it asks to derive (a test
 checks the titles and "導出せよ / 示せ / 確認せよ" clauses).
+
+The papers' exercises cite the papers' own equations (:data:`PAPER_EQUATIONS`, numbered
+as each paper numbers them: ``"18"`` is (18) of that paper), through :func:`cite_paper`.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["LECTURE_EQUATIONS", "CitedEquation", "cite"]
+__all__ = ["LECTURE_EQUATIONS", "PAPER_EQUATIONS", "CitedEquation", "cite", "cite_paper"]
 
 
 @dataclass(frozen=True)
@@ -262,3 +265,48 @@ LECTURE_EQUATIONS: dict[str, CitedEquation] = {
 def cite(*numbers: str) -> tuple[CitedEquation, ...]:
     """The cited equations, in the order given (KeyError for an unknown number)."""
     return tuple(LECTURE_EQUATIONS[n] for n in numbers)
+
+
+PAPER_EQUATIONS: dict[str, dict[str, CitedEquation]] = {
+    # seed 000: 並列回転型倒立振子の製作と安定化制御
+    "parallel": {
+        "10": CitedEquation(
+            "10",
+            r"\tau = -\frac{n^2 K_T K_E}{R_a} \dot{\phi} + \frac{n K_T}{R_a} u",
+            where=(r"t_a = \frac{n^2 K_T K_E}{R_a} \quad t_b = \frac{n K_T}{R_a}",)),
+        "30": CitedEquation(
+            "30",
+            r"M_c = [ B \ AB \ A^2B \cdots A^5B ]"),
+    },
+    # seed 001: スライディングモード制御による倒立振子のロバスト制御
+    "smc": {
+        "8": CitedEquation(
+            "8",
+            r"T = \begin{bmatrix} E_3 & -B_{11}B_{12}^{-1} \\ \mathbf{0}_{1\times3} & 1 "
+            r"\end{bmatrix}"),
+        "14": CitedEquation(
+            "14",
+            r"J = \int_{t_s}^{t} z_1^T Q_{11}^* z_1 + v^T Q_{22} v \, dt",
+            where=(r"Q_{11}^* = Q_{11} - Q_{12}^T Q_{22}^{-1} Q_{12}",)),
+        "15": CitedEquation(
+            "15",
+            r"\dot{z}_1 = \bar{A}_{11}^* z_1 + \bar{A}_{12} v, \ \bar{A}_{11}^* = \bar{A}_{11} "
+            r"- \bar{A}_{12} Q_{22}^{-1} Q_{12}^T"),
+        "18": CitedEquation(
+            "18",
+            r"S = [\bar{A}_{12}^T P + Q_{12}^T \quad Q_{22}]"),
+        "26": CitedEquation(
+            "26",
+            r"u = -(S\bar{B}_1)^{-1}S\bar{A}z - \bar{\rho}\frac{\sigma}{\|\sigma\|}, \ "
+            r"\bar{\rho} > 0"),
+        "29": CitedEquation(
+            "29",
+            r"\frac{\sigma}{\|\sigma\|} \to \frac{\sigma}{\|\sigma\| + \delta}, \ \delta > 0"),
+    },
+}
+"""Paper (``Exercise.paper``) → its equation number → the equation, as the paper prints it."""
+
+
+def cite_paper(paper: str, *numbers: str) -> tuple[CitedEquation, ...]:
+    """A paper's cited equations, in the order given (KeyError for an unknown one)."""
+    return tuple(PAPER_EQUATIONS[paper][n] for n in numbers)
