@@ -17,7 +17,9 @@ import { panelLabel, panelUnit, curveLabel } from "./lab/labels.js";
 import { plotlyText, renderRich } from "./lab/tex.js";
 
 const REF_COLOR = "#333333";
-const PANEL_HEIGHT = { main: 275, calibration: 300 };
+const PANEL_HEIGHT = { main: 275, calibration: 300, surface: 420 };
+// a surface of σ_min spans many decades: coloured by log₁₀, zero clipped to this floor
+const SURFACE_LOG_FLOOR = -12;
 const OTHER_HEIGHT = 165;
 const CURRENT_DASH = { solid: "solid", dashed: "dashdot", dotted: "dot" };
 const BAND_DASH = { solid: "solid", dashed: "dash", dotted: "dot" };
@@ -184,6 +186,8 @@ export class Plots {
     for (const n of names) if (!this.info.has(n)) add("other", n);
     const out = order.map((key) => ({ key, title: key, signals: byPanel.get(key) }));
     if ((this.band || this.detail.kind === "static") && calibrationOf(result)) out.unshift({ key: "calibration", title: "calibration", signals: [], own: true });
+    const surface = surfaceOf(this.detail, result);
+    if (surface) out.unshift({ key: "surface", title: "surface", signals: [], own: true, field: surface.key });
     return out;
   }
 
@@ -271,6 +275,7 @@ export class Plots {
   traces(result, panel) {
     if (this.frequency) return this.frequencyTraces(result, panel);
     if (panel.key === "calibration") return this.calibrationTraces(result);
+    if (panel.key === "surface") return this.surfaceTraces(result);
     const ref = result.reference || null;
     const refSig = this.detail.reference_signal;
     const out = [];
@@ -391,6 +396,41 @@ export class Plots {
     return out;
   }
 
+  /** Labels of a surface's axes (design_info fields x, y, z, zero_x), with units. */
+  surfaceText() {
+    const s = surfaceOf(this.detail, this.lastResult);
+    const f = (s && s.info.fields) || {};
+    const label = (k) => (f[k] ? tr(f[k].label) : k);
+    const axis = (k) => `${label(k)}${f[k] && f[k].unit ? ` [${f[k].unit}]` : ""}`;
+    return { x: axis("x"), y: axis("y"), z: label("z"), zTex: (f.z && f.z.tex) || "", zero: label("zero_x"),
+      xUnit: (f.x && f.x.unit) || "", yUnit: (f.y && f.y.unit) || "" };
+  }
+
+  /** A surface (design kind "surface") as a heatmap of log₁₀ z, its zero set as dots. */
+  surfaceTraces(result) {
+    const s = surfaceOf(this.detail, result);
+    if (!s) return [];
+    const d = s.value;
+    const txt = this.surfaceText();
+    // the symbol of z (its TeX, \sigma_{min} → σ_min) names the colour bar: the label is long
+    const zName = plotlyText(txt.zTex ? txt.zTex.replace(/\\/g, "").replace(/[{}]/g, "") : txt.z);
+    const logZ = d.z.map((row) => row.map((v) => (typeof v === "number" && v > 0 ? Math.max(Math.log10(v), SURFACE_LOG_FLOOR) : SURFACE_LOG_FLOOR)));
+    const at = `${plotlyText(txt.x)} = %{x:.3f}<br>${plotlyText(txt.y)} = %{y:.3f}`;
+    const narrow = isNarrow();
+    const out = [{ type: "heatmap", x: d.x, y: d.y, z: logZ, customdata: d.z, colorscale: "Viridis", zsmooth: false,
+      name: plotlyText(txt.z), legendgroup: "surface", meta: { signal: "surface", role: "current", legend: txt.z }, legendrank: 100,
+      colorbar: { title: { text: `log<sub>10</sub> ${zName}`, side: "right" }, thickness: narrow ? 10 : 14, len: 0.95, x: 1.0, xpad: 4,
+        tickfont: { size: narrow ? 10 : 11 } },
+      hovertemplate: `${at}<br>${zName} = %{customdata:.3g}<extra></extra>` }];
+    if (Array.isArray(d.zero_x) && d.zero_x.length) {
+      out.push({ type: "scatter", mode: "markers", x: d.zero_x, y: d.zero_y, name: plotlyText(txt.zero), legendgroup: "surface-zero",
+        marker: { symbol: "circle", size: narrow ? 3 : 4, color: "#ff4d4d", line: { width: 0 } },
+        meta: { signal: "surface-zero", role: "current", legend: txt.zero }, legendrank: 101,
+        hovertemplate: `${plotlyText(txt.zero)}<br>${at}<extra></extra>` });
+    }
+    return out;
+  }
+
   layout(result, panel, isLast) {
     const narrow = isNarrow();
     let ytitle;
@@ -402,6 +442,10 @@ export class Plots {
       const txt = this.calibrationText();
       ytitle = plotlyText(txt.y);
       xaxis = { title: { text: plotlyText(txt.x) }, zeroline: false };
+    } else if (panel.key === "surface") {
+      const txt = this.surfaceText();
+      ytitle = plotlyText(txt.y);
+      xaxis = { title: { text: plotlyText(txt.x) }, zeroline: false, constrain: "domain" };
     } else {
       const unit = panelUnit(this.detail, panel.title, panel.signals, (n) => (this.info.get(n) || {}).unit);
       ytitle = `${plotlyText(panelLabel(this.detail, panel.title))}${unit ? ` [${unit}]` : ""}`;
@@ -409,7 +453,7 @@ export class Plots {
       xaxis = { title: { text: isLast || (this.band && narrow) ? t("plots.time") : "" }, zeroline: false };
     }
     const shapes = [];
-    if (!this.frequency && panel.key !== "calibration" && result.diverged_at !== null && result.diverged_at !== undefined) {
+    if (!this.frequency && !panel.own && result.diverged_at !== null && result.diverged_at !== undefined) {
       shapes.push({ type: "line", xref: "x", yref: "paper", x0: result.diverged_at, x1: result.diverged_at, y0: 0, y1: 1,
         line: { color: "#c0392b", width: 2, dash: "dot" } });
     }
@@ -437,10 +481,10 @@ export class Plots {
       }
     }
     let height = PANEL_HEIGHT[panel.key] || OTHER_HEIGHT;
-    if (this.band && narrow) height = panel.key === "main" ? 235 : panel.key === "calibration" ? 250 : 165;
+    if (this.band && narrow) height = panel.key === "main" ? 235 : panel.key === "calibration" ? 250 : panel.key === "surface" ? 360 : 165;
     return {
       height,
-      margin: { l: narrow ? 58 : 78, r: narrow ? 8 : 14, t: this.band ? 8 : 26, b: isLast || (this.band && narrow) || panel.key === "calibration" ? 44 : 26 },
+      margin: { l: narrow ? 58 : 78, r: narrow ? 8 : 14, t: this.band ? 8 : 26, b: isLast || (this.band && narrow) || panel.own ? 44 : 26 },
       font: { family: FONT, size: narrow ? 12 : 13 },
       // explicit types and no tick-label overflow check: plotly then neither scans the data
       // for the axis type nor measures every tick label on each redraw
@@ -517,10 +561,25 @@ export class Plots {
       else if (ev["xaxis.autorange"]) upd["xaxis.autorange"] = true;
       if (!Object.keys(upd).length) return;
       this.syncing = true;
-      const others = [...this.divs.entries()].filter(([k, d]) => d !== div && k !== "calibration").map(([, d]) => d);
+      const others = [...this.divs.entries()].filter(([k, d]) => d !== div && k !== "calibration" && k !== "surface").map(([, d]) => d);
       Promise.all(others.map((d) => window.Plotly.relayout(d, upd))).finally(() => { this.syncing = false; });
     });
   }
+}
+
+/**
+ * The first design value of kind "surface" in a run ({x, y, z: [[...]]}, z[i][j] at y[i], x[j]):
+ * {key, value, info}, or null.
+ */
+export function surfaceOf(detail, run) {
+  const d = run && run.design;
+  const info = (detail && detail.design_info) || {};
+  if (!d) return null;
+  for (const [key, entry] of Object.entries(info)) {
+    const v = d[key];
+    if (entry.kind === "surface" && v && Array.isArray(v.x) && Array.isArray(v.y) && Array.isArray(v.z)) return { key, value: v, info: entry };
+  }
+  return null;
 }
 
 /**

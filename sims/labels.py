@@ -149,6 +149,7 @@ METHODS: dict[str, Text] = {
     "linearization": Text("非線形補償による線形化制御", "feedback linearization"),
     "sliding_mode": Text("スライディングモード制御", "sliding-mode control"),
     "filter": Text("フィルタの周波数特性", "filter frequency response"),
+    "controllability": Text("可制御性の解析", "controllability analysis"),
 }
 
 #: the ``plant`` tag of a scenario
@@ -192,7 +193,7 @@ DEAD_TIME_CHOICES: dict[str, Text] = {
 
 #: what a design entry is, for the page to draw it
 DESIGN_KINDS = ("scalar", "int", "vector", "matrix", "complex_list", "transfer_function",
-                "group", "curve", "notes")
+                "group", "curve", "surface", "notes")
 #: ``unit`` of a :class:`DesignLabel` that is the unit of the parameter of the same name
 PARAM_UNIT = None
 
@@ -214,8 +215,9 @@ class DesignLabel:
     kind : str
         One of :data:`DESIGN_KINDS`: ``complex_list`` is ``[[re, im], ...]``,
         ``transfer_function`` ``{"num", "den"}`` (descending powers of s), ``group`` a
-        dict whose members ``fields`` labels, ``curve`` a dict of arrays to plot, ``notes``
-        ``{key: text}``.
+        dict whose members ``fields`` labels, ``curve`` a dict of arrays to plot, ``surface``
+        ``{"x", "y", "z"}`` drawn as a heatmap (``z[i][j]`` at ``y[i]``, ``x[j]``; its
+        ``fields`` label the three axes), ``notes`` ``{key: text}``.
     simulated : bool
         Measured on the simulated run (identified, fitted, an overshoot), not designed:
         it describes the response and means nothing when the run is unstable.
@@ -224,7 +226,7 @@ class DesignLabel:
     instead : tuple of str
         The design keys the page shows in its place.
     fields : mapping
-        Labels of the members of a ``group`` or ``curve``.
+        Labels of the members of a ``group``, ``curve`` or ``surface``.
     unit_param : str
         The parameter whose unit :data:`PARAM_UNIT` takes (the key itself by default).
     present_when : Text, optional

@@ -162,3 +162,71 @@ def test_the_pseudo_differentiator_is_44() -> None:
     for k in range(400):
         ctrl.step(s, ctrl.params, np.array([k * 0.001, 0.0, 0.0]), np.zeros(1), 0.0, u, log)
     assert log[0] == pytest.approx(1.0, rel=0.05)
+
+
+# ------------------------------------------------------------------ Fig. 10
+
+def _fig10(assumption: str) -> dict:
+    return sims.run("parallel-fig10", {"assumption": assumption}).to_dict()["design"]
+
+
+def _pbh_sv(params: pp.ParallelParams, lam: float) -> float:
+    """Smallest singular value of [A − λI, B] (zero: the mode λ is uncontrollable)."""
+    A, B = pp.linearization(params)
+    return float(np.linalg.svd(np.hstack([A - lam * np.eye(6), B]), compute_uv=False)[-1])
+
+
+def test_fig10_the_papers_claim_holds_for_identical_rods() -> None:
+    d = _fig10("identical")
+    assert d["diagonal_max_ratio"] <= parallel.VANISHING_RATIO  # zero on l_p1 = l_p2
+    z = np.array(d["sv_map"]["z"])
+    assert z.shape == (parallel.MAP_RESOLUTION, parallel.MAP_RESOLUTION)
+    off = ~np.eye(len(z), dtype=bool)
+    assert np.median(z[off]) > 1e5 * np.diag(z).max()
+    # the short rods' second zero curve (the fact's known gap): real, and only there
+    zx, zy = np.array(d["sv_map"]["zero_x"]), np.array(d["sv_map"]["zero_y"])
+    unequal = np.abs(zx - zy) > 1e-9
+    assert d["off_diagonal_zero_count"] == unequal.sum() > 0
+    longest = max(zx[unequal].max(), zy[unequal].max())
+    assert longest < 0.08
+    assert parallel._SHORT_RODS_CM == pytest.approx(200 * longest)
+
+
+@pytest.mark.parametrize("assumption", pp.LENGTH_ASSUMPTIONS)
+def test_fig10_sigma_vanishes_exactly_where_the_pendulums_share_a_root(assumption) -> None:
+    """The red dots: σ_min(M_c) ≈ 0 there, and PBH says the shared root is the lost mode."""
+    lengths = np.linspace(*parallel.L_P_RANGE, parallel.MAP_RESOLUTION)
+    points = pd.shared_root_points(lengths, assumption)
+    assert len(points) > 20
+    median = np.median(pd.controllability_map(lengths[::3], assumption))
+    for l1, l2 in points[:: max(1, len(points) // 12)]:
+        params = pp.with_lengths(pp.TABLE5, l1, l2, assumption)
+        assert pd.smallest_singular_value(params) < parallel.VANISHING_RATIO * median
+        p1, p2 = pd.pendulum_polynomials(params)
+        shared = min(np.roots(p1), key=lambda r: abs(np.polyval(p2, r)))
+        assert abs(np.polyval(p2, shared)) < 1e-9 * np.abs(p2).max() * max(1, shared**2)
+        assert _pbh_sv(params, float(shared)) < 1e-6 * _pbh_sv(params, float(shared) + 1)
+    # and away from them it is not small
+    far = pp.with_lengths(pp.TABLE5, 0.08, 0.19, "scaled")
+    assert pd.smallest_singular_value(far) > 0.5 * median
+
+
+def test_fig10_unequal_friction_dips_on_the_diagonal_without_vanishing() -> None:
+    d = _fig10("scaled")
+    assert parallel.VANISHING_RATIO * 1e3 < d["diagonal_min_ratio"] < 0.1
+    zx, zy = np.array(d["sv_map"]["zero_x"]), np.array(d["sv_map"]["zero_y"])
+    assert np.all(np.abs(zx - zy) > 1e-4)  # the zero curves sit beside the diagonal
+    assert np.median(np.abs(zx - zy)) < 0.02
+
+
+def test_fig10_table5_inertias_do_not_dip_on_the_diagonal() -> None:
+    d = _fig10("table5")
+    assert d["diagonal_min_ratio"] > 0.5
+    zx, zy = np.array(d["sv_map"]["zero_x"]), np.array(d["sv_map"]["zero_y"])
+    assert len(zx) and np.abs(zx - zy).min() > 0.04  # zeros only far from the diagonal
+
+
+def test_fig10_names_the_field_of_an_empty_grid() -> None:
+    with pytest.raises(sims.ParamError) as err:
+        sims.run("parallel-fig10", {"l_min": 0.2, "l_max": 0.1})
+    assert err.value.errors[0]["field"] == "l_max" and "l_min" in str(err.value)

@@ -287,7 +287,7 @@ def test_every_design_key_has_a_label(sid: str, reached: dict[str, dict[str, Any
             assert_texts(where, entry["reason"])
             assert set(entry.get("instead", ())) <= set(info), where
         members = produced.get(key, set())
-        if entry["kind"] in ("group", "curve") and not entry.get("hidden"):
+        if entry["kind"] in ("group", "curve", "surface") and not entry.get("hidden"):
             assert members <= set(entry["fields"]), (where, members)
             for name, sub in entry["fields"].items():
                 assert_texts(f"{where}.{name}", sub["label"])

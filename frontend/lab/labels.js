@@ -130,7 +130,7 @@ export function designUnit(detail, key) {
 /** Whether a design value is shown in the table. */
 export function designHidden(detail, key, value) {
   const info = detail && detail.design_info && detail.design_info[key];
-  if (info) return !!info.hidden || info.kind === "curve"; // a curve is drawn, not tabled
+  if (info) return !!info.hidden || info.kind === "curve" || info.kind === "surface"; // drawn, not tabled
   if (key.endsWith("_i18n")) return true; // shown through the English key's row
   if (key === "samples" || key === "calibration_curve") return true;
   // a raw record (an object of long arrays) is not a design value to read

@@ -91,6 +91,40 @@ class ParallelParams:
 TABLE5 = ParallelParams()
 
 
+#: linear density of the rods [kg/m]: table 5's 20 cm rod (0.03 kg; its 35 cm rod gives 0.151)
+ROD_DENSITY = TABLE5.m_p1 / (2 * TABLE5.l_p1)
+#: how the pendulums change with their lengths (Fig. 10): see :func:`with_lengths`
+LENGTH_ASSUMPTIONS = ("identical", "scaled", "table5")
+
+
+def uniform_rod(l_p: float) -> tuple[float, float]:
+    """Mass and inertia about the centre of mass of a uniform rod of length ``2 l_p``."""
+    m = ROD_DENSITY * 2 * l_p
+    return m, m * (2 * l_p) ** 2 / 12
+
+
+def with_lengths(params: ParallelParams, l_p1: float, l_p2: float, assumption: str
+                 ) -> ParallelParams:
+    """``params`` with pendulums whose centres of mass are ``l_p1``, ``l_p2`` from the pivots.
+
+    ``assumption`` says what else changes with the length:
+
+    - ``"identical"``: both are uniform rods of :data:`ROD_DENSITY` with the same friction
+      (``b_p2 = b_p1``): at ``l_p1 = l_p2`` they are the same pendulum;
+    - ``"scaled"``: uniform rods, each keeping its own friction of table 5;
+    - ``"table5"``: masses and inertias (about the centres of mass) fixed at table 5's.
+    """
+    if assumption == "table5":
+        return replace(params, l_p1=l_p1, l_p2=l_p2)
+    (m1, J1), (m2, J2) = uniform_rod(l_p1), uniform_rod(l_p2)
+    out = replace(params, l_p1=l_p1, l_p2=l_p2, m_p1=m1, m_p2=m2, J_p1=J1, J_p2=J2)
+    if assumption == "identical":
+        return replace(out, b_p2=params.b_p1)
+    if assumption == "scaled":
+        return out
+    raise ValueError(f"assumption {assumption!r} not in {LENGTH_ASSUMPTIONS}")
+
+
 def with_pivot_inertias(params: ParallelParams, r9: float, r10: float) -> ParallelParams:
     """``params`` whose pendulums have the inertias ``r_9``, ``r_10`` about their pivots."""
     return replace(params, J_p1=r9 - params.m_p1 * params.l_p1**2,

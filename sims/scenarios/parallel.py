@@ -1,10 +1,12 @@
-"""Seed 000: the parallel rotary inverted pendulum under LQR (Figs. 11–16).
+"""Seed 000: the parallel rotary inverted pendulum: controllability (Fig. 10), LQR (Figs. 11–16).
 
 Plant: :mod:`sims.plants.parallel_rotary`, the nonlinear model (11) with table 5's
 parameters; the LQR (34) designed on its linearization (14) with
 ``Q = diag(5, 10, 10, 1, 5, 5)``, ``R = 8`` (35); ``|u| ≤ 15`` V (sec. 5.4); from
 ``x(0) = [0, 10°, 10°, 0, 0, 0]``. Δt = 1 ms (sec. 5.5).
 
+- ``parallel-fig10``: ``σ_min`` of the controllability matrix (30) over ``(l_p1, l_p2)``,
+  under three readings of what else changes with a pendulum's length;
 - ``parallel-fig11`` (Figs. 11, 12): the law on the true state;
 - ``parallel-fig13`` (Figs. 13–16): the velocities from the observer (40) of the dual LQR,
   ``x̂(0) = 0``. The paper gives no ``Q_o``, ``R_o``: ``Q_o = 100 I``, ``R_o = I`` (ASSUMED)
@@ -29,10 +31,10 @@ from ..design.result import Design
 from ..design.state_feedback import DesignError
 from ..engine import SimResult
 from ..labels import design
-from ..params import Param, Text
+from ..params import Param, ParamError, Text
 from ..plants import parallel_rotary as pp
 from ..references import ReferenceSpec
-from .base import Criterion, Fact, Scenario, Setup, Signal, float_param
+from .base import Criterion, Fact, Scenario, Setup, Signal, StaticData, float_param
 from .ch7 import design_error
 
 DT = 0.001  # s, sec. 5.5, 6
@@ -320,4 +322,179 @@ PARALLEL_FIG13 = Scenario(
     input_signal="u", design_keys=OBSERVER_KEYS, design_labels=DESIGN_LABELS,
     panel_labels=PANELS)
 
-SCENARIOS = (PARALLEL_FIG11, PARALLEL_FIG13)
+# ------------------------------------------------------------------ Fig. 10
+
+#: the rods of sec. 2: 10 cm to 40 cm long, the centre of mass at half the length
+L_P_RANGE = (0.05, 0.20)  # m
+MAP_RESOLUTION = 31  # grid points per axis (the diagonal l_p1 = l_p2 is on the grid)
+#: "σ の最小成分が 0": zero to the rounding of the linearization, relative to the median
+VANISHING_RATIO = 1e-6
+
+
+def map_summary(lengths: np.ndarray, Z: np.ndarray) -> dict[str, float]:
+    """Fig. 10's claims as numbers: ``σ_min`` on and off the diagonal ``l_p1 = l_p2``,
+    relative to the map's median (so they do not depend on the scale of ``M_c``)."""
+    median = float(np.median(Z))
+    diagonal = np.diag(Z)
+    off = Z[~np.eye(len(lengths), dtype=bool)]
+    return {"sv_min_median": median,
+            "diagonal_max_ratio": float(diagonal.max() / median),
+            "diagonal_min_ratio": float(diagonal.min() / median),
+            "off_diagonal_min_ratio": float(off.min() / median)}
+
+
+def _off_diagonal(points: np.ndarray) -> np.ndarray:
+    return points[np.abs(points[:, 0] - points[:, 1]) > 1e-9]
+
+
+# the short rods' second zero curve under the default assumption, for the known gap
+_SHORT_RODS_CM = 200 * _off_diagonal(pd.shared_root_points(
+    np.linspace(*L_P_RANGE, MAP_RESOLUTION), "identical")).max()
+_SHORT_RODS_GAP = Text(
+    "双子 (長さによらず同じ摩擦の一様な棒) では、全長が約 "
+    f"{_SHORT_RODS_CM:.0f} cm より短い振子どうしの異なる長さの組にも、減衰の速い方の特性根"
+    "が一致する曲線があり、そこでも σ_min = 0 になる (図の左下の赤い点): 摩擦は同じでも慣性"
+    "モーメントが長さとともに急に小さくなるので、短い振子ではこの根が長さについて単調でない。"
+    "論文の図はこの隅を分解していないか、振子ごとの摩擦が違う。",
+    "In the twin (uniform rods with the same friction at every length) pendulums shorter "
+    f"than about {_SHORT_RODS_CM:.0f} cm in total also share their fast-decaying "
+    "characteristic root at unequal lengths, so σ_min = 0 on a second curve (the red dots "
+    "at the lower left): with the same friction the inertia falls steeply with the length, "
+    "and this root is not monotonic in the length of a short pendulum. The paper's figure "
+    "either does not resolve this corner or its rods' frictions differ.")
+
+
+def _build_fig10(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+                 ) -> StaticData:
+    lo, hi = values["l_min"], values["l_max"]
+    if not lo < hi:
+        raise ParamError([{
+            "loc": ["params", "l_max"], "field": "l_max", "value": hi,
+            "msg": f"params.l_max: {hi!r} must exceed params.l_min = {lo!r}",
+            "allowed": {"min": lo, "max": 0.5, "unit": "m", "when": "l_min < l_max"}}])
+    lengths = np.linspace(lo, hi, values["resolution"])
+    Z = pd.controllability_map(lengths, values["assumption"])
+    zero = pd.shared_root_points(lengths, values["assumption"])
+    return StaticData(Design(gains={}, extra={
+        "sv_map": {"x": lengths.tolist(), "y": lengths.tolist(), "z": Z.tolist(),
+                   "zero_x": zero[:, 0].tolist(), "zero_y": zero[:, 1].tolist()},
+        **map_summary(lengths, Z), "off_diagonal_zero_count": len(_off_diagonal(zero))}))
+
+
+_ASSUMPTION_LABELS = {
+    "identical": Text("同じ材料の一様な棒で摩擦も同じ (l_p1 = l_p2 で同じ振子)",
+                      "uniform rods of one material with the same friction (the same "
+                      "pendulum at l_p1 = l_p2)"),
+    "scaled": Text("一様な棒だが摩擦は表 5 の b_p1, b_p2 のまま",
+                   "uniform rods, each keeping its friction b_p1, b_p2 of table 5"),
+    "table5": Text("質量と重心まわりの慣性モーメントは表 5 のまま (長さだけ変える)",
+                   "table 5's masses and inertias about the centres of mass (only the "
+                   "lengths change)"),
+}
+_SV_FIELDS = {
+    "x": design("振子 1 の支点から重心までの長さ l_p1", "pivot to centre of mass of "
+                "pendulum 1, l_p1", "m"),
+    "y": design("振子 2 の支点から重心までの長さ l_p2", "pivot to centre of mass of "
+                "pendulum 2, l_p2", "m"),
+    "z": design("可制御性行列 (30) の最小特異値 σ_min", "smallest singular value σ_min of "
+                "the controllability matrix (30)", "", "\\sigma_{min}"),
+    "zero_x": design("σ_min = 0 となる長さ (二つの振子が特性根を共有する)",
+                     "lengths where σ_min = 0 (the pendulums share a characteristic root)",
+                     "m"),
+    "zero_y": design("σ_min = 0 となる長さ (二つの振子が特性根を共有する)",
+                     "lengths where σ_min = 0 (the pendulums share a characteristic root)",
+                     "m"),
+}
+
+PARALLEL_FIG10 = Scenario(
+    id="parallel-fig10", figures=("parallel-fig10",), chapter=None, plant="parallel_rotary",
+    method="controllability",
+    title=Text("振子の長さと可制御性 (可制御性行列の最小特異値)",
+               "Pendulum lengths and controllability (smallest singular value of the "
+               "controllability matrix)"),
+    description=Text(
+        "線形化したモデル (14) の可制御性行列 M_c = [B, AB, …, A⁵B] (30) の最小特異値を、"
+        "二つの振子の支点から重心までの長さ l_p1, l_p2 (全長 10〜40 cm の振子) の格子で"
+        "求める (色は常用対数)。(14) は長さごとに非線形モデルから計算する。入力はアームに"
+        "しか入らないので、σ_min が 0 になるのは、アームを止めたときの二つの振子の特性方程式 "
+        "r λ² + b λ − r_7 = 0 が根を共有する長さの組に限る (PBH の判定): 赤い点はその組を"
+        "計算したもの。論文は l_p1 = l_p2 で 0 になると述べるが、それは二つの振子が同じ長さで"
+        "固有振動数も減衰も等しいときだけ成り立つ。同じ材料の一様な棒で摩擦も同じなら、同じ"
+        "長さで同じ振子になり 0 になる (既定)。一様な棒でも摩擦が表 5 の b_p1 ≠ b_p2 のまま"
+        "なら、同じ長さで固有振動数は一致するが減衰が違うので、対角線上では下がるが 0 には"
+        "ならず、0 になる曲線は対角線の脇にずれる。表 5 の質量と慣性モーメントのまま長さだけ"
+        "変えると、同じ長さでも固有振動数が違うので対角線上では下がらず、根が一致する離れた"
+        "曲線の上で 0 になる。棒の線密度は表 5 の 20 cm の振子 (0.03 kg) から 0.15 kg/m と"
+        "した (仮定)。",
+        "The smallest singular value of the controllability matrix M_c = [B, AB, …, A⁵B] "
+        "(30) of the linearization (14), on a grid of the pendulums' pivot-to-centre-of-"
+        "mass lengths l_p1, l_p2 (rods 10–40 cm long), coloured by its logarithm; (14) is "
+        "computed from the nonlinear model at each point. The input drives the arm alone, "
+        "so σ_min vanishes exactly where the two pendulums on an arm held still share a "
+        "root of their characteristic equations r λ² + b λ − r_7 = 0 (the PBH test): the "
+        "red dots are those pairs, computed. The paper says σ_min vanishes at "
+        "l_p1 = l_p2; that holds only when equal lengths make the pendulums equal in "
+        "natural frequency and in damping. Uniform rods of one material with the same "
+        "friction are the same pendulum at equal lengths: σ_min = 0 on the diagonal (the "
+        "default). Uniform rods keeping table 5's frictions b_p1 ≠ b_p2 have equal natural "
+        "frequencies at equal lengths but different damping: σ_min dips along the diagonal "
+        "without vanishing, and the zero curves move beside it. With table 5's masses and "
+        "inertias and only the lengths changed, the frequencies differ at equal lengths: "
+        "no dip on the diagonal, the zeros lie on curves far from it. The rods' linear "
+        "density is 0.15 kg/m, from table 5's 20 cm rod (0.03 kg) (assumed)."),
+    params=(
+        Param("assumption", "identical", kind="choice", choices=pp.LENGTH_ASSUMPTIONS,
+              label=Text("長さとともに変わる振子のパラメータ",
+                         "what changes with a pendulum's length"),
+              source="sec. 5.1.2, table 5", choice_labels=_ASSUMPTION_LABELS),
+        float_param("l_min", L_P_RANGE[0], 0.01, 0.5, "m", "格子の最小の長さ",
+                    "shortest length of the grid", "sec. 2: 10 cm rods"),
+        float_param("l_max", L_P_RANGE[1], 0.01, 0.5, "m", "格子の最大の長さ",
+                    "longest length of the grid", "sec. 2: 40 cm rods"),
+        Param("resolution", MAP_RESOLUTION, 5, 61, "", Text("各軸の格子点の数",
+                                                            "grid points per axis"),
+              kind="int", source="assumed"),
+    ),
+    plant_params=(), signals=(), dt=DT, duration=0.0, build=_build_fig10, kind="static",
+    facts=(
+        Fact("vanishes_on_diagonal", Text(
+            "l_p1 と l_p2 が同じ長さになったとき Σ の最小成分が 0 となる",
+            "when l_p1 and l_p2 are equal the smallest entry of Σ is 0"),
+            "sec. 5.1.2, Fig. 10", "design.diagonal_max_ratio", criterion=Criterion(
+                "<=", VANISHING_RATIO, Text(
+                    f"基準: 対角線上の最大の σ_min ≤ 中央値の {VANISHING_RATIO:g} 倍 "
+                    "(同じ材料の棒で摩擦も同じとき)",
+                    f"criterion: the largest σ_min on the diagonal ≤ {VANISHING_RATIO:g} "
+                    "× the median (rods of one material with the same friction)"))),
+        Fact("controllable_elsewhere", Text(
+            "それ以外では対角成分が非 0 であるため可制御",
+            "elsewhere the entries are nonzero: controllable"), "sec. 5.1.2, Fig. 10",
+            "design.off_diagonal_zero_count", criterion=Criterion("<=", 0.0, Text(
+                "基準: 対角線の外に σ_min = 0 となる長さの組 (特性根の共有) がない",
+                "criterion: no pair of lengths off the diagonal where σ_min = 0 (a shared "
+                "characteristic root)")), known_gap=_SHORT_RODS_GAP),
+    ),
+    design_keys=("sv_map", "sv_min_median", "diagonal_max_ratio", "diagonal_min_ratio",
+                 "off_diagonal_min_ratio", "off_diagonal_zero_count"),
+    design_labels={
+        "sv_map": design("可制御性行列 (30) の最小特異値 σ_min (図 10)",
+                         "smallest singular value σ_min of the controllability matrix (30) "
+                         "(Fig. 10)", "", "", "surface", fields=_SV_FIELDS),
+        "sv_min_median": design("格子全体の σ_min の中央値", "median σ_min over the grid",
+                                "", ""),
+        "diagonal_max_ratio": design("対角線 l_p1 = l_p2 上の最大の σ_min (中央値との比)",
+                                     "largest σ_min on the diagonal l_p1 = l_p2 (ratio to "
+                                     "the median)", "", ""),
+        "diagonal_min_ratio": design("対角線 l_p1 = l_p2 上の最小の σ_min (中央値との比)",
+                                     "smallest σ_min on the diagonal l_p1 = l_p2 (ratio to "
+                                     "the median)", "", ""),
+        "off_diagonal_min_ratio": design("対角線の外の格子点で最小の σ_min (中央値との比)",
+                                         "smallest σ_min at the grid points off the "
+                                         "diagonal (ratio to the median)", "", ""),
+        "off_diagonal_zero_count": design(
+            "対角線の外で σ_min = 0 となる点の数 (赤い点、細かい格子で探す)",
+            "points off the diagonal where σ_min = 0 (the red dots, sought on a finer grid)",
+            "", "", "int"),
+    })
+
+SCENARIOS = (PARALLEL_FIG10, PARALLEL_FIG11, PARALLEL_FIG13)
