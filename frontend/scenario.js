@@ -684,6 +684,8 @@ function polyTex(coefs) {
 
 function designValue(key, v, unit, run) {
   if (v === undefined) return h("span", { class: "none" }, "—");
+  const kind = ((state.detail && state.detail.design_info) || {})[key]?.kind;
+  if (kind === "int" && Number.isInteger(v)) return h("span", {}, String(v)); // a count, not 13.0
   if ((key.endsWith("poles") || key === "zeros" || key.endsWith("_zeros")) && Array.isArray(v) && v.every((p) => Array.isArray(p) && p.length === 2)) {
     const items = fmtPoles(v, key.startsWith("sampled") ? 5 : 3);
     return h("span", { class: "poles" }, ...items.map((p, i) => h("span", { class: "pole" }, p + (i < items.length - 1 ? "," : ""))));

@@ -314,12 +314,19 @@ def _run_validated(scenario: Scenario, values: dict[str, Any], plant_values: dic
         named.get(scenario.input_signal), setup.saturation_limit, sim.diverged_at,
         design_stable, setup.disturbance_at,
     )
+    values_m, notes, messages, steps = met.values, met.notes, met.messages, met.steps
+    if scenario.metric_keys is not None:  # a record that is no step response (sec. 4)
+        keep = set(scenario.metric_keys) | {"stable"}
+        values_m = {k: v for k, v in values_m.items() if k in keep}
+        notes = {k: v for k, v in notes.items() if k in keep}
+        messages = {k: v for k, v in messages.items() if k in keep}
+        steps = steps if "rise_time" in keep else []
     idx = _decimate(len(sim.t), max_points) if max_points else np.arange(len(sim.t))
     return RunResult(
         scenario=scenario.id, params=values, plant=plant_values, duration=duration,
         design=design, t=sim.t[idx], signals={k: np.asarray(v)[idx] for k, v in named.items()},
-        metrics=met.values, metric_notes=met.notes, metric_messages=met.messages,
-        steps=met.steps, diverged_at=sim.diverged_at, frequency=setup.frequency,
+        metrics=values_m, metric_notes=notes, metric_messages=messages,
+        steps=steps, diverged_at=sim.diverged_at, frequency=setup.frequency,
         declared=tuple(sig.name for sig in scenario.signals),
     )
 

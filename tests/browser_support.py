@@ -28,7 +28,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
                  "--disable-component-update", "--disable-sync", "--no-first-run",
                  "--disable-quic"]
 VIEWPORT = {"width": 1366, "height": 768}
-STARTUP_TIMEOUT = 90.0  # s
+STARTUP_TIMEOUT = 240.0  # s: a cold numba cache compiles every scenario's kernels first
 RESULT_TIMEOUT = 60_000  # ms
 
 # In CI (CI=true) a missing Chromium is a failure, not a skip: .ci/run installs it.

@@ -358,3 +358,36 @@ def test_the_rotary_pendulums_are_drawn_from_the_run(browser, server, sid, scree
     assert not page.js_errors, page.js_errors
     page.screenshot(path=str(ARTIFACTS / f"rotary-{sid}-{screen}-{lang}.png"), full_page=True)
     page.context.close()
+
+
+@pytest.mark.parametrize("screen, lang", [("phone", "ja"), ("desktop", "en")])
+def test_the_controllability_map_is_a_heatmap(browser, server, screen, lang) -> None:
+    """parallel-fig10: σ_min over (l_p1, l_p2) as a heatmap with the computed zero set;
+    another reading of the rods redraws it, the zeros leaving the diagonal."""
+    page = open_page(browser, server, "/scenario.html?id=parallel-fig10", screen, lang)
+    seq = _wait_ready(page)
+    plot = "[data-testid=plot-surface]"
+    assert page.locator(plot).is_visible()
+
+    def traces() -> dict:
+        return page.locator(plot).evaluate(
+            "(el) => ({types: el.data.map((t) => t.type), n: el.data[0].z.length,"
+            " zx: el.data[1].x, zy: el.data[1].y, bar: el.data[0].colorbar.title.text,"
+            " xt: el.layout.xaxis.title.text})")
+
+    first = traces()
+    assert first["types"] == ["heatmap", "scatter"] and first["n"] == 31
+    assert "log<sub>10</sub> σ<sub>min</sub>" == first["bar"]
+    assert ("振子 1" if lang == "ja" else "pendulum 1") in first["xt"]
+    assert max(abs(a - b) for a, b in zip(first["zx"], first["zy"], strict=True)) < 0.02
+    # the map is drawn, not tabled: no raw rows of numbers on the page
+    body = page.inner_text("main") if page.locator("main").count() else page.inner_text("body")
+    assert not RAW_ARRAY.search(body)
+    page.select_option("[data-testid=param-assumption]", "table5")
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    moved = traces()
+    assert min(abs(a - b) for a, b in zip(moved["zx"], moved["zy"], strict=True)) > 0.04
+    assert not no_horizontal_overflow(page)
+    assert not page.js_errors, page.js_errors
+    page.screenshot(path=str(ARTIFACTS / f"parallel-fig10-{screen}-{lang}.png"), full_page=True)
+    page.context.close()

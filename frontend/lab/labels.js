@@ -208,7 +208,9 @@ export function methodLabel(detail) {
 // ---------------------------------------------------------------- sources
 
 const SOURCE_JA = [
-  [/\bfigs?\. /g, "図 "],
+  [/\b[fF]igs?\. /g, "図 "],
+  [/\bsecs?\. (\d+(?:\.\d+)*)/g, "$1 節"],
+  [/\btables? (\d+)/g, "表 $1"],
   [/\bch\. (\d+)\.(\d+)/g, "$1.$2 節"],
   [/\bch\. (\d+)/g, "第 $1 章"],
   [/\bex\. (\d+)/g, "演習 $1"],
@@ -218,6 +220,7 @@ const SOURCE_JA = [
   [/ footnote (\d+)/g, " 脚注 $1"],
   [/ note (\d+)/g, " 注 $1"],
   [/^assumed: /, "仮定: "],
+  [/^assumed$/, "仮定"],
   [/ not in the text/, " は本文にない"],
   [/compensated by /g, "補正 "],
   [/max error ≈ /g, "最大誤差 ≈ "],

@@ -208,3 +208,37 @@ def parallel_rotary(params: ParallelParams = TABLE5, linear: bool = False,
         np.array([1e3, FALLEN_ANGLE, FALLEN_ANGLE, 1e4, 1e4, 1e4]),
         ("phi", "theta_1", "theta_2", "phi_dot", "theta_1_dot", "theta_2_dot"), ("u",),
         ("phi", "theta_1", "theta_2", "phi_dot", "theta_1_dot", "theta_2_dot"))
+
+
+# ------------------------------------------------- the identification experiments (sec. 4)
+
+
+def arm_alone(J_a: float, b_a: float, params: ParallelParams = TABLE5) -> PlantModel:
+    """The arm with its pendulums removed, (15) with the motor (10):
+    ``J_a φ̈ = −(b_a + t_a) φ̇ + t_b u`` (state ``[φ, φ̇]``, output ``φ``)."""
+    from .lti import lti
+
+    return lti([[0.0, 1.0], [0.0, -(b_a + params.t_a) / J_a]], [[0.0], [params.t_b / J_a]],
+               [[1.0, 0.0]], name="parallel_arm", state_names=("phi", "phi_dot"),
+               input_names=("u",), output_names=("phi",), divergence_limit=1e4)
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def free_pendulum_rhs(x, u, p, dx):
+    # (20): r_9 θ̈ − r_7 sin θ + b_p θ̇ = 0, p = [r_9, r_7, b_p]
+    dx[0] = x[1]
+    dx[1] = (p[1] * math.sin(x[0]) - p[2] * x[1]) / p[0]
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def angle_output(x, u, p, y):
+    y[0] = x[0]
+
+
+def free_pendulum(r_9: float, r_7: float, b_p: float, theta0: float) -> PlantModel:
+    """A pendulum on a pivot held still, released at rest from ``θ(0) = theta0`` (from
+    upright), (20)."""
+    return PlantModel(
+        "parallel_pendulum", free_pendulum_rhs, angle_output, np.array([r_9, r_7, b_p]),
+        np.array([theta0, 0.0]), False, None, None, 1, np.array([1e3, 1e4]),
+        ("theta", "theta_dot"), ("u",), ("theta",))

@@ -11,7 +11,7 @@ import importlib
 from .base import Scenario
 
 _MODULES = ("ch1", "ch2", "ch3", "ch4", "ch5", "ch6", "ch7", "ch8", "ch9", "ch10", "ch11",
-            "ch12", "ch13", "ch14", "ch15", "ch16", "smc", "parallel")
+            "ch12", "ch13", "ch14", "ch15", "ch16", "smc", "parallel", "parallel_ident")
 _REGISTRY: dict[str, Scenario] = {}
 _ALIASES: dict[str, str] = {}
 

@@ -38,7 +38,8 @@ RELATIONS = ("≈", "<=", ">=", "<", ">", "∋")
 #: relations that are bounds (no tolerance: the bound is the number itself)
 BOUNDS = ("<=", ">=", "<", ">")
 #: a number printed in ``printed_unit`` times this is in the fact's ``unit``
-UNIT_SCALE = {("mm", "m"): 1e-3, ("cm", "m"): 1e-2}
+UNIT_SCALE = {("mm", "m"): 1e-3, ("cm", "m"): 1e-2, ("×10⁻³ kg·m²", "kg·m²"): 1e-3,
+              ("×10⁻² N·m·s/rad", "N·m·s/rad"): 1e-2}
 
 
 def printed_number(printed: str) -> float:
