@@ -535,9 +535,12 @@ function paintScenarioLinks() {
   sim.href = `scenario.html?id=${encodeURIComponent(d.id)}`;
   sim.textContent = t("hw.link.scenario", { fig: figName(d.id) });
   const ex = $("open-exercises");
-  ex.hidden = typeof d.chapter !== "number";
-  ex.href = `exercises.html?chapter=${d.chapter}&from=${encodeURIComponent(d.id)}`;
-  ex.textContent = t("hw.link.exercises", { n: d.chapter });
+  // a paper's scenarios (parallel-…, smc-…) have no chapter: their paper's exercises
+  const paper = typeof d.chapter === "number" ? null : (/^(parallel|smc)-/.exec(d.id) || [])[1];
+  ex.hidden = typeof d.chapter !== "number" && !paper;
+  ex.href = paper ? `exercises.html?paper=${paper}&from=${encodeURIComponent(d.id)}#paper-${paper}`
+    : `exercises.html?chapter=${d.chapter}&from=${encodeURIComponent(d.id)}`;
+  ex.textContent = paper ? t("hw.link.paperExercises") : t("hw.link.exercises", { n: d.chapter });
 }
 
 function controlFor(loc, field) {

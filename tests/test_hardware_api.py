@@ -9,6 +9,7 @@ virtual devices wherever the property does not depend on wall time.
 from __future__ import annotations
 
 import dataclasses
+import math
 import shutil
 import sys
 import time
@@ -19,6 +20,7 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+import sims
 from hardware import protocol as pr
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("make") is None,
@@ -543,6 +545,33 @@ def test_60s_run_no_sequence_gap(client: TestClient) -> None:
         meta = _wait(lambda: _ended(client, run))
         assert meta["status"] == "completed" and meta["lost_frames"] == 0
         assert meta["n_samples"] == 60001
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_parallel_fig13_end_to_end(client: TestClient) -> None:
+    """Seed 000's LQR with its dual-LQR observer (40)–(43) on virtual:parallel: the
+    firmware estimates the velocities from the three encoders. From the apparatus's 10°
+    the twin falls (the scenario's known gap): the firmware's state limit stops the run
+    as the first pendulum passes 90°, at the sample where the simulation diverges, and
+    every sample until then is recorded and equals the simulation."""
+    dev, lease = _connect(client, port="virtual:parallel")
+    try:
+        assert _svc(client).devices[dev].hello.apparatus == "parallel"
+        run = _run(client, dev, lease, duration=5.0, scenario="parallel-fig13")
+        meta = _wait(lambda: _ended(client, run), timeout=60)
+        assert (meta["status"], meta["end_reason"]) == ("aborted", "fault:state_limit"), meta
+        assert (meta["lost_frames"], meta["gap_flags"]) == (0, 0) and meta["n_y"] == 3
+        sim = sims.run("parallel-fig13", duration=5.0)
+        assert sim.diverged_at is not None
+        assert meta["n_samples"] == round(sim.diverged_at / 0.001)
+        assert abs(meta["faults"][0]["value"]) > math.pi / 2
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=6000").json()
+        assert detail["signal_map"] == {"y": "phi", "y1": "theta_1", "y2": "theta_2",
+                                        "u": "u", "r": "r"}
+        _assert_recorded_is_simulated(detail, {"y": "phi", "y1": "theta_1", "y2": "theta_2",
+                                               "u": "u"})
+        assert abs(detail["signals"]["y1"][0] - math.radians(10)) < 1e-6
     finally:
         _disconnect(client, dev, lease)
 

@@ -207,7 +207,7 @@ PARALLEL_FIG6 = Scenario(
     description=Text(
         "振子を外したアームに正弦波の電圧 u = sin 2πft を加え、角度 φ だけを測る (4.3.1 節)。"
         "φ の中心差分で φ̇, φ̈ を作り、すべての信号に同じフィルタ F(s) を通して、(15) から "
-        "J_a h̃_3 + b_a h̃_2 = τ̃ の最小二乗解 (19) を求める。(15) の nK_dc u は定義がないので"
+        "J_a h̃_3 + b_a h̃_2 = τ̃ の最小二乗解 (19) を求める。(15) の n K_dc u は定義がないので"
         "、(24) と同じくモータの式 (10) のトルク t_b u − t_a φ̇ と読んだ (b_a は (11) と同じ"
         "アーム自身の摩擦)。F は書かれていないので (ω_f/(s + ω_f))³ とした (仮定)。零次ホールド"
         "の入力は中心差分から見て半サンプル遅れるので、入力を (u[k−1] + u[k])/2 にそろえる "
@@ -218,7 +218,7 @@ PARALLEL_FIG6 = Scenario(
         "The arm without its pendulums gets a sine voltage u = sin 2πft; only its angle φ "
         "is measured (sec. 4.3.1). Central differences of φ give φ̇, φ̈; every signal "
         "passes through one filter F(s), and (15) becomes J_a h̃_3 + b_a h̃_2 = τ̃, solved "
-        "by least squares (19). (15)'s nK_dc u is not defined: read as the motor torque of "
+        "by least squares (19). (15)'s n K_dc u is not defined: read as the motor torque of "
         "(10), t_b u − t_a φ̇, as (24) writes it (so b_a is the arm's own friction as in "
         "(11)). F is not given: (ω_f/(s + ω_f))³ (assumed). The held input is half a "
         "sample late for a central difference: the input is aligned as (u[k−1] + u[k])/2 "
