@@ -35,6 +35,20 @@ from typing import Any
 REPO_ROOT = Path(__file__).resolve().parent.parent
 
 
+def usable_cores() -> int:
+    """Cores this process may run on (its CPU affinity, else the machine's count)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def default_workers() -> int:
+    """Interactive workers by default: one per usable core, at least 2 (one run computing
+    while the next one's message is read)."""
+    return max(2, usable_cores())
+
+
 def _parse_warm(raw: str) -> tuple[str, ...] | None:
     raw = raw.strip()
     if raw.lower() in ("", "all"):
@@ -54,10 +68,15 @@ class Settings:
         Where ``python -m app`` listens.
     data_dir : Path
         Directory holding the SQLite database (created at startup).
-    workers : int
-        Processes of the interactive simulation pool (REST runs, live tuning).
-    batch_workers : int
-        Processes of the separate batch pool, so a sweep never starves live tuning.
+    workers : int or None
+        Processes of the interactive simulation pool (REST runs, live tuning); None: one
+        per core this process may use (at least 2, :func:`default_workers`).
+    batch_workers : int or None
+        Processes of the separate batch pool; None: half the cores (at least 1). Its
+        workers run at a lower priority (``batch_nice``), so a sweep never starves live
+        tuning.
+    batch_nice : int
+        ``nice`` increment of the batch workers (0: the same priority as live tuning).
     run_timeout : float
         Time limit of one simulation in seconds; beyond it the request answers 504.
     batch_chunk_timeout : float
@@ -79,8 +98,9 @@ class Settings:
     host: str = "127.0.0.1"
     port: int = 8000
     data_dir: Path = field(default_factory=lambda: Path("data"))
-    workers: int = 2
-    batch_workers: int = 2
+    workers: int | None = None
+    batch_workers: int | None = None
+    batch_nice: int = 10
     run_timeout: float = 30.0
     batch_chunk_timeout: float = 120.0
     batch_max_runs: int = 5000
@@ -90,6 +110,17 @@ class Settings:
     cookie_secure: bool | None = None
     login_rate: int = 10
     submit_rate: int = 30
+
+    @property
+    def interactive_workers(self) -> int:
+        """``workers``, or one per usable core (at least 2)."""
+        return self.workers if self.workers is not None else default_workers()
+
+    @property
+    def batch_pool_workers(self) -> int:
+        """``batch_workers``, or half the usable cores (at least 1)."""
+        return (self.batch_workers if self.batch_workers is not None
+                else max(1, usable_cores() // 2))
 
     @property
     def db_url(self) -> str:
@@ -117,6 +148,7 @@ class Settings:
             "data_dir": ("CONTROL_LAB_DATA", Path),
             "workers": ("CONTROL_LAB_WORKERS", int),
             "batch_workers": ("CONTROL_LAB_BATCH_WORKERS", int),
+            "batch_nice": ("CONTROL_LAB_BATCH_NICE", int),
             "run_timeout": ("CONTROL_LAB_RUN_TIMEOUT", float),
             "batch_max_runs": ("CONTROL_LAB_BATCH_MAX_RUNS", int),
             "database_url": ("CONTROL_LAB_DATABASE_URL", str),

@@ -72,10 +72,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         await asyncio.to_thread(ensure_demo_course, db)
         app.state.db, app.state.exercises = db, ExerciseService(db)
         store = Store(settings.db_url)
-        pool = SimulationPool(settings.workers, settings.run_timeout,
+        pool = SimulationPool(settings.interactive_workers, settings.run_timeout,
                               settings.warm_scenarios, name="interactive")
-        batch_pool = SimulationPool(settings.batch_workers, settings.run_timeout,
-                                    settings.warm_scenarios, name="batch")
+        batch_pool = SimulationPool(settings.batch_pool_workers, settings.run_timeout,
+                                    settings.warm_scenarios, name="batch",
+                                    nice=settings.batch_nice)
         pool.start()  # workers warm up in the background; nothing here waits for them
 
         async def start_batch_pool() -> None:

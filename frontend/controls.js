@@ -202,11 +202,13 @@ export function makeControl(spec, group, onChange) {
     return [v, null];
   };
 
-  const accept = (v, live, commit = !live) => {
+  // drag: a slider moving (the page then asks for fewer points until it is let go);
+  // typing in a number box is live too, but its value is final: not a drag
+  const accept = (v, live, commit = !live, drag = live) => {
     ctl.value = v;
     ctl.setError(null);
     markChanged();
-    onChange(ctl, { live, commit });
+    onChange(ctl, { live, commit, drag });
   };
 
   if (numeric) {
@@ -221,7 +223,7 @@ export function makeControl(spec, group, onChange) {
       const [v, e] = check(input.value);
       if (e) { ctl.setError(e); return; }
       if (slider) slider.value = toPos(v);
-      accept(v, true);
+      accept(v, true, false, false);
     });
     input.addEventListener("change", () => {
       const [v, e] = check(input.value);

@@ -22,6 +22,10 @@ import { CartPendulum } from "./lab/apparatus.js";
 
 // samples per signal: about one per pixel of the widest plot (1500 on a desktop), fewer on a phone
 const MAX_POINTS = Math.max(500, Math.min(1500, Math.round(1.5 * (window.innerWidth || 1000))));
+// while a control is dragged (live input) a run comes back with fewer points: the frames of
+// a drag need the curve's shape, not every sample, and a class of 60 dragging at once then
+// costs the server a quarter of the bytes; the release asks for the full run
+const DRAG_POINTS = 400;
 const MAX_PINS = 6;
 const TABLES_EVERY_MS = 400; // during a drag the tables follow at this pace, the plots every frame
 const METRIC_ORDER = ["stable", "overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
@@ -38,6 +42,8 @@ const state = {
   plant: [],           // controls
   preset: "ideal",
   seq: 0,              // last sent
+  live: false,         // the last change was a slider being dragged (DRAG_POINTS)
+  coarseSent: false,   // the last request asked for DRAG_POINTS
   drawnSeq: -1,        // last drawn
   result: null,        // last drawn result
   latest: null,        // newest answer not drawn yet
@@ -113,7 +119,11 @@ function buildRequest() {
   const key = refKey(plant);
   const seq = ++state.seq;
   state.sentRefKey.set(seq, key);
-  return { type: "run", seq, scenario: state.id, params, plant, with_reference: !state.refCache.has(key), max_points: MAX_POINTS };
+  const withReference = !state.refCache.has(key);
+  // the reference is cached by the page: it always comes at full resolution
+  const points = state.live && !withReference ? Math.min(DRAG_POINTS, MAX_POINTS) : MAX_POINTS;
+  state.coarseSent = points < MAX_POINTS;
+  return { type: "run", seq, scenario: state.id, params, plant, with_reference: withReference, max_points: points };
 }
 
 /**
@@ -144,9 +154,12 @@ function requestRun() {
 
 function onControlChange(ctl, ev = {}) {
   // a pending client-side error elsewhere does not block the rest: invalid fields are not sent
+  state.live = !!ev.drag;
   if (!ev.repeat) {
     state.timing.lastInput = performance.now();
     scheduleRun();
+  } else if (!ev.drag && state.coarseSent) {
+    scheduleRun(); // the release of a drag: the same values at full resolution
   }
   writeUrl(!!ev.commit);
 }

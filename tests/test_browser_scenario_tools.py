@@ -563,3 +563,36 @@ def test_an_unstable_design_says_which_lecture_facts_do_not_apply(server, browse
         assert page.js_errors == []
     finally:
         _close(page)
+
+
+DRAG_ONLY_JS = """([sel, pos]) => {
+  const s = document.querySelector(sel);
+  s.value = String(pos);
+  s.dispatchEvent(new Event('input', { bubbles: true }));
+}"""
+RELEASE_JS = ("(sel) => document.querySelector(sel)"
+              ".dispatchEvent(new Event('change', { bubbles: true }))")
+
+
+def test_a_drag_runs_coarse_and_the_release_in_full(server, browser):
+    """While a slider is dragged the runs come with 400 points (a class dragging at once
+    costs the server a quarter of the bytes); letting go redraws the same values in full."""
+    page = open_page(browser, server, f"/scenario.html?id={SID}", "desktop", "en")
+    page.wait_for_function(READY_JS, timeout=RESULT_TIMEOUT)
+    full = page.evaluate(RUN_JS)["n"]
+    assert full > 400
+    sel = "[data-testid='slider-T_f']"
+    page.eval_on_selector(sel, "(s) => s.scrollIntoView({block: 'center'})")
+    seq = page.evaluate(SEQ_JS)
+    page.evaluate(DRAG_ONLY_JS, [sel, 300])
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    during = page.evaluate(RUN_JS)
+    assert during["n"] <= 400 and during["params"]["T_f"] != 0.5
+    seq = page.evaluate(SEQ_JS)
+    page.evaluate(RELEASE_JS, sel)
+    page.wait_for_function(NEWER_JS, arg=seq, timeout=RESULT_TIMEOUT)
+    after = page.evaluate(RUN_JS)
+    assert after["n"] == full and after["params"]["T_f"] == during["params"]["T_f"]
+    assert after["metrics"] == during["metrics"]  # measured on the full run either way
+    assert not page.js_errors, page.js_errors
+    page.context.close()

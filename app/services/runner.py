@@ -54,8 +54,9 @@ class SimulationPool:
     """
 
     def __init__(self, workers: int, timeout: float, warm: tuple[str, ...] | None = None,
-                 name: str = "pool", warm_timeout: float = 300.0):
+                 name: str = "pool", warm_timeout: float = 300.0, nice: int = 0):
         self.workers = max(1, int(workers))
+        self.nice = int(nice)
         self.timeout = float(timeout)
         self.warm_scenarios = warm
         self.name = name
@@ -77,7 +78,7 @@ class SimulationPool:
             max_workers=self.workers,
             mp_context=multiprocessing.get_context("spawn"),
             initializer=worker.init_worker,
-            initargs=(warm,),
+            initargs=(warm, self.nice),
         )
         # one ping per worker makes the executor spawn every process now; each runs
         # the warming initializer before it answers

@@ -8,6 +8,7 @@ and returned as a structured error instead.
 
 from __future__ import annotations
 
+import contextlib
 import os
 from typing import Any
 
@@ -17,15 +18,22 @@ from sims.encoding import clean
 WARM_MAX_POINTS = 10
 
 
-def init_worker(warm: tuple[str, ...] | None) -> None:
-    """Pool initializer: compile (numba JIT) the given scenarios once in this process.
+def init_worker(warm: tuple[str, ...] | None, nice: int = 0) -> None:
+    """Pool initializer: lower this process's priority by ``nice``, then compile (numba
+    JIT) the given scenarios once in it.
 
     Parameters
     ----------
     warm : tuple of str or None
         Scenario ids to run once with a short duration; None runs every scenario.
         Failures are ignored: warming is an optimisation, never a requirement.
+    nice : int
+        ``os.nice`` increment (the batch pool's: the scheduler then runs live tuning
+        first whenever both want a core).
     """
+    if nice:
+        with contextlib.suppress(OSError):
+            os.nice(nice)
     ids = [sc.id for sc in list_scenarios()] if warm is None else list(warm)
     for sid in ids:
         try:
