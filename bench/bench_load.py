@@ -244,6 +244,7 @@ def batch_progress(base: str, job: str) -> dict[str, Any]:
 async def main_async(args: argparse.Namespace, base: str, pid: int | None
                      ) -> dict[str, Any]:
     ws_url = base.replace("http", "ws", 1) + "/ws/tune"
+    at_start = machine()
     blocks = []
     for n in args.clients:
         before = reference_ms()
@@ -263,7 +264,7 @@ async def main_async(args: argparse.Namespace, base: str, pid: int | None
               f" ms, p99 {res['p99_ms'] or float('nan'):7.1f} ms (run alone {ref:.1f} ms)",
               flush=True)
     out: dict[str, Any] = {"date": dt.datetime.now().isoformat(timespec="seconds"),
-                           "machine": machine(), "scenario": SCENARIO, "param": PARAM,
+                           "machine": at_start, "scenario": SCENARIO, "param": PARAM,
                            "rate_hz": RATE_HZ, "max_points": MAX_POINTS,
                            "drag_points": MAX_POINTS if args.full else DRAG_POINTS,
                            "release_every": RELEASE_EVERY, "with_batch": args.with_batch,
