@@ -214,9 +214,11 @@ def test_pendulum_end_to_end(client: TestClient, scenario: str) -> None:
                     seen += range(msg["seq_first"], msg["seq_first"] + msg["n"])
                 if msg["type"] == "run_end":
                     break
-        assert seen == list(range(8001))  # gap-free, in order
+        # how the run ended first: an abort (e.g. on a stalled machine) is not a lost frame
         meta = _wait(lambda: _ended(client, run))
-        assert meta["status"] == "completed" and meta["n_samples"] == 8001, meta
+        assert (meta["status"], meta.get("end_reason")) == ("completed", "completed"), meta
+        assert seen == list(range(8001))  # gap-free, in order
+        assert meta["n_samples"] == 8001, meta
         assert (meta["lost_frames"], meta["gap_flags"]) == (0, 0)
         assert meta["n_y"] == 2 and meta["controller"] == "state_feedback"
         assert meta["windows"][1] == [-np.pi / 2, np.pi / 2]  # the fallen pendulum stops it
