@@ -56,6 +56,8 @@ def test_with_noise_the_error_stays_within_the_runs_spread(sid: str) -> None:
         for name in names:
             assert d[f"{name}_std"] > 0
             assert d[f"{name}_error_ratio"] <= 1.0, (seed, name, d[f"{name}_error_pct"])
+            # and the interval is narrow enough to mean something (nine runs, not three)
+            assert d[f"{name}_bound_pct"] < (10.0 if name.startswith("b") else 5.0), name
 
 
 def test_more_noise_biases_the_inertia_low() -> None:

@@ -424,7 +424,8 @@ PARALLEL_FIG10 = Scenario(
         "なら、同じ長さで固有振動数は一致するが減衰が違うので、対角線上では下がるが 0 には"
         "ならず、0 になる曲線は対角線の脇にずれる。表 5 の質量と慣性モーメントのまま長さだけ"
         "変えると、同じ長さでも固有振動数が違うので対角線上では下がらず、根が一致する離れた"
-        "曲線の上で 0 になる。棒の線密度は表 5 の 20 cm の振子 (0.03 kg) から 0.15 kg/m と"
+        "曲線の上で 0 になる。棒の線密度は表 5 の 20 cm の振子 (0.03 kg) から "
+        f"{pp.ROD_DENSITY:.2f} kg/m と"
         "した (仮定)。",
         "The smallest singular value of the controllability matrix M_c = [B, AB, …, A⁵B] "
         "(30) of the linearization (14), on a grid of the pendulums' pivot-to-centre-of-"
@@ -441,7 +442,8 @@ PARALLEL_FIG10 = Scenario(
         "without vanishing, and the zero curves move beside it. With table 5's masses and "
         "inertias and only the lengths changed, the frequencies differ at equal lengths: "
         "no dip on the diagonal, the zeros lie on curves far from it. The rods' linear "
-        "density is 0.15 kg/m, from table 5's 20 cm rod (0.03 kg) (assumed)."),
+        f"density is {pp.ROD_DENSITY:.2f} kg/m, from table 5's 20 cm rod (0.03 kg) "
+        "(assumed)."),
     params=(
         Param("assumption", "identical", kind="choice", choices=pp.LENGTH_ASSUMPTIONS,
               label=Text("長さとともに変わる振子のパラメータ",

@@ -9,7 +9,7 @@ simulated against the "measurement", as Figs. 6–9 compare experiment and simul
   run shown is one input, the identified values the mean over table 3's nine inputs, as
   the paper does;
 - ``parallel-fig7``, ``-fig8``, ``-fig9``: the free response of the 10, 25 and 40 cm
-  pendulums (20)–(23), the mean over three initial angles (the paper's three runs).
+  pendulums (20)–(23), the mean over three initial angles measured three times each.
 
 The twin's true values: table 3's means for the arm (settable), table 4's identified
 ``r_9``, ``b_p1`` for each rod; the rods' masses from table 5's 20 cm rod (0.15 kg/m,
@@ -52,7 +52,10 @@ TABLE4 = {40: (3.10e-3, 3.16e-3, 1.83, 4.87e-4), 35: (2.06e-3, 2.11e-3, 2.19, 5.
 NOISE_STD = 5e-4  # rad; ASSUMED (see the module docstring)
 OMEGA_F = 20.0  # rad/s, the filter F of sec. 4; ASSUMED (the paper gives none)
 THETA0 = 1.2  # rad from upright: "振り上げた状態" (raised); ASSUMED
-THETA0_STEP = 0.3  # rad: the three runs start 0.3 rad apart; ASSUMED
+THETA0_STEP = 0.3  # rad: the three initial angles are 0.3 rad apart; ASSUMED
+#: "初期値を変更し各 3 回実験": three initial angles, each measured three times (the
+#: paper's words allow "three runs in all" too; nine give the interval its meaning)
+RUNS_PER_ANGLE = 3
 #: the method's own error without noise (central differences, Tustin's F): at most
 #: 7e-5 relative (b_a over table 3's inputs; the test checks the floor); ASSUMED
 METHOD_FLOOR = 1e-4
@@ -330,7 +333,8 @@ def _build_pendulum(values: dict[str, Any], plant: dict[str, Any], dt: float,
     cad, identified, _, b = TABLE4[length]
     truth = np.array([identified, b])
     starts = values["theta0"] + THETA0_STEP * np.arange(3)
-    runs = [_pendulum_run(values, th, k + 1, duration, *truth) for k, th in enumerate(starts)]
+    runs = [_pendulum_run(values, th, 1 + k + len(starts) * j, duration, *truth)
+            for j in range(RUNS_PER_ANGLE) for k, th in enumerate(starts)]
     estimates = np.array([_pendulum_estimate(values, s) for s in runs])
     shown = _pendulum_run(values, values["theta0"], 0, duration, *truth)
     r9_run, b_run = _pendulum_estimate(values, shown)
@@ -379,8 +383,10 @@ def _pendulum_scenario(figure: int, length_cm: int) -> Scenario:
             "(20) から r_9 h̃_6 + b_p1 h̃_5 = r_7 F[sin θ] の最小二乗解を求める。(21) は "
             "sin h̃_4 (フィルタ後の角度の正弦) と書くが、F は線形で sin は非線形なので、(20) に"
             "F を通した式にあるのは F[sin θ] であり、こちらを使う。r_7 = g l_p1 m_p1 は既知。"
-            "同定値は初期角を 0.3 rad ずつ変えた 3 回の平均 (論文も 3 回)。双子の真値は表 4 の"
-            "同定値、棒の質量は表 5 の 20 cm の振子から 0.15 kg/m、重心は長さの半分 (仮定)。"
+            f"同定値は初期角を {THETA0_STEP:g} rad ずつ変えた 3 通りで各 {RUNS_PER_ANGLE} 回、"
+            "計 9 回の平均 (論文は「初期値を変更し各 3 回」)。双子の"
+            "真値は表 4 の同定値、棒の質量は表 5 の 20 cm の振子から "
+            f"{pp.ROD_DENSITY:.2f} kg/m、重心は長さの半分 (仮定)。"
             f"図 {figure} は測定とその実験の同定値によるシミュレーションの比較。",
             "The pendulum, with arm and base removed, is released from a raised angle; only "
             "its angle θ is measured (sec. 4.3.2). Central differences of θ give θ̇, θ̈; "
@@ -388,10 +394,12 @@ def _pendulum_scenario(figure: int, length_cm: int) -> Scenario:
             "r_9 h̃_6 + b_p1 h̃_5 = r_7 F[sin θ], solved by least squares. (21) writes "
             "sin h̃_4, the sine of the filtered angle; F is linear and sin is not, so the "
             "filtered (20) has F[sin θ], used here. r_7 = g l_p1 m_p1 is known. The "
-            "identified values are the mean over three runs from initial angles 0.3 rad "
-            "apart (the paper made three). The twin's truth: table 4's identified values; "
-            "the rod's mass 0.15 kg/m from table 5's 20 cm rod, the centre of mass at half "
-            f"the length (assumed). Fig. {figure} compares the measurement with the "
+            "identified values are the mean over three initial angles "
+            f"{THETA0_STEP:g} rad apart, each measured {RUNS_PER_ANGLE} times (nine runs; the "
+            "paper: three runs each, changing the initial value). The twin's truth: table 4's "
+            "identified values; "
+            f"the rod's mass {pp.ROD_DENSITY:.2f} kg/m from table 5's 20 cm rod, the centre of "
+            f"mass at half the length (assumed). Fig. {figure} compares the measurement with the "
             "simulation of that run's identified values."),
         params=(
             Param("rod", str(length_cm), kind="choice",
