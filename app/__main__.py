@@ -34,7 +34,10 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     settings = Settings.from_env(host=args.host, port=args.port, data_dir=args.data_dir)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
-    uvicorn.run(create_app(settings), host=settings.host, port=settings.port)
+    # no permessage-deflate: it would compress every websocket message on the one event
+    # loop; live tuning deflates its large results in the workers instead (app.routers.tune)
+    uvicorn.run(create_app(settings), host=settings.host, port=settings.port,
+                ws_per_message_deflate=False)
 
 
 if __name__ == "__main__":

@@ -5,7 +5,12 @@ Environment variables (all optional):
 ``CONTROL_LAB_HOST``, ``CONTROL_LAB_PORT``, ``CONTROL_LAB_DATA``
     Where to listen and where to keep the database (default ``./data``).
 ``CONTROL_LAB_WORKERS``, ``CONTROL_LAB_BATCH_WORKERS``
-    Processes of the interactive pool (default 2) and of the batch pool (default 2).
+    Processes of the interactive pool (default: one per usable core, at least 2) and of
+    the batch pool (default: half the cores, at least 1).
+``CONTROL_LAB_BATCH_NICE``
+    ``nice`` increment of the batch workers (default 10).
+``CONTROL_LAB_TUNE_CACHE_MB``
+    Megabytes of live-tuning results kept for repeated requests (default 64, 0: none).
 ``CONTROL_LAB_RUN_TIMEOUT``
     Time limit of one simulation in seconds (default 30).
 ``CONTROL_LAB_BATCH_MAX_RUNS``
@@ -77,6 +82,9 @@ class Settings:
         tuning.
     batch_nice : int
         ``nice`` increment of the batch workers (0: the same priority as live tuning).
+    tune_cache_mb : int
+        Megabytes of encoded live-tuning results one process keeps for requests that
+        come again (:mod:`app.services.tune_cache`); 0 keeps none.
     run_timeout : float
         Time limit of one simulation in seconds; beyond it the request answers 504.
     batch_chunk_timeout : float
@@ -101,6 +109,7 @@ class Settings:
     workers: int | None = None
     batch_workers: int | None = None
     batch_nice: int = 10
+    tune_cache_mb: int = 64
     run_timeout: float = 30.0
     batch_chunk_timeout: float = 120.0
     batch_max_runs: int = 5000
@@ -149,6 +158,7 @@ class Settings:
             "workers": ("CONTROL_LAB_WORKERS", int),
             "batch_workers": ("CONTROL_LAB_BATCH_WORKERS", int),
             "batch_nice": ("CONTROL_LAB_BATCH_NICE", int),
+            "tune_cache_mb": ("CONTROL_LAB_TUNE_CACHE_MB", int),
             "run_timeout": ("CONTROL_LAB_RUN_TIMEOUT", float),
             "batch_max_runs": ("CONTROL_LAB_BATCH_MAX_RUNS", int),
             "database_url": ("CONTROL_LAB_DATABASE_URL", str),

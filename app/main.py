@@ -33,6 +33,7 @@ from .services.hardware import HardwareService
 from .services.hardware.support import all_scenarios_hardware
 from .services.runner import SimulationPool
 from .services.store import Store
+from .services.tune_cache import ResultCache
 from .services.validation import pydantic_errors
 
 log = logging.getLogger(__name__)
@@ -89,6 +90,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         service = BatchService(batch_pool, store, settings.batch_max_runs,
                                settings.batch_chunk_timeout)
         app.state.store, app.state.pool = store, pool
+        app.state.tune_cache = ResultCache(settings.tune_cache_mb << 20)
         app.state.batch_pool, app.state.batch = batch_pool, service
         app.state.hardware = HardwareService(store.engine)
         await app.state.hardware.start()

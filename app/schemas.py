@@ -104,6 +104,9 @@ class Health(BaseModel):
     version: str
     scenarios: int
     warm: bool = Field(description="every interactive worker finished compiling")
+    tune_cache: dict[str, int] | None = Field(
+        None, description="live-tuning results kept by this process: entries, bytes, "
+                          "hits, joined (computing already), misses")
 
 
 class ErrorEntry(BaseModel):

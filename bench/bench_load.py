@@ -80,29 +80,91 @@ def percentile(xs: list[float], q: float) -> float | None:
     return s[lo] + (s[hi] - s[lo]) * (pos - lo)
 
 
-class Client:
-    """One page: sends at :data:`RATE_HZ`, records each answer's latency."""
+SLIDER_STEPS = 1000  # frontend/controls.js
+T_F_MIN, T_F_MAX = 0.01, 10.0  # fig5.14's T_f range, on a log slider
 
-    def __init__(self, url: str, index: int, full: bool = False):
+
+def slider_value(position: int) -> float:
+    """The value the page sends for a slider position (frontend/controls.js ``fromPos``:
+    log scale, 3 significant digits)."""
+    position = min(SLIDER_STEPS, max(0, position))
+    f = position / SLIDER_STEPS
+    v = math.exp(math.log(T_F_MIN) + f * (math.log(T_F_MAX) - math.log(T_F_MIN)))
+    return float(f"{v:.3g}")
+
+
+class Client:
+    """One page: its hand moves the slider at :data:`RATE_HZ`; each answer's latency.
+
+    Parameters
+    ----------
+    url : str
+        ``ws://…/ws/tune`` (with ``?compress=deflate`` for the page's binary results).
+    index : int
+        Sets the phase of this hand.
+    full : bool
+        Every request at full resolution.
+    model : {"page", "flood"}
+        ``page``: what frontend/tune.js does: at most one request in flight; a change made
+        meanwhile waits as the one queued request, a newer change replaces it, and it
+        leaves when the answer arrives. ``flood``: every change is sent at once and the
+        server's latest-wins replaces them (``superseded``): a client that ignores the
+        page's rule, the harder case for the server.
+    values : {"slider", "distinct"}
+        ``slider``: the values the page's slider sends (:func:`slider_value`), so a
+        position comes again as the hand goes back and forth, and students near each
+        other share some; ``distinct``: every change a value never sent before (as if
+        typed), so no result can be reused — the machine's raw capacity.
+
+    Notes
+    -----
+    A latency runs from the change (the hand's move, not the send) to the result that
+    shows it; changes replaced before they were computed have none.
+    """
+
+    def __init__(self, url: str, index: int, full: bool = False, model: str = "page",
+                 values: str = "slider"):
         self.url = url
+        self.values = values
         self.full = full
         self.index = index
-        self.sent: dict[int, float] = {}
+        self.model = model
+        self.changed: dict[int, float] = {}
         self.latencies: list[float] = []
         self.superseded = 0
+        self.replaced_in_page = 0
         self.errors = 0
         self.requests = 0
+        self.full_results = 0
+        self.inflight: int | None = None
+        self.queued: int | None = None
+
+    def value(self, seq: int) -> float:
+        """Where the hand has moved ``T_f`` at change ``seq``."""
+        # back and forth over 200 of the slider's 1000 positions every 4 s, each student
+        # around its own centre (positions 300-700: T_f 0.08-1.3 s) and at its own phase
+        phase = 2 * math.pi * (seq / (RATE_HZ * 4) + self.index / 7)
+        position = 300 + (self.index * 37) % 400 + round(100 * math.sin(phase))
+        if self.values == "distinct":  # a value nobody asked before: nothing to share
+            return 0.5 + 0.3 * math.sin(phase) + 1e-9 * (seq * 1000 + self.index)
+        return slider_value(position)
 
     def message(self, seq: int) -> str:
-        # a hand dragging T_f back and forth, each client at its own phase
-        phase = 2 * math.pi * (seq / (RATE_HZ * 4) + self.index / 7)
-        value = round(0.5 + 0.3 * math.sin(phase), 4)
-        release = self.full or seq == 1 or seq % RELEASE_EVERY == 0
+        value = self.value(seq)
         return json.dumps({"type": "run", "seq": seq, "scenario": SCENARIO,
                            "params": {PARAM: value}, "with_reference": seq == 1,
-                           "max_points": MAX_POINTS if release else DRAG_POINTS})
+                           "max_points": MAX_POINTS if self.release(seq) else DRAG_POINTS})
+
+    def release(self, seq: int) -> bool:
+        return self.full or seq == 1 or seq % RELEASE_EVERY == 0
+
+    async def _send(self, ws: Any, seq: int) -> None:
+        self.requests += 1
+        self.inflight = seq
+        await ws.send(self.message(seq))
 
     async def run(self, until: float) -> None:
+        # the browser offers permessage-deflate; the server declines it (app/__main__.py)
         async with websockets.connect(self.url, max_size=None, compression="deflate") as ws:
             receiver = asyncio.create_task(self._receive(ws))
             loop = asyncio.get_running_loop()
@@ -111,32 +173,46 @@ class Client:
             seq = 0
             while time.perf_counter() < until:
                 seq += 1
-                self.sent[seq] = time.perf_counter()
-                self.requests += 1
-                await ws.send(self.message(seq))
+                self.changed[seq] = time.perf_counter()
+                if self.model == "flood" or self.inflight is None:
+                    await self._send(ws, seq)
+                else:
+                    if self.queued is not None:
+                        self.replaced_in_page += 1
+                        self.changed.pop(self.queued, None)
+                    self.queued = seq
                 tick += period
                 await asyncio.sleep(max(0.0, tick - loop.time()))
+            self.queued = None
             await asyncio.sleep(2.0)  # the last answers
             receiver.cancel()
             await asyncio.gather(receiver, return_exceptions=True)
 
     async def _receive(self, ws: Any) -> None:
         async for msg in ws:
-            raw = msg if isinstance(msg, bytes) else msg[:80].encode()
-            m = HEAD.match(raw[:80])
+            # a deflated result's head is plain JSON before its newline
+            raw = msg[:80] if isinstance(msg, bytes) else msg[:80].encode()
+            m = HEAD.match(raw)
             if not m or m.group(2) == b"null":
                 self.errors += 1
                 continue
             kind, seq = m.group(1), int(m.group(2))
             if kind == b"result":
-                start = self.sent.pop(seq, None)
+                start = self.changed.pop(seq, None)
                 if start is not None and seq > 1:  # the first carries the reference
                     self.latencies.append(time.perf_counter() - start)
+                    self.full_results += self.release(seq)
             elif kind == b"superseded":
                 self.superseded += 1
-                self.sent.pop(seq, None)
+                self.changed.pop(seq, None)
+                continue
             else:
                 self.errors += 1
+            if self.model == "page" and seq == self.inflight:
+                self.inflight = None
+                if self.queued is not None:
+                    nxt, self.queued = self.queued, None
+                    await self._send(ws, nxt)
 
 
 def reference_ms(repeats: int = 15) -> float:
@@ -149,20 +225,23 @@ def reference_ms(repeats: int = 15) -> float:
     return 1e3 * statistics.median(times)
 
 
-async def block(ws_url: str, clients: int, seconds: float, full: bool = False
-                ) -> dict[str, Any]:
+async def block(ws_url: str, clients: int, seconds: float, full: bool = False,
+                model: str = "page", values: str = "slider") -> dict[str, Any]:
     """``clients`` pages for ``seconds``: latencies, throughput, supersessions."""
-    pages = [Client(ws_url, i, full) for i in range(clients)]
+    pages = [Client(ws_url, i, full, model, values) for i in range(clients)]
     t0 = time.perf_counter()
     until = t0 + seconds
     await asyncio.gather(*(p.run(until) for p in pages))
     lat = [x * 1e3 for p in pages for x in p.latencies]
     answered = sum(len(p.latencies) for p in pages)
     requests = sum(p.requests for p in pages)
-    return {"clients": clients, "seconds": seconds, "requests": requests,
+    changes = requests + sum(p.replaced_in_page for p in pages)
+    return {"clients": clients, "seconds": seconds, "changes": changes, "requests": requests,
             "results": answered, "results_per_s": round(answered / seconds, 2),
-            "answered_share": round(answered / max(1, requests), 3),
+            "full_resolution_results": sum(p.full_results for p in pages),
+            "answered_share": round(answered / max(1, changes), 3),
             "superseded": sum(p.superseded for p in pages),
+            "replaced_in_page": sum(p.replaced_in_page for p in pages),
             "errors": sum(p.errors for p in pages),
             "p50_ms": percentile(lat, 0.5), "p95_ms": percentile(lat, 0.95),
             "p99_ms": percentile(lat, 0.99)}
@@ -194,7 +273,8 @@ def tree_rss_kib(pid: int) -> int:
 
 
 async def soak(ws_url: str, clients: int, minutes: float, pid: int | None,
-               full: bool = False) -> dict[str, Any]:
+               full: bool = False, model: str = "page", values: str = "slider"
+               ) -> dict[str, Any]:
     """``clients`` pages for ``minutes``, the server tree's RSS sampled every 10 s."""
     samples: list[tuple[float, int]] = []
     t0 = time.perf_counter()
@@ -206,7 +286,7 @@ async def soak(ws_url: str, clients: int, minutes: float, pid: int | None,
             await asyncio.sleep(10.0)
 
     sampler = asyncio.create_task(sample())
-    result = await block(ws_url, clients, 60.0 * minutes, full)
+    result = await block(ws_url, clients, 60.0 * minutes, full, model, values)
     sampler.cancel()
     await asyncio.gather(sampler, return_exceptions=True)
     out: dict[str, Any] = {**result, "minutes": minutes}
@@ -235,6 +315,12 @@ def submit_batch(base: str, points: int) -> str:
         return json.loads(r.read())["job"]
 
 
+def cache_stats(base: str) -> dict[str, int] | None:
+    """The server's live-tuning cache counters (``GET /api/health``)."""
+    with urllib.request.urlopen(f"{base}/api/health", timeout=30) as r:
+        return json.loads(r.read()).get("tune_cache")
+
+
 def batch_progress(base: str, job: str) -> dict[str, Any]:
     with urllib.request.urlopen(f"{base}/api/batch/{job}?limit=1", timeout=30) as r:
         d = json.loads(r.read())
@@ -244,14 +330,21 @@ def batch_progress(base: str, job: str) -> dict[str, Any]:
 async def main_async(args: argparse.Namespace, base: str, pid: int | None
                      ) -> dict[str, Any]:
     ws_url = base.replace("http", "ws", 1) + "/ws/tune"
+    if args.transport == "deflate":
+        ws_url += "?compress=deflate"
     at_start = machine()
     blocks = []
     for n in args.clients:
         before = reference_ms()
         job = submit_batch(base, args.with_batch) if args.with_batch else None
-        res = await block(ws_url, n, args.seconds, args.full)
+        cache_before = cache_stats(base)
+        res = await block(ws_url, n, args.seconds, args.full, args.model, args.values)
         if job:
             res["batch"] = batch_progress(base, job)
+        cache_after = cache_stats(base)
+        if cache_before and cache_after:
+            res["tune_cache"] = {k: cache_after[k] - cache_before[k]
+                                 for k in ("hits", "joined", "misses")}
         after = reference_ms()
         ref = statistics.mean((before, after))
         res.update(reference_run_ms=round(ref, 2), reference_before_ms=round(before, 2),
@@ -268,10 +361,13 @@ async def main_async(args: argparse.Namespace, base: str, pid: int | None
                            "rate_hz": RATE_HZ, "max_points": MAX_POINTS,
                            "drag_points": MAX_POINTS if args.full else DRAG_POINTS,
                            "release_every": RELEASE_EVERY, "with_batch": args.with_batch,
+                           "client_model": args.model, "transport": args.transport,
+                           "values": args.values,
                            "targets": TARGETS,
                            "blocks": blocks}
     if args.soak_minutes > 0:
-        out["soak"] = await soak(ws_url, max(args.clients), args.soak_minutes, pid, args.full)
+        out["soak"] = await soak(ws_url, max(args.clients), args.soak_minutes, pid, args.full,
+                                 args.model, args.values)
         print(f"soak: {out['soak'].get('rss_mib')}", flush=True)
     out["machine_after"] = machine()
     by_n = {b["clients"]: b for b in blocks}
@@ -316,6 +412,15 @@ def main(argv: list[str] | None = None) -> int:
                     help="a batch sweep of N points running during each block")
     ap.add_argument("--full", action="store_true",
                     help="every request at full resolution (no drag resolution)")
+    ap.add_argument("--model", choices=("page", "flood"), default="page",
+                    help="page: one request in flight, as frontend/tune.js (default); "
+                         "flood: every change sent at once")
+    ap.add_argument("--values", choices=("slider", "distinct"), default="slider",
+                    help="slider: the page's slider positions (default); distinct: every "
+                         "change a new value (no result can be reused)")
+    ap.add_argument("--transport", choices=("deflate", "text"), default="deflate",
+                    help="deflate: large results as zlib frames (?compress=deflate, the "
+                         "page's); text: JSON text frames only")
     ap.add_argument("--out", type=Path, default=None)
     args = ap.parse_args(argv)
     with server(args.base) as base:

@@ -7,6 +7,23 @@
 // draws that answer while the server computes the next).
 
 const CONNECT_TIMEOUT_MS = 2500;
+// large results as zlib frames deflated by the server's workers (app/routers/tune.py),
+// where the browser can inflate them natively
+const DEFLATE = typeof DecompressionStream !== "undefined";
+
+/**
+ * A websocket message as an object: text is JSON; a binary frame is the message head as
+ * JSON, a newline, then the zlib stream of the run response (the message's other fields).
+ */
+async function decode(data) {
+  if (typeof data === "string") return JSON.parse(data);
+  const bytes = new Uint8Array(data);
+  const nl = bytes.indexOf(10);
+  const head = JSON.parse(new TextDecoder().decode(bytes.subarray(0, nl)));
+  const stream = new Blob([bytes.subarray(nl + 1)]).stream()
+    .pipeThrough(new DecompressionStream("deflate"));
+  return { ...head, ...JSON.parse(await new Response(stream).text()) };
+}
 
 export class Tuner {
   /**
@@ -26,12 +43,13 @@ export class Tuner {
     this.connectTimer = null;
     this.closed = false;
     this.sent = 0;             // requests sent (for the slider benchmark)
+    this.decoded = Promise.resolve(); // messages are handled in arrival order
     this.connect();
   }
 
   url() {
     const proto = location.protocol === "https:" ? "wss:" : "ws:";
-    return `${proto}//${location.host}/ws/tune`;
+    return `${proto}//${location.host}/ws/tune${DEFLATE ? "?compress=deflate" : ""}`;
   }
 
   connect() {
@@ -48,6 +66,7 @@ export class Tuner {
       this.failed();
       return;
     }
+    ws.binaryType = "arraybuffer";
     this.ws = ws;
     this.connectTimer = setTimeout(() => {
       // slow to open: do not keep the student waiting, compute over HTTP meanwhile
@@ -61,11 +80,12 @@ export class Tuner {
       if (this.inflight && this.inflightVia === "wait") this.dispatch(this.inflight);
     };
     ws.onmessage = (ev) => {
-      let msg;
-      try { msg = JSON.parse(ev.data); } catch (_) { return; }
-      // the queued request leaves first: the server computes it while this answer is drawn
-      if (msg.type !== "superseded") this.settle(msg.seq);
-      this.onMessage(msg);
+      this.decoded = this.decoded.then(() => decode(ev.data)).then((msg) => {
+        // the queued request leaves first: the server computes it while this answer is drawn
+        if (msg.type !== "superseded") this.settle(msg.seq);
+        this.onMessage(msg);
+      }, () => { /* not a message: ignored */ })
+        .catch((e) => setTimeout(() => { throw e; })); // reported, and the chain goes on
     };
     ws.onerror = () => { /* onclose follows */ };
     ws.onclose = () => {

@@ -147,7 +147,7 @@ def test_fig5_14_live_tuning(server, page):
 
 def test_http_fallback_without_websocket(server, page):
     """With the websocket refused, results still arrive via POST /api/scenarios/{id}/run."""
-    page.route_web_socket("**/ws/tune", lambda ws: ws.close())
+    page.route_web_socket("**/ws/tune*", lambda ws: ws.close())
     page.goto(f"{server}/scenario.html?id=fig5.14")
     seq0 = _wait_ready(page)
     page.fill("[data-testid=param-T_f]", "1.5")
@@ -157,3 +157,27 @@ def test_http_fallback_without_websocket(server, page):
     assert _max_diff(data["y:current"], data["y:reference"]) > 1e-3
     errors = [e for e in page.js_errors if "WebSocket" not in e]
     assert errors == []
+
+
+def test_large_results_arrive_deflated(server, page):
+    """The page asks for deflated results (?compress=deflate) and draws them: binary frames
+    inflated in the browser (frontend/tune.js), the plot the same as over HTTP."""
+    frames: list[bytes] = []
+    urls: list[str] = []
+
+    def on_ws(ws):
+        urls.append(ws.url)
+        ws.on("framereceived", lambda payload: frames.append(payload)
+              if isinstance(payload, bytes) else None)
+
+    page.on("websocket", on_ws)
+    page.goto(f"{server}/scenario.html?id=fig5.14")
+    seq0 = _wait_ready(page)
+    page.fill("[data-testid=param-T_f]", "1.5")
+    _wait_ready(page, seq0)
+    assert page.get_attribute("[data-testid=status]", "data-transport") == "ws"
+    assert any(u.endswith("/ws/tune?compress=deflate") for u in urls)
+    assert frames and all(f.split(b"\n", 1)[0].startswith(b'{"type":"result"') for f in frames)
+    data = page.evaluate(TRACES_JS, "[data-testid=plot-main]")
+    assert _max_diff(data["y:current"], data["y:reference"]) > 1e-3
+    assert page.js_errors == []

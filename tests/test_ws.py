@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import asyncio
+import json
 import threading
+import zlib
 from typing import Any
 
 from fastapi.testclient import TestClient
@@ -48,10 +50,10 @@ class GatedPool:
         self.started = threading.Event()
         self.release = threading.Event()
 
-    async def run_json(self, *args: Any, **kwargs: Any) -> bytes:
+    async def run_encoded(self, *args: Any, **kwargs: Any) -> tuple[bytes, bool]:
         self.started.set()
         await asyncio.to_thread(self.release.wait, 30)
-        return await self.pool.run_json(*args, **kwargs)
+        return await self.pool.run_encoded(*args, **kwargs)
 
 
 def test_latest_wins(client: TestClient) -> None:
@@ -100,3 +102,71 @@ def test_bad_messages_keep_connection(client: TestClient) -> None:
         ws.send_json(request(5))
         [msg] = receive_until(ws, 5)
         assert msg["type"] == "result"
+
+
+def binary_message(frame: bytes) -> dict[str, Any]:
+    """A ``?compress=deflate`` binary frame as the message it carries."""
+    head, _, body = frame.partition(b"\n")
+    return {**json.loads(head), **json.loads(zlib.decompress(body))}
+
+
+def test_compress_deflate_sends_large_results_as_zlib_frames(client: TestClient) -> None:
+    # the same request as text and as a deflated binary frame: the same message
+    with client.websocket_connect("/ws/tune") as ws:
+        ws.send_json(request(1, with_reference=False))
+        [plain] = receive_until(ws, 1)
+    with client.websocket_connect("/ws/tune?compress=deflate") as ws:
+        ws.send_json(request(1, with_reference=False))
+        frame = ws.receive()
+        assert frame.get("text") is None
+        head, _, body = frame["bytes"].partition(b"\n")
+        assert json.loads(head) == {"type": "result", "seq": 1}
+        assert body[:1] == b"\x78"  # a zlib stream
+        assert len(body) < len(zlib.decompress(body)) / 2  # a run's JSON shrinks well
+        assert binary_message(frame["bytes"]) == plain
+        # small messages stay text (a result too short to pay: test_deflated_...)
+        ws.send_json(request(2, params={"T_f": -1}))
+        msg = ws.receive_json()
+        assert msg["type"] == "error" and msg["seq"] == 2
+
+
+def test_deflated_only_where_it_pays() -> None:
+    from app.services.worker import DEFLATE_MIN_BYTES, deflated
+
+    small = b'{"scenario":"x"}'
+    assert deflated(small, True) == {"json": small, "deflated": False}
+    big = b'{"t":[' + b",".join(b"0.125" for _ in range(DEFLATE_MIN_BYTES)) + b"]}"
+    out = deflated(big, True)
+    assert out["deflated"] and zlib.decompress(out["json"]) == big
+    assert deflated(big, False) == {"json": big, "deflated": False}
+
+
+class CountingPool:
+    """The app's pool, counting the runs that reach it."""
+
+    def __init__(self, pool: Any):
+        self.pool = pool
+        self.runs = 0
+
+    async def run_encoded(self, *args: Any, **kwargs: Any) -> tuple[bytes, bool]:
+        self.runs += 1
+        return await self.pool.run_encoded(*args, **kwargs)
+
+
+def test_a_repeated_request_is_answered_from_the_cache(client: TestClient) -> None:
+    state = client.app.state
+    counting = state.pool = CountingPool(state.pool)
+    try:
+        with client.websocket_connect("/ws/tune") as a, \
+                client.websocket_connect("/ws/tune") as b:
+            a.send_json(request(1, params={"T_f": 0.37}))
+            [first] = receive_until(a, 1)
+            b.send_json(request(9, params={"T_f": 0.37}))  # another student, same position
+            [again] = receive_until(b, 9)
+            assert counting.runs == 1
+            assert {**again, "seq": 1} == first
+            b.send_json(request(10, params={"T_f": 0.38}))  # a new position is computed
+            [other] = receive_until(b, 10)
+            assert counting.runs == 2 and other["params"]["T_f"] == 0.38
+    finally:
+        state.pool = counting.pool

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends
+from fastapi import APIRouter, Depends, Request
 
 from sims import list_scenarios
 
@@ -17,7 +17,10 @@ router = APIRouter(prefix="/api", tags=["health"])
 
 
 @router.get("/health", response_model=Health)
-async def health(pool: Annotated[SimulationPool, Depends(get_pool)]) -> Health:
-    """Liveness: version, number of scenarios, whether the workers are warm."""
+async def health(request: Request,
+                 pool: Annotated[SimulationPool, Depends(get_pool)]) -> Health:
+    """Liveness: version, number of scenarios, whether the workers are warm, and how often
+    live tuning reused a result."""
+    cache = getattr(request.app.state, "tune_cache", None)
     return Health(status="ok", version=__version__, scenarios=len(list_scenarios()),
-                  warm=pool.warm)
+                  warm=pool.warm, tune_cache=cache.stats() if cache is not None else None)

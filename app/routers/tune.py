@@ -4,6 +4,17 @@ Each connection has at most one request computing and one pending. A request arr
 while another is pending replaces it, and the replaced one is answered
 ``{"type": "superseded", "seq": n}``; so dragging a slider never builds a queue. Invalid
 messages are answered with ``{"type": "error"}`` at once and the connection stays open.
+
+``/ws/tune?compress=deflate``: a result whose run response is at least 2 KB comes as a
+binary frame: the message head ``{"type":"result","seq":n}`` as UTF-8 JSON, a newline
+(``\n``), then the zlib stream (RFC 1950) of the run response, deflated in the worker that
+computed it (in parallel, off the event loop; the server negotiates no permessage-deflate,
+whose compression would run here, on the one event loop, for every message). Everything
+else stays text.
+
+Responses are shared through :class:`~app.services.tune_cache.ResultCache`: a request
+that comes again (the same slider position, by this student or another) is answered
+without a worker.
 """
 
 from __future__ import annotations
@@ -20,6 +31,7 @@ from sims import ParamError, encoding
 from ..schemas import TuneRequest
 from ..services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from ..services.runner import SimulationPool
+from ..services.tune_cache import ResultCache, request_key
 from ..services.validation import check_run, pydantic_errors, scenario_or_404
 
 router = APIRouter(tags=["tune"])
@@ -28,9 +40,12 @@ router = APIRouter(tags=["tune"])
 class _Connection:
     """The latest-wins state of one websocket."""
 
-    def __init__(self, ws: WebSocket, pool: SimulationPool):
+    def __init__(self, ws: WebSocket, pool: SimulationPool, cache: ResultCache,
+                 deflate: bool = False):
         self.ws = ws
         self.pool = pool
+        self.cache = cache
+        self.deflate = deflate
         self.pending: TuneRequest | None = None
         self.wake = asyncio.Event()
         self.send_lock = asyncio.Lock()
@@ -41,6 +56,10 @@ class _Connection:
     async def send_text(self, text: str) -> None:
         async with self.send_lock:
             await self.ws.send_text(text)
+
+    async def send_bytes(self, data: bytes) -> None:
+        async with self.send_lock:
+            await self.ws.send_bytes(data)
 
     async def receive_loop(self) -> None:
         while True:
@@ -95,9 +114,7 @@ class _Connection:
             if req is None:
                 continue
             try:
-                body = await self.pool.run_json(req.scenario, req.params, req.plant,
-                                                req.duration, req.max_points,
-                                                req.with_reference)
+                body, deflated = await self._run(req)
             except ParamError as exc:
                 await self.send({"type": "error", "seq": req.seq, "detail": exc.errors})
             except (ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError) as exc:
@@ -105,17 +122,27 @@ class _Connection:
             except Exception as exc:  # noqa: BLE001 - keep serving this connection
                 await self.send({"type": "error", "seq": req.seq,
                                  "detail": f"simulation failed: {type(exc).__name__}: {exc}"})
-            else:
-                # the worker's bytes, spliced behind the message head: never re-encoded
-                head = encoding.dumps({"type": "result", "seq": req.seq})[:-1]
-                await self.send_text((head + b"," + body[1:]).decode())
+            else:  # the worker's bytes behind the message head, never re-encoded here
+                head = encoding.dumps({"type": "result", "seq": req.seq})
+                if deflated:
+                    await self.send_bytes(head + b"\n" + body)
+                else:
+                    await self.send_text((head[:-1] + b"," + body[1:]).decode())
+
+    async def _run(self, req: TuneRequest) -> tuple[bytes, bool]:
+        key = request_key(req.scenario, req.params, req.plant, req.duration, req.max_points,
+                          req.with_reference, self.deflate)
+        return await self.cache.get(key, lambda: self.pool.run_encoded(
+            req.scenario, req.params, req.plant, req.duration, req.max_points,
+            req.with_reference, self.deflate))
 
 
 @router.websocket("/ws/tune")
 async def tune(ws: WebSocket) -> None:
     """Live tuning over a websocket (see the module docstring for the protocol)."""
     await ws.accept()
-    conn = _Connection(ws, ws.app.state.pool)
+    conn = _Connection(ws, ws.app.state.pool, ws.app.state.tune_cache,
+                       deflate=ws.query_params.get("compress") == "deflate")
     computing = asyncio.create_task(conn.compute_loop())
     try:
         await conn.receive_loop()

@@ -177,10 +177,32 @@ class SimulationPool:
         SimulationTimeoutError, WorkerUnavailableError
             See :meth:`call`.
         """
+        body, _ = await self.run_encoded(scenario_id, params, plant, duration, max_points,
+                                         with_reference)
+        return body
+
+    async def run_encoded(self, scenario_id: str, params: dict[str, Any] | None,
+                          plant: dict[str, Any] | None, duration: float | None,
+                          max_points: int | None, with_reference: bool, deflate: bool = False
+                          ) -> tuple[bytes, bool]:
+        """:meth:`run_json`, deflated in the worker where that pays (``WS /ws/tune``).
+
+        Returns
+        -------
+        body : bytes
+            The run response as JSON, or its zlib stream.
+        deflated : bool
+            Which of the two (:func:`app.services.worker.deflated`).
+
+        Raises
+        ------
+        ParamError, ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
+            As :meth:`run_json`.
+        """
         out = await self.call(worker.run_scenario, scenario_id, params, plant, duration,
-                              max_points, with_reference)
+                              max_points, with_reference, deflate)
         if out["ok"]:
-            return out["json"]
+            return out["json"], out["deflated"]
         if "not_found" in out:
             raise ScenarioNotFoundError(out["not_found"])
         raise ParamError(out["errors"])
