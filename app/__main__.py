@@ -1,4 +1,5 @@
-"""``python -m app [--host H] [--port P] [--data-dir D]``: serve Control Lab with uvicorn."""
+"""``python -m app [--host H] [--port P] [--data-dir D] [--dask-scheduler tcp://H:P]``: serve
+Control Lab with uvicorn."""
 
 from __future__ import annotations
 
@@ -31,8 +32,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--host", help="interface to listen on (CONTROL_LAB_HOST, 127.0.0.1)")
     parser.add_argument("--port", type=int, help="port (CONTROL_LAB_PORT, 8000)")
     parser.add_argument("--data-dir", type=Path, help="data directory (CONTROL_LAB_DATA, ./data)")
+    parser.add_argument("--dask-scheduler", metavar="tcp://HOST:PORT",
+                        help="run batch sweeps on this Dask scheduler's workers "
+                             "(CONTROL_LAB_DASK_SCHEDULER; default: the local batch pool)")
     args = parser.parse_args(argv)
-    settings = Settings.from_env(host=args.host, port=args.port, data_dir=args.data_dir)
+    settings = Settings.from_env(host=args.host, port=args.port, data_dir=args.data_dir,
+                                 dask_scheduler=args.dask_scheduler)
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     # no permessage-deflate: it would compress every websocket message on the one event
     # loop; live tuning deflates its large results in the workers instead (app.routers.tune)

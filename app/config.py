@@ -11,6 +11,9 @@ Environment variables (all optional):
     ``nice`` increment of the batch workers (default 10).
 ``CONTROL_LAB_TUNE_CACHE_MB``
     Megabytes of live-tuning results kept for repeated requests (default 64, 0: none).
+``CONTROL_LAB_DASK_SCHEDULER``
+    ``tcp://host:port`` of a Dask ``distributed`` scheduler: batch sweeps run on its
+    workers instead of the local batch pool (default: unset, local).
 ``CONTROL_LAB_RUN_TIMEOUT``
     Time limit of one simulation in seconds (default 30).
 ``CONTROL_LAB_BATCH_MAX_RUNS``
@@ -80,6 +83,9 @@ class Settings:
         Processes of the separate batch pool; None: half the cores (at least 1). Its
         workers run at a lower priority (``batch_nice``), so a sweep never starves live
         tuning.
+    dask_scheduler : str or None
+        Address of a Dask scheduler (``tcp://host:port``) whose workers run the batch
+        sweeps; None runs them on the local batch pool.
     batch_nice : int
         ``nice`` increment of the batch workers (0: the same priority as live tuning).
     tune_cache_mb : int
@@ -109,6 +115,7 @@ class Settings:
     workers: int | None = None
     batch_workers: int | None = None
     batch_nice: int = 10
+    dask_scheduler: str | None = None
     tune_cache_mb: int = 64
     run_timeout: float = 30.0
     batch_chunk_timeout: float = 120.0
@@ -158,6 +165,7 @@ class Settings:
             "workers": ("CONTROL_LAB_WORKERS", int),
             "batch_workers": ("CONTROL_LAB_BATCH_WORKERS", int),
             "batch_nice": ("CONTROL_LAB_BATCH_NICE", int),
+            "dask_scheduler": ("CONTROL_LAB_DASK_SCHEDULER", str),
             "tune_cache_mb": ("CONTROL_LAB_TUNE_CACHE_MB", int),
             "run_timeout": ("CONTROL_LAB_RUN_TIMEOUT", float),
             "batch_max_runs": ("CONTROL_LAB_BATCH_MAX_RUNS", int),

@@ -27,6 +27,7 @@ from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
 from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
+from .services.batch_engines import BatchEngine, DaskEngine, LocalEngine
 from .services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from .services.exercises import ExerciseService
 from .services.hardware import HardwareService
@@ -79,16 +80,28 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                                     settings.warm_scenarios, name="batch",
                                     nice=settings.batch_nice)
         pool.start()  # workers warm up in the background; nothing here waits for them
+        engine: BatchEngine
+        if settings.dask_scheduler:  # sweeps on a cluster: no local batch pool at all
+            engine = DaskEngine(settings.dask_scheduler)
+            try:
+                await engine.start()
+            except Exception:
+                pool.shutdown()
+                raise
+        else:
+            engine = LocalEngine(batch_pool)
 
         async def start_batch_pool() -> None:
             # the interactive pool compiles first: on a small machine the batch workers'
             # compilation would otherwise delay the first live-tuning answer
             await pool.wait_warm(settings.run_timeout * 4)
-            batch_pool.start()
+            if engine.name == "local":
+                batch_pool.start()
 
         starter = asyncio.create_task(start_batch_pool())
-        service = BatchService(batch_pool, store, settings.batch_max_runs,
-                               settings.batch_chunk_timeout)
+        service = BatchService(engine, store, settings.batch_max_runs,
+                               settings.batch_chunk_timeout,
+                               probe=batch_pool if engine.name == "local" else pool)
         app.state.store, app.state.pool = store, pool
         app.state.tune_cache = ResultCache(settings.tune_cache_mb << 20)
         app.state.batch_pool, app.state.batch = batch_pool, service

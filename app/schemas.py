@@ -87,7 +87,7 @@ class BatchStatus(BaseModel):
 
     job: str
     scenario: str
-    status: Literal["queued", "running", "done", "failed"]
+    status: Literal["queued", "running", "done", "failed", "cancelled"]
     done: int
     total: int
     error: str | None = None

@@ -140,3 +140,69 @@ def test_job_persists_across_app_instances(client: TestClient, app_settings: Set
     # SQLite: the file is there; PostgreSQL: nothing fell back to a SQLite file
     assert (app_settings.data_dir / "control_lab.db").is_file() == \
         (app_settings.database_url is None)
+
+
+def test_cancel_keeps_the_results_so_far_and_is_never_resumed(
+        client: TestClient, app_settings: Settings) -> None:
+    r = client.post("/api/batch", json={"scenario": "fig5.14", "n": 1500, "seed": 11,
+                                        "samples": {"T_f": {"min": 0.1, "max": 2.0}},
+                                        "metrics": ["overshoot_pct"]})
+    job = r.json()["job"]
+    deadline = time.monotonic() + 120
+    while client.get(f"/api/batch/{job}").json()["done"] == 0:
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    resp = client.delete(f"/api/batch/{job}")
+    assert resp.status_code == 200, resp.text
+    cancelled = resp.json()
+    assert cancelled["status"] == "cancelled" and 0 < cancelled["done"] < 1500
+    assert len(cancelled["results"]) == cancelled["done"]
+    time.sleep(1.0)  # nothing more runs
+    assert client.get(f"/api/batch/{job}").json()["done"] == cancelled["done"]
+    # cancelling again, or a finished job, changes nothing; unknown jobs are 404
+    assert client.delete(f"/api/batch/{job}").json()["status"] == "cancelled"
+    assert client.delete("/api/batch/nope").status_code == 404
+    other = Settings(data_dir=app_settings.data_dir, workers=1, batch_workers=1,
+                     warm_scenarios=(), database_url=app_settings.database_url)
+    with TestClient(create_app(other)) as c2:  # a restart does not resume it
+        time.sleep(0.5)
+        again = c2.get(f"/api/batch/{job}").json()
+        assert again["status"] == "cancelled" and again["done"] == cancelled["done"]
+
+
+def test_jobs_take_turns(client: TestClient) -> None:
+    # a long sweep, then a short one: the short one does not wait for the long one
+    long = client.post("/api/batch", json={"scenario": "fig5.14", "n": 1200, "seed": 2,
+                                           "samples": {"T_f": {"min": 0.1, "max": 2.0}},
+                                           "metrics": ["overshoot_pct"]}).json()["job"]
+    short = submit(client, grid={"T_f": [0.3, 0.6]}, metrics=["overshoot_pct"]).json()["job"]
+    body = wait_done(client, short, timeout=120)
+    assert body["status"] == "done"
+    at_that_time = client.get(f"/api/batch/{long}").json()
+    try:
+        assert at_that_time["status"] == "running"
+        assert at_that_time["done"] < at_that_time["total"]
+    finally:
+        client.delete(f"/api/batch/{long}")
+
+
+def test_turn_slots_serve_in_the_order_asked() -> None:
+    import asyncio
+
+    from app.services.batch import TurnSlots
+
+    async def main() -> list[str]:
+        slots = TurnSlots(1)
+        order: list[str] = []
+
+        async def job(name: str, chunks: int) -> None:
+            for k in range(chunks):
+                await slots.acquire()
+                order.append(f"{name}{k}")
+                await asyncio.sleep(0)
+                slots.release()
+
+        await asyncio.gather(job("a", 3), job("b", 3))
+        return order
+
+    assert asyncio.run(main()) == ["a0", "b0", "a1", "b1", "a2", "b2"]

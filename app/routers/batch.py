@@ -1,4 +1,4 @@
-"""``/api/batch``: submit parameter sweeps, poll them, download their CSV."""
+"""``/api/batch``: submit parameter sweeps, poll them, cancel them, download their CSV."""
 
 from __future__ import annotations
 
@@ -35,6 +35,19 @@ async def status(job: str, batch: Annotated[BatchService, Depends(get_batch)],
     out = await batch.status(job, offset, limit)
     if out is None:
         raise _unknown(job)
+    return out
+
+
+@router.delete("/{job}", response_model=BatchStatus,
+               responses={404: {"description": "unknown"}})
+async def cancel(job: str, batch: Annotated[BatchService, Depends(get_batch)]
+                 ) -> dict[str, Any]:
+    """Cancel a job: no further runs start, the results stored so far stay (status
+    ``cancelled``, never resumed). A job that has finished is left as it is."""
+    if await batch.cancel(job) is None:
+        raise _unknown(job)
+    out = await batch.status(job)
+    assert out is not None
     return out
 
 

@@ -1,4 +1,4 @@
-"""Batch jobs: parameter sweeps (grid or seeded random samples) run in their own pool.
+"""Batch jobs: parameter sweeps (grid or seeded random samples) on a batch engine.
 
 A job is validated completely before it is accepted, stored with its normalized request
 (``spec``), and executed by a background task that is not tied to any request: it goes
@@ -6,6 +6,13 @@ on when the client disconnects, writes its progress and results to the store chu
 chunk, and resumes the missing runs if the server restarts mid-job (the run points are
 a deterministic function of the spec: the cartesian product, or numpy's generator with
 the stored seed).
+
+The chunks run on an engine (:mod:`app.services.batch_engines`: the local batch pool, or
+a Dask cluster). Several jobs run at once and take turns: each job asks for one chunk
+slot at a time and slots are handed out in the order asked (:class:`TurnSlots`), so a
+sweep submitted behind a long one starts at once and gets an equal share.
+``DELETE /api/batch/{job}`` cancels a job: its chunks in flight are abandoned, its stored
+results stay, and it is never resumed.
 """
 
 from __future__ import annotations
@@ -18,6 +25,7 @@ import logging
 import math
 import secrets
 import uuid
+from collections import deque
 from typing import Any
 
 import numpy as np
@@ -28,6 +36,7 @@ from sims.scenarios.base import Scenario
 
 from ..schemas import BatchRequest
 from . import worker
+from .batch_engines import BatchEngine, LocalEngine
 from .errors import SimulationTimeoutError, WorkerUnavailableError
 from .runner import SimulationPool
 from .store import Store
@@ -36,31 +45,87 @@ from .validation import check_run, error_entry, scenario_or_404
 log = logging.getLogger(__name__)
 
 MAX_CHUNK = 50
+FINISHED = ("done", "failed", "cancelled")
+
+
+class TurnSlots:
+    """At most ``size`` holders at once; callers wait in the order they asked.
+
+    Each job holds at most one place in the queue (it asks for the next slot only once it
+    has the previous one), so jobs take turns chunk by chunk.
+    """
+
+    def __init__(self, size: int):
+        self.size = max(1, int(size))
+        self.free = self.size
+        self._waiting: deque[asyncio.Future[None]] = deque()
+
+    async def acquire(self) -> None:
+        if self.free > 0 and not self._waiting:
+            self.free -= 1
+            return
+        fut: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        self._waiting.append(fut)
+        try:
+            await fut
+        except asyncio.CancelledError:
+            if fut.done() and not fut.cancelled():
+                self.release()  # handed a slot just as it was cancelled: pass it on
+            else:
+                self._waiting.remove(fut)
+            raise
+
+    def release(self) -> None:
+        if self.free >= 0:  # (below zero after a shrink: this slot is not handed on)
+            while self._waiting:
+                fut = self._waiting.popleft()
+                if not fut.done():
+                    fut.set_result(None)
+                    return
+        self.free += 1
+
+    def resize(self, size: int) -> None:
+        """Allow ``size`` holders from now on (an engine that gained or lost workers)."""
+        size = max(1, int(size))
+        self.free += size - self.size
+        self.size = size
+        while self.free > 0 and self._waiting:
+            fut = self._waiting.popleft()
+            if not fut.done():
+                self.free -= 1
+                fut.set_result(None)
 
 
 class BatchService:
-    """Accepts, runs and reports batch jobs.
+    """Accepts, runs, cancels and reports batch jobs.
 
     Parameters
     ----------
-    pool : SimulationPool
-        The batch pool (separate from the interactive one).
+    engine : BatchEngine or SimulationPool
+        Where the chunks run (:mod:`app.services.batch_engines`); a pool is wrapped in a
+        :class:`~app.services.batch_engines.LocalEngine`.
     store : Store
         Where jobs and results persist.
     max_runs : int
         Most runs a job may request.
     chunk_timeout : float
         Time limit of one chunk of runs in a worker.
+    probe : SimulationPool, optional
+        Where a scenario's metric names are found out (one short run); default the
+        engine's pool.
     """
 
-    def __init__(self, pool: SimulationPool, store: Store, max_runs: int = 5000,
-                 chunk_timeout: float = 120.0):
-        self.pool = pool
+    def __init__(self, engine: BatchEngine | SimulationPool, store: Store,
+                 max_runs: int = 5000, chunk_timeout: float = 120.0,
+                 probe: SimulationPool | None = None):
+        self.engine: BatchEngine = (LocalEngine(engine) if isinstance(engine, SimulationPool)
+                                    else engine)
+        self.probe = probe or getattr(self.engine, "pool", None)
         self.store = store
         self.max_runs = max_runs
         self.chunk_timeout = chunk_timeout
-        self._tasks: set[asyncio.Task[None]] = set()
-        self._one_job_at_a_time = asyncio.Semaphore(1)
+        self._tasks: dict[str, asyncio.Task[None]] = {}
+        self._slots: TurnSlots | None = None
         self._metric_names: dict[str, list[str]] = {}
 
     # -- accepting -------------------------------------------------------------------
@@ -178,7 +243,9 @@ class BatchService:
         names = self._metric_names.get(scenario.id)
         if names is None:
             try:
-                names = await self.pool.call(worker.metric_names, scenario.id)
+                if self.probe is None:
+                    return  # no local pool to ask: unknown metrics come back as null
+                names = await self.probe.call(worker.metric_names, scenario.id)
             except (SimulationTimeoutError, WorkerUnavailableError):
                 return  # cannot check now; unknown metrics come back as null
             self._metric_names[scenario.id] = names
@@ -191,8 +258,18 @@ class BatchService:
     # -- running ---------------------------------------------------------------------
     def _start(self, job_id: str, spec: dict[str, Any]) -> None:
         task = asyncio.create_task(self._execute(job_id, spec), name=f"batch-{job_id}")
-        self._tasks.add(task)
-        task.add_done_callback(self._tasks.discard)
+        self._tasks[job_id] = task
+        task.add_done_callback(lambda t: self._tasks.pop(job_id, None))
+
+    async def slots(self) -> TurnSlots:
+        """The chunk slots shared by all jobs: twice the engine's capacity (one chunk
+        computing and the next one travelling per process), as large as it is now."""
+        size = 2 * await self.engine.capacity()
+        if self._slots is None:
+            self._slots = TurnSlots(size)
+        elif self._slots.size != size:
+            self._slots.resize(size)
+        return self._slots
 
     async def resume_unfinished(self) -> int:
         """Restart jobs a previous server process left unfinished; returns how many."""
@@ -203,45 +280,90 @@ class BatchService:
         return len(jobs)
 
     async def _execute(self, job_id: str, spec: dict[str, Any]) -> None:
+        running: set[asyncio.Task[None]] = set()
         try:
-            async with self._one_job_at_a_time:
-                await asyncio.to_thread(self.store.set_status, job_id, "running")
-                pts = points(spec)
-                have = await asyncio.to_thread(self.store.done_indices, job_id)
-                todo = [i for i in range(len(pts)) if i not in have]
-                size = max(1, min(MAX_CHUNK, len(todo) // (self.pool.workers * 4) or 1))
-                chunks = [todo[k:k + size] for k in range(0, len(todo), size)]
-                in_flight = asyncio.Semaphore(self.pool.workers * 2)
+            pts = points(spec)
+            have = await asyncio.to_thread(self.store.done_indices, job_id)
+            todo = [i for i in range(len(pts)) if i not in have]
+            capacity = await self.engine.capacity()
+            size = max(1, min(MAX_CHUNK, len(todo) // (capacity * 4) or 1))
+            chunks = [todo[k:k + size] for k in range(0, len(todo), size)]
+            failures: list[BaseException] = []
+            started = False
 
-                async def one(chunk: list[int]) -> None:
-                    async with in_flight:
-                        res = await self.pool.call(
-                            worker.run_batch_chunk, spec["scenario"], [pts[i] for i in chunk],
-                            spec["params"], spec["plant"], spec["duration"], spec["metrics"],
-                            timeout=self.chunk_timeout)
+            async def one(chunk: list[int]) -> None:
+                try:
+                    res = await self.engine.run_chunk(
+                        spec["scenario"], [pts[i] for i in chunk], spec["params"],
+                        spec["plant"], spec["duration"], spec["metrics"], self.chunk_timeout)
                     rows = [(i, pts[i], r["metrics"], r.get("error"))
                             for i, r in zip(chunk, res, strict=True)]
                     await asyncio.to_thread(self.store.add_results, job_id, rows)
+                except asyncio.CancelledError:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - collected, the job then fails
+                    failures.append(exc)
 
-                await asyncio.gather(*(one(c) for c in chunks))
-                await asyncio.to_thread(self.store.set_status, job_id, "done")
+            slots = await self.slots()
+            for chunk in chunks:
+                await slots.acquire()  # one place in the queue at a time: jobs take turns
+                if failures:
+                    slots.release()
+                    break
+                if not started:
+                    await asyncio.to_thread(self.store.set_status, job_id, "running")
+                    started = True
+                task = asyncio.create_task(one(chunk))
+                running.add(task)
+                task.add_done_callback(running.discard)
+                # (a callback, not a finally: a task cancelled before it ran has none)
+                task.add_done_callback(lambda _: slots.release())
+            if running:
+                await asyncio.gather(*running)
+            if failures:
+                raise failures[0]
+            await asyncio.to_thread(self.store.set_status, job_id, "done")
         except asyncio.CancelledError:
-            raise  # server shutdown: left "running", resumed at the next start
+            for t in running:
+                t.cancel()
+            await asyncio.gather(*running, return_exceptions=True)
+            raise  # shutdown: left "running" (resumed at the next start); or cancelled
         except Exception as exc:  # noqa: BLE001 - a job failure is reported, not raised
             log.exception("batch job %s failed", job_id)
             await asyncio.to_thread(self.store.set_status, job_id, "failed",
                                     f"{type(exc).__name__}: {exc}")
 
+    async def cancel(self, job_id: str) -> dict[str, Any] | None:
+        """Cancel a job: no more chunks start, those in flight are abandoned, the results
+        stored so far stay; it is never resumed. Its status, or None if unknown.
+
+        A job that has finished already (``done``, ``failed``, ``cancelled``) is left as
+        it is.
+        """
+        job = await asyncio.to_thread(self.store.get_job, job_id)
+        if job is None:
+            return None
+        if job["status"] in FINISHED:
+            return job
+        # stored first: a restart between the two steps must not resume it
+        await asyncio.to_thread(self.store.set_status, job_id, "cancelled")
+        task = self._tasks.get(job_id)
+        if task is not None:
+            task.cancel()
+            await asyncio.gather(task, return_exceptions=True)
+        return await asyncio.to_thread(self.store.get_job, job_id)
+
     async def stop(self) -> None:
-        """Cancel running job tasks (their state stays resumable)."""
-        tasks = list(self._tasks)
+        """Cancel running job tasks (their state stays resumable) and close the engine."""
+        tasks = list(self._tasks.values())
         for t in tasks:
             t.cancel()
         await asyncio.gather(*tasks, return_exceptions=True)
+        await self.engine.close()
 
     async def wait(self, job_id: str | None = None) -> None:
         """Wait for all (or one) job tasks of this process to finish (tests, scripts)."""
-        tasks = [t for t in self._tasks if job_id is None or t.get_name() == f"batch-{job_id}"]
+        tasks = [t for j, t in self._tasks.items() if job_id is None or j == job_id]
         await asyncio.gather(*tasks, return_exceptions=True)
 
     # -- reporting -------------------------------------------------------------------
