@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import getpass
 import sys
+import time
 from pathlib import Path
 
 from .config import Settings
@@ -75,11 +76,16 @@ def build_parser() -> argparse.ArgumentParser:
     rg = sub.add_parser("regrade", parents=[common], help="grade stored attempts again")
     rg.add_argument("--exercise", help="only this exercise, e.g. ex7.4")
     sub.add_parser("migrate", parents=[common], help="alembic upgrade head")
+    wm = sub.add_parser("warm", help="compile the scenarios' kernels into this machine's "
+                                     "numba cache (e.g. once on each Dask worker machine)")
+    wm.add_argument("scenarios", nargs="*", help="scenario ids (default: all)")
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command == "warm":  # no database: a worker machine may have none
+        return warm(args.scenarios)
 
     db = open_db(args.database_url, args.data_dir)
     try:
@@ -99,6 +105,24 @@ def main(argv: list[str] | None = None) -> int:
             print("database is at head")
     finally:
         db.close()
+    return 0
+
+
+def warm(scenario_ids: list[str]) -> int:
+    """Run each scenario once, briefly, so that numba compiles and caches its kernels."""
+    from sims import _numba_cache, get_scenario
+
+    from .services.worker import init_worker
+
+    for sid in scenario_ids:
+        try:
+            get_scenario(sid)
+        except KeyError:
+            print(f"error: unknown scenario {sid!r}", file=sys.stderr)
+            return 1
+    t0 = time.perf_counter()
+    init_worker(tuple(scenario_ids) or None)
+    print(f"kernels cached in {_numba_cache.cache_dir()} ({time.perf_counter() - t0:.0f} s)")
     return 0
 
 

@@ -131,3 +131,15 @@ def test_an_unreachable_scheduler_is_named_in_the_error() -> None:
     engine = DaskEngine("tcp://127.0.0.1:9", connect_timeout=2.0)
     with pytest.raises(WorkerUnavailableError, match="tcp://127.0.0.1:9"):
         asyncio.run(engine.start())
+
+
+def test_warm_caches_the_kernels_for_a_worker_machine(capsys: pytest.CaptureFixture[str]
+                                                      ) -> None:
+    from app import cli
+    from sims import _numba_cache
+
+    assert cli.main(["warm", "fig5.14"]) == 0
+    assert str(_numba_cache.cache_dir()) in capsys.readouterr().out
+    assert any(_numba_cache.cache_dir().rglob("*.nbi"))  # numba's index files
+    assert cli.main(["warm", "fig99.9"]) == 1
+    assert "fig99.9" in capsys.readouterr().err
