@@ -170,3 +170,28 @@ def test_a_repeated_request_is_answered_from_the_cache(client: TestClient) -> No
             assert counting.runs == 2 and other["params"]["T_f"] == 0.38
     finally:
         state.pool = counting.pool
+
+
+def test_a_flooding_connection_cannot_queue_work_ahead_of_another(client: TestClient) -> None:
+    # one student's page sends 40 changes at once, another sends one: the flood keeps at
+    # most one run computing and one waiting, so the other's run is not queued behind it
+    state = client.app.state
+    gated = state.pool = GatedPool(state.pool)
+    try:
+        with client.websocket_connect("/ws/tune") as flood, \
+                client.websocket_connect("/ws/tune") as quiet:
+            flood.send_json(request(1, params={"T_f": 0.11}))
+            assert gated.started.wait(30)
+            for seq in range(2, 41):
+                flood.send_json(request(seq, params={"T_f": 0.1 + seq / 100}))
+            replaced = [flood.receive_json() for _ in range(38)]
+            assert [m["seq"] for m in replaced] == list(range(2, 40))
+            assert {m["type"] for m in replaced} == {"superseded"}
+            quiet.send_json(request(7, params={"T_f": 0.77}))
+            gated.release.set()
+            [answer] = receive_until(quiet, 7)
+            assert answer["type"] == "result" and answer["params"]["T_f"] == 0.77
+            assert [m["seq"] for m in receive_until(flood, 40)] == [1, 40]
+    finally:
+        gated.release.set()
+        state.pool = gated.pool
