@@ -127,6 +127,24 @@ def test_a_job_resumes_on_the_cluster_after_an_app_restart(tmp_path: Any,
     assert len({row["params"]["T_f"] for row in body["results"]}) == 400
 
 
+def test_a_cancelled_job_leaves_no_tasks_on_the_cluster(tmp_path: Any, cluster: LocalCluster,
+                                                        dask_client: Client) -> None:
+    with TestClient(create_app(dask_settings(tmp_path, cluster))) as c:
+        r = c.post("/api/batch", json={"scenario": "fig5.14", "n": 1500, "seed": 8,
+                                       "samples": {"T_f": {"min": 0.1, "max": 2.0}},
+                                       "metrics": ["overshoot_pct"]})
+        job = r.json()["job"]
+        wait_for(c, job, lambda b: b["done"] > 0 or finished(b))
+        cancelled = c.delete(f"/api/batch/{job}").json()
+        assert cancelled["status"] == "cancelled" and 0 < cancelled["done"] < 1500
+        deadline = time.monotonic() + 30
+        while dask_client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)):
+            assert time.monotonic() < deadline, "the job's tasks were released"
+            time.sleep(0.1)
+        time.sleep(0.5)
+        assert c.get(f"/api/batch/{job}").json()["done"] == cancelled["done"]
+
+
 def test_an_unreachable_scheduler_is_named_in_the_error() -> None:
     engine = DaskEngine("tcp://127.0.0.1:9", connect_timeout=2.0)
     with pytest.raises(WorkerUnavailableError, match="tcp://127.0.0.1:9"):
