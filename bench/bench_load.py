@@ -81,15 +81,17 @@ def percentile(xs: list[float], q: float) -> float | None:
 
 
 SLIDER_STEPS = 1000  # frontend/controls.js
-T_F_MIN, T_F_MAX = 0.01, 10.0  # fig5.14's T_f range, on a log slider
+T_F_RANGE = (0.01, 10.0)  # fig5.14's T_f range, on a log slider
+V_MAX_RANGE = (1e-4, 1.0)  # and its v_max range
 
 
-def slider_value(position: int) -> float:
-    """The value the page sends for a slider position (frontend/controls.js ``fromPos``:
-    log scale, 3 significant digits)."""
+def slider_value(position: int, lo: float = T_F_RANGE[0], hi: float = T_F_RANGE[1]
+                 ) -> float:
+    """The value the page sends for a position of a log slider over ``[lo, hi]``
+    (frontend/controls.js ``fromPos``: 3 significant digits)."""
     position = min(SLIDER_STEPS, max(0, position))
     f = position / SLIDER_STEPS
-    v = math.exp(math.log(T_F_MIN) + f * (math.log(T_F_MAX) - math.log(T_F_MIN)))
+    v = math.exp(math.log(lo) + f * (math.log(hi) - math.log(lo)))
     return float(f"{v:.3g}")
 
 
@@ -110,11 +112,13 @@ class Client:
         leaves when the answer arrives. ``flood``: every change is sent at once and the
         server's latest-wins replaces them (``superseded``): a client that ignores the
         page's rule, the harder case for the server.
-    values : {"slider", "distinct"}
+    values : {"slider", "own", "distinct"}
         ``slider``: the values the page's slider sends (:func:`slider_value`), so a
         position comes again as the hand goes back and forth, and students near each
-        other share some; ``distinct``: every change a value never sent before (as if
-        typed), so no result can be reused — the machine's raw capacity.
+        other share some; ``own``: the same, but each student has also set ``v_max`` to
+        a value of its own, so only its own back-and-forth comes again; ``distinct``:
+        every change a value never sent before (as if typed), so no result can be
+        reused — the machine's raw capacity.
 
     Notes
     -----
@@ -150,9 +154,11 @@ class Client:
         return slider_value(position)
 
     def message(self, seq: int) -> str:
-        value = self.value(seq)
+        params: dict[str, float] = {PARAM: self.value(seq)}
+        if self.values == "own":  # this student's own v_max: nothing shared with the others
+            params["v_max"] = slider_value(520 + self.index, *V_MAX_RANGE)
         return json.dumps({"type": "run", "seq": seq, "scenario": SCENARIO,
-                           "params": {PARAM: value}, "with_reference": seq == 1,
+                           "params": params, "with_reference": seq == 1,
                            "max_points": MAX_POINTS if self.release(seq) else DRAG_POINTS})
 
     def release(self, seq: int) -> bool:
@@ -415,9 +421,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--model", choices=("page", "flood"), default="page",
                     help="page: one request in flight, as frontend/tune.js (default); "
                          "flood: every change sent at once")
-    ap.add_argument("--values", choices=("slider", "distinct"), default="slider",
-                    help="slider: the page's slider positions (default); distinct: every "
-                         "change a new value (no result can be reused)")
+    ap.add_argument("--values", choices=("slider", "own", "distinct"), default="slider",
+                    help="slider: the page's slider positions (default); own: the same "
+                         "with a v_max of each student's own (nothing shared between "
+                         "students); distinct: every change a new value (nothing reused)")
     ap.add_argument("--transport", choices=("deflate", "text"), default="deflate",
                     help="deflate: large results as zlib frames (?compress=deflate, the "
                          "page's); text: JSON text frames only")
