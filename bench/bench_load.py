@@ -6,19 +6,22 @@ Run against a running server or one of its own (``python -m app``, temporary dat
         [--clients 1,10,30,60] [--seconds 30] [--soak-minutes 10]
 
 Writes ``bench/results/load-<date>.json``. Each client is what a scenario page does while a
-slider moves: it opens ``WS /ws/tune`` (permessage-deflate, as a browser), sends a ``run``
-of ``fig5.14`` with a new ``T_f`` every 50 ms (the first one asks for the lecture's
-reference, the later ones do not: the page caches it) and reads every message. While the
-slider is dragged the page asks for ``DRAG_POINTS`` = 400 points (frontend/scenario.js);
-every ``RELEASE_EVERY`` messages (2 s) the hand lets go and that run asks for the full
-1500 (the page's at 1000 px and wider). ``--full`` sends 1500 every time (the page before
-its drag resolution). Measured per block of N clients over
-``--seconds``:
+slider moves (:class:`Client`): it opens ``WS /ws/tune?compress=deflate`` (large results
+as deflated binary frames; ``--transport text`` for JSON text only), its hand changes
+``T_f`` of ``fig5.14`` every 50 ms, and — as frontend/tune.js — it keeps one request in
+flight and sends the newest change when the answer arrives (``--model flood``: every
+change at once). The first request asks for the lecture's reference, the later ones do
+not (the page caches it). While the slider is dragged the page asks for ``DRAG_POINTS`` =
+400 points (frontend/scenario.js); every ``RELEASE_EVERY`` changes (2 s) the hand lets go
+and that run asks for the full 1500 (the page's at 1000 px and wider); ``--full`` asks
+for 1500 every time. ``--values`` chooses what the hand sends: the slider's own values,
+the same with a ``v_max`` of each student's own, or values never sent before (see
+:class:`Client`). Measured per block of N clients over ``--seconds``:
 
-* **latency** of every answered request: from its send to its ``result`` (p50, p95, p99);
-  requests replaced by a newer one before they started are ``superseded`` (latest wins)
-  and have no latency;
-* **results/s** of the whole server, and the share of requests answered;
+* **latency**: from a change of the slider to the result that shows it (p50, p95, p99);
+  changes replaced by a newer one before they were computed have none;
+* **results/s** of the whole server, and the share of changes answered; the server's
+  result-cache counters over the block (``GET /api/health``);
 * the **reference**: the same run in this process (``sims.run``, the loop work of one
   result), timed just before and after the block, so that the latencies are also given as
   ratios to it on the same loaded machine.
