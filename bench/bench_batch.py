@@ -38,7 +38,6 @@ import socket
 import statistics
 import subprocess
 import sys
-import tempfile
 import time
 import urllib.request
 from collections.abc import Iterator
@@ -47,6 +46,9 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import bench_slider  # noqa: E402
 
 RESULTS = Path(__file__).resolve().parent / "results"
 SCENARIO, PARAM = "fig5.14", "T_f"
@@ -99,28 +101,9 @@ def _get(url: str) -> dict[str, Any]:
         return json.loads(r.read())
 
 
-@contextlib.contextmanager
-def server(env: dict[str, str]) -> Iterator[str]:
+def server(env: dict[str, str]) -> contextlib.AbstractContextManager[str]:
     """``python -m app`` on a free port with ``env`` added; its URL once it is warm."""
-    port = _free_port()
-    with tempfile.TemporaryDirectory() as data:
-        proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port),
-                                 "--data-dir", data], cwd=ROOT, env={**os.environ, **env},
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        url = f"http://127.0.0.1:{port}"
-        try:
-            deadline = time.monotonic() + 300
-            while True:
-                with contextlib.suppress(OSError):
-                    if _get(f"{url}/api/health").get("warm"):
-                        break
-                if time.monotonic() > deadline or proc.poll() is not None:
-                    raise RuntimeError("the server did not start")
-                time.sleep(0.5)
-            yield url
-        finally:
-            proc.terminate()
-            proc.wait(20)
+    return bench_slider._server(None, env)
 
 
 def timed_sweep(url: str, n: int, seed: int) -> float:

@@ -245,8 +245,9 @@ def _percent(share: float | None) -> float | None:
 
 
 @contextlib.contextmanager
-def _server(base: str | None) -> Iterator[str]:
-    """``base``, or a ``python -m app`` of its own (temporary data dir, virtual device)."""
+def _server(base: str | None, env: dict[str, str] | None = None) -> Iterator[str]:
+    """``base``, or a ``python -m app`` of its own (temporary data dir, virtual device;
+    ``env`` added to its environment), once its workers are warm."""
     if base:
         yield base
         return
@@ -255,11 +256,12 @@ def _server(base: str | None) -> Iterator[str]:
         port = sock.getsockname()[1]
     with tempfile.TemporaryDirectory() as data:
         proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port),
-                                 "--data-dir", data], cwd=ROOT, stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)
+                                 "--data-dir", data], cwd=ROOT,
+                                env={**os.environ, **(env or {})},
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         url = f"http://127.0.0.1:{port}"
         try:
-            deadline = time.monotonic() + 180
+            deadline = time.monotonic() + 300
             while True:
                 try:
                     with urllib.request.urlopen(f"{url}/api/health", timeout=5) as r:

@@ -10,6 +10,7 @@ from dataclasses import replace
 from typing import Any
 
 import pytest
+from async_support import run_async
 from fastapi.testclient import TestClient
 
 from app.config import Settings
@@ -205,4 +206,4 @@ def test_turn_slots_serve_in_the_order_asked() -> None:
         await asyncio.gather(job("a", 3), job("b", 3))
         return order
 
-    assert asyncio.run(main()) == ["a0", "b0", "a1", "b1", "a2", "b2"]
+    assert run_async(main()) == ["a0", "b0", "a1", "b1", "a2", "b2"]

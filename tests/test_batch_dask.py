@@ -7,7 +7,6 @@ Dask task run by a worker process, never by the app's own pools.
 
 from __future__ import annotations
 
-import asyncio
 import os
 import signal
 import time
@@ -15,6 +14,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from async_support import run_async
 from distributed import Client, LocalCluster
 from fastapi.testclient import TestClient
 
@@ -148,7 +148,7 @@ def test_a_cancelled_job_leaves_no_tasks_on_the_cluster(tmp_path: Any, cluster: 
 def test_an_unreachable_scheduler_is_named_in_the_error() -> None:
     engine = DaskEngine("tcp://127.0.0.1:9", connect_timeout=2.0)
     with pytest.raises(WorkerUnavailableError, match="tcp://127.0.0.1:9"):
-        asyncio.run(engine.start())
+        run_async(engine.start())
 
 
 def test_warm_caches_the_kernels_for_a_worker_machine(capsys: pytest.CaptureFixture[str]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 
 import pytest
+from async_support import run_async
 
 from app.services.tune_cache import Encoded, ResultCache, request_key
 
@@ -34,7 +35,7 @@ def test_concurrent_requests_share_one_computation() -> None:
         assert cache.hits == 1
         return out
 
-    assert asyncio.run(main()) == [(b"x" * 10, False)] * 6
+    assert run_async(main()) == [(b"x" * 10, False)] * 6
     assert calls == 1
 
 
@@ -55,7 +56,7 @@ def test_the_least_recently_used_leave_first_within_the_bound() -> None:
         assert cache.misses == misses + 1
         return cache
 
-    assert asyncio.run(main()).stats()["entries"] == 3
+    assert run_async(main()).stats()["entries"] == 3
 
 
 def test_a_failure_is_not_kept_and_a_cancelled_waiter_leaves_the_run_going() -> None:
@@ -84,7 +85,7 @@ def test_a_failure_is_not_kept_and_a_cancelled_waiter_leaves_the_run_going() -> 
         assert await second == (b"y", False)
         assert cache.misses == 3  # k (failed), k, s: the cancel did not restart s
 
-    asyncio.run(main())
+    run_async(main())
 
 
 def _value(n: int):  # noqa: ANN202 - a compute() returning n bytes

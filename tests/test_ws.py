@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import threading
 import zlib
+from collections.abc import Iterator
 from typing import Any
 
 from fastapi.testclient import TestClient
@@ -56,16 +58,24 @@ class GatedPool:
         return await self.pool.run_encoded(*args, **kwargs)
 
 
+@contextlib.contextmanager
+def pool_wrapped(client: TestClient, wrapper: Any) -> Iterator[Any]:
+    """The app's pool replaced by ``wrapper(pool)`` for the block (released, restored)."""
+    state = client.app.state
+    wrapped = state.pool = wrapper(state.pool)
+    try:
+        yield wrapped
+    finally:
+        if isinstance(wrapped, GatedPool):
+            wrapped.release.set()
+        state.pool = wrapped.pool
+
+
 def test_latest_wins(client: TestClient) -> None:
     # Request 1 is held computing while 2-5 arrive, so which ones are replaced does not
     # depend on how fast this machine runs a simulation.
-    state = client.app.state
-    gated = state.pool = GatedPool(state.pool)
-    try:
+    with pool_wrapped(client, GatedPool) as gated:
         check_latest_wins(client, gated)
-    finally:
-        gated.release.set()
-        state.pool = gated.pool
 
 
 def check_latest_wins(client: TestClient, gated: GatedPool) -> None:
@@ -154,44 +164,35 @@ class CountingPool:
 
 
 def test_a_repeated_request_is_answered_from_the_cache(client: TestClient) -> None:
-    state = client.app.state
-    counting = state.pool = CountingPool(state.pool)
-    try:
-        with client.websocket_connect("/ws/tune") as a, \
-                client.websocket_connect("/ws/tune") as b:
-            a.send_json(request(1, params={"T_f": 0.37}))
-            [first] = receive_until(a, 1)
-            b.send_json(request(9, params={"T_f": 0.37}))  # another student, same position
-            [again] = receive_until(b, 9)
-            assert counting.runs == 1
-            assert {**again, "seq": 1} == first
-            b.send_json(request(10, params={"T_f": 0.38}))  # a new position is computed
-            [other] = receive_until(b, 10)
-            assert counting.runs == 2 and other["params"]["T_f"] == 0.38
-    finally:
-        state.pool = counting.pool
+    with pool_wrapped(client, CountingPool) as counting, \
+            client.websocket_connect("/ws/tune") as a, \
+            client.websocket_connect("/ws/tune") as b:
+        a.send_json(request(1, params={"T_f": 0.37}))
+        [first] = receive_until(a, 1)
+        b.send_json(request(9, params={"T_f": 0.37}))  # another student, same position
+        [again] = receive_until(b, 9)
+        assert counting.runs == 1
+        assert {**again, "seq": 1} == first
+        b.send_json(request(10, params={"T_f": 0.38}))  # a new position is computed
+        [other] = receive_until(b, 10)
+        assert counting.runs == 2 and other["params"]["T_f"] == 0.38
 
 
 def test_a_flooding_connection_cannot_queue_work_ahead_of_another(client: TestClient) -> None:
     # one student's page sends 40 changes at once, another sends one: the flood keeps at
     # most one run computing and one waiting, so the other's run is not queued behind it
-    state = client.app.state
-    gated = state.pool = GatedPool(state.pool)
-    try:
-        with client.websocket_connect("/ws/tune") as flood, \
-                client.websocket_connect("/ws/tune") as quiet:
-            flood.send_json(request(1, params={"T_f": 0.11}))
-            assert gated.started.wait(30)
-            for seq in range(2, 41):
-                flood.send_json(request(seq, params={"T_f": 0.1 + seq / 100}))
-            replaced = [flood.receive_json() for _ in range(38)]
-            assert [m["seq"] for m in replaced] == list(range(2, 40))
-            assert {m["type"] for m in replaced} == {"superseded"}
-            quiet.send_json(request(7, params={"T_f": 0.77}))
-            gated.release.set()
-            [answer] = receive_until(quiet, 7)
-            assert answer["type"] == "result" and answer["params"]["T_f"] == 0.77
-            assert [m["seq"] for m in receive_until(flood, 40)] == [1, 40]
-    finally:
+    with pool_wrapped(client, GatedPool) as gated, \
+            client.websocket_connect("/ws/tune") as flood, \
+            client.websocket_connect("/ws/tune") as quiet:
+        flood.send_json(request(1, params={"T_f": 0.11}))
+        assert gated.started.wait(30)
+        for seq in range(2, 41):
+            flood.send_json(request(seq, params={"T_f": 0.1 + seq / 100}))
+        replaced = [flood.receive_json() for _ in range(38)]
+        assert [m["seq"] for m in replaced] == list(range(2, 40))
+        assert {m["type"] for m in replaced} == {"superseded"}
+        quiet.send_json(request(7, params={"T_f": 0.77}))
         gated.release.set()
-        state.pool = gated.pool
+        [answer] = receive_until(quiet, 7)
+        assert answer["type"] == "result" and answer["params"]["T_f"] == 0.77
+        assert [m["seq"] for m in receive_until(flood, 40)] == [1, 40]
