@@ -93,7 +93,13 @@ export function currentUser() {
 export function safeNext(raw, fallback) {
   if (typeof raw !== "string" || !raw) return fallback;
   if (!raw.startsWith("/") || raw.startsWith("//") || raw.includes("\\")) return fallback;
-  return raw;
+  // the URL parser drops tabs and newlines ("/\t/evil.example/" is "//evil.example/"): so
+  // refuse any control character, and keep only what resolves to this origin
+  if (/[\u0000-\u001f\u007f]/.test(raw)) return fallback;
+  let url;
+  try { url = new URL(raw, location.origin); } catch (_) { return fallback; }
+  if (url.origin !== location.origin) return fallback;
+  return url.pathname + url.search + url.hash;
 }
 
 /** Go to the login page, coming back here afterwards. */

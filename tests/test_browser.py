@@ -181,3 +181,26 @@ def test_large_results_arrive_deflated(server, page):
     data = page.evaluate(TRACES_JS, "[data-testid=plot-main]")
     assert _max_diff(data["y:current"], data["y:reference"]) > 1e-3
     assert page.js_errors == []
+
+
+def test_login_next_stays_on_this_site(server, page):
+    """``login.html?next=`` follows only paths of this origin (frontend/auth.js safeNext):
+    tabs and newlines, which the URL parser drops, cannot smuggle in another host."""
+    cases = {
+        "/exercises.html?id=ex5.1": "/exercises.html?id=ex5.1",
+        "/gradebook.html#top": "/gradebook.html#top",
+        "/\t/evil.example/": "FALLBACK",
+        "/\n/evil.example/": "FALLBACK",
+        "/\r\n/evil.example/": "FALLBACK",
+        "//evil.example/": "FALLBACK",
+        "/\\evil.example": "FALLBACK",
+        "https://evil.example/": "FALLBACK",
+        "javascript:alert(1)": "FALLBACK",
+        "": "FALLBACK",
+    }
+    page.goto(f"{server}/login.html")
+    got = page.evaluate("""async (cases) => {
+        const auth = await import('/auth.js');
+        return cases.map((c) => auth.safeNext(c, 'FALLBACK'));
+    }""", list(cases))
+    assert dict(zip(cases, got, strict=True)) == cases

@@ -161,6 +161,10 @@ def test_manual_grading(data: dict[str, Any]) -> None:
     assert [p["attempt_id"] for p in pending] == [aid]
     assert prof.post(f"/api/attempts/{aid}/grade", json={"score": 5}).status_code == 422
     assert prof.post("/api/attempts/999999/grade", json={"score": 1}).status_code == 404
+    for huge in (2**63, 10**30):  # beyond a database id: the field's range, not a 500
+        r = prof.post(f"/api/attempts/{huge}/grade", json={"score": 1})
+        assert r.status_code == 422, r.text
+        assert "attempt_id" in r.text and str(2**63 - 1) in r.text
     r = prof.post(f"/api/attempts/{aid}/grade",
                   json={"score": 1.5, "feedback_en": "good", "feedback_ja": "良い"})
     assert r.status_code == 200, r.text

@@ -9,7 +9,7 @@ import asyncio
 from datetime import datetime
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Depends, HTTPException, Query
+from fastapi import APIRouter, Depends, HTTPException, Path, Query
 from fastapi.responses import PlainTextResponse
 from pydantic import BaseModel, Field
 
@@ -21,6 +21,8 @@ router = APIRouter(prefix="/api", tags=["gradebook"])
 
 ServiceDep = Annotated[ExerciseService, Depends(get_exercises)]
 CourseQ = Annotated[str | None, Query(max_length=32, description="course join code")]
+# database ids are signed 64-bit: a larger one is no id at all (422, never an overflow)
+AttemptId = Annotated[int, Path(ge=1, le=2**63 - 1, description="attempt id")]
 
 
 def _http(exc: ExerciseError) -> HTTPException:
@@ -82,7 +84,7 @@ class ManualGradeRequest(BaseModel):
 
 
 @router.post("/attempts/{attempt_id}/grade", responses={404: {"description": "unknown"}})
-async def grade_attempt(attempt_id: int, body: ManualGradeRequest, user: InstructorDep,
+async def grade_attempt(attempt_id: AttemptId, body: ManualGradeRequest, user: InstructorDep,
                         service: ServiceDep) -> dict[str, Any]:
     """Grade one attempt by hand (free-text parts; overrides an automatic verdict too)."""
     try:

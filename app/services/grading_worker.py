@@ -24,6 +24,9 @@ log = logging.getLogger(__name__)
 
 def _worker_main(conn: Any) -> None:  # pragma: no cover - runs in the child process
     """Child process: answer ``(op, a, b)`` jobs with a simplify verdict."""
+    from .lifeline import exit_with_parent
+
+    exit_with_parent()  # a simplify may run for minutes: the parent's EOF is not enough
     conn.send("ready")
     while True:
         try:

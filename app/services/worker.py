@@ -16,6 +16,8 @@ from typing import Any
 from sims import ParamError, get_scenario, list_scenarios, run
 from sims.encoding import clean
 
+from .lifeline import exit_with_parent
+
 WARM_MAX_POINTS = 10
 DEFLATE_MIN_BYTES = 2048  # below this a deflated message saves less than it costs to make
 DEFLATE_LEVEL = 1  # 3x smaller than the JSON of a run, at 40 % of the CPU of level 6
@@ -34,6 +36,7 @@ def init_worker(warm: tuple[str, ...] | None, nice: int = 0) -> None:
         ``os.nice`` increment (the batch pool's: the scheduler then runs live tuning
         first whenever both want a core).
     """
+    exit_with_parent()
     if nice:
         with contextlib.suppress(OSError):
             os.nice(nice)
