@@ -25,6 +25,7 @@ from .config import Settings
 from .db import Database
 from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
+from .security_headers import SecurityHeaders
 from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
 from .services.batch_engines import BatchEngine, DaskEngine, LocalEngine
@@ -135,6 +136,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.submit_limiter = RateLimiter(settings.submit_rate)
     app.state.preview_limiter = RateLimiter(settings.submit_rate * 10)
     app.add_middleware(auth.BodySizeLimit)
+    app.add_middleware(SecurityHeaders)
     _install_error_handlers(app)
     app.include_router(health.router)
     app.include_router(scenarios.router)
