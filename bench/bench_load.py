@@ -258,6 +258,11 @@ async def block(ws_url: str, clients: int, seconds: float, full: bool = False,
 
 def tree_rss_kib(pid: int) -> int:
     """Resident memory of ``pid`` and all its descendants [KiB], from ``/proc``."""
+    return sum(tree_rss_by_pid(pid).values())
+
+
+def tree_rss_by_pid(pid: int) -> dict[int, int]:
+    """Resident memory [KiB] of ``pid`` and of each of its descendants, from ``/proc``."""
     children: dict[int, list[int]] = {}
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
@@ -268,17 +273,18 @@ def tree_rss_kib(pid: int) -> int:
             continue
         ppid = int(stat.rpartition(")")[2].split()[1])
         children.setdefault(ppid, []).append(int(entry))
-    total, todo = 0, [pid]
+    out: dict[int, int] = {}
+    todo = [pid]
     while todo:
         p = todo.pop()
         todo += children.get(p, [])
         try:
             for line in Path(f"/proc/{p}/status").read_text().splitlines():
                 if line.startswith("VmRSS:"):
-                    total += int(line.split()[1])
+                    out[p] = int(line.split()[1])
         except OSError:
             pass
-    return total
+    return out
 
 
 async def soak(ws_url: str, clients: int, minutes: float, pid: int | None,
@@ -286,12 +292,15 @@ async def soak(ws_url: str, clients: int, minutes: float, pid: int | None,
                ) -> dict[str, Any]:
     """``clients`` pages for ``minutes``, the server tree's RSS sampled every 10 s."""
     samples: list[tuple[float, int]] = []
+    by_pid: list[dict[int, int]] = []
     t0 = time.perf_counter()
 
     async def sample() -> None:
         while True:
             if pid is not None:
-                samples.append((time.perf_counter() - t0, tree_rss_kib(pid)))
+                rss = tree_rss_by_pid(pid)
+                samples.append((time.perf_counter() - t0, sum(rss.values())))
+                by_pid.append(rss)
             await asyncio.sleep(10.0)
 
     sampler = asyncio.create_task(sample())
@@ -306,6 +315,12 @@ async def soak(ws_url: str, clients: int, minutes: float, pid: int | None,
         out.update(rss_mib={"start": round(r[0], 1), "end": round(r[-1], 1),
                             "max": round(max(r), 1), "slope_mib_per_min": round(slope, 3)},
                    rss_samples=[[round(a, 1), round(b, 1)] for a, b in zip(t, r, strict=True)])
+        # which process moved: the app's own (the server pid) and each worker's
+        first, last = by_pid[0], by_pid[-1]
+        out["rss_mib_by_process"] = {
+            ("app" if p == pid else str(p)): [round(first[p] / 1024, 1),
+                                              round(last.get(p, 0) / 1024, 1)]
+            for p in first}
     return out
 
 
