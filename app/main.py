@@ -36,7 +36,7 @@ from .services.hardware.support import all_scenarios_hardware
 from .services.runner import SimulationPool
 from .services.store import Store
 from .services.tune_cache import ResultCache
-from .services.validation import pydantic_errors
+from .services.validation import MAX_ERRORS, capped_errors, pydantic_errors
 
 log = logging.getLogger(__name__)
 
@@ -163,11 +163,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 def _install_error_handlers(app: FastAPI) -> None:
     @app.exception_handler(ParamError)
     async def param_error(_: Request, exc: ParamError) -> JSONResponse:
-        return JSONResponse({"detail": exc.errors}, 422)
+        return JSONResponse({"detail": capped_errors(exc.errors)}, 422)
 
     @app.exception_handler(RequestValidationError)
     async def request_error(_: Request, exc: RequestValidationError) -> JSONResponse:
-        return JSONResponse({"detail": pydantic_errors(list(exc.errors()))}, 422)
+        errors = list(exc.errors())
+        return JSONResponse({"detail": capped_errors(pydantic_errors(errors[:MAX_ERRORS]),
+                                                     len(errors))}, 422)
 
     @app.exception_handler(ScenarioNotFoundError)
     async def not_found(_: Request, exc: ScenarioNotFoundError) -> JSONResponse:

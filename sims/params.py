@@ -252,6 +252,9 @@ class ParamError(ValueError):
         super().__init__("; ".join(e["msg"] for e in errors))
 
 
+MAX_UNKNOWN_REPORTED = 10  # more unknown fields than this are reported as one error
+
+
 def validate(
     specs: tuple[Param, ...], given: dict[str, Any] | None, section: str
 ) -> dict[str, Any]:
@@ -260,7 +263,8 @@ def validate(
     Raises
     ------
     ParamError
-        Listing every unknown or invalid field of ``given``.
+        Listing every unknown or invalid field of ``given`` (more than
+        :data:`MAX_UNKNOWN_REPORTED` unknown fields: one error naming the first of them).
     """
     by_name = {p.name: p for p in specs}
     values = {p.name: p.value for p in specs}
@@ -269,6 +273,13 @@ def validate(
         return values
     if not isinstance(given, dict):
         raise ParamError([_err(section, given, "must be an object", {})])
+    unknown = [k for k in given if k not in by_name]
+    if len(unknown) > MAX_UNKNOWN_REPORTED:  # one error, not one (with the known list) each
+        first = ", ".join(map(str, unknown[:MAX_UNKNOWN_REPORTED]))
+        raise ParamError([_err(section, f"{len(given)} fields",
+                               f"has {len(unknown)} fields that are not parameters of this "
+                               f"scenario (first: {first}); known: {sorted(by_name)}",
+                               {"known": sorted(by_name)})])
     for key, raw in given.items():
         loc = f"{section}.{key}"
         spec = by_name.get(key)

@@ -32,7 +32,13 @@ from ..schemas import TuneRequest
 from ..services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from ..services.runner import SimulationPool
 from ..services.tune_cache import ResultCache, request_key
-from ..services.validation import check_run, pydantic_errors, scenario_or_404
+from ..services.validation import (
+    MAX_ERRORS,
+    capped_errors,
+    check_run,
+    pydantic_errors,
+    scenario_or_404,
+)
 
 router = APIRouter(tags=["tune"])
 
@@ -92,8 +98,9 @@ class _Connection:
         try:
             req = TuneRequest.model_validate(raw)
         except ValidationError as exc:
-            await self.send({"type": "error", "seq": seq,
-                             "detail": pydantic_errors(exc.errors(), strip_body=False)})
+            errors = exc.errors()
+            await self.send({"type": "error", "seq": seq, "detail": capped_errors(
+                pydantic_errors(errors[:MAX_ERRORS], strip_body=False), len(errors))})
             return None
         try:
             check_run(scenario_or_404(req.scenario), req.params, req.plant, req.duration,
@@ -102,7 +109,8 @@ class _Connection:
             await self.send({"type": "error", "seq": req.seq, "detail": str(exc)})
             return None
         except ParamError as exc:
-            await self.send({"type": "error", "seq": req.seq, "detail": exc.errors})
+            await self.send({"type": "error", "seq": req.seq,
+                             "detail": capped_errors(exc.errors)})
             return None
         return req
 

@@ -186,6 +186,12 @@ class BatchService:
         out: dict[str, list[Any]] = {}
         if not grid:
             errors.append(error_entry(["grid"], grid, "must name at least one parameter"))
+        total = math.prod(len(v) for v in grid.values()) if grid else 0
+        if total > self.max_runs:  # said before any value is looked at: a huge grid is cheap
+            return out, total
+        if len(grid) > len(scenario.params):  # more keys than parameters: one error
+            errors.append(_too_many_keys(["grid"], grid, scenario))
+            return out, total
         for key, values in grid.items():
             if not values:
                 errors.append(error_entry(["grid", key], values, "must list at least one value"))
@@ -200,7 +206,6 @@ class BatchService:
                     if any("is not a parameter" in e["msg"] for e in exc.errors):
                         break
             out[key] = coerced
-        total = math.prod(len(v) for v in grid.values()) if grid else 0
         return out, total
 
     def _plan_samples(self, scenario: Scenario, req: BatchRequest,
@@ -210,6 +215,9 @@ class BatchService:
         assert req.samples is not None
         if not req.samples:
             errors.append(error_entry(["samples"], {}, "must name at least one parameter"))
+        if len(req.samples) > len(scenario.params):
+            errors.append(_too_many_keys(["samples"], req.samples, scenario))
+            return out
         if req.n is None:
             errors.append(error_entry(["n"], None, "is required with 'samples'", {"min": 1}))
         elif req.n < 1:
@@ -385,6 +393,13 @@ class BatchService:
         if job is None:
             return None
         return results_csv(job["spec"], job["results"])
+
+
+def _too_many_keys(loc: list[Any], given: dict[str, Any], scenario: Scenario
+                   ) -> dict[str, Any]:
+    known = sorted(p.name for p in scenario.params)
+    return error_entry(loc, f"{len(given)} keys", f"names {len(given)} parameters; this "
+                       f"scenario has {len(known)}: {known}", {"known": known})
 
 
 def points(spec: dict[str, Any]) -> list[dict[str, Any]]:

@@ -58,6 +58,21 @@ def error_entry(loc: list[Any], value: Any, msg: str, allowed: dict[str, Any] | 
             "type": type_}
 
 
+MAX_ERRORS = 50  # a reply lists at most this many errors (and says how many there were)
+
+
+def capped_errors(errors: list[dict[str, Any]], total: int | None = None
+                  ) -> list[dict[str, Any]]:
+    """The first :data:`MAX_ERRORS` of ``errors``, then one entry counting the rest
+    (``total``: how many there were, when ``errors`` is already a prefix)."""
+    total = len(errors) if total is None else total
+    if total <= MAX_ERRORS:
+        return errors
+    return [*errors[:MAX_ERRORS],
+            error_entry([], None, f"… and {total - MAX_ERRORS} more errors ({total} in "
+                        f"all; the first {MAX_ERRORS} are listed)", type_="too_many_errors")]
+
+
 def pydantic_errors(errors: list[dict[str, Any]], strip_body: bool = True) -> list[dict[str, Any]]:
     """Turn pydantic's error list into entries naming field, value and message."""
     out = []
