@@ -359,6 +359,10 @@ class BatchService:
         if task is not None:
             task.cancel()
             await asyncio.gather(task, return_exceptions=True)
+            # again: a "running" the task was writing in its thread may have landed last
+            job = await asyncio.to_thread(self.store.get_job, job_id)
+            if job is not None and job["status"] not in FINISHED:
+                await asyncio.to_thread(self.store.set_status, job_id, "cancelled")
         return await asyncio.to_thread(self.store.get_job, job_id)
 
     async def stop(self) -> None:
