@@ -16,6 +16,10 @@ Environment variables (all optional):
     workers instead of the local batch pool (default: unset, local).
 ``CONTROL_LAB_RUN_TIMEOUT``
     Time limit of one simulation in seconds (default 30).
+``CONTROL_LAB_GRADE_WORKERS``, ``CONTROL_LAB_GRADE_TIMEOUT``
+    Processes grading and previewing exercise answers (default 2) and the hard time limit
+    of one part of an answer in seconds (default 10): beyond it the part's worker is
+    killed and the part graded ``unverified`` ("could not be checked").
 ``CONTROL_LAB_BATCH_MAX_RUNS``
     Most runs one batch job may ask for (default 5000).
 ``CONTROL_LAB_WARM``
@@ -31,6 +35,29 @@ Environment variables (all optional):
 ``CONTROL_LAB_LOGIN_RATE``, ``CONTROL_LAB_SUBMIT_RATE``
     Logins per minute per user and IP (default 10) and submissions per minute per user
     (default 30).
+``CONTROL_LAB_FORWARDED_ALLOW_IPS``
+    Comma-separated addresses or networks (``127.0.0.1``, ``10.0.0.0/8``) of the reverse
+    proxies whose ``X-Forwarded-For``/``-Proto`` headers are believed (uvicorn's
+    ``--forwarded-allow-ips``): rate limits then count the address the proxy gives.
+    Default: none — the headers are ignored and the connection's address counts (any
+    local process could otherwise send a different ``X-Forwarded-For`` per request).
+``CONTROL_LAB_ALLOWED_HOSTS``
+    Comma-separated ``Host`` names the server answers to (``*``: any; ``.example.org``:
+    any subdomain); localhost is always allowed. Default: the bind address (for
+    ``0.0.0.0`` also the machine's own name and addresses).
+``CONTROL_LAB_RUN_RATE``
+    Scenario runs (``POST /api/scenarios/{id}/run``) per minute per client address
+    (default 240).
+``CONTROL_LAB_WS_PER_CLIENT``, ``CONTROL_LAB_WS_TOTAL``
+    Open websockets per client address (default 16) and in all (default 1000).
+``CONTROL_LAB_ANONYMOUS_BATCH``
+    ``1``: batch jobs without a login (a single-user install); default ``0``.
+``CONTROL_LAB_BATCH_USER_JOBS``, ``CONTROL_LAB_BATCH_USER_RUNS``
+    Unfinished batch jobs one user may have (default 2) and runs they may have queued or
+    running in all (default 10000).
+``CONTROL_LAB_HARDWARE_LEASE_IDLE``
+    Seconds a hardware lease survives without a control request and without a run going
+    (default 300; 0: never expires); then the device is stopped and disconnected.
 """
 
 from __future__ import annotations
@@ -93,6 +120,12 @@ class Settings:
         come again (:mod:`app.services.tune_cache`); 0 keeps none.
     run_timeout : float
         Time limit of one simulation in seconds; beyond it the request answers 504.
+    grade_workers : int
+        Worker processes grading and previewing answers (one user's parts compute one at
+        a time, users take turns: :class:`app.services.grading_worker.GradingPool`).
+    grade_timeout : float
+        Hard time limit of grading one part in seconds; beyond it the worker is killed and
+        the part graded ``unverified``.
     batch_chunk_timeout : float
         Time limit of one chunk of batch runs in seconds.
     batch_max_runs : int
@@ -107,6 +140,23 @@ class Settings:
         ``Secure`` flag of the session cookies; None: when the request is https.
     login_rate, submit_rate : int
         Token-bucket sizes per minute (login per user and IP, submit per user).
+    forwarded_allow_ips : str or None
+        Proxies (comma-separated addresses/networks) whose forwarded headers uvicorn
+        believes; None: no proxy headers at all.
+    allowed_hosts : tuple of str or None
+        ``Host`` names served (:mod:`app.edge`); None: :func:`app.edge.default_allowed_hosts`
+        of ``host``.
+    run_rate : int
+        Scenario runs per minute per client address.
+    ws_per_client, ws_total : int
+        Most open websockets of one client address, and in all.
+    anonymous_batch : bool
+        Batch jobs without a login (off by default; on for a single-user install).
+    batch_user_jobs, batch_user_runs : int
+        Per user: unfinished batch jobs, and runs of unfinished jobs in all.
+    hardware_lease_idle : float
+        Seconds of inactivity (no control request, no run going) after which a hardware
+        lease ends: the device is stopped and disconnected (docs/hardware-api.md).
     """
 
     host: str = "127.0.0.1"
@@ -118,6 +168,8 @@ class Settings:
     dask_scheduler: str | None = None
     tune_cache_mb: int = 64
     run_timeout: float = 30.0
+    grade_workers: int = 2
+    grade_timeout: float = 10.0
     batch_chunk_timeout: float = 120.0
     batch_max_runs: int = 5000
     warm_scenarios: tuple[str, ...] | None = None
@@ -126,6 +178,15 @@ class Settings:
     cookie_secure: bool | None = None
     login_rate: int = 10
     submit_rate: int = 30
+    forwarded_allow_ips: str | None = None
+    allowed_hosts: tuple[str, ...] | None = None
+    run_rate: int = 240
+    ws_per_client: int = 16
+    ws_total: int = 1000
+    anonymous_batch: bool = False
+    batch_user_jobs: int = 2
+    batch_user_runs: int = 10_000
+    hardware_lease_idle: float = 300.0
 
     @property
     def interactive_workers(self) -> int:
@@ -137,6 +198,16 @@ class Settings:
         """``batch_workers``, or half the usable cores (at least 1)."""
         return (self.batch_workers if self.batch_workers is not None
                 else max(1, usable_cores() // 2))
+
+    @property
+    def served_hosts(self) -> tuple[str, ...]:
+        """``allowed_hosts`` or the bind address, and always the loopback names (a page of
+        another site never carries them: its requests name that site)."""
+        from .edge import LOOPBACK_HOSTS, default_allowed_hosts
+
+        if self.allowed_hosts:
+            return tuple(dict.fromkeys((*self.allowed_hosts, *LOOPBACK_HOSTS)))
+        return default_allowed_hosts(self.host)
 
     @property
     def db_url(self) -> str:
@@ -168,11 +239,20 @@ class Settings:
             "dask_scheduler": ("CONTROL_LAB_DASK_SCHEDULER", str),
             "tune_cache_mb": ("CONTROL_LAB_TUNE_CACHE_MB", int),
             "run_timeout": ("CONTROL_LAB_RUN_TIMEOUT", float),
+            "grade_workers": ("CONTROL_LAB_GRADE_WORKERS", int),
+            "grade_timeout": ("CONTROL_LAB_GRADE_TIMEOUT", float),
             "batch_max_runs": ("CONTROL_LAB_BATCH_MAX_RUNS", int),
             "database_url": ("CONTROL_LAB_DATABASE_URL", str),
             "frontend_dir": ("CONTROL_LAB_FRONTEND", Path),
             "login_rate": ("CONTROL_LAB_LOGIN_RATE", int),
             "submit_rate": ("CONTROL_LAB_SUBMIT_RATE", int),
+            "forwarded_allow_ips": ("CONTROL_LAB_FORWARDED_ALLOW_IPS", str),
+            "run_rate": ("CONTROL_LAB_RUN_RATE", int),
+            "ws_per_client": ("CONTROL_LAB_WS_PER_CLIENT", int),
+            "ws_total": ("CONTROL_LAB_WS_TOTAL", int),
+            "batch_user_jobs": ("CONTROL_LAB_BATCH_USER_JOBS", int),
+            "batch_user_runs": ("CONTROL_LAB_BATCH_USER_RUNS", int),
+            "hardware_lease_idle": ("CONTROL_LAB_HARDWARE_LEASE_IDLE", float),
         }
         for name, (var, conv) in simple.items():
             if env.get(var):
@@ -180,6 +260,12 @@ class Settings:
         if env.get("CONTROL_LAB_COOKIE_SECURE"):
             values["cookie_secure"] = env["CONTROL_LAB_COOKIE_SECURE"].lower() in (
                 "1", "true", "yes", "on")
+        if env.get("CONTROL_LAB_ANONYMOUS_BATCH"):
+            values["anonymous_batch"] = env["CONTROL_LAB_ANONYMOUS_BATCH"].lower() in (
+                "1", "true", "yes", "on")
+        if env.get("CONTROL_LAB_ALLOWED_HOSTS"):
+            values["allowed_hosts"] = tuple(
+                h.strip() for h in env["CONTROL_LAB_ALLOWED_HOSTS"].split(",") if h.strip())
         if "CONTROL_LAB_WARM" in env:
             values["warm_scenarios"] = _parse_warm(env["CONTROL_LAB_WARM"])
         settings = cls(**values)

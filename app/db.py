@@ -21,16 +21,20 @@ from typing import Any
 
 from sqlalchemy import (
     JSON,
+    Boolean,
     DateTime,
     Float,
     ForeignKey,
     Integer,
+    PrimaryKeyConstraint,
     String,
     Text,
     UniqueConstraint,
     create_engine,
     event,
+    false,
     text,
+    true,
 )
 from sqlalchemy.engine import Connection, Engine, make_url
 from sqlalchemy.orm import DeclarativeBase, Mapped, Session, mapped_column, sessionmaker
@@ -40,6 +44,13 @@ MIGRATIONS_DIR = Path(__file__).resolve().parent / "migrations"
 MIGRATION_LOCK_KEY = 0x434C4142
 
 ROLES = ("student", "instructor")
+USER_STATUSES = ("active", "pending")
+REGISTRATION_MODES = ("roster", "approval", "open")
+# when students see model answers (issue 14): "closed" once the exercise has closed for
+# them (attempts used up or past due; no submission after that), "practice" after N
+# submissions or the due date with later attempts stored unscored, "open" the same but
+# scored (the behaviour before issue 14). See app.services.exercises.Policy.
+ANSWER_MODES = ("closed", "practice", "open")
 
 
 def utcnow() -> datetime:
@@ -69,6 +80,12 @@ class User(Base):
     role: Mapped[str] = mapped_column(String(16), default="student")
     password_hash: Mapped[str] = mapped_column(String(255))
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    # identity (issue 14, item 6): "pending" until an instructor approves the registration
+    # (USER_STATUSES); a password set by an instructor's reset is temporary: it must be
+    # changed at the next login and is refused after password_expires_at
+    status: Mapped[str] = mapped_column(String(16), default="active", server_default="active")
+    password_expires_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True),
+                                                                 nullable=True)
 
 
 class Course(Base):
@@ -80,6 +97,16 @@ class Course(Base):
     code: Mapped[str] = mapped_column(String(32), unique=True, index=True)
     title: Mapped[str] = mapped_column(String(200), default="")
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    # who may register (REGISTRATION_MODES): ids on the roster, anyone pending approval, or
+    # anyone (the demo course of a fresh install)
+    registration: Mapped[str] = mapped_column(String(16), default="roster",
+                                              server_default="roster")
+    # the course's model-answer rule, for exercises without a policy row of their own
+    # (issue 14): ANSWER_MODES, and the submissions count (None: not by count)
+    answer_mode: Mapped[str] = mapped_column(String(16), default="closed",
+                                             server_default="closed")
+    answer_attempts: Mapped[int | None] = mapped_column(Integer, nullable=True, default=3,
+                                                        server_default=text("3"))
 
 
 class Enrolment(Base):
@@ -93,6 +120,20 @@ class Enrolment(Base):
     course_id: Mapped[int] = mapped_column(ForeignKey("courses.id", ondelete="CASCADE"),
                                            index=True)
     role: Mapped[str] = mapped_column(String(16), default="student")
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class RosterEntry(Base):
+    """A student id an instructor listed for a course (registration mode ``"roster"``)."""
+
+    __tablename__ = "roster_entries"
+    __table_args__ = (UniqueConstraint("course_id", "student_id"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    course_id: Mapped[int] = mapped_column(ForeignKey("courses.id", ondelete="CASCADE"),
+                                           index=True)
+    student_id: Mapped[str] = mapped_column(String(64))
+    name: Mapped[str] = mapped_column(String(128), default="")
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
@@ -114,6 +155,10 @@ class Attempt(Base):
     ``verdict`` is ``"received"`` while grading runs, then the grader's verdict, ``"error"``
     if grading raised, or ``"graded"`` after a manual grade. ``history`` keeps every earlier
     verdict/score (regrades and manual grades append to it).
+
+    ``after_answers``: made after the student had been sent the exercise's model answers;
+    ``counted`` False: such an attempt under a rule that does not score them (its verdict
+    and feedback are kept, its score stays None; only a manual grade gives it one).
     """
 
     __tablename__ = "attempts"
@@ -140,6 +185,9 @@ class Attempt(Base):
                                                  index=True)
     graded_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
     regraded_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    after_answers: Mapped[bool] = mapped_column(Boolean, default=False,
+                                                server_default=false())
+    counted: Mapped[bool] = mapped_column(Boolean, default=True, server_default=true())
 
 
 class ManualGrade(Base):
@@ -159,20 +207,42 @@ class ManualGrade(Base):
 
 
 class ExercisePolicy(Base):
-    """When the model answer of an exercise is shown (no row: after 3 submissions).
+    """The model-answer rule of one exercise in one course (no row: the course's rule).
 
-    ``show_after_attempts`` None means "not by count"; ``due_at`` None means "no due date".
-    The model answer is shown when either condition is met.
+    ``show_after_attempts`` None means "not by count"; ``due_at`` None means "no due date";
+    ``mode`` None means the course's :attr:`Course.answer_mode`. The model answers are
+    shown once either condition is met; in mode ``"closed"`` the exercise then takes no
+    more submissions (``show_after_attempts`` is the number of attempts allowed).
     """
 
     __tablename__ = "exercise_policies"
+    __table_args__ = (PrimaryKeyConstraint("course_id", "exercise_id",
+                                           name="exercise_policies_course_pkey"),)
 
-    exercise_id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    course_id: Mapped[int] = mapped_column(ForeignKey("courses.id", ondelete="CASCADE"))
+    exercise_id: Mapped[str] = mapped_column(String(32))
+    mode: Mapped[str | None] = mapped_column(String(16), nullable=True)
     show_after_attempts: Mapped[int | None] = mapped_column(Integer, nullable=True)
     due_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
     updated_by: Mapped[int | None] = mapped_column(ForeignKey("users.id", ondelete="SET NULL"),
                                                    nullable=True)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class ModelAnswerView(Base):
+    """When a student was first sent all the model answers of an exercise (issue 14).
+
+    Written by the server as it sends them; an attempt made afterwards is marked
+    ``after_answers``.
+    """
+
+    __tablename__ = "model_answer_views"
+    __table_args__ = (UniqueConstraint("user_id", "exercise_id"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    user_id: Mapped[int] = mapped_column(ForeignKey("users.id", ondelete="CASCADE"))
+    exercise_id: Mapped[str] = mapped_column(String(32))
+    first_seen_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
 def make_engine(url: str) -> Engine:

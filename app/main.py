@@ -23,6 +23,8 @@ from sims import ParamError, list_scenarios
 from . import __version__
 from .config import Settings
 from .db import Database
+from .edge import BodySizeLimit, HostCheck, OpenSockets, WebSocketLimit
+from .openapi_docs import AUTH_DEPENDENCIES, document_common_responses
 from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
 from .security_headers import SecurityHeaders
@@ -73,7 +75,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         db = Database(settings.db_url)
         await asyncio.to_thread(db.migrate)  # alembic upgrade head
         await asyncio.to_thread(ensure_demo_course, db)
-        app.state.db, app.state.exercises = db, ExerciseService(db)
+        # its grading processes start on the first answer, not here
+        app.state.db, app.state.exercises = db, ExerciseService(
+            db, settings.grade_workers, settings.grade_timeout)
         store = Store(settings.db_url)
         pool = SimulationPool(settings.interactive_workers, settings.run_timeout,
                               settings.warm_scenarios, name="interactive")
@@ -102,7 +106,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         starter = asyncio.create_task(start_batch_pool())
         service = BatchService(engine, store, settings.batch_max_runs,
                                settings.batch_chunk_timeout,
-                               probe=batch_pool if engine.name == "local" else pool)
+                               probe=batch_pool if engine.name == "local" else pool,
+                               owner_jobs=settings.batch_user_jobs,
+                               owner_runs=settings.batch_user_runs)
         app.state.store, app.state.pool = store, pool
         app.state.tune_cache = ResultCache(settings.tune_cache_mb << 20)
         app.state.batch_pool, app.state.batch = batch_pool, service
@@ -135,17 +141,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.login_ip_limiter = RateLimiter(settings.login_rate * 30)
     app.state.submit_limiter = RateLimiter(settings.submit_rate)
     app.state.preview_limiter = RateLimiter(settings.submit_rate * 10)
-    app.add_middleware(auth.BodySizeLimit)
+    app.state.run_limiter = RateLimiter(settings.run_rate)
+    app.state.sockets = OpenSockets(settings.ws_per_client, settings.ws_total)
+    # the last added runs first: headers on every answer, then the host is checked,
+    # sockets counted, bodies bounded
+    app.add_middleware(BodySizeLimit)
+    app.add_middleware(WebSocketLimit, sockets=app.state.sockets)
+    app.add_middleware(HostCheck, allowed=settings.served_hosts)
     app.add_middleware(SecurityHeaders)
     _install_error_handlers(app)
-    app.include_router(health.router)
-    app.include_router(scenarios.router)
-    app.include_router(batch.router)
-    app.include_router(tune.router)
-    app.include_router(auth.router)
-    app.include_router(exercises.router)
-    app.include_router(gradebook.router)
-    app.include_router(hardware.router)
+    AUTH_DEPENDENCIES.update({auth.current_user, auth.instructor, batch.batch_owner})
+    for module in (health, scenarios, batch, tune, auth, exercises, gradebook, hardware):
+        app.include_router(document_common_responses(module.router))
 
     @app.get("/vendor/plotly.min.js", include_in_schema=False)
     async def plotly_js() -> FileResponse:

@@ -11,6 +11,7 @@ from itertools import count
 from pathlib import Path
 
 import pytest
+from app_support import ANONYMOUS_BATCH
 
 # browser tests: real server + Debian Chromium (fixtures live in browser_support.py)
 from browser_support import browser, page, server  # noqa: E402, F401
@@ -20,8 +21,12 @@ from sqlalchemy.engine import make_url
 from sqlalchemy.exc import OperationalError
 from sqlalchemy.pool import NullPool
 
+from app import edge
 from app.config import Settings
 from app.main import create_app
+
+# Starlette's TestClient sends `Host: testserver`; a served app never answers to it
+edge.EXTRA_ALLOWED_HOSTS.add("testserver")
 
 # the scenarios the app tests run; workers compile only these at startup
 TEST_SCENARIOS = ("fig5.14", "fig5.3")
@@ -60,10 +65,15 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 
 @pytest.fixture(scope="session")
 def session_app_settings(tmp_path_factory: pytest.TempPathFactory) -> Settings:
-    """Settings of the session's app: temporary data dir (SQLite), small pools."""
+    """Settings of the session's app: temporary data dir (SQLite), small pools.
+
+    Batch is anonymous here (as on a single-user install) and its per-owner job quota
+    generous: every test of the session is the same anonymous client. Logins, quotas and
+    ownership of batch jobs are tested on apps of their own (tests/test_batch_access.py).
+    """
     data: Path = tmp_path_factory.mktemp("control_lab_data")
     return Settings(data_dir=data, workers=2, batch_workers=1, run_timeout=60.0,
-                    warm_scenarios=TEST_SCENARIOS)
+                    warm_scenarios=TEST_SCENARIOS, **ANONYMOUS_BATCH)
 
 
 @pytest.fixture(scope="session")

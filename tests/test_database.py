@@ -14,13 +14,17 @@ import numpy as np
 import pytest
 from alembic.autogenerate import compare_metadata
 from alembic.migration import MigrationContext
+from alembic.script import ScriptDirectory
 from sqlalchemy import inspect, text
 
 import app.services.store  # noqa: F401 - the batch tables, on app.db.Base
 from app.config import Settings
-from app.db import Base, Database
+from app.db import Base, Database, alembic_config
 from app.services.hardware.store import COLUMNS, HardwareStore
 from app.services.store import Store
+
+# the newest revision (not a fixed name: every schema change would have to edit this test)
+HEAD = ScriptDirectory.from_config(alembic_config("sqlite://")).get_current_head()
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +102,7 @@ def test_migrations_match_the_models(url: str) -> None:
             diffs = compare_metadata(mc, Base.metadata)
             names = set(inspect(conn).get_table_names())
             version = conn.execute(text("SELECT version_num FROM alembic_version")).scalars()
-            assert list(version) == ["0002_hardware"]
+            assert list(version) == [HEAD]
     finally:
         store.close()
     assert diffs == []
@@ -114,7 +118,7 @@ def test_concurrent_migrations_of_a_fresh_database(fresh_url: str) -> None:
         assert errors == []
         with dbs[0].engine.connect() as conn:
             assert list(conn.execute(text("SELECT version_num FROM alembic_version"))
-                        .scalars()) == ["0002_hardware"]
+                        .scalars()) == [HEAD]
     finally:
         for db in dbs:
             db.close()
