@@ -9,6 +9,13 @@
     ``history``. Hand-graded attempts and free-text parts are skipped.
 ``python -m app.cli migrate``
     ``alembic upgrade head`` (the server also does this at startup).
+``python -m app.cli import-roster --course LAB1 --file roster.csv [--replace] [--mode M]``
+    Add the student ids (and names) of a roster CSV to a course; ``--replace`` also takes
+    ids missing from the file off it; ``--mode roster|approval|open`` sets who may
+    register (docs/exercises-api.md, Identity).
+``python -m app.cli reset-password --course LAB1 --student 24t0001``
+    Give a student a temporary password (printed; valid 3 days, to be changed at the
+    next login); the student's sessions end.
 
 The database is the server's: ``--database-url``, ``--data-dir`` (before or after the
 sub-command) or the ``CONTROL_LAB_*`` variables (see :mod:`app.config`).
@@ -23,7 +30,8 @@ import time
 from pathlib import Path
 
 from .config import Settings
-from .db import Database
+from .db import REGISTRATION_MODES, Database
+from .services import identity
 from .services.accounts import DEMO_CODE, AccountError, create_instructor, ensure_demo_course
 from .services.exercises import regrade
 
@@ -76,6 +84,16 @@ def build_parser() -> argparse.ArgumentParser:
     rg = sub.add_parser("regrade", parents=[common], help="grade stored attempts again")
     rg.add_argument("--exercise", help="only this exercise, e.g. ex7.4")
     sub.add_parser("migrate", parents=[common], help="alembic upgrade head")
+    ir = sub.add_parser("import-roster", parents=[common],
+                        help="add a roster CSV's student ids to a course")
+    ir.add_argument("--course", required=True, help="course join code")
+    ir.add_argument("--file", type=Path, help="the CSV (id[,name] per line); none: only --mode")
+    ir.add_argument("--replace", action="store_true", help="take ids not in the file off")
+    ir.add_argument("--mode", choices=REGISTRATION_MODES, help="who may register")
+    rp = sub.add_parser("reset-password", parents=[common],
+                        help="a temporary password for a student")
+    rp.add_argument("--course", required=True, help="the student's course join code")
+    rp.add_argument("--student", required=True, help="student id")
     wm = sub.add_parser("warm", help="compile the scenarios' kernels into this machine's "
                                      "numba cache (e.g. once on each Dask worker machine)")
     wm.add_argument("scenarios", nargs="*", help="scenario ids (default: all)")
@@ -98,6 +116,8 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"error: {exc.message}", file=sys.stderr)
                 return 1
             print(f"instructor {args.username!r} ready (user id {uid}, course {args.course})")
+        elif args.command in ("import-roster", "reset-password"):
+            return _identity(db, args)
         elif args.command == "regrade":
             counts = regrade(db, args.exercise)
             print(" ".join(f"{k}={v}" for k, v in counts.items()))
@@ -105,6 +125,30 @@ def main(argv: list[str] | None = None) -> int:
             print("database is at head")
     finally:
         db.close()
+    return 0
+
+
+def _identity(db: Database, args: argparse.Namespace) -> int:
+    """``import-roster`` / ``reset-password`` as an administrator (any course)."""
+    try:
+        if args.command == "reset-password":
+            temp, expires = identity.reset_password(db, None, args.course, args.student)
+            until = expires.strftime("%Y-%m-%d %H:%M")
+            print(f"temporary password of {args.student}: {temp} (until {until} UTC)")
+            return 0
+        if args.file is not None:
+            out = identity.import_roster(db, None, args.course,
+                                         args.file.read_text(encoding="utf-8-sig"),
+                                         args.replace)
+            print(" ".join(f"{k}={out[k]}" for k in ("added", "updated", "removed", "total")))
+            for row in out["refused"]:
+                print(f"line {row['line']}: {row['value']!r} refused ({row['reason']})",
+                      file=sys.stderr)
+        if args.mode:
+            print(f"registration={identity.set_registration(db, None, args.course, args.mode)}")
+    except AccountError as exc:
+        print(f"error: {exc.message}", file=sys.stderr)
+        return 1
     return 0
 
 

@@ -58,6 +58,12 @@ export function detailText(err) {
   return JSON.stringify(d);
 }
 
+/** The reason code of a refusal of the account API (``{"detail", "code"}``), or "". */
+export function errorCode(err) {
+  const body = err && err.body;
+  return body && typeof body.code === "string" ? body.code : "";
+}
+
 /** A user-facing message for an API error (network, 401, 403, 429 with wait time …). */
 export function errorMessage(err) {
   if (!(err instanceof ApiError)) return String(err && err.message ? err.message : err);
@@ -68,6 +74,7 @@ export function errorMessage(err) {
   if (err.status === 401) return t("auth.err.session");
   if (err.status === 403) return t("auth.err.forbidden");
   if (err.status === 413) return t("auth.err.tooLarge");
+  if (err.status === 503 && errorCode(err) === "busy") return t("auth.err.busy");
   const d = detailText(err);
   return d ? `${t("auth.err.generic", { status: err.status })}: ${d}` : t("auth.err.generic", { status: err.status });
 }
@@ -143,7 +150,9 @@ export function renderUserBox() {
     ? `${user.display_name} (${user.username})` : user.username;
   box.append(
     h("span", { class: "whoami", "data-testid": "whoami", title: user.course ? `${t("auth.course")}: ${user.course}` : null },
-      h("span", { class: "whoami-name" }, name),
+      // the name leads to the password change (login.html#password), looking like the name
+      h("a", { class: "whoami-name", href: "login.html#password", "data-testid": "whoami-link",
+        title: t("auth.whoami.title"), style: "color: inherit; text-decoration: none" }, name),
       h("span", { class: `role-chip role-${user.role}`, "data-testid": "role" }, roleLabel(user.role))),
     h("button", { type: "button", class: "logout-btn", "data-testid": "logout", onclick: logout }, t("auth.logout")));
 }

@@ -17,7 +17,7 @@ import pytest
 from sqlalchemy import select
 
 from app.db import Course, Database, Enrolment, User, UserSession
-from app.services import accounts
+from app.services import accounts, identity
 from app.services.accounts import AccountError, RateLimiter, retry_after
 
 PASSWORD = "a good long password"
@@ -153,17 +153,21 @@ def test_created_iso_is_timezone_aware_or_none() -> None:
 
 
 def test_a_password_may_have_exactly_the_shortest_and_the_longest_length() -> None:
-    accounts.check_password("x" * accounts.MIN_PASSWORD)
-    accounts.check_password("x" * accounts.MAX_PASSWORD)
+    # no pattern: every length cut from the same unpredictable text
+    text = "Kx7 rmq Tz2 vbw Lp9 " * 13
+    accounts.check_password(text[:accounts.MIN_PASSWORD])
+    accounts.check_password(text[:accounts.MAX_PASSWORD])
     for n in (accounts.MIN_PASSWORD - 1, accounts.MAX_PASSWORD + 1):
         with pytest.raises(AccountError) as err:
-            accounts.check_password("x" * n)
-        assert err.value.status == 422 and "8–256" in str(err.value)
+            accounts.check_password(text[:n])
+        assert err.value.status == 422 and "12–256" in str(err.value)
+        assert err.value.extra == {"rule": "length"}
 
 
 def test_a_student_is_named_by_the_display_name_cut_to_128_or_by_the_student_id(
         db: Database) -> None:
     accounts.ensure_course(db, "LAB1")
+    identity.set_registration(db, None, "LAB1", "open")  # new courses: roster only
     uid = accounts.register_student(db, "lab1", "s001", PASSWORD, "  ")
     assert _rows(db, User, id=uid)[0].display_name == "s001"
     uid2 = accounts.register_student(db, "lab1", "s002", PASSWORD, " " + "名" * 200)

@@ -77,8 +77,11 @@ def test_unknown_course_and_duplicate(app: FastAPI) -> None:
     c = new_client(app)
     assert register(c, "s1003", code="NOPE").status_code == 400
     assert register(c, "s1003").status_code == 201
-    assert register(new_client(app), "S1003").status_code == 409  # case-insensitive ids
-    assert register(new_client(app), "s1004", password="short").status_code == 422
+    # case-insensitive ids; a taken id answers like one not on a roster (no enumeration)
+    r = register(new_client(app), "S1003")
+    assert r.status_code == 403 and r.json()["code"] == "registration_refused"
+    r = register(new_client(app), "s1004", password="short")
+    assert r.status_code == 422 and r.json()["rule"] == "length"
     assert register(new_client(app), "bad id!").status_code == 422
 
 
@@ -148,6 +151,9 @@ def test_cross_origin_login_refused(app: FastAPI) -> None:
 def test_login_rate_limited(app: FastAPI) -> None:
     register(new_client(app), "s1008")
     app.state.login_limiter = RateLimiter(10)  # the default: 10 per minute per user and IP
+    # refilled per hour here, not per minute: on a loaded machine 11 argon2 logins can take
+    # longer than the 6 s one token takes to come back, and the 11th would pass
+    app.state.login_limiter.rate = 10 / 3600
     try:
         c = new_client(app)
         codes = [c.post("/api/auth/login", json={"student_id": "s1008",

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import io
+import re
 import subprocess
 import sys
 from itertools import count
@@ -100,7 +101,8 @@ def test_login_errors(ex_server, page):
     assert page.inner_text("[data-testid=best-ex7\\.4]").startswith("—")
     page.click("[data-testid=logout]")
     page.wait_for_url("**/login.html")
-    # the same id again: 409
+    # the same id again: refused, as an id missing from a roster would be ("ask your
+    # instructor"), and the text says what to do if it is already yours
     form = page.locator("[data-testid=register-form]")
     form.locator("[data-testid=register-id]").fill(sid)
     form.locator("[data-testid=register-password]").fill(STUDENT_PW)
@@ -128,7 +130,7 @@ def test_login_errors(ex_server, page):
     login.locator("[data-testid=login-password]").fill(STUDENT_PW)
     login.locator("[data-testid=login-submit]").click()
     page.wait_for_url("**/exercises.html")
-    # the refused requests (409, 401, 429) are logged by Chromium; nothing else may be
+    # the refused requests (403, 401, 429) are logged by Chromium; nothing else may be
     assert [e for e in page.js_errors if "Failed to load resource" not in e] == []
 
 
@@ -215,3 +217,74 @@ def test_ex7_4_and_gradebook(ex_server, page, browser):
         assert prof.js_errors == []
     finally:
         prof.context.close()
+
+
+def _instructor_page(browser, base: str):
+    prof = _new_page(browser)
+    prof.goto(f"{base}/gradebook.html")
+    prof.wait_for_url("**/login.html?next=*")
+    login = prof.locator("[data-testid=login-form]")
+    login.locator("[data-testid=login-name]").fill(INSTRUCTOR)
+    login.locator("[data-testid=login-password]").fill(INSTRUCTOR_PW)
+    login.locator("[data-testid=login-submit]").click()
+    prof.wait_for_url("**/gradebook.html")
+    return prof
+
+
+def test_password_change_and_instructor_reset(ex_server, page, browser):
+    """The student changes the password from the name in the top bar; the instructor
+    issues a temporary password in the gradebook's registration block; the student's
+    login with it asks for a new password and then lands on the exercises."""
+    sid = f"24r{next(_ids):04d}"
+    _register(page, ex_server, sid)
+    page.click("[data-testid=whoami-link]")
+    page.wait_for_url("**/login.html#password")
+    form = page.locator("[data-testid=password-form]")
+    form.wait_for(state="visible")
+    form.locator("[data-testid=pw-current]").fill(STUDENT_PW)
+    form.locator("[data-testid=pw-new]").fill("password2024!")
+    form.locator("[data-testid=pw-new2]").fill("password2024!")
+    form.locator("[data-testid=pw-submit]").click()
+    err = page.locator("[data-testid=pw-error]")
+    err.wait_for(state="visible")
+    assert "よく使われる" in err.inner_text()  # the rule, named
+    new_pw = "a quieter river 7"
+    form.locator("[data-testid=pw-new]").fill(new_pw)
+    form.locator("[data-testid=pw-new2]").fill(new_pw)
+    form.locator("[data-testid=pw-submit]").click()
+    page.locator("[data-testid=pw-done]").wait_for(state="visible")
+
+    prof = _instructor_page(browser, ex_server)
+    try:
+        panel = prof.locator("[data-testid=roster-panel]")
+        panel.locator("[data-testid=roster-reset]").wait_for(timeout=RESULT_TIMEOUT)
+        assert prof.input_value("[data-testid=roster-mode]") == "open"  # the demo course
+        text = panel.inner_text()
+        assert "名簿" in text and not re.search(r"\b[A-Za-z]{2,}(?: [A-Za-z]{2,}){2,}", text)
+        prof.on("dialog", lambda d: d.accept())
+        panel.locator("[data-testid=roster-reset-id]").fill(sid)
+        panel.locator("[data-testid=roster-reset-submit]").click()
+        done = panel.locator("[data-testid=roster-msg-reset]")
+        done.wait_for(timeout=RESULT_TIMEOUT)
+        temp = re.search(r"[a-z0-9]{4}(?:-[a-z0-9]{4}){3}", done.inner_text()).group(0)
+        prof.mouse.move(0, 0)
+        panel.screenshot(path=str(ARTIFACTS / "gradebook_roster.png"))
+        assert prof.js_errors == []
+    finally:
+        prof.context.close()
+
+    # the reset logged the student out; the temporary password asks for a new one
+    page.goto(f"{ex_server}/login.html")
+    login = page.locator("[data-testid=login-form]")
+    login.locator("[data-testid=login-name]").fill(sid)
+    login.locator("[data-testid=login-password]").fill(temp)
+    login.locator("[data-testid=login-submit]").click()
+    form.wait_for(state="visible")
+    assert page.locator("[data-testid=pw-current]").is_hidden()
+    assert "一時パスワード" in form.inner_text()
+    form.locator("[data-testid=pw-new]").fill("my very own secret")
+    form.locator("[data-testid=pw-new2]").fill("my very own secret")
+    form.locator("[data-testid=pw-submit]").click()
+    page.wait_for_url("**/exercises.html")
+    assert sid in page.inner_text("[data-testid=whoami]")
+    assert [e for e in page.js_errors if "Failed to load resource" not in e] == []

@@ -131,7 +131,7 @@ def app(tmp_path_factory: pytest.TempPathFactory) -> Iterator[FastAPI]:
 
 def _student(app: FastAPI) -> TestClient:
     c = TestClient(app)
-    r = c.post("/api/auth/register", json={"course_code": "DEMO", "password": "pass word 1",
+    r = c.post("/api/auth/register", json={"course_code": "DEMO", "password": "pass word 1 ok",
                                            "student_id": f"i9s{next(_ids):04d}"})
     assert r.status_code == 201, r.text
     c.headers["X-CSRF-Token"] = c.cookies.get("csrf_token") or ""

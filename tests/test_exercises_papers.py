@@ -331,7 +331,7 @@ def app(tmp_path_factory: pytest.TempPathFactory, database_url: str | None
 def _student(app: FastAPI) -> tuple[TestClient, str]:
     c = TestClient(app)
     sid = f"p{next(_ids):04d}"
-    r = c.post("/api/auth/register", json={"course_code": "DEMO", "password": "pass word 1",
+    r = c.post("/api/auth/register", json={"course_code": "DEMO", "password": "pass word 1 ok",
                                            "student_id": sid})
     assert r.status_code == 201, r.text
     c.headers["X-CSRF-Token"] = c.cookies.get("csrf_token") or ""
