@@ -1,5 +1,7 @@
 // Instructor pages (gradebook.html): students × exercises, CSV exports, per-exercise
-// statistics and model-answer policy, manual grading of free-text answers.
+// statistics and model-answer policy, manual grading of free-text answers. Everything is
+// about the instructor's own courses (the course menu narrows it to one); a cell marked *
+// holds submissions made after the model answers were shown to that student.
 import { t, tr } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, ApiError, errorMessage, renderUserBox, requireUser } from "./auth.js";
@@ -18,6 +20,9 @@ const state = {
   statsError: null,
   policy: null,
   policyMsg: null,
+  courses: [], // the instructor's courses, with their rules ({course, title, mode, …})
+  coursePolicy: null,
+  coursePolicyMsg: null,
   pending: null,
   pendingError: null,
   gradeMsgs: new Map(), // attempt id → {kind, text|key}
@@ -25,9 +30,42 @@ const state = {
 
 const exById = () => new Map(state.exercises.map((e) => [e.id, e]));
 
+const MODES = ["closed", "practice", "open"];
+
 function courseQuery() {
   const c = document.getElementById("gb-course").value.trim();
   return c ? `?course=${encodeURIComponent(c)}` : "";
+}
+
+/** The course the policy forms are about: the one chosen, else the only one; or null. */
+function policyCourse() {
+  const c = document.getElementById("gb-course").value.trim();
+  if (c) return c;
+  return state.courses.length === 1 ? state.courses[0].course : null;
+}
+
+function policyQuery() {
+  const c = policyCourse();
+  return c ? `?course=${encodeURIComponent(c)}` : "";
+}
+
+/** The course menu: all of the instructor's courses, or one of them. */
+function paintCourses() {
+  const sel = document.getElementById("gb-course");
+  const cur = sel.value;
+  sel.replaceChildren(h("option", { value: "" }, t("gb.course.all")),
+    ...state.courses.map((c) => h("option", { value: c.course }, c.title && c.title !== c.course ? `${c.course} — ${c.title}` : c.course)));
+  sel.value = state.courses.some((c) => c.course === cur) ? cur : "";
+}
+
+function modeOptions(sel, value, withCourse) {
+  const course = state.courses.find((c) => c.course === policyCourse());
+  const opts = MODES.map((m) => h("option", { value: m }, t(`gb.mode.${m}`)));
+  if (withCourse) {
+    opts.unshift(h("option", { value: "" }, t("gb.policy.mode.course", { mode: course ? t(`gb.mode.${course.mode}`) : "—" })));
+  }
+  sel.replaceChildren(...opts);
+  sel.value = value;
 }
 
 // ---------------------------------------------------------------- gradebook
@@ -36,9 +74,11 @@ async function loadBook() {
   try {
     state.book = await api(`/api/gradebook${courseQuery()}`);
     state.bookError = null;
+    state.courses = state.book.courses || [];
   } catch (e) {
     state.bookError = errorMessage(e);
   }
+  paintCourses();
   paintBook();
 }
 
@@ -85,12 +125,21 @@ function paintBook() {
     ...cols.map((e) => {
       const sc = s.scores[e.id];
       const n = s.attempts[e.id] || 0;
+      const late = (s.after_answers || {})[e.id] || 0;
+      const seen = (s.answers_seen || {})[e.id];
+      const title = [t("gb.cellTitle", { n }), seen ? t("gb.seen.title", { time: fmtTime(seen) }) : null,
+        late ? t("gb.after.title", { n: late }) : null].filter(Boolean).join(" · ");
       return h("td", { class: `num ${scoreClass(sc, e.max_score)}`, "data-testid": `gb-cell-${s.student_id}-${e.id}`,
-        title: t("gb.cellTitle", { n }) }, sc === null || sc === undefined ? (n ? "—" : "") : fmtScore(sc));
+        "data-after-answers": late ? String(late) : null, title },
+      sc === null || sc === undefined ? (n ? "—" : "") : fmtScore(sc),
+      late ? h("sup", { class: "gb-after", "data-testid": `gb-after-${s.student_id}-${e.id}`, "aria-label": t("gb.after.title", { n: late }) }, "*") : null);
     }),
     h("td", { class: "num gb-total", "data-testid": `gb-total-${s.student_id}` }, `${fmtScore(s.total)} / ${fmtScore(maxTotal)}`)));
   wrap.append(h("table", { class: "data-table gb-table", "data-testid": "gradebook-table" },
     h("thead", {}, head), h("tbody", {}, ...rows)));
+  if (book.students.some((s) => Object.keys(s.after_answers || {}).length)) {
+    wrap.append(h("p", { class: "muted small", "data-testid": "gb-after-legend" }, t("gb.after.legend")));
+  }
   if (onlyTried && !cols.length && book.students.length) {
     wrap.append(h("p", { class: "muted small" }, t("gb.noAttempts")));
   }
@@ -104,8 +153,9 @@ async function selectExercise(id, scroll = false) {
   state.stats = null; state.statsError = null; state.policy = null; state.policyMsg = null;
   paintStats(); paintPolicy();
   const [stats, policy] = await Promise.allSettled([
-    api(`/api/exercises/${encodeURIComponent(id)}/stats`),
-    api(`/api/exercises/${encodeURIComponent(id)}/policy`)]);
+    api(`/api/exercises/${encodeURIComponent(id)}/stats${courseQuery()}`),
+    policyCourse() ? api(`/api/exercises/${encodeURIComponent(id)}/policy${policyQuery()}`)
+      : Promise.reject(new Error(t("gb.policy.needCourse")))]);
   if (state.selected !== id) return;
   if (stats.status === "fulfilled") state.stats = stats.value; else state.statsError = errorMessage(stats.reason);
   if (policy.status === "fulfilled") state.policy = policy.value;
@@ -166,7 +216,8 @@ function paintStats() {
       h("td", {}, h("div", { class: "verdict-counts" }, ...Object.entries(p.verdicts || {}).map(([v, n]) =>
         h("span", {}, verdictBadge(v), ` ${n}`)))),
       h("td", { class: "num" }, p.mean_score === null || p.mean_score === undefined ? "—" : `${fmtScore(p.mean_score)} / ${fmtScore(p.max_score)}`),
-      h("td", { class: "num" }, String(p.attempts)),
+      h("td", { class: "num" }, String(p.attempts),
+        p.after_answers ? h("div", { class: "muted small" }, `${t("gb.stats.after")} ${p.after_answers}`) : null),
       h("td", { class: "num" }, String(p.students)),
       h("td", { class: "stats-wrong" }, p.most_common_wrong && p.most_common_wrong.length
         ? h("ol", { class: "wrong-list" }, ...p.most_common_wrong.map((w) => h("li", {}, h("code", {}, w.canonical), ` ×${w.count}`)))
@@ -196,32 +247,43 @@ function fromLocalInput(v) {
 
 function paintPolicy() {
   const pol = state.policy;
+  const form = document.getElementById("policy-form");
   const after = document.getElementById("pol-after");
   const due = document.getElementById("pol-due");
-  if (pol && !document.getElementById("policy-form").dataset.dirty) {
+  const mode = document.getElementById("pol-mode");
+  const dirty = form.dataset.dirty;
+  const modeValue = dirty ? mode.value : pol && pol.source === "exercise" ? pol.mode : "";
+  modeOptions(mode, modeValue, true);
+  if (pol && !dirty) {
     after.value = pol.show_after_attempts === null || pol.show_after_attempts === undefined ? "" : String(pol.show_after_attempts);
     due.value = toLocalInput(pol.due_at);
   }
+  const usable = Boolean(policyCourse());
+  for (const el of form.querySelectorAll("input, select, button")) el.disabled = !usable;
+  document.getElementById("policy-reset").hidden = !(pol && pol.source === "exercise");
+  document.getElementById("policy-source").textContent = pol ? t(`gb.policy.source.${pol.source === "exercise" ? "exercise" : "course"}`) : "";
   const msg = document.getElementById("policy-msg");
-  const m = state.policyMsg;
+  const m = usable ? state.policyMsg : { kind: "info", key: "gb.policy.needCourse" };
   msg.className = `small ${m && m.kind === "error" ? "status-error-text" : "status-info-text"}`;
   msg.textContent = m ? (m.key ? t(m.key, m.vars || {}) : m.text) : "";
+  paintCoursePolicy();
 }
 
 async function savePolicy(ev) {
   ev.preventDefault();
   const id = state.selected;
-  if (!id) return;
+  if (!id || !policyCourse()) return;
   const afterRaw = document.getElementById("pol-after").value.trim();
+  const modeRaw = document.getElementById("pol-mode").value;
   const body = { show_after_attempts: afterRaw === "" ? null : Number(afterRaw),
-    due_at: fromLocalInput(document.getElementById("pol-due").value) };
+    due_at: fromLocalInput(document.getElementById("pol-due").value), mode: modeRaw || null };
   if (body.show_after_attempts !== null && (!Number.isInteger(body.show_after_attempts) || body.show_after_attempts < 0)) {
     state.policyMsg = { kind: "error", key: "gb.policy.bad" };
     paintPolicy();
     return;
   }
   try {
-    state.policy = await api(`/api/exercises/${encodeURIComponent(id)}/policy`, { method: "PUT", body });
+    state.policy = await api(`/api/exercises/${encodeURIComponent(id)}/policy${policyQuery()}`, { method: "PUT", body });
     delete document.getElementById("policy-form").dataset.dirty;
     state.policyMsg = { kind: "info", key: "gb.policy.saved" };
   } catch (e) {
@@ -230,11 +292,89 @@ async function savePolicy(ev) {
   paintPolicy();
 }
 
+async function resetPolicy() {
+  const id = state.selected;
+  if (!id || !policyCourse()) return;
+  try {
+    state.policy = await api(`/api/exercises/${encodeURIComponent(id)}/policy${policyQuery()}`, { method: "DELETE" });
+    delete document.getElementById("policy-form").dataset.dirty;
+    state.policyMsg = { kind: "info", key: "gb.policy.saved" };
+  } catch (e) {
+    state.policyMsg = { kind: "error", text: errorMessage(e) };
+  }
+  paintPolicy();
+}
+
+// ---------------------------------------------------------------- the course's rule
+
+async function loadCoursePolicy() {
+  state.coursePolicy = null;
+  state.coursePolicyMsg = null;
+  if (policyCourse()) {
+    try {
+      state.coursePolicy = await api(`/api/course-policy${policyQuery()}`);
+    } catch (e) {
+      state.coursePolicyMsg = { kind: "error", text: errorMessage(e) };
+    }
+  }
+  paintCoursePolicy();
+}
+
+function paintCoursePolicy() {
+  const form = document.getElementById("course-policy-form");
+  const cp = state.coursePolicy;
+  form.hidden = !policyCourse();
+  document.getElementById("cpol-heading").textContent = t("gb.policy.courseHeading", { course: policyCourse() || "" });
+  const mode = document.getElementById("cpol-mode");
+  const after = document.getElementById("cpol-after");
+  if (!form.dataset.dirty) {
+    modeOptions(mode, cp ? cp.mode : "closed", false);
+    after.value = cp && cp.show_after_attempts !== null && cp.show_after_attempts !== undefined ? String(cp.show_after_attempts) : "";
+  } else {
+    modeOptions(mode, mode.value, false);
+  }
+  const msg = document.getElementById("course-policy-msg");
+  const m = state.coursePolicyMsg;
+  msg.className = `small ${m && m.kind === "error" ? "status-error-text" : "status-info-text"}`;
+  msg.textContent = m ? (m.key ? t(m.key, m.vars || {}) : m.text) : "";
+}
+
+async function saveCoursePolicy(ev) {
+  ev.preventDefault();
+  if (!policyCourse()) return;
+  const afterRaw = document.getElementById("cpol-after").value.trim();
+  const body = { mode: document.getElementById("cpol-mode").value,
+    show_after_attempts: afterRaw === "" ? null : Number(afterRaw) };
+  if (body.show_after_attempts !== null && (!Number.isInteger(body.show_after_attempts) || body.show_after_attempts < 0)) {
+    state.coursePolicyMsg = { kind: "error", key: "gb.policy.bad" };
+    paintCoursePolicy();
+    return;
+  }
+  try {
+    state.coursePolicy = await api(`/api/course-policy${policyQuery()}`, { method: "PUT", body });
+    delete document.getElementById("course-policy-form").dataset.dirty;
+    state.coursePolicyMsg = { kind: "info", key: "gb.policy.saved" };
+    const c = state.courses.find((x) => x.course === state.coursePolicy.course);
+    if (c) Object.assign(c, state.coursePolicy);
+    if (state.selected) selectExercise(state.selected); // its rule may follow the course's
+  } catch (e) {
+    state.coursePolicyMsg = { kind: "error", text: errorMessage(e) };
+  }
+  paintCoursePolicy();
+}
+
+/** Another course chosen: every panel is about it now. */
+async function courseChanged() {
+  await loadBook();
+  await Promise.all([loadPending(), loadCoursePolicy(), state.selected ? selectExercise(state.selected) : null]);
+}
+
 // ---------------------------------------------------------------- manual grading
 
 async function loadPending() {
   try {
-    state.pending = await api("/api/attempts?verdict=pending&limit=200");
+    const c = document.getElementById("gb-course").value.trim();
+    state.pending = await api(`/api/attempts?verdict=pending&limit=200${c ? `&course=${encodeURIComponent(c)}` : ""}`);
     state.pendingError = null;
   } catch (e) {
     state.pendingError = errorMessage(e);
@@ -305,6 +445,7 @@ function paintPending() {
 function paintAll() {
   renderUserBox();
   if (!state.user || state.user.role !== "instructor") return;
+  paintCourses();
   paintBook();
   paintSelect();
   paintStats();
@@ -332,7 +473,7 @@ async function main() {
   }
   document.getElementById("gb-body").hidden = false;
   document.getElementById("gb-reload").addEventListener("click", loadBook);
-  document.getElementById("gb-course").addEventListener("change", loadBook);
+  document.getElementById("gb-course").addEventListener("change", courseChanged);
   document.getElementById("gb-only-tried").addEventListener("change", paintBook);
   const picker = document.getElementById("ex-picker");
   picker.addEventListener("keydown", (ev) => {
@@ -344,6 +485,10 @@ async function main() {
   const pf = document.getElementById("policy-form");
   pf.addEventListener("submit", savePolicy);
   pf.addEventListener("input", () => { pf.dataset.dirty = "1"; });
+  document.getElementById("policy-reset").addEventListener("click", resetPolicy);
+  const cf = document.getElementById("course-policy-form");
+  cf.addEventListener("submit", saveCoursePolicy);
+  cf.addEventListener("input", () => { cf.dataset.dirty = "1"; });
   document.getElementById("pending-reload").addEventListener("click", loadPending);
   try {
     state.exercises = await api("/api/exercises");
@@ -353,6 +498,7 @@ async function main() {
   }
   paintSelect();
   await Promise.all([loadBook(), loadPending()]);
+  await loadCoursePolicy();
   const first = state.book && state.book.exercises.find((e) => state.book.students.some((s) => (s.attempts[e.id] || 0) > 0));
   await selectExercise(first ? first.id : (state.exercises[0] && state.exercises[0].id));
   root.setAttribute("aria-busy", "false");

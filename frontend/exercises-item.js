@@ -1,6 +1,8 @@
 // One exercise (exercise.html?id=ex7.4): statement, the student's variant, an answer box per
 // part with a live preview of the parsed math, submission with per-part verdicts, the
-// student's previous attempts and, when the policy allows, the model answers.
+// student's previous attempts and, when the policy allows, the model answers. Once the
+// exercise has closed for the student (attempts used up, past due) the form takes no more
+// answers; an attempt made after the model answers were shown is marked "not scored".
 import { t, tr, getLang } from "./i18n.js";
 import { h, setupLang } from "./common.js";
 import { api, ApiError, errorMessage, renderUserBox, requireUser, toLogin } from "./auth.js";
@@ -116,6 +118,11 @@ async function submit(ev) {
     paintStatus();
     return;
   }
+  if (state.ex && state.ex.submission_open === false) {
+    state.message = { ...closedMessage(state.ex), kind: "error" };
+    paintStatus();
+    return;
+  }
   state.submitting = true;
   state.message = { key: "ex.submit.grading", kind: "info" };
   paintStatus();
@@ -126,14 +133,24 @@ async function submit(ev) {
       const p = state.parts.get(pid);
       if (p) p.result = { ...r, answer: answers[pid] };
     }
-    state.message = { key: res.score === null || res.score === undefined ? "ex.submit.stored" : "ex.submit.done", vars: { score: fmtScore(res.score), max: fmtScore(res.max_score), n: res.attempts_used }, kind: "info" };
+    const unscored = Object.values(res.results).some((r) => r.counted === false);
+    const key = unscored ? "ex.submit.notCounted"
+      : res.score === null || res.score === undefined ? "ex.submit.stored" : "ex.submit.done";
+    state.message = { key, vars: { score: fmtScore(res.score), max: fmtScore(res.max_score), n: res.attempts_used }, kind: "info" };
     try {
       const detail = await api(`/api/exercises/${encodeURIComponent(exerciseId)}`);
       state.ex = detail;
     } catch (_) { /* the verdicts are shown anyway */ }
   } catch (e) {
     if (e instanceof ApiError && e.status === 401) { toLogin(); return; }
-    state.message = { text: `${t("ex.submit.failed")}: ${errorMessage(e)}`, kind: "error" };
+    const closed = e instanceof ApiError && e.status === 409 && e.body && e.body.detail;
+    if (closed && closed.reason) {
+      // closed meanwhile (another tab, the due date): say why, show what is open now
+      state.message = { ...closedMessage({ closed_reason: closed.reason, policy: closed }), kind: "error" };
+      try { state.ex = await api(`/api/exercises/${encodeURIComponent(exerciseId)}`); } catch (_) { /* the message says it */ }
+    } else {
+      state.message = { text: `${t("ex.submit.failed")}: ${errorMessage(e)}`, kind: "error" };
+    }
   } finally {
     state.submitting = false;
   }
@@ -159,6 +176,9 @@ function paintVerdict(pid) {
     h("span", { class: "verdict-score", "data-testid": `score-${pid}` }, scoreOf(r.score, r.max_score)),
     r.tex ? h("span", { class: "verdict-tex" }, texNode(r.tex)) : null);
   el.append(row, h("p", { class: "feedback", "data-testid": `feedback-${pid}` }, ...mathText(feedbackText(r.feedback))));
+  if (r.counted === false) {
+    el.append(h("p", { class: "muted small not-counted", "data-testid": `not-counted-${pid}` }, t("ex.notCounted")));
+  }
   if (r.verdict === "invalid" && typeof r.position === "number") {
     const cv = caretView(r.answer || "", r.position);
     if (cv) el.append(cv);
@@ -226,9 +246,10 @@ function placeholderKey(kind) {
 function paintStatus() {
   const el = document.getElementById("submit-status");
   const btn = document.querySelector("[data-testid=submit]");
+  const closed = state.ex && state.ex.submission_open === false;
   if (btn) {
-    btn.disabled = state.submitting;
-    btn.textContent = t(state.submitting ? "ex.submit.grading" : "ex.submit");
+    btn.disabled = state.submitting || closed;
+    btn.textContent = t(state.submitting ? "ex.submit.grading" : closed ? "ex.submit.closed" : "ex.submit");
   }
   if (!el) return;
   el.replaceChildren();
@@ -238,16 +259,49 @@ function paintStatus() {
     m.key ? t(m.key, m.vars || {}) : m.text));
 }
 
-function policyText(ex) {
-  if (ex.model_answer_available) return t("ex.policy.open");
+/** Why the exercise takes no more answers ({key, vars}), from a detail or a 409's body. */
+function closedMessage(ex) {
   const pol = ex.policy || {};
+  if (ex.closed_reason === "past_due") return { key: "ex.closed.due", vars: { due: fmtTime(pol.due_at) } };
+  return { key: "ex.closed.attempts", vars: { n: pol.max_attempts } };
+}
+
+function policyText(ex) {
+  const pol = ex.policy || {};
+  const mode = pol.mode || "closed";
+  if (ex.submission_open === false) {
+    const m = closedMessage(ex);
+    let then = "";
+    if (ex.model_answer_available) then = t("ex.answers.shown");
+    else if (ex.answers_after_due) {
+      then = pol.due_at ? t("ex.answers.afterDue", { due: fmtTime(pol.due_at) }) : t("ex.answers.afterDueNone");
+    }
+    return `${t(m.key, m.vars)} ${then}`.trim();
+  }
+  if (ex.model_answer_available) {
+    if (mode === "practice") return `${t("ex.policy.open")} ${t("ex.policy.noLater")}`;
+    if (mode === "open") return `${t("ex.policy.open")} ${t("ex.policy.laterScored")}`;
+    return t("ex.policy.open");
+  }
+  // answers seen earlier (the exercise was opened again since): later ones are not scored
+  const seen = ex.answers_seen_at && mode !== "open" ? ` ${t("ex.policy.seen", { time: fmtTime(ex.answers_seen_at) })}` : "";
+  const hasCount = pol.show_after_attempts !== null && pol.show_after_attempts !== undefined;
+  if (mode === "closed") {
+    if (!hasCount && !pol.due_at) return t("ex.policy.never") + seen;
+    const parts = [];
+    if (hasCount) parts.push(t("ex.policy.left", { left: ex.attempts_left ?? pol.max_attempts, n: pol.max_attempts }));
+    if (pol.due_at) parts.push(t("ex.policy.dueOn", { due: fmtTime(pol.due_at) }));
+    parts.push(t(ex.answers_after_due ? "ex.policy.closesRuleShared" : "ex.policy.closesRule"));
+    return parts.join(" ") + seen;
+  }
   const parts = [];
-  if (pol.show_after_attempts !== null && pol.show_after_attempts !== undefined) {
+  if (hasCount) {
     parts.push(t("ex.policy.after", { n: pol.show_after_attempts, used: ex.attempts_used }));
   }
   if (pol.due_at) parts.push(t("ex.policy.due", { due: fmtTime(pol.due_at) }));
-  if (!parts.length) return t("ex.policy.never");
-  return parts.join(t("ex.policy.or"));
+  if (!parts.length) return t("ex.policy.never") + seen;
+  const later = mode === "practice" ? t("ex.policy.noLater") : t("ex.policy.laterScored");
+  return `${parts.join(t("ex.policy.or"))}${t("ex.policy.end")} ${later}${seen}`;
 }
 
 function paintHeader() {
@@ -272,7 +326,7 @@ function paintHeader() {
   }
   const st = document.getElementById("statement");
   st.replaceChildren(h("h2", {}, t("ex.statement")), mathEl("p", { class: "statement-text", "data-testid": "statement" }, tr(ex.statement)),
-    citedEquations(ex.equations || []));
+    citedEquations(ex.equations || []) || ""); // replaceChildren would print a null
   paintScenarios(ex.scenarios || []);
   const vars = Object.entries(ex.variant || {});
   const vb = document.getElementById("variant");
@@ -345,7 +399,8 @@ function paintAttempts() {
   const rows = list.map((a) => h("tr", { "data-testid": `attempt-${a.attempt_id}`, "data-verdict": a.verdict },
     h("td", { class: "attempt-part" }, a.part),
     h("td", { class: "attempt-verdict" }, verdictBadge(a.verdict)),
-    h("td", { class: "attempt-score" }, scoreOf(a.score, a.max_score)),
+    h("td", { class: "attempt-score" }, scoreOf(a.score, a.max_score),
+      a.counted === false ? h("div", { class: "muted small", "data-testid": "not-counted" }, t("ex.notCounted.short")) : null),
     h("td", { class: "attempt-answer" }, h("code", {}, a.answer), a.tex ? h("div", { class: "attempt-tex" }, texNode(a.tex)) : null),
     h("td", { class: "small attempt-feedback" }, ...mathText(feedbackText(a.feedback))),
     h("td", { class: "attempt-time small" }, fmtTime(a.created_at))));

@@ -77,6 +77,13 @@ def site(tmp_path_factory, browser):
             _login_form(pg, INSTRUCTOR, INSTRUCTOR_PW)
             pg.wait_for_url("**/gradebook.html")
             instructor = pg.context.cookies()
+            # the student answers ex3.2 again on every screen in both languages: more than
+            # the three attempts an exercise allows by default (issue 14), so no limit here
+            csrf = next(c["value"] for c in instructor if c["name"] == "csrf_token")
+            r = pg.request.put(f"{base}/api/exercises/ex3.2/policy",
+                               data={"show_after_attempts": None},
+                               headers={"X-CSRF-Token": csrf})
+            assert r.ok, r.text()
         finally:
             pg.context.close()
         yield base, student, instructor

@@ -31,7 +31,7 @@ class AnswersRequest(BaseModel):
 
 
 def _http(exc: ExerciseError) -> HTTPException:
-    return HTTPException(exc.status, exc.message)
+    return HTTPException(exc.status, exc.detail)
 
 
 def _exercise(service: ExerciseService, exercise_id: str) -> Any:
@@ -61,12 +61,13 @@ async def preview(exercise_id: str, body: AnswersRequest, request: Request, user
     ex = _exercise(service, exercise_id)
     rate_limit(request, "preview", str(user.id))
     try:
-        return await service.preview(ex, body.answers)
+        return await service.preview(ex, body.answers, user.id)
     except ExerciseError as exc:
         raise _http(exc) from None
 
 
 @router.post("/{exercise_id}/submit", responses={404: {"description": "unknown exercise"},
+                                                 409: {"description": "exercise closed"},
                                                  429: {"description": "rate limited"}})
 async def submit(exercise_id: str, body: AnswersRequest, request: Request, user: UserDep,
                  service: ServiceDep) -> dict[str, Any]:
@@ -77,4 +78,7 @@ async def submit(exercise_id: str, body: AnswersRequest, request: Request, user:
     except ExerciseError as exc:
         raise _http(exc) from None
     rate_limit(request, "submit", str(user.id))
-    return await service.submit(ex, user, body.answers)
+    try:
+        return await service.submit(ex, user, body.answers)
+    except ExerciseError as exc:  # 409: the exercise has closed for this student
+        raise _http(exc) from None
