@@ -4,10 +4,11 @@ The numeric comparison decides almost every answer; what it cannot decide goes t
 :func:`symbolic_verdict` (``cancel`` everywhere, then ``simplify``); for equations it also
 says whether the answer is the key times a factor that never vanishes (``"factor"``).
 ``simplify`` can take unbounded time on a hostile answer, so a service that grades
-untrusted input installs a runner with a time limit (:func:`use`; the app runs it in a
-separate process that it kills on timeout: ``app/services/grading_worker.py``). The
-default runner calls :func:`symbolic_verdict` in the calling thread without a limit —
-right for trusted input (tests of the bank, notebooks, benchmarks).
+untrusted input installs a runner with a time limit (:func:`use`; the app grades in worker
+processes whose runner stops a ``simplify`` with ``SIGALRM``, each process killed when a
+whole grade runs too long: ``app/services/grading_worker.py``). The default runner
+calls :func:`symbolic_verdict` in the calling thread without a limit — right for trusted
+input (tests of the bank, notebooks, benchmarks).
 """
 
 from __future__ import annotations
