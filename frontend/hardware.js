@@ -1,9 +1,11 @@
 // Hardware page: connect a device (Arduino Due or virtual:cart|rc|tank), run a lecture
 // scenario on its firmware, watch the telemetry live, e-stop, and compare each recorded
-// run with the simulation of the same scenario. Contract: docs/hardware-api.md.
+// run with the simulation of the same scenario. Contract: docs/hardware-api.md. Only for
+// logged-in users (writes carry the CSRF token); a real port needs an instructor or an open
+// bench, which an instructor opens or closes here.
 import { t, tr } from "./i18n.js";
 import { h, fmt, fetchJSON, setupLang } from "./common.js";
-import { fetchMe, renderUserBox } from "./auth.js";
+import { csrfToken, fetchMe, renderUserBox } from "./auth.js";
 import { makeControl } from "./controls.js";
 import { LivePlot } from "./hardware-live.js";
 import { RunsView, reasonWord } from "./hardware-runs.js";
@@ -37,6 +39,8 @@ const state = {
   busy: false,
   live: null,
   runs: null,
+  user: null,          // the logged-in user (null: the page only says "log in")
+  bench: null,         // GET /api/hardware/bench
 };
 
 // ---------------------------------------------------------------- helpers
@@ -64,8 +68,23 @@ function detailText(d) {
 
 async function api(path, { method = "POST", body, lease = false } = {}) {
   const headers = { "Content-Type": "application/json" };
+  if (method !== "GET") headers["X-CSRF-Token"] = csrfToken();
   if (lease && state.lease) headers["X-Lease"] = state.lease;
   return fetchJSON(path, { method, headers, body: body === undefined ? undefined : JSON.stringify(body) });
+}
+
+/** An API refusal in the page's language where the server names it (`code`), else its
+ * detail; a lost session shows the login box. */
+function refusal(e) {
+  if (e && e.status === 401) showLoginNeeded();
+  const code = e && e.body && e.body.code;
+  if (code) return t(`hw.err.${code}`);
+  if (e && e.status === 401) return t("hw.login.title");
+  return detailText(errDetail(e));
+}
+
+function showLoginNeeded() {
+  $("login-needed").hidden = false;
 }
 
 function showBox(id, content) {
@@ -134,10 +153,48 @@ function renderPortNote() {
   if (p) {
     if (p.note) note.push(tr(p.note));
     if (p.kind === "arduino_due_programming") note.push(t("hw.kind.dueProgNote"));
-    if (p.in_use && !(state.device && state.device.device === p.in_use)) note.push(t("hw.inUseNote", { device: p.in_use }));
+    // in_use: the device id for its holder and instructors, `true` for everyone else
+    if (p.in_use === true) note.push(t("hw.inUseOther"));
+    else if (p.in_use && !(state.device && state.device.device === p.in_use)) note.push(t("hw.inUseNote", { device: p.in_use }));
   }
   $("port-note").textContent = note.join(" ");
   $("speed-row").hidden = !(p && p.kind === "virtual");
+  if (state.live) paintDevice(); // the e-stop of a port in use by another user
+}
+
+// ---------------------------------------------------------------- bench
+
+async function loadBench() {
+  try { state.bench = await api("/api/hardware/bench", { method: "GET" }); } catch (_) { state.bench = null; }
+  renderBench();
+}
+
+function renderBench() {
+  const b = state.bench;
+  const first = b && b.benches && b.benches[0];
+  $("bench").hidden = !first;
+  if (!first) return;
+  $("bench").dataset.open = first.open ? "1" : "";
+  const btn = $("bench-toggle");
+  btn.hidden = !b.instructor;
+  if (b.instructor) {
+    $("bench-state").textContent = `${t("hw.bench.label", { course: first.course })}: ${t(first.open ? "hw.bench.open" : "hw.bench.closed")}`;
+    btn.textContent = t(first.open ? "hw.bench.closeBtn" : "hw.bench.openBtn");
+  } else {
+    $("bench-state").textContent = t(b.real_devices ? "hw.bench.studentOpen" : "hw.bench.studentClosed");
+  }
+}
+
+async function toggleBench() {
+  const first = state.bench && state.bench.benches[0];
+  if (!first) return;
+  try {
+    state.bench = await api("/api/hardware/bench", { body: { open: !first.open, course: first.course } });
+  } catch (e) {
+    showBox("conn-error", [h("strong", {}, `${t("hw.bench.error")} (${e.status || ""}): `), refusal(e)]);
+  }
+  renderBench();
+  loadPorts();
 }
 
 // ---------------------------------------------------------------- connect
@@ -148,6 +205,11 @@ async function connect() {
   await loadPorts(); // fresh in_use
   const p = selectedPort();
   if (!p) { setBusy(false); return; }
+  if (p.in_use === true) { // another user's: nothing to watch (its id is theirs)
+    showBox("conn-error", t("hw.err.in_use"));
+    setBusy(false);
+    return;
+  }
   if (p.in_use) {
     // another client holds it: watch only (connect would answer 409)
     try { await watch(p.in_use, p); } finally { setBusy(false); }
@@ -167,7 +229,7 @@ async function connect() {
       // somebody else controls it: watch only
       await watch(m[1], p);
     } else {
-      showBox("conn-error", [h("strong", {}, `${t("hw.connect.error")} (${e.status || ""}): `), detailText(d)]);
+      showBox("conn-error", [h("strong", {}, `${t("hw.connect.error")} (${e.status || ""}): `), refusal(e)]);
     }
   } finally {
     setBusy(false);
@@ -180,7 +242,7 @@ async function watch(deviceId, port) {
   try {
     dev = await fetchJSON(`/api/hardware/${deviceId}`);
   } catch (e) {
-    showBox("conn-error", `${t("hw.connect.error")}: ${e.message}`);
+    showBox("conn-error", [h("strong", {}, `${t("hw.connect.error")} (${e.status || ""}): `), refusal(e)]);
     return;
   }
   state.lease = null;
@@ -223,7 +285,7 @@ async function disconnect() {
   try {
     if (state.lease) await api(`/api/hardware/${state.device.device}/disconnect`, { lease: true, body: {} });
   } catch (e) {
-    if (e.status !== 404) showBox("conn-error", `${t("hw.disconnect.error")}: ${detailText(errDetail(e))}`);
+    if (e.status !== 404 && e.status !== 410) showBox("conn-error", `${t("hw.disconnect.error")}: ${refusal(e)}`);
   } finally {
     setBusy(false);
     detach();
@@ -269,8 +331,14 @@ function onMessage(msg) {
     case "state": takeDevice(msg); paintDevice(); break;
     case "fault": addFault(msg); break;
     case "run_end": onRunEnd(msg); break;
+    case "lease_end": // expired, revoked or the bench closed: the device closes next
+      showBox("conn-error", tr(msg.message));
+      detach();
+      loadPorts();
+      break;
     case "error":
-      showBox("conn-error", detailText(msg.detail));
+      if (msg.status === 401) showLoginNeeded();
+      showBox("conn-error", msg.status === 401 ? t("hw.login.title") : detailText(msg.detail));
       detach();
       break;
     default: break;
@@ -443,12 +511,15 @@ function paintDevice() {
   const connected = !!state.device;
   const ours = connected && !!state.lease;
   const busy = state.busy;
-  $("connect").disabled = connected || busy;
+  const port = selectedPort();
+  const othersPort = !connected && !!state.user && !!port && port.in_use === true;
+  $("connect").disabled = connected || busy || !state.user;
   $("port-select").disabled = connected || busy;
   $("speed").disabled = connected || busy;
   $("disconnect").disabled = !connected || busy;
   $("disconnect").textContent = ours || !connected ? t("hw.disconnect") : t("hw.unwatch");
-  $("estop").disabled = !connected || ["closed", "lost"].includes(s);
+  // another user's port: its e-stop too (by port: its device id is not ours to know)
+  $("estop").disabled = othersPort ? false : !connected || ["closed", "lost"].includes(s);
   const startable = ours && !busy && ["disarmed", "armed", "fault"].includes(s) && !!state.scenario;
   $("start").disabled = !startable;
   $("stop").disabled = !ours || busy || s !== "running";
@@ -458,7 +529,9 @@ function paintDevice() {
   for (const c of state.controls) { if (c.input) c.input.disabled = !ours; if (c.slider) c.slider.disabled = !ours; }
   document.body.classList.toggle("hw-estopped", s === "estopped");
   document.body.classList.toggle("hw-running", s === "running");
-  const warn = connected && !ours ? [h("strong", {}, t("hw.watching.title")), " ", t("hw.watching.text", { device: state.device.device })] : null;
+  const instructor = !!(state.user && state.user.role === "instructor");
+  const warn = connected && !ours ? [h("strong", {}, t("hw.watching.title")), " ", t("hw.watching.text", { device: state.device.device }),
+    instructor && !(state.dev && state.dev.yours) ? h("button", { type: "button", class: "small-btn hw-revoke", "data-testid": "revoke", onclick: revoke }, t("hw.revoke")) : null] : null;
   showBox("watch-warning", warn);
   paintFaults();
   paintCounters();
@@ -604,7 +677,8 @@ async function start() {
       paintScenarioNote();
     }
     if (e.status === 403) state.lease = null;
-    showRunError(e.status || "", d);
+    if (e.status === 410) { showBox("conn-error", refusal(e)); detach(); loadPorts(); return; }
+    showRunError(e.status || "", e.body && e.body.code ? refusal(e) : d);
   } finally {
     state.expecting = null;
     setBusy(false);
@@ -618,19 +692,33 @@ async function control(action) {
     takeDevice(await api(`/api/hardware/${state.device.device}/${action}`, { lease: action !== "estop", body: action === "estop" ? undefined : {} }));
     showBox("run-error", null);
   } catch (e) {
-    showBox("run-error", [h("strong", {}, `${t(`hw.${action}.error`)} (${e.status || ""}): `), detailText(errDetail(e))]);
+    showBox("run-error", [h("strong", {}, `${t(`hw.${action}.error`)} (${e.status || ""}): `), refusal(e)]);
+    if (e.status === 410) { detach(); loadPorts(); }
   } finally {
     setBusy(false);
   }
 }
 
-function estop() {
+/** Instructors: end the lease of the device watched (its run stops, output 0). */
+async function revoke() {
   if (!state.device) return;
+  try {
+    await api(`/api/hardware/${state.device.device}/revoke`);
+  } catch (e) {
+    showBox("conn-error", [h("strong", {}, `${t("hw.revoke.error")} (${e.status || ""}): `), refusal(e)]);
+  }
+}
+
+function estop() {
+  const port = selectedPort();
+  if (!state.device && !(port && port.in_use === true)) return;
   // no busy gate: the e-stop goes out whatever else is pending
   const btn = $("estop");
   btn.classList.add("pressed");
-  fetchJSON(`/api/hardware/${state.device.device}/estop`, { method: "POST" })
-    .then((dev) => { takeDevice(dev); paintDevice(); })
+  const sent = state.device ? api(`/api/hardware/${state.device.device}/estop`)
+    : api("/api/hardware/estop", { body: { port: port.port } }).then(() => null);
+  sent
+    .then((dev) => { if (dev) { takeDevice(dev); paintDevice(); } })
     .catch((e) => showBox("run-error", [h("strong", {}, `${t("hw.estop.error")} (${e.status || ""}): `), detailText(errDetail(e))]))
     .finally(() => setTimeout(() => btn.classList.remove("pressed"), 300));
 }
@@ -670,6 +758,7 @@ function labelsNow() {
 
 async function repaintLanguage() {
   renderPorts();
+  renderBench();
   if (state.scenarios && state.device) {
     const sel = $("scenario-select");
     for (const opt of sel.options) {
@@ -719,7 +808,9 @@ function trackBarHeights() {
 async function main() {
   setupLang(() => { renderUserBox(); repaintLanguage().catch(() => {}); });
   renderUserBox(); // the page links at once; who is logged in when /api/auth/me answers
-  fetchMe().then(renderUserBox, () => {});
+  const me = await fetchMe().catch(() => null);
+  state.user = me ? me.user : null;
+  renderUserBox();
   trackBarHeights();
   if (!window.Plotly) {
     showBox("fatal", "plotly.js could not be loaded (/vendor/plotly.min.js)");
@@ -741,8 +832,14 @@ async function main() {
   $("rearm").addEventListener("click", () => control("arm"));
   $("estop").addEventListener("click", estop);
   $("refresh-runs").addEventListener("click", () => state.runs.refresh());
+  $("bench-toggle").addEventListener("click", toggleBench);
   paintDevice();
-  await Promise.all([loadPorts(), state.runs.refresh()]);
+  if (!state.user) { // the ports are public; controlling, watching and the runs are not
+    showLoginNeeded();
+    await loadPorts();
+    return;
+  }
+  await Promise.all([loadPorts(), state.runs.refresh(), loadBench()]);
   await resume();
 }
 

@@ -1,21 +1,28 @@
 """Browser test of the hardware page: virtual:cart, fig. 5.14 live, e-stop, recorded overlay.
 
-Opens ``hardware.html``, connects ``virtual:cart`` (real time), starts fig. 5.14 for 8 s,
+Logged out, the page says to log in (ja/en) and links to the login page. Logged in as a
+student of DEMO, it opens ``hardware.html``, connects ``virtual:cart`` (real time), starts
+fig. 5.14 for 8 s,
 waits for live telemetry (more than 1000 samples, the live plot drawn with
 ``extendTraces``), presses the e-stop, checks the state (非常停止中), the output trace down
 to 0 and Start disabled, finds the recorded run in the list with its recording (solid)
-and simulation (dashed) overlaid and a CSV link, and re-arms. No JavaScript errors.
+and simulation (dashed) overlaid and a CSV link, and re-arms; another student finds the
+port in use (no device id to watch). An instructor opens and closes the bench and a
+student sees it. No JavaScript errors.
 Saves ``tests/artifacts/hardware_live.png`` and ``tests/artifacts/hardware_run.png``.
 """
 
 from __future__ import annotations
 
-import json
-import urllib.request
+import uuid
+from pathlib import Path
 
+import pytest
 from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT, VIEWPORT
 
 pytestmark = BROWSER_MARKS
+
+PASSWORD = "hardware pass 1"
 
 LIVE_JS = """() => {
   const div = document.querySelector('[data-testid=plot-live]');
@@ -50,12 +57,47 @@ def _wait_option(page, testid: str, value: str) -> None:
                            timeout=RESULT_TIMEOUT)
 
 
+def _register(server: str, page) -> str:
+    """Register a new student in DEMO from ``page``'s context (its cookies: the session)."""
+    sid = f"hwb-{uuid.uuid4().hex[:8]}"
+    r = page.request.post(f"{server}/api/auth/register", data={
+        "course_code": "DEMO", "student_id": sid, "password": PASSWORD})
+    assert r.status == 201, r.text()
+    return sid
+
+
+def _runs(server: str, page, limit: int) -> list:
+    r = page.request.get(f"{server}/api/hardware/runs?limit={limit}")
+    assert r.status == 200, r.text()
+    return r.json()
+
+
+def test_hardware_page_asks_to_log_in(server, page):
+    page.goto(f"{server}/hardware.html")
+    page.wait_for_selector("[data-testid=login-needed]", state="visible", timeout=RESULT_TIMEOUT)
+    assert "ログインが必要です" in page.inner_text("[data-testid=login-needed]")
+    assert page.get_attribute("[data-testid=hw-login-link]", "href") == \
+        "login.html?next=%2Fhardware.html"
+    _wait_option(page, "port-select", "virtual:cart")  # the ports are public
+    assert page.is_disabled("[data-testid=connect]")
+    page.click("[data-testid=lang-toggle]")
+    assert "Please log in" in page.inner_text("[data-testid=login-needed]")
+    page.click("[data-testid=hw-login-link]")
+    page.wait_for_url("**/login.html?next=*")
+    assert page.js_errors == []
+
+
 def test_hardware_live_estop_and_overlay(server, browser, page):
+    _register(server, page)
     page.goto(f"{server}/hardware.html")
     _wait_option(page, "port-select", "virtual:cart")
     assert "仮想デバイス" in page.inner_text("[data-testid=port-select]")
     assert "Space" in page.inner_text("[data-testid=estop]")
     assert page.is_disabled("[data-testid=start]")
+    assert page.is_hidden("[data-testid=login-needed]")
+    page.wait_for_selector("[data-testid=bench-state]", state="visible")
+    assert "仮想デバイスは使えます" in page.inner_text("[data-testid=bench-state]")
+    assert page.is_hidden("[data-testid=bench-toggle]")  # students cannot open it
 
     page.select_option("[data-testid=port-select]", "virtual:cart")
     page.click("[data-testid=connect]")
@@ -64,18 +106,24 @@ def test_hardware_live_estop_and_overlay(server, browser, page):
     assert "imc_p" in page.inner_text("[data-testid=controllers]")
     assert page.is_hidden("[data-testid=watch-warning]")
 
-    # a second client finds the port in use and may only watch (the e-stop works for anyone)
+    # another student finds the port in use by someone, not by whom nor as which device
+    # (nothing to watch); the e-stop still works for them (by port)
     ctx = browser.new_context(viewport=VIEWPORT, locale="ja-JP")
     other = ctx.new_page()
     other_errors: list[str] = []
     other.on("console", lambda m: other_errors.append(m.text) if m.type == "error" else None)
     other.on("pageerror", lambda e: other_errors.append(str(e)))
+    _register(server, other)
     other.goto(f"{server}/hardware.html")
     _wait_option(other, "port-select", "virtual:cart")
     other.select_option("[data-testid=port-select]", "virtual:cart")
+    assert "他の利用者が使用中" in other.inner_text("[data-testid=port-note]")
+    device = page.inner_text("[data-testid=device-name]").rsplit("· ", 1)[-1]
+    assert device and device not in other.inner_text("body")
     other.click("[data-testid=connect]")
-    other.wait_for_selector("[data-testid=watch-warning]", state="visible")
-    _wait_state(other, "disarmed")
+    other.wait_for_selector("[data-testid=conn-error]", state="visible")
+    assert "他の利用者が使用中" in other.inner_text("[data-testid=conn-error]")
+    assert other.is_hidden("[data-testid=watch-warning]")
     assert other.is_disabled("[data-testid=start]") and other.is_enabled("[data-testid=estop]")
     ctx.close()
     assert other_errors == []
@@ -123,8 +171,7 @@ def test_hardware_live_estop_and_overlay(server, browser, page):
     item = page.inner_text(f"[data-testid=run-item-{run_id}]")
     assert "中断" in item and "非常停止" in item
 
-    with urllib.request.urlopen(f"{server}/api/hardware/runs?limit=5") as r:
-        meta = next(x for x in json.loads(r.read()) if x["run"] == run_id)
+    meta = next(x for x in _runs(server, page, 5) if x["run"] == run_id)
     assert (meta["status"], meta["end_reason"]) == ("aborted", "estop")
     assert meta["n_samples"] == n
 
@@ -138,7 +185,10 @@ def test_hardware_live_estop_and_overlay(server, browser, page):
     sim_y = [tr for tr in traces if (tr["signal"], tr["role"]) == ("y", "simulation")]
     assert rec_y and sim_y, traces
     assert rec_y[0]["dash"] == "solid" and sim_y[0]["dash"] == "dash"
-    assert rec_y[0]["n"] > 100 and sim_y[0]["n"] > rec_y[0]["n"]  # simulation: the full 8 s
+    # the simulation is the full 8 s: more points, or as many when both reach the page's
+    # 4000-point cap (a loaded machine's e-stop may come after 4 s of recording)
+    assert rec_y[0]["n"] > 100 and sim_y[0]["n"] >= rec_y[0]["n"]
+    assert sim_y[0]["n"] > rec_y[0]["n"] or rec_y[0]["n"] == 4000
     assert any(tr["role"] == "recorded" and tr["signal"] == "v" for tr in traces)
     href = page.get_attribute("[data-testid=run-csv]", "href")
     assert href.endswith(f"/api/hardware/runs/{run_id}.csv")
@@ -175,6 +225,7 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     """virtual:pendulum runs fig. 7.6 from the hardware page: the live plot draws both
     measured signals (r and θ, θ on its own axis), every sample arrives, and the recorded
     run overlays the simulation of r and θ. At a phone's width too."""
+    _register(server, page)
     page.goto(f"{server}/hardware.html")
     _wait_option(page, "port-select", "virtual:pendulum")
     page.select_option("[data-testid=port-select]", "virtual:pendulum")
@@ -196,8 +247,7 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     assert page.is_hidden("[data-testid=run-error]"), page.inner_text(
         "[data-testid=run-error]")
     if _int(page, "samples-received") <= 1000:
-        with urllib.request.urlopen(f"{server}/api/hardware/runs?limit=1") as r:
-            raise AssertionError(f"the run ended early: {json.loads(r.read())}")
+        raise AssertionError(f"the run ended early: {_runs(server, page, 1)}")
     live = page.evaluate(LIVE_JS)
     assert set(live) == {"r", "y", "u", "y1"}
     names = page.evaluate("() => document.querySelector('[data-testid=plot-live]').data"
@@ -219,6 +269,7 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     page.screenshot(path=str(ARTIFACTS / "hardware_pendulum.png"), full_page=True)
     # on a phone (the page opened at 390 px): the recorded run from the list
     ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
+    ctx.add_cookies(page.context.cookies())  # the same student on their phone
     phone = ctx.new_page()
     phone_errors: list[str] = []
     phone.on("pageerror", lambda e: phone_errors.append(str(e)))
@@ -245,3 +296,61 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     page.click("[data-testid=disconnect]")
     _wait_state(page, "none")
     assert page.js_errors == []
+
+
+@pytest.fixture
+def instructor_page(server, browser, tmp_path_factory):
+    """A page logged in as a new instructor of DEMO, created on the server's database (the
+    ``server`` fixture's data dir: the one with its log)."""
+    from app.db import Database
+    from app.services.accounts import create_instructor
+
+    dbs = [p for p in Path(tmp_path_factory.getbasetemp()).glob("data*/control_lab.db")
+           if (p.parent / "server.log").exists() and not p.parent.is_symlink()]  # *current
+    assert len(dbs) == 1, dbs
+    name = f"hwprof-{uuid.uuid4().hex[:6]}"
+    db = Database(f"sqlite:///{dbs[0]}")
+    try:
+        create_instructor(db, name, PASSWORD)
+    finally:
+        db.close()
+    ctx = browser.new_context(viewport=VIEWPORT, locale="ja-JP")
+    pg = ctx.new_page()
+    pg.js_errors = []
+    pg.on("console", lambda m: pg.js_errors.append(m.text) if m.type == "error" else None)
+    pg.on("pageerror", lambda e: pg.js_errors.append(str(e)))
+    r = pg.request.post(f"{server}/api/auth/login", data={"username": name,
+                                                          "password": PASSWORD})
+    assert r.status == 200, r.text()
+    try:
+        yield pg
+    finally:
+        ctx.close()
+
+
+def test_instructor_opens_the_bench(server, page, instructor_page):
+    """The bench line with its button for an instructor; opened, a student may use the
+    real devices (their page's line for a closed bench: the live test above)."""
+    prof = instructor_page
+    prof.goto(f"{server}/hardware.html")
+    prof.wait_for_selector("[data-testid=bench-toggle]", state="visible",
+                           timeout=RESULT_TIMEOUT)
+    assert "閉じています" in prof.inner_text("[data-testid=bench-state]")
+    assert "DEMO" in prof.inner_text("[data-testid=bench-state]")
+    prof.click("[data-testid=bench-toggle]")
+    prof.wait_for_function("() => document.querySelector('[data-testid=bench]')"
+                           ".dataset.open === '1'")
+    assert "開いています" in prof.inner_text("[data-testid=bench-state]")
+    assert prof.inner_text("[data-testid=bench-toggle]") == "実験台を閉じる"
+    try:
+        _register(server, page)  # a student of DEMO now may use the real devices
+        r = page.request.get(f"{server}/api/hardware/bench")
+        assert r.json() == {"benches": [{"course": "DEMO", "open": True}],
+                            "instructor": False, "real_devices": True}
+    finally:
+        prof.click("[data-testid=bench-toggle]")
+        prof.wait_for_function("() => document.querySelector('[data-testid=bench]')"
+                               ".dataset.open === ''")
+    prof.click("[data-testid=lang-toggle]")
+    assert "Open the bench" in prof.inner_text("[data-testid=bench-toggle]")
+    assert prof.js_errors == []

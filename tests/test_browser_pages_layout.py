@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import re
 import urllib.request
+import uuid
 
 import pytest
 from browser_layout import (
@@ -161,8 +162,10 @@ def _release(pg) -> None:
     pg.evaluate("""async () => {
       const saved = JSON.parse(sessionStorage.getItem('controlLab.hwLease') || 'null');
       if (!saved) return;
+      const csrf = (document.cookie.match(/(?:^|; )csrf_token=([^;]*)/) || [])[1] || '';
       await fetch(`/api/hardware/${saved.device}/disconnect`, {method: 'POST',
-        headers: {'Content-Type': 'application/json', 'X-Lease': saved.lease}, body: '{}'});
+        headers: {'Content-Type': 'application/json', 'X-Lease': saved.lease,
+                  'X-CSRF-Token': decodeURIComponent(csrf)}, body: '{}'});
     }""")
 
 
@@ -178,7 +181,19 @@ def test_hardware(server, browser, screen: str, lang: str) -> None:
     try:
         pg.wait_for_selector("[data-testid=port-select] option[value='virtual:cart']",
                              state="attached", timeout=RESULT_TIMEOUT)
-        _top_nav(pg, "hardware.html")
+        _top_nav(pg, "hardware.html")  # logged out: with the login link
+        assert _layout_problems(pg) == []
+        assert _text_problems(pg, lang) == []
+        # control needs a login (issue 14): a student of DEMO may use the virtual devices
+        r = pg.request.post(f"{server}/api/auth/register", data={
+            "course_code": "DEMO", "student_id": f"lay-{uuid.uuid4().hex[:8]}",
+            "password": "layout student pass 3"})
+        assert r.status == 201, r.text()
+        pg.reload()
+        pg.wait_for_selector("[data-testid=port-select] option[value='virtual:cart']",
+                             state="attached", timeout=RESULT_TIMEOUT)
+        pg.wait_for_function("() => !document.querySelector('[data-testid=connect]')"
+                             ".disabled", timeout=RESULT_TIMEOUT)
         assert _layout_problems(pg) == []
         assert _text_problems(pg, lang) == []
 

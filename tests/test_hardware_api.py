@@ -3,7 +3,8 @@
 Connect ``virtual:cart``, run fig. 5.14's controller, watch the telemetry, e-stop, find the
 run recorded and overlaid on its simulation; every fault case leaves a clear state in the
 API, the server keeps serving and the data up to the fault stays recorded. Accelerated
-virtual devices wherever the property does not depend on wall time.
+virtual devices wherever the property does not depend on wall time. Every request is an
+instructor's (hardware control needs a login); who may do what is test_hardware_access.py.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import math
 import shutil
 import sys
 import time
+import uuid
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -21,12 +23,14 @@ import pytest
 from fastapi.testclient import TestClient
 
 import sims
+from app.services.accounts import create_instructor
 from hardware import protocol as pr
 
 pytestmark = pytest.mark.skipif(shutil.which("g++") is None or shutil.which("make") is None,
                                 reason="g++ or make missing (the core is built on demand)")
 
 SPEED = 10.0
+PASSWORD = "hardware pass 1"
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -37,6 +41,29 @@ def _fast_thread_switching() -> Iterator[None]:
     sys.setswitchinterval(0.0005)
     yield
     sys.setswitchinterval(old)
+
+
+def _login(session_client: TestClient, *, instructor: bool) -> TestClient:
+    """A logged-in client of the session's app, on its event loop (where the devices live):
+    an instructor (created here) or a student registered in DEMO."""
+    c = TestClient(session_client.app)
+    c.portal = session_client.portal
+    name = f"hw-{uuid.uuid4().hex[:8]}"
+    if instructor:
+        create_instructor(session_client.app.state.db, name, PASSWORD)
+        r = c.post("/api/auth/login", json={"username": name, "password": PASSWORD})
+    else:
+        r = c.post("/api/auth/register", json={"course_code": "DEMO", "student_id": name,
+                                               "password": PASSWORD})
+    assert r.status_code in (200, 201), r.text
+    c.headers["X-CSRF-Token"] = c.cookies.get("csrf_token") or ""
+    return c
+
+
+@pytest.fixture(scope="module")
+def client(session_client: TestClient) -> TestClient:
+    """The session's app, as an instructor (every port is theirs to use)."""
+    return _login(session_client, instructor=True)
 
 
 def _svc(client: TestClient):
@@ -325,9 +352,10 @@ def test_crane_end_to_end(client: TestClient, scenario: str, controller: str) ->
         _disconnect(client, dev, lease)
 
 
-def test_lease_second_client_watches(client: TestClient) -> None:
+def test_lease_second_client_watches(client: TestClient, session_client: TestClient) -> None:
     dev, lease = _connect(client)
     try:
+        # the same user again (another tab): 409 naming the device to watch
         again = client.post("/api/hardware/connect", json={"port": "virtual:cart"})
         assert again.status_code == 409 and dev in again.json()["detail"]
         body = {"scenario": "fig5.14", "duration": 1.0}
@@ -335,7 +363,13 @@ def test_lease_second_client_watches(client: TestClient) -> None:
         r = client.post(f"/api/hardware/{dev}/run", json=body, headers={"X-Lease": "nope"})
         assert r.status_code == 403 and "another client" in r.json()["detail"]
         assert client.post(f"/api/hardware/{dev}/stop", json={"lease": "x"}).status_code == 403
-        with client.websocket_connect(f"/ws/hardware/{dev}") as ws:  # anyone may watch
+        # another user: 403, the lease token alone is not enough
+        other = _login(session_client, instructor=False)
+        r = other.post(f"/api/hardware/{dev}/run", json={**body, "lease": lease})
+        assert r.status_code == 403 and "in use by another user" in r.json()["detail"]
+        assert other.post("/api/hardware/connect",
+                          json={"port": "virtual:cart"}).status_code == 403
+        with other.websocket_connect(f"/ws/hardware/{dev}") as ws:  # any user may watch
             assert ws.receive_json()["type"] == "state"
             _run(client, dev, lease, duration=0.5)
             while ws.receive_json()["type"] != "telemetry":

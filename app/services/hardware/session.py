@@ -1,5 +1,9 @@
 """One connected device: handshake, lease, heartbeat, runs, telemetry fan-out, recording.
 
+The lease belongs to a :class:`Holder` (the logged-in user who connected) and its token;
+it ends after ``lease_idle`` seconds with no control request and no run going
+(:meth:`DeviceSession.expired`; the service then stops and closes the device).
+
 All state lives in the event loop; the serial reader thread hands parsed frames over with
 ``loop.call_soon_threadsafe``. Requests carry a tag (1…255) and are resent with the same
 tag after ``REQUEST_TIMEOUT`` (PROTOCOL.md §2.3: commands are idempotent or
@@ -88,13 +92,47 @@ FAULT_WORDS: dict[str, dict[str, str]] = {
 NAK_WORDS = {r: r.name.lower() for r in pr.Nak}
 
 
-class DeviceError(Exception):
-    """A device-side refusal or failure; ``status`` is the HTTP status to answer."""
+@dataclass(frozen=True)
+class Holder:
+    """A logged-in user as the hardware rules see them (who holds a lease, or asks).
 
-    def __init__(self, status: int, message: str):
+    Attributes
+    ----------
+    user_id : int
+        The user's id.
+    username : str
+        Login name (shown to instructors only).
+    instructor : bool
+        Whether the user is an instructor.
+    courses : frozenset of int
+        Ids of the courses the user is enrolled in (a student's bench rule).
+    """
+
+    user_id: int
+    username: str
+    instructor: bool
+    courses: frozenset[int] = frozenset()
+
+
+LEASE_END_WORDS: dict[str, dict[str, str]] = {
+    "expired": {"ja": "操作がない時間が続いたため、接続を終了しました",
+                "en": "the lease expired after a period without activity"},
+    "revoked": {"ja": "教員が接続を終了しました", "en": "an instructor ended the lease"},
+    "bench_closed": {"ja": "教員が実験台を閉じたため、接続を終了しました",
+                     "en": "an instructor closed the bench"},
+}
+
+
+class DeviceError(Exception):
+    """A device-side refusal or failure; ``status`` is the HTTP status to answer, ``code``
+    an optional word for clients (``bench_closed``, ``in_use``, ``unknown_port``,
+    ``lease_ended``) that say it in their own language."""
+
+    def __init__(self, status: int, message: str, code: str | None = None):
         super().__init__(message)
         self.status = status
         self.message = message
+        self.code = code
 
 
 @dataclass
@@ -160,6 +198,30 @@ class DeviceSession:
         self.connected_at = time.time()
         self.estop_sent: float | None = None
         self.telemetry_seq: int | None = None
+        self.holder: Holder | None = None  # None: opened by a script, not through the API
+        self.lease_idle: float | None = None  # s; None: the lease never expires
+        self.last_active = time.monotonic()
+
+    # ------------------------------------------------------------------ lease
+
+    def touch(self) -> None:
+        """A control request of the holder: the idle time starts again."""
+        self.last_active = time.monotonic()
+
+    def expired(self, now: float | None = None) -> bool:
+        """Whether the lease has been idle for ``lease_idle`` seconds (a run going counts
+        as activity: its end starts the idle time)."""
+        now = time.monotonic() if now is None else now
+        run = self.run
+        if run is not None and not run.ended:
+            self.last_active = now
+            return False
+        return self.lease_idle is not None and now - self.last_active >= self.lease_idle
+
+    def lease_end(self, reason: str) -> None:
+        """Tell the watchers why the device is about to close (``lease_end`` message)."""
+        self._broadcast({"type": "lease_end", "device": self.id, "reason": reason,
+                         "message": LEASE_END_WORDS.get(reason, {"ja": reason, "en": reason})})
 
     # ------------------------------------------------------------------ connect
 
@@ -564,6 +626,7 @@ class DeviceSession:
             "device": self.id, "port": self.virtual_port or self.port, "path": self.port,
             "virtual": self.virtual is not None,
             "plant": self.kind, "speed": self.speed, "state": self.state,
+            "lease_idle": self.lease_idle,
             "state_words": STATE_WORDS.get(self.state, {"ja": self.state, "en": self.state}),
             "firmware": self.hello.firmware if self.hello else None,
             "protocol": self.hello.protocol_version if self.hello else None,
@@ -606,7 +669,10 @@ class DeviceSession:
             await self.command(pr.Msg.SET_REFERENCE, pr.set_reference(kind, a, b))
             run_id = uuid.uuid4().hex[:16]
             meta = {**upload.meta(), "speed": self.speed, "plant_kind": self.kind,
-                    "virtual_realism": self.realism}
+                    "virtual_realism": self.realism,
+                    # whose run: the runs list names it to instructors and to its owner
+                    "owner": None if self.holder is None else {
+                        "id": self.holder.user_id, "username": self.holder.username}}
             await asyncio.to_thread(self.store.create_run, run_id, self.id, self.port,
                                     self.hello.firmware if self.hello else "?",
                                     self.virtual is not None, upload.scenario, upload.dt, meta)
@@ -634,7 +700,8 @@ class DeviceSession:
                 self._schedule_end(run, "stopped", "stopped", None)
 
     async def estop(self) -> None:
-        """ESTOP: anyone may press it; the firmware zeroes the output and latches."""
+        """ESTOP: no lease needed (any logged-in user, the router checks); the firmware
+        zeroes the output and latches."""
         self.estop_sent = time.monotonic()
         await self.command(pr.Msg.ESTOP)
 
@@ -669,6 +736,9 @@ class DeviceSession:
         """Stop any run (best effort), stop the tasks, close the port and the device."""
         run = self.run
         if run is not None and not run.ended:
+            # the close's reason is the run's: the DISARMED state the STOP brings back must
+            # not end it first as a plain "stopped"
+            run.finishing = True
             if self.alive and self.state != "unresponsive":
                 with contextlib.suppress(DeviceError):
                     await self.command(pr.Msg.STOP)
