@@ -107,6 +107,8 @@ class Health(BaseModel):
     tune_cache: dict[str, int] | None = Field(
         None, description="live-tuning results kept by this process: entries, bytes, "
                           "hits, joined (computing already), misses")
+    websockets: dict[str, int] | None = Field(
+        None, description="open websockets, client addresses, handshakes refused, caps")
 
 
 class ErrorEntry(BaseModel):

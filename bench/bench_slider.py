@@ -244,6 +244,13 @@ def _percent(share: float | None) -> float | None:
     return None if share is None else round(100 * share, 1)
 
 
+#: a benchmark's server is a single-user install whose clients all come from 127.0.0.1: no
+#: login for batch, and the per-address caps (websockets, runs) out of the way
+BENCH_SERVER_ENV = {"CONTROL_LAB_ANONYMOUS_BATCH": "1", "CONTROL_LAB_BATCH_USER_JOBS": "100",
+                    "CONTROL_LAB_BATCH_USER_RUNS": "1000000",
+                    "CONTROL_LAB_WS_PER_CLIENT": "100000", "CONTROL_LAB_RUN_RATE": "100000"}
+
+
 @contextlib.contextmanager
 def _server(base: str | None, env: dict[str, str] | None = None) -> Iterator[str]:
     """``base``, or a ``python -m app`` of its own (temporary data dir, virtual device;
@@ -257,7 +264,7 @@ def _server(base: str | None, env: dict[str, str] | None = None) -> Iterator[str
     with tempfile.TemporaryDirectory() as data:
         proc = subprocess.Popen([sys.executable, "-m", "app", "--port", str(port),
                                  "--data-dir", data], cwd=ROOT,
-                                env={**os.environ, **(env or {})},
+                                env={**os.environ, **BENCH_SERVER_ENV, **(env or {})},
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         url = f"http://127.0.0.1:{port}"
         try:

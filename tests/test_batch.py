@@ -10,6 +10,7 @@ from dataclasses import replace
 from typing import Any
 
 import pytest
+from app_support import ANONYMOUS_BATCH
 from async_support import run_async
 from fastapi.testclient import TestClient
 
@@ -131,7 +132,8 @@ def test_job_persists_across_app_instances(client: TestClient, app_settings: Set
     before = wait_done(client, job)
     assert before["status"] == "done"
     other = Settings(data_dir=app_settings.data_dir, workers=1, batch_workers=1,
-                     warm_scenarios=(), database_url=app_settings.database_url)
+                     warm_scenarios=(), database_url=app_settings.database_url,
+                     **ANONYMOUS_BATCH)
     with TestClient(create_app(other)) as c2:
         after = c2.get(f"/api/batch/{job}").json()
         assert after["status"] == "done"
@@ -164,7 +166,8 @@ def test_cancel_keeps_the_results_so_far_and_is_never_resumed(
     assert client.delete(f"/api/batch/{job}").json()["status"] == "cancelled"
     assert client.delete("/api/batch/nope").status_code == 404
     other = Settings(data_dir=app_settings.data_dir, workers=1, batch_workers=1,
-                     warm_scenarios=(), database_url=app_settings.database_url)
+                     warm_scenarios=(), database_url=app_settings.database_url,
+                     **ANONYMOUS_BATCH)
     with TestClient(create_app(other)) as c2:  # a restart does not resume it
         time.sleep(0.5)
         again = c2.get(f"/api/batch/{job}").json()

@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from typing import Any
 
 import pytest
+from app_support import ANONYMOUS_BATCH
 from async_support import run_async
 from distributed import Client, LocalCluster
 from fastapi.testclient import TestClient
@@ -43,7 +44,8 @@ def dask_client(cluster: LocalCluster) -> Iterator[Client]:
 
 def dask_settings(data_dir: Any, cluster: LocalCluster) -> Settings:
     return Settings(data_dir=data_dir, workers=1, batch_workers=1, warm_scenarios=(),
-                    dask_scheduler=cluster.scheduler_address, batch_chunk_timeout=300.0)
+                    dask_scheduler=cluster.scheduler_address, batch_chunk_timeout=300.0,
+                    **ANONYMOUS_BATCH)
 
 
 def wait_for(client: TestClient, job: str, until: Any, timeout: float = 240.0

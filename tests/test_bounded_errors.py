@@ -16,23 +16,30 @@ from app.services.validation import MAX_ERRORS, capped_errors, error_entry
 from sims.params import MAX_UNKNOWN_REPORTED
 
 
-def test_a_million_value_grid_is_refused_by_its_size(client: TestClient) -> None:
+def test_a_million_value_grid_is_refused_before_it_is_read(client: TestClient) -> None:
     body = {"scenario": "fig5.14", "grid": {"T_f": ["bad"] * 1_000_000}}
+    r = client.post("/api/batch", json=body)
+    assert r.status_code == 413
+    assert r.json()["detail"] == f"request body too large (at most {256 * 1024} bytes)"
+
+
+def test_a_grid_over_the_run_limit_is_refused_by_its_size(client: TestClient) -> None:
+    body = {"scenario": "fig5.14", "grid": {"T_f": ["bad"] * 6000}}
     r = client.post("/api/batch", json=body)
     assert r.status_code == 422
     assert len(r.content) < 2000, len(r.content)
     [err] = r.json()["detail"]
     assert err["field"] == "grid" and err["allowed"] == {"max": 5000}
-    assert "1000000 runs requested" in err["msg"]
+    assert "6000 runs requested" in err["msg"]
 
 
 def test_many_unknown_parameters_are_one_error(client: TestClient) -> None:
-    params = {f"p{i}": 1 for i in range(300_000)}
+    params = {f"p{i}": 1 for i in range(5000)}  # ~50 KB: inside the 64 KiB body limit
     r = client.post("/api/scenarios/fig5.14/run", json={"params": params})
     assert r.status_code == 422
     assert len(r.content) < 4000, len(r.content)
     [err] = r.json()["detail"]
-    assert "300000 fields that are not parameters" in err["msg"] and "T_f" in err["msg"]
+    assert "5000 fields that are not parameters" in err["msg"] and "T_f" in err["msg"]
     assert err["msg"].count(", p") == MAX_UNKNOWN_REPORTED - 1  # the first ones named
     with client.websocket_connect("/ws/tune") as ws:
         ws.send_text(json.dumps({"type": "run", "seq": 3, "scenario": "fig5.14",
@@ -48,7 +55,7 @@ def test_a_few_unknown_parameters_are_still_listed_each(client: TestClient) -> N
 
 def test_a_samples_dict_with_more_keys_than_parameters_is_one_error(client: TestClient
                                                                    ) -> None:
-    samples = {f"p{i}": {"min": 0, "max": 1} for i in range(50_000)}
+    samples = {f"p{i}": {"min": 0, "max": 1} for i in range(5000)}  # ~130 KB
     r = client.post("/api/batch", json={"scenario": "fig5.14", "samples": samples, "n": 5})
     assert r.status_code == 422
     assert len(r.content) < 2000

@@ -28,6 +28,7 @@ from pydantic import ValidationError
 
 from sims import ParamError, encoding
 
+from ..edge import MAX_WEBSOCKET_MESSAGE
 from ..schemas import TuneRequest
 from ..services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from ..services.runner import SimulationPool
@@ -75,6 +76,10 @@ class _Connection:
             text = msg.get("text")
             if text is None:
                 text = (msg.get("bytes") or b"").decode("utf-8", errors="replace")
+            if len(text) > MAX_WEBSOCKET_MESSAGE:  # `python -m app` refuses it in uvicorn
+                await self.send({"type": "error", "seq": None, "detail": (
+                    f"message too large (at most {MAX_WEBSOCKET_MESSAGE} bytes)")})
+                continue
             req = await self._parse(text)
             if req is None:
                 continue
@@ -104,7 +109,7 @@ class _Connection:
             return None
         try:
             check_run(scenario_or_404(req.scenario), req.params, req.plant, req.duration,
-                      req.max_points)
+                      req.max_points, req.with_reference)
         except ScenarioNotFoundError as exc:
             await self.send({"type": "error", "seq": req.seq, "detail": str(exc)})
             return None

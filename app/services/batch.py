@@ -49,39 +49,59 @@ FINISHED = ("done", "failed", "cancelled")
 
 
 class TurnSlots:
-    """At most ``size`` holders at once; callers wait in the order they asked.
+    """At most ``size`` holders at once; waiting owners are served in turn.
 
     Each job holds at most one place in the queue (it asks for the next slot only once it
-    has the previous one), so jobs take turns chunk by chunk.
+    has the previous one), and a freed slot goes to the owner (user) whose turn it is:
+    owners take turns chunk by chunk, and the jobs of one owner take turns among
+    themselves, so a user with two jobs gets no more than a user with one.
     """
 
     def __init__(self, size: int):
         self.size = max(1, int(size))
         self.free = self.size
-        self._waiting: deque[asyncio.Future[None]] = deque()
+        # owner -> their waiting futures (in the order asked); dict order = turn order
+        self._waiting: dict[str, deque[asyncio.Future[None]]] = {}
 
-    async def acquire(self) -> None:
+    def _next_waiter(self) -> asyncio.Future[None] | None:
+        """The first live waiter of the owner whose turn it is (that owner moves to the
+        back of the turn order if they still wait)."""
+        while self._waiting:
+            owner = next(iter(self._waiting))
+            queue = self._waiting.pop(owner)
+            while queue:
+                fut = queue.popleft()
+                if not fut.done():
+                    if queue:
+                        self._waiting[owner] = queue  # back of the line
+                    return fut
+        return None
+
+    async def acquire(self, owner: str = "") -> None:
         if self.free > 0 and not self._waiting:
             self.free -= 1
             return
         fut: asyncio.Future[None] = asyncio.get_running_loop().create_future()
-        self._waiting.append(fut)
+        self._waiting.setdefault(owner, deque()).append(fut)
         try:
             await fut
         except asyncio.CancelledError:
             if fut.done() and not fut.cancelled():
                 self.release()  # handed a slot just as it was cancelled: pass it on
             else:
-                self._waiting.remove(fut)
+                queue = self._waiting.get(owner)
+                if queue is not None and fut in queue:
+                    queue.remove(fut)
+                    if not queue:
+                        del self._waiting[owner]
             raise
 
     def release(self) -> None:
         if self.free >= 0:  # (below zero after a shrink: this slot is not handed on)
-            while self._waiting:
-                fut = self._waiting.popleft()
-                if not fut.done():
-                    fut.set_result(None)
-                    return
+            fut = self._next_waiter()
+            if fut is not None:
+                fut.set_result(None)
+                return
         self.free += 1
 
     def resize(self, size: int) -> None:
@@ -89,11 +109,20 @@ class TurnSlots:
         size = max(1, int(size))
         self.free += size - self.size
         self.size = size
-        while self.free > 0 and self._waiting:
-            fut = self._waiting.popleft()
-            if not fut.done():
-                self.free -= 1
-                fut.set_result(None)
+        while self.free > 0:
+            fut = self._next_waiter()
+            if fut is None:
+                break
+            self.free -= 1
+            fut.set_result(None)
+
+
+class QuotaError(Exception):
+    """A job refused by its owner's quota (429)."""
+
+    def __init__(self, message: str):
+        super().__init__(message)
+        self.message = message
 
 
 class BatchService:
@@ -113,11 +142,14 @@ class BatchService:
     probe : SimulationPool, optional
         Where a scenario's metric names are found out (one short run); default the
         engine's pool.
+    owner_jobs, owner_runs : int
+        Per owner (user): most unfinished jobs, and most runs of unfinished jobs in all.
     """
 
     def __init__(self, engine: BatchEngine | SimulationPool, store: Store,
                  max_runs: int = 5000, chunk_timeout: float = 120.0,
-                 probe: SimulationPool | None = None):
+                 probe: SimulationPool | None = None, owner_jobs: int = 2,
+                 owner_runs: int = 10_000):
         self.engine: BatchEngine = (LocalEngine(engine) if isinstance(engine, SimulationPool)
                                     else engine)
         self.probe = probe or getattr(self.engine, "pool", None)
@@ -127,10 +159,20 @@ class BatchService:
         self._tasks: dict[str, asyncio.Task[None]] = {}
         self._slots: TurnSlots | None = None
         self._metric_names: dict[str, list[str]] = {}
+        self.owner_jobs = owner_jobs
+        self.owner_runs = owner_runs
+        self._accepting = asyncio.Lock()  # quota check and insert as one step
 
     # -- accepting -------------------------------------------------------------------
-    async def submit(self, req: BatchRequest) -> dict[str, Any]:
+    async def submit(self, req: BatchRequest, owner: str = "") -> dict[str, Any]:
         """Validate ``req``, store the job and start it; ``{"job", "total", "status"}``.
+
+        Parameters
+        ----------
+        req : BatchRequest
+        owner : str
+            Whose job it is (``user:<id>``, ``anon:<address>``): quotas and turns are
+            per owner.
 
         Raises
         ------
@@ -138,6 +180,9 @@ class BatchService:
             Unknown scenario.
         ParamError
             Any invalid field (422), including too many runs.
+        QuotaError
+            The owner has :attr:`owner_jobs` unfinished jobs, or this one would take their
+            unfinished runs beyond :attr:`owner_runs` (429).
         """
         scenario = scenario_or_404(req.scenario)
         spec = self.plan(req, scenario)
@@ -145,7 +190,19 @@ class BatchService:
             await self._check_metrics(scenario, req.metrics)
         job_id = uuid.uuid4().hex
         total = len(points(spec))
-        await asyncio.to_thread(self.store.create_job, job_id, scenario.id, spec, total)
+        spec["owner"] = owner
+        async with self._accepting:
+            jobs, runs = await asyncio.to_thread(self.store.unfinished_of, owner)
+            if jobs >= self.owner_jobs:
+                raise QuotaError(f"you have {jobs} unfinished batch jobs (at most "
+                                 f"{self.owner_jobs}); wait for one to finish or cancel it "
+                                 "(DELETE /api/batch/{job})")
+            if runs + total > self.owner_runs:
+                raise QuotaError(f"{runs} runs of your unfinished jobs + {total} of this one "
+                                 f"exceed your {self.owner_runs}; wait for a job to finish "
+                                 "or cancel it")
+            await asyncio.to_thread(self.store.create_job, job_id, scenario.id, spec, total,
+                                    owner)
         self._start(job_id, spec)
         return {"job": job_id, "total": total, "status": "queued"}
 
@@ -314,7 +371,8 @@ class BatchService:
 
             slots = await self.slots()
             for chunk in chunks:
-                await slots.acquire()  # one place in the queue at a time: jobs take turns
+                # one place in the queue at a time: owners, then their jobs, take turns
+                await slots.acquire(str(spec.get("owner", "")))
                 if failures:
                     slots.release()
                     break

@@ -58,6 +58,8 @@ class BatchJob(Base):
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    # whose job (``user:<id>``, ``anon:<address>``; "" for jobs of before 0005)
+    owner: Mapped[str] = mapped_column(String(80), default="", index=True)
 
 
 class BatchResult(Base):
@@ -98,11 +100,21 @@ class Store:
     def _s(self) -> Session:
         return self._session()
 
-    def create_job(self, job_id: str, scenario: str, spec: dict[str, Any], total: int) -> None:
+    def create_job(self, job_id: str, scenario: str, spec: dict[str, Any], total: int,
+                   owner: str = "") -> None:
         """Insert a new ``queued`` job."""
         with self._s() as s, s.begin():
             s.add(BatchJob(id=job_id, scenario=scenario, spec=spec, total=total,
-                           status="queued", done=0))
+                           status="queued", done=0, owner=owner))
+
+    def unfinished_of(self, owner: str) -> tuple[int, int]:
+        """``(jobs, runs not yet done)`` of ``owner``'s queued or running jobs."""
+        with self._s() as s:
+            row = s.execute(select(func.count(), func.coalesce(
+                func.sum(BatchJob.total - BatchJob.done), 0))
+                .where(BatchJob.owner == owner,
+                       BatchJob.status.in_(("queued", "running")))).one()
+            return int(row[0]), int(row[1])
 
     def get_job(self, job_id: str) -> dict[str, Any] | None:
         """The job as a dict, or None if unknown."""
@@ -112,7 +124,8 @@ class Store:
                 return None
             return {"job": job.id, "scenario": job.scenario, "spec": job.spec,
                     "status": job.status, "done": job.done, "total": job.total,
-                    "error": job.error, "created_at": _iso(job.created_at),
+                    "error": job.error, "owner": job.owner or "",
+                    "created_at": _iso(job.created_at),
                     "updated_at": _iso(job.updated_at)}
 
     def set_status(self, job_id: str, status: str, error: str | None = None) -> None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sims import get_scenario
+from sims import ParamError, get_scenario
 from sims.runner import validate_request
 from sims.scenarios.base import Scenario
 
@@ -25,14 +25,27 @@ def scenario_or_404(scenario_id: str) -> Scenario:
         raise ScenarioNotFoundError(scenario_id) from None
 
 
+#: most numbers one run reply may carry (times and signals, the reference run's too):
+#: about 10 MB of JSON. A reply is built in one piece, so its size is the memory it takes.
+MAX_REPLY_VALUES = 500_000
+
+
+def reply_points_limit(scenario: Scenario, with_reference: bool = False) -> int:
+    """Most time points a reply of ``scenario`` may have within :data:`MAX_REPLY_VALUES`."""
+    per_point = (1 + len(scenario.signals)) * (2 if with_reference else 1)
+    return MAX_REPLY_VALUES // per_point
+
+
 def check_run(
     scenario: Scenario,
     params: dict[str, Any] | None,
     plant: dict[str, Any] | None,
     duration: float | None = None,
     max_points: int | None = None,
+    with_reference: bool = False,
 ) -> dict[str, Any]:
-    """Validate the inputs of one run with :func:`sims.runner.validate_request`.
+    """Validate the inputs of one run with :func:`sims.runner.validate_request`, and that
+    its reply stays within :data:`MAX_REPLY_VALUES` numbers.
 
     Returns
     -------
@@ -44,7 +57,19 @@ def check_run(
     ParamError
         Listing every bad field with its value and allowed range.
     """
-    values, _, _, _ = validate_request(scenario, params, plant, duration, max_points)
+    values, _, duration_s, points = validate_request(scenario, params, plant, duration,
+                                                     max_points)
+    samples = int(round(duration_s / scenario.dt)) + 1
+    shown = samples if points is None else min(samples, points)
+    limit = reply_points_limit(scenario, with_reference)
+    if shown > limit:
+        signals = 1 + len(scenario.signals)
+        raise ParamError([error_entry(
+            ["max_points"], points,
+            f"a reply of {shown} points × {signals} signals"
+            f"{' × 2 (with the reference run)' if with_reference else ''} exceeds "
+            f"{MAX_REPLY_VALUES} numbers; ask for at most {limit} points (or a shorter "
+            "duration)", {"min": 10, "max": limit}, type_="reply_too_large")])
     return values
 
 
