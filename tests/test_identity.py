@@ -262,9 +262,10 @@ def test_weak_password_over_http_says_which_rule(app: FastAPI) -> None:
     r = register(app, "s4001", password="password1234")
     assert r.status_code == 422
     assert r.json()["code"] == "password_rule" and r.json()["rule"] == "common"
-    assert "common" in r.json()["detail"]
+    [entry] = r.json()["detail"]  # the contract's 422: a list naming the field
+    assert entry["field"] == "password" and "common" in entry["msg"]
     r = register(app, "s4001", password="short")
-    assert r.json()["rule"] == "length" and "12–256" in r.json()["detail"]
+    assert r.json()["rule"] == "length" and "12–256" in r.json()["detail"][0]["msg"]
 
 
 # --------------------------------------------------------------------------------------------

@@ -30,6 +30,7 @@ from ..deps import get_db, get_settings
 from ..edge import client_address
 from ..services import accounts, identity
 from ..services.accounts import AccountError, CurrentUser, RateLimiter
+from ..services.validation import error_entry
 
 router = APIRouter(prefix="/api/auth", tags=["auth"])
 
@@ -127,9 +128,21 @@ def _clear_session(request: Request, response: Response) -> None:
     response.delete_cookie(CSRF_COOKIE, path="/", samesite="lax", secure=secure)
 
 
+#: the request field a 422 of the account API is about, by its reason code
+_FIELD_OF_CODE = {"password_rule": "password", "display_name": "display_name",
+                  "student_id": "student_id", "mode": "registration"}
+
+
 def _refusal(exc: AccountError) -> JSONResponse:
-    """The answer to a refused account operation: detail text, reason code, extras."""
+    """The answer to a refused account operation: detail, reason code, extras.
+
+    A ``422`` has the contract's shape (``docs/api.md``, Errors): ``detail`` is a list of
+    one entry naming the field; the reason code and its extras are on the body too."""
     body: dict[str, Any] = {"detail": exc.message}
+    if exc.status == 422:
+        field_name = _FIELD_OF_CODE.get(exc.code or "", "body")
+        body["detail"] = [error_entry([field_name], None, exc.message,
+                                      type_=exc.code or "value_error")]
     if exc.code:
         body["code"] = exc.code
     body.update(exc.extra)
