@@ -23,7 +23,6 @@ from urllib.parse import urlsplit
 from fastapi import APIRouter, Depends, HTTPException, Path, Request, Response
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field, model_validator
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from ..db import REGISTRATION_MODES, Database
 from ..deps import get_db, get_settings
@@ -38,7 +37,6 @@ SESSION_COOKIE = "cl_session"
 CSRF_COOKIE = "csrf_token"
 CSRF_HEADER = "X-CSRF-Token"
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
-MAX_BODY = 64 * 1024
 # what the request models accept; the password rules (12–256 …) are the service's, so that
 # a short or long password gets the message naming its rule
 MAX_PASSWORD_FIELD = 1024
@@ -414,69 +412,3 @@ def reset_password(code: CodePath, student_id: StudentPath, user: InstructorDep,
     return JSONResponse({"student_id": accounts.normalize_username(student_id),
                          "temporary_password": temp, "expires_at": expires.isoformat()},
                         headers={"Cache-Control": "no-store"})
-
-
-# --------------------------------------------------------------------------------------------
-# body size limit
-# --------------------------------------------------------------------------------------------
-
-
-class BodySizeLimit:
-    """ASGI middleware: request bodies above ``max_bytes`` on ``prefixes`` get 413.
-
-    Checks ``Content-Length`` up front and counts streamed bytes otherwise, so an
-    oversized body is refused before it is parsed.
-    """
-
-    def __init__(self, app: ASGIApp, max_bytes: int = MAX_BODY,
-                 prefixes: tuple[str, ...] = ("/api/auth", "/api/exercises", "/api/attempts")):
-        self.app = app
-        self.max_bytes = max_bytes
-        self.prefixes = prefixes
-
-    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
-        if scope["type"] != "http" or not scope["path"].startswith(self.prefixes):
-            await self.app(scope, receive, send)
-            return
-        for name, value in scope.get("headers", []):
-            if name == b"content-length":
-                try:
-                    too_big = int(value) > self.max_bytes
-                except ValueError:
-                    too_big = True
-                if too_big:
-                    await self._refuse(send)
-                    return
-        chunks: list[bytes] = []
-        size = 0
-        more = True
-        while more:
-            msg = await receive()
-            if msg["type"] != "http.request":
-                break
-            chunk = msg.get("body", b"")
-            size += len(chunk)
-            if size > self.max_bytes:
-                await self._refuse(send)
-                return
-            chunks.append(chunk)
-            more = msg.get("more_body", False)
-        body = b"".join(chunks)
-        sent = False
-
-        async def replay() -> Message:
-            nonlocal sent
-            if not sent:
-                sent = True
-                return {"type": "http.request", "body": body, "more_body": False}
-            return await receive()
-
-        await self.app(scope, replay, send)
-
-    async def _refuse(self, send: Send) -> None:
-        payload = (b'{"detail":"request body too large (at most %d bytes)"}'
-                   % self.max_bytes)
-        await send({"type": "http.response.start", "status": 413, "headers": [
-            (b"content-type", b"application/json"),
-            (b"content-length", str(len(payload)).encode())]})
-        await send({"type": "http.response.body", "body": payload})
