@@ -28,6 +28,7 @@ from .openapi_docs import AUTH_DEPENDENCIES, document_common_responses
 from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
 from .security_headers import SecurityHeaders
+from .services import passwords
 from .services.accounts import RateLimiter, ensure_demo_course
 from .services.batch import BatchService
 from .services.batch_engines import BatchEngine, DaskEngine, LocalEngine
@@ -75,6 +76,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         db = Database(settings.db_url)
         await asyncio.to_thread(db.migrate)  # alembic upgrade head
         await asyncio.to_thread(ensure_demo_course, db)
+        await asyncio.to_thread(passwords.preload)
         # its grading processes start on the first answer, not here
         app.state.db, app.state.exercises = db, ExerciseService(
             db, settings.grade_workers, settings.grade_timeout)

@@ -84,6 +84,14 @@ def _compact(password: str) -> str:
     return re.sub(r"\s+", "", unicodedata.normalize("NFKC", password).casefold())
 
 
+def preload() -> None:
+    """Read the bundled list and the keyboard map now (the app does at startup, in a
+    thread): read lazily, the first registration would parse them on the event loop's
+    time (a 0.27 s stall of everything else, measured by bench/bench_attacks.py)."""
+    common_passwords()
+    _key_neighbours()
+
+
 @functools.cache
 def common_passwords() -> frozenset[str]:
     """The bundled list (lines of ``common_passwords.txt``, ``#`` comments skipped)."""
