@@ -50,6 +50,9 @@ Environment variables (all optional):
     (default 240).
 ``CONTROL_LAB_WS_PER_CLIENT``, ``CONTROL_LAB_WS_TOTAL``
     Open websockets per client address (default 16) and in all (default 1000).
+``CONTROL_LAB_TUNE_PER_CLIENT``
+    Live-tuning runs computing at once for one client address, over all its websockets
+    (default 4).
 ``CONTROL_LAB_ANONYMOUS_BATCH``
     ``1``: batch jobs without a login (a single-user install); default ``0``.
 ``CONTROL_LAB_BATCH_USER_JOBS``, ``CONTROL_LAB_BATCH_USER_RUNS``
@@ -150,6 +153,8 @@ class Settings:
         Scenario runs per minute per client address.
     ws_per_client, ws_total : int
         Most open websockets of one client address, and in all.
+    tune_per_client : int
+        Most live-tuning runs computing at once for one client address.
     anonymous_batch : bool
         Batch jobs without a login (off by default; on for a single-user install).
     batch_user_jobs, batch_user_runs : int
@@ -183,6 +188,7 @@ class Settings:
     run_rate: int = 240
     ws_per_client: int = 16
     ws_total: int = 1000
+    tune_per_client: int = 4
     anonymous_batch: bool = False
     batch_user_jobs: int = 2
     batch_user_runs: int = 10_000
@@ -250,6 +256,7 @@ class Settings:
             "run_rate": ("CONTROL_LAB_RUN_RATE", int),
             "ws_per_client": ("CONTROL_LAB_WS_PER_CLIENT", int),
             "ws_total": ("CONTROL_LAB_WS_TOTAL", int),
+            "tune_per_client": ("CONTROL_LAB_TUNE_PER_CLIENT", int),
             "batch_user_jobs": ("CONTROL_LAB_BATCH_USER_JOBS", int),
             "batch_user_runs": ("CONTROL_LAB_BATCH_USER_RUNS", int),
             "hardware_lease_idle": ("CONTROL_LAB_HARDWARE_LEASE_IDLE", float),

@@ -14,11 +14,14 @@ before any body is parsed or any work is queued:
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import ipaddress
 import json
 import logging
 import socket
 from collections import Counter
+from collections.abc import AsyncIterator
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
@@ -242,3 +245,32 @@ class WebSocketLimit:
             await self.app(scope, receive, send)
         finally:
             self.sockets.release(key)
+
+
+class ClientShare:
+    """At most ``per_client`` tasks of one client address at once (live tuning: runs
+    computing across all of a client's websockets); the next waits for one to finish.
+
+    Parameters
+    ----------
+    per_client : int
+    """
+
+    def __init__(self, per_client: int):
+        self.per_client = max(1, int(per_client))
+        self._slots: dict[str, asyncio.Semaphore] = {}
+        self._users: Counter[str] = Counter()
+
+    @contextlib.asynccontextmanager
+    async def hold(self, key: str) -> AsyncIterator[None]:
+        """One of ``key``'s slots for the block."""
+        slot = self._slots.setdefault(key, asyncio.Semaphore(self.per_client))
+        self._users[key] += 1
+        try:
+            async with slot:
+                yield
+        finally:
+            self._users[key] -= 1
+            if self._users[key] <= 0:  # nobody holds or waits: forget the address
+                del self._users[key]
+                self._slots.pop(key, None)

@@ -23,7 +23,7 @@ from sims import ParamError, list_scenarios
 from . import __version__
 from .config import Settings
 from .db import Database
-from .edge import BodySizeLimit, HostCheck, OpenSockets, WebSocketLimit
+from .edge import BodySizeLimit, ClientShare, HostCheck, OpenSockets, WebSocketLimit
 from .openapi_docs import AUTH_DEPENDENCIES, document_common_responses
 from .responses import LabJSONResponse
 from .routers import auth, batch, exercises, gradebook, hardware, health, scenarios, tune
@@ -145,6 +145,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.preview_limiter = RateLimiter(settings.submit_rate * 10)
     app.state.run_limiter = RateLimiter(settings.run_rate)
     app.state.sockets = OpenSockets(settings.ws_per_client, settings.ws_total)
+    app.state.tune_share = ClientShare(settings.tune_per_client)
     # the last added runs first: headers on every answer, then the host is checked,
     # sockets counted, bodies bounded
     app.add_middleware(BodySizeLimit)

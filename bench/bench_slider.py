@@ -248,7 +248,8 @@ def _percent(share: float | None) -> float | None:
 #: login for batch, and the per-address caps (websockets, runs) out of the way
 BENCH_SERVER_ENV = {"CONTROL_LAB_ANONYMOUS_BATCH": "1", "CONTROL_LAB_BATCH_USER_JOBS": "100",
                     "CONTROL_LAB_BATCH_USER_RUNS": "1000000",
-                    "CONTROL_LAB_WS_PER_CLIENT": "100000", "CONTROL_LAB_RUN_RATE": "100000"}
+                    "CONTROL_LAB_WS_PER_CLIENT": "100000", "CONTROL_LAB_RUN_RATE": "100000",
+                    "CONTROL_LAB_TUNE_PER_CLIENT": "100000"}
 
 
 @contextlib.contextmanager

@@ -3,11 +3,14 @@ websocket caps, the run rate per client and the bound on a run's reply."""
 
 from __future__ import annotations
 
+import asyncio
 import json
+from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+from async_support import run_async
 from fastapi import FastAPI
 from fastapi.testclient import TestClient
 from starlette.websockets import WebSocketDisconnect
@@ -15,6 +18,7 @@ from starlette.websockets import WebSocketDisconnect
 from app.config import Settings
 from app.edge import (
     MAX_WEBSOCKET_MESSAGE,
+    ClientShare,
     body_limit_for,
     default_allowed_hosts,
     host_allowed,
@@ -131,3 +135,29 @@ def test_a_run_reply_is_bounded(client: TestClient) -> None:
     samples = int(round(sc.duration / sc.dt)) + 1
     r = client.post("/api/scenarios/fig5.14/run", json={"max_points": 200_000})
     assert r.status_code == 200 and len(r.json()["t"]) == samples
+
+
+def test_live_tuning_runs_per_client_are_capped() -> None:
+    async def scenario() -> tuple[int, int]:
+        share = ClientShare(2)
+        busy: Counter[str] = Counter()
+        most: Counter[str] = Counter()
+        gate = asyncio.Event()
+
+        async def run(key: str) -> None:
+            async with share.hold(key):
+                busy[key] += 1
+                most[key] = max(most[key], busy[key])
+                await gate.wait()
+                busy[key] -= 1
+
+        tasks = [asyncio.create_task(run("10.0.0.1")) for _ in range(5)]
+        tasks.append(asyncio.create_task(run("10.0.0.2")))  # another student: not held up
+        await asyncio.sleep(0.01)
+        during = (busy["10.0.0.1"], busy["10.0.0.2"])
+        gate.set()
+        await asyncio.gather(*tasks)
+        assert most["10.0.0.1"] == 2 and not share._slots  # forgotten once idle
+        return during
+
+    assert run_async(scenario()) == (2, 1)

@@ -1,6 +1,7 @@
 """``WS /ws/tune``: live tuning, latest wins.
 
-Each connection has at most one request computing and one pending. A request arriving
+Each connection has at most one request computing and one pending, and one client
+address at most ``tune_per_client`` computing over all its connections. A request arriving
 while another is pending replaces it, and the replaced one is answered
 ``{"type": "superseded", "seq": n}``; so dragging a slider never builds a queue. Invalid
 messages are answered with ``{"type": "error"}`` at once and the connection stays open.
@@ -28,7 +29,7 @@ from pydantic import ValidationError
 
 from sims import ParamError, encoding
 
-from ..edge import MAX_WEBSOCKET_MESSAGE
+from ..edge import MAX_WEBSOCKET_MESSAGE, ClientShare, client_address
 from ..schemas import TuneRequest
 from ..services.errors import ScenarioNotFoundError, SimulationTimeoutError, WorkerUnavailableError
 from ..services.runner import SimulationPool
@@ -48,11 +49,13 @@ class _Connection:
     """The latest-wins state of one websocket."""
 
     def __init__(self, ws: WebSocket, pool: SimulationPool, cache: ResultCache,
-                 deflate: bool = False):
+                 deflate: bool = False, share: ClientShare | None = None):
         self.ws = ws
         self.pool = pool
         self.cache = cache
         self.deflate = deflate
+        self.share = share
+        self.client = client_address(ws.scope)
         self.pending: TuneRequest | None = None
         self.wake = asyncio.Event()
         self.send_lock = asyncio.Lock()
@@ -145,6 +148,13 @@ class _Connection:
     async def _run(self, req: TuneRequest) -> tuple[bytes, bool]:
         key = request_key(req.scenario, req.params, req.plant, req.duration, req.max_points,
                           req.with_reference, self.deflate)
+        if self.share is None:
+            return await self._cached(key, req)
+        # per client address, however many sockets it opens: at most so many runs at once
+        async with self.share.hold(self.client):
+            return await self._cached(key, req)
+
+    async def _cached(self, key: Any, req: TuneRequest) -> tuple[bytes, bool]:
         return await self.cache.get(key, lambda: self.pool.run_encoded(
             req.scenario, req.params, req.plant, req.duration, req.max_points,
             req.with_reference, self.deflate))
@@ -155,7 +165,8 @@ async def tune(ws: WebSocket) -> None:
     """Live tuning over a websocket (see the module docstring for the protocol)."""
     await ws.accept()
     conn = _Connection(ws, ws.app.state.pool, ws.app.state.tune_cache,
-                       deflate=ws.query_params.get("compress") == "deflate")
+                       deflate=ws.query_params.get("compress") == "deflate",
+                       share=getattr(ws.app.state, "tune_share", None))
     computing = asyncio.create_task(conn.compute_loop())
     try:
         await conn.receive_loop()
