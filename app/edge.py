@@ -18,14 +18,11 @@ import asyncio
 import contextlib
 import ipaddress
 import json
-import logging
 import socket
 from collections import Counter
 from collections.abc import AsyncIterator
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
-
-log = logging.getLogger(__name__)
 
 #: names every install answers to, besides those configured
 LOOPBACK_HOSTS = ("localhost", "127.0.0.1", "::1")

@@ -56,10 +56,6 @@ class Report:
                               "p99": _ms(quantile(lat, 0.99)),
                               "max": _ms(lat[-1] if lat else None)}}
 
-    @property
-    def p99(self) -> float | None:
-        return quantile(sorted(self.health), 0.99)
-
 
 def quantile(ordered: list[float], q: float) -> float | None:
     """The ``q`` quantile of an ascending list (nearest rank), None if empty."""
