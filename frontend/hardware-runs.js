@@ -9,19 +9,32 @@ import { isNarrow } from "./lab/plotkit.js";
 
 const RUN_POINTS = 4000;
 
-/** Plots with the recording as the solid curve and the simulation as the dashed one. */
+/**
+ * Plots with the recording as the solid curve and the simulation as the dashed one.
+ * options.modelCurves: curves of a frequency response that come from the design, not the
+ * record (fig. 4.16's 1/s (4.17)): drawn once, grey and dotted, without a suffix.
+ */
 export class RunPlots extends Plots {
   traces(result, panel) {
-    return super.traces(result, panel).map((tr_) => {
+    const model = new Set(this.options.modelCurves || []);
+    // a Bode plot's phase shares the gain's curves: one legend, above the gain
+    const legend = !(this.frequency && panel.key !== "main");
+    return super.traces(result, panel).flatMap((tr0) => {
+      const tr_ = legend ? tr0 : { ...tr0, showlegend: false };
       const m = tr_.meta || {};
       const label = this.label(m.signal);
+      if (model.has(m.signal)) {
+        return m.role === "reference" ? [] : [{ ...tr_, name: label, line: { color: "#666", dash: "dot", width: 2 },
+          meta: { ...m, role: "model" } }];
+      }
+      const x = this.frequency ? "ω=%{x:.3g} rad/s" : "t=%{x:.3f} s";
       if (m.role === "reference") {
-        return { ...tr_, name: `${label}${t("hw.run.simSuffix")}`, showlegend: true, opacity: 0.8,
+        return { ...tr_, name: `${label}${t("hw.run.simSuffix")}`, showlegend: legend, opacity: 0.8,
           meta: { ...m, role: "simulation" },
-          hovertemplate: `${label}${t("hw.run.simSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>` };
+          hovertemplate: `${label}${t("hw.run.simSuffix")}<br>${x}<br>%{y:.4g}<extra></extra>` };
       }
       return { ...tr_, name: `${label}${t("hw.run.recSuffix")}`, meta: { ...m, role: "recorded" },
-        hovertemplate: `${label}${t("hw.run.recSuffix")}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>` };
+        hovertemplate: `${label}${t("hw.run.recSuffix")}<br>${x}<br>%{y:.4g}<extra></extra>` };
     });
   }
 
@@ -190,6 +203,31 @@ export class RunsView {
     this.els.csv.hidden = false;
     await this.plots.draw(overlayResult(d), 0);
     this.els.plot.dataset.run = run.run;
+    await this.drawResponse(d, scn);
+  }
+
+  /**
+   * A frequency-kind figure's experiment (fig. 4.16's sweep): the frequency response the
+   * server read off the record, beside the same estimate of the simulated run.
+   */
+  async drawResponse(d, scn) {
+    const { freq, freqHead } = this.els;
+    if (!freq) return;
+    const rec = d.frequency_response;
+    const show = !!(scn.figure && (rec || d.frequency_response_error));
+    freq.hidden = !show || !rec;
+    freqHead.hidden = !show;
+    if (!show) { freq.dataset.run = ""; return; }
+    freqHead.textContent = rec ? t("hw.run.freqHead") : `${t("hw.run.freqError")} (${d.frequency_response_error})`;
+    if (!rec) return;
+    const sim = d.simulation && d.simulation.design ? d.simulation.design[scn.response_key] : null;
+    if (!this.freqPlots || this.freqFor !== scn.id) {
+      const detail = { id: `${scn.id}-response`, kind: "frequency", frequency_info: scn.curves || {}, signal_info: [] };
+      this.freqPlots = new RunPlots(freq, detail, { modelCurves: scn.model_curves || [] });
+      this.freqFor = scn.id;
+    }
+    await this.freqPlots.draw({ frequency: rec, reference: sim ? { frequency: sim } : null }, 0);
+    freq.dataset.run = d.run.run;
   }
 
   repaint() {

@@ -45,9 +45,19 @@ const state = {
 
 // ---------------------------------------------------------------- helpers
 
+/**
+ * What a device runs for a scenario: its detail, or for a frequency-kind figure with an
+ * experiment (fig. 4.16's sine sweep) the experiment's params, signals and duration over it
+ * (kind "time"; `figure` keeps the figure's own detail).
+ */
+function deviceDetail(d) {
+  if (!d || d.kind === "time" || !d.experiment) return d;
+  return { ...d, ...d.experiment, kind: "time", figure: d };
+}
+
 function scenarioDetail(id) {
   if (!state.details.has(id)) {
-    const p = fetchJSON(`/api/scenarios/${encodeURIComponent(id)}`);
+    const p = fetchJSON(`/api/scenarios/${encodeURIComponent(id)}`).then(deviceDetail);
     p.catch(() => state.details.delete(id));
     state.details.set(id, p);
   }
@@ -581,11 +591,18 @@ async function pickScenario(id) {
   const max = d.max_duration || d.duration;
   dur.max = String(max);
   dur.value = String(Math.min(d.duration, MAX_DEFAULT_DURATION));
-  $("duration-hint").textContent = `${t("hw.duration.hint", { lecture: fmt(d.duration, 4, true), max: fmt(max, 4, true) })}`;
+  $("duration-hint").textContent = durationHint(d);
   paintScenarioNote();
   paintScenarioLinks();
   showBox("run-error", null);
   paintDevice();
+}
+
+/** The duration's hint: the lecture figure's (or, for an experiment the lecture does not
+ * run, the experiment's default) and the longest run allowed. */
+function durationHint(d) {
+  const vars = { lecture: fmt(d.duration, 4, true), max: fmt(d.max_duration || d.duration, 4, true) };
+  return t(d.figure ? "hw.duration.hintExperiment" : "hw.duration.hint", vars);
 }
 
 function paintScenarioNote() {
@@ -769,7 +786,7 @@ async function repaintLanguage() {
   for (const c of state.controls) c.refreshLang();
   if (state.scenario) {
     const d = state.scenario;
-    $("duration-hint").textContent = t("hw.duration.hint", { lecture: fmt(d.duration, 4, true), max: fmt(d.max_duration || d.duration, 4, true) });
+    $("duration-hint").textContent = durationHint(d);
     paintScenarioNote();
     paintScenarioLinks();
   }
@@ -819,7 +836,8 @@ async function main() {
   state.live = new LivePlot($("plot-live"));
   await state.live.reset({ duration: 20 });
   state.runs = new RunsView({ list: $("runs-list"), plot: $("plot-run"), info: $("run-info"), csv: $("run-csv"),
-    empty: $("runs-empty"), error: $("runs-error"), simNote: $("sim-note") }, scenarioDetail, liveSamples);
+    empty: $("runs-empty"), error: $("runs-error"), simNote: $("sim-note"),
+    freq: $("plot-run-frequency"), freqHead: $("run-frequency-head") }, scenarioDetail, liveSamples);
   hookKeys();
   $("port-select").addEventListener("change", renderPortNote);
   $("refresh-ports").addEventListener("click", loadPorts);

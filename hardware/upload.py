@@ -31,7 +31,7 @@ from sims.controllers.cards import CARDS, for_step
 from sims.references import ReferenceSpec
 from sims.runner import validate_request
 from sims.scenarios import get_scenario
-from sims.scenarios.base import FrequencyData, Scenario, Setup
+from sims.scenarios.base import FrequencyData, Scenario, Setup, experiment_scenario
 
 #: sims scenario plant -> virtual plant kind (its default limits and its virtual port)
 PLANT_KINDS = {"cart": "cart", "cart_delay": "cart_delay", "rc2_delay": "rc", "tank": "tank",
@@ -280,7 +280,8 @@ def virtual_hello(kind: str) -> pr.HelloReply:
 
 def reference_generator(spec: ReferenceSpec | None, ref: np.ndarray, dt: float
                         ) -> tuple[int, float, float]:
-    """SET_REFERENCE ``(kind, a, b)`` of the scenario's declared reference.
+    """SET_REFERENCE ``(kind, a, b)`` of the scenario's declared reference (a sweep's rate
+    ``d`` is :attr:`Upload.reference_cd`'s second value).
 
     A step at ``b ≤ 0`` is sent as the constant ``a``: from START (``t = 0``) on the
     samples are the same. ``ref`` (the Setup's samples) must be the declaration's samples
@@ -293,14 +294,11 @@ def reference_generator(spec: ReferenceSpec | None, ref: np.ndarray, dt: float
                               "generates one")
         ref = ref[:, 0]
     if spec is None:
-        raise UploadError("the scenario's reference is not a constant, step, square or sine "
-                          "wave the firmware can generate (SET_REFERENCE)")
+        raise UploadError("the scenario's reference is not a constant, step, square wave, "
+                          "sine or sine sweep the firmware can generate (SET_REFERENCE)")
     if not np.array_equal(spec.samples(np.arange(len(ref)) * dt), ref):
         raise UploadError(f"the scenario's reference differs from the {spec.kind} it "
                           "declares (Setup.reference_spec)")
-    if getattr(spec, "c", 0.0) or getattr(spec, "d", 0.0):
-        raise UploadError("the scenario's reference has an offset or a sweep rate this "
-                          "app does not send yet")
     if spec.kind == "step" and spec.b <= 0.0:
         return int(pr.Ref.CONSTANT), spec.a, 0.0
     return int(_REF_KINDS[spec.kind]), spec.a, spec.b
@@ -465,7 +463,41 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
     signal_map = {("y" if i == 0 else f"y{i}"): measured[i] for i in range(n_y)}
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
                   reference, lim, n, {**signal_map, "u": u_signal, "r": r_signal},
-                  n_delay, n_y, windows, operating_point=operating_point)
+                  n_delay, n_y, windows, operating_point=operating_point,
+                  reference_cd=(0.0, setup.reference_spec.d))
+
+
+def runs_experiment(scenario_id: str) -> bool:
+    """Whether a device run of ``scenario_id`` is its figure's experiment (a
+    frequency-kind figure measured in the time domain: :func:`device_scenario`)."""
+    sc = get_scenario(scenario_id)
+    return sc.kind != "time" and sc.experiment is not None
+
+
+def device_scenario(scenario_id: str) -> Scenario:
+    """The scenario a device runs for ``scenario_id``: the figure's own, or for a
+    frequency-kind figure with an :class:`~sims.scenarios.base.Experiment` (fig. 4.16's
+    sine sweep) the time-domain run of that experiment (KeyError: unknown id)."""
+    sc = get_scenario(scenario_id)
+    return experiment_scenario(sc) if runs_experiment(scenario_id) else sc
+
+
+def recorded_response(scenario_id: str, meta: dict[str, Any], t: np.ndarray,
+                      signals: dict[str, np.ndarray]) -> dict[str, Any] | None:
+    """What a run of a frequency-kind figure's experiment measured: its
+    :class:`~sims.scenarios.base.Experiment`'s ``analyse`` of the record (``signals`` by
+    device name: ``y`` the output, ``r`` the reference the firmware generated), with the
+    reference the run declared (``meta["reference"]``). None for a scenario without one.
+    """
+    if not runs_experiment(scenario_id):
+        return None
+    ex = get_scenario(scenario_id).experiment
+    assert ex is not None
+    ref = meta.get("reference") or {}
+    spec = ReferenceSpec(str(ref.get("kind", "")), float(ref.get("a", 0.0)),
+                         float(ref.get("b", 0.0)), float(ref.get("d", 0.0)))
+    return ex.analyse(spec, np.asarray(t, float), np.asarray(signals["r"], float),
+                      np.asarray(signals["y"], float))
 
 
 def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[str, Any] | None,
@@ -500,7 +532,7 @@ def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[st
     UploadError
         The firmware cannot run it (controller not offered, Δt out of range, ...).
     """
-    sc = get_scenario(scenario_id)
+    sc = device_scenario(scenario_id)
     if virtual_kind is not None:
         vk = KINDS[virtual_kind]
         vsc = get_scenario(vk.scenario)

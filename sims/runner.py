@@ -24,7 +24,7 @@ from .messages import Message, notes_i18n
 from .params import Param, ParamError, Text, validate
 from .plants.base import PlantModel
 from .scenarios import get_scenario
-from .scenarios.base import FrequencyData, Scenario, Setup, StaticData
+from .scenarios.base import FrequencyData, Scenario, Setup, StaticData, experiment_scenario
 
 DEFAULT_MAX_POINTS = 2000
 PRESET = "preset"
@@ -227,6 +227,7 @@ def run(
     duration: float | None = None,
     max_points: int | None = DEFAULT_MAX_POINTS,
     with_reference: bool = False,
+    experiment: bool = False,
     **kw_params: Any,
 ) -> RunResult:
     """Run scenario ``scenario_id`` (a figure id such as ``"fig5.14"``).
@@ -247,6 +248,10 @@ def run(
         every sample). None returns every sample.
     with_reference : bool
         Also run the lecture's parameters and attach them as ``reference``.
+    experiment : bool
+        Run the scenario's :class:`~sims.scenarios.base.Experiment` (the time-domain
+        record an apparatus makes for a frequency-kind figure, e.g. fig. 4.16's sweep)
+        instead of the figure; ``ValueError`` if it has none.
     **kw_params
         Shorthand for ``params`` (``run("fig5.14", T_f=0.3)``).
 
@@ -262,12 +267,14 @@ def run(
         Any invalid field, listing field, value and allowed range.
     """
     scenario = get_scenario(scenario_id)
+    if experiment:
+        scenario = experiment_scenario(scenario)
     values, plant_values, duration, max_points = validate_request(
         scenario, {**(params or {}), **kw_params}, plant, duration, max_points)
     result = _run_validated(scenario, values, plant_values, duration, max_points)
     if with_reference:
         result.reference = _reference(scenario.id, _freeze(plant_values), duration,
-                                      max_points)
+                                      max_points, experiment)
     return result
 
 
@@ -277,8 +284,10 @@ def _freeze(d: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
 
 @lru_cache(maxsize=64)
 def _reference(scenario_id: str, plant_items: tuple[tuple[str, Any], ...], duration: float,
-               max_points: int | None) -> RunResult:
+               max_points: int | None, experiment: bool = False) -> RunResult:
     scenario = get_scenario(scenario_id)
+    if experiment:
+        scenario = experiment_scenario(scenario)
     defaults = {p.name: p.value for p in scenario.params}
     return _run_validated(scenario, defaults, dict(plant_items), duration, max_points)
 

@@ -354,3 +354,93 @@ def test_instructor_opens_the_bench(server, page, instructor_page):
     prof.click("[data-testid=lang-toggle]")
     assert "Open the bench" in prof.inner_text("[data-testid=bench-toggle]")
     assert prof.js_errors == []
+
+
+FREQ_JS = """() => {
+  const out = [];
+  for (const div of document.querySelectorAll('[data-testid=plot-run-frequency] .js-plotly-plot')) {
+    for (const tr of div.data || []) {
+      out.push({signal: tr.meta.signal, role: tr.meta.role, name: tr.name,
+                n: (tr.y || []).filter((v) => v !== null).length,
+                dash: (tr.line || {}).dash || 'solid', xaxis: div.layout.xaxis.type});
+    }
+  }
+  return out;
+}"""
+
+
+def test_hardware_page_measures_fig4_16(server, browser, page):
+    """Fig. 4.16 is a Bode plot; on the hardware page it is its sine-sweep experiment: the
+    form offers the sweep's parameters (not the PI design's), the recorded run draws y, v_0
+    against their simulation, and below them |y/v_0| and its phase read off the record
+    (solid) and off the simulation (dashed) beside the 1/s of (4.17) (dotted), on a log ω
+    axis; in Japanese and English, at 1440 px and on a phone."""
+    _register(server, page)
+    page.set_viewport_size({"width": 1440, "height": 900})
+    page.goto(f"{server}/hardware.html")
+    _wait_option(page, "port-select", "virtual:cart")
+    page.select_option("[data-testid=port-select]", "virtual:cart")
+    page.click("[data-testid=connect]")
+    _wait_state(page, "disarmed")
+    _wait_option(page, "scenario-select", "fig4.16")
+    page.select_option("[data-testid=scenario-select]", "fig4.16")
+    page.wait_for_selector("[data-testid=param-omega_end]")
+    assert page.locator("[data-testid=param-omega_b]").count() == 0  # the figure's design
+    assert "この実験の既定: 100 s" in page.inner_text("#duration-hint")
+    assert "正弦掃引" in page.inner_text("[data-testid=scenario-note]")
+    page.fill("[data-testid=param-omega_start]", "2")
+    page.fill("[data-testid=param-omega_end]", "20")
+    page.fill("[data-testid=duration]", "10")
+    page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
+    page.click("[data-testid=start]")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=plot-run-frequency]').dataset.run",
+        timeout=RESULT_TIMEOUT + 20_000)
+    run_id = page.get_attribute("[data-testid=plot-run-frequency]", "data-run")
+    meta = next(x for x in _runs(server, page, 5) if x["run"] == run_id)
+    assert meta["status"] == "completed" and meta["params"]["omega_end"] == 20.0
+    traces = page.evaluate(RUN_JS)
+    assert {(tr["signal"], tr["role"]) for tr in traces} >= {
+        ("y", "recorded"), ("y", "simulation")}, traces
+    freq = page.evaluate(FREQ_JS)
+    roles = {(tr["signal"], tr["role"], tr["dash"]) for tr in freq}
+    assert roles == {("y_v0", "recorded", "solid"), ("y_v0", "simulation", "dash"),
+                     ("ideal", "model", "dot")}, freq
+    assert all(tr["xaxis"] == "log" and tr["n"] >= 5 for tr in freq), freq
+    assert len(page.query_selector_all(
+        "[data-testid=plot-run-frequency] .js-plotly-plot")) == 2  # gain and phase
+    head = page.inner_text("[data-testid=run-frequency-head]")
+    assert "周波数応答" in head
+    names = " ".join(tr["name"] for tr in freq)
+    assert "|y/v" in names and "(実験)" in names and "1/s (4.17)" in names
+    page.locator("[data-testid=plot-run-frequency]").scroll_into_view_if_needed()
+    page.screenshot(path=str(ARTIFACTS / "hardware_fig4_16.png"), full_page=True)
+    page.click("[data-testid=lang-toggle]")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=run-frequency-head]').textContent"
+        ".includes('Frequency response')")
+    assert "(experiment)" in " ".join(tr["name"] for tr in page.evaluate(FREQ_JS))
+    page.click("[data-testid=lang-toggle]")
+    # on a phone: the same run from the list, nothing wider than the screen
+    ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
+    ctx.add_cookies(page.context.cookies())
+    phone = ctx.new_page()
+    phone_errors: list[str] = []
+    phone.on("pageerror", lambda e: phone_errors.append(str(e)))
+    phone.goto(f"{server}/hardware.html")
+    phone.wait_for_selector(f"[data-testid=run-item-{run_id}]", timeout=RESULT_TIMEOUT)
+    phone.click(f"[data-testid=run-item-{run_id}]")
+    phone.wait_for_function(
+        "(id) => document.querySelector('[data-testid=plot-run-frequency]').dataset.run === id",
+        arg=run_id, timeout=RESULT_TIMEOUT)
+    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
+    areas = phone.evaluate("""() => Array.from(document.querySelectorAll(
+        '[data-testid=plot-run-frequency] .js-plotly-plot')).map(d => d._fullLayout._size.h)""")
+    assert len(areas) == 2 and min(areas) >= 80, areas  # the phase: no second legend
+    phone.locator("[data-testid=plot-run-frequency]").scroll_into_view_if_needed()
+    phone.screenshot(path=str(ARTIFACTS / "hardware_fig4_16_phone.png"), full_page=True)
+    ctx.close()
+    assert phone_errors == []
+    page.click("[data-testid=disconnect]")
+    _wait_state(page, "none")
+    assert page.js_errors == []

@@ -255,6 +255,48 @@ def test_open_loop_identification_end_to_end(client: TestClient, scenario: str, 
         _disconnect(client, dev, lease)
 
 
+def test_fig4_16_sine_sweep_measures_the_compensated_cart(client: TestClient) -> None:
+    """Fig. 4.16's experiment on ``virtual:cart`` (issue 15 item 8): the firmware's SWEEP
+    generator drives v_0 (the host's ReferenceSpec, sample for sample), and the run detail
+    reads |y/v_0| off the record. A drive gain 40 % below the design (k_true) makes the
+    compensated cart 1.36 dB slower than the 1/s of (4.17), in the record as in the
+    simulation: the estimate comes from the data."""
+    from sims.plants.cart import velocity_loop_gain
+    from sims.references import ReferenceSpec, times
+
+    dev, lease = _connect(client, port="virtual:cart", k_true=0.05)
+    try:
+        params = {"omega_start": 1.0, "omega_end": 20.0}
+        run = _run(client, dev, lease, duration=30.0, scenario="fig4.16", params=params)
+        meta = _wait(lambda: _ended(client, run), timeout=60)
+        assert meta["status"] == "completed", (meta["end_reason"], meta.get("message"))
+        assert meta["reference"]["kind"] == "sweep"
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=40000").json()
+        assert len(detail["t"]) == 30_001
+        ref = meta["reference"]
+        spec = ReferenceSpec("sweep", ref["a"], ref["b"], ref["d"])
+        np.testing.assert_allclose(detail["signals"]["r"], spec.samples(times(30.0, 0.001)),
+                                   rtol=0, atol=1e-8)  # float32 telemetry of a 0.03 m/s sine
+        _assert_recorded_is_simulated(detail, {"y": "y", "u": "v0"})
+        rec, sim = detail["frequency_response"], detail["simulation"]["design"][
+            "frequency_response"]
+        omega = np.asarray(rec["omega"])
+        assert omega[0] > 1.0 and omega[-1] < 20.0 and len(omega) >= 10
+        gain_db = np.asarray(rec["magnitude_db"]["y_v0"]) - np.asarray(
+            rec["magnitude_db"]["ideal"])
+        K_a = velocity_loop_gain(35.0, 0.083)
+        slow = 20 * np.log10(0.05 * 35.0 / (1 + 35.0 * 0.05) / K_a)  # ẏ/v_0 (4.11), (4.16)
+        assert slow == pytest.approx(-1.36, abs=0.01)
+        # a fast sweep (1 cycle an octave at its start) smears the first window by 0.16 dB
+        np.testing.assert_allclose(gain_db, slow, atol=0.2)
+        np.testing.assert_allclose(gain_db[omega > 3.0], slow, atol=0.05)
+        np.testing.assert_allclose(rec["phase_deg"]["y_v0"], -90.0, atol=5.0)
+        np.testing.assert_allclose(rec["magnitude_db"]["y_v0"], sim["magnitude_db"]["y_v0"],
+                                   atol=1e-3)
+    finally:
+        _disconnect(client, dev, lease)
+
+
 def test_leaky_tank_around_its_operating_point(client: TestClient) -> None:
     """Ch. 14 (fig. 14.6, Δt = 1 s, L = 50 s) on ``virtual:tank_leaky``, whose sensor reads
     the absolute level and whose pump takes the absolute voltage, as a real tank's: the

@@ -24,6 +24,7 @@ from hardware.upload import (
     UploadError,
     board_hello,
     build_upload,
+    device_scenario,
     firmware_hello,
     plan_upload,
     reference_generator,
@@ -31,7 +32,7 @@ from hardware.upload import (
     support,
     virtual_hello,
 )
-from sims import list_scenarios
+from sims import ParamError, list_scenarios
 from sims.controllers.cards import CARDS, for_step
 from sims.references import ReferenceSpec, times
 from sims.runner import validate_request
@@ -69,7 +70,7 @@ OPEN_LOOP = {c.step for c in CARDS if c.name == "open_loop"}
 
 
 def _open_loop(scenario_id: str) -> bool:
-    sc = get_scenario(scenario_id)
+    sc = device_scenario(scenario_id)
     values, plant, duration, _ = validate_request(sc, None, None, None, None)
     setup = sc.build(values, plant, sc.dt, duration)
     return isinstance(setup, Setup) and setup.controller.step in OPEN_LOOP
@@ -108,9 +109,12 @@ def test_reference_generators() -> None:
                        (ReferenceSpec("constant", 1.5), (pr.Ref.CONSTANT, 1.5, 0.0)),
                        (ReferenceSpec("step", 0.2, 1.0), (pr.Ref.STEP, 0.2, 1.0)),
                        # a step at t = 0 is the constant from START on (same samples)
-                       (ReferenceSpec("step", 0.06, 0.0), (pr.Ref.CONSTANT, 0.06, 0.0))):
+                       (ReferenceSpec("step", 0.06, 0.0), (pr.Ref.CONSTANT, 0.06, 0.0)),
+                       # the sweep's rate d is the upload's reference_cd[1]
+                       (ReferenceSpec("sweep", 0.03, 0.5, 0.04), (pr.Ref.SWEEP, 0.03, 0.5))):
         assert reference_generator(spec, spec.samples(t), 0.01) == want
-    with pytest.raises(UploadError, match="not a constant, step, square or sine"):
+    with pytest.raises(UploadError, match="not a constant, step, square wave, sine or sine "
+                                          "sweep"):
         reference_generator(None, t, 0.01)
     with pytest.raises(UploadError, match="differs from the square it declares"):
         reference_generator(ReferenceSpec("square", 0.02, 0.25), np.zeros_like(t), 0.01)
@@ -118,6 +122,10 @@ def test_reference_generators() -> None:
         reference_generator(ReferenceSpec("constant", 0.0), np.zeros((len(t), 2)), 0.01)
     with pytest.raises(ValueError):
         ReferenceSpec("ramp", 1.0)
+    with pytest.raises(ValueError, match="b > 0 and d >= 0"):
+        ReferenceSpec("sweep", 1.0, 0.0, 0.1)
+    with pytest.raises(ValueError, match="for a sweep, not a sine"):
+        ReferenceSpec("sine", 1.0, 2.0, 0.1)
 
 
 def test_uploads_as_before() -> None:
@@ -168,6 +176,38 @@ def test_velocity_loop_figures_run_on_the_cart() -> None:
     # the open-loop input is the reference: fig. 4.7's r is the voltage u (V), not k·u
     up = build_upload("fig4.7", None, None, None, board_hello("cart"), virtual_kind=None)
     assert up.signal_map == {"y": "y", "u": "u", "r": "u"}
+
+
+def test_fig4_16_runs_its_sine_sweep() -> None:
+    """Fig. 4.16 is a Bode plot; on the apparatus it is measured (issue 15 item 8): the
+    firmware's SWEEP generator drives v_0 = a_0 sin((ω_s/d)(e^{dt} − 1)) into the
+    compensated cart, the rate d taking the sweep from ω_s to ω_e in the run's duration.
+    The upload is the experiment's, not the figure's PI design (the firmware runs the
+    constant-F_v loop of fig. 4.11)."""
+    import math
+
+    from sims.plants.cart import velocity_loop_gain
+
+    params = {"a0": 0.02, "omega_start": 1.0, "omega_end": 20.0, "F_v": 30.0}
+    real = build_upload("fig4.16", params, None, 60.0, board_hello("cart"), virtual_kind=None)
+    assert real.controller == "open_loop"
+    assert real.reference == (pr.Ref.SWEEP, 0.02, 1.0)
+    assert real.reference_cd == (0.0, pytest.approx(math.log(20.0) / 60.0, rel=1e-15))
+    assert real.meta()["reference"] == {"kind": "sweep", "a": 0.02, "b": 1.0, "c": 0.0,
+                                        "d": real.reference_cd[1]}
+    assert real.cascade == (30.0, velocity_loop_gain(30.0, 0.083))
+    assert real.n_samples == 60_001 and set(real.values) == {
+        "F_v", "k", "a0", "omega_start", "omega_end"}  # not the PI design's ω_b, T_1, T_2
+    virtual = build_upload("fig4.16", None, None, None, virtual_hello("cart"),
+                           virtual_kind="cart")
+    assert virtual.signal_map == {"y": "y", "u": "v0", "r": "v0"}
+    assert virtual.duration == 100.0
+    with pytest.raises(ParamError, match="omega_end"):
+        build_upload("fig4.16", {"omega_start": 5.0, "omega_end": 2.0}, None, None,
+                     virtual_hello("cart"), virtual_kind="cart")
+    with pytest.raises(ParamError, match="omega_b"):  # the figure's, not the experiment's
+        build_upload("fig4.16", {"omega_b": 3.0}, None, None, virtual_hello("cart"),
+                     virtual_kind="cart")
 
 
 def test_ch14_runs_on_the_leaky_tank() -> None:
@@ -281,8 +321,8 @@ def test_refusals() -> None:
     hello = firmware_hello()
     with pytest.raises(UploadError, match="pass_step|2 references"):
         build_upload("fig12.5", None, None, None, board_hello("tank"), virtual_kind=None)
-    with pytest.raises(UploadError, match="frequency-response"):
-        build_upload("fig4.16", None, None, None, hello, virtual_kind=None)
+    with pytest.raises(UploadError, match="frequency-response"):  # no experiment declared
+        build_upload("smc-fig6", None, None, None, hello, virtual_kind=None)
     v3_range = dataclasses.replace(virtual_hello("tank_leaky"), dt_max_us=100_000)
     with pytest.raises(UploadError, match="1000000 µs"):
         build_upload("fig14.6", None, None, None, v3_range, virtual_kind="tank_leaky")
@@ -336,10 +376,12 @@ def test_scenario_list_says_which_devices_run_it(client: TestClient) -> None:
         assert set(s["hardware"]["virtual"]) <= ports
     d = client.get("/api/scenarios/fig6.8").json()
     assert d["hardware"] == {"runnable": True, "virtual": ["virtual:cart_delay"]}
-    # fig. 4.13 is fig4.12's (v_0 into the compensated cart); fig. 4.16 is a Bode plot
-    assert client.get("/api/scenarios/fig4.13").json()["hardware"] == {
-        "runnable": True, "virtual": ["virtual:cart"]}
-    assert client.get("/api/scenarios/fig4.16").json()["hardware"]["runnable"] is False
+    # fig. 4.13 is fig4.12's (v_0 into the compensated cart); fig. 4.16's sweep runs on the
+    # same compensated cart
+    for fig in ("fig4.13", "fig4.16"):
+        assert client.get(f"/api/scenarios/{fig}").json()["hardware"] == {
+            "runnable": True, "virtual": ["virtual:cart"]}
+    assert items["smc-fig6"]["hardware"] == {"runnable": False, "virtual": []}
 
 
 @pytest.mark.skipif(shutil.which("g++") is None or shutil.which("make") is None,

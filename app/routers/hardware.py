@@ -36,7 +36,13 @@ from pydantic import BaseModel, ConfigDict, Field
 from sqlalchemy import select
 
 from hardware import protocol as pr
-from hardware.upload import LimitError, UploadError, build_upload
+from hardware.upload import (
+    LimitError,
+    UploadError,
+    build_upload,
+    recorded_response,
+    runs_experiment,
+)
 from sims import ParamError, encoding
 from sims.encoding import clean
 
@@ -335,12 +341,20 @@ async def run_detail(request: Request, run_id: str, who: HolderDep,
         "signal_map": meta.get("signal_map"),
         "simulation": None,
     }
+    experiment = runs_experiment(meta["scenario"])
+    if experiment:  # a frequency-kind figure's experiment: what the record measured
+        try:
+            out["frequency_response"] = clean(await asyncio.to_thread(
+                recorded_response, meta["scenario"], meta, rows[:, 0] * dt,
+                {"y": rows[:, 2], "r": rows[:, 4]}))
+        except Exception as exc:  # noqa: BLE001 - e.g. a run too short for one window
+            out["frequency_response_error"] = str(exc)
     if simulate:
         pool = request.app.state.pool
         try:
             out["simulation"] = await pool.run(meta["scenario"], meta.get("params"),
                                                meta.get("plant"), meta.get("duration"),
-                                               max_points)
+                                               max_points, experiment=experiment)
         except Exception as exc:  # noqa: BLE001 - the recording is still worth returning
             out["simulation_error"] = str(exc)
     return JSONResponse(out)

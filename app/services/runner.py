@@ -161,12 +161,12 @@ class SimulationPool:
 
     async def run_json(self, scenario_id: str, params: dict[str, Any] | None = None,
                        plant: dict[str, Any] | None = None, duration: float | None = None,
-                       max_points: int | None = 2000, with_reference: bool = False
-                       ) -> bytes:
+                       max_points: int | None = 2000, with_reference: bool = False,
+                       experiment: bool = False) -> bytes:
         """Run one scenario in a worker; the api.md run response as JSON bytes.
 
         The worker encodes it (:mod:`sims.encoding`), so the event loop only forwards
-        bytes.
+        bytes. ``experiment``: the scenario's experiment (:func:`sims.run`'s).
 
         Raises
         ------
@@ -178,13 +178,13 @@ class SimulationPool:
             See :meth:`call`.
         """
         body, _ = await self.run_encoded(scenario_id, params, plant, duration, max_points,
-                                         with_reference)
+                                         with_reference, experiment=experiment)
         return body
 
     async def run_encoded(self, scenario_id: str, params: dict[str, Any] | None,
                           plant: dict[str, Any] | None, duration: float | None,
-                          max_points: int | None, with_reference: bool, deflate: bool = False
-                          ) -> tuple[bytes, bool]:
+                          max_points: int | None, with_reference: bool, deflate: bool = False,
+                          experiment: bool = False) -> tuple[bytes, bool]:
         """:meth:`run_json`, deflated in the worker where that pays (``WS /ws/tune``).
 
         Returns
@@ -200,7 +200,7 @@ class SimulationPool:
             As :meth:`run_json`.
         """
         out = await self.call(worker.run_scenario, scenario_id, params, plant, duration,
-                              max_points, with_reference, deflate)
+                              max_points, with_reference, deflate, experiment)
         if out["ok"]:
             return out["json"], out["deflated"]
         if "not_found" in out:
@@ -209,11 +209,11 @@ class SimulationPool:
 
     async def run(self, scenario_id: str, params: dict[str, Any] | None = None,
                   plant: dict[str, Any] | None = None, duration: float | None = None,
-                  max_points: int | None = 2000, with_reference: bool = False
-                  ) -> dict[str, Any]:
+                  max_points: int | None = 2000, with_reference: bool = False,
+                  experiment: bool = False) -> dict[str, Any]:
         """:meth:`run_json`, decoded (for the app's own use of a run, e.g. an overlay)."""
         return orjson.loads(await self.run_json(scenario_id, params, plant, duration,
-                                                max_points, with_reference))
+                                                max_points, with_reference, experiment))
 
 
 def _consume(fut: asyncio.Future[Any]) -> None:

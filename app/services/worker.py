@@ -68,6 +68,7 @@ def run_scenario(
     max_points: int | None,
     with_reference: bool,
     deflate: bool = False,
+    experiment: bool = False,
 ) -> dict[str, Any]:
     """Run one scenario and encode the outcome here, in the worker.
 
@@ -76,6 +77,8 @@ def run_scenario(
     deflate : bool
         Compress a response of at least :data:`DEFLATE_MIN_BYTES` to a zlib stream
         (RFC 1950), which ``WS /ws/tune?compress=deflate`` forwards in a binary frame.
+    experiment : bool
+        Run the scenario's experiment (:func:`sims.run`'s ``experiment``).
 
     Returns
     -------
@@ -94,7 +97,8 @@ def run_scenario(
         return {"ok": False, "not_found": scenario_id}
     try:
         result = run(scenario_id, params=params, plant=plant, duration=duration,
-                     max_points=max_points, with_reference=with_reference)
+                     max_points=max_points, with_reference=with_reference,
+                     experiment=experiment)
     except ParamError as exc:
         return {"ok": False, "errors": clean(exc.errors)}
     return {"ok": True, **deflated(result.to_json(), deflate)}

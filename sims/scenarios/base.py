@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -302,6 +303,98 @@ class PresetNote:
 
 
 @dataclass(frozen=True)
+class Experiment:
+    """The run an apparatus makes for a frequency- or static-kind scenario: how the lab
+    measures the figure's curve (fig. 4.16: a sine sweep into the compensated cart).
+
+    ``build(params, plant, dt, duration)`` returns a time-domain :class:`Setup` of
+    :attr:`params`, the experiment's own (the loop it runs, the sweep's amplitude and band:
+    not the figure's design parameters, which the apparatus may not run).
+    ``analyse(reference, t, r, y)`` turns a record, simulated or recorded, of the declared
+    reference (:class:`~sims.references.ReferenceSpec`) into what the figure draws: a
+    frequency object ``{"omega", "magnitude_db": {curve: ...}, "phase_deg": {curve: ...}}``
+    whose curves :attr:`curves` names. :func:`experiment_scenario` makes the time-kind
+    scenario of it, so the simulation, the device upload and the run overlay treat it like
+    any other run.
+    """
+
+    build: Callable[..., Setup]
+    description: Text
+    params: tuple[Param, ...]
+    signals: tuple[Signal, ...]
+    duration: float
+    analyse: Callable[[ReferenceSpec, np.ndarray, np.ndarray, np.ndarray], dict[str, Any]]
+    curves: Mapping[str, Text]
+    plant_params: tuple[Param, ...] = ()
+    presets: dict[str, Callable[[], dict[str, Any]]] = field(default_factory=dict)
+    output_signal: str = "y"
+    reference_signal: str = "r"
+    input_signal: str = "u"
+    max_duration: float = 600.0
+    panel_labels: Mapping[str, Text] = field(default_factory=dict)
+    design_keys: tuple[str, ...] = ()
+    design_labels: Mapping[str, DesignLabel] = field(default_factory=dict)
+    #: the record's frequency estimate: the design key of a simulated run
+    response_key: str = "frequency_response"
+    #: ``analyse``'s curves that come from the design, not the record (drawn once)
+    model_curves: tuple[str, ...] = ()
+
+    def detail(self, scenario: Scenario) -> dict[str, Any]:
+        """``detail["experiment"]``: what a page needs to run and draw it."""
+        sc = experiment_scenario(scenario)
+        d = sc.detail()
+        keep = ("description", "params", "signals", "signal_info", "plant_params", "presets",
+                "preset_labels", "panel_info", "design_info", "duration", "max_duration",
+                "output_signal", "reference_signal", "input_signal", "dt")
+        return {**{k: d[k] for k in keep},
+                "curves": {k: {"label": v.to_dict()} for k, v in self.curves.items()},
+                "model_curves": list(self.model_curves), "response_key": self.response_key}
+
+
+def experiment_scenario(scenario: Scenario) -> Scenario:
+    """The time-kind scenario that runs ``scenario``'s :class:`Experiment` (same id: a run
+    of it is a run of that figure's experiment). Its facts are the figure's, not the
+    record's, so it states none; its design adds the record's frequency estimate.
+
+    Raises
+    ------
+    ValueError
+        If the scenario has no experiment.
+    """
+    ex = scenario.experiment
+    if ex is None:
+        raise ValueError(f"{scenario.id} has no experiment")
+
+    def build(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
+              ) -> Setup:
+        setup = ex.build(values, plant, dt, duration)
+        if setup.reference_spec is None:
+            raise ValueError(f"{scenario.id}: an experiment declares its reference")
+        spec, named_of, own = setup.reference_spec, setup.signals, setup.derived
+
+        def derived(sim: SimResult) -> dict[str, Any]:
+            named = named_of(sim)
+            return {**(own(sim) if own else {}), ex.response_key: ex.analyse(
+                spec, sim.t, named[ex.reference_signal], named[ex.output_signal])}
+
+        setup.derived = derived
+        return setup
+
+    return dataclasses.replace(
+        scenario, kind="time", description=ex.description, params=ex.params,
+        plant_params=ex.plant_params, presets=dict(ex.presets), signals=ex.signals,
+        duration=ex.duration, max_duration=ex.max_duration, build=build, facts=(),
+        output_signal=ex.output_signal, reference_signal=ex.reference_signal,
+        input_signal=ex.input_signal, panel_labels=dict(ex.panel_labels),
+        design_keys=(*ex.design_keys, ex.response_key), design_labels={
+            **ex.design_labels, ex.response_key: labels.design(
+                "記録から推定した周波数応答 (正弦掃引)",
+                "frequency response estimated from the record (sine sweep)", "",
+                kind="curve", simulated=True)},
+        metric_keys=(), preset_notes={}, frequency_labels={}, experiment=None)
+
+
+@dataclass(frozen=True)
 class Scenario:
     """One lecture figure as a runnable, tunable simulation.
 
@@ -347,6 +440,8 @@ class Scenario:
     #: whether a run reports the disturbance metrics; None: when a parameter is ``t_d`` or
     #: ``disturbance`` (ch. 5, 13, 16)
     disturbance_metrics: bool | None = None
+    #: how an apparatus measures a frequency- or static-kind figure (None: it does not)
+    experiment: Experiment | None = None
 
     def __post_init__(self) -> None:
         unknown = set(self.preset_notes) - set(self.presets)
@@ -442,6 +537,8 @@ class Scenario:
         elif self.kind == "frequency":
             out["frequency_info"] = {k: {"label": v.to_dict()}
                                      for k, v in self.frequency_labels.items()}
+        if self.experiment is not None:
+            out["experiment"] = self.experiment.detail(self)
         out["max_duration"] = self.max_duration
         out["output_signal"] = self.output_signal
         out["reference_signal"] = self.reference_signal

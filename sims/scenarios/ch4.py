@@ -10,15 +10,16 @@ import numpy as np
 from ..controllers import feedforward
 from ..design import calibration as cal
 from ..design import cart as cart_design
+from ..design import sine_sweep
 from ..design.result import Design
 from ..engine import SimResult
 from ..labels import IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import Message, design_notes, message
-from ..params import Text
+from ..params import ParamError, Text
 from ..plants import cart
 from ..plants.base import Sensor
-from ..references import ReferenceSpec, sine, times
-from .base import Fact, FrequencyData, Scenario, Setup, Signal, float_param
+from ..references import ReferenceSpec, sine, sweep_rate, times
+from .base import Experiment, Fact, FrequencyData, Scenario, Setup, Signal, float_param
 
 DT = cart.CartParams.dt  # 1 ms (4.6)
 # fig. 4.16 defaults: the bandwidth of the constant F_v, ω_b = F_v k (text under (4.14))
@@ -311,6 +312,91 @@ def _build_4_16(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     )
 
 
+def _build_4_16_sweep(values: dict[str, Any], plant: dict[str, Any], dt: float,
+                      duration: float) -> Setup:
+    """The sweep experiment: v_0 = a_0 sin((ω_s/d)(e^{dt} − 1)) into fig. 4.11's
+    compensated cart (the loop the firmware runs: constant F_v, 1/K_a (4.16))."""
+    w_s, w_e = values["omega_start"], values["omega_end"]
+    if not w_e > w_s:
+        raise ParamError([{
+            "loc": ["params", "omega_end"], "field": "omega_end", "value": w_e,
+            "msg": f"params.omega_end: {w_e!r} rad/s must be above omega_start ({w_s!r} "
+                   "rad/s): the sweep rises",
+            "allowed": {"min": w_s, "max": 300.0, "unit": "rad/s", "exclusive_min": True}}])
+    model = _loop_model(values, plant)
+    rate = sweep_rate(w_s, w_e, duration)
+    spec = ReferenceSpec("sweep", values["a0"], values["omega_start"], rate)
+    v0 = spec.samples(times(duration, dt))
+
+    def signals(sim: SimResult) -> dict[str, np.ndarray]:
+        return {"y": sim.y_meas[:, 0], "v0": sim.u_applied[:, 0], "u": sim.y[:, 2]}
+
+    return Setup(model, feedforward.controller(), v0,
+                 cart_design.velocity_feedback(values["F_v"], values["k"]), signals,
+                 _sensor(plant, 3), reference_spec=spec)
+
+
+def _sweep_gain(spec: ReferenceSpec, t: np.ndarray, v0: np.ndarray, y: np.ndarray
+                ) -> dict[str, Any]:
+    """|y/v_0| and ∠(y/v_0) read off a sweep record, beside the 1/s that (4.17) promises."""
+    h = sine_sweep.sweep_response(t, v0, y, spec.b, spec.d)
+    with np.errstate(divide="ignore"):
+        ideal = -20.0 * np.log10(h.omega)  # |1/(jω)| (4.17)
+    return {"omega": h.omega.tolist(),
+            "magnitude_db": {"y_v0": h.magnitude_db.tolist(), "ideal": ideal.tolist()},
+            "phase_deg": {"y_v0": h.phase_deg.tolist(),
+                          "ideal": np.full(len(h.omega), -90.0).tolist()}}
+
+
+SWEEP_DURATION = 100.0  # s: ≥ 2 cycles an octave from 0.75 rad/s at 0.5 → 30 rad/s
+
+FIG_4_16_SWEEP = Experiment(
+    build=_build_4_16_sweep,
+    description=Text(
+        "図 4.11 の補償 (定数 F_v、1/K_a (4.16)) をした台車に正弦掃引 "
+        "v_0 = a_0 sin((ω_s/d)(e^{dt} − 1)) (角周波数 ω_s e^{dt} が ω_s から ω_e まで上がる) "
+        "を与え、記録した y と v_0 から |y/v_0| を推定して (4.17) の 1/s と比べる。"
+        "講義は 0 ≤ ω < ω_b で y/v_0 ≈ 1/s とする (4.23 の下)。講義にこの実験はなく、"
+        "装置が実行できるのはファームウェアの定数 F_v のループである。掃引が速いほど推定は"
+        "ずれる (1/s では位相が約 d/ω rad 遅れて見える。既定の最低周波数で約 3°) が、"
+        "シミュレーションも同じ方法で推定するので両者は比べられる。",
+        "A sine sweep v_0 = a_0 sin((ω_s/d)(e^{dt} − 1)) (its angular frequency ω_s e^{dt} "
+        "rises from ω_s to ω_e) into the cart compensated as in fig. 4.11 (constant F_v, "
+        "1/K_a (4.16)); |y/v_0| estimated from the recorded y and v_0 is compared with the "
+        "1/s of (4.17), which the lecture says holds for 0 ≤ ω < ω_b (below (4.23)). The "
+        "lecture has no such experiment; the apparatus runs the firmware's constant-F_v "
+        "loop. A faster sweep biases the estimate (for 1/s the phase appears about d/ω rad "
+        "late, some 3° at the default's lowest frequency); the simulation is read the same "
+        "way, so the two compare."),
+    params=(
+        *_LOOP_PARAMS,
+        float_param("a0", 0.03, 0.001, 0.2, "m/s", "掃引の振幅 a_0", "sweep amplitude a_0",
+                    "(4.20)"),
+        float_param("omega_start", 0.5, 0.05, 10.0, "rad/s", "掃引の開始角周波数 ω_s",
+                    "sweep start frequency ω_s", "", log=True),
+        float_param("omega_end", 30.0, 0.5, 300.0, "rad/s", "掃引の終了角周波数 ω_e",
+                    "sweep end frequency ω_e", "", log=True),
+    ),
+    plant_params=cart.DRIVE_REALISM,
+    presets={"apparatus": cart.apparatus_preset_drive},
+    signals=(
+        Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
+        Signal("v0", Text("速度指令 v_0 (正弦掃引)", "velocity command v_0 (sine sweep)"),
+               "m/s", "input"),
+        Signal("u", Text("ドライバ電圧 u", "driver voltage u"), "V", "drive"),
+    ),
+    duration=SWEEP_DURATION, max_duration=600.0,
+    analyse=_sweep_gain,
+    curves={"y_v0": Text("|y/v_0| (正弦掃引から推定)", "|y/v_0| (estimated from the sweep)"),
+            "ideal": Text("1/s (4.17)", "1/s (4.17)")},
+    model_curves=("ideal",),
+    output_signal="y", reference_signal="v0", input_signal="u",
+    panel_labels={"main": Text("台車の変位 y", "cart position y"),
+                  "input": Text("速度指令 v_0", "velocity command v_0"),
+                  "drive": Text("ドライバ電圧 u", "driver voltage u")},
+    design_keys=_LOOP_KEYS, design_labels=_LOOP_LABELS,
+)
+
 FIG_4_16 = Scenario(
     id="fig4.16", figures=("4.16",), chapter=4, plant="cart_velocity_loop",
     method="pi_lpf_compensator",
@@ -357,6 +443,7 @@ FIG_4_16 = Scenario(
         "omega_b": relabel("omega_b", "バンド幅 ω_b (4.23)", "bandwidth ω_b (4.23)"),
         "k": relabel("k", "駆動系ゲイン k (4.7)", "drive gain k (4.7)"),
     },
+    experiment=FIG_4_16_SWEEP,
 )
 
 SCENARIOS = (FIG_4_7, FIG_4_12, FIG_4_14, FIG_4_16)
