@@ -496,8 +496,13 @@ def recorded_response(scenario_id: str, meta: dict[str, Any], t: np.ndarray,
     ref = meta.get("reference") or {}
     spec = ReferenceSpec(str(ref.get("kind", "")), float(ref.get("a", 0.0)),
                          float(ref.get("b", 0.0)), float(ref.get("d", 0.0)))
-    return ex.analyse(spec, np.asarray(t, float), np.asarray(signals["r"], float),
-                      np.asarray(signals["y"], float))
+    t = np.asarray(t, float)
+    out = ex.analyse(spec, t, np.asarray(signals["r"], float), np.asarray(signals["y"], float))
+    if not any(np.isfinite(v).any() for v in out["magnitude_db"].values() if len(v)) or \
+            not len(out["omega"]):
+        raise ValueError(f"a record of {t[-1] if len(t) else 0.0:g} s holds no complete "
+                         "window of the sweep")
+    return out
 
 
 def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[str, Any] | None,

@@ -72,6 +72,30 @@ def _runs(server: str, page, limit: int) -> list:
     return r.json()
 
 
+def _open_on_phone(server: str, browser, page, run_id: str, plot: str):
+    """The same student on their phone (390 px): the recorded run opened from the list
+    until ``plot`` (a testid) draws it; returns (context, page, page errors)."""
+    ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
+    ctx.add_cookies(page.context.cookies())
+    phone = ctx.new_page()
+    errors: list[str] = []
+    phone.on("pageerror", lambda e: errors.append(str(e)))
+    phone.goto(f"{server}/hardware.html")
+    phone.wait_for_selector(f"[data-testid=run-item-{run_id}]", timeout=RESULT_TIMEOUT)
+    phone.click(f"[data-testid=run-item-{run_id}]")
+    phone.wait_for_function(
+        f"(id) => document.querySelector('[data-testid={plot}]').dataset.run === id",
+        arg=run_id, timeout=RESULT_TIMEOUT)
+    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
+    return ctx, phone, errors
+
+
+def _plot_areas(page, plot: str) -> list[float]:
+    """The plot area height of each plotly figure under ``plot`` (a testid)."""
+    return page.evaluate(f"""() => Array.from(document.querySelectorAll(
+        '[data-testid={plot}] .js-plotly-plot')).map(d => d._fullLayout._size.h)""")
+
+
 def test_hardware_page_asks_to_log_in(server, page):
     page.goto(f"{server}/hardware.html")
     page.wait_for_selector("[data-testid=login-needed]", state="visible", timeout=RESULT_TIMEOUT)
@@ -268,21 +292,9 @@ def test_hardware_page_runs_the_pendulum(server, browser, page):
     page.set_viewport_size({"width": 1440, "height": 900})
     page.screenshot(path=str(ARTIFACTS / "hardware_pendulum.png"), full_page=True)
     # on a phone (the page opened at 390 px): the recorded run from the list
-    ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
-    ctx.add_cookies(page.context.cookies())  # the same student on their phone
-    phone = ctx.new_page()
-    phone_errors: list[str] = []
-    phone.on("pageerror", lambda e: phone_errors.append(str(e)))
-    phone.goto(f"{server}/hardware.html")
-    phone.wait_for_selector(f"[data-testid=run-item-{run_id}]", timeout=RESULT_TIMEOUT)
-    phone.click(f"[data-testid=run-item-{run_id}]")
-    phone.wait_for_function(
-        "(id) => document.querySelector('[data-testid=plot-run]').dataset.run === id",
-        arg=run_id, timeout=RESULT_TIMEOUT)
-    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
+    ctx, phone, phone_errors = _open_on_phone(server, browser, page, run_id, "plot-run")
     # each panel keeps a plot area below its legend (recording + simulation entries)
-    areas = phone.evaluate("""() => Array.from(document.querySelectorAll(
-        '[data-testid=plot-run] .js-plotly-plot')).map(d => d._fullLayout._size.h)""")
+    areas = _plot_areas(phone, "plot-run")
     assert areas and min(areas) >= 80, areas
     phone.locator("[data-testid=plot-run]").scroll_into_view_if_needed()
     phone.screenshot(path=str(ARTIFACTS / "hardware_pendulum_phone.png"), full_page=True)
@@ -422,20 +434,9 @@ def test_hardware_page_measures_fig4_16(server, browser, page):
     assert "(experiment)" in " ".join(tr["name"] for tr in page.evaluate(FREQ_JS))
     page.click("[data-testid=lang-toggle]")
     # on a phone: the same run from the list, nothing wider than the screen
-    ctx = browser.new_context(viewport={"width": 390, "height": 844}, locale="ja-JP")
-    ctx.add_cookies(page.context.cookies())
-    phone = ctx.new_page()
-    phone_errors: list[str] = []
-    phone.on("pageerror", lambda e: phone_errors.append(str(e)))
-    phone.goto(f"{server}/hardware.html")
-    phone.wait_for_selector(f"[data-testid=run-item-{run_id}]", timeout=RESULT_TIMEOUT)
-    phone.click(f"[data-testid=run-item-{run_id}]")
-    phone.wait_for_function(
-        "(id) => document.querySelector('[data-testid=plot-run-frequency]').dataset.run === id",
-        arg=run_id, timeout=RESULT_TIMEOUT)
-    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
-    areas = phone.evaluate("""() => Array.from(document.querySelectorAll(
-        '[data-testid=plot-run-frequency] .js-plotly-plot')).map(d => d._fullLayout._size.h)""")
+    ctx, phone, phone_errors = _open_on_phone(server, browser, page, run_id,
+                                              "plot-run-frequency")
+    areas = _plot_areas(phone, "plot-run-frequency")
     assert len(areas) == 2 and min(areas) >= 80, areas  # the phase: no second legend
     phone.locator("[data-testid=plot-run-frequency]").scroll_into_view_if_needed()
     phone.screenshot(path=str(ARTIFACTS / "hardware_fig4_16_phone.png"), full_page=True)

@@ -27,6 +27,7 @@ from hardware.upload import (
     device_scenario,
     firmware_hello,
     plan_upload,
+    recorded_response,
     reference_generator,
     runnable,
     support,
@@ -202,6 +203,17 @@ def test_fig4_16_runs_its_sine_sweep() -> None:
                            virtual_kind="cart")
     assert virtual.signal_map == {"y": "y", "u": "v0", "r": "v0"}
     assert virtual.duration == 100.0
+    # what a record measured: the experiment's estimate, with the sweep the run declared
+    from sims.references import sine_sweep
+
+    t = times(60.0, 0.001)
+    d = real.reference_cd[1]
+    v0 = sine_sweep(t, 0.02, 1.0, d)
+    got = recorded_response("fig4.16", real.meta(), t, {"r": v0, "y": 0.5 * v0})
+    np.testing.assert_allclose(got["magnitude_db"]["y_v0"], 20 * math.log10(0.5), atol=1e-9)
+    assert recorded_response("fig5.14", real.meta(), t, {"r": v0, "y": v0}) is None
+    with pytest.raises(ValueError, match="no complete window"):  # a run stopped after 2 s
+        recorded_response("fig4.16", real.meta(), t[:2001], {"r": v0[:2001], "y": v0[:2001]})
     with pytest.raises(ParamError, match="omega_end"):
         build_upload("fig4.16", {"omega_start": 5.0, "omega_end": 2.0}, None, None,
                      virtual_hello("cart"), virtual_kind="cart")
