@@ -200,7 +200,8 @@ def test_round_robin_and_a_full_queue() -> None:
     try:
         small.submit("warm", os.getpid).result(60)
         order: list[str] = []
-        gate = small.submit("gate", time.sleep, 0.3)  # the others queue behind it
+        # the others queue behind it (long enough for a loaded machine to queue them all)
+        gate = small.submit("gate", time.sleep, 2.0)
         futs = [small.submit(u, str, f"{u}{i}") for u in ("a", "b") for i in range(3)]
         for f in futs:  # callbacks run in completion order (the dispatcher's thread)
             f.add_done_callback(lambda f: order.append(f.result()))

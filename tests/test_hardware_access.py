@@ -305,12 +305,17 @@ def test_idle_lease_expires(short_leases: None, stu_a: TestClient, stu_b: TestCl
     assert r.status_code == 200, r.text
     run = r.json()["run"]
     with s.websocket_connect(f"/ws/hardware/{dev}") as ws:
-        types = []
+        first = ws.receive_json()  # the state as the socket opens
+        types = [first["type"]]
         while "lease_end" not in types:
             m = ws.receive_json()
             types.append(m["type"])
         assert m["reason"] == "expired" and m["message"]["ja"]
-        assert types.index("run_end") < types.index("lease_end")
+        if "run_end" in types:
+            assert types.index("run_end") < types.index("lease_end")
+        else:  # a loaded machine opened the socket after the 0.6 s run had ended
+            assert first["type"] == "state" and first["last_run"] == run
+            assert first["run"] is None or first["run"]["ended"], first
     meta = _run_meta(s, run)
     assert (meta["status"], meta["n_samples"]) == ("completed", 6001)
     r = s.post(f"/api/hardware/{dev}/stop", json={"lease": lease})
