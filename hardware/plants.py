@@ -75,6 +75,7 @@ from 0.8 V). :data:`BOARDS` holds what differs on a real board wired to the appa
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -91,8 +92,10 @@ from sims.plants.tank import TankParams
 from sims.plants.two_wheel import TRAVEL_LIMIT
 from sims.runner import resolve_plant
 from sims.scenarios import get_scenario
+from sims.scenarios.ch13 import H_INIT as CLOSED_TANK_H_INIT
 
 TANK = TankParams()  # ch. 14's operating point u = 0.8 V, h = 0.07 m (fig. 14.5)
+TANK_H_INIT = CLOSED_TANK_H_INIT  # ch. 13: the absolute level y is measured from
 TRACK_END = 0.3  # m: the cart track ends (the device's state window is set inside them)
 BIPOLAR, UNIPOLAR = 0, 1  # apparatus polarity (protocol v4 HELLO_REPLY)
 U_FAULT_FACTOR = 10.0  # the ceiling of the hard limit u_fault: this times the clamp's
@@ -126,13 +129,32 @@ class PlantKind:
     #: the state windows (``y_window``) are on the sensor, i.e. absolute
     u_operating_point: float = 0.0
     y_operating_point: float = 0.0
+    #: the plant setting y_op follows when the scenario lets it move (ch. 13's tank: the
+    #: level y is measured from the initial level ``h_init``); "" for a fixed y_op
+    y_operating_param: str = ""
+    #: the first state is the measured level above y_op: the twin starts a run at the
+    #: level the run's scenario starts from (the operator fills or drains the tank first)
+    homes_to_level: bool = False
+    #: scenarios of this apparatus the twin cannot stand in for, and why (the record
+    #: would not be the scenario's)
+    not_twinned: Mapping[str, str] = field(default_factory=dict)
+    #: scenarios of this apparatus that need a signal the firmware does not measure
+    unmeasured: Mapping[str, str] = field(default_factory=dict)
+
+    def operating_point_for(self, plant: Mapping[str, Any]) -> tuple[float, float] | None:
+        """``(u_op, y_op)`` of SET_CONTROLLER for a run with these plant settings, None for
+        a plant in absolute variables."""
+        y_op = self.y_operating_point
+        if self.y_operating_param and self.y_operating_param in plant:
+            y_op = float(plant[self.y_operating_param])
+        if self.u_operating_point or y_op:
+            return self.u_operating_point, y_op
+        return None
 
     @property
     def operating_point(self) -> tuple[float, float] | None:
-        """``(u_op, y_op)`` of SET_CONTROLLER, None for a plant in absolute variables."""
-        if self.u_operating_point or self.y_operating_point:
-            return self.u_operating_point, self.y_operating_point
-        return None
+        """``(u_op, y_op)`` at the default plant settings (:meth:`operating_point_for`)."""
+        return self.operating_point_for({})
 
     @property
     def n_signals(self) -> int:
@@ -193,10 +215,18 @@ KINDS: dict[str, PlantKind] = {
             "ja": "駆動電圧 u で動く台車 ẏ = k u (第 4/6 章、開ループの同定)",
             "en": "cart ẏ = k u driven by the voltage u (ch. 4/6, open-loop "
                   "identification)"}, signals=("y",), apparatus="cart"),
-    "tank": PlantKind("tank", "fig13.5", {"level_limits": True}, (-0.05, 0.2), 10.0, "m",
+    # ch. 13's loops measure y from the initial level h_init (0.05 m, a plant setting):
+    # the firmware subtracts it from the sensor's absolute level (SET_CONTROLLER's
+    # operating point); ch. 12's experiments are in absolute levels (no operating point)
+    "tank": PlantKind("tank", "fig13.5", {"level_limits": True}, (-0.01, 0.2), 10.0, "m",
                       "V", {
                           "ja": "水位制限のある積分型タンク (第 12/13 章)",
-                          "en": "integrating water tank with level limits (ch. 12/13)"}),
+                          "en": "integrating water tank with level limits (ch. 12/13)"},
+                      y_operating_point=TANK_H_INIT, y_operating_param="h_init",
+                      homes_to_level=True, unmeasured={
+                          "fig12.5": "the level sensor's voltage x, which the calibration "
+                                     "(12.2) fits: the firmware reports the level already "
+                                     "through (12.2)"}),
     # ch. 14: the same tank with its orifice open, the scenarios in deviation variables
     # around the operating point u = 0.8 V, y(∞) = 0.07 m; the sensor reads the level
     # h = 0.07 + y, whose window is the tank's [−0.01, 0.2] m (H = 0.2); |v| ≤ 0.8 keeps
@@ -207,7 +237,10 @@ KINDS: dict[str, PlantKind] = {
             "ja": "流出孔のあるタンク (第 14 章、u = 0.8 V, y = 0.07 m からの偏差)",
             "en": "leaky water tank (ch. 14; deviations from u = 0.8 V, y = 0.07 m)"},
         apparatus="tank", max_run_s=3 * MAX_RUN_S, u_operating_point=TANK.u_op,
-        y_operating_point=TANK.h_op),
+        y_operating_point=TANK.h_op, homes_to_level=True, not_twinned={
+            "fig14.5": "its twin is the linear leaky tank (14.1) of ch. 14's loops; fig. "
+                       "14.5 simulates the Torricelli tank (12.5) its record is compared "
+                       "with: run it on the real tank"}),
     # the run stops where the lecture's does: θ beyond ±π/2 (fallen) or the cart at its rail
     "pendulum": PlantKind(
         "pendulum", "fig7.6", {}, (-RAIL_HALF_LENGTH, RAIL_HALF_LENGTH), 1.0, "m", "m/s", {
@@ -302,6 +335,10 @@ class VirtualPlant:
         self.realism = {**self.kind.realism, **(realism or {})}
         self.plant_values = resolve_plant(self.scenario, dict(self.realism))
         self.values = {p.name: p.value for p in self.scenario.params}
+        # what u = 0, y = 0 of the model stand for at the sensor and the actuator
+        self.u_op, self.y_op = self.kind.operating_point_for(self.plant_values) or (0.0, 0.0)
+        #: the absolute level a tank starts the next run at (None: the model's own x0)
+        self.home_level: float | None = None
         self.dt = 0.0
         self.x = np.zeros(0)
         self.configure(self.scenario.dt)
@@ -346,6 +383,8 @@ class VirtualPlant:
         """Back to the initial state (the operator homes the cart / refills the tank)."""
         p = self.model
         self.x = np.ascontiguousarray(np.array(p.x0, float, copy=True))
+        if self.kind.homes_to_level and self.home_level is not None:
+            self.x[0] = self.home_level - self.y_op  # the level above the operating point
         self.ua = np.zeros(p.nu)
         self.y = np.zeros(self.ny)
         self.ybuf = np.zeros(max(self.out_delay, 1))
@@ -374,9 +413,9 @@ class VirtualPlant:
         noise = np.zeros(self.ny)
         if self.rng is not None:
             noise = self.rng.standard_normal(self.ny) * self.noise_std
-        # the sensor reads the absolute value: y_op + the model's deviation (ch. 14)
-        if self.kind.y_operating_point:
-            ys[0] += self.kind.y_operating_point
+        # the sensor reads the absolute value: y_op + the model's deviation (ch. 13, 14)
+        if self.y_op:
+            ys[0] += self.y_op
         return [float(quantize(ys[i] + self.offset[i] + noise[i], self.quant[i]))
                 for i in range(n)]
 
@@ -384,7 +423,7 @@ class VirtualPlant:
         """Integrate over one Δt with the actuator value ``u`` held (the firmware's output,
         already delayed by its output delay line): the absolute actuator value, whose
         deviation from the operating point drives a model in deviation variables."""
-        self.ua[0] = u - self.kind.u_operating_point if self.kind.u_operating_point else u
+        self.ua[0] = u - self.u_op if self.u_op else u
         self.integrate(self.x, self.ua)
         stop = TRACK_END + _STOP_MARGIN
         if self.kind.name == "cart":  # mechanical end stops (x[0] is the position)

@@ -200,6 +200,9 @@ class Upload:
     #: SET_CONTROLLER's operating point (u_op, y_op) (0.4.1): the actuator gets u_op + u,
     #: the controller and the telemetry see y − y_op; None: absolute variables
     operating_point: tuple[float, float] | None = None
+    #: the absolute level a tank must start the run at (the scenario's initial state: the
+    #: operator fills or drains it first; a virtual tank starts there); None: not a tank
+    initial_level: float | None = None
 
     @property
     def max_samples(self) -> int:
@@ -218,6 +221,7 @@ class Upload:
             "cascade": list(self.cascade) if self.cascade else None,
             "operating_point": (None if self.operating_point is None else
                                 {"u": self.operating_point[0], "y": self.operating_point[1]}),
+            "initial_level": self.initial_level,
             "output_delay_samples": self.output_delay,
             "reference": ref,
             "limits": encoding.clean(self.limits),
@@ -289,7 +293,8 @@ def reference_generator(spec: ReferenceSpec | None, ref: np.ndarray, dt: float
     """
     ref = np.asarray(ref, float)
     if ref.ndim == 2:
-        if ref.shape[1] != 1:
+        # a further column that stays 0 (a tank's inflow q_d) asks the device for nothing
+        if ref.shape[1] != 1 and np.any(ref[:, 1:] != 0.0):
             raise UploadError(f"the scenario has {ref.shape[1]} references; the firmware "
                               "generates one")
         ref = ref[:, 0]
@@ -321,14 +326,18 @@ def cascade_default(scenario: Scenario, virtual_kind: str | None) -> bool:
 
 
 def default_limits(scenario: Scenario, cascade: bool,
-                   hello: pr.HelloReply | None = None) -> dict[str, float]:
+                   hello: pr.HelloReply | None = None, absolute: bool = False
+                   ) -> dict[str, float]:
     """SET_LIMITS of the scenario's plant kind (:data:`hardware.plants.KINDS`), narrowed
-    to the ceilings of ``hello`` (the defaults never exceed what the device allows)."""
+    to the ceilings of ``hello`` (the defaults never exceed what the device allows).
+    ``absolute``: a run without the kind's operating point (fig. 14.5's absolute pump
+    voltage), whose output may reach the whole ceiling ``|u_op| + u_max``."""
     lim = dict(DEFAULT_LIMITS)
     pk = KINDS.get(PLANT_KINDS.get(scenario.plant, ""))
     if pk is not None:
+        u_max = pk.ceilings.u_max if absolute else pk.u_max
         lim.update(y_min=pk.y_window[0], y_max=pk.y_window[1],
-                   u_max=CASCADE_U_MAX if cascade else pk.u_max)
+                   u_max=CASCADE_U_MAX if cascade else u_max)
     if hello is not None:
         lim["u_max"] = min(lim["u_max"], hello.u_max_ceiling)
         lim["y_min"], lim["y_max"] = _narrow((lim["y_min"], lim["y_max"]),
@@ -348,6 +357,15 @@ def _input_goes_negative(setup: Setup, dt: float, u_op: float = 0.0) -> float | 
     u = np.asarray(sim.u_applied, float)
     low = u_op + (float(np.nanmin(u[:, 0] if u.ndim == 2 else u)) if u.size else 0.0)
     return low if low < 0.0 else None
+
+
+def _initial_level(setup: Setup, operating_point: tuple[float, float] | None) -> float:
+    """The absolute level the run's scenario starts from: its plant's first output at
+    ``x0`` (a deviation from ``y_op`` when the run has an operating point)."""
+    p = setup.plant
+    y = np.zeros(p.ny)
+    p.output(np.asarray(p.x0, float), np.zeros(p.nu), np.asarray(p.p, float), y)
+    return float(y[0]) + (operating_point[1] if operating_point else 0.0)
 
 
 def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, Any],
@@ -382,22 +400,20 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
                           f"{wired or '(none)'!r}): flash the sketch built for its apparatus "
                           f"(hardware/README.md); {sc.id} runs on the "
                           f"{kind.apparatus_name!r} ({kind.description['en']})")
-    # a scenario in the kind's deviation variables (ch. 14's loops around u = 0.8 V,
-    # y = 0.07 m): the firmware adds the operating point (SET_CONTROLLER, 0.4.1); fig. 14.5
-    # draws the same tank in absolute variables (its input is u, not the deviation v)
+    if sc.id in kind.unmeasured:
+        raise UploadError(f"{sc.id} needs {kind.unmeasured[sc.id]}")
+    # a scenario in the kind's deviation variables (ch. 13's loops from h_init, ch. 14's
+    # around u = 0.8 V, y = 0.07 m): the firmware subtracts y_op from the sensor and adds
+    # u_op to the output (SET_CONTROLLER, 0.4.1). Figs. 12.6 and 14.5 draw the same tank
+    # in absolute variables (their input is u, not the deviation v): sent as they are
     operating_point = None
-    if kind.operating_point is not None:
-        if plant_and_actuator(sc) != plant_and_actuator(get_scenario(kind.scenario)):
-            raise UploadError(f"{sc.id} draws the {kind.apparatus_name!r} apparatus in "
-                              "absolute variables, its twin and its firmware upload work "
-                              "in deviations from the operating point "
-                              f"u = {kind.u_operating_point:g} {kind.unit_u}, "
-                              f"y = {kind.y_operating_point:g} {kind.unit_y}")
-        operating_point = kind.operating_point
-        if _firmware_release(hello.firmware) < (0, 4, 1):
-            raise UploadError(f"{sc.id} works in deviations from the operating point "
-                              f"u = {kind.u_operating_point:g} {kind.unit_u}; firmware "
-                              f"{hello.firmware!r} cannot add it to the output (0.4.1 can)")
+    if plant_and_actuator(sc) == plant_and_actuator(get_scenario(kind.scenario)):
+        operating_point = kind.operating_point_for(plant_values)
+    if operating_point is not None and _firmware_release(hello.firmware) < (0, 4, 1):
+        raise UploadError(f"{sc.id} works in deviations from the operating point "
+                          f"u = {operating_point[0]:g} {kind.unit_u}, y = "
+                          f"{operating_point[1]:g} {kind.unit_y}; firmware "
+                          f"{hello.firmware!r} cannot add it (0.4.1 can)")
     if wired not in ANY_APPARATUS and wired != kind.apparatus_name:
         raise UploadError(f"this device is wired to the {wired!r} apparatus; {sc.id} runs on "
                           f"the {kind.apparatus_name!r} ({kind.description['en']})")
@@ -434,7 +450,8 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
         if "F_v" not in values or "K_a" not in setup.design.gains:
             raise UploadError(f"{sc.id} has no fig. 4.11 velocity loop (F_v, K_a) to cascade")
         casc = (float(values["F_v"]), float(setup.design.gains["K_a"]))
-    lim = check_limits(limits, hello, default_limits(sc, casc is not None, hello),
+    absolute = operating_point is None and kind.operating_point is not None
+    lim = check_limits(limits, hello, default_limits(sc, casc is not None, hello, absolute),
                        operating_point[0] if operating_point else 0.0)
     # the first window is y_min/y_max (overridable); the kind's others follow, one per
     # signal, within the device's ceiling windows
@@ -464,7 +481,9 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
                   reference, lim, n, {**signal_map, "u": u_signal, "r": r_signal},
                   n_delay, n_y, windows, operating_point=operating_point,
-                  reference_cd=(0.0, setup.reference_spec.d))
+                  reference_cd=(0.0, setup.reference_spec.d),
+                  initial_level=_initial_level(setup, operating_point) if kind.homes_to_level
+                  else None)
 
 
 def runs_experiment(scenario_id: str) -> bool:
@@ -541,11 +560,17 @@ def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[st
     if virtual_kind is not None:
         vk = KINDS[virtual_kind]
         vsc = get_scenario(vk.scenario)
+        # the twin's plant: the same apparatus, in deviation variables (its scenario's
+        # input) or, for a twin that homes to a level, in absolute ones (figs. 12.6, 14.5)
         same = (SAME_PLANT[sc.plant][0] == vsc.plant if sc.plant in SAME_PLANT
-                else (sc.plant, sc.input_signal) == (vsc.plant, vsc.input_signal))
+                else sc.plant == vsc.plant and (vk.homes_to_level
+                                                or sc.input_signal == vsc.input_signal))
         if not same:
             raise UploadError(f"this virtual device simulates {vk.description['en']}; "
                               f"scenario {sc.id} is for the plant {sc.plant!r}")
+        if sc.id in vk.not_twinned:
+            raise UploadError(f"virtual:{virtual_kind} cannot run {sc.id}: "
+                              f"{vk.not_twinned[sc.id]}")
         plant = {**vk.realism, **(virtual_realism or {}), **(plant or {})}
     elif plant is None:
         plant = {"preset": "apparatus"} if "apparatus" in sc.presets else {}

@@ -297,6 +297,44 @@ def test_fig4_16_sine_sweep_measures_the_compensated_cart(client: TestClient) ->
         _disconnect(client, dev, lease)
 
 
+def test_tank_in_deviations_and_in_absolute_levels(client: TestClient) -> None:
+    """``virtual:tank``'s sensor reads the absolute level, as a real tank's (12.2). Ch. 13's
+    loops measure y from h_init = 0.05 m: the firmware subtracts it (SET_CONTROLLER's
+    operating point) and the recording is the simulation. Fig. 12.6 is in absolute levels
+    (no operating point): the tank, homed to the scenario's y(0) = 0.03 m as an operator
+    would fill it, rises under u = 0.8 V as simulated."""
+    dev, lease = _connect(client, port="virtual:tank")
+    try:
+        run = _run(client, dev, lease, duration=60.0, scenario="fig13.5")
+        meta = _wait(lambda: _ended(client, run), timeout=60)
+        assert meta["status"] == "completed", (meta["end_reason"], meta.get("message"))
+        assert meta["operating_point"] == {"u": 0.0, "y": 0.05}
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=10000").json()
+        _assert_recorded_is_simulated(detail, {"y": "y"})
+        # the pump's deviation is the controller's v delayed by the dead time L (N samples)
+        n = meta["output_delay_samples"]
+        sim = detail["simulation"]
+        v_sim = np.interp(detail["t"], sim["t"], sim["signals"]["v"])
+        np.testing.assert_allclose(np.asarray(detail["signals"]["u"])[n:], v_sim[:len(v_sim) - n],
+                                   atol=2e-6)
+        assert max(detail["signals"]["y"]) > 0.04  # the step r_f = 0.06 m above h_init
+        plant = _svc(client).devices[dev].virtual.plant
+        assert plant.measure() == pytest.approx(0.05 + plant.position(), abs=1e-12)
+
+        run = _run(client, dev, lease, duration=30.0, scenario="fig12.6",
+                   params={"h_start": 0.03})
+        meta = _wait(lambda: _ended(client, run), timeout=60)
+        assert meta["status"] == "completed", (meta["end_reason"], meta.get("message"))
+        assert meta["operating_point"] is None and meta["initial_level"] == 0.03
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=10000").json()
+        _assert_recorded_is_simulated(detail, {"y": "y", "u": "u"})
+        y = np.asarray(detail["signals"]["y"])
+        assert y[0] == pytest.approx(0.03, abs=1e-6)
+        assert y[-1] == pytest.approx(0.03 + 0.0012 * 0.8 * 30.0, abs=1e-5)  # (12.3)
+    finally:
+        _disconnect(client, dev, lease)
+
+
 def test_leaky_tank_around_its_operating_point(client: TestClient) -> None:
     """Ch. 14 (fig. 14.6, Δt = 1 s, L = 50 s) on ``virtual:tank_leaky``, whose sensor reads
     the absolute level and whose pump takes the absolute voltage, as a real tank's: the

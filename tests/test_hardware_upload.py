@@ -63,6 +63,9 @@ RUNNABLE = {
 #: scenarios that run on their virtual twin only (none since firmware 0.4.1 adds ch. 14's
 #: operating point on the device)
 VIRTUAL_ONLY: set[str] = set()
+#: scenarios a real apparatus runs that no virtual twin stands in for (fig. 14.5: the twin
+#: is ch. 14's linear tank; the figure simulates Torricelli's)
+REAL_ONLY = {"fig14.5"}
 
 
 #: the open-loop card (the identification runs, protocol v4): its
@@ -120,7 +123,11 @@ def test_reference_generators() -> None:
     with pytest.raises(UploadError, match="differs from the square it declares"):
         reference_generator(ReferenceSpec("square", 0.02, 0.25), np.zeros_like(t), 0.01)
     with pytest.raises(UploadError, match="2 references"):
-        reference_generator(ReferenceSpec("constant", 0.0), np.zeros((len(t), 2)), 0.01)
+        reference_generator(ReferenceSpec("constant", 0.0), np.ones((len(t), 2)), 0.01)
+    # a second column that stays 0 (a tank's inflow q_d) is no second reference
+    two = np.column_stack([np.full(len(t), 0.8), np.zeros(len(t))])
+    assert reference_generator(ReferenceSpec("constant", 0.8), two, 0.01) == (
+        pr.Ref.CONSTANT, 0.8, 0.0)
     with pytest.raises(ValueError):
         ReferenceSpec("ramp", 1.0)
     with pytest.raises(ValueError, match="b > 0 and d >= 0"):
@@ -239,7 +246,7 @@ def test_ch14_runs_on_the_leaky_tank() -> None:
         assert runnable(sid) is None
         # an older firmware would give the pump v itself: refused, saying why
         old = dataclasses.replace(board_hello("tank"), firmware="control-lab-fw 0.4.0")
-        with pytest.raises(UploadError, match="cannot add it to the output"):
+        with pytest.raises(UploadError, match=r"cannot add it \(0\.4\.1 can\)"):
             build_upload(sid, None, None, None, old, virtual_kind=None)
     # a unipolar pump around the operating point: a deviation v ≥ −0.8 V is a pump voltage
     # ≥ 0 (r_f = −0.01 m: v down to −0.134 V), the pump only refuses what 0.8 + v < 0 needs
@@ -251,12 +258,40 @@ def test_ch14_runs_on_the_leaky_tank() -> None:
     with pytest.raises(UploadError, match="goes down to -0.005997"):
         build_upload("fig14.6", {"r_f": -0.06, "v_max": 1.2}, {}, None, pump,
                      virtual_kind=None, limits={"u_max": 1.2})
-    # the closed tank's loops (ch. 13) are absolute: no operating point
+    # the closed tank's loops (ch. 13) measure y from the initial level h_init (a plant
+    # setting, 0.05 m), the sensor the absolute level (12.2): the firmware subtracts it
     up = build_upload("fig13.10", None, None, None, board_hello("tank"), virtual_kind=None)
-    assert up.operating_point is None and up.meta()["operating_point"] is None
+    assert up.operating_point == (0.0, 0.05) and up.initial_level == 0.05
+    assert up.windows == [(-0.01, 0.2)]  # the absolute level in the tank (H = 0.2 m)
+    up = build_upload("fig13.10", None, {"h_init": 0.08}, None, board_hello("tank"),
+                      virtual_kind=None)
+    assert up.operating_point == (0.0, 0.08) and up.initial_level == 0.08
     payload = pr.set_controller(1, 1000, [1.0], operating_point=(0.8, 0.07))
     assert payload[1] == pr.FLAG_OPERATING_POINT and payload[-16:] == struct.pack(
         "<2d", 0.8, 0.07)
+
+
+def test_tank_experiments_in_absolute_levels() -> None:
+    """Figs. 12.6 and 14.5 (issue 15 item 8) draw the tank in absolute variables: the pump
+    voltage u and the level as the sensor reads it (12.2). They run without an operating
+    point (the firmware passes both through), the open-loop card holding u, and start at
+    the level their scenario starts from (fig. 12.6: 0.045 m; fig. 14.5: the equilibrium
+    of u = 0.8 V), which a virtual tank homes to."""
+    up = build_upload("fig12.6", None, None, None, board_hello("tank"), virtual_kind=None)
+    assert (up.controller, up.operating_point, up.reference) == (
+        "open_loop", None, (pr.Ref.CONSTANT, 0.8, 0.0))
+    assert up.initial_level == pytest.approx(0.045) and up.n_samples == 1201
+    virtual = build_upload("fig12.6", {"h_start": 0.03}, None, None, virtual_hello("tank"),
+                           virtual_kind="tank")
+    assert virtual.initial_level == pytest.approx(0.03)
+    step = build_upload("fig14.5", None, None, None, board_hello("tank"), virtual_kind=None)
+    assert step.operating_point is None and step.reference == (pr.Ref.CONSTANT, 0.8 + 0.15, 0.0)
+    # the absolute pump voltage may reach the apparatus's whole 0.8 + 0.8 V
+    assert step.limits["u_max"] == 1.6
+    assert step.initial_level == pytest.approx(0.07, abs=1e-9)  # fig. 14.5's equilibrium
+    with pytest.raises(UploadError, match="Torricelli tank"):
+        build_upload("fig14.5", None, None, None, virtual_hello("tank_leaky"),
+                     virtual_kind="tank_leaky")
 
 
 def test_limits_are_finite_and_within_the_ceilings() -> None:
@@ -331,7 +366,7 @@ def test_apparatus_and_polarity_refusals() -> None:
 
 def test_refusals() -> None:
     hello = firmware_hello()
-    with pytest.raises(UploadError, match="pass_step|2 references"):
+    with pytest.raises(UploadError, match="needs the level sensor's voltage x"):
         build_upload("fig12.5", None, None, None, board_hello("tank"), virtual_kind=None)
     with pytest.raises(UploadError, match="frequency-response"):  # no experiment declared
         build_upload("smc-fig6", None, None, None, hello, virtual_kind=None)
@@ -370,7 +405,8 @@ def test_support_of_every_scenario() -> None:
     for sc in list_scenarios():
         real, kinds = support(sc.id)
         # every runnable scenario has its virtual twin and runs on its real apparatus
-        assert real == (bool(kinds) and sc.id not in VIRTUAL_ONLY), sc.id
+        assert real == (bool(kinds) and sc.id not in VIRTUAL_ONLY or sc.id in REAL_ONLY), \
+            sc.id
         if kinds and not _open_loop(sc.id):
             got[sc.id] = kinds
     assert got == RUNNABLE

@@ -18,7 +18,7 @@ from ..labels import design, hidden, relabel
 from ..params import Param, Text
 from ..plants import tank
 from ..plants.base import NOISE_SEED, Sensor, realism_param
-from ..references import times
+from ..references import ReferenceSpec, times
 from .base import Fact, PresetNote, Scenario, Setup, Signal, float_param
 
 DT = 0.1  # s; ch. 12 states no sample period: ASSUMED the 0.1 s of ch. 13
@@ -232,7 +232,8 @@ def _build_12_6(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
                       dead_zone_V=plant["dead_zone"], compensation_V=plant["dz_compensation"],
                       sensor_voltage_output=True)
     t = times(duration, dt)
-    ref = np.column_stack([np.full(len(t), u0), np.zeros(len(t))])
+    spec = ReferenceSpec("constant", u0)  # fig. 12.6's u(t) = 0.8 V; no inflow q_d
+    ref = np.column_stack([spec.samples(t), np.zeros(len(t))])
     sensor = _sensor(plant)
     ctrl = feedforward.controller()
     sim = simulate(model, ctrl, ref, dt, sensor=sensor)
@@ -247,7 +248,7 @@ def _build_12_6(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
         return {"y": _lecture_level(s.y_meas[:, 1]), "y_true": s.y[:, 0],
                 "y_model": float(y_meas[0]) + k_id * u0 * s.t, "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals, sensor, sim=sim)
+    return Setup(model, ctrl, ref, design, signals, sensor, sim=sim, reference_spec=spec)
 
 
 FIG_12_6 = Scenario(

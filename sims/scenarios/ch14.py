@@ -22,7 +22,7 @@ from ..messages import Message, design_notes, from_english, message
 from ..params import Param, Text
 from ..plants import tank
 from ..plants.base import NOISE_SEED, PlantModel
-from ..references import times
+from ..references import ReferenceSpec, times
 from .base import (
     Criterion,
     Fact,
@@ -140,7 +140,8 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     model = tank.tank(tank.MODE_TORRICELLI, values["k"], h_op=0.0, x0=h_start, u_op=0.0, f=f,
                       height=plant["height"], limits=plant["level_limits"])
     t = times(duration, dt)
-    ref = np.column_stack([np.full(len(t), u0 + du), np.zeros(len(t))])
+    spec = ReferenceSpec("constant", u0 + du)  # the step from the equilibrium at u0
+    ref = np.column_stack([spec.samples(t), np.zeros(len(t))])
     ctrl = feedforward.controller()
     sim = simulate(model, ctrl, ref, dt)
     y = sim.y[:, 0]
@@ -174,7 +175,7 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
                 "y_lin": h_start + k_lin * du * (1.0 - np.exp(-s.t / T_lin)),  # (14.1)
                 "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals, sim=sim)
+    return Setup(model, ctrl, ref, design, signals, sim=sim, reference_spec=spec)
 
 
 FIG_14_5 = Scenario(

@@ -708,6 +708,10 @@ class DeviceSession:
             kind, a, b = upload.reference
             await self.command(pr.Msg.SET_REFERENCE,
                                pr.set_reference(kind, a, b, *upload.reference_cd))
+            if self.virtual is not None and upload.initial_level is not None:
+                # the operator's part on a real tank: fill or drain it to where the run's
+                # scenario starts (the twin homes there at START)
+                self.virtual.plant.home_level = upload.initial_level
             run_id = uuid.uuid4().hex[:16]
             meta = {**upload.meta(), "speed": self.speed, "plant_kind": self.kind,
                     "virtual_realism": self.realism,
