@@ -190,5 +190,12 @@ $(BUILD)/test_sketch: $(SKETCH_TEST) $(SHIM_SRC) $(wildcard shim/*.h shim/*.hpp)
                       $(wildcard firmware/control_lab/*.ino) $(CORE_SRC) $(CORE_HDR) | $(BUILD)
 	$(CXX) $(CXXFLAGS) $(SKETCH_INC) -o $@ $(SKETCH_TEST) $(SHIM_SRC) $(CORE_SRC)
 
-sketch-check: $(BUILD)/test_sketch
+# the tank rig too: its read_sensors() reports two signals (the level and x = A0/500)
+$(BUILD)/test_sketch_tank: $(SKETCH_TEST) $(SHIM_SRC) $(wildcard shim/*.h shim/*.hpp) \
+                           $(wildcard firmware/control_lab/*.ino) $(CORE_SRC) $(CORE_HDR) | $(BUILD)
+	$(CXX) $(CXXFLAGS) -DCONTROL_LAB_RIG=kTank $(SKETCH_INC) -o $@ $(SKETCH_TEST) $(SHIM_SRC) \
+	  $(CORE_SRC)
+
+sketch-check: $(BUILD)/test_sketch $(BUILD)/test_sketch_tank
 	./$(BUILD)/test_sketch
+	./$(BUILD)/test_sketch_tank

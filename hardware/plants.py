@@ -89,6 +89,7 @@ from sims.plants import rotary_pendulum as rotary_plant
 from sims.plants.ball_beam import BALL_OFF_BEAM, BEAM_STOP
 from sims.plants.pendulum import FALLEN_ANGLE, RAIL_HALF_LENGTH
 from sims.plants.tank import TankParams
+from sims.plants.tank import sensor_voltage as level_sensor_voltage
 from sims.plants.two_wheel import TRAVEL_LIMIT
 from sims.runner import resolve_plant
 from sims.scenarios import get_scenario
@@ -138,8 +139,6 @@ class PlantKind:
     #: scenarios of this apparatus the twin cannot stand in for, and why (the record
     #: would not be the scenario's)
     not_twinned: Mapping[str, str] = field(default_factory=dict)
-    #: scenarios of this apparatus that need a signal the firmware does not measure
-    unmeasured: Mapping[str, str] = field(default_factory=dict)
 
     def operating_point_for(self, plant: Mapping[str, Any]) -> tuple[float, float] | None:
         """``(u_op, y_op)`` of SET_CONTROLLER for a run with these plant settings, None for
@@ -222,11 +221,8 @@ KINDS: dict[str, PlantKind] = {
                       "V", {
                           "ja": "水位制限のある積分型タンク (第 12/13 章)",
                           "en": "integrating water tank with level limits (ch. 12/13)"},
-                      y_operating_point=TANK_H_INIT, y_operating_param="h_init",
-                      homes_to_level=True, unmeasured={
-                          "fig12.5": "the level sensor's voltage x, which the calibration "
-                                     "(12.2) fits: the firmware reports the level already "
-                                     "through (12.2)"}),
+                      signals=("y", "x"), y_operating_point=TANK_H_INIT,
+                      y_operating_param="h_init", homes_to_level=True),
     # ch. 14: the same tank with its orifice open, the scenarios in deviation variables
     # around the operating point u = 0.8 V, y(∞) = 0.07 m; the sensor reads the level
     # h = 0.07 + y, whose window is the tank's [−0.01, 0.2] m (H = 0.2); |v| ≤ 0.8 keeps
@@ -403,7 +399,7 @@ class VirtualPlant:
     def measure_all(self) -> list[float]:
         """Every sensor reading of the kind's measured signals at the current sample."""
         self.model.output(self.x, self.ua, self.pp, self.y)
-        n = self.kind.n_signals
+        n = min(self.kind.n_signals, self.ny)
         ys = [float(v) for v in self.y[:n]]
         if self.out_delay > 0:  # single-output kinds only (a measured dead time)
             old = float(self.ybuf[self.yi])
@@ -416,8 +412,11 @@ class VirtualPlant:
         # the sensor reads the absolute value: y_op + the model's deviation (ch. 13, 14)
         if self.y_op:
             ys[0] += self.y_op
-        return [float(quantize(ys[i] + self.offset[i] + noise[i], self.quant[i]))
-                for i in range(n)]
+        out = [float(quantize(ys[i] + self.offset[i] + noise[i], self.quant[i]))
+               for i in range(n)]
+        if self.kind.signals == ("y", "x"):  # the tank's raw reading x = A0/500 (fig. 12.4)
+            out.append(float(level_sensor_voltage(out[0])[0]))  # the inverse of (12.2)
+        return out
 
     def advance(self, u: float) -> None:
         """Integrate over one Δt with the actuator value ``u`` held (the firmware's output,

@@ -31,7 +31,7 @@ WATCHDOG_MIN_MS, WATCHDOG_MAX_MS, WATCHDOG_DEFAULT_MS = 100, 1000, 200
 BIPOLAR, UNIPOLAR = 0, 1
 #: measured signals per TELEMETRY sample (HELLO_REPLY max_signals)
 MAX_SIGNALS = 4
-FIRMWARE_VERSION = "control-lab-fw 0.4.1"  # 0.4.1: the operating point
+FIRMWARE_VERSION = "control-lab-fw 0.4.2"  # 0.4.1: the operating point; 0.4.2: open-loop n_y
 #: TELEMETRY header: seq:u32 first_sample:u32 n:u8 n_y:u8
 TELEMETRY_HEADER = 10
 

@@ -400,8 +400,6 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
                           f"{wired or '(none)'!r}): flash the sketch built for its apparatus "
                           f"(hardware/README.md); {sc.id} runs on the "
                           f"{kind.apparatus_name!r} ({kind.description['en']})")
-    if sc.id in kind.unmeasured:
-        raise UploadError(f"{sc.id} needs {kind.unmeasured[sc.id]}")
     # a scenario in the kind's deviation variables (ch. 13's loops from h_init, ch. 14's
     # around u = 0.8 V, y = 0.07 m): the firmware subtracts y_op from the sensor and adds
     # u_op to the output (SET_CONTROLLER, 0.4.1). Figs. 12.6 and 14.5 draw the same tank
@@ -422,6 +420,15 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
         raise UploadError(f"{sc.id} feeds back {n_y} signals at these parameters; "
                           f"the {kind.apparatus_name!r} apparatus measures {kind.n_signals} "
                           f"({', '.join(kind.signals or (sc.output_signal,))})")
+    # further measured signals the scenario draws are recorded too (fig. 12.5: the tank's
+    # raw reading x beside the level), though the controller does not use them
+    drawn = {sig.name for sig in sc.signals}
+    read = n_y
+    n_y = max([n_y, *(i + 1 for i, name in enumerate(kind.signals or ()) if name in drawn)])
+    if n_y > read and _firmware_release(hello.firmware) < (0, 4, 2):
+        raise UploadError(f"{sc.id} records {n_y} signals ({', '.join(kind.signals or ())}); "
+                          f"firmware {hello.firmware!r} records only those its controller "
+                          "reads (0.4.2 records more)")
     if n_y > hello.sensors or n_y > hello.max_signals:
         raise UploadError(f"{sc.id} measures {n_y} signals; the device's apparatus "
                           f"{wired or '?'!r} has {hello.sensors} sensor(s)")

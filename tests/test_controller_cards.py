@@ -192,16 +192,14 @@ def test_every_closed_loop_step_has_a_card() -> None:
     assert {"fig1.2", "fig1.4", "fig4.7", "fig6.4", "fig12.5", "fig14.5"} <= open_loop
     for sid, kind in (("fig1.2", "rc1"), ("fig1.4", "rc2"), ("fig4.7", "cart_drive"),
                       ("fig6.4", "cart_drive"), ("fig4.12", "cart"), ("fig4.14", "cart"),
-                      ("fig12.6", "tank")):
+                      ("fig12.5", "tank"), ("fig12.6", "tank")):
         assert support(sid) == (True, [kind]), (sid, runnable(sid))
     # fig. 14.5 on the real tank only (its twin is the linear tank, it draws Torricelli's)
     assert support("fig14.5") == (True, [])
-    # not yet, each with its reason: the calibration's raw sensor voltage (fig12.5), the
-    # rotary pendulum's identification inputs (no SET_REFERENCE shape)
+    # not yet, with its reason: the rotary pendulum's identification inputs (paper 000's
+    # §4, no SET_REFERENCE shape)
     later = {sid for sid in open_loop if runnable(sid) is not None}
-    assert later <= {"fig12.5", "parallel-fig6", "parallel-fig7", "parallel-fig8",
-                     "parallel-fig9"}, later
-    assert "voltage x" in runnable("fig12.5")
+    assert later <= {"parallel-fig6", "parallel-fig7", "parallel-fig8", "parallel-fig9"}, later
     for sid in sorted(STATE_FEEDBACK_SCENARIOS.union(*CRANE_SCENARIOS.values())):
         if sid in DEVICE_PARAMS:  # the default feeds back what no sensor measures
             assert "feeds back 4 signals" in runnable(sid), sid

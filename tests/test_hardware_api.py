@@ -331,6 +331,20 @@ def test_tank_in_deviations_and_in_absolute_levels(client: TestClient) -> None:
         y = np.asarray(detail["signals"]["y"])
         assert y[0] == pytest.approx(0.03, abs=1e-6)
         assert y[-1] == pytest.approx(0.03 + 0.0012 * 0.8 * 30.0, abs=1e-5)  # (12.3)
+
+        # fig. 12.5's calibration: drained from h_0 = 0.169 m, the raw reading x = A0/500
+        # recorded beside the level, as the sketch's tank rig sends both (12.2)
+        run = _run(client, dev, lease, duration=30.0, scenario="fig12.5")
+        meta = _wait(lambda: _ended(client, run), timeout=60)
+        assert meta["status"] == "completed", (meta["end_reason"], meta.get("message"))
+        assert meta["n_y"] == 2 and meta["initial_level"] == 0.169
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=10000").json()
+        assert detail["signal_map"]["y1"] == "x"
+        _assert_recorded_is_simulated(detail, {"y": "y", "y1": "x", "u": "u"})
+        x, y = np.asarray(detail["signals"]["y1"]), np.asarray(detail["signals"]["y"])
+        np.testing.assert_allclose(0.160 + x * (0.369 + x * (-0.664 + x * 0.190)), y,
+                                   atol=1e-6)  # (12.2) maps the one to the other
+        assert y[0] == pytest.approx(0.169, abs=1e-6) and y[-1] < 0.15
     finally:
         _disconnect(client, dev, lease)
 

@@ -38,6 +38,7 @@ def test_make_hardware_test() -> None:
                            "sketch-check"], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-4000:]
     assert "0 failures" in proc.stdout
+    assert proc.stdout.count("checks, 0 failed") == 2  # the cart rig and the tank rig
 
 
 @pytest.mark.parametrize("case", mv.CASES, ids=[c.name for c in mv.CASES])
@@ -119,7 +120,7 @@ def test_python_parser_counts_what_it_drops_like_the_firmware() -> None:
 def test_python_codec_roundtrip() -> None:
     """COBS/CRC of the host codec, including resync after garbage."""
     assert pr.crc16(b"123456789") == 0x29B1
-    assert pr.PROTOCOL_VERSION == 4 and pr.FIRMWARE_VERSION == "control-lab-fw 0.4.1"
+    assert pr.PROTOCOL_VERSION == 4 and pr.FIRMWARE_VERSION == "control-lab-fw 0.4.2"
     assert (pr.DT_MIN_US, pr.DT_MAX_US) == (500, 1_000_000)
     assert (pr.Ref.SWEEP, pr.Nak.ESTOP_ACTIVE) == (4, 17)
     assert pr.encode_frame(pr.Msg.HELLO, 1, pr.hello()) == bytes.fromhex("06010104198800")

@@ -272,7 +272,7 @@ def test_ch14_runs_on_the_leaky_tank() -> None:
 
 
 def test_tank_experiments_in_absolute_levels() -> None:
-    """Figs. 12.6 and 14.5 (issue 15 item 8) draw the tank in absolute variables: the pump
+    """Figs. 12.5, 12.6 and 14.5 (issue 15 item 8) draw the tank in absolute variables: the pump
     voltage u and the level as the sensor reads it (12.2). They run without an operating
     point (the firmware passes both through), the open-loop card holding u, and start at
     the level their scenario starts from (fig. 12.6: 0.045 m; fig. 14.5: the equilibrium
@@ -284,6 +284,15 @@ def test_tank_experiments_in_absolute_levels() -> None:
     virtual = build_upload("fig12.6", {"h_start": 0.03}, None, None, virtual_hello("tank"),
                            virtual_kind="tank")
     assert virtual.initial_level == pytest.approx(0.03)
+    # fig. 12.5's calibration drains the tank at a constant rate from h_0 = 0.169 m and
+    # records the sensor's raw reading x = A0/500 beside the level (the tank's 2nd sensor)
+    cal = build_upload("fig12.5", None, None, None, board_hello("tank"), virtual_kind=None)
+    assert cal.n_y == 2 and cal.signal_map == {"y": "y", "y1": "x", "u": "u", "r": "u"}
+    assert cal.reference[0] == pr.Ref.CONSTANT and cal.reference[1] < 0.0  # draining
+    assert cal.initial_level == pytest.approx(0.169) and cal.operating_point is None
+    # the loops of ch. 13 feed back and record the level only
+    assert build_upload("fig13.5", None, None, None, board_hello("tank"),
+                        virtual_kind=None).n_y == 1
     step = build_upload("fig14.5", None, None, None, board_hello("tank"), virtual_kind=None)
     assert step.operating_point is None and step.reference == (pr.Ref.CONSTANT, 0.8 + 0.15, 0.0)
     # the absolute pump voltage may reach the apparatus's whole 0.8 + 0.8 V
@@ -366,8 +375,11 @@ def test_apparatus_and_polarity_refusals() -> None:
 
 def test_refusals() -> None:
     hello = firmware_hello()
-    with pytest.raises(UploadError, match="needs the level sensor's voltage x"):
-        build_upload("fig12.5", None, None, None, board_hello("tank"), virtual_kind=None)
+    # a tank board flashed before its sketch reported x = A0/500 (one sensor): no fig. 12.5
+    one_sensor = dataclasses.replace(board_hello("tank"), sensors=1)
+    with pytest.raises(UploadError, match="fig12.5 measures 2 signals; the device's "
+                                          "apparatus 'tank' has 1 sensor"):
+        build_upload("fig12.5", None, None, None, one_sensor, virtual_kind=None)
     with pytest.raises(UploadError, match="frequency-response"):  # no experiment declared
         build_upload("smc-fig6", None, None, None, hello, virtual_kind=None)
     v3_range = dataclasses.replace(virtual_hello("tank_leaky"), dt_max_us=100_000)
@@ -416,7 +428,7 @@ def test_scenario_list_says_which_devices_run_it(client: TestClient) -> None:
     items = {s["id"]: s for s in client.get("/api/scenarios").json()}
     assert items["fig6.5"]["hardware"] == {"runnable": True,
                                            "virtual": ["virtual:cart_delay"]}
-    assert items["fig12.5"]["hardware"] == {"runnable": False, "virtual": []}
+    assert items["parallel-fig6"]["hardware"] == {"runnable": False, "virtual": []}
     assert {k for k, s in items.items() if s["hardware"]["runnable"]
             and not _open_loop(k)} == set(RUNNABLE) - VIRTUAL_ONLY
     ports = {p["port"] for p in client.get("/api/hardware/ports").json()}

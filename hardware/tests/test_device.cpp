@@ -691,6 +691,23 @@ void test_protocol_v3() {
     h.send(kSetController, set_controller(kCtrlStateFeedback, 1000, kTwoSignalLaw, false, 0,
                                           0, 0, 2));
     CHECK(h.acked());
+    // 0.4.2: the open-loop card reads no signal: it records any n_y up to the sensors
+    h.send(kSetController, set_controller(kCtrlOpenLoop, 1000, {}, false, 0, 0, 0, 2));
+    CHECK(h.acked());
+    h.send(kSetController, set_controller(kCtrlOpenLoop, 1000, {}, false, 0, 0, 0, 0));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadSignals);
+  }
+  {
+    struct TankHost : Host {
+      TankHost() { dev.set_apparatus(Apparatus{"tank", 2}); }
+    } h;
+    h.send(kSetController, set_controller(kCtrlOpenLoop, 1000, {}, false, 0, 0, 0, 3));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadSignals);  // the tank has two sensors
+    h.send(kSetController, set_controller(kCtrlP, 1000, {2.0, 0.0, kInf, 0.001}, false, 0, 0,
+                                          0, 2));
+    CHECK_EQ(h.nak_reason(), NakReason::kBadSignals);  // a P loop reads one: exactly 1
+    h.send(kSetController, set_controller(kCtrlOpenLoop, 1000, {}, false, 0, 0, 0, 2));
+    CHECK(h.acked());
   }
   {
     struct CartHost : Host {
@@ -751,6 +768,43 @@ void test_protocol_v3() {
     CHECK(h.tick(0.0) == 0.0);  // one sensor only: the second is missing
     CHECK(h.dev.last_fault() == FaultCode::kSensor);
   }
+  // 0.4.2: the open-loop card (u = r) records two signals it does not read (fig. 12.5: the
+  // tank's level and its raw reading x), both in the telemetry, both windowed
+  {
+    MultiHost h;
+    h.send(kHello, {kProtocolVersion});
+    h.send(kSetController, set_controller(kCtrlOpenLoop, 1000, {}, false, 0, 0, 0, 2));
+    h.send(kSetLimits, set_limits(10, 0, {{-0.01, 0.2}, {0.0, 2.0}}, 200));
+    CHECK(h.acked());
+    h.send(kSetReference, set_reference(kRefConstant, -0.84, 0));
+    h.send(kArm);
+    h.send(kStart);
+    bool held = true;
+    for (int k = 0; k < 10; ++k)
+      held = held && h.tick2(0.169 - 0.001 * k, 0.5 + 0.01 * k) == -0.84;
+    CHECK(held);
+    const Frame* tf = nullptr;
+    for (const Frame& f : h.got)
+      if (f.type == kTelemetry) tf = &f;
+    CHECK(tf != nullptr);
+    if (tf) {
+      Reader rd(tf->payload, tf->len);
+      rd.u32(); rd.u32();
+      CHECK_EQ(rd.u8(), 10);
+      CHECK_EQ(rd.u8(), 2);
+      bool values = true;
+      for (int k = 0; k < 10; ++k) {
+        rd.u32();
+        const float y0 = rd.f32(), y1 = rd.f32(), v = rd.f32();
+        rd.f32(); rd.f32(); rd.u8();
+        values = values && y0 == float(0.169 - 0.001 * k) && y1 == float(0.5 + 0.01 * k) &&
+                 v == float(-0.84);
+      }
+      CHECK(values);
+    }
+    CHECK(h.tick2(0.1, 2.5) == 0.0);  // x beyond its window: the second signal is watched
+    CHECK(h.dev.last_fault() == FaultCode::kStateLimit);
+  }
 }
 
 namespace {
@@ -802,7 +856,7 @@ bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; 
 void test_protocol_v4() {
   // constants
   CHECK_EQ(kProtocolVersion, 4);
-  CHECK_EQ(std::string(kFirmwareVersion), std::string("control-lab-fw 0.4.1"));
+  CHECK_EQ(std::string(kFirmwareVersion), std::string("control-lab-fw 0.4.2"));
   CHECK_EQ(kDtMaxUs, 1000000u);
   CHECK_EQ(kWatchdogMinMs, 100u);
   CHECK_EQ(kWatchdogMaxMs, 1000u);
@@ -1139,7 +1193,7 @@ void test_protocol_v4() {
     Hello g = parse_hello(*h.reply(kHelloReply));
     CHECK(g.ok);
     CHECK_EQ(g.protocol, 4);
-    CHECK_EQ(g.fw, std::string("control-lab-fw 0.4.1"));
+    CHECK_EQ(g.fw, std::string("control-lab-fw 0.4.2"));
     CHECK_EQ(g.dt_min, kDtMinUs);
     CHECK_EQ(g.dt_max, 1000000u);
     CHECK_EQ(g.polarity, uint8_t(kPolarityBipolar));

@@ -88,7 +88,8 @@ def _build_12_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     model = tank.tank(tank.MODE_INTEGRATOR, k, x0=h0, height=plant["height"],
                       limits=plant["level_limits"], sensor_voltage_output=True)
     t = times(duration, dt)
-    ref = np.column_stack([np.full(len(t), u_drain), np.zeros(len(t))])
+    spec = ReferenceSpec("constant", u_drain)  # the pump drains at a constant rate; no q_d
+    ref = np.column_stack([spec.samples(t), np.zeros(len(t))])
     sensor = _sensor(plant)
     ctrl = feedforward.controller()
     sim = simulate(model, ctrl, ref, dt, sensor=sensor)
@@ -118,7 +119,7 @@ def _build_12_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
         return {"y": s.y[:, 0], "y_cal": fit(x_meas), "y_lecture": _lecture_level(x_meas),
                 "x": x_meas, "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals, sensor, sim=sim)
+    return Setup(model, ctrl, ref, design, signals, sensor, sim=sim, reference_spec=spec)
 
 
 FIG_12_5 = Scenario(

@@ -128,8 +128,9 @@ cl::Apparatus make_apparatus() {
       break;
     case Rig::kTank:  // ch. 12-14: level sensor (12.2) on A0, gear pump driver ±10 V: the
       // lecture's pump fills and drains the tank (12.2: 給排水), so bipolar with DIR; runs
-      // up to 3 h (ch. 14's longest scenario: 10 000 s)
-      a.name = "tank"; a.n_sensors = 1; a.polarity = cl::kPolarityBipolar;
+      // up to 3 h (ch. 14's longest scenario: 10 000 s). Sensors: the level and the raw
+      // reading x = A0/500 it is computed from (fig. 12.4's data, which (12.2) is fitted to)
+      a.name = "tank"; a.n_sensors = 2; a.polarity = cl::kPolarityBipolar;
       a.u_max = 10.0; a.u_fault = 10.0; a.max_run_s = 10800.0;
       a.n_windows = 1; a.y_min[0] = -0.05; a.y_max[0] = 0.2;  // level [m]
       break;
@@ -253,9 +254,12 @@ size_t read_sensors(double* s) {
       s[0] = cl::sensors::cart_position_m(encoder_counts());
       s[1] = cl::sensors::pendulum_angle_rad(angle_counts());
       return 2;
-    case Rig::kTank:  // y [m], (12.2)
-      s[0] = cl::sensors::tank_level_m(cl::sensors::a0_10bit_from_12bit(analogRead(kPinAnalog)));
-      return 1;
+    case Rig::kTank: {  // y [m] (12.2) and its x = A0/500 (fig. 12.4)
+      const double a0 = cl::sensors::a0_10bit_from_12bit(analogRead(kPinAnalog));
+      s[0] = cl::sensors::tank_level_m(a0);
+      s[1] = a0 / 500.0;
+      return 2;
+    }
     case Rig::kRc:  // y [V]
       s[0] = cl::sensors::adc_volts(analogRead(kPinAnalog), kAdcBits);
       return 1;

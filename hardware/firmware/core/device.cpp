@@ -241,10 +241,14 @@ void Device::on_set_controller(const Frame& f) {
   Validation v = validate_controller(id, dt_us, p, n);
   if (!v.ok()) return nak(f, v.reason, v.detail);
   // the apparatus must have the sensors the controller reads (a cart cannot run the
-  // pendulum's state feedback), and n_y must be what the params say
-  if (n_y == 0 || n_y > apparatus_.n_sensors || n_y != controller_signal_count(id, p, n))
+  // pendulum's state feedback), and n_y must be what the params say; the open-loop card
+  // reads none, so it records as many as there are (0.4.2: fig. 12.5's x beside the level)
+  const bool counted = id != kCtrlOpenLoop;
+  if (n_y == 0 || n_y > apparatus_.n_sensors ||
+      (counted && n_y != controller_signal_count(id, p, n)))
     return nak(f, NakReason::kBadSignals);
   ctrl_.configure(id, dt_us, p, n, cascade, F_v, K_a);
+  n_y_ = n_y;  // measured and recorded; the controller reads the first ctrl_.n_y()
   u_op_ = u_op;
   y_op_ = y_op;
   delay_.set_length(delay);  // validated above: always succeeds
@@ -437,7 +441,7 @@ double Device::tick(uint32_t now_us, const double* sensors, size_t n_sensors) {
   }
   const uint32_t quiet_us = now_us - last_rx_us_;
   if (2 * quiet_us > limits_.watchdog_ms * 1000u) flags |= kSampleHostQuiet;
-  const size_t n_y = ctrl_.n_y();
+  const size_t n_y = n_y_;
   double y[kMaxSignals];
   for (size_t i = 0; i < n_y; ++i) {
     y[i] = i < n_sensors ? sensors[i] : NAN;  // a missing sensor is a sensor fault
@@ -566,7 +570,7 @@ bool Device::queue(uint8_t type, uint8_t tag, const uint8_t* payload, size_t len
 
 void Device::push_sample(uint32_t t_us, const double* y, double v, double u, double r,
                          uint8_t flags) {
-  const size_t n_y = ctrl_.n_y(), size = telemetry_sample_bytes(n_y);
+  const size_t n_y = n_y_, size = telemetry_sample_bytes(n_y);
   if (batch_n_ == 0) {  // a new batch: room for all of it, or it is dropped whole
     batch_first_ = k_;
     batch_start_ = s_wr_;
@@ -608,7 +612,7 @@ void Device::flush_telemetry() {
     w.u32(seq);
     w.u32(batch_first_);
     w.u8(uint8_t(batch_n_));
-    w.u8(uint8_t(ctrl_.n_y()));
+    w.u8(n_y_);
     e.len = uint8_t(w.size());
     e.sample_bytes = uint16_t(bytes);
     publish_fence();

@@ -185,6 +185,9 @@ class Device {
   // SET_CONTROLLER's operating point (0.4.1): the controller sees y[0] − y_op_, the
   // actuator gets u_op_ + u; 0, 0 without it
   double u_op_ = 0.0, y_op_ = 0.0;
+  // SET_CONTROLLER's n_y: the signals measured, windowed and recorded each sample (the
+  // controller's count, or for the open-loop card any up to the sensors: 0.4.2)
+  uint8_t n_y_ = 1;
   Limits limits_;
   Reference ref_, pending_ref_;
   bool ref_pending_ = false;

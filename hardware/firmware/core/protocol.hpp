@@ -20,7 +20,7 @@ namespace cl {
 // apparatus is named in HELLO_REPLY, payloads up to 2048 bytes (the state-feedback laws).
 // v2 (firmware 0.2): SET_CONTROLLER carries the output delay N, TELEMETRY the output v.
 constexpr uint8_t kProtocolVersion = 4;
-constexpr const char* kFirmwareVersion = "control-lab-fw 0.4.1";
+constexpr const char* kFirmwareVersion = "control-lab-fw 0.4.2";
 
 // Decoded frame: [type u8][tag u8][payload 0..kMaxPayload][crc16 u16 LE].
 constexpr size_t kMaxPayload = 2048;
@@ -98,6 +98,8 @@ constexpr uint8_t kFlagCascadeVelocityLoop = 0x01;  // output -> fig. 4.11 loop;
 // 0.4.1: a plant in deviation variables (ch. 14's leaky tank around u = 0.8 V, y = 0.07 m);
 // +[u_op, y_op]: the controller sees y[0] − y_op, the actuator gets u_op + u
 constexpr uint8_t kFlagOperatingPoint = 0x02;
+// 0.4.2: the open-loop card records any n_y up to the sensors (it reads none): fig. 12.5's
+// calibration records the tank's raw reading x = A0/500 beside the level
 
 // r(t) = c + shape(t); kRefSweep: a·sin((b/d)(e^{d t} − 1)), ω(t) = b e^{d t} (d = 0: a·sin bt)
 enum RefKind : uint8_t {
