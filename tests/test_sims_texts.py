@@ -416,6 +416,7 @@ def test_the_apparatus_notes_name_their_claims() -> None:
     named = {sid: n["apparatus"]["facts"] for sid, n in notes.items() if n}
     assert named == {"fig5.14": ["no_overshoot"], "fig12.6": ["y120"],
                      "fig13.5": ["no_overshoot"], "fig13.10": ["no_overshoot"],
+                     "fig14.5": ["k"],
                      "fig14.6": ["no_overshoot", "converges"], "fig14.11": ["converges"],
                      "fig9.13": ["returns"], "fig9.17": ["returns"],
                      "fig10.8": ["returns"], "fig10.12": ["returns"],

@@ -20,12 +20,13 @@ from ..engine import SimResult, simulate
 from ..labels import IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import Message, design_notes, from_english, message
 from ..params import Param, Text
-from ..plants import tank
+from ..plants import tank, tank_fit
 from ..plants.base import NOISE_SEED, PlantModel
 from ..references import ReferenceSpec, times
 from .base import (
     Criterion,
     Fact,
+    PresetNote,
     Scenario,
     Setup,
     Signal,
@@ -134,11 +135,14 @@ _PRESETS = {"apparatus": tank.apparatus_preset_loop}
 def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
                 ) -> Setup:
     f, u0, du = values["f"], values["u_before"], values["du"]
-    k_p, u_d = tank.torricelli_pump_fit(f)
-    c = tank.orifice_coefficient(f)
+    # the apparatus's own flow coefficient (its preset: fitted to T = 230 s,
+    # sims.plants.tank_fit); 0: exercise 12.1's f. The pump fits both equilibria for it.
+    f_app = plant["f_true"] or f
+    k_p, u_d = tank.torricelli_pump_fit(f_app)
+    c = tank.orifice_coefficient(f_app)
     h_start = (k_p * max(u0 - u_d, 0.0) / c) ** 2  # equilibrium of the orifice model at u0
-    model = tank.tank(tank.MODE_TORRICELLI, values["k"], h_op=0.0, x0=h_start, u_op=0.0, f=f,
-                      height=plant["height"], limits=plant["level_limits"])
+    model = tank.tank(tank.MODE_TORRICELLI, values["k"], h_op=0.0, x0=h_start, u_op=0.0,
+                      f=f_app, height=plant["height"], limits=plant["level_limits"])
     t = times(duration, dt)
     spec = ReferenceSpec("constant", u0 + du)  # the step from the equilibrium at u0
     ref = np.column_stack([spec.samples(t), np.zeros(len(t))])
@@ -148,9 +152,10 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     # (14.28) from the simulated record: k = Δy(∞)/Δu with y(∞) the last sample, and T
     # read as the time to 63 % of Δy(∞) (ASSUMED: the text does not say how it read T)
     step = cal.step_fit(sim.t, y, du, tail=0.0)
-    notes: dict[str, Message] = {"T_63" if name == "T" else name:
-                                 from_english(why, "identification")
+    notes: dict[str, Message] = {name: from_english(why, "identification")
                                  for name, why in step.notes.items()}
+    if "T" in notes:
+        notes["T_63"] = notes["T"]
     T_local = 2 * P.area * math.sqrt(h_start) / c if h_start > 0 else math.nan
     if math.isnan(T_local):
         notes["T_local"] = notes["f_for_T"] = message("identification.pump_in_dead_zone")
@@ -159,8 +164,9 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
         "T_local": T_local, "T_63": step.T, "k_pump": k_p, "u_d": u_d,
         "k_pump_per_area": k_p / P.area, "h_start": h_start, "h_end": float(y[-1]),
         # f for which the orifice model's T at h_start equals the linear model's T
-        "f_for_T": f * T_local / values["T"]}
-    gains: dict[str, Any] = {"k": step.k, "T": values["T"]}
+        "f_for_T": f_app * T_local / values["T"], "f_apparatus": f_app}
+    # (14.28) identified from the record: the gain and the 63 % time
+    gains: dict[str, Any] = {"k": step.k, "T": step.T}
     for table in (gains, extra):  # what cannot be identified is null, with its reason
         for name, v in table.items():
             if isinstance(v, float) and math.isnan(v):
@@ -188,13 +194,14 @@ FIG_14_5 = Scenario(
         "モデル A ḣ = k_p(u − u_d) − f a √(2gh) (a: 穴径 1.6 mm、f = 0.9、g = 9.8、"
         "線形化は (12.5)/(12.6))、破線は同定した線形モデル k/(Ts+1)。k_p と u_d は本文の"
         "2 つの平衡水位に合うように決めた (仮定; k_p/A ≈ 0.00124 m/(V·s) は 12 章の k に近く、"
-        "u_d ≈ 0.115 V はポンプの不感帯程度)。設計値の表の「同定したゲイン k」はシミュレーション"
-        "の水位から (14.28) で計算、「演習 12.1 の時定数」は h_0 = 0.12 m, f = 0.9 の "
-        "T = CR = 216.2 s、「線形化した時定数」は 0.07 m での線形化、「63 % に達する時間」は"
-        "シミュレーションの水位が変化の 63 % に達する時間 (仮定: 本文は T の読み方を書いて"
-        "いないので 1 次遅れの標準的な読み方とした)。この双子では線形化した時定数も 63 % に"
-        "達する時間も 230 s より短い (既知の差)。"
-        "k_p と u_d を 2 つの平衡水位に合わせているので、k と 0.104 m はモデルの予測ではなく"
+        "u_d ≈ 0.115 V はポンプの不感帯程度)。設計値の表の k と T はシミュレーションの水位から"
+        " (14.28) の読み方で同定した値 (T: 変化の 63 % に達する時間。仮定: 本文は T の読み方を"
+        "書いていないので 1 次遅れの標準的な読み方とした)、「演習 12.1 の時定数」は h_0 = "
+        "0.12 m, f = 0.9 の T = CR = 216.2 s、「線形化した時定数」は 0.07 m での線形化。"
+        "演習 12.1 の f = 0.9 の水槽 (「理想」) では T ≈ 190 s と講義の 230 s より速い。「実機"
+        "条件」は装置の流量係数を、同じ読み方で T = 230 s になる値 (リポジトリのスクリプトで"
+        "一度だけ合わせて結果を保存した f ≈ 0.74) にする。k_p と u_d は 2 つの"
+        "平衡水位に合わせているので、k と 0.104 m はどちらの条件でもモデルの予測ではなく"
         "その合わせ込みとシミュレーションの整定の確認である。",
         "From the 0.07 m equilibrium at u = 0.8 V, u = 0.95 V settles at 0.104 m: "
         "k = (0.104 − 0.07)/0.15 = 0.2267 m/V, T = 230 s (14.28). Solid: the Torricelli "
@@ -202,15 +209,16 @@ FIG_14_5 = Scenario(
         "its linearization is (12.5)/(12.6)); dashed: the identified linear model k/(Ts+1). "
         "k_p and u_d are chosen to match the text's two equilibrium levels (assumption; "
         "k_p/A ≈ 0.00124 m/(V·s) is close to ch. 12's k, u_d ≈ 0.115 V is about the pump dead "
-        "zone). In the design table, the 'identified gain k' is (14.28) applied to the "
-        "simulated level; the 'time constant of exercise 12.1' is T = CR = 216.2 s for "
-        "h_0 = 0.12 m, f = 0.9; the 'linearized time constant' is the linearization at "
-        "0.07 m; the '63 % time' is the time the simulated level takes to cover 63 % of its "
-        "change (assumed: the text does not say how it read T, so the standard first-order "
-        "reading). In this twin both the linearized time constant and the 63 % time are "
-        "shorter than 230 s (a known gap). As k_p and u_d are fitted to the two equilibrium "
-        "levels, k and "
-        "the 0.104 m check that fit and the simulation's settling, not a prediction."),
+        "zone). In the design table, k and T are identified from the simulated level the "
+        "way (14.28) reads them (T: the time to cover 63 % of the change; assumed: the text "
+        "does not say how it read T, so the standard first-order reading); the 'time "
+        "constant of exercise 12.1' is T = CR = 216.2 s for h_0 = 0.12 m, f = 0.9; the "
+        "'linearized time constant' is the linearization at 0.07 m. With exercise 12.1's "
+        "f = 0.9 (the 'ideal' tank) T ≈ 190 s, faster than the lecture's 230 s. The "
+        "'apparatus' preset gives the tank the flow coefficient for which the same reading "
+        "gives T = 230 s (fitted once by sims/plants/tank_fit.py, committed: f ≈ 0.74). As "
+        "k_p and u_d are fitted to the two equilibrium levels, k and the 0.104 m check that "
+        "fit and the simulation's settling under either preset, not a prediction."),
     params=(
         float_param("u_before", P.u_op, 0.2, 2.0, "V", "ステップ前の入力", "input before the step",
                     "fig. 14.5"),
@@ -225,45 +233,56 @@ FIG_14_5 = Scenario(
         float_param("h0_ex", 0.12, 0.005, 0.2, "m", "演習 12.1 の平衡水位 h_0",
                     "equilibrium level h_0 of exercise 12.1", "exercise 12.1"),
     ),
-    plant_params=(tank.LEVEL_LIMITS, tank.HEIGHT),
+    plant_params=(tank.LEVEL_LIMITS, tank.HEIGHT, Param(
+        "f_true", 0.0, 0.0, 1.0, "", Text("装置の流量係数 f (0 でパラメータの f)",
+                                          "apparatus flow coefficient f (0 = the parameter f)"),
+        source="(14.28)")),
+    presets={"apparatus": tank_fit.apparatus_preset_orifice},
     signals=(
         Signal("y", Text("水位 (トリチェリモデル)", "level (Torricelli model)"), "m", "main"),
-        Signal("y_lin", Text("同定した線形モデル", "identified linear model"), "m", "main",
-               "dashed"),
+        Signal("y_lin", Text("講義が同定した線形モデル k/(Ts+1) (14.28)",
+                             "the lecture's identified linear model k/(Ts+1) (14.28)"), "m",
+               "main", "dashed"),
         Signal("u", Text("入力電圧 u", "input voltage u"), "V", "input"),
     ),
     dt=DT, duration=2000.0, build=_build_14_5, max_duration=10000.0,
     facts=(
         Fact("k", Text("k = (0.104 − 0.07)/0.15 = 0.2267 m/V", "k = (0.104 − 0.07)/0.15 = "
                        "0.2267 m/V"), "(14.28)", "design.k", "0.2267", "m/V"),
-        Fact("T", Text("T = 230 s (シミュレーションの応答が 63 % に達する時間)",
-                       "T = 230 s (time the simulated response takes to reach 63 %)"),
-             "(14.28)", "design.T_63", "230", "s",
-             known_gap=Text(
-                 "講義の実験の水槽は T = 230 s。双子のトリチェリモデル (穴径 1.6 mm、f = 0.9、"
-                 "ポンプは 2 つの平衡水位に合わせた) は 0.07 m 付近で流出が速く、応答は "
-                 "230 s より早く 63 % に達する。T に合う流量係数は設計値の表の「T = 230 s に"
-                 "合う流量係数 f」(線形化の時定数で見積もったもの)。双子の較正は別の課題。",
-                 "The lecture's tank has T = 230 s. The twin's Torricelli model (1.6 mm "
-                 "hole, f = 0.9, pump fitted to the two equilibrium levels) drains faster "
-                 "around 0.07 m and reaches 63 % sooner than 230 s. The flow coefficient "
-                 "that would match T is the design table's 'flow coefficient f matching "
-                 "T = 230 s' (estimated from the linearization's time constant); fitting the twin "
-                 "is another issue.")),
+        Fact("T", Text("T = 230 s (「実機条件」の双子の応答が 63 % に達する時間。講義の実験は"
+                       " 230 s、f = 0.9 の「理想」の双子は約 190 s)",
+                       "T = 230 s (the time the 'apparatus' twin's response takes to reach "
+                       "63 %; the lecture's experiment shows 230 s, the 'ideal' twin with "
+                       "f = 0.9 about 190 s)"),
+             "(14.28)", "design.T@apparatus", "230", "s"),
         Fact("T_ex12_1", Text("演習 12.1: h_0 = 0.12 m, f = 0.9 で T = 216.2 s",
                               "exercise 12.1: T = 216.2 s for h_0 = 0.12 m, f = 0.9"),
              "(12.5), (12.6), A.12", "design.T_orifice", "216.2", "s"),
         Fact("h_end", Text("0.95 V の平衡水位は 0.104 m", "the equilibrium at 0.95 V is "
                            "0.104 m"), "fig. 14.5", "design.h_end", "0.104", "m"),
     ),
+    preset_notes={"apparatus": PresetNote(Text(
+        "「実機条件」の水槽は T = 230 s と遅いので、k = Δy(∞)/Δu を読む 2000 s の時点でまだ"
+        "整定しきらず、k は 0.2266 (講義の 0.2267 の丸めの外) になる。講義の k は実験の 2 つの"
+        "平衡水位 (0.104 − 0.07)/0.15 から求めた値で、実験時間を 3000 s にすると双子も "
+        "0.2267 になる。どちらも正しい: 差は記録の長さである。",
+        "The 'apparatus' tank is slower (T = 230 s), so at 2000 s, where k = Δy(∞)/Δu is "
+        "read, it has not quite settled: k = 0.2266, outside the rounding of the lecture's "
+        "0.2267. The lecture's k comes from the experiment's two equilibrium levels, "
+        "(0.104 − 0.07)/0.15; with a 3000 s record the twin gives 0.2267 too. Both are "
+        "right: the difference is the length of the record."), ("k",))},
     output_signal="y", reference_signal="y_lin", input_signal="u",
-    design_keys=("k", "T", "T_orifice", "T_local", "T_63", "k_pump", "u_d", "k_pump_per_area",
-                 "h_start", "h_end", "f_for_T", *IDENTIFICATION_NOTE_KEYS),
+    design_keys=("k", "T", "f_apparatus", "T_orifice", "T_local", "T_63", "k_pump", "u_d",
+                 "k_pump_per_area", "h_start", "h_end", "f_for_T", *IDENTIFICATION_NOTE_KEYS),
     design_labels={
         "k": relabel("k", "同定したゲイン k = Δy(∞)/Δu (14.28)",
                      "identified gain k = Δy(∞)/Δu (14.28)", simulated=True),
-        "T": relabel("T", "線形モデルの時定数 T (14.28)",
-                     "time constant T of the linear model (14.28)"),
+        "T": relabel("T", "同定した時定数 T (変化の 63 % に達する時間、(14.28))",
+                     "identified time constant T (time to cover 63 % of the change, (14.28))",
+                     simulated=True),
+        "f_apparatus": design("装置の流量係数 f (「実機条件」: T = 230 s に合わせた値)",
+                              "apparatus flow coefficient f ('apparatus': fitted to "
+                              "T = 230 s)", "", "f"),
         "T_orifice": design("演習 12.1 の時定数 T = CR (h_0 = 0.12 m、(12.5), (12.6))",
                             "time constant T = CR of exercise 12.1 (h_0 = 0.12 m, (12.5), "
                             "(12.6))", "s", "T"),

@@ -1,0 +1,85 @@
+"""The leaky tank's apparatus preset, fitted once to the lecture's fig. 14.5 experiment.
+
+The twin of fig. 14.5 is the Torricelli tank ``A ḣ = k_p dz(u, u_d) − f a √(2gh)`` whose
+pump (``k_p``, ``u_d``) is fitted to the two equilibria of fig. 14.5 (0.07 m at 0.8 V,
+0.104 m at 0.95 V) for any flow coefficient ``f`` (:func:`sims.plants.tank.torricelli_pump_fit`),
+so ``k = Δy(∞)/Δu = 0.2267`` (14.28) holds for every ``f``. The step's 63 % time does not:
+with exercise 12.1's ``f = 0.9`` it is about 190 s, while the lecture reads T = 230 s off
+its experiment. The apparatus's own flow coefficient ``f_true`` is the ``f`` whose
+simulated step (the scenario's own run, read by the lecture's 63 % rule) takes 230 s.
+
+``python -m sims.plants.tank_fit`` re-fits it and writes :data:`FITTED`, which the repo
+commits; ``tests/test_sims_tank_fit.py`` checks that the committed value is what the fit
+gives and that the preset reproduces k, T and the final level.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+from .tank import TankParams
+
+P = TankParams()
+#: the committed output of :func:`main`
+FITTED = Path(__file__).with_name("tank_fit.json")
+
+
+def step_time_constant(f_true: float) -> float:
+    """T read off fig. 14.5's simulated step (the 63 % time) for flow coefficient ``f_true``."""
+    from ..runner import run  # the scenario's own run: the same model, step and reading
+
+    return float(run("fig14.5", plant={"f_true": f_true}, max_points=None).design["T"])
+
+
+def fit_flow_coefficient(T_target: float = P.T_leaky, lo: float = 0.4, hi: float = 1.0,
+                         tol: float = 1e-9) -> float:
+    """The ``f_true`` whose step takes ``T_target`` to 63 % (bisection: T falls as f rises).
+
+    Examples
+    --------
+    >>> round(fit_flow_coefficient(), 3)  # doctest: +SKIP
+    0.744
+    """
+    t_lo, t_hi = step_time_constant(lo) - T_target, step_time_constant(hi) - T_target
+    if not t_lo > 0.0 > t_hi:
+        raise ValueError(f"T = {T_target} s is not bracketed by f in [{lo}, {hi}]")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if step_time_constant(mid) > T_target:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+@lru_cache(maxsize=1)
+def fitted() -> dict[str, Any]:
+    """The committed fit (:data:`FITTED`)."""
+    return json.loads(FITTED.read_text(encoding="utf-8"))
+
+
+def apparatus_preset_orifice() -> dict[str, float]:
+    """Fig. 14.5's apparatus preset: the fitted flow coefficient (T = 230 s, (14.28))."""
+    return {"f_true": float(fitted()["f_true"])}
+
+
+def main() -> int:
+    f = fit_flow_coefficient()
+    out = {"f_true": round(f, 9), "T_target_s": P.T_leaky,
+           "T_63_s": round(step_time_constant(f), 6),
+           "source": "sims/plants/tank_fit.py: fig. 14.5's step read by the 63 % rule, "
+                     "bisection on f_true; the pump fitted to 0.07 m / 0.8 V and 0.104 m / "
+                     "0.95 V for every f (torricelli_pump_fit)"}
+    if not math.isfinite(out["T_63_s"]):
+        raise SystemExit("the fit did not converge")
+    FITTED.write_text(json.dumps(out, indent=2, ensure_ascii=False) + "\n", encoding="utf-8")
+    print(json.dumps(out, ensure_ascii=False))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
