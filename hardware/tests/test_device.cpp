@@ -626,6 +626,30 @@ struct MultiHost : Host {
     drain();
     return u;
   }
+  // The samples (y0, y1, v, u) of the last TELEMETRY frame received, after checking that
+  // it holds `n` samples of two signals (empty if there is none).
+  struct Sample2 { float y0, y1, v, u; };
+  std::vector<Sample2> last_telemetry(int n) const {
+    const Frame* tf = nullptr;
+    for (const Frame& f : got)
+      if (f.type == kTelemetry) tf = &f;
+    CHECK(tf != nullptr);
+    std::vector<Sample2> out;
+    if (!tf) return out;
+    Reader rd(tf->payload, tf->len);
+    rd.u32(); rd.u32();
+    CHECK_EQ(rd.u8(), n);
+    CHECK_EQ(rd.u8(), 2);
+    CHECK_EQ(tf->len, kTelemetryHeaderBytes + n * telemetry_sample_bytes(2));
+    for (int k = 0; k < n; ++k) {
+      rd.u32();
+      Sample2 s{};
+      s.y0 = rd.f32(); s.y1 = rd.f32(); s.v = rd.f32(); s.u = rd.f32();
+      rd.f32(); rd.u8();
+      out.push_back(s);
+    }
+    return out;
+  }
 };
 
 void test_protocol_v3() {
@@ -739,26 +763,15 @@ void test_protocol_v3() {
       exact = exact && h.tick2(y0, y1) == -y0 - 2.0 * y1;
     }
     CHECK(exact);
-    const Frame* tf = nullptr;
-    for (const Frame& f : h.got)
-      if (f.type == kTelemetry) tf = &f;
-    CHECK(tf != nullptr);
-    if (tf) {
-      Reader rd(tf->payload, tf->len);
-      rd.u32(); rd.u32();
-      CHECK_EQ(rd.u8(), 10);
-      CHECK_EQ(rd.u8(), 2);
-      CHECK_EQ(tf->len, kTelemetryHeaderBytes + 10 * telemetry_sample_bytes(2));
-      bool values = true;
-      for (int k = 0; k < 10; ++k) {
-        rd.u32();
-        const float y0 = rd.f32(), y1 = rd.f32(), v = rd.f32(), u = rd.f32();
-        rd.f32(); rd.u8();
-        values = values && y0 == float(0.01 * k) && y1 == float(-0.1 * k) &&
-                 v == float(-0.01 * k - 2.0 * (-0.1 * k)) && u == v;
-      }
-      CHECK(values);
+    const auto samples = h.last_telemetry(10);
+    CHECK_EQ(samples.size(), 10u);
+    bool values = true;
+    for (size_t k = 0; k < samples.size(); ++k) {
+      const auto& s = samples[k];
+      values = values && s.y0 == float(0.01 * k) && s.y1 == float(-0.1 * k) &&
+               s.v == float(-0.01 * k - 2.0 * (-0.1 * k)) && s.u == s.v;
     }
+    CHECK(values);
     CHECK(h.tick2(0.0, 1.6) == 0.0);  // fallen: beyond π/2
     CHECK(h.dev.state() == State::kFault);
     CHECK(h.dev.last_fault() == FaultCode::kStateLimit);
@@ -783,25 +796,15 @@ void test_protocol_v3() {
     for (int k = 0; k < 10; ++k)
       held = held && h.tick2(0.169 - 0.001 * k, 0.5 + 0.01 * k) == -0.84;
     CHECK(held);
-    const Frame* tf = nullptr;
-    for (const Frame& f : h.got)
-      if (f.type == kTelemetry) tf = &f;
-    CHECK(tf != nullptr);
-    if (tf) {
-      Reader rd(tf->payload, tf->len);
-      rd.u32(); rd.u32();
-      CHECK_EQ(rd.u8(), 10);
-      CHECK_EQ(rd.u8(), 2);
-      bool values = true;
-      for (int k = 0; k < 10; ++k) {
-        rd.u32();
-        const float y0 = rd.f32(), y1 = rd.f32(), v = rd.f32();
-        rd.f32(); rd.f32(); rd.u8();
-        values = values && y0 == float(0.169 - 0.001 * k) && y1 == float(0.5 + 0.01 * k) &&
-                 v == float(-0.84);
-      }
-      CHECK(values);
+    const auto samples = h.last_telemetry(10);
+    CHECK_EQ(samples.size(), 10u);
+    bool values = true;
+    for (size_t k = 0; k < samples.size(); ++k) {
+      const auto& s = samples[k];
+      values = values && s.y0 == float(0.169 - 0.001 * k) &&
+               s.y1 == float(0.5 + 0.01 * k) && s.v == float(-0.84);
     }
+    CHECK(values);
     CHECK(h.tick2(0.1, 2.5) == 0.0);  // x beyond its window: the second signal is watched
     CHECK(h.dev.last_fault() == FaultCode::kStateLimit);
   }
