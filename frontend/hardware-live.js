@@ -57,7 +57,10 @@ export class LivePlot {
       line: { color: COLORS[sig], width: sig === "r" ? 1.8 : 2.2, ...extra },
       hovertemplate: `${this.labels[sig]}<br>t=%{x:.3f} s<br>%{y:.4g}<extra></extra>`,
     });
-    return [line("r", { dash: "dot" }), line("y"), { ...line("u"), xaxis: "x", yaxis: "y2" },
+    // an open-loop run's reference is its input (u = r): drawn once, as the output u
+    const rIsU = this.labels.r === this.labels.u;
+    return [{ ...line("r", { dash: "dot" }), visible: !rIsU }, line("y"),
+      { ...line("u"), xaxis: "x", yaxis: "y2" },
       ...this.extra.map((sig) => ({ ...line(sig), yaxis: "y3" }))];
   }
 

@@ -42,11 +42,29 @@ export class RunPlots extends Plots {
    * a row per entry on a phone, two entries a row on a wide screen. */
   layout(result, panel, isLast) {
     const l = super.layout(result, panel, isLast);
-    const entries = this.traces(result, panel).filter((x) => x.showlegend !== false).length;
+    const traces = this.traces(result, panel);
+    const entries = traces.filter((x) => x.showlegend !== false).length;
     const rows = isNarrow() ? entries : Math.ceil(entries / 2);
     const extra = Math.max(0, rows - 1) * 19;
-    return { ...l, height: l.height + extra, margin: { ...l.margin, t: l.margin.t + extra } };
+    return { ...l, height: l.height + extra, margin: { ...l.margin, t: l.margin.t + extra },
+      yaxis: { ...l.yaxis, ...flatRange(traces) } };
   }
+}
+
+/**
+ * A panel whose curves are one constant (an open-loop input, recorded in float32 beside
+ * its double simulation): a range of ±10 % around it instead of plotly's zoom into the
+ * 1e-8 rounding, whose tick labels would be all digits. {} otherwise.
+ */
+export function flatRange(traces) {
+  let lo = Infinity; let hi = -Infinity;
+  for (const tr_ of traces) for (const v of tr_.y || []) if (typeof v === "number") { lo = Math.min(lo, v); hi = Math.max(hi, v); }
+  if (!Number.isFinite(lo)) return {};
+  const mid = (lo + hi) / 2;
+  const scale = Math.max(Math.abs(mid), 1e-12);
+  if (hi - lo > 1e-6 * scale) return {};
+  const pad = Math.abs(mid) > 0 ? 0.1 * Math.abs(mid) : 1;
+  return { range: [mid - pad, mid + pad], autorange: false };
 }
 
 /** The run detail (GET /api/hardware/runs/{run}) as a Plots result. */

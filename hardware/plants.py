@@ -139,6 +139,12 @@ class PlantKind:
     #: scenarios of this apparatus the twin cannot stand in for, and why (the record
     #: would not be the scenario's)
     not_twinned: Mapping[str, str] = field(default_factory=dict)
+    #: scenarios that name the measured signals otherwise (``signals`` by default)
+    scenario_signals: Mapping[str, tuple[str, ...]] = field(default_factory=dict)
+
+    def signals_for(self, scenario_id: str) -> tuple[str, ...] | None:
+        """The measured signals as scenario ``scenario_id`` names them."""
+        return self.scenario_signals.get(scenario_id, self.signals)
 
     def operating_point_for(self, plant: Mapping[str, Any]) -> tuple[float, float] | None:
         """``(u_op, y_op)`` of SET_CONTROLLER for a run with these plant settings, None for
@@ -222,7 +228,10 @@ KINDS: dict[str, PlantKind] = {
                           "ja": "水位制限のある積分型タンク (第 12/13 章)",
                           "en": "integrating water tank with level limits (ch. 12/13)"},
                       signals=("y", "x"), y_operating_point=TANK_H_INIT,
-                      y_operating_param="h_init", homes_to_level=True),
+                      y_operating_param="h_init", homes_to_level=True,
+                      # fig. 12.5 draws the true level (12.1) as y; what the sensor gives is
+                      # the level through (12.2)
+                      scenario_signals={"fig12.5": ("y_lecture", "x")}),
     # ch. 14: the same tank with its orifice open, the scenarios in deviation variables
     # around the operating point u = 0.8 V, y(∞) = 0.07 m; the sensor reads the level
     # h = 0.07 + y, whose window is the tank's [−0.01, 0.2] m (H = 0.2); |v| ≤ 0.8 keeps

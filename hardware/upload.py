@@ -424,9 +424,10 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
     # raw reading x beside the level), though the controller does not use them
     drawn = {sig.name for sig in sc.signals}
     read = n_y
-    n_y = max([n_y, *(i + 1 for i, name in enumerate(kind.signals or ()) if name in drawn)])
+    names = kind.signals_for(sc.id) or ()
+    n_y = max([n_y, *(i + 1 for i, name in enumerate(names) if name in drawn)])
     if n_y > read and _firmware_release(hello.firmware) < (0, 4, 2):
-        raise UploadError(f"{sc.id} records {n_y} signals ({', '.join(kind.signals or ())}); "
+        raise UploadError(f"{sc.id} records {n_y} signals ({', '.join(names)}); "
                           f"firmware {hello.firmware!r} records only those its controller "
                           "reads (0.4.2 records more)")
     if n_y > hello.sensors or n_y > hello.max_signals:
@@ -483,7 +484,7 @@ def plan_upload(sc: Scenario, values: dict[str, Any], plant_values: dict[str, An
     # compare it with the simulation's delayed input where the scenario draws one
     if n_delay > 0 and f"{u_signal}_delayed" in {sig.name for sig in sc.signals}:
         u_signal = f"{u_signal}_delayed"
-    measured = kind.signals if kind.signals else (sc.output_signal,)
+    measured = kind.signals_for(sc.id) or (sc.output_signal,)
     signal_map = {("y" if i == 0 else f"y{i}"): measured[i] for i in range(n_y)}
     return Upload(sc.id, values, plant_values, duration, dt, dt_us, name, cid, packed, casc,
                   reference, lim, n, {**signal_map, "u": u_signal, "r": r_signal},

@@ -339,8 +339,8 @@ def test_tank_in_deviations_and_in_absolute_levels(client: TestClient) -> None:
         assert meta["status"] == "completed", (meta["end_reason"], meta.get("message"))
         assert meta["n_y"] == 2 and meta["initial_level"] == 0.169
         detail = client.get(f"/api/hardware/runs/{run}?max_points=10000").json()
-        assert detail["signal_map"]["y1"] == "x"
-        _assert_recorded_is_simulated(detail, {"y": "y", "y1": "x", "u": "u"})
+        assert (detail["signal_map"]["y"], detail["signal_map"]["y1"]) == ("y_lecture", "x")
+        _assert_recorded_is_simulated(detail, {"y": "y_lecture", "y1": "x", "u": "u"})
         x, y = np.asarray(detail["signals"]["y1"]), np.asarray(detail["signals"]["y"])
         np.testing.assert_allclose(0.160 + x * (0.369 + x * (-0.664 + x * 0.190)), y,
                                    atol=1e-6)  # (12.2) maps the one to the other

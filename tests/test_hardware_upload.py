@@ -287,7 +287,9 @@ def test_tank_experiments_in_absolute_levels() -> None:
     # fig. 12.5's calibration drains the tank at a constant rate from h_0 = 0.169 m and
     # records the sensor's raw reading x = A0/500 beside the level (the tank's 2nd sensor)
     cal = build_upload("fig12.5", None, None, None, board_hello("tank"), virtual_kind=None)
-    assert cal.n_y == 2 and cal.signal_map == {"y": "y", "y1": "x", "u": "u", "r": "u"}
+    # the sensor's level is (12.2)'s, not fig. 12.5's true level (12.1)
+    assert cal.n_y == 2 and cal.signal_map == {"y": "y_lecture", "y1": "x", "u": "u",
+                                               "r": "u"}
     assert cal.reference[0] == pr.Ref.CONSTANT and cal.reference[1] < 0.0  # draining
     assert cal.initial_level == pytest.approx(0.169) and cal.operating_point is None
     # the loops of ch. 13 feed back and record the level only

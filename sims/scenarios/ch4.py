@@ -370,7 +370,8 @@ FIG_4_16_SWEEP = Experiment(
         "way, so the two compare."),
     params=(
         *_LOOP_PARAMS,
-        float_param("a0", 0.03, 0.001, 0.2, "m/s", "掃引の振幅 a_0", "sweep amplitude a_0",
+        # (4.20)'s amplitude: 0.035 m/s, chosen there to match fig. 4.7's ẏ
+        float_param("a0", 0.035, 0.001, 0.2, "m/s", "掃引の振幅 a_0", "sweep amplitude a_0",
                     "(4.20)"),
         float_param("omega_start", 0.5, 0.05, 10.0, "rad/s", "掃引の開始角周波数 ω_s",
                     "sweep start frequency ω_s", "", log=True),
