@@ -6,6 +6,7 @@ import { t, tr } from "./i18n.js";
 import { h, fmt, fetchJSON } from "./common.js";
 import { Plots } from "./plots.js";
 import { isNarrow } from "./lab/plotkit.js";
+import { parseFactKey } from "./lab/facts.js";
 
 const RUN_POINTS = 4000;
 
@@ -222,6 +223,49 @@ export class RunsView {
     await this.plots.draw(overlayResult(d), 0);
     this.els.plot.dataset.run = run.run;
     await this.drawResponse(d, scn);
+    this.drawIdentified(d, scn);
+  }
+
+  /**
+   * An experiment figure (figs. 1.2, 4.7, 6.4, 12.5, 12.6, 14.5): what the lecture's own
+   * identification reads off this record, beside the same reading of the simulation and
+   * the number the lecture prints.
+   */
+  drawIdentified(d, scn) {
+    const { ident, identHead } = this.els;
+    if (!ident) return;
+    const rec = d.identified || null;
+    const keys = rec ? Object.keys(rec).filter((k) => typeof rec[k] === "number" || rec[k] === null)
+      .filter((k) => (scn.design_info || {})[k]) : [];
+    const show = keys.length > 0 || !!d.identification_error;
+    identHead.hidden = !show;
+    ident.hidden = !keys.length;
+    ident.replaceChildren();
+    ident.dataset.run = "";
+    if (!show) return;
+    identHead.textContent = keys.length ? t("hw.run.identHead") : `${t("hw.run.identError")} (${d.identification_error})`;
+    if (!keys.length) return;
+    const sim = d.simulation && d.simulation.design ? d.simulation.design : {};
+    const printed = {};
+    for (const f of scn.facts || []) {
+      const path = parseFactKey(f.key).paths[0] || "";
+      if (path.startsWith("design.") && typeof f.printed === "string") {
+        printed[path.slice(7)] = `${f.printed.replace(/^-/, "\u2212")}${f.printed_unit || f.unit ? ` ${f.printed_unit || f.unit}` : ""}`;
+      }
+    }
+    const value = (v, info) => (typeof v === "number" ? `${fmt(v, 4)}${info.unit ? ` ${info.unit}` : ""}` : "\u2014");
+    ident.append(h("thead", {}, h("tr", {}, h("th", {}, t("hw.run.identQuantity")), h("th", { class: "num" }, t("hw.run.identRecord")),
+      h("th", { class: "num" }, t("hw.run.identSim")), h("th", { class: "num" }, t("hw.run.identLecture")))));
+    const body = h("tbody", {});
+    for (const k of keys) {
+      const info = scn.design_info[k];
+      body.append(h("tr", { "data-key": k }, h("th", {}, tr(info.label)),
+        h("td", { class: "num", "data-testid": `ident-${k}-record` }, value(rec[k], info)),
+        h("td", { class: "num", "data-testid": `ident-${k}-sim` }, value(sim[k], info)),
+        h("td", { class: "num", "data-testid": `ident-${k}-lecture` }, printed[k] || "\u2014")));
+    }
+    ident.append(body);
+    ident.dataset.run = d.run.run;
   }
 
   /**

@@ -837,7 +837,8 @@ async function main() {
   await state.live.reset({ duration: 20 });
   state.runs = new RunsView({ list: $("runs-list"), plot: $("plot-run"), info: $("run-info"), csv: $("run-csv"),
     empty: $("runs-empty"), error: $("runs-error"), simNote: $("sim-note"),
-    freq: $("plot-run-frequency"), freqHead: $("run-frequency-head") }, scenarioDetail, liveSamples);
+    freq: $("plot-run-frequency"), freqHead: $("run-frequency-head"),
+    ident: $("run-identified"), identHead: $("run-identified-head") }, scenarioDetail, liveSamples);
   hookKeys();
   $("port-select").addEventListener("change", renderPortNote);
   $("refresh-ports").addEventListener("click", loadPorts);

@@ -370,6 +370,7 @@ export class Plots {
       xUnit: unit("axis_x", "V"), yUnit: unit("axis_y", "m"),
       samples: text("y", t("plots.calib.samples")), fit: text("y_fit", t("plots.calib.fit")),
       lecture: text("y_lecture", t("plots.calib.lecture")),
+      truth: text("y_true", t("plots.calib.truth")),
     };
   }
 
@@ -386,6 +387,12 @@ export class Plots {
       out.push({ type: "scatter", mode: "lines", x: ref.x_fit, y: ref.y_fit, name: plotlyText(txt.lecture),
         legendgroup: "calib-ref", line: { color: withAlpha(color, 0.25), width: 7 }, meta: { signal: "calibration", role: "reference", legend: txt.lecture },
         legendrank: 200, hovertemplate: `${plotlyText(txt.lecture)}<br>${at}` });
+    }
+    if (Array.isArray(cur.y_true)) {
+      // the twin's own sensor, which the samples come from and the cubic approximates
+      out.push({ type: "scatter", mode: "lines", x: cur.x_fit, y: cur.y_true, name: plotlyText(txt.truth),
+        legendgroup: "calib-true", line: { color: "#555", width: 1.4, dash: "dot" }, meta: { signal: "truth", role: "current", legend: txt.truth },
+        legendrank: 150, hovertemplate: `${plotlyText(txt.truth)}<br>${at}` });
     }
     out.push({ type: "scatter", mode: "markers", x: cur.x, y: cur.y, name: plotlyText(txt.samples), legendgroup: "calib-samples",
       marker: { symbol: "circle-open", size: 7, color: "#d62728", line: { width: 1.4 } }, meta: { signal: "samples", role: "current", legend: txt.samples },

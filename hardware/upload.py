@@ -29,7 +29,7 @@ from hardware.plants import KINDS, board_ceilings
 from sims import encoding
 from sims.controllers.cards import CARDS, for_step
 from sims.references import ReferenceSpec
-from sims.runner import validate_request
+from sims.runner import identify_record, validate_request
 from sims.scenarios import get_scenario
 from sims.scenarios.base import FrequencyData, Scenario, Setup, experiment_scenario
 
@@ -530,6 +530,19 @@ def recorded_response(scenario_id: str, meta: dict[str, Any], t: np.ndarray,
         raise ValueError(f"a record of {t[-1] if len(t) else 0.0:g} s holds no complete "
                          "window of the sweep")
     return out
+
+
+def recorded_identification(scenario_id: str, meta: dict[str, Any], t: np.ndarray,
+                            y: np.ndarray, u: np.ndarray) -> dict[str, Any] | None:
+    """What a run of an experiment figure identifies from its record: the scenario's own
+    procedure (:func:`sims.runner.identify_record`) on the device's samples (``y`` the
+    recorded outputs, one column per device sensor; ``u`` the recorded actuator). None for
+    a scenario that identifies nothing."""
+    if not get_scenario(scenario_id).identifies:
+        return None
+    return identify_record(scenario_id, meta.get("params"), meta.get("plant"),
+                           meta.get("duration"), np.asarray(t, float), np.asarray(y, float),
+                           np.asarray(u, float))
 
 
 def build_upload(scenario_id: str, params: dict[str, Any] | None, plant: dict[str, Any] | None,

@@ -41,6 +41,7 @@ class FactCheck:
     fact: Fact
     computed: Any
     ok: bool | None  # None when the fact has no number to compare
+    truth: Any = None  # the simulated apparatus's true value (Fact.truth), on the same run
 
     @property
     def known_gap(self) -> bool:
@@ -141,7 +142,12 @@ def check(scenario_id: str) -> list[FactCheck]:
             out.append(FactCheck(fact, None, None))
             continue
         value = _evaluate(scenario_id, fact.key, runs)
-        out.append(FactCheck(fact, value, holds(fact, value)))
+        truth = None
+        if fact.truth:
+            preset = parse_key(fact.key).preset
+            truth = _evaluate(scenario_id, f"{fact.truth}@{preset}" if preset else fact.truth,
+                              runs)
+        out.append(FactCheck(fact, value, holds(fact, value), truth))
     return out
 
 

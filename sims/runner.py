@@ -18,7 +18,7 @@ import orjson
 
 from . import encoding
 from . import metrics as metrics_mod
-from .engine import ControllerModel, sample_jacobian, simulate
+from .engine import ControllerModel, SimResult, sample_jacobian, simulate
 from .labels import PRESETS
 from .messages import Message, notes_i18n
 from .params import Param, ParamError, Text, validate
@@ -276,6 +276,61 @@ def run(
         result.reference = _reference(scenario.id, _freeze(plant_values), duration,
                                       max_points, experiment)
     return result
+
+
+def identify_record(scenario_id: str, params: dict[str, Any] | None,
+                    plant: dict[str, Any] | None, duration: float | None, t: np.ndarray,
+                    y: np.ndarray, u: np.ndarray) -> dict[str, Any]:
+    """The lecture's identification of a scenario run on a *recorded* experiment.
+
+    The scenario's own procedure (``Setup.derived``: least squares, the 63 % rule, the
+    cubic fit …) applied to a record instead of its simulation: a device's samples, or
+    any measured data. Only the keys of :attr:`Scenario.identifies` (and their notes).
+
+    Parameters
+    ----------
+    scenario_id, params, plant, duration
+        The run the record is of (as :func:`run` takes them).
+    t : ndarray, shape (n,)
+        Sample times [s].
+    y : ndarray, shape (n, n_y)
+        Measured outputs, in the order of the scenario's plant outputs.
+    u : ndarray, shape (n,) or (n, n_u)
+        The applied input.
+
+    Raises
+    ------
+    ValueError
+        The scenario identifies nothing, or the record is shorter than two samples.
+
+    Examples
+    --------
+    >>> r = run("fig6.4", max_points=None)
+    >>> rec = identify_record("fig6.4", None, None, None, r.t, r.signals["y"][:, None],
+    ...                       r.signals["u"])
+    >>> round(rec["k_identified"], 4)
+    0.1295
+    """
+    scenario = get_scenario(scenario_id)
+    if not scenario.identifies:
+        raise ValueError(f"{scenario_id} identifies nothing from a record")
+    values, plant_values, duration, _ = validate_request(scenario, params or {}, plant,
+                                                         duration, None)
+    setup = scenario.build(values, plant_values, scenario.dt, duration)
+    if not isinstance(setup, Setup) or setup.derived is None:
+        raise ValueError(f"{scenario_id} identifies nothing from a record")
+    t = np.asarray(t, float)
+    if len(t) < 2:
+        raise ValueError(f"a record of {len(t)} sample(s) holds nothing to identify")
+    y = np.asarray(y, float).reshape(len(t), -1)
+    u = np.asarray(u, float).reshape(len(t), -1)
+    empty = np.zeros((len(t), 0))
+    record = SimResult(t=t, x=empty, y=y, y_meas=y, u=u, u_applied=u, ref=empty, log=empty,
+                       log_names=(), diverged_at=None, final_plant_state=np.zeros(0),
+                       final_controller_state=np.zeros(0))
+    found = setup.derived(record)
+    keep = set(scenario.identifies) | {k for k in found if k.startswith("identification_notes")}
+    return encoding.clean({k: v for k, v in found.items() if k in keep})
 
 
 def _freeze(d: dict[str, Any]) -> tuple[tuple[str, Any], ...]:

@@ -445,3 +445,48 @@ def test_hardware_page_measures_fig4_16(server, browser, page):
     page.click("[data-testid=disconnect]")
     _wait_state(page, "none")
     assert page.js_errors == []
+
+
+def test_hardware_page_identifies_fig6_4_from_the_record(server, browser, page):
+    """An experiment figure's run (fig. 6.4 on ``virtual:cart_drive``) shows what the
+    lecture's identification (6.24) reads off the record, beside the same reading of the
+    simulation and the printed 0.13; in Japanese, in English and on a phone."""
+    _register(server, page)
+    page.set_viewport_size({"width": 1440, "height": 900})
+    page.goto(f"{server}/hardware.html")
+    _wait_option(page, "port-select", "virtual:cart_drive")
+    page.select_option("[data-testid=port-select]", "virtual:cart_drive")
+    page.click("[data-testid=connect]")
+    _wait_state(page, "disarmed")
+    _wait_option(page, "scenario-select", "fig6.4")
+    page.select_option("[data-testid=scenario-select]", "fig6.4")
+    page.wait_for_selector("[data-testid=param-u0]")
+    page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
+    page.click("[data-testid=start]")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=run-identified]').dataset.run",
+        timeout=RESULT_TIMEOUT + 20_000)
+    run_id = page.get_attribute("[data-testid=run-identified]", "data-run")
+    assert "同定" in page.inner_text("[data-testid=run-identified-head]")
+    record = page.inner_text("[data-testid=ident-k_identified-record]")
+    assert record.startswith("0.129") and "m/(s·V)" in record, record
+    assert page.inner_text("[data-testid=ident-k_identified-sim]").startswith("0.129")
+    assert page.inner_text("[data-testid=ident-k_identified-lecture]").startswith("0.13")
+    assert page.inner_text("[data-testid=ident-y_10-record]").startswith("0.51")
+    table = page.inner_text("[data-testid=run-identified]")
+    assert "k_identified" not in table and "y_10" not in table  # labels, not keys
+    page.locator("[data-testid=run-identified]").scroll_into_view_if_needed()
+    page.screenshot(path=str(ARTIFACTS / "hardware_fig6_4.png"), full_page=True)
+    page.click("[data-testid=lang-toggle]")
+    page.wait_for_function(
+        "() => document.querySelector('[data-testid=run-identified-head]').textContent"
+        ".includes('identification')")
+    assert "this record" in page.inner_text("[data-testid=run-identified]")
+    page.click("[data-testid=lang-toggle]")
+    ctx, phone, phone_errors = _open_on_phone(server, browser, page, run_id,
+                                              "run-identified")
+    phone.locator("[data-testid=run-identified]").scroll_into_view_if_needed()
+    assert phone.evaluate("() => document.documentElement.scrollWidth") <= 390
+    phone.screenshot(path=str(ARTIFACTS / "hardware_fig6_4_phone.png"), full_page=True)
+    ctx.close()
+    assert phone_errors == []

@@ -596,3 +596,37 @@ def test_a_drag_runs_coarse_and_the_release_in_full(server, browser):
     assert after["metrics"] == during["metrics"]  # measured on the full run either way
     assert not page.js_errors, page.js_errors
     page.context.close()
+
+
+TRACE_SIGNALS_JS = """(sel) => { const d = document.querySelector(sel);
+  return d && d.data ? [...d.data].map((t) => t.meta && t.meta.signal) : null; }"""
+
+
+@pytest.mark.parametrize(("screen", "lang"), [("desktop", "ja"), ("phone", "en")])
+def test_an_identified_number_shows_the_twins_true_value(server, browser, screen, lang):
+    """Issue 16: under the 'apparatus' preset fig. 4.7's identified k and dead zone stand
+    beside the lecture's printed number and the simulated drive's true value; fig. 12.5's
+    calibration curve draws the twin sensor's true characteristic beside the fit."""
+    page = open_page(browser, server, "/scenario.html?id=fig4.7&plant.preset=apparatus",
+                     screen, lang)
+    try:
+        _wait_ready(page)
+        truth = page.inner_text("[data-testid=fact-k-truth]")
+        word = "双子の装置の真値" if lang == "ja" else "twin apparatus's true value"
+        assert word in truth and "0.083" in truth, truth
+        assert "0.1" in page.inner_text("[data-testid=fact-dead_zone-truth]")
+        assert page.locator("[data-testid=fact-k-now]").is_visible()
+        assert no_horizontal_overflow(page) == []
+        page.goto(f"{server}/scenario.html?id=fig4.7")  # ideal: the facts are not about it
+        _wait_ready(page)
+        assert page.locator("[data-testid=fact-k-truth]").count() == 0
+        page.goto(f"{server}/scenario.html?id=fig12.5&plant.preset=apparatus")
+        _wait_ready(page)
+        page.wait_for_selector("[data-testid=plot-calibration].js-plotly-plot")
+        signals = page.evaluate(TRACE_SIGNALS_JS, "[data-testid=plot-calibration]")
+        assert {"truth", "samples", "calibration"} <= set(signals), signals
+        assert no_horizontal_overflow(page) == []
+        page.screenshot(path=str(ARTIFACTS / f"fig12_5_apparatus_{screen}_{lang}.png"),
+                        full_page=True)
+    finally:
+        _close(page)

@@ -251,6 +251,28 @@ def test_open_loop_identification_end_to_end(client: TestClient, scenario: str, 
         assert set(mapping) == {"y", "u"}, detail["signal_map"]
         _assert_recorded_is_simulated(detail, mapping)
         assert np.ptp(detail["signals"]["y"]) > 0.05  # the plant moved
+        identifies = sims.get_scenario(scenario).identifies
+        assert set(detail.get("identified", {})) >= set(identifies)
+        for key in identifies:  # the lecture's reading of the record is the simulation's
+            assert detail["identified"][key] == pytest.approx(
+                detail["simulation"]["design"][key], rel=1e-4, abs=1e-6), key
+    finally:
+        _disconnect(client, dev, lease)
+
+
+def test_fig4_7_identifies_the_drive_the_device_has(client: TestClient) -> None:
+    """The identification path on a device (issue 16): fig. 4.7's least squares (4.7) on
+    the record of a drive whose gain is not the lecture's finds that drive's gain, not the
+    lecture's 0.083 (the overlay simulates the virtual device's own drive, so it agrees)."""
+    dev, lease = _connect(client, port="virtual:cart_drive", k_true=0.05)
+    try:
+        run = _run(client, dev, lease, duration=5.0, scenario="fig4.7")
+        meta = _wait(lambda: _ended(client, run), timeout=30)
+        assert meta["status"] == "completed", (meta["end_reason"], meta.get("message"))
+        detail = client.get(f"/api/hardware/runs/{run}?max_points=10000").json()
+        assert detail["identified"]["k_identified"] == pytest.approx(0.05, rel=1e-3)
+        assert sims.run("fig4.7", duration=5.0).design["k_identified"] == pytest.approx(
+            0.083, rel=1e-3)
     finally:
         _disconnect(client, dev, lease)
 

@@ -134,11 +134,14 @@ def test_least_squares_recovers_a_known_sensor_from_41_samples():  # (12.1), (12
     assert max(coefficient_errors) > 0.05  # far beyond the printed third digit
 
 
-def test_fig12_5_lecture_coefficients_are_quoted_not_verified():
+def test_fig12_5_lecture_cubic_is_checked_as_a_curve():
+    """The coefficients of a cubic over 0.66–1.02 V are ill-conditioned: the fact compares
+    the curve identified from the 'apparatus' record with (12.2), not c0 … c3."""
     from sims import get_scenario
 
     facts = {f.id: f for f in get_scenario("fig12.5").facts}
     assert not {"c0", "c1", "c2", "c3"} & set(facts)
-    assert facts["cubic"].value is None and not facts["cubic"].key
-    # the sensor model still is (12.2): what the design and the plant use
+    assert facts["cubic"].key == "design.lecture_curve_deviation@apparatus"
+    assert facts["cubic"].value == 0.002 and facts["cubic"].comparison == "<="
+    # the ideal sensor still is (12.2) itself: what ch. 13's and 14's levels are read by
     assert list(tank.P.calibration) == LECTURE_CUBIC

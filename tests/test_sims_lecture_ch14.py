@@ -10,7 +10,8 @@ import pytest
 
 from sims import run
 from sims.design import calibration as cal
-from sims.plants import tank
+from sims.plants import tank, tank_fit
+from sims.scenarios import tank_loops
 
 FAST = {"max_points": None}
 DT = 1.0
@@ -91,6 +92,52 @@ def test_fig14_13_pi_undershoots_a_little_more_than_the_modified_imc():
     assert d["undershoot_imc"] < d["undershoot_main"] < 4 * d["undershoot_imc"]
     imc = run("fig14.8", **FAST)
     assert d["undershoot_imc"] == pytest.approx(imc.design["undershoot_modified"], rel=1e-9)
+
+
+def test_a_pour_spreads_the_same_volume_and_one_sample_is_the_pulse():
+    n, dt = 100, 1.0
+    pulse = tank.injection(n, dt, 0.02, 10.0)
+    assert np.array_equal(tank_loops.pour(n, dt, 0.02, 10.0), pulse)
+    assert np.array_equal(tank_loops.pour(n, dt, 0.02, 10.0, over=dt), pulse)
+    d = tank_loops.pour(n, dt, 0.02, 10.0, over=30.0)
+    assert np.count_nonzero(d[:, 1]) == 30 and d[10, 1] == d[39, 1] > 0.0
+    assert d[:, 1].sum() * dt == pytest.approx(0.02, rel=1e-12)  # the whole volume
+    assert not tank_loops.pour(n, dt, 0.0, 10.0, over=30.0).any()
+    default = run("fig14.13", **FAST).design
+    assert run("fig14.13", t_pour=1.0, **FAST).design == default  # the default: one sample
+
+
+def _ratio(plant=None, **params):
+    d = run("fig14.13", plant=plant or {}, **params, **FAST).design
+    return d["undershoot_main"], d["undershoot_imc"], d["undershoot_main"] / d["undershoot_imc"]
+
+
+def test_fig14_13_known_gap_the_ratio_is_set_by_the_injection_size():
+    """The numbers of ``pi_undershoot_little``'s known gap (ch14._LITTLE_GAP)."""
+    pi, imc, q = _ratio()
+    assert (round(pi * 1e3, 1), round(imc * 1e3, 1), round(q, 2)) == (5.5, 2.8, 1.97)
+    r = run("fig14.13", **FAST)
+    t, v = np.asarray(r.t), np.asarray(r.signals["v"])
+    assert v[t >= 800.0].min() > -0.12  # the PI does not saturate after the injection
+    # the PI's undershoot is proportional to the injection, the modified IMC's capped
+    for size in (0.01, 0.025):
+        pi_s, imc_s, _ = _ratio(d_size=size)
+        assert pi_s / size == pytest.approx(pi / 0.02, rel=0.01)
+        assert 0.0024 <= imc_s <= 0.0029
+    assert round(pi / 0.02, 2) == 0.27
+    # ≤ 1.5 only for an injection of ≈1.4 cm (Torricelli: ≈1.5 cm) or e_max ≈ 0.007 m
+    assert _ratio(d_size=0.014)[2] <= 1.5 < _ratio(d_size=0.0145)[2]
+    torricelli = {"model": "torricelli", "f": tank_fit.fitted()["f_true"]}
+    assert _ratio(torricelli, d_size=0.015)[2] <= 1.5 < _ratio(torricelli, d_size=0.0155)[2]
+    assert _ratio(e_max=0.007)[2] <= 1.5 < _ratio(e_max=0.0068)[2]
+    # what the text leaves open does not close the gap
+    assert round(_ratio(t_pour=30.0)[2], 2) == 1.91
+    assert round(_ratio(torricelli)[2], 2) == 1.89
+    assert round(_ratio({"noise_std": 0.0015, "quantization": 0.0006})[2], 2) == 2.43
+    assert round(_ratio(t_d=400.0, duration=1200.0)[2], 2) == 2.05
+    assert round(_ratio(t_d=1200.0, duration=2000.0)[2], 2) == 1.95
+    assert round(_ratio(T_t=10.0)[2], 2) == 1.98
+    assert round(_ratio(anti_windup=False)[2], 2) == 1.94
 
 
 def test_fig14_5_identifies_k_and_reproduces_exercise_12_1():

@@ -12,9 +12,13 @@ from sims.plants.delay import with_input_pade
 
 
 def test_fig6_4_identifies_k_013():  # (6.24)
-    r = run("fig6.4")
-    assert r.design["y_10"] == pytest.approx(0.518, abs=1e-6)
+    # the apparatus moves 0.518 m in 10 s, as the lecture's record: k = 0.1295 ≃ 0.13
+    r = run("fig6.4", plant={"preset": "apparatus"})
+    assert r.design["y_10"] == pytest.approx(0.518, abs=1e-5)  # the encoder's counts
+    assert r.design["k_identified"] == pytest.approx(0.518 / 4.0, abs=1e-6)
     assert round(r.design["k_identified"], 2) == 0.13
+    # the lecture's model, k = 0.13, is what the identification reads off its own run
+    assert run("fig6.4").design["k_identified"] == pytest.approx(0.13, abs=1e-12)
     # a dead zone makes the same test identify a smaller gain
     assert run("fig6.4", plant={"dead_zone": 0.1}).design["k_identified"] < 0.1
 
@@ -67,8 +71,9 @@ def test_fig6_5_no_overshoot_although_v_saturates():
 
 def test_fig6_8_simc_pi_winds_up():  # (6.26), (6.27), fig. 6.8
     r = run("fig6.8")
-    k, L = 0.518 / 4.0, 1.0
+    k, L = 0.13, 1.0  # the k the lecture designs with, "≃ 0.13" (6.24)
     assert r.design["K_P"] == pytest.approx(1 / (k * (L + L)))
+    assert r.design["K_P"] == pytest.approx(3.846, abs=5e-4)
     assert r.design["T_I"] == pytest.approx(4 * (L + L))
     assert r.metrics["overshoot_pct"] > 20
     assert run("fig6.5").metrics["overshoot_pct"] < 1.0
@@ -82,7 +87,7 @@ def test_fig6_8_simc_pi_winds_up():  # (6.26), (6.27), fig. 6.8
 @pytest.mark.parametrize("T_c", [0.5, 2.0])
 def test_simc_gains_follow_the_formula(T_c):
     r = run("fig6.8", T_c=T_c, max_points=10)
-    k = 0.518 / 4.0
+    k = 0.13
     assert r.design["K_P"] == pytest.approx(1 / (k * (T_c + 1.0)))
     assert r.design["T_I"] == pytest.approx(4 * (T_c + 1.0))
 

@@ -5,6 +5,7 @@ the identification reads them off the record (changing the apparatus changes the
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from sims import run
@@ -39,3 +40,18 @@ def test_identification_comes_from_the_record() -> None:
     assert run("fig14.5", T=150.0).design["T"] == ideal["T"]
     assert run("fig14.5", plant={"f_true": 1.0}).design["T"] < ideal["T"]
     assert ideal["k"] == pytest.approx(0.2267, abs=5e-4)  # the pump fits both equilibria
+
+
+def test_the_committed_level_sensor_is_the_fit() -> None:
+    """Fig. 12.5's apparatus sensor: the resistive sensor the lecture's (12.2) calibrates
+    best — (12.2) reads it within 0.7 mm over the draining experiment's levels (12.1)."""
+    fitted, committed = tank_fit.fit_level_sensor(), tank_fit.apparatus_level_sensor()
+    for name in ("supply", "r0", "gradient"):
+        assert getattr(committed, name) == pytest.approx(getattr(fitted, name), rel=1e-6)
+    error = np.max(np.abs(tank_fit.lecture_reading_error(committed)))
+    assert error == pytest.approx(tank_fit.fitted()["level_sensor"]["max_reading_error_m"],
+                                  abs=1e-8)
+    assert error < 7e-4
+    assert committed.check(0.2) is None  # it reads every level of the 0.2 m tank
+    h = np.linspace(0.0, 0.2, 11)
+    np.testing.assert_allclose(committed.level(committed.voltage(h)), h, atol=1e-12)

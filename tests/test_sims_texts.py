@@ -414,15 +414,17 @@ def test_presets_that_contradict_the_lecture_say_why(sid: str) -> None:
 def test_the_apparatus_notes_name_their_claims() -> None:
     notes = {sid: get_scenario(sid).detail()["preset_notes"] for sid in SCENARIOS}
     named = {sid: n["apparatus"]["facts"] for sid, n in notes.items() if n}
-    assert named == {"fig5.14": ["no_overshoot"], "fig12.6": ["y120"],
+    assert named == {"fig12.6": ["y120"],
                      "fig13.5": ["no_overshoot"], "fig13.10": ["no_overshoot"],
                      "fig14.5": ["k"],
                      "fig14.6": ["no_overshoot", "converges"], "fig14.11": ["converges"],
                      "fig9.13": ["returns"], "fig9.17": ["returns"],
                      "fig10.8": ["returns"], "fig10.12": ["returns"],
                      "smc-fig2": ["stabilized"], "smc-fig3": ["stabilized"]}
-    assert "不感帯" in notes["fig5.14"]["apparatus"]["ja"]
-    assert "dead zone" in notes["fig5.14"]["apparatus"]["en"]
+    assert "ノイズ" in notes["fig12.6"]["apparatus"]["ja"]
+    assert "noise" in notes["fig12.6"]["apparatus"]["en"]
+    # fig. 5.14's apparatus (Stribeck friction, fitted once) no longer contradicts the text
+    assert "fig5.14" not in named
 
 
 # ------------------------------------------------------------------------------ the wire
@@ -430,9 +432,10 @@ def test_the_apparatus_notes_name_their_claims() -> None:
 
 def test_the_api_carries_the_texts(client: TestClient) -> None:
     d = client.get("/api/scenarios/fig5.14").json()
-    for key in ("metric_info", "design_info", "panel_info", "step_info", "preset_notes",
-                "preset_labels", "method_label", "plant_label"):
+    for key in ("metric_info", "design_info", "panel_info", "step_info", "preset_labels",
+                "method_label", "plant_label"):
         assert d[key], key
+    assert client.get("/api/scenarios/fig13.5").json()["preset_notes"]["apparatus"]
     assert {"preset", "requires_stable"} <= set(d["facts"][0])
     listed = {s["id"]: s for s in client.get("/api/scenarios").json()}
     assert listed["fig5.14"]["method_label"] == {"ja": "IMC (内部モデル制御)",

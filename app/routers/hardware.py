@@ -40,6 +40,7 @@ from hardware.upload import (
     LimitError,
     UploadError,
     build_upload,
+    recorded_identification,
     recorded_response,
     runs_experiment,
 )
@@ -349,6 +350,16 @@ async def run_detail(request: Request, run_id: str, who: HolderDep,
                 {"y": rows[:, 2], "r": rows[:, 4]}))
         except Exception as exc:  # noqa: BLE001 - e.g. a run too short for one window
             out["frequency_response_error"] = str(exc)
+    # an experiment figure: the lecture's identification run on the record itself
+    try:
+        identified = await asyncio.to_thread(
+            recorded_identification, meta["scenario"], meta, rows[:, 0] * dt,
+            np.column_stack([rows[:, 2], rows[:, 6:]]) if len(rows) else np.zeros((0, 1)),
+            rows[:, 3])
+        if identified is not None:
+            out["identified"] = clean(identified)
+    except Exception as exc:  # noqa: BLE001 - the recording is still worth returning
+        out["identification_error"] = str(exc)
     if simulate:
         pool = request.app.state.pool
         try:

@@ -159,6 +159,12 @@ export function renderFacts(ul, detail, r, ctx) {
         const shown = typeof now === "number" ? `${fmt(now / scale, factDigits(f.printed))}${unit}` : factShown(now, f);
         const after = `${typeof now !== "number" && f.relation === "\u220b" ? unit : ""}${!numeric && f.unit ? ` ${UNIT_SHOWN[f.unit] || f.unit}` : ""}`;
         li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-now` }, `${t("facts.now")}: `, shown, after));
+        // an identified number: what the simulated apparatus really has, beside it
+        const truth = f.truth ? factComputed(r, parseFactKey(f.truth)) : undefined;
+        if (typeof truth === "number" && applies === "yes") {
+          li.append(h("span", { class: "fact-value", "data-testid": `fact-${f.id}-truth` },
+            `${t("facts.truth")}: ${fmt(truth / scale, factDigits(f.printed))}${unit}`));
+        }
         if (numeric && applies === "unstable") {
           li.append(h("span", { class: "badge badge-na", "data-testid": `fact-${f.id}-na` }, t("facts.naUnstable")));
           li.append(h("span", { class: "fact-hint", "data-testid": `fact-${f.id}-why` }, t("facts.unstableWhy")));

@@ -6,7 +6,9 @@ Three views of the same apparatus, each the model a chapter designs with:
 * :func:`velocity_loop` — the drive inside the velocity feedback of fig. 4.11,
   ``u = F_v(v_1 - ẏ)`` (4.9)(4.10), ``v_1 = v_0/K_a`` (4.16);
   with ``k`` matching the design this is exactly ``ẏ = v_0`` (5.1), the plant ch. 5
-  designs for; a dead zone or a gain mismatch shows where (5.1) stops holding.
+  designs for; a dead zone or a gain mismatch shows where (5.1) stops holding, and the
+  Stribeck friction of ch. 5's apparatus preset (:func:`friction_speed`, fitted in
+  :mod:`sims.plants.positioning_fit`) how the real cart does.
 
 The velocity loop is solved as the lecture's block diagram (4.8)–(4.10) states it, an
 algebraic loop around the static gain ``k``. A discrete loop with the difference
@@ -35,7 +37,9 @@ class CartParams:
 
     k: float = 0.083  # m/(s·V), drive gain identified from fig. 4.7 (4.7)
     F_v: float = 35.0  # velocity feedback gain (4.14)
-    drive_dead_zone: float = 0.12  # V, what the lecture adds to |u| to cancel it (ch. 6, note 2)
+    # V, what the lecture adds to |u| to cancel it (ch. 6, note 2); ch. 5's fitted
+    # breakaway is 0.122 V (positioning_fit.json)
+    drive_dead_zone: float = 0.12
     counts_per_rev: int = 2000  # encoder counts per motor-shaft revolution (ex. 4.3)
     gear_ratio: float = 50.0  # motor : wheel (ex. 4.3)
     wheel_diameter: float = 0.0545  # m (ex. 4.3)
@@ -121,6 +125,91 @@ def velocity_loop_output(x, u, p, y):
     y[2] = volt
 
 
+@njit(cache=True, inline="always")
+def friction_speed(g, p):
+    """Cart speed ``|ẏ|`` of fig. 4.11 with Stribeck friction, ``p[:6] = [k, d, F_v, K_a,
+    d_r, v_s]``, for the standstill voltage ``g = F_v v_0/K_a`` ((4.9), (4.16)).
+
+    The friction, in driver volts, is :func:`stribeck_friction` at the speed ``w = |ẏ|``:
+    the breakaway ``d`` at rest falling to the running ``d_r``. The cart sticks while
+    ``|g| ≤ d``; else ``w = k(|g| − F_v w − f(w))`` ((4.1), (4.8)–(4.10)), whose left side
+    minus right side is convex and increasing in ``w`` (:func:`closed_loop_is_monotone`):
+    Newton's method from the upper bound ``k(|g| − d_r)/(1 + F_v k)`` falls monotonically
+    to the root.
+    """
+    k, d, F_v, d_r, v_s = p[0], p[1], p[2], p[4], p[5]
+    a = abs(g)
+    if a <= d:
+        return 0.0
+    c = 1.0 + F_v * k
+    lift = k * (d - d_r)
+    w = k * (a - d_r) / c
+    for _ in range(60):
+        e = lift * math.exp(-w / v_s)
+        step = (c * w + k * d_r + e - k * a) / (c - e / v_s)
+        w -= step
+        if abs(step) <= 1e-15 + 1e-12 * w:
+            break
+    return max(w, 0.0)
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def friction_loop_rhs(x, u, p, dx):
+    g = p[2] * u[0] / p[3]  # the voltage at standstill, F_v v_1 (4.9), (4.16)
+    dx[0] = math.copysign(friction_speed(g, p), g)
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def friction_loop_output(x, u, p, y):
+    g = p[2] * u[0] / p[3]
+    v = math.copysign(friction_speed(g, p), g)
+    y[0] = x[0]
+    y[1] = v
+    y[2] = g - p[2] * v  # u = F_v (v_1 − ẏ) (4.9), (4.10)
+
+
+def stribeck_friction(w: float, breakaway: float, running: float, v_s: float) -> float:
+    """Friction of the drive in volts at the speed ``w = |ẏ| > 0``:
+    ``f(w) = d_r + (d − d_r) e^{−w/v_s}``, the breakaway ``d`` at rest, ``d_r`` running.
+
+    Examples
+    --------
+    >>> stribeck_friction(0.0, 0.12, 0.0, 0.005)
+    0.12
+    """
+    return running + (breakaway - running) * math.exp(-w / v_s)
+
+
+def open_loop_stop_voltage(breakaway: float, running: float, v_s: float,
+                           k: float = CartParams.k) -> float:
+    """The lowest ``|u|`` at which the motor driven open loop (fig. 4.7) keeps running.
+
+    A running cart has ``ẏ = k(u − f(ẏ))`` ((4.1) with :func:`stribeck_friction`), so
+    ``u = w/k + f(w)``; as ``u`` falls the motor stops at the minimum of that over
+    ``w ≥ 0``. With ``Δ = d − d_r`` the minimum is at ``w* = v_s ln(kΔ/v_s)`` when
+    ``v_s < kΔ``, giving ``d_r + (v_s/k)(1 + ln(kΔ/v_s))``, else at ``w = 0`` (``d``).
+
+    Examples
+    --------
+    >>> round(open_loop_stop_voltage(0.12, 0.0, 1.0), 3)  # no Stribeck dip: the breakaway
+    0.12
+    """
+    lift = k * (breakaway - running)
+    if v_s <= 0.0 or v_s >= lift:
+        return breakaway
+    return running + v_s / k * (1.0 + math.log(lift / v_s))
+
+
+def closed_loop_is_monotone(breakaway: float, running: float, v_s: float,
+                            F_v: float = CartParams.F_v, k: float = CartParams.k) -> bool:
+    """Whether fig. 4.11's loop gives one speed per command: ``1 + F_v k > k(d − d_r)/v_s``.
+
+    The velocity feedback steepens the speed–voltage relation by ``F_v`` (4.9), so the loop
+    stays free of stick-slip even where the open-loop motor (fig. 4.7) is not.
+    """
+    return v_s > 0.0 and 1.0 + F_v * k > k * (breakaway - running) / v_s
+
+
 # ------------------------------------------------------------------- constructors
 
 _TRACK = np.array([100.0])  # m; far beyond the real track, only to stop a blown-up run
@@ -136,20 +225,35 @@ def drive(k: float = CartParams.k, dead_zone_V: float = 0.0) -> PlantModel:
 
 
 def velocity_loop(F_v: float = CartParams.F_v, k: float = CartParams.k,
-                  k_true: float | None = None, dead_zone_V: float = 0.0) -> PlantModel:
+                  k_true: float | None = None, dead_zone_V: float = 0.0,
+                  running_friction_V: float = 0.0, stribeck_speed: float = 0.0
+                  ) -> PlantModel:
     """Drive inside the velocity loop and gain compensation of fig. 4.11: ``v_0 → y``.
 
     The compensation ``1/K_a`` is designed with ``k``; the drive has ``k_true``
     (defaults to ``k``), so a mismatch shows the robustness of (4.12).
     Outputs are ``y``, ``ẏ`` and the driver voltage ``u``.
+
+    Parameters
+    ----------
+    dead_zone_V : float
+        The drive's dead zone ``d`` [V]: a cart at rest stays there while ``|u| ≤ d``.
+    running_friction_V, stribeck_speed : float
+        Stribeck friction (:func:`friction_speed`): once moving, the friction falls from
+        the breakaway ``d`` to the running ``d_r`` [V] over the speed ``v_s`` [m/s]. Off
+        unless ``v_s > 0`` and ``d_r < d``: then the friction is ``d`` at any speed.
     """
     k_true = k if k_true is None else k_true
     K_a = velocity_loop_gain(F_v, k)
-    p = np.array([k_true, dead_zone_V, F_v, K_a])
-    linear = dead_zone_V == 0.0
     gain = k_true * F_v / (1.0 + F_v * k_true) / K_a
+    if stribeck_speed > 0.0 and running_friction_V < dead_zone_V:
+        p = np.array([k_true, dead_zone_V, F_v, K_a, running_friction_V, stribeck_speed])
+        rhs, output, linear = friction_loop_rhs, friction_loop_output, False
+    else:
+        p = np.array([k_true, dead_zone_V, F_v, K_a])
+        rhs, output, linear = velocity_loop_rhs, velocity_loop_output, dead_zone_V == 0.0
     return PlantModel(
-        "cart_velocity_loop", velocity_loop_rhs, velocity_loop_output, p, np.zeros(1), linear,
+        "cart_velocity_loop", rhs, output, p, np.zeros(1), linear,
         np.zeros((1, 1)), np.array([[gain]]), 1, _TRACK, ("y",), ("v0",),
         ("y", "ydot", "u"),
     )
@@ -173,18 +277,31 @@ DRIVE_REALISM: tuple[Param, ...] = (
     QUANTIZATION, SENSOR_OFFSET, NOISE_STD, NOISE_SEED,
 )
 
-def apparatus_preset_positioning(params: CartParams = CartParams()) -> dict[str, float]:
+#: Stribeck friction of the cart's drive (:func:`friction_speed`), for ch. 5's positioning
+FRICTION_REALISM: tuple[Param, ...] = (
+    realism_param("running_friction", "V", 1.0, "走行中の摩擦 d_r (静止摩擦は不感帯 d)",
+                  "running friction d_r (the breakaway is the dead zone d)",
+                  "ch. 4.1: small rotational friction"),
+    realism_param("stribeck_speed", "m/s", 0.05,
+                  "摩擦が d から d_r に下がる速さ v_s (0 で摩擦は d のまま)",
+                  "speed v_s over which the friction falls from d to d_r (0 = stays d)",
+                  "fig. 4.7: stops below 0.1 V"),
+)
+POSITIONING_REALISM: tuple[Param, ...] = DRIVE_REALISM + FRICTION_REALISM
+
+def apparatus_preset_positioning() -> dict[str, float]:
     """Realism that reproduces the lecture's cart experiments in ch. 5.
 
-    The drive dead zone the lecture cancels with +0.12 V (ch. 6, note 2) and the encoder
-    resolution of exercise 4.3. Through the velocity loop the dead zone stops a P loop
-    ``K_a d T / F_v`` ≈ 1.3 mm short (fig. 5.3); see :func:`equivalent_velocity_dead_zone`.
+    Stribeck friction fitted once (:mod:`sims.plants.positioning_fit`, committed in
+    ``positioning_fit.json``) and the encoder resolution of exercise 4.3: the breakaway
+    ``d`` ≈ 0.122 V stops a P loop ``K_a d T / F_v`` = 1.3 mm short (fig. 5.3; see
+    :func:`equivalent_velocity_dead_zone`), the friction falling to ``d_r = 0`` once moving
+    makes the open-loop motor stop below 0.1 V (fig. 4.7, :func:`open_loop_stop_voltage`)
+    and leaves the saturated IMC of fig. 5.14 without overshoot.
     """
-    return {
-        "dead_zone": params.drive_dead_zone,
-        "quantization": encoder_resolution(params.counts_per_rev, params.gear_ratio,
-                                           params.wheel_diameter),
-    }
+    from .positioning_fit import apparatus_preset  # the fit runs the ch. 5 scenarios
+
+    return apparatus_preset()
 
 
 def apparatus_preset_drive(params: CartParams = CartParams()) -> dict[str, float]:

@@ -19,8 +19,10 @@ Physical limits (optional): the level stays in ``[0, H]`` — the pump cannot su
 tank is empty and the tank overflows at its height ``H`` — so with limits on (or a pump
 dead zone, or the orifice) the plant is nonlinear and integrated by RK4.
 
-The level sensor (ch. 12) is modelled as the inverse of the calibration cubic (12.2): the
-sensor voltage ``x = A_0/500`` with ``y = g(x)`` on the branch where ``g`` decreases.
+The level sensor (ch. 12) reads ``x = A_0/500`` either as the inverse of the calibration
+cubic (12.2) (``y = g(x)`` on the branch where ``g`` decreases: the lecture's curve taken
+as the truth) or as the apparatus's own resistive sensor (:class:`ResistiveLevelSensor`),
+which the lecture's cubic only approximates.
 """
 
 from __future__ import annotations
@@ -159,6 +161,67 @@ def sensor_voltage(h, coeffs=P.calibration) -> np.ndarray:
     return np.array([_sensor_voltage(float(v), *c, xa, xb) for v in np.atleast_1d(h)])
 
 
+#: ``x = A_0/500`` per volt at the Due's analog input (``A_0 · 3.3/1024`` is the voltage, ch. 12.1)
+X_PER_VOLT = 1024.0 / (3.3 * 500.0)
+
+
+@njit(cache=True, inline="always")
+def _resistive_voltage(h, supply, r0, gradient):
+    # x = (1024/3.3)/500 · V_s R/(R + R_ref), R/R_ref = r_0 − G h (never below 0)
+    r = max(r0 - gradient * max(h, 0.0), 0.0)
+    return X_PER_VOLT * supply * r / (r + 1.0)
+
+
+@dataclass(frozen=True)
+class ResistiveLevelSensor:
+    """The apparatus's level sensor: a resistive tape in a voltage divider, read by the ADC.
+
+    The sensor of ch. 12.1 (Milone Technologies, SFE SEN-10221) is a tape whose resistance
+    falls as the water rises; in a divider with a reference resistor ``R_ref`` fed from
+    ``V_s`` the analog input reads ``V = V_s R/(R + R_ref)``, so
+    ``x = A_0/500 = (1024/3.3)/500 · V`` falls with the level, non-linearly: the cubic (12.2)
+    is the lecture's least-squares fit to it. The tape's resistance is linear in the level,
+    ``R(h)/R_ref = r_0 − G h`` (its datasheet's constant resistance gradient; ASSUMED, as is
+    the divider: the text names only the sensor).
+
+    Attributes
+    ----------
+    supply : float
+        ``V_s`` [V], the divider's supply.
+    r0 : float
+        ``R(0)/R_ref``, the tape's resistance at level 0 over the reference resistor's.
+    gradient : float
+        ``G/R_ref`` [1/m], the resistance gradient over ``R_ref``.
+    """
+
+    supply: float
+    r0: float
+    gradient: float
+
+    def voltage(self, h: np.ndarray) -> np.ndarray:
+        """The reading ``x = A_0/500`` at level ``h`` [m] (before quantization and noise)."""
+        h = np.maximum(np.asarray(h, float), 0.0)
+        r = np.maximum(self.r0 - self.gradient * h, 0.0)
+        return X_PER_VOLT * self.supply * r / (r + 1.0)
+
+    def level(self, x: np.ndarray) -> np.ndarray:
+        """The level the reading ``x`` means (the exact inverse of :meth:`voltage`)."""
+        v = np.asarray(x, float) / (X_PER_VOLT * self.supply)
+        r = v / (1.0 - v)  # V/V_s = R/(R + R_ref)
+        return (self.r0 - r) / self.gradient
+
+    def check(self, height: float) -> str | None:
+        """Why the sensor cannot read levels ``0 … height`` (None when it can): its
+        resistance must stay positive and the reading inside the ADC's 0–3.3 V."""
+        if self.r0 - self.gradient * height <= 0.0:
+            return (f"r0 − gradient × H = {self.r0 - self.gradient * height:.4g} ≤ 0: the "
+                    f"tape's resistance would vanish below the tank height H = {height} m")
+        if self.supply * self.r0 / (self.r0 + 1.0) > 3.3:
+            return (f"the empty tank reads {self.supply * self.r0 / (self.r0 + 1.0):.3g} V, "
+                    "above the ADC's 3.3 V")
+        return None
+
+
 # ------------------------------------------------------------------ kernels
 
 
@@ -196,15 +259,22 @@ def tank_rhs(x, u, p, dx):
 @njit(PLANT_FUNCTION, cache=True)
 def tank_output(x, u, p, y):
     y[0] = x[0]
-    if p[14] > 0.5:  # sensor voltage x of (12.2)
+    if p[14] > 1.5:  # the apparatus's resistive sensor (ResistiveLevelSensor)
+        y[1] = _resistive_voltage(p[3] + x[0], p[15], p[16], p[17])
+    elif p[14] > 0.5:  # sensor voltage x of (12.2)
         y[1] = _sensor_voltage(p[3] + x[0], p[15], p[16], p[17], p[18], p[19], p[20])
 
 
 def _pack(mode: int, k: float, T: float, h_op: float, height: float, limits: bool,
           dz: float, comp: float, u_op: float, area: float, k_p: float, c_o: float,
-          u_d: float, pade: tuple | None, sensor: bool) -> np.ndarray:
+          u_d: float, pade: tuple | None, sensor: bool,
+          resistive: ResistiveLevelSensor | None) -> np.ndarray:
+    if resistive is not None:
+        sensor_head = [2.0, resistive.supply, resistive.r0, resistive.gradient, 0.0, 0.0, 0.0]
+    else:
+        sensor_head = [1.0 if sensor else 0.0, *P.calibration, *sensor_branch()]
     head = [mode, k, T, h_op, height, 1.0 if limits else 0.0, dz, comp, u_op, area, k_p,
-            c_o, u_d, 0, 1.0 if sensor else 0.0, *P.calibration, *sensor_branch()]
+            c_o, u_d, 0, *sensor_head]
     if pade is None:
         tail = [1.0]  # D_2 = 1: the pump sees v itself
     else:
@@ -224,7 +294,8 @@ def tank(mode: int, k: float, *, T: float = 1.0, h_op: float = 0.0, x0: float = 
          height: float = P.height, limits: bool = False, dead_zone_V: float = 0.0,
          compensation_V: float = 0.0, u_op: float = 0.0, area: float = P.area,
          f: float = P.f, dead_time: tuple[float, int] | None = None,
-         sensor_voltage_output: bool = False, substeps: int = 4) -> PlantModel:
+         sensor_voltage_output: bool = False,
+         level_sensor: ResistiveLevelSensor | None = None, substeps: int = 4) -> PlantModel:
     """Build a tank plant; inputs ``(u, q_d)``, output the level ``y = h − h_op``.
 
     Parameters
@@ -256,12 +327,14 @@ def tank(mode: int, k: float, *, T: float = 1.0, h_op: float = 0.0, x0: float = 
         delay line may be used instead).
     sensor_voltage_output : bool
         Add the level-sensor voltage ``x`` (inverse of (12.2)) as a second output.
+    level_sensor : ResistiveLevelSensor, optional
+        The apparatus's own sensor for that output instead of the inverse of (12.2).
     """
     pade = None if dead_time is None else pade_state_space(*dead_time)
     k_p, u_d = torricelli_pump_fit(f) if mode == MODE_TORRICELLI else (0.0, 0.0)
     p = _pack(mode, k, T, h_op, height, limits, dead_zone_V, compensation_V, u_op, area, k_p,
               orifice_coefficient(f) if mode == MODE_TORRICELLI else 0.0, u_d, pade,
-              sensor_voltage_output)
+              sensor_voltage_output, level_sensor if sensor_voltage_output else None)
     n2 = 0 if pade is None else pade[0].shape[0]
     nx = 1 + n2
     linear = (mode != MODE_TORRICELLI and not limits

@@ -115,6 +115,11 @@ class Fact:
     the simulated twin does not reproduce an experimental number (the facts test then
     requires the comparison to fail, so the note goes when the twin gets it right).
 
+    ``truth`` is for a number the lecture *identifies* from an experiment: a key (same
+    syntax, no ``@preset``: read on the fact's own run) to the simulated apparatus's true
+    value of that quantity, shown beside the lecture's printed value and the identified
+    one (``design.k_true``: the gain the twin's drive really has).
+
     A fact describes one run: the lecture's parameters under :attr:`preset` (``"ideal"``
     unless its key names one). ``requires_stable`` says it describes a response (a metric,
     an identified or measured value) and so does not apply to an unstable run; None
@@ -133,10 +138,18 @@ class Fact:
     criterion: Criterion | None = None
     known_gap: Text | None = None
     requires_stable: bool | None = None
+    truth: str = ""
 
     def __post_init__(self) -> None:
         if self.key:
             parse_key(self.key)  # raises on a malformed key
+        if self.truth:
+            parsed = parse_key(self.truth)
+            if parsed.preset or len(parsed.paths) != 1 or parsed.absolute:
+                raise ValueError(f"fact {self.id}: truth is one plain path read on the "
+                                 f"fact's run, got {self.truth!r}")
+            if self.value is None:
+                raise ValueError(f"fact {self.id}: a true value needs a number identified")
         if self.printed is not None and self.criterion is not None:
             raise ValueError(f"fact {self.id}: a printed number or a criterion, not both")
         if self.relation not in RELATIONS:
@@ -231,6 +244,8 @@ class Fact:
             out["criterion"] = self.criterion.text.to_dict()
         if self.known_gap is not None:
             out["known_gap"] = self.known_gap.to_dict()
+        if self.truth:
+            out["truth"] = self.truth
         return out
 
 
@@ -442,8 +457,15 @@ class Scenario:
     disturbance_metrics: bool | None = None
     #: how an apparatus measures a frequency- or static-kind figure (None: it does not)
     experiment: Experiment | None = None
+    #: the design keys a run identifies from its record the lecture's way (``Setup.derived``
+    #: reads only the time, the measured outputs and the applied input): what a device's
+    #: record is identified into too (:func:`sims.runner.identify_record`)
+    identifies: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        if not set(self.identifies) <= set(self.design_keys):
+            raise ValueError(f"{self.id}: identifies keys that are no design keys "
+                             f"{sorted(set(self.identifies) - set(self.design_keys))}")
         unknown = set(self.preset_notes) - set(self.presets)
         if unknown:
             raise ValueError(f"{self.id}: notes of unknown presets {sorted(unknown)}")

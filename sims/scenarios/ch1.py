@@ -93,9 +93,13 @@ def _build_1_2(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     fit = open_loop_response(np.array([[-1 / T_fit]]), np.array([[k_fit / T_fit]]),
                              np.array([[1.0]]), u, dt)  # (1.2)
     T = rc.first_order_time_constant(values["R"], values["C"])  # (1.1)
+    # the simulated circuit's own k/(Ts+1): the truth the identification is compared with
+    A, B, Cm = rc.circuit_state_space((R,), (C,), rc.load_resistance(plant_values["R_in"]))
     design = Design(gains={"T": T, "k": 1.0, "k_fit": k_fit, "T_fit": T_fit},
                     extra={"nominal": tf_dict([1.0], [T, 1.0]),
-                           "fitted": tf_dict([k_fit], [T_fit, 1.0])})
+                           "fitted": tf_dict([k_fit], [T_fit, 1.0]),
+                           "k_true": float(-(Cm @ np.linalg.solve(A, B))[0, 0]),
+                           "T_true": float(-1.0 / A[0, 0])})
     q = plant_values["quantization"]
 
     def identify(sim: SimResult) -> dict[str, Any]:
@@ -158,16 +162,17 @@ FIG_1_2 = Scenario(
         Fact("k_fit", Text("ステップ応答の最終値 0.986 (実機条件の応答から読む)",
                            "final value of the step response 0.986 (read off the "
                            "'apparatus' response)"), "(1.2)",
-             "design.k_identified@apparatus", "0.986", ""),
+             "design.k_identified@apparatus", "0.986", "", truth="design.k_true"),
         Fact("T_fit", Text("回路系の時定数 2.2 s (実機条件の応答の 63 % 時間)",
                            "time constant of the circuit 2.2 s (63 % time of the "
                            "'apparatus' response)"), "(1.2)",
-             "design.T_identified@apparatus", "2.2", "s"),
+             "design.T_identified@apparatus", "2.2", "s", truth="design.T_true"),
     ),
     presets={"apparatus": rc.apparatus_preset_first_order},
     output_signal="e_o", reference_signal="e_i", input_signal="e_i",
     design_keys=("T", "k", "k_fit", "T_fit", "nominal", "fitted", "k_identified",
-                 "T_identified", *IDENTIFICATION_NOTE_KEYS),
+                 "T_identified", "k_true", "T_true", *IDENTIFICATION_NOTE_KEYS),
+    identifies=("k_identified", "T_identified"),
     design_labels={
         "T": relabel("T", "時定数の公称値 T = RC (1.1)", "nominal time constant T = RC (1.1)"),
         "k": relabel("k", "公称値のゲイン (1.1)", "nominal gain (1.1)", unit=""),
@@ -186,6 +191,11 @@ FIG_1_2 = Scenario(
         "T_identified": design("応答から読んだ時定数 (最終値の 63 % に達する時間)",
                                "time constant read off the response (time to 63 % of the "
                                "final value)", "s", simulated=True),
+        "k_true": design("シミュレーションの回路の真のゲイン R_in/(R + R_in)",
+                         "true gain of the simulated circuit, R_in/(R + R_in)"),
+        "T_true": design("シミュレーションの回路の真の時定数 R C R_in/(R + R_in)",
+                         "true time constant of the simulated circuit, R C R_in/(R + R_in)",
+                         "s"),
     },
     panel_labels=_CIRCUIT_PANELS,
 )

@@ -95,6 +95,9 @@ LEAKY_TANK = TankLoop(g1=_g1, g1_tf=lambda v: ([v["k"]], [v["T"], 1.0]),
                       simc_lag=lambda v: v["T"], plant=_plant)
 
 T_D = 800.0  # s; ASSUMED disturbance time of figs. 14.8/14.13 (after the step settles)
+#: s; ASSUMED duration of the pour: the text says only that the poured water raised the level
+#: by about 2 cm (ch. 14.3); by default one sample, quick next to L = 50 s and T = 230 s
+T_POUR = DT
 DURATION = 1000.0
 DIST_DURATION = 1600.0
 #: "修正 IMC よりもアンダーシュートが少し大きく": "a little" read as at most 1.5 times
@@ -104,21 +107,27 @@ A_LITTLE_RATIO = 1.5
 def _params(d_size: float, tail: tuple[Param, ...]) -> tuple[Param, ...]:
     T = float_param("T", P.T_leaky, 10.0, 2000.0, "s", "時定数 T (設計モデル)",
                     "time constant T (design model)", "(14.28)", log=True)
+    pour = float_param("t_pour", T_POUR, DT, 300.0, "s",
+                       "注水にかかる時間 (仮定: 本文にない、既定は 1 サンプル)",
+                       "duration of the pour (assumed: not in the text; default one sample)",
+                       "figs. 14.8 / 14.13")
     return tail + common_params(P.k_leaky, 50.0, 0.02, 0.2, d_size, T_D, "m/V", "(14.28)",
-                                200.0, 5000.0, extra=(T,))
+                                200.0, 5000.0, extra=(T,)) + (pour,)
 
 
 _NOTE = Text(
     " 制御対象: 漏れる水槽 k/(Ts+1) (k = 0.2267 m/V, T = 230 s, (14.28)) の入力に L = 50 s の"
     "むだ時間 (既定で真の N = L/Δt サンプル遅延、設計は 2 次パデ近似)、Δt = 1 s。y, v は "
     "u = 0.8 V、y(∞) = 0.07 m からの偏差。水槽モデルを「トリチェリ」にすると流出孔の"
-    "非線形モデル (図 14.5 参照) で閉ループを試せる。注水外乱は 1 サンプルの流入パルス。"
+    "非線形モデル (図 14.5 参照) で閉ループを試せる。注水外乱は注水時間 (既定 1 s = 1 "
+    "サンプル、仮定) の間の一様な流入で、その量が水位上昇。"
     "「実機条件」は水位計測のノイズ (σ = 1.5 mm) と量子化 0.6 mm。",
     " Plant: the leaky tank k/(Ts+1) (k = 0.2267 m/V, T = 230 s, (14.28)) with L = 50 s of "
     "input dead time (by default the true N = L/Δt-sample delay; the design uses the "
     "2nd-order Padé approximation), Δt = 1 s. y and v are deviations from u = 0.8 V, "
     "y(∞) = 0.07 m. The tank model 'torricelli' runs the loop on the nonlinear orifice "
-    "model (see fig. 14.5). The water injection is a one-sample inflow pulse. The "
+    "model (see fig. 14.5). The water injection is an even inflow over the pour's "
+    "duration (by default 1 s = one sample, assumed) whose volume is the level rise. The "
     "'apparatus' preset adds level noise (σ = 1.5 mm) and 0.6 mm quantization.")
 
 
@@ -148,32 +157,38 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     ref = np.column_stack([spec.samples(t), np.zeros(len(t))])
     ctrl = feedforward.controller()
     sim = simulate(model, ctrl, ref, dt)
-    y = sim.y[:, 0]
-    # (14.28) from the simulated record: k = Δy(∞)/Δu with y(∞) the last sample, and T
-    # read as the time to 63 % of Δy(∞) (ASSUMED: the text does not say how it read T)
-    step = cal.step_fit(sim.t, y, du, tail=0.0)
-    notes: dict[str, Message] = {name: from_english(why, "identification")
-                                 for name, why in step.notes.items()}
-    if "T" in notes:
-        notes["T_63"] = notes["T"]
+
+    notes: dict[str, Message] = {}  # why a design entry is null (the pump's and the record's)
+
+    def identify(s: SimResult) -> dict[str, Any]:
+        # (14.28) from a record (simulated, or a device's): k = Δy(∞)/Δu with y(∞) the last
+        # sample, T read as the time to 63 % of Δy(∞) (ASSUMED: the text does not say how)
+        step = cal.step_fit(s.t - s.t[0], s.y_meas[:, 0], du, tail=0.0)
+        out: dict[str, Any] = {"k": step.k, "T": step.T, "T_63": step.T,
+                               "h_end": float(s.y_meas[-1, 0])}
+        out = {name: None if isinstance(v, float) and math.isnan(v) else v
+               for name, v in out.items()}  # what cannot be identified: null, with why
+        why = {name: from_english(text, "identification") for name, text in step.notes.items()}
+        if "T" in why:
+            why["T_63"] = why["T"]
+        if why or notes:
+            out.update(design_notes("identification_notes", {**notes, **why}))
+        return out
+
     T_local = 2 * P.area * math.sqrt(h_start) / c if h_start > 0 else math.nan
     if math.isnan(T_local):
         notes["T_local"] = notes["f_for_T"] = message("identification.pump_in_dead_zone")
     extra: dict[str, Any] = {
         "T_orifice": tank.orifice_time_constant(values["h0_ex"], f=f),  # ex. 12.1
-        "T_local": T_local, "T_63": step.T, "k_pump": k_p, "u_d": u_d,
-        "k_pump_per_area": k_p / P.area, "h_start": h_start, "h_end": float(y[-1]),
+        "T_local": T_local, "k_pump": k_p, "u_d": u_d,
+        "k_pump_per_area": k_p / P.area, "h_start": h_start,
         # f for which the orifice model's T at h_start equals the linear model's T
         "f_for_T": f_app * T_local / values["T"], "f_apparatus": f_app}
-    # (14.28) identified from the record: the gain and the 63 % time
-    gains: dict[str, Any] = {"k": step.k, "T": step.T}
-    for table in (gains, extra):  # what cannot be identified is null, with its reason
-        for name, v in table.items():
-            if isinstance(v, float) and math.isnan(v):
-                table[name] = None
-    if notes:
-        extra.update(design_notes("identification_notes", notes))
-    design = Design(gains=gains, extra=extra)
+    for name, v in extra.items():  # what cannot be computed is null, with its reason
+        if isinstance(v, float) and math.isnan(v):
+            extra[name] = None
+    design = Design(gains={}, extra=extra)
+    identified = identify(sim)
     k_lin, T_lin = values["k"], values["T"]
 
     def signals(s: SimResult) -> dict[str, np.ndarray]:
@@ -181,7 +196,8 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
                 "y_lin": h_start + k_lin * du * (1.0 - np.exp(-s.t / T_lin)),  # (14.1)
                 "u": s.u_applied[:, 0]}
 
-    return Setup(model, ctrl, ref, design, signals, sim=sim, reference_spec=spec)
+    return Setup(model, ctrl, ref, design, signals, sim=sim, reference_spec=spec,
+                 derived=lambda s: identified if s is sim else identify(s))
 
 
 FIG_14_5 = Scenario(
@@ -274,6 +290,7 @@ FIG_14_5 = Scenario(
     output_signal="y", reference_signal="y_lin", input_signal="u",
     design_keys=("k", "T", "f_apparatus", "T_orifice", "T_local", "T_63", "k_pump", "u_d",
                  "k_pump_per_area", "h_start", "h_end", "f_for_T", *IDENTIFICATION_NOTE_KEYS),
+    identifies=("k", "T", "T_63", "h_end"),
     design_labels={
         "k": relabel("k", "同定したゲイン k = Δy(∞)/Δu (14.28)",
                      "identified gain k = Δy(∞)/Δu (14.28)", simulated=True),
@@ -419,6 +436,34 @@ FIG_14_11 = Scenario(
     presets=_PRESETS, input_signal="v",
 )
 
+#: why "a little larger" cannot be met (numbers: tests/test_sims_lecture_ch14.py)
+_LITTLE_GAP = Text(
+    "講義の実験では PI のアンダーシュートは修正 IMC より「少し」大きいだけだが、双子では"
+    "約 2 倍になる: 約 2 cm の注水で PI 5.5 mm、修正 IMC 2.8 mm (比 1.97)。比を決めるのは"
+    "注水の大きさである。PI は注水の後も入力が飽和しない (v ≥ −0.11 V) ので線形に応答し、"
+    "アンダーシュートは注水に比例する (水位上昇の約 27 %)。修正 IMC は飽和要素"
+    " (0.005 m) が IMC のフィードバックを絞るので、注水 1〜2.5 cm で落ち込みは 2.4〜2.9 mm に"
+    "とどまる。比は注水が大きいほど大きく、1.5 以下になるのは注水が約 1.4 cm 以下 (トリチェリ"
+    "モデルで約 1.5 cm 以下) か飽和要素が約 0.007 m 以上のときで、本文の「約 2 cm」と "
+    "0.005 m に合わない。本文にない条件を変えても埋まらない: 注水に 30 s かけて 1.91、"
+    "図 14.5 に合わせた流量係数 f = 0.744 のトリチェリモデルで 1.89、水位計測のノイズ "
+    "(σ = 1.5 mm) と量子化 0.6 mm で 2.43、外乱の時刻 400〜1200 s で 1.95〜2.05、"
+    "T_t が 10 s〜無限大で 1.94〜1.98。",
+    "In the lecture's experiment the PI undershoots only 'a little' more than the modified "
+    "IMC; in the twin it is about twice as much: for the ≈2 cm injection the PI dips "
+    "5.5 mm, the modified IMC 2.8 mm (ratio 1.97). The ratio is set by the injection's "
+    "size. The PI's input does not saturate after the injection (v ≥ −0.11 V), so it "
+    "responds linearly and its undershoot is proportional to the injection (about 27 % of "
+    "the level rise). "
+    "The modified IMC's saturation (0.005 m) throttles the IMC feedback, so for injections "
+    "of 1–2.5 cm its dip stays at 2.4–2.9 mm. The ratio grows with the injection and is "
+    "≤ 1.5 only for an injection of about 1.4 cm or less (about 1.5 cm on the Torricelli "
+    "model) or a saturation of about 0.007 m or more, not the text's 'about 2 cm' and "
+    "0.005 m. What the text leaves open does not close the gap: pouring over 30 s gives "
+    "1.91, the Torricelli tank with fig. 14.5's fitted flow coefficient f = 0.744 1.89, the "
+    "level noise (σ = 1.5 mm) and 0.6 mm quantization 2.43, a disturbance at 400–1200 s 1.95–2.05, "
+    "T_t from 10 s to infinity 1.94–1.98.")
+
 FIG_14_13 = Scenario(
     id="fig14.13", figures=("14.13", "14.14"), chapter=14, plant="tank_leaky", method="pi",
     title=Text("漏れる水槽: 注水外乱に対する PI (自動整合あり, 実線) と修正 IMC (破線)",
@@ -461,14 +506,7 @@ FIG_14_13 = Scenario(
              criterion=Criterion("<=", A_LITTLE_RATIO, Text(
                  f"基準: アンダーシュートの比 (PI/修正 IMC) ≤ {A_LITTLE_RATIO:g}",
                  f"criterion: undershoot ratio (PI/modified IMC) ≤ {A_LITTLE_RATIO:g}")),
-             known_gap=Text(
-                 "講義の実験では PI のアンダーシュートは修正 IMC より「少し」大きいだけ。"
-                 "双子では約 2 倍になる。注水外乱は 1 サンプルの流入パルスで、その時刻 "
-                 "(800 s) も仮定なので、実験の注水 (量・時間) と同じではない。",
-                 "In the lecture's experiment the PI undershoots only 'a little' more than "
-                 "the modified IMC; in the twin it is about twice as much. The twin's "
-                 "injection is a one-sample inflow pulse at an assumed time (800 s), not "
-                 "the experiment's pouring.")),
+             known_gap=_LITTLE_GAP),
     ),
     presets=_PRESETS, input_signal="v",
 )

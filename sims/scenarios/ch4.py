@@ -86,8 +86,10 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
             out.update(design_notes("identification_notes", notes))
         return out
 
+    # the simulated drive's own gain and dead zone: what the identification should find
+    truth = {"k_true": _k_true(values, plant), "dead_zone_true": plant["dead_zone"]}
     return Setup(model, feedforward.controller(), u,
-                 Design(gains={"k": k}),
+                 Design(gains={"k": k}, extra=truth),
                  signals, _sensor(plant, 1), derived=identify, reference_spec=spec)
 
 
@@ -127,7 +129,7 @@ FIG_4_7 = Scenario(
     facts=(
         Fact("k", Text("k = 0.083 m/s/V (実機条件の記録から最小二乗で同定)",
                        "k = 0.083 m/s/V (least squares on the 'apparatus' record)"), "(4.7)",
-             "design.k_identified@apparatus", "0.083", "m/(s·V)",
+             "design.k_identified@apparatus", "0.083", "m/(s·V)", truth="design.k_true",
              known_gap=Text(
                  "講義の実験では不感帯のある駆動系に対して k u を ẏ に合わせて k = 0.083 を"
                  "得ている。双子の「実機条件」は不感帯の外で ẏ = 0.083 (|u| − 0.1) とするので、"
@@ -141,11 +143,14 @@ FIG_4_7 = Scenario(
         Fact("dead_zone", Text("|u| < 0.1 V でモータが止まる (不感帯、実機条件の記録から)",
                                "the motor stops for |u| < 0.1 V (dead zone, read off the "
                                "'apparatus' record)"), "fig. 4.7",
-             "design.dead_zone_identified@apparatus", "0.1", "V"),
+             "design.dead_zone_identified@apparatus", "0.1", "V",
+             truth="design.dead_zone_true"),
     ),
     presets={"apparatus": cart.apparatus_preset_drive},
     output_signal="ydot", reference_signal="ku", input_signal="u",
-    design_keys=("k", "k_identified", "dead_zone_identified", *IDENTIFICATION_NOTE_KEYS),
+    design_keys=("k", "k_identified", "dead_zone_identified", "k_true", "dead_zone_true",
+                 *IDENTIFICATION_NOTE_KEYS),
+    identifies=("k_identified", "dead_zone_identified"),
     design_labels={
         "k": relabel("k", "駆動系ゲイン k (4.7)", "drive gain k (4.7)"),
         "k_identified": relabel("k_identified", "記録から最小二乗で同定した k ((4.6), (4.7))",
@@ -154,6 +159,11 @@ FIG_4_7 = Scenario(
             "記録から読んだ不感帯の幅 (台車が止まっているときの |u| の最大値)",
             "dead zone read off the record (largest |u| while the cart stands still)", "V",
             simulated=True),
+        "k_true": design("シミュレーションの駆動系の真のゲイン (不感帯の外)",
+                         "true gain of the simulated drive (outside the dead zone)",
+                         "m/(s·V)", "k"),
+        "dead_zone_true": design("シミュレーションの駆動系の真の不感帯", "true dead zone of "
+                                 "the simulated drive", "V"),
     },
     panel_labels={"main": Text("速度 ẏ", "velocity ẏ"),
                   "input": Text("ドライバ電圧 u", "driver voltage u")},

@@ -16,7 +16,7 @@ from ..design import cart as cart_design
 from ..engine import SimResult
 from ..labels import DesignLabel, design, relabel
 from ..params import Param, Text
-from ..plants import cart
+from ..plants import cart, positioning_fit
 from ..plants.base import Sensor
 from ..references import ReferenceSpec
 from .base import (
@@ -76,7 +76,8 @@ IMC_SIGNALS = SIGNALS + (
 
 def _plant(values: dict[str, Any], plant: dict[str, Any]):
     k_true = plant.get("k_true") or None
-    model = cart.velocity_loop(values["F_v"], values["k"], k_true, plant["dead_zone"])
+    model = cart.velocity_loop(values["F_v"], values["k"], k_true, plant["dead_zone"],
+                               plant["running_friction"], plant["stribeck_speed"])
     ideal = cart.velocity_loop(values["F_v"], values["k"])
     sensor = Sensor(
         offset=np.array([plant["sensor_offset"], 0.0, 0.0]),
@@ -135,7 +136,7 @@ def _build_imc(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
 
 
 def _preset() -> dict[str, float]:
-    return cart.apparatus_preset_positioning()
+    return cart.apparatus_preset_positioning()  # fitted: sims/plants/positioning_fit.py
 
 
 _COMMON_KEYS = ("F_1", "T", "K_a", "closed_loop_poles", "transfer_function",
@@ -191,7 +192,8 @@ def _scenario(fid: str, method: str, title: Text, description: Text, omega: floa
     return Scenario(
         id=f"fig{fid}", figures=(fid,), chapter=5, plant="cart", method=method,
         title=title, description=description,
-        params=_params(omega, saturate, with_T_f=imc), plant_params=cart.DRIVE_REALISM,
+        params=_params(omega, saturate, with_T_f=imc),
+        plant_params=cart.POSITIONING_REALISM,
         signals=IMC_SIGNALS if imc else SIGNALS, dt=DT, duration=DURATION, build=build,
         facts=facts, presets={"apparatus": _preset}, input_signal="v",
         design_keys=_DESIGN_KEYS[method], design_labels=_DESIGN_LABELS[method],
@@ -199,13 +201,38 @@ def _scenario(fid: str, method: str, title: Text, description: Text, omega: floa
     )
 
 
+def _fit() -> dict[str, float]:
+    """The fitted friction of the 'apparatus' preset, in the units the texts print."""
+    f = positioning_fit.fitted()
+    return {"d": f["dead_zone_V"], "v_s": f["stribeck_speed_m_s"] * 1e3,
+            "p": f["p_offset_mm"], "pi": f["pi_offset_mm"], "ip": f["ip_offset_mm"],
+            "os": f["imc_overshoot_pct"]}
+
+
+_F = _fit()
 _PLANT_NOTE = Text(
     "制御対象は図 4.11 の速度フィードバック補償された台車 (y/v_0 = 1/s, (5.1))。"
-    "「実機条件」プリセットは駆動系の不感帯 0.12 V (第 6 章脚注) とエンコーダ分解能 "
-    "0.00171 mm (演習 4.3) を加える。",
+    f"「実機条件」プリセットは駆動系にストライベック摩擦を入れる: 止まった台車は |u| が静止摩擦 "
+    f"d = {_F['d']:.3f} V を超えるまで動かず、動き出すと摩擦は速さ v_s = {_F['v_s']:.2f} mm/s "
+    "で 0 まで下がる (走行中の摩擦 0 は仮定: 第 4.1 節「回転摩擦が小さい」)。d は図 5.3 の"
+    "定常偏差 1.3 mm に、v_s は図 4.7 の「|u| < 0.1 V でモータが止まる」(速度フィードバックの"
+    "ない駆動系が止まる電圧) に合わせて一度だけ求めた値で、d は講義が不感帯を打ち消すために"
+    "加える 0.12 V (第 6 章脚注) に近い。これにエンコーダ"
+    "分解能 0.00171 mm (演習 4.3) を加える。電圧だけで決まる不感帯では講義の数値がそろわない: "
+    "0.1 V では P 制御の偏差は 1.06 mm、1.3 mm を与える 0.12 V では走行中の台車も遅れ、"
+    "図 5.14 の IMC が目標値の反転ごとに 4〜6 % 行き過ぎる。",
     "Plant: the cart compensated by the velocity loop of fig. 4.11 (y/v_0 = 1/s, (5.1)). "
-    "The 'apparatus' preset adds the drive dead zone 0.12 V (ch. 6, note 2) and the encoder "
-    "resolution 0.00171 mm (exercise 4.3).",
+    "The 'apparatus' preset gives the drive Stribeck friction: a cart at rest does not move "
+    f"until |u| exceeds the breakaway d = {_F['d']:.3f} V, and once moving the friction "
+    f"falls to 0 over the speed v_s = {_F['v_s']:.2f} mm/s (no running friction is assumed: "
+    "'small rotational friction', ch. 4.1). d is fitted once to fig. 5.3's 1.3 mm offset, "
+    "v_s to fig. 4.7's 'the motor stops for |u| < 0.1 V' (where the drive without velocity "
+    "feedback stops) (sims/plants/positioning_fit.py); d is close to the 0.12 V the lecture "
+    "adds to cancel the dead zone (ch. 6, note 2). The encoder resolution 0.00171 mm "
+    "(exercise 4.3) comes on top. A dead zone of the voltage alone cannot give the "
+    "lecture's numbers together: 0.1 V leaves a P offset of 1.06 mm, and the 0.12 V that "
+    "leaves 1.3 mm also slows the running cart, so fig. 5.14's IMC overshoots by 4–6 % at "
+    "every reversal.",
 )
 
 
@@ -214,40 +241,21 @@ def _desc(ja: str, en: str) -> Text:
 
 
 _OFFSET_GAP = Text(
-    "講義の実験では積分動作があっても 0.1 mm 程度の偏差が残る。双子の「実機条件」の不完全さは"
-    "駆動系の不感帯とエンコーダの分解能 (0.00171 mm) だけで、積分器は不感帯を押し切るので、"
-    "偏差はエンコーダの数カウント分まで小さくなる。実機で 0.1 mm を残す原因 (静止摩擦、"
-    "バックラッシ、リミットサイクルなど) は双子にはまだない。",
-    "The lecture's experiment keeps about 0.1 mm of offset despite the integral action. "
-    "The twin's 'apparatus' imperfections are only the drive dead zone and the encoder "
-    "resolution (0.00171 mm); the integrator pushes through the dead zone, so the offset "
-    "shrinks to a few encoder counts. Whatever leaves 0.1 mm on the real cart (static "
-    "friction, backlash, a limit cycle) is not in the twin yet.")
-
-
-#: why the 'apparatus' preset makes fig. 5.14's "overshoot is suppressed" fail
-_IMC_DEAD_ZONE = PresetNote(Text(
-    "「実機条件」(駆動系の不感帯 0.12 V とエンコーダの分解能) では、講義の「オーバーシュートも"
-    "抑えられている」(図 5.14) が成り立たない: 双子では最初のステップの後、目標値が反転する"
-    "たびに 1.4〜2.6 mm (40 mm のステップの 3.5〜6.4 %) 行き過ぎる。原因は双子の不感帯の"
-    "モデルである (エンコーダの分解能を外しても同じ)。台車が目標値で止まっている間、IMC の"
-    "積分特性は P への指令 x_f を目標値から約 1.3 mm ずらし、ドライバ電圧をちょうど不感帯の"
-    "端 (0.12 V) に保つ。矩形波の目標値が反転するとこのずれが逆向きに残り、モデル誤差 "
-    "y − y_M が入れ替わるまで台車は新しい目標値を行き過ぎる。講義の実験ではオーバーシュート"
-    "は見られない: 講義の主張は実験の事実であり、電圧だけで決まる双子の不感帯は実機の駆動系"
-    "の摩擦の振る舞いまでは再現していない。理想条件 (不感帯なし) では双子も行き過ぎない。",
-    "Under the 'apparatus' preset (drive dead zone 0.12 V, encoder resolution) the "
-    "lecture's 'the overshoot is also suppressed' (fig. 5.14) fails: after the first step "
-    "the twin runs 1.4–2.6 mm (3.5–6.4 % of the 40 mm step) past the target at every "
-    "reversal. The cause is the twin's dead-zone model (without the encoder resolution it "
-    "is the same). While the cart stands at the target, the IMC's integral action shifts "
-    "the command x_f to P about 1.3 mm beyond the target, which holds the driver voltage "
-    "exactly at the edge of the dead zone (0.12 V). When the square wave reverses, that "
-    "shift is left pointing the old way, and the cart runs past the new target until the "
-    "model error y − y_M turns round. The lecture's experiment shows no overshoot: its "
-    "claim is a measurement, and the twin's dead zone, a function of the voltage alone, "
-    "does not reproduce how the real drive's friction behaves. With the ideal preset (no "
-    "dead zone) the twin does not overshoot either."), ("no_overshoot",))
+    "「実機条件」: 講義の実験では積分動作があっても 0.1 mm 程度の偏差が残るが、双子の偏差は "
+    f"{_F['pi']:.3f} mm (図 5.6)、{_F['ip']:.3f} mm (図 5.8) である。双子の台車は慣性を持たず、"
+    "速度フィードバックが指令ごとにただ一つの速さを与える (付着と滑りの繰り返しがない) ので、"
+    "積分器は静止摩擦を押し切った後、台車を目標値までじわじわ動かす。図 4.7 と図 5.3 の数値を"
+    "保ったまま走行中の摩擦を 0〜0.09 V のどれにしても偏差は 0.03 mm 以下で、0.075 V 以上では"
+    "ループに付着と滑りが起き、図 5.14 がオーバーシュートするようになる。実機で 0.1 mm を残す"
+    "原因 (モータの慣性による付着と滑り、バックラッシなど) は双子にはまだない。",
+    "The 'apparatus' preset: the lecture's experiment keeps about 0.1 mm of offset despite "
+    f"the integral action; the twin leaves {_F['pi']:.3f} mm (fig. 5.6) and "
+    f"{_F['ip']:.3f} mm (fig. 5.8). The twin's cart has no inertia and its velocity loop "
+    "gives one speed per command (no stick-slip), so once the integrator has overcome the "
+    "breakaway it creeps the cart onto the target. Keeping figs. 4.7 and 5.3's numbers, "
+    "any running friction from 0 to 0.09 V leaves under 0.03 mm, and from 0.075 V the loop "
+    "stick-slips and fig. 5.14 overshoots. Whatever leaves 0.1 mm on the real cart "
+    "(stick-slip through the motor's inertia, backlash) is not in the twin yet.")
 
 
 SCENARIOS = (
@@ -338,9 +346,17 @@ SCENARIOS = (
         "5.14", "imc",
         Text("v_0 が飽和する IMC 制御系の応答", "IMC with saturated v_0"),
         _desc("図 5.13 の IMC: 飽和付き P 制御系 P とそのモデル P_M、C_0 = 1/(T_f s + 1) (5.24)、"
-              "T_f = 0.5 s。",
+              "T_f = 0.5 s。「実機条件」でも講義の実験と同じくオーバーシュートは抑えられる "
+              f"(双子は {_F['os']:.1f} %)。電圧だけで決まる不感帯 0.12 V では、飽和中に台車が"
+              "モデル P_M より遅れ、その差 y − y_M を C_0 が積み上げて x_f を目標値の先へずらす"
+              "ので、台車は反転のたびに行き過ぎる。摩擦が走行中に下がる双子ではこの遅れがない。",
               "IMC of fig. 5.13: the saturated P loop P, its model P_M, "
-              "C_0 = 1/(T_f s + 1) (5.24), T_f = 0.5 s."),
+              "C_0 = 1/(T_f s + 1) (5.24), T_f = 0.5 s. Under the 'apparatus' preset the "
+              "overshoot is suppressed, as in the lecture's experiment (the twin: "
+              f"{_F['os']:.1f} %). With a dead zone of the voltage alone (0.12 V) the "
+              "saturated cart falls behind the model P_M, C_0 accumulates the difference "
+              "y − y_M and moves x_f past the target, and the cart overshoots at every "
+              "reversal; the twin's friction, falling once the cart moves, has no such lag."),
         0.25, True, _build_imc,
         (
             Fact("converges", Text("出力は目標値に収束する", "the output converges to the "
@@ -353,7 +369,7 @@ SCENARIOS = (
                                   "C(s) of (5.23) has a pole at 0 (C_0(0) = 1, (5.22))"),
                  "(5.22), (5.23)"),
         ),
-        imc=True, preset_notes={"apparatus": _IMC_DEAD_ZONE},
+        imc=True,
     ),
 )
 

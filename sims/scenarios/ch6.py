@@ -3,7 +3,8 @@
 Plant: ``G(s) = (k/s) e^{-Ls}`` (6.1) with the dead time made by the Arduino program
 (``L = NΔt``, Δt = 0.01 s, text under (6.24)); design with its 1st-order Padé model
 (6.2)/(6.7). Without the velocity loop of ch. 4 (the input is delayed), ``k`` is the drive
-gain identified in fig. 6.4 (6.24).
+gain identified in fig. 6.4 (6.24): the designs use the printed ``k ≃ 0.13``; the
+'apparatus' preset's cart has the gain its record shows, ``0.518/(10 × 0.4) = 0.1295``.
 """
 
 from __future__ import annotations
@@ -45,18 +46,29 @@ from .base import (
 )
 
 DT = 0.01  # s (text under (6.24), note 3)
-K_STEP = 0.518 / (10 * 0.4)  # m/(s·V): 0.518 m in 10 s at u = 0.4 V (6.24), ≈ 0.13
+K_PRINTED = 0.13  # m/(s·V): "k ≃ 0.13" (6.24), the k the designs (6.26), (6.27) use
+K_STEP = 0.518 / (10 * 0.4)  # m/(s·V): 0.518 m in 10 s at u = 0.4 V (6.24): the apparatus's
 
 REALISM: tuple[Param, ...] = (
     realism_param("dead_zone", "V", 0.5, "補償後に残る駆動系の不感帯",
                   "drive dead zone left after the +0.12 V compensation", "(6.24) note 2"),
     QUANTIZATION, SENSOR_OFFSET, NOISE_STD, NOISE_SEED,
+    Param("k_true", 0.0, 0.0, 1.0, "m/(s·V)",
+          Text("装置の駆動系の真のゲイン (0 でパラメータの k)",
+               "true drive gain of the apparatus (0 = the parameter k)"),
+          source="(6.24), fig. 6.4"),
 )
 
 
 def _apparatus() -> dict[str, float]:
-    # the +0.12 V offset cancels the dead zone (note 2); only the encoder remains
-    return {"quantization": encoder_resolution()}
+    # the +0.12 V offset cancels the dead zone (note 2); the encoder remains, and the cart's
+    # gain is the one fig. 6.4's record shows (0.518 m in 10 s at 0.4 V, (6.24))
+    return {"quantization": encoder_resolution(), "k_true": K_STEP}
+
+
+def _plant_gain(values: dict[str, Any], plant: dict[str, Any]) -> float:
+    """The simulated cart's gain: the apparatus's own, else the design's ``k``."""
+    return plant["k_true"] or values["k"]
 
 
 def _sensor(plant: dict[str, Any]) -> Sensor:
@@ -98,8 +110,8 @@ def _params(with_imc: bool) -> tuple[Param, ...]:
         float_param("v_max", 0.2, 0.01, 3.3, "V", "入力の振幅制限 v_max", "input limit v_max",
                     "(6.3), (6.25)", log=True),
         float_param("L", 1.0, 0.05, 5.0, "s", "むだ時間 L", "dead time L", "(6.24)"),
-        float_param("k", K_STEP, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k",
-                    "(6.24)", log=True),
+        float_param("k", K_PRINTED, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k (設計に使う値)",
+                    "drive gain k (the design's)", "(6.24)", log=True),
         Param("dead_time", "true", kind="choice", choices=DEAD_TIME_MODELS,
               label=Text("制御対象のむだ時間 (真の遅延は N サンプル)",
                          "plant dead time (true: N-sample delay)"),
@@ -142,7 +154,7 @@ def _named(sim: SimResult) -> dict[str, np.ndarray]:
 
 def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
                ) -> Setup:
-    k, u0 = values["k"], values["u0"]
+    k, u0 = _plant_gain(values, plant), values["u0"]
     model, _ = _cart_plant(k, 1.0, "true", plant["dead_zone"], dt)
     t = times(duration, dt)
     spec = ReferenceSpec("step", u0)
@@ -162,7 +174,8 @@ def _build_6_4(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         y_10 = float(sim.y_meas[i10, 0] - sim.y_meas[0, 0])
         return {"y_10": y_10, "k_identified": y_10 / (10.0 * u0)}
 
-    return Setup(model, feedforward.controller(), u, Design(gains={"k": k}), signals,
+    return Setup(model, feedforward.controller(), u,
+                 Design(gains={"k": values["k"]}, extra={"k_true": k}), signals,
                  _sensor(plant), derived=identify, reference_spec=spec)
 
 
@@ -171,14 +184,20 @@ FIG_6_4 = Scenario(
     title=Text("台車系のステップ応答: u(t) = 0.4 V", "Cart step response: u(t) = 0.4 V"),
     description=Text(
         "速度フィードバックなしの台車 G_1 = k/s に u = 0.4 V を与える。10 秒で 0.518 m 進むので "
-        "k = 0.518/(10 × 0.4) ≃ 0.13 m/(s·V) (6.24)。既定の k はこの同定値 0.1295。",
+        "k = 0.518/(10 × 0.4) ≃ 0.13 m/(s·V) (6.24)。既定の k は講義の 0.13 (6.5 以降の設計も"
+        "この値を使う)。「実機条件」の台車は記録のとおり 10 s で 0.518 m 進むゲイン 0.1295 を"
+        "持ち (+0.12 V の補償で不感帯は打ち消され、エンコーダの分解能が残る)、同定はその記録"
+        "から 0.1295 を読む (講義の丸めた 0.13 の範囲内)。",
         "The cart without velocity feedback, G_1 = k/s, under u = 0.4 V: it moves 0.518 m "
-        "in 10 s, so k = 0.518/(10 × 0.4) ≃ 0.13 m/(s·V) (6.24). The default k is that "
-        "identified value, 0.1295."),
+        "in 10 s, so k = 0.518/(10 × 0.4) ≃ 0.13 m/(s·V) (6.24). The default k is the "
+        "lecture's 0.13 (which the designs from fig. 6.5 on use too). The 'apparatus' "
+        "cart has the gain its record shows, 0.1295 (0.518 m in 10 s; the +0.12 V offset "
+        "cancels the dead zone, the encoder resolution remains), and the identification "
+        "reads 0.1295 off that record (within the lecture's rounded 0.13)."),
     params=(
         float_param("u0", 0.4, 0.01, 3.3, "V", "ステップ入力 u", "step input u", "fig. 6.4"),
-        float_param("k", K_STEP, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k",
-                    "(6.24)", log=True),
+        float_param("k", K_PRINTED, 0.01, 1.0, "m/(s·V)", "駆動系ゲイン k (講義の値)",
+                    "drive gain k (the lecture's)", "(6.24)", log=True),
     ),
     plant_params=REALISM,
     signals=(
@@ -188,13 +207,21 @@ FIG_6_4 = Scenario(
     ),
     dt=DT, duration=10.0, build=_build_6_4,
     facts=(Fact("k", Text("k ≃ 0.13 m/(s·V)", "k ≃ 0.13 m/(s·V)"), "(6.24)",
-                "design.k_identified", "0.13", "m/(s·V)"),),
+                "design.k_identified", "0.13", "m/(s·V)", truth="design.k_true"),
+           Fact("k_apparatus", Text("10 秒で 0.518 m 進む台車の k = 0.1295 ≃ 0.13",
+                                    "the cart that moves 0.518 m in 10 s: k = 0.1295 ≃ 0.13"),
+                "(6.24)", "design.k_identified@apparatus", "0.13", "m/(s·V)",
+                truth="design.k_true"),
+           Fact("y_10", Text("10 秒間で 0.518 m 移動した", "it moved 0.518 m in 10 s"),
+                "fig. 6.4", "design.y_10@apparatus", "0.518", "m")),
     presets={"apparatus": _apparatus}, output_signal="y", reference_signal="y_model",
     input_signal="u",
-    design_keys=("k", "y_10", "k_identified", *IDENTIFICATION_NOTE_KEYS),
+    design_keys=("k", "k_true", "y_10", "k_identified", *IDENTIFICATION_NOTE_KEYS),
+    identifies=("y_10", "k_identified"),
     design_labels={
-        "k": relabel("k", "シミュレーションの台車の駆動系ゲイン k",
-                     "drive gain k of the simulated cart"),
+        "k": relabel("k", "講義の駆動系ゲイン k (6.24)", "the lecture's drive gain k (6.24)"),
+        "k_true": design("シミュレーションの台車の真のゲイン", "true gain of the simulated cart",
+                         "m/(s·V)", "k"),
         "y_10": design("10 s 間に進んだ距離 y(10) − y(0)", "distance covered in 10 s, "
                        "y(10) − y(0)", "m", simulated=True),
         "k_identified": relabel("k_identified", "同定した k = y(10)/(10 s × u) (6.24)",
@@ -216,7 +243,9 @@ def _build_6_5(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     F_1, X, T0 = md.gains["F_1"], md.gains["X"], md.extra["T_y_v0_0"]
     T_f = values["T_f"] if values["imc"] else None
     ctrl = mode_imc.controller(A, B, C, X, F_1, T0, values["v_max"], dt, T_f)
-    model, n_delay = _cart_plant(k, L, values["dead_time"], plant["dead_zone"], dt)
+    # the design's k; the cart's own gain under the 'apparatus' preset (fig. 6.4's record)
+    model, n_delay = _cart_plant(_plant_gain(values, plant), L, values["dead_time"],
+                                 plant["dead_zone"], dt)
     ideal = lti(A, B, C, output_names=("y",), input_names=("v",))
     t = times(duration, dt)
     design = Design(
@@ -292,7 +321,9 @@ def _build_6_8(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
     simc = simc_pi(k, None, L, values["T_c"])  # (6.27), integrating plant
     K_P, T_I = simc.gains["K_P"], simc.gains["T_I"]
     ctrl = pi_aw.controller(K_P, T_I, dt, values["v_max"])
-    model, n_delay = _cart_plant(k, L, values["dead_time"], plant["dead_zone"], dt)
+    # the design's k; the cart's own gain under the 'apparatus' preset (fig. 6.4's record)
+    model, n_delay = _cart_plant(_plant_gain(values, plant), L, values["dead_time"],
+                                 plant["dead_zone"], dt)
     A, B, C = _design_model(k, L)
     ideal = lti(A, B, C, output_names=("y",), input_names=("v",))
     t = times(duration, dt)

@@ -298,7 +298,9 @@ def _scenario(method: int) -> Scenario:
         "目標値は r_0 = 0.15 sgn(sin 0.15t) (7.34) を図 7.5 の速度制限 0.04 m/s、T_0 = 0.2 s の "
         "1 次遅れに通した r_f。振り子は非線形の運動方程式 (7.1) で模擬する (線形化 (7.3) も"
         "選べる)。|θ| が π/2 を超えると振り子は倒れたとして止める。「実機条件」は θ の分解能 "
-        "0.00677 rad、θ の零点ずれ 0.005 rad (仮定)、エンコーダの分解能と駆動系の不感帯 0.12 V。",
+        "0.00677 rad、θ の零点ずれ 0.005 rad (仮定)、エンコーダの分解能と駆動系の不感帯 "
+        "(第 5 章の「実機条件」で一度だけ合わせた静止摩擦 約 0.122 V。振り子の模型には"
+        "走行中に摩擦が下がる効果はない)。",
         " F is computed from the poles by Ackermann's formula (repeated poles work). q̇ is "
         "estimated by the subsystem's observer (7.30) (poles {−ω_n, −ω_n}); v = −Fx + v_0 "
         "(7.31), v_0 = r_f/T_{q,v0}(0) (7.32). The reference is r_0 = 0.15 sgn(sin 0.15t) "
@@ -306,7 +308,9 @@ def _scenario(method: int) -> Scenario:
         "pendulum follows the nonlinear equation (7.1) (or the linearization (7.3)); beyond "
         "|θ| = π/2 it has fallen and the run stops. The 'apparatus' preset adds the θ "
         "resolution 0.00677 rad, a zero offset of θ of 0.005 rad (assumed), the encoder "
-        "resolution and the drive dead zone 0.12 V.")
+        "resolution and the drive dead zone (ch. 5's breakaway friction, fitted once for its "
+        "'apparatus' preset: about 0.122 V; the pendulum's model has no friction that falls "
+        "once the cart moves).")
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=7, plant="cart_pendulum",
         method="pole_placement",

@@ -147,6 +147,37 @@ class Loop:
     name: str
 
 
+def pour(n: int, dt: float, size: float, at: float, over: float = 0.0) -> np.ndarray:
+    """``d_in`` (n, 2) of water poured in by hand: the level rises by ``size`` [m] from ``at``.
+
+    Parameters
+    ----------
+    n, dt : int, float
+        Number of samples and sample period Δt [s].
+    size : float
+        Level rise of the poured water [m] (its volume over the cross-section ``A``).
+    at : float
+        Time the pouring starts [s].
+    over : float
+        How long the pouring lasts [s]: the inflow ``q_d = size/(m Δt)`` over
+        ``m = round(over/Δt)`` samples. Up to one sample it is
+        :func:`sims.plants.tank.injection`'s one-sample pulse ``q_d = size/Δt``.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+        Column 1 is the level rate ``q_d`` [m/s] added outside the pump, after the dead time.
+    """
+    m = max(1, int(round(over / dt)))
+    if m == 1:
+        return tank.injection(n, dt, size, at)
+    d = np.zeros((n, 2))
+    i = int(round(at / dt))
+    if size != 0.0 and 0 <= i < n:
+        d[i:i + m, 1] = size / (m * dt)  # the whole volume: Σ q_d Δt = size
+    return d
+
+
 def _undershoot(t: np.ndarray, y: np.ndarray, r_f: float, t_d: float) -> float:
     """Deepest dip below ``r_f`` after the disturbance at ``t_d`` [m] (0 if none)."""
     sel = t >= t_d
@@ -181,7 +212,8 @@ def loop_setup(loop: TankLoop, values: dict[str, Any], plant: dict[str, Any], dt
     r_f, t_d = values["r_f"], values["t_d"]
     spec = ReferenceSpec("step", r_f, 0.0)
     ref = spec.samples(t)
-    d_in = tank.injection(len(t), dt, values["d_size"], t_d)
+    # figs. 13.7/14.8: water poured in by hand (over ``t_pour`` where a chapter has it)
+    d_in = pour(len(t), dt, values["d_size"], t_d, values.get("t_pour", 0.0))
     sensor = _sensor(plant)
     extra = dict(design.extra)
     cmp_signals: dict[str, tuple[np.ndarray, np.ndarray]] = {}
