@@ -124,6 +124,11 @@ MESSAGES: dict[str, MessageSpec] = _table(
     MessageSpec("identification.ends_before_10s",
                 "the run ends before the 10 s that (6.24) reads",
                 "(6.24) 式で読む 10 s より前にシミュレーションが終わる"),
+    MessageSpec("identification.too_few_for_lag2", "fewer than four samples",
+                "記録のサンプルが 4 点未満のため 2 次遅れを同定できない"),
+    MessageSpec("identification.no_step_response",
+                "the record shows no step response to fit",
+                "記録に合わせるべきステップ応答がない"),
     MessageSpec("identification.pump_in_dead_zone",
                 "no level at u_before: the pump is inside its dead zone, so there is no "
                 "equilibrium to linearize at",

@@ -41,7 +41,8 @@ def _identify(scenario_id: str, rec: SimResult, y: np.ndarray | None = None,
 
 
 def test_the_experiment_figures_identify_from_their_record() -> None:
-    assert IDENTIFYING == ["fig1.2", "fig12.5", "fig12.6", "fig14.5", "fig4.7", "fig6.4"]
+    assert IDENTIFYING == ["fig1.2", "fig1.4", "fig12.5", "fig12.6", "fig14.5", "fig4.7",
+                           "fig6.4"]
 
 
 @pytest.mark.parametrize("scenario_id", IDENTIFYING)
@@ -67,7 +68,7 @@ def test_the_identified_gain_follows_the_data() -> None:
     parameters do not enter (fig. 6.4 (6.24), fig. 4.7 (4.7), fig. 1.2 (1.2), fig. 14.5
     (14.28))."""
     for sid, key in (("fig6.4", "k_identified"), ("fig4.7", "k_identified"),
-                     ("fig1.2", "k_identified")):
+                     ("fig1.2", "k_identified"), ("fig1.4", "k_identified")):
         rec = _record(sid)
         base = _identify(sid, rec)[key]
         assert _identify(sid, rec, 1.1 * rec.y_meas)[key] == pytest.approx(1.1 * base,
@@ -141,8 +142,10 @@ def _truth_facts() -> list[tuple[str, Fact]]:
 
 def test_identified_facts_name_the_true_value() -> None:
     named = {(sid, f.id) for sid, f in _truth_facts()}
-    assert {("fig1.2", "k_fit"), ("fig1.2", "T_fit"), ("fig4.7", "k"),
-            ("fig4.7", "dead_zone"), ("fig6.4", "k"), ("fig12.6", "k"),
+    assert {("fig1.2", "k_fit"), ("fig1.2", "T_fit"), ("fig1.4", "k_fit"),
+            ("fig1.4", "T1_fit"), ("fig1.4", "T2_fit"), ("fig4.7", "k"),
+            ("fig4.7", "dead_zone"), ("fig6.4", "k"), ("fig6.4", "k_apparatus"),
+            ("fig12.6", "k"),
             ("fig12.6", "k_apparatus")} <= named
 
 
@@ -161,3 +164,19 @@ def test_a_truth_is_one_plain_path() -> None:
         Fact("x", Text("x", "x"), "(1.2)", "design.k", "1", truth="design.k@apparatus")
     with pytest.raises(ValueError, match="needs a number"):
         Fact("x", Text("x", "x"), "(1.2)", "design.k", truth="design.k")
+
+
+def test_the_second_order_fit_reads_the_record() -> None:
+    """Fig. 1.4's (1.9) fitted by least squares to the record: the lecture's own transfer
+    function as data gives back its 0.983, 2.21, 2.13; the twin's circuit gives its own."""
+    from sims.design.calibration import lag2_step, lag2_step_fit
+
+    rec = _record("fig1.4")
+    lecture = lag2_step(rec.t, 0.983, 2.21, 2.13)[:, None]  # (1.9) as a record
+    found = _identify("fig1.4", rec, lecture)
+    assert (found["k_identified"], found["T1_identified"], found["T2_identified"]) == \
+        pytest.approx((0.983, 2.21, 2.13), abs=1e-6)
+    d = run("fig1.4", plant={"preset": "apparatus"}).design
+    assert d["T1_identified"] == pytest.approx(d["T1_true"], abs=0.01)
+    assert d["T2_identified"] == pytest.approx(d["T2_true"], abs=0.01)
+    assert math.isnan(lag2_step_fit(rec.t, np.zeros(len(rec.t)), 0.0).k)

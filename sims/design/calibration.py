@@ -225,3 +225,66 @@ def dead_zone_from_stops(u: np.ndarray, y: np.ndarray, window: int) -> float:
     # every sample inside a still window saw the motor stopped
     covered = np.convolve(still, np.ones(2 * window + 1))[: len(u)] > 0.0
     return float(np.max(np.abs(u[covered]))) if np.any(covered) else 0.0
+
+
+def lag2_step(t: np.ndarray, k: float, T1: float, T2: float, du: float = 1.0) -> np.ndarray:
+    """Step response of ``k/((T_1 s + 1)(T_2 s + 1))`` to a step ``du`` at ``t = 0`` (1.9).
+
+    ``du k (1 − (T_1 e^{−t/T_1} − T_2 e^{−t/T_2})/(T_1 − T_2))``; the repeated root
+    ``T_1 = T_2 = T`` by its limit ``du k (1 − (1 + t/T) e^{−t/T})``.
+
+    Examples
+    --------
+    >>> round(float(lag2_step(np.array([2.0]), 1.0, 2.0, 1.0)[0]), 4)
+    0.3996
+    """
+    t = np.maximum(np.asarray(t, float), 0.0)
+    if abs(T1 - T2) <= 1e-9 * max(T1, T2):
+        T = 0.5 * (T1 + T2)
+        return du * k * (1.0 - (1.0 + t / T) * np.exp(-t / T))
+    return du * k * (1.0 - (T1 * np.exp(-t / T1) - T2 * np.exp(-t / T2)) / (T1 - T2))
+
+
+@dataclass(frozen=True)
+class Lag2Fit:
+    """``k/((T_1 s+1)(T_2 s+1))`` fitted to a step response, ``T_1 ≥ T_2``; ``notes`` says
+    why a value is NaN."""
+
+    k: float
+    T1: float
+    T2: float
+    rms_error: float
+    notes: dict[str, str]
+
+
+def lag2_step_fit(t: np.ndarray, y: np.ndarray, du: float) -> Lag2Fit:
+    """Fit (1.9) to a recorded step response by least squares.
+
+    The lecture adjusts ``k, T_1, T_2`` "by trial and error" until the simulation lies on the
+    experiment (ch. 1.2): ASSUMED here as the least-squares fit of :func:`lag2_step` to the
+    record (the step at ``t[0]``, starting from rest), started from the first-order reading
+    (final value, 63 % time) split into two equal lags.
+    """
+    from scipy.optimize import least_squares
+
+    t = np.asarray(t, float) - float(t[0])
+    y = np.asarray(y, float)
+    nan = {"k": "", "T1": "", "T2": ""}
+    if len(y) < 4 or du == 0.0 or not math.isfinite(du):
+        why = ("no input step (Δu = 0): k = Δy/Δu is undefined" if len(y) >= 4
+               else "fewer than four samples")
+        return Lag2Fit(math.nan, math.nan, math.nan, math.nan, {k: why for k in nan})
+    first = step_fit(t, y, du, y_before=0.0)
+    if not (math.isfinite(first.k) and math.isfinite(first.T) and first.T > 0.0):
+        why = "the record shows no step response to fit"
+        return Lag2Fit(math.nan, math.nan, math.nan, math.nan, {k: why for k in nan})
+    T0 = max(first.T / 1.68, 1e-3 * float(t[-1]) + 1e-9)  # two equal lags reach 63 % at 1.68 T
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return lag2_step(t, p[0], p[1], p[2], du) - y
+
+    sol = least_squares(residual, [first.k, 1.3 * T0, 0.7 * T0],
+                        bounds=([-np.inf, 1e-6, 1e-6], [np.inf, np.inf, np.inf]))
+    k, T1, T2 = (float(v) for v in sol.x)
+    T1, T2 = max(T1, T2), min(T1, T2)
+    return Lag2Fit(k, T1, T2, float(np.sqrt(np.mean(sol.fun ** 2))), {})

@@ -230,9 +230,44 @@ def _build_1_4(values: dict[str, Any], plant_values: dict[str, Any], dt: float,
     u = _step_input(values, duration, dt)
     A, B, Cm = rc.lag2_state_space(values["k_fit"], values["T1_fit"], values["T2_fit"])
     fit = open_loop_response(A, B, Cm, u, dt)  # (1.9)
-    return Setup(model, feedforward.controller(), u, design_second_order(values),
-                 _circuit_signals(fit), rc.sensor(plant_values),
-                 reference_spec=_step_spec(values))
+    design = design_second_order(values)
+    # the simulated circuit's own gain and time constants: what an identification should find
+    Ac, Bc, Cc = rc.circuit_state_space(R, C, rc.load_resistance(plant_values["R_in"]))
+    lags = np.sort(-1.0 / np.linalg.eigvals(Ac).real)[::-1]
+    design.extra.update({"k_true": float(-(Cc @ np.linalg.solve(Ac, Bc))[0, 0]),
+                         "T1_true": float(lags[0]), "T2_true": float(lags[1])})
+    q = plant_values["quantization"]
+
+    def identify(sim: SimResult) -> dict[str, Any]:
+        # (1.9) "by trial and error until the simulation lies on the experiment": least
+        # squares on the ADC record (each count at the middle of its step), ASSUMED
+        y = cal.floor_adc_midpoint(sim.y_meas[:, 0], q)
+        fit2 = cal.lag2_step_fit(sim.t, y, values["e_i"])
+        out: dict[str, Any] = {"k_identified": fit2.k, "T1_identified": fit2.T1,
+                               "T2_identified": fit2.T2}
+        if fit2.notes:
+            out.update(design_notes("identification_notes", {
+                f"{k}_identified": from_english(why, "identification")
+                for k, why in fit2.notes.items()}))
+        return out
+
+    return Setup(model, feedforward.controller(), u, design, _circuit_signals(fit),
+                 rc.sensor(plant_values), derived=identify, reference_spec=_step_spec(values))
+
+
+#: why fig. 1.4's twin does not reproduce (1.9)'s fit to the experiment
+_LAG2_GAP = Text(
+    "講義の (1.9) は実験の応答に試行錯誤で合わせた伝達関数で、T_1/T_2 = 2.21/2.13 ≈ 1.04 と"
+    "ゲイン 0.983 を持つ。双子の回路は T_12/T_22 = R_1/R_2 = 0.01 のため部品誤差 (±5 %/±20 %)"
+    "の範囲では T_1/T_2 が約 1.2 より小さくならず、入力抵抗でゲインを 0.983 にするには "
+    "約 12 MΩ が要り、図 1.2 の約 141 kΩ と両立しない。「実機条件」(AD 変換のみ) の記録を"
+    "最小二乗で合わせると公称値の回路の 1.0/((2.21s+1)(1.81s+1)) に戻る。",
+    "The lecture's (1.9) is the transfer function fitted by trial and error to its "
+    "experiment, with T_1/T_2 = 2.21/2.13 ≈ 1.04 and the gain 0.983. The twin's circuit has "
+    "T_12/T_22 = R_1/R_2 = 0.01, so within the component tolerances (±5 %/±20 %) T_1/T_2 "
+    "stays above about 1.2, and an input resistance giving the gain 0.983 would be about "
+    "12 MΩ, which does not fit fig. 1.2's 141 kΩ. Least squares on the 'apparatus' record "
+    "(the ADC only) returns the nominal circuit's 1.0/((2.21s+1)(1.81s+1)).")
 
 
 def _preset_adc() -> dict[str, float]:
@@ -250,7 +285,8 @@ FIG_1_4 = Scenario(
         "の回路、破線は同定した 0.983/((2.21s+1)(2.13s+1)) (1.9)。仮定: Δt = 0.1 s (図 1.4 "
         "には記載なし)。注: T_12/T_11 ≒ R_1/R_2 = 0.01 のため、この回路の T_1/T_2 は ±5 %/±20 % "
         "の誤差の範囲では約 1.2 より小さくならず、(1.9) の 2.21/2.13 は部品誤差だけでは再現"
-        "できない。",
+        "できない。設計値の表の「記録に最小二乗で合わせた」ゲインと時定数は、本文の「試行錯誤"
+        "で合わせる」をこの応答の AD 変換後の記録への最小二乗とした値 (仮定)。",
         "The RC circuit of fig. 1.3 (1.3) under the step e_i = 1 V. From R_1 = 2 kΩ, "
         "R_2 = 200 kΩ, C_1 = 1000 µF, C_2 = 10 µF, (1.5)–(1.8) give T_1 = 2.21 s, "
         "T_2 = 1.81 s (the + root of (1.7), α = 1.105; the − root 0.905 only swaps T_1 and "
@@ -258,7 +294,9 @@ FIG_1_4 = Scenario(
         "(1.9). Assumed: Δt = 0.1 s (not given for fig. 1.4). Note: with T_12/T_22 = "
         "R_1/R_2 = 0.01 the circuit's T_1/T_2 cannot drop much below 1.2 within the ±5 %/±20 "
         "% tolerances, so the fitted 2.21/2.13 of (1.9) is not reachable by component errors "
-        "alone."),
+        "alone. The design table's gain and time constants 'fitted to the record' read the "
+        "text's trial-and-error matching as least squares on this response's ADC record "
+        "(assumed)."),
     params=(
         float_param("R1", rc.R1_NOMINAL, 0.1, 1000.0, "kΩ", "抵抗 R_1", "resistance R_1",
                     "ch. 1.2", log=True),
@@ -282,11 +320,25 @@ FIG_1_4 = Scenario(
              "(1.5)–(1.8), ch. 1.2", "design.T1", "2.21", "s"),
         Fact("T2", Text("時定数の公称値 T_2 = 1.81 s", "nominal time constant T_2 = 1.81 s"),
              "(1.5)–(1.8), ch. 1.2", "design.T2", "1.81", "s"),
+        Fact("k_fit", Text("実験に合わせたゲイン 0.983 (実機条件の記録に最小二乗で合わせる)",
+                           "gain fitted to the experiment 0.983 (least squares on the "
+                           "'apparatus' record)"), "(1.9)",
+             "design.k_identified@apparatus", "0.983", "", truth="design.k_true",
+             known_gap=_LAG2_GAP),
+        Fact("T1_fit", Text("実験に合わせた時定数 T_1 = 2.21 s", "time constant fitted to the "
+                            "experiment T_1 = 2.21 s"), "(1.9)",
+             "design.T1_identified@apparatus", "2.21", "s", truth="design.T1_true"),
+        Fact("T2_fit", Text("実験に合わせた時定数 T_2 = 2.13 s", "time constant fitted to the "
+                            "experiment T_2 = 2.13 s"), "(1.9)",
+             "design.T2_identified@apparatus", "2.13", "s", truth="design.T2_true",
+             known_gap=_LAG2_GAP),
     ),
     presets={"apparatus": _preset_adc},
     output_signal="e_o", reference_signal="e_i", input_signal="e_i",
     design_keys=("T1", "T2", "alpha", "alpha_minus", "T11", "T22", "T12", "D", "nominal",
-                 "fitted"),
+                 "fitted", "k_identified", "T1_identified", "T2_identified", "k_true",
+                 "T1_true", "T2_true", *IDENTIFICATION_NOTE_KEYS),
+    identifies=("k_identified", "T1_identified", "T2_identified"),
     design_labels={
         "T1": design("時定数の公称値 T_1 = T_11 α (1.5)", "nominal time constant "
                      "T_1 = T_11 α (1.5)", "s", "T_1"),
@@ -298,6 +350,21 @@ FIG_1_4 = Scenario(
                               "the other root of (1.7) (the − root: swaps T_1 and T_2)", "",
                               "\\alpha"),
         "T11": design("T_11 = R_1 C_1 (1.3)", "T_11 = R_1 C_1 (1.3)", "s", "T_{11}"),
+        "k_identified": relabel("k_identified", "記録に最小二乗で合わせた (1.9) のゲイン",
+                                "gain of (1.9) fitted by least squares to the record",
+                                unit="", tex=""),
+        "T1_identified": design("記録に最小二乗で合わせた (1.9) の時定数 T_1",
+                                "time constant T_1 of (1.9) fitted to the record", "s",
+                                "T_1", simulated=True),
+        "T2_identified": design("記録に最小二乗で合わせた (1.9) の時定数 T_2",
+                                "time constant T_2 of (1.9) fitted to the record", "s",
+                                "T_2", simulated=True),
+        "k_true": design("シミュレーションの回路の真のゲイン", "true gain of the simulated "
+                         "circuit"),
+        "T1_true": design("シミュレーションの回路の真の時定数 T_1", "true time constant T_1 "
+                          "of the simulated circuit", "s", "T_1"),
+        "T2_true": design("シミュレーションの回路の真の時定数 T_2", "true time constant T_2 "
+                          "of the simulated circuit", "s", "T_2"),
         "T22": design("T_22 = R_2 C_2 (1.3)", "T_22 = R_2 C_2 (1.3)", "s", "T_{22}"),
         "T12": design("T_12 = R_1 C_2 (1.3)", "T_12 = R_1 C_2 (1.3)", "s", "T_{12}"),
         "D": design("(1.7) の判別式 D (1.8)", "discriminant D of (1.7) (1.8)", "s²", "D"),
