@@ -450,7 +450,10 @@ def test_hardware_page_measures_fig4_16(server, browser, page):
 def test_hardware_page_identifies_fig6_4_from_the_record(server, browser, page):
     """An experiment figure's run (fig. 6.4 on ``virtual:cart_drive``) shows what the
     lecture's identification (6.24) reads off the record, beside the same reading of the
-    simulation and the printed 0.13; in Japanese, in English and on a phone."""
+    simulation and the printed 0.13; in Japanese, in English and on a phone. (At the
+    lecture's 0.4 V the cart would cover 0.52 m, beyond the virtual track's ±0.3 m window:
+    0.2 V keeps the 10 s the identification reads.) ``virtual:cart_drive`` is ch. 4's drive,
+    k = 0.083 (4.7): the record says so while the simulation of ch. 6's cart says 0.13."""
     _register(server, page)
     page.set_viewport_size({"width": 1440, "height": 900})
     page.goto(f"{server}/hardware.html")
@@ -461,6 +464,7 @@ def test_hardware_page_identifies_fig6_4_from_the_record(server, browser, page):
     _wait_option(page, "scenario-select", "fig6.4")
     page.select_option("[data-testid=scenario-select]", "fig6.4")
     page.wait_for_selector("[data-testid=param-u0]")
+    page.fill("[data-testid=param-u0]", "0.2")
     page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
     page.click("[data-testid=start]")
     page.wait_for_function(
@@ -469,10 +473,10 @@ def test_hardware_page_identifies_fig6_4_from_the_record(server, browser, page):
     run_id = page.get_attribute("[data-testid=run-identified]", "data-run")
     assert "同定" in page.inner_text("[data-testid=run-identified-head]")
     record = page.inner_text("[data-testid=ident-k_identified-record]")
-    assert record.startswith("0.129") and "m/(s·V)" in record, record
-    assert page.inner_text("[data-testid=ident-k_identified-sim]").startswith("0.129")
+    assert record.startswith("0.083") and "m/(s·V)" in record, record
+    assert page.inner_text("[data-testid=ident-k_identified-sim]").startswith("0.13")
     assert page.inner_text("[data-testid=ident-k_identified-lecture]").startswith("0.13")
-    assert page.inner_text("[data-testid=ident-y_10-record]").startswith("0.51")
+    assert page.inner_text("[data-testid=ident-y_10-record]").startswith("0.166")
     table = page.inner_text("[data-testid=run-identified]")
     assert "k_identified" not in table and "y_10" not in table  # labels, not keys
     page.locator("[data-testid=run-identified]").scroll_into_view_if_needed()

@@ -862,3 +862,4 @@ def test_limits_cannot_be_lifted(client: TestClient, limits: dict[str, Any],
         assert _state(client, dev)["run"] is None
     finally:
         _disconnect(client, dev, lease)
+
