@@ -2,7 +2,8 @@
 
 ``uvicorn app.main:app`` or ``python -m app`` serve it. The API routes come first; the
 repository's ``frontend/`` is mounted at ``/`` last, and plotly.js is served from the
-installed ``plotly`` package at ``/vendor/plotly.min.js`` (nothing from a CDN).
+installed ``plotly`` package at ``/vendor/plotly.min.js`` (nothing from a CDN); so are the
+API docs' Swagger UI and ReDoc (``/docs``, ``/redoc``: :mod:`app.api_docs`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from fastapi.staticfiles import StaticFiles
 from sims import ParamError, list_scenarios
 
 from . import __version__
+from .api_docs import install_api_docs
 from .config import Settings
 from .db import Database
 from .edge import BodySizeLimit, ClientShare, HostCheck, OpenSockets, WebSocketLimit
@@ -136,8 +138,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             app.state.exercises.shutdown()
             db.close()
 
+    # FastAPI's /docs and /redoc load from CDNs: install_api_docs serves them locally
     app = FastAPI(title="Control Lab", version=__version__, lifespan=lifespan,
-                  default_response_class=LabJSONResponse)
+                  default_response_class=LabJSONResponse, docs_url=None, redoc_url=None)
     app.state.settings = settings
     app.state.login_limiter = RateLimiter(settings.login_rate)
     app.state.login_ip_limiter = RateLimiter(settings.login_rate * 30)
@@ -164,6 +167,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             return JSONResponse({"detail": "plotly is not installed"}, 404)  # type: ignore[return-value]
         return FileResponse(path, media_type="application/javascript")
 
+    install_api_docs(app)
     frontend = Path(settings.frontend_dir)
     if frontend.is_dir():
         app.mount("/", StaticFiles(directory=frontend, html=True), name="frontend")

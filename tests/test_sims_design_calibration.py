@@ -272,3 +272,20 @@ def test_dead_zone_of_a_record_shorter_than_a_window_is_nan(n: int, window: int)
 def test_dead_zone_is_zero_when_the_motor_never_stops() -> None:
     u = np.full(20, 0.5)
     assert cal.dead_zone_from_stops(u, np.arange(20.0), 2) == 0.0
+
+
+def test_the_stop_voltage_is_where_a_running_motor_comes_to_rest() -> None:
+    """Fig. 4.7's "|u| < 0.1 V でモータが止まる": a motor that starts at 0.12 V (static
+    friction) and runs down to 0.1 V reads 0.1, not the 0.12 it stood still at."""
+    dt = 0.001
+    t = np.arange(0.0, 4.0, dt)
+    u = 0.3 * np.sin(2 * np.pi * t / 2.0)
+    running = np.zeros(len(t), bool)
+    for i in range(1, len(t)):  # starts above 0.12, keeps running down to 0.1
+        running[i] = abs(u[i]) > (0.1 if running[i - 1] else 0.12)
+    y = np.concatenate([[0.0], np.cumsum(np.where(running, 0.083 * u, 0.0) * dt)[:-1]])
+    du = float(np.max(np.abs(np.diff(u))))
+    assert 0.1 - du <= cal.stop_voltage_from_stops(u, y, 5) <= 0.1 + du
+    assert cal.dead_zone_from_stops(u, y, 5) >= 0.12 - du  # the old reading: the breakaway
+    assert cal.stop_voltage_from_stops(np.full(20, 0.5), np.arange(20.0), 2) == 0.0
+    assert math.isnan(cal.stop_voltage_from_stops(np.zeros(3), np.zeros(3), 2))

@@ -31,11 +31,16 @@ def test_fig4_7_ideal_drive_is_k_times_u():
 
 
 def test_fig4_7_apparatus_stops_inside_dead_zone():
+    """The apparatus's motor stops below about 0.1 V ("|u| < 0.1 V でモータが止まる") and
+    starts again only above its breakaway (static friction, ch. 5's fit)."""
     r = run("fig4.7", plant={"preset": "apparatus"}, max_points=None)
     u, ydot = r.signals["u"], r.signals["ydot"]
-    inside = np.abs(u[:-1]) < 0.1 - 1e-3
+    inside = np.abs(u[:-1]) < 0.09  # the motor's 5 ms lag: it stops just below 0.1 V
     assert np.all(np.abs(ydot[1:][inside]) < 2e-3)  # within one encoder count per Δt
-    assert get_scenario("fig4.7").presets["apparatus"]()["dead_zone"] == 0.1
+    preset = get_scenario("fig4.7").presets["apparatus"]()
+    rising = (np.abs(u[:-1]) < preset["dead_zone"] - 1e-3) & (np.abs(u[1:]) > np.abs(u[:-1]))
+    assert np.all(np.abs(ydot[1:][rising]) < 2e-3)  # at rest until the breakaway
+    assert preset["dead_zone"] > 0.12
 
 
 def test_fig4_12_velocity_tracks_v0_and_compensation_raises_low_speed_voltage():
@@ -70,10 +75,13 @@ def test_fig4_7_identifies_k_and_the_dead_zone_from_the_record():  # (4.6), (4.7
     assert ideal.design["k_identified"] == pytest.approx(0.083, rel=1e-4)
     assert ideal.design["dead_zone_identified"] < 0.01  # the motor never stands still
     app = run("fig4.7", plant={"preset": "apparatus"}, max_points=10)
-    # the encoder (0.00171 mm) does not tick for the first ≈20 ms after the motor starts:
-    # the stop reads a few mV above the dead zone
-    assert 0.1 <= app.design["dead_zone_identified"] < 0.1 + 5e-3
-    # the twin's dead zone shifts the characteristic, so the least-squares k drops
-    assert app.design["k_identified"] < 0.075
+    # the running motor (5 ms lag) comes to rest a few mV below its static 0.1 V
+    assert 0.09 < app.design["dead_zone_identified"] < 0.1
+    # the friction stops it around the zero crossings, so least squares reads less than
+    # its running gain: the fitted k_true makes that reading the lecture's 0.083
+    assert app.design["k_identified"] == pytest.approx(0.083, abs=1e-6)
+    assert app.design["k_true"] > app.design["k_identified"]
+    # a plain dead zone: starts and stops at the same |u|
     wide = run("fig4.7", plant={"dead_zone": 0.2}, max_points=10)
     assert wide.design["dead_zone_identified"] == pytest.approx(0.2, abs=2e-4)  # no encoder
+    assert wide.design["k_identified"] < 0.05  # the shifted characteristic: a smaller k

@@ -31,15 +31,17 @@ def test_the_committed_fit_is_the_fit() -> None:
 def test_the_fit_reproduces_figs_4_7_and_5_3() -> None:
     f = pf.fitted()
     d, d_r, v_s = f["dead_zone_V"], f["running_friction_V"], f["stribeck_speed_m_s"]
-    assert cart.open_loop_stop_voltage(d, d_r, v_s) == pytest.approx(0.1, abs=1e-9)
+    k_true = f["k_true_m_per_s_V"]
+    assert cart.open_loop_stop_voltage(d, d_r, v_s, k_true) == pytest.approx(0.1, abs=1e-9)
     # the breakaway is the dead zone of (5.2)'s stop: K_a d T / F_v = 1.3 mm, and it is
     # the 0.12 V the lecture adds to cancel the dead zone (ch. 6, note 2)
     T = 0.5
     assert cart.equivalent_velocity_dead_zone(d, 35.0, 0.083) * T == pytest.approx(
         1.3e-3, abs=2e-6)
     assert d == pytest.approx(0.12, abs=0.005)
-    assert cart.closed_loop_is_monotone(d, d_r, v_s)  # one speed per command: no stick-slip
-    assert not cart.closed_loop_is_monotone(d, d_r, 0.5 * v_s)
+    # one speed per command: no stick-slip
+    assert cart.closed_loop_is_monotone(d, d_r, v_s, k=k_true)
+    assert not cart.closed_loop_is_monotone(d, d_r, 0.5 * v_s, k=k_true)
 
 
 def test_the_preset_reproduces_the_lecture_experiments() -> None:
@@ -93,3 +95,18 @@ def test_the_running_speed_solves_the_velocity_loop() -> None:
             abs(w), d, 0.0, v_s)), abs=1e-12)
     plant.output(np.zeros(1), np.array([0.9 * d * K_a / 35.0]), plant.p, y)
     assert y[1] == 0.0  # below the breakaway the cart stays at rest
+
+
+def test_one_apparatus_for_ch4_and_ch5() -> None:
+    """Fig. 4.7 runs on ch. 5's fitted apparatus: its least squares reads the lecture's
+    k = 0.083 (4.7) off the friction drive whose running gain is the fitted k_true, and the
+    running motor stops near 0.1 V; fig. 5.3's P offset stays 1.3 mm."""
+    assert cart.apparatus_preset_drive() == cart.apparatus_preset_positioning()
+    d = run("fig4.7", plant={"preset": "apparatus"}).design
+    assert d["k_identified"] == pytest.approx(0.083, abs=5e-7)  # (4.7)
+    assert d["k_true"] == pf.fitted()["k_true_m_per_s_V"] > 0.083
+    assert d["dead_zone_identified"] == pytest.approx(0.1, abs=0.01)  # fig. 4.7
+    assert d["stop_voltage_true"] == pytest.approx(0.1, abs=1e-9)
+    # a plain dead zone of 0.1 V (the old twin) reads a much smaller k: the data decide
+    plain = run("fig4.7", plant={"dead_zone": 0.1}).design
+    assert plain["k_identified"] < 0.06

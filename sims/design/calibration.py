@@ -288,3 +288,34 @@ def lag2_step_fit(t: np.ndarray, y: np.ndarray, du: float) -> Lag2Fit:
     k, T1, T2 = (float(v) for v in sol.x)
     T1, T2 = max(T1, T2), min(T1, T2)
     return Lag2Fit(k, T1, T2, float(np.sqrt(np.mean(sol.fun ** 2))), {})
+
+
+def stop_voltage_from_stops(u: np.ndarray, y: np.ndarray, window: int) -> float:
+    """The ``|u|`` at which the running motor comes to rest (fig. 4.7: "|u| < 0.1 V で
+    モータが止まる").
+
+    A stop is detected as in :func:`dead_zone_from_stops` (``2 window + 1`` samples whose
+    recorded positions are equal); the value is the largest ``|u|`` at the first sample of a
+    stop that follows motion. A motor with a plain dead zone starts and stops at the same
+    ``|u|``; one with static friction starts higher (its breakaway) and stops here. When the
+    record shows no motor coming to rest (it never moved, or never stopped), this is
+    :func:`dead_zone_from_stops`: 0 if it never stands still, the largest ``|u|`` it
+    stood still at if it never ran; NaN when the record is too short to tell.
+
+    Examples
+    --------
+    >>> y = np.array([0.0, 1.0, 2.0, 2.0, 2.0, 2.0, 2.0, 3.0])
+    >>> u = np.array([0.3, 0.2, 0.1, 0.09, 0.05, 0.08, 0.12, 0.3])
+    >>> stop_voltage_from_stops(u, y, 1)
+    0.1
+    """
+    u = np.asarray(u, float)
+    y = np.asarray(y, float)
+    if len(y) <= 2 * window:
+        return math.nan
+    still = (y[2 * window:] == y[:-2 * window]).astype(float)
+    covered = np.convolve(still, np.ones(2 * window + 1))[: len(u)] > 0.0
+    starts = np.flatnonzero(covered[1:] & ~covered[:-1]) + 1  # a stop after motion
+    if not len(starts):
+        return dead_zone_from_stops(u, y, window)
+    return float(np.max(np.abs(u[starts])))

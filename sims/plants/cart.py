@@ -210,13 +210,57 @@ def closed_loop_is_monotone(breakaway: float, running: float, v_s: float,
     return v_s > 0.0 and 1.0 + F_v * k > k * (breakaway - running) / v_s
 
 
+#: the motor's mechanical time constant [s] of the open-loop drive with friction: ASSUMED
+#: (the lecture's drive is the static gain (4.1)); it only carries the stick/run memory
+MOTOR_TIME_CONSTANT = 0.005
+#: |ẏ| below which the open-loop drive counts as at rest [m/s]: Karnopp's band, wider than
+#: the speed one RK4 substep of the friction can change (else it chatters across 0)
+REST_SPEED = 1e-3
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def friction_drive_rhs(x, u, p, dx):
+    # p = [k, d, d_r, v_s, τ]; x = [y, ẏ]: τ ÿ = k(u − friction) − ẏ (4.1) with a lag
+    k, d, d_r, v_s, tau = p[0], p[1], p[2], p[3], p[4]
+    w, v = x[1], u[0]
+    if abs(w) < REST_SPEED:  # at rest the friction holds the drive up to the breakaway d
+        fr = min(max(v, -d), d)
+    else:  # running: Stribeck's friction, falling from d to d_r
+        fr = math.copysign(d_r + (d - d_r) * math.exp(-abs(w) / v_s), w)
+    dx[0] = w
+    dx[1] = (k * (v - fr) - w) / tau
+
+
+@njit(PLANT_FUNCTION, cache=True)
+def friction_drive_output(x, u, p, y):
+    y[0] = x[0]
+
+
 # ------------------------------------------------------------------- constructors
 
 _TRACK = np.array([100.0])  # m; far beyond the real track, only to stop a blown-up run
 
 
-def drive(k: float = CartParams.k, dead_zone_V: float = 0.0) -> PlantModel:
-    """Driver + motor ``u → y``: ``ẏ = k·dz(u)`` (4.1)."""
+def drive(k: float = CartParams.k, dead_zone_V: float = 0.0,
+          running_friction_V: float = 0.0, stribeck_speed: float = 0.0) -> PlantModel:
+    """Driver + motor ``u → y``: ``ẏ = k·dz(u)`` (4.1).
+
+    With Stribeck friction (``stribeck_speed > 0``, ``running_friction_V < dead_zone_V``:
+    ch. 5's fitted friction, :mod:`sims.plants.positioning_fit`) the motor sticks until
+    ``|u|`` exceeds the breakaway ``d``, and once running the friction falls to ``d_r``:
+    ``τ ÿ = k(u − f(ẏ)) − ẏ`` with the motor lag :data:`MOTOR_TIME_CONSTANT` (ASSUMED),
+    at rest (``|ẏ| <`` :data:`REST_SPEED`) the friction balancing ``u`` up to ``d``
+    (Karnopp). It therefore stops at a lower ``|u|`` than it starts
+    (:func:`open_loop_stop_voltage`): fig. 4.7's 0.1 V.
+    """
+    if stribeck_speed > 0.0 and running_friction_V < dead_zone_V:
+        p = np.array([k, dead_zone_V, running_friction_V, stribeck_speed,
+                      MOTOR_TIME_CONSTANT])
+        A = np.array([[0.0, 1.0], [0.0, -1.0 / MOTOR_TIME_CONSTANT]])
+        B = np.array([[0.0], [k / MOTOR_TIME_CONSTANT]])
+        return PlantModel("cart_drive_friction", friction_drive_rhs, friction_drive_output, p,
+                          np.zeros(2), False, A, B, 4, np.array([100.0, 100.0]),
+                          ("y", "ydot"), ("u",), ("y",))
     linear = dead_zone_V == 0.0
     return PlantModel(
         "cart_drive", drive_rhs, drive_output, np.array([k, dead_zone_V]), np.zeros(1),
@@ -304,10 +348,9 @@ def apparatus_preset_positioning() -> dict[str, float]:
     return apparatus_preset()
 
 
-def apparatus_preset_drive(params: CartParams = CartParams()) -> dict[str, float]:
-    """Realism for the ch. 4 drive experiments: dead zone 0.1 V (fig. 4.7), encoder."""
-    return {
-        "dead_zone": 0.1,
-        "quantization": encoder_resolution(params.counts_per_rev, params.gear_ratio,
-                                           params.wheel_diameter),
-    }
+def apparatus_preset_drive() -> dict[str, float]:
+    """Realism for the ch. 4 drive experiments: the same apparatus as ch. 5's
+    (:func:`apparatus_preset_positioning`): its Stribeck friction stops the open-loop motor
+    near fig. 4.7's 0.1 V, and its drive gain is the one whose record least squares reads
+    as k = 0.083 (4.7)."""
+    return apparatus_preset_positioning()

@@ -17,7 +17,12 @@ speed ``v_s``. Its three numbers come from the lecture:
   (:func:`sims.plants.cart.open_loop_stop_voltage`, bisection);
 * ``d``: fig. 5.3's P loop stops 1.3 mm short (the scenario's own run with the encoder of
   exercise 4.3, bisection on ``d``); the fit gives 0.122 V, the 0.12 V the lecture adds to
-  the driver voltage to cancel the dead zone (ch. 6, note 2).
+  the driver voltage to cancel the dead zone (ch. 6, note 2);
+* the drive gain ``k_true`` at speed: fig. 4.7's least squares on its record (stops
+  included) reads the lecture's k = 0.083 (4.7) (bisection on the scenario's own run with
+  the open-loop friction drive of :func:`sims.plants.cart.drive`). ``v_s`` and ``k_true``
+  depend on each other (the stop voltage is ``d_r + (v_s/k)(1 + ln(kΔ/v_s))``): ``v_s`` is
+  refitted for every ``k_true`` tried. The same apparatus serves ch. 4 and ch. 5.
 
 ``python -m sims.plants.positioning_fit`` re-fits it and writes :data:`FITTED`, which the repo
 commits; ``tests/test_sims_positioning_fit.py`` checks that the committed values are what the
@@ -43,6 +48,8 @@ STOP_VOLTAGE = 0.1
 P_OFFSET = 1.3e-3
 #: ch. 4.1 and fig. 4.7: the running friction (assumed 0, see the module docstring)
 RUNNING_FRICTION = 0.0
+#: (4.7): "k = 0.083 [m/s/V]", what fig. 4.7's identification reads
+K_IDENTIFIED = 0.083
 
 
 def quantization(params: CartParams = P) -> float:
@@ -70,11 +77,35 @@ def stribeck_speed_for(breakaway: float, running: float = RUNNING_FRICTION,
     return 0.5 * (lo + hi)
 
 
-def preset_values(breakaway: float, running: float = RUNNING_FRICTION) -> dict[str, float]:
-    """The plant settings of the preset for the breakaway ``d`` (``v_s`` from fig. 4.7)."""
+def preset_values(breakaway: float, running: float = RUNNING_FRICTION,
+                  k_true: float = P.k) -> dict[str, float]:
+    """The plant settings of the preset for the breakaway ``d`` and the drive gain
+    ``k_true`` (``v_s`` from fig. 4.7's stop voltage)."""
     return {"dead_zone": breakaway, "running_friction": running,
-            "stribeck_speed": stribeck_speed_for(breakaway, running),
-            "quantization": quantization()}
+            "stribeck_speed": stribeck_speed_for(breakaway, running, k=k_true),
+            "k_true": k_true, "quantization": quantization()}
+
+
+def identified_gain(plant: dict[str, float]) -> float:
+    """Fig. 4.7's least-squares k (4.7) read off the scenario's run on ``plant``."""
+    return float(_run("fig4.7", plant).design["k_identified"])
+
+
+def fit_drive_gain(breakaway: float, target: float = K_IDENTIFIED, tol: float = 1e-9
+                   ) -> float:
+    """The drive gain at speed whose fig. 4.7 record least squares reads as ``target``,
+    ``v_s`` refitted to the stop voltage for each (bisection: the reading rises with it)."""
+    lo, hi = target, 1.2 * target
+    if not identified_gain(preset_values(breakaway, k_true=lo)) < target < identified_gain(
+            preset_values(breakaway, k_true=hi)):
+        raise ValueError(f"k = {target} is not bracketed by k_true in [{lo}, {hi}]")
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if identified_gain(preset_values(breakaway, k_true=mid)) > target:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
 
 
 def _run(scenario_id: str, plant: dict[str, float]):
@@ -107,17 +138,22 @@ def fit_breakaway(target: float = P_OFFSET, lo: float = 0.1001, hi: float = 0.2,
 
 def compute() -> dict[str, Any]:
     """The fit and what the preset gives, as :func:`main` writes it."""
-    d = fit_breakaway()
-    plant = preset_values(d)
+    d = fit_breakaway()  # the P offset K_a d T/F_v does not depend on the drive gain
+    k_true = fit_drive_gain(d)
+    plant = preset_values(d, k_true=k_true)
     imc = _run("fig5.14", plant).metrics
+    fig4_7 = _run("fig4.7", plant).design
     return {
         "dead_zone_V": round(d, 9), "running_friction_V": RUNNING_FRICTION,
         "stribeck_speed_m_s": round(plant["stribeck_speed"], 12),
+        "k_true_m_per_s_V": round(k_true, 9),
+        "fig4_7_k_identified": round(float(fig4_7["k_identified"]), 9),
+        "fig4_7_stop_voltage_identified_V": round(float(fig4_7["dead_zone_identified"]), 6),
         "quantization_m": quantization(),
         "stop_voltage_V": round(open_loop_stop_voltage(d, RUNNING_FRICTION,
-                                                       plant["stribeck_speed"]), 9),
+                                                       plant["stribeck_speed"], k_true), 9),
         "closed_loop_monotone": closed_loop_is_monotone(d, RUNNING_FRICTION,
-                                                        plant["stribeck_speed"]),
+                                                        plant["stribeck_speed"], k=k_true),
         "p_offset_mm": round(offset("fig5.3", plant) * 1e3, 6),
         "saturated_p_offset_mm": round(offset("fig5.12", plant) * 1e3, 6),
         "pi_offset_mm": round(offset("fig5.6", plant) * 1e3, 6),
@@ -126,7 +162,8 @@ def compute() -> dict[str, Any]:
         "imc_offset_mm": round(abs(float(imc["steady_state_error"])) * 1e3, 6),
         "source": "sims/plants/positioning_fit.py: d by bisection on fig. 5.3's simulated "
                   "P offset (1.3 mm, encoder of ex. 4.3), v_s by bisection on fig. 4.7's "
-                  "open-loop stop voltage (0.1 V), d_r = 0 (ch. 4.1, fig. 4.7)",
+                  "open-loop stop voltage (0.1 V), k_true by bisection on fig. 4.7's "
+                  "least-squares k (0.083), d_r = 0 (ch. 4.1, fig. 4.7)",
     }
 
 
@@ -142,6 +179,7 @@ def apparatus_preset() -> dict[str, float]:
     return {"dead_zone": float(f["dead_zone_V"]),
             "running_friction": float(f["running_friction_V"]),
             "stribeck_speed": float(f["stribeck_speed_m_s"]),
+            "k_true": float(f["k_true_m_per_s_V"]),
             "quantization": float(f["quantization_m"])}
 
 

@@ -54,7 +54,8 @@ def _k_true(values: dict[str, Any], plant: dict[str, Any]) -> float:
 
 def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
                ) -> Setup:
-    model = cart.drive(_k_true(values, plant), plant["dead_zone"])
+    model = cart.drive(_k_true(values, plant), plant["dead_zone"],
+                       plant["running_friction"], plant["stribeck_speed"])
     t = times(duration, dt)
     spec = ReferenceSpec("sine", values["a0"], values["omega"])
     u = spec.samples(t)  # (4.5)
@@ -74,8 +75,8 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         ydot = _difference_velocity(sim.y_meas[:, 0], dt)
         out: dict[str, Any] = {
             "k_identified": cal.least_squares_gain(u_rec, ydot),
-            "dead_zone_identified": cal.dead_zone_from_stops(u_rec, sim.y_meas[:, 0],
-                                                             STOP_WINDOW)}
+            "dead_zone_identified": cal.stop_voltage_from_stops(u_rec, sim.y_meas[:, 0],
+                                                                STOP_WINDOW)}
         notes: dict[str, Message] = {}
         if math.isnan(out["k_identified"]):
             notes["k_identified"] = message("identification.no_input")
@@ -87,7 +88,10 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
         return out
 
     # the simulated drive's own gain and dead zone: what the identification should find
-    truth = {"k_true": _k_true(values, plant), "dead_zone_true": plant["dead_zone"]}
+    friction = (plant["dead_zone"], plant["running_friction"], plant["stribeck_speed"])
+    truth = {"k_true": _k_true(values, plant),
+             "stop_voltage_true": cart.open_loop_stop_voltage(*friction, _k_true(values, plant))
+             if friction[2] > 0.0 and friction[1] < friction[0] else plant["dead_zone"]}
     return Setup(model, feedforward.controller(), u,
                  Design(gains={"k": k}, extra=truth),
                  signals, _sensor(plant, 1), derived=identify, reference_spec=spec)
@@ -98,18 +102,29 @@ FIG_4_7 = Scenario(
     title=Text("u(t) = 0.4 sin 0.3t に対する ẏ(t)", "ẏ(t) for u(t) = 0.4 sin 0.3t"),
     description=Text(
         "駆動系 ẏ = k u (4.1) に u = 0.4 sin 0.3t (4.5) を与え、差分近似 (4.6) の ẏ と k u を"
-        "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」で不感帯 |u| < 0.1 V を加える。"
-        "設計値の表の「記録から最小二乗で同定した k」は記録した u と差分の ẏ に k u を最小二乗"
-        "で合わせた k (仮定: 本文の「グラフを合わせる」を最小二乗とした)、「記録から読んだ"
-        "不感帯の幅」は位置の記録が前後 20 ms 変わらない (止まっている) ときの |u| の最大値 "
-        "(仮定)。",
+        "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」は第 5 章と同じ装置: 駆動系の"
+        "摩擦は静止摩擦 d ≈ 0.122 V から動き出すと 0 に下がるストライベック摩擦 (開ループの"
+        "モータは約 0.1 V で止まる、図 4.7)、走っているときのゲインはその記録に最小"
+        "二乗で合わせた k が講義の 0.083 になる値 (約 0.0843)、エンコーダの分解能。これらは"
+        "リポジトリのスクリプトで一度だけ合わせて結果を保存した (図 5.3 の 1.3 mm の偏差も"
+        "同時に満たす)。モータの慣性は時定数 5 ms (仮定) の遅れとし、止まっている状態と"
+        "走っている状態の履歴を持たせる。設計値の表の「記録から最小二乗で同定した k」は記録"
+        "した u と差分の ẏ に k u を最小二乗で合わせた k (仮定: 本文の「グラフを合わせる」を"
+        "最小二乗とした)、「記録から読んだモータが止まる電圧」は走っていたモータの位置の記録"
+        "が前後 20 ms 変わらなくなった (止まった) ときの |u| (仮定)。",
         "Drive ẏ = k u (4.1) under u = 0.4 sin 0.3t (4.5): compare ẏ from the difference "
-        "(4.6) with k u to identify k = 0.083 m/s/V (4.7). The 'apparatus' preset adds the "
-        "dead zone |u| < 0.1 V seen in fig. 4.7. The design table's 'k fitted by least "
-        "squares' is the least-squares k "
-        "of k u against the recorded u and difference ẏ (assumed: the text's 'match the "
-        "graphs' read as least squares); its 'dead zone read off the record' is the largest |u| "
-        "while the recorded position stands still for 20 ms on either side (assumed)."),
+        "(4.6) with k u to identify k = 0.083 m/s/V (4.7). The 'apparatus' preset is ch. 5's "
+        "apparatus: Stribeck friction of the drive, the breakaway d ≈ 0.122 V falling to 0 "
+        "once the cart moves (the open-loop motor stops near 0.1 V, fig. 4.7); the running "
+        "gain k_true for which least squares on its record gives the lecture's 0.083 (about "
+        "0.0843); the encoder resolution. They are fitted once by a script in the repo, "
+        "output committed (fig. 5.3's 1.3 mm offset holds with them too). The motor's inertia "
+        "is a 5 ms lag (assumed), which gives the drive its stick/run history. The design "
+        "table's 'k fitted by least squares' is the least-squares k of k u against the "
+        "recorded u and difference ẏ (assumed: the text's 'match the graphs' read as least "
+        "squares); its 'voltage at which the motor stops, read off the record' is |u| when "
+        "the running motor's recorded position stops changing for 20 ms on either side "
+        "(assumed)."),
     params=(
         float_param("a0", 0.4, 0.01, 3.3, "V", "入力の振幅", "input amplitude", "(4.5)"),
         float_param("omega", 0.3, 0.01, 10.0, "rad/s", "入力の角周波数 ω", "input frequency ω",
@@ -117,7 +132,7 @@ FIG_4_7 = Scenario(
         float_param("k", 0.083, 0.001, 1.0, "m/(s·V)", "駆動系ゲイン k", "drive gain k", "(4.7)",
                     log=True),
     ),
-    plant_params=cart.DRIVE_REALISM,
+    plant_params=cart.POSITIONING_REALISM,
     signals=(
         Signal("ydot", Text("ẏ (差分近似 (4.6))", "ẏ (difference (4.6))"), "m/s", "main"),
         Signal("ku", Text("k u(t)", "k u(t)"), "m/s", "main", "dashed"),
@@ -129,26 +144,16 @@ FIG_4_7 = Scenario(
     facts=(
         Fact("k", Text("k = 0.083 m/s/V (実機条件の記録から最小二乗で同定)",
                        "k = 0.083 m/s/V (least squares on the 'apparatus' record)"), "(4.7)",
-             "design.k_identified@apparatus", "0.083", "m/(s·V)", truth="design.k_true",
-             known_gap=Text(
-                 "講義の実験では不感帯のある駆動系に対して k u を ẏ に合わせて k = 0.083 を"
-                 "得ている。双子の「実機条件」は不感帯の外で ẏ = 0.083 (|u| − 0.1) とするので、"
-                 "その記録に最小二乗で合わせた k はこれより小さくなる (実験の k に合わせるには"
-                 "不感帯の外のゲインを大きくする必要があるが、双子はまだそうしていない)。",
-                 "The lecture fits k u to the ẏ of a drive with a dead zone and gets "
-                 "k = 0.083. The twin's 'apparatus' drive is ẏ = 0.083 (|u| − 0.1) outside "
-                 "the dead zone, so a least-squares fit to its record gives a smaller k "
-                 "(reproducing the experiment's fit needs a larger gain outside the dead "
-                 "zone, which the twin does not have yet).")),
+             "design.k_identified@apparatus", "0.083", "m/(s·V)", truth="design.k_true"),
         Fact("dead_zone", Text("|u| < 0.1 V でモータが止まる (不感帯、実機条件の記録から)",
                                "the motor stops for |u| < 0.1 V (dead zone, read off the "
                                "'apparatus' record)"), "fig. 4.7",
              "design.dead_zone_identified@apparatus", "0.1", "V",
-             truth="design.dead_zone_true"),
+             truth="design.stop_voltage_true"),
     ),
     presets={"apparatus": cart.apparatus_preset_drive},
     output_signal="ydot", reference_signal="ku", input_signal="u",
-    design_keys=("k", "k_identified", "dead_zone_identified", "k_true", "dead_zone_true",
+    design_keys=("k", "k_identified", "dead_zone_identified", "k_true", "stop_voltage_true",
                  *IDENTIFICATION_NOTE_KEYS),
     identifies=("k_identified", "dead_zone_identified"),
     design_labels={
@@ -156,14 +161,14 @@ FIG_4_7 = Scenario(
         "k_identified": relabel("k_identified", "記録から最小二乗で同定した k ((4.6), (4.7))",
                                 "k fitted by least squares to the record ((4.6), (4.7))"),
         "dead_zone_identified": design(
-            "記録から読んだ不感帯の幅 (台車が止まっているときの |u| の最大値)",
-            "dead zone read off the record (largest |u| while the cart stands still)", "V",
-            simulated=True),
-        "k_true": design("シミュレーションの駆動系の真のゲイン (不感帯の外)",
-                         "true gain of the simulated drive (outside the dead zone)",
-                         "m/(s·V)", "k"),
-        "dead_zone_true": design("シミュレーションの駆動系の真の不感帯", "true dead zone of "
-                                 "the simulated drive", "V"),
+            "記録から読んだモータが止まる電圧 (走っていた台車が止まったときの |u|)",
+            "voltage at which the motor stops, read off the record (|u| when the running "
+            "cart comes to rest)", "V", simulated=True),
+        "k_true": design("シミュレーションの駆動系の真のゲイン (走っているとき)",
+                         "true gain of the simulated drive (running)", "m/(s·V)", "k"),
+        "stop_voltage_true": design(
+            "シミュレーションの駆動系が止まる真の電圧 (静的な釣り合い)",
+            "true voltage at which the simulated drive stops (static balance)", "V"),
     },
     panel_labels={"main": Text("速度 ẏ", "velocity ẏ"),
                   "input": Text("ドライバ電圧 u", "driver voltage u")},
@@ -175,7 +180,8 @@ FIG_4_7 = Scenario(
 
 def _loop_model(values: dict[str, Any], plant: dict[str, Any]):
     return cart.velocity_loop(values["F_v"], values["k"], plant["k_true"] or None,
-                              plant["dead_zone"])
+                              plant["dead_zone"], plant["running_friction"],
+                              plant["stribeck_speed"])
 
 
 def _build_4_12(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
@@ -250,7 +256,7 @@ FIG_4_12 = Scenario(
                     "(4.20)", log=True),
         *_LOOP_PARAMS,
     ),
-    plant_params=cart.DRIVE_REALISM,
+    plant_params=cart.POSITIONING_REALISM,
     signals=(
         Signal("ydot", Text("ẏ (差分近似 (4.6))", "ẏ (difference (4.6))"), "m/s", "main"),
         Signal("v0", Text("v_0(t)", "v_0(t)"), "m/s", "main", "dashed"),
@@ -284,7 +290,7 @@ FIG_4_14 = Scenario(
                     "(4.21)"),
         *_LOOP_PARAMS,
     ),
-    plant_params=cart.DRIVE_REALISM,
+    plant_params=cart.POSITIONING_REALISM,
     signals=(
         Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
         Signal("y_int", Text("∫v_0 dτ = 0.03t", "∫v_0 dτ = 0.03t"), "m", "main", "dashed"),
@@ -388,7 +394,7 @@ FIG_4_16_SWEEP = Experiment(
         float_param("omega_end", 30.0, 0.5, 300.0, "rad/s", "掃引の終了角周波数 ω_e",
                     "sweep end frequency ω_e", "", log=True),
     ),
-    plant_params=cart.DRIVE_REALISM,
+    plant_params=cart.POSITIONING_REALISM,
     presets={"apparatus": cart.apparatus_preset_drive},
     signals=(
         Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),

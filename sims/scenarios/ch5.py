@@ -206,7 +206,7 @@ def _fit() -> dict[str, float]:
     f = positioning_fit.fitted()
     return {"d": f["dead_zone_V"], "v_s": f["stribeck_speed_m_s"] * 1e3,
             "p": f["p_offset_mm"], "pi": f["pi_offset_mm"], "ip": f["ip_offset_mm"],
-            "os": f["imc_overshoot_pct"]}
+            "os": f["imc_overshoot_pct"], "k_true": f["k_true_m_per_s_V"]}
 
 
 _F = _fit()
@@ -217,7 +217,9 @@ _PLANT_NOTE = Text(
     "で 0 まで下がる (走行中の摩擦 0 は仮定: 第 4.1 節「回転摩擦が小さい」)。d は図 5.3 の"
     "定常偏差 1.3 mm に、v_s は図 4.7 の「|u| < 0.1 V でモータが止まる」(速度フィードバックの"
     "ない駆動系が止まる電圧) に合わせて一度だけ求めた値で、d は講義が不感帯を打ち消すために"
-    "加える 0.12 V (第 6 章脚注) に近い。これにエンコーダ"
+    "加える 0.12 V (第 6 章脚注) に近い。走っているときの駆動ゲインは、図 4.7 の記録に最小"
+    f"二乗で合わせた k が講義の 0.083 になる値 {_F['k_true']:.4f} m/(s·V) (同じ装置)。"
+    "これにエンコーダ"
     "分解能 0.00171 mm (演習 4.3) を加える。電圧だけで決まる不感帯では講義の数値がそろわない: "
     "0.1 V では P 制御の偏差は 1.06 mm、1.3 mm を与える 0.12 V では走行中の台車も遅れ、"
     "図 5.14 の IMC が目標値の反転ごとに 4〜6 % 行き過ぎる。",
@@ -228,7 +230,9 @@ _PLANT_NOTE = Text(
     "'small rotational friction', ch. 4.1). d is fitted once to fig. 5.3's 1.3 mm offset, "
     "v_s to fig. 4.7's 'the motor stops for |u| < 0.1 V' (where the drive without velocity "
     "feedback stops) (sims/plants/positioning_fit.py); d is close to the 0.12 V the lecture "
-    "adds to cancel the dead zone (ch. 6, note 2). The encoder resolution 0.00171 mm "
+    "adds to cancel the dead zone (ch. 6, note 2). The running drive gain is the "
+    f"k_true = {_F['k_true']:.4f} for which least squares on fig. 4.7's record reads the "
+    "lecture's 0.083 (the same apparatus). The encoder resolution 0.00171 mm "
     "(exercise 4.3) comes on top. A dead zone of the voltage alone cannot give the "
     "lecture's numbers together: 0.1 V leaves a P offset of 1.06 mm, and the 0.12 V that "
     "leaves 1.3 mm also slows the running cart, so fig. 5.14's IMC overshoots by 4–6 % at "
