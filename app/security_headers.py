@@ -5,7 +5,9 @@ locally), so the content security policy allows only this origin: no inline or f
 script, no framing by another site (clickjacking of the e-stop or the grade buttons), no
 plugins, forms posting only here. Styles may be inline: plotly and the pages set element
 styles and plotly adds its own ``<style>``. The websockets are same-origin (``'self'``
-covers ``ws:``/``wss:`` of this host).
+covers ``ws:``/``wss:`` of this host). The API docs' pages widen it for themselves only
+(:mod:`app.api_docs`): ``/docs`` by the hash of its one inline script, ``/redoc`` by a
+``blob:`` worker.
 """
 
 from __future__ import annotations

@@ -85,3 +85,14 @@ def test_fig4_7_identifies_k_and_the_dead_zone_from_the_record():  # (4.6), (4.7
     wide = run("fig4.7", plant={"dead_zone": 0.2}, max_points=10)
     assert wide.design["dead_zone_identified"] == pytest.approx(0.2, abs=2e-4)  # no encoder
     assert wide.design["k_identified"] < 0.05  # the shifted characteristic: a smaller k
+
+
+def test_fig4_13_velocity_feedback_shortens_the_stops():
+    """Fig. 4.13: "モータが止まる時間が短くなっている" — on the apparatus (static friction)
+    the compensated cart stands still for a fraction of the uncompensated drive's time under
+    fig. 4.7's input; the ideal drive never stands still."""
+    app = run("fig4.12", plant={"preset": "apparatus"}, max_points=10).design
+    assert 0.0 < app["stopped_fraction"] < 0.5 * app["stopped_fraction_open"]
+    assert app["stopped_fraction_open"] > 0.1  # about a sixth of fig. 4.7's record
+    ideal = run("fig4.12", max_points=10).design
+    assert ideal["stopped_fraction"] == ideal["stopped_fraction_open"] == 0.0

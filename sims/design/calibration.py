@@ -319,3 +319,21 @@ def stop_voltage_from_stops(u: np.ndarray, y: np.ndarray, window: int) -> float:
     if not len(starts):
         return dead_zone_from_stops(u, y, window)
     return float(np.max(np.abs(u[starts])))
+
+
+def stopped_fraction(y: np.ndarray, window: int) -> float:
+    """Fraction of a record during which the measured position stands still (fig. 4.13:
+    "モータが止まる時間"), stops detected as in :func:`dead_zone_from_stops`; NaN when the
+    record is too short to tell.
+
+    Examples
+    --------
+    >>> stopped_fraction(np.array([0.0, 1.0, 1.0, 1.0, 2.0, 3.0]), 1)
+    0.5
+    """
+    y = np.asarray(y, float)
+    if len(y) <= 2 * window:
+        return math.nan
+    still = (y[2 * window:] == y[:-2 * window]).astype(float)
+    covered = np.convolve(still, np.ones(2 * window + 1))[: len(y)] > 0.0
+    return float(np.mean(covered))

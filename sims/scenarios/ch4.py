@@ -12,14 +12,14 @@ from ..design import calibration as cal
 from ..design import cart as cart_design
 from ..design import sine_sweep
 from ..design.result import Design
-from ..engine import SimResult
+from ..engine import SimResult, simulate
 from ..labels import IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import Message, design_notes, message
 from ..params import ParamError, Text
 from ..plants import cart
 from ..plants.base import Sensor
 from ..references import ReferenceSpec, sine, sweep_rate, times
-from .base import Experiment, Fact, FrequencyData, Scenario, Setup, Signal, float_param
+from .base import Criterion, Experiment, Fact, FrequencyData, Scenario, Setup, Signal, float_param
 
 DT = cart.CartParams.dt  # 1 ms (4.6)
 # fig. 4.16 defaults: the bandwidth of the constant F_v, ω_b = F_v k (text under (4.14))
@@ -191,6 +191,13 @@ def _build_4_12(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     spec = ReferenceSpec("sine", values["a0"], values["omega"])
     v0 = spec.samples(t)  # (4.20)
     u_open = sine(t, 0.4, values["omega"])  # fig. 4.7's input, for fig. 4.13
+    # fig. 4.13 compares with fig. 4.7's drive, uncompensated, on the same apparatus
+    drive = cart.drive(_k_true(values, plant), plant["dead_zone"], plant["running_friction"],
+                       plant["stribeck_speed"])
+    open_run = simulate(drive, feedforward.controller(), u_open, dt, sensor=_sensor(plant, 1))
+    design = cart_design.velocity_feedback(values["F_v"], values["k"])
+    design.extra["stopped_fraction_open"] = cal.stopped_fraction(open_run.y_meas[:, 0],
+                                                                 STOP_WINDOW)
 
     def signals(sim: SimResult) -> dict[str, np.ndarray]:
         n = len(sim.t)
@@ -201,9 +208,12 @@ def _build_4_12(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
                 "abs_u_open": np.abs(u_open[:n]),
                 "y": sim.y_meas[:, 0], "u": sim.y[:, 2]}  # u = F_v (v_1 − ẏ) (4.9)
 
-    return Setup(model, feedforward.controller(), v0,
-                 cart_design.velocity_feedback(values["F_v"], values["k"]), signals,
-                 _sensor(plant, 3), reference_spec=spec)
+    def stops(sim: SimResult) -> dict[str, float]:
+        # "モータが止まる時間が短くなっている" (fig. 4.13): the time the encoder stands still
+        return {"stopped_fraction": cal.stopped_fraction(sim.y_meas[:, 0], STOP_WINDOW)}
+
+    return Setup(model, feedforward.controller(), v0, design, signals, _sensor(plant, 3),
+                 derived=stops, reference_spec=spec)
 
 
 def _build_4_14(values: dict[str, Any], plant: dict[str, Any], dt: float, duration: float
@@ -245,11 +255,17 @@ FIG_4_12 = Scenario(
     description=Text(
         "図 4.11 の速度フィードバック補償 (F_v = 35 (4.14)) とゲイン補償 1/K_a (4.16)。"
         "(4.13) は誤植で、(4.4) を (4.11) に代入すると F_v k/((1 + F_v k) s) となり (4.15) に"
-        "一致する。図 4.13 は補償あり/なし (図 4.7) の |u|。不感帯は「実機条件」で加える。",
+        "一致する。図 4.13 は補償あり/なし (図 4.7) の |u|。「実機条件」は図 4.7 と同じ装置 "
+        "(静止摩擦、動き出すと下がる摩擦、エンコーダ。一度だけ合わせた値): 設計値の表に、"
+        "エンコーダの記録が前後 20 ms 変わらない (止まっている) 時間の割合を補償あり/なし"
+        "で示す (補償なしは同じ装置に図 4.7 の入力を与えた記録)。",
         "Velocity feedback of fig. 4.11 (F_v = 35 (4.14)) with gain compensation 1/K_a "
         "(4.16). (4.13) as printed is a typo: substituting (4.4) into (4.11) gives "
         "F_v k/((1 + F_v k) s), which (4.15) uses. Fig. 4.13 compares |u| with and without "
-        "(fig. 4.7) compensation; the 'apparatus' preset adds the drive dead zone."),
+        "(fig. 4.7) compensation. The 'apparatus' preset is fig. 4.7's apparatus (static "
+        "friction, friction falling once moving, the encoder; fitted once): the design table "
+        "gives the fraction of time the encoder stands still for 20 ms on either side, with "
+        "and without compensation (without: the same apparatus under fig. 4.7's input)."),
     params=(
         float_param("a0", 0.035, 0.001, 0.3, "m/s", "v_0 の振幅", "v_0 amplitude", "(4.20)"),
         float_param("omega", 0.3, 0.01, 10.0, "rad/s", "v_0 の角周波数 ω", "v_0 frequency ω",
@@ -267,8 +283,25 @@ FIG_4_12 = Scenario(
                "position"),
         Signal("u", Text("ドライバ電圧 u", "driver voltage u"), "V", "drive"),
     ),
-    dt=DT, duration=SINE_DURATION, build=_build_4_12, facts=(_K_A_FACT,),
-    design_keys=_LOOP_KEYS, design_labels=_LOOP_LABELS,
+    dt=DT, duration=SINE_DURATION, build=_build_4_12, facts=(
+        _K_A_FACT,
+        Fact("shorter_stops", Text(
+            "速度フィードバック補償によりモータが止まる時間が短くなる (実機条件の記録から)",
+            "with velocity feedback the motor stands still for a shorter time (read off the "
+            "'apparatus' records)"), "fig. 4.13",
+            "design.stopped_fraction/design.stopped_fraction_open@apparatus",
+            criterion=Criterion("<", 1.0, Text(
+                "基準: 補償ありで止まっている時間の割合が補償なし (図 4.7) より小さい (比 < 1)",
+                "criterion: the fraction of time stood still is smaller than the "
+                "uncompensated drive's (fig. 4.7) (ratio < 1)")))),
+    design_keys=(*_LOOP_KEYS, "stopped_fraction", "stopped_fraction_open"),
+    design_labels={**_LOOP_LABELS, "stopped_fraction": design(
+        "補償ありでモータが止まっている時間の割合 (エンコーダの記録)",
+        "fraction of the time the motor stands still with compensation (encoder record)", "",
+        simulated=True), "stopped_fraction_open": design(
+        "補償なし (図 4.7 の入力) でモータが止まっている時間の割合",
+        "fraction of the time the motor stands still without compensation (fig. 4.7's "
+        "input)", "", simulated=True)},
     panel_labels={"main": Text("速度 ẏ と速度指令 v_0", "velocity ẏ and command v_0"),
                   "voltage": Text("ドライバ電圧の大きさ |u|", "driver voltage magnitude |u|"),
                   "drive": Text("ドライバ電圧 u", "driver voltage u")},
