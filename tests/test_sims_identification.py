@@ -145,7 +145,7 @@ def test_identified_facts_name_the_true_value() -> None:
     assert {("fig1.2", "k_fit"), ("fig1.2", "T_fit"), ("fig1.4", "k_fit"),
             ("fig1.4", "T1_fit"), ("fig1.4", "T2_fit"), ("fig4.7", "k"),
             ("fig4.7", "dead_zone"), ("fig6.4", "k"), ("fig6.4", "k_apparatus"),
-            ("fig12.6", "k"),
+            ("fig12.6", "k"), ("fig14.5", "k"),
             ("fig12.6", "k_apparatus")} <= named
 
 
@@ -180,3 +180,18 @@ def test_the_second_order_fit_reads_the_record() -> None:
     assert d["T1_identified"] == pytest.approx(d["T1_true"], abs=0.01)
     assert d["T2_identified"] == pytest.approx(d["T2_true"], abs=0.01)
     assert math.isnan(lag2_step_fit(rec.t, np.zeros(len(rec.t)), 0.0).k)
+
+
+def test_a_record_without_a_step_response_says_why() -> None:
+    """(1.9)'s fit on a device record that is too short or flat: null values with the
+    reason, in both languages."""
+    t = np.arange(3) * 0.1
+    short = identify_record("fig1.4", None, None, None, t, np.zeros((3, 1)), np.ones(3))
+    assert short["k_identified"] is None
+    assert short["identification_notes_i18n"]["k_identified"]["id"] == \
+        "identification.too_few_for_lag2"
+    t = np.arange(100) * 0.1
+    flat = identify_record("fig1.4", None, None, None, t, np.zeros((100, 1)), np.ones(100))
+    assert flat["identification_notes_i18n"]["T1_identified"]["id"] == \
+        "identification.no_step_response"
+    assert flat["identification_notes_i18n"]["T1_identified"]["ja"]

@@ -55,3 +55,12 @@ def test_the_committed_level_sensor_is_the_fit() -> None:
     assert committed.check(0.2) is None  # it reads every level of the 0.2 m tank
     h = np.linspace(0.0, 0.2, 11)
     np.testing.assert_allclose(committed.level(committed.voltage(h)), h, atol=1e-12)
+
+
+def test_the_true_gain_is_the_equilibria_the_record_approaches() -> None:
+    """Fig. 14.5's truth: the twin's static gain between its two equilibria is the
+    lecture's (0.104 − 0.07)/0.15 = 0.2267; the 2000 s record of the slower 'apparatus'
+    tank reads slightly less (its preset note), the truth stays."""
+    d = run("fig14.5", plant={"preset": "apparatus"}).design
+    assert d["k_true"] == pytest.approx((0.104 - 0.07) / 0.15, abs=1e-9)
+    assert d["k"] < d["k_true"]

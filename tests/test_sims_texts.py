@@ -168,7 +168,9 @@ def test_edge_runs_reach_the_notes_they_are_for() -> None:
     unreachable = {"metrics.too_few_samples", "metrics.input_not_finite",
                    "metrics.step_zero_size", "identification.too_few_samples",
                    "identification.never_63", "identification.no_input",
-                   "identification.pump_in_dead_zone"}
+                   "identification.pump_in_dead_zone",
+                   # (1.9)'s fit of a record, not of a run (test_sims_identification)
+                   "identification.too_few_for_lag2", "identification.no_step_response"}
     assert seen == set(MESSAGES) - unreachable, (set(MESSAGES) - unreachable) ^ seen
 
 

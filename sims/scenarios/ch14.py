@@ -149,7 +149,10 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
     f_app = plant["f_true"] or f
     k_p, u_d = tank.torricelli_pump_fit(f_app)
     c = tank.orifice_coefficient(f_app)
-    h_start = (k_p * max(u0 - u_d, 0.0) / c) ** 2  # equilibrium of the orifice model at u0
+    def equilibrium(u: float) -> float:  # of the orifice model: k_p (u − u_d) = c √h
+        return (k_p * max(u - u_d, 0.0) / c) ** 2
+
+    h_start = equilibrium(u0)
     model = tank.tank(tank.MODE_TORRICELLI, values["k"], h_op=0.0, x0=h_start, u_op=0.0,
                       f=f_app, height=plant["height"], limits=plant["level_limits"])
     t = times(duration, dt)
@@ -183,7 +186,9 @@ def _build_14_5(values: dict[str, Any], plant: dict[str, Any], dt: float, durati
         "T_local": T_local, "k_pump": k_p, "u_d": u_d,
         "k_pump_per_area": k_p / P.area, "h_start": h_start,
         # f for which the orifice model's T at h_start equals the linear model's T
-        "f_for_T": f_app * T_local / values["T"], "f_apparatus": f_app}
+        "f_for_T": f_app * T_local / values["T"], "f_apparatus": f_app,
+        # the apparatus's true static gain: between its two equilibria (14.28)
+        "k_true": (equilibrium(u0 + du) - h_start) / du if du else math.nan}
     for name, v in extra.items():  # what cannot be computed is null, with its reason
         if isinstance(v, float) and math.isnan(v):
             extra[name] = None
@@ -264,7 +269,8 @@ FIG_14_5 = Scenario(
     dt=DT, duration=2000.0, build=_build_14_5, max_duration=10000.0,
     facts=(
         Fact("k", Text("k = (0.104 − 0.07)/0.15 = 0.2267 m/V", "k = (0.104 − 0.07)/0.15 = "
-                       "0.2267 m/V"), "(14.28)", "design.k", "0.2267", "m/V"),
+                       "0.2267 m/V"), "(14.28)", "design.k", "0.2267", "m/V",
+             truth="design.k_true"),
         Fact("T", Text("T = 230 s (「実機条件」の双子の応答が 63 % に達する時間。講義の実験は"
                        " 230 s、f = 0.9 の「理想」の双子は約 190 s)",
                        "T = 230 s (the time the 'apparatus' twin's response takes to reach "
@@ -289,7 +295,8 @@ FIG_14_5 = Scenario(
         "right: the difference is the length of the record."), ("k",))},
     output_signal="y", reference_signal="y_lin", input_signal="u",
     design_keys=("k", "T", "f_apparatus", "T_orifice", "T_local", "T_63", "k_pump", "u_d",
-                 "k_pump_per_area", "h_start", "h_end", "f_for_T", *IDENTIFICATION_NOTE_KEYS),
+                 "k_pump_per_area", "h_start", "h_end", "f_for_T", "k_true",
+                 *IDENTIFICATION_NOTE_KEYS),
     identifies=("k", "T", "T_63", "h_end"),
     design_labels={
         "k": relabel("k", "同定したゲイン k = Δy(∞)/Δu (14.28)",
@@ -316,6 +323,9 @@ FIG_14_5 = Scenario(
         "k_pump_per_area": design("k_p/A (12 章の水槽ゲイン k に当たる)",
                                   "k_p/A (the tank gain k of ch. 12)", "m/(V·s)", "k_p/A"),
         "h_start": design("ステップ前の平衡水位", "equilibrium level before the step", "m"),
+        "k_true": design("双子の水槽の真の静的ゲイン (2 つの平衡水位の差 / Δu)",
+                         "true static gain of the twin tank (difference of its two "
+                         "equilibria / Δu)", "m/V", "k"),
         "h_end": design("最後の水位 (ステップ後の平衡水位)", "final level (equilibrium after "
                         "the step)", "m", simulated=True),
         "f_for_T": design("T = 230 s に合う流量係数 f (線形化の時定数で見積もり)",
