@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictBool, StrictStr
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, StrictBool, StrictStr, Tag
 
 StrictNumber = Annotated[float, Field(strict=True)]
 StrictInteger = Annotated[int, Field(strict=True)]
@@ -42,12 +42,41 @@ class TuneRequest(BaseModel):
 
 
 class SampleRange(BaseModel):
-    """Uniform sampling range of one parameter."""
+    """Sampling range of one parameter: uniform, or log-uniform with ``log``."""
 
     model_config = ConfigDict(extra="forbid")
 
     min: StrictNumber
     max: StrictNumber
+    log: StrictBool = Field(False, description="log-uniform: exp(uniform(log min, log max)); "
+                                               "needs min > 0")
+
+
+class GridSpace(BaseModel):
+    """A grid shorthand: exactly one of ``linspace``/``logspace`` = ``[a, b, n]``, ``n``
+    values from ``a`` to ``b`` (the values themselves, also for ``logspace``: not
+    exponents; a, b > 0 there). Its fields are checked with the rest of the request
+    (:func:`sims.sampling.grid_values`), every mistake named at once."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    linspace: list[Any] | None = Field(None, description="[a, b, n]: n evenly spaced values")
+    logspace: list[Any] | None = Field(None, description="[a, b, n]: n values evenly spaced "
+                                                         "in log, a, b > 0")
+
+
+def _grid_kind(value: Any) -> str | None:
+    if isinstance(value, list):
+        return "list"
+    if isinstance(value, (dict, GridSpace)):
+        return "space"
+    return None  # neither: one error at grid.<param> (its field the parameter's name)
+
+
+GridValues = Annotated[Annotated[list[Any], Tag("list")] | Annotated[GridSpace, Tag("space")],
+                       Discriminator(_grid_kind, custom_error_type="grid_values",
+                                     custom_error_message="must be a list of values or "
+                                     '{"linspace": [a, b, n]} / {"logspace": [a, b, n]}')]
 
 
 class BatchRequest(BaseModel):
@@ -56,7 +85,9 @@ class BatchRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     scenario: StrictStr
-    grid: dict[str, list[Any]] | None = None
+    grid: dict[str, GridValues] | None = Field(
+        None, description='per parameter a list of values, or {"linspace": [a, b, n]} / '
+                          '{"logspace": [a, b, n]}')
     samples: dict[str, SampleRange] | None = None
     n: StrictInteger | None = None
     seed: StrictInteger | None = None
@@ -77,9 +108,23 @@ class BatchAccepted(BaseModel):
 class BatchResultRow(BaseModel):
     """One run of a batch job."""
 
+    index: int | None = Field(None, description="the run's place in the job's run order "
+                                                "(0-based; runs finish out of order)")
     params: dict[str, Any]
     metrics: dict[str, Any]
+    metric_notes: dict[str, str] = Field(
+        {}, description="why a metric is null (or stable false): {metric: English note}, "
+                        "as a run's metric_notes, for the metrics kept")
+    metric_notes_i18n: dict[str, dict[str, Any]] = Field(
+        {}, description='the same notes as {metric: {"id", "ja", "en", "params"?}}')
+    design: dict[str, Any] = Field(
+        {}, description="the run's design values that are single numbers or booleans "
+                        "(K_P, T_I, F_1, K_a, ...); no arrays, poles, transfer functions or "
+                        "groups")
     error: str | None = None
+
+
+JobStatus = Literal["queued", "running", "done", "failed", "cancelled"]
 
 
 class BatchStatus(BaseModel):
@@ -87,14 +132,34 @@ class BatchStatus(BaseModel):
 
     job: str
     scenario: str
-    status: Literal["queued", "running", "done", "failed", "cancelled"]
+    status: JobStatus
     done: int
     total: int
     error: str | None = None
     seed: int | None = None
     created_at: str
     updated_at: str
+    units: dict[str, str] = Field(
+        {}, description="{metric: unit} of every metric a row of this job may carry "
+                        "(the scenario's: m/s for max_abs_input on fig5.14); '' for none")
+    design_units: dict[str, str] = Field({}, description="{design key: unit}")
+    plan: dict[str, Any] | None = Field(
+        None, description="the normalized request: mode, grid (expanded) or samples "
+                          "(min, max, kind, log), n, seed, param_names; "
+                          "sims.sampling.points(plan) draws the job's points in process")
     results: list[BatchResultRow]
+
+
+class BatchJobItem(BaseModel):
+    """One entry of ``GET /api/batch``."""
+
+    job: str
+    scenario: str
+    status: JobStatus
+    done: int
+    total: int
+    created_at: str
+    updated_at: str
 
 
 class Health(BaseModel):

@@ -34,9 +34,22 @@ class MetricLabel:
     #: shown ×scale in display_unit (a fraction shown as %), or None
     display: tuple[float, str] | None = None
 
-    def resolve(self, y_unit: str, u_unit: str) -> dict[str, Any]:
-        """``{"label", "unit"}`` (and ``display``) with the scenario's units filled in."""
-        out: dict[str, Any] = {"label": self.label.to_dict(),
+    def resolve(self, y_unit: str, u_unit: str, u_label: Text | None = None
+                ) -> dict[str, Any]:
+        """``{"label", "unit"}`` (and ``display``) with the scenario's units filled in;
+        ``{input}`` in the label is the input signal's own label (``u_label``: which signal
+        "the input" is, ``velocity command v_0`` on the cart of ch. 5)."""
+        label = self.label
+        if "{input}" in label.en or "{input}" in label.ja:
+            if u_label is not None and u_label.en and u_label.ja:
+                # "input v (PI)" says "input" once: "largest input magnitude (v (PI))"
+                ja = u_label.ja.removeprefix("入力 ").strip()
+                en = u_label.en.removeprefix("input ").strip()
+                label = Text(label.ja.replace("{input}", f" ({ja}) "),
+                             label.en.replace("{input}", f" ({en})"))
+            else:
+                label = Text(label.ja.replace("{input}", ""), label.en.replace("{input}", ""))
+        out: dict[str, Any] = {"label": label.to_dict(),
                                "unit": resolve_unit(self.unit, y_unit, u_unit)}
         if self.display is not None:
             out["display"] = {"scale": self.display[0], "unit": self.display[1]}
@@ -68,7 +81,9 @@ METRICS: dict[str, MetricLabel] = {
     "ise": _m("偏差の 2 乗の積分 ISE = ∫(r − y)² dt", "integral of the squared error "
               "ISE = ∫(r − y)² dt", "{y}²·s"),
     "max_abs_error": _m("偏差の最大値 max|r − y|", "largest error max|r − y|", "{y}"),
-    "max_abs_u": _m("入力の大きさの最大値", "largest input magnitude", "{u}"),
+    # the largest |input signal| (Scenario.input_signal: v_0 on the cart of ch. 5, not the
+    # driver voltage u); a batch reports it as ``max_abs_input`` (METRIC_RENAMES)
+    "max_abs_u": _m("入力{input}の大きさの最大値", "largest input magnitude{input}", "{u}"),
     "saturated_fraction": _m("入力が制限値にある時間の割合", "fraction of the run with the "
                              "input at its limit", "", (100.0, "%")),
     "overshoot_pct": _m("オーバーシュート (行き過ぎ量)", "overshoot", "%"),
@@ -103,6 +118,27 @@ TIME_METRICS = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
 #: what a run with a disturbance adds (scenarios with a parameter ``t_d``)
 DISTURBANCE_METRICS = ("disturbance_peak", "disturbance_peak_signed", "recovery_time",
                        "final_error")
+
+#: metrics a batch job reports under a name that says what they measure: run key → name.
+#: ``max_abs_u`` is the largest |input signal| of the scenario (``input_signal``: v_0, in
+#: m/s, on the cart of ch. 5 — not the signal called ``u``); the run key stays accepted in
+#: a batch's ``metrics`` as a deprecated alias, and comes back under that name when asked
+#: for by it. A run (``POST /api/scenarios/{id}/run``) keeps its keys.
+METRIC_RENAMES: dict[str, str] = {"max_abs_u": "max_abs_input"}
+#: the other way: a batch name → the run key it reads
+RUN_KEYS: dict[str, str] = {v: k for k, v in METRIC_RENAMES.items()}
+
+
+def batch_metric_name(key: str) -> str:
+    """The name a batch reports the run metric ``key`` under (``max_abs_u`` →
+    ``max_abs_input``; most metrics keep their key)."""
+    return METRIC_RENAMES.get(key, key)
+
+
+def run_metric_key(name: str) -> str:
+    """The run metric a batch metric name reads (its canonical name or an alias)."""
+    return RUN_KEYS.get(name, name)
+
 
 #: the fields of each entry of a run's ``steps``
 STEP_FIELDS: dict[str, MetricLabel] = {

@@ -6,8 +6,9 @@ range and its unit, so the API, the UI and the batch runner validate against one
 
 from __future__ import annotations
 
+import difflib
 import math
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -252,6 +253,34 @@ class ParamError(ValueError):
         super().__init__("; ".join(e["msg"] for e in errors))
 
 
+def did_you_mean(name: str, known: Iterable[str]) -> str | None:
+    """The known name closest to a misspelled ``name`` (``difflib``), or None.
+
+    >>> did_you_mean("overshot_pct", ["overshoot_pct", "rise_time"])
+    'overshoot_pct'
+    >>> did_you_mean("t_f", ["T_f", "T"])
+    'T_f'
+    """
+    names = [str(k) for k in known]
+    by_lower: dict[str, str] = {}
+    for k in names:
+        by_lower.setdefault(k.lower(), k)
+    if name.lower() in by_lower:
+        return by_lower[name.lower()]
+    near = difflib.get_close_matches(name.lower(), list(by_lower), n=1, cutoff=0.6)
+    return by_lower[near[0]] if near else None
+
+
+def unknown_name(kind: str, name: str, known: Iterable[str]) -> tuple[str, dict[str, Any]]:
+    """The message and ``allowed`` of an unknown ``name``: ``is not <kind>; did you mean
+    'T_f'? known: [...]`` and ``{"known": [...], "did_you_mean": "T_f" or None}``."""
+    names = sorted(str(k) for k in known)
+    near = did_you_mean(name, names)
+    hint = f"did you mean {near!r}? " if near else ""
+    return (f"is not {kind}; {hint}known: {names}",
+            {"known": names, "did_you_mean": near})
+
+
 MAX_UNKNOWN_REPORTED = 10  # more unknown fields than this are reported as one error
 
 
@@ -284,8 +313,8 @@ def validate(
         loc = f"{section}.{key}"
         spec = by_name.get(key)
         if spec is None:
-            errors.append(_err(loc, raw, f"is not a parameter of this scenario; "
-                                         f"known: {sorted(by_name)}", {"known": sorted(by_name)}))
+            msg, allowed = unknown_name("a parameter of this scenario", str(key), by_name)
+            errors.append(_err(loc, raw, msg, allowed))
             continue
         try:
             values[key] = spec.coerce(raw, loc)

@@ -72,7 +72,10 @@ def test_grid_job_and_csv(client: TestClient) -> None:
     resp = client.get(f"/api/batch/{job}/results.csv")
     assert resp.status_code == 200 and resp.headers["content-type"].startswith("text/csv")
     rows = list(csv.reader(io.StringIO(resp.text)))
-    assert rows[0] == ["T_f", "T", "overshoot_pct", "max_abs_u", "stable"]
+    # the old columns first (max_abs_u: the deprecated alias, kept as asked for), then the
+    # design values and the notes (issue 17)
+    assert rows[0] == ["T_f", "T", "overshoot_pct", "max_abs_u", "stable", "design.F_1",
+                       "design.T", "design.T_f", "design.K_a", "notes"]
     assert len(rows) == 7
     assert float(rows[4][0]) == 0.2 and float(rows[4][1]) == 0.1  # T varies fastest
 

@@ -116,3 +116,24 @@ def test_users_take_turns_not_jobs() -> None:
         return order
 
     assert run_async(scenario()) == ["A1", "B1", "A2"]
+
+
+def test_the_listing_shows_your_own_jobs(app: FastAPI) -> None:
+    """``GET /api/batch`` (issue 17): your jobs, newest first; an instructor sees all."""
+    alice = logged_in(app, student_id="b24011")
+    bob = logged_in(app, student_id="b24012")
+    prof = logged_in(app, username="batchprof")
+    small = {"scenario": "fig5.14", "duration": 1.0, "grid": {"T_f": [0.3]}}
+    first = alice.post("/api/batch", json=small).json()["job"]
+    second = alice.post("/api/batch", json=small).json()["job"]
+    theirs = bob.post("/api/batch", json=small).json()["job"]
+    mine = [j["job"] for j in alice.get("/api/batch").json()]
+    assert mine == [second, first]
+    assert [j["job"] for j in bob.get("/api/batch").json()] == [theirs]
+    everyone = [j["job"] for j in prof.get("/api/batch", params={"limit": 100}).json()]
+    assert {first, second, theirs} <= set(everyone)
+    assert everyone.index(theirs) < everyone.index(second) < everyone.index(first)
+    assert [j["job"] for j in alice.get("/api/batch", params={"limit": 1}).json()] == [second]
+    assert TestClient(app).get("/api/batch").status_code == 401
+    for j in (first, second, theirs):
+        prof.delete(f"/api/batch/{j}")

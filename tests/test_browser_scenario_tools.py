@@ -613,7 +613,7 @@ def test_an_identified_number_shows_the_twins_true_value(server, browser, screen
         _wait_ready(page)
         truth = page.inner_text("[data-testid=fact-k-truth]")
         word = "双子の装置の真値" if lang == "ja" else "twin apparatus's true value"
-        assert word in truth and "0.083" in truth, truth
+        assert word in truth and "0.0843" in truth, truth  # the running gain, fitted once
         assert "0.1" in page.inner_text("[data-testid=fact-dead_zone-truth]")
         assert page.locator("[data-testid=fact-k-now]").is_visible()
         assert no_horizontal_overflow(page) == []

@@ -80,21 +80,23 @@ def test_frequencies_stay_inside_the_record() -> None:
 
 def test_fig4_16_experiment_checks_4_17_below_the_bandwidth() -> None:
     """The simulated sweep into fig. 4.11's compensated cart: y/v_0 = 1/s (4.17) within
-    0.15 dB over 0.75–30 rad/s; the apparatus preset's 0.1 V dead zone (an equivalent
-    K_a d/F_v = 2.1 mm/s on v_0) costs 0.7–0.9 dB at a_0 = 0.03 m/s, a larger a_0 less."""
+    0.15 dB over 0.75–30 rad/s; a plain 0.1 V dead zone (an equivalent K_a d/F_v = 2.1 mm/s
+    on v_0) costs 0.7–0.9 dB at a_0 = 0.03 m/s, a larger a_0 less; the 'apparatus' cart,
+    whose friction falls once it moves (ch. 5's fit), stays within 0.2 dB."""
     fr = run("fig4.16", experiment=True).design["frequency_response"]
     mag = np.asarray(fr["magnitude_db"]["y_v0"])
     np.testing.assert_allclose(mag, fr["magnitude_db"]["ideal"], atol=0.15)
     np.testing.assert_allclose(fr["phase_deg"]["y_v0"], -90.0, atol=4.0)
     assert fr["omega"][0] < 1.0 and fr["omega"][-1] > 25.0
 
-    def loss(a0: float) -> np.ndarray:
-        f = run("fig4.16", experiment=True, plant={"preset": "apparatus"},
-                a0=a0).design["frequency_response"]
+    def loss(a0: float, plant: dict) -> np.ndarray:
+        f = run("fig4.16", experiment=True, plant=plant, a0=a0).design["frequency_response"]
         return np.asarray(f["magnitude_db"]["y_v0"]) - np.asarray(f["magnitude_db"]["ideal"])
 
-    assert np.all((loss(0.03) < -0.6) & (loss(0.03) > -0.95))
-    assert np.all(loss(0.1) > -0.3)
+    dead_zone = {"dead_zone": 0.1, "quantization": 1.7121679962064374e-06}
+    assert np.all((loss(0.03, dead_zone) < -0.6) & (loss(0.03, dead_zone) > -0.95))
+    assert np.all(loss(0.1, dead_zone) > -0.3)
+    assert np.all(np.abs(loss(0.03, {"preset": "apparatus"})) < 0.2)
 
 
 def test_fig4_16_experiment_is_a_time_scenario_of_its_own_params() -> None:

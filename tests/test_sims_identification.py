@@ -114,9 +114,13 @@ def test_the_calibration_cubic_comes_from_the_sensor() -> None:
 
 def test_a_sensor_that_cannot_read_the_tank_is_refused() -> None:
     with pytest.raises(ParamError, match="plant.sensor_r0.*vanish"):
-        run("fig12.5", plant={"preset": "apparatus", "sensor_gradient": 30.0})
-    with pytest.raises(ParamError, match="sensor_supply > 0"):
-        run("fig12.5", plant={"sensor_gradient": 2.0})
+        run("fig12.5", plant={"preset": "apparatus", "sensor_gradient": 3.5,
+                              "sensor_r0": 0.5})
+    with pytest.raises(ParamError, match="sensor_gradient.*between 0.0 and 3.5"):
+        run("fig12.5", plant={"sensor_gradient": 30.0})
+    # one constant moved alone: the others are the fitted ones (a slider a student drags)
+    alone = run("fig12.5", plant={"sensor_gradient": 2.0}).design
+    assert 0.001 < alone["lecture_curve_deviation"] < 0.05
 
 
 def test_a_record_too_short_or_a_figure_without_identification_is_refused() -> None:

@@ -24,8 +24,7 @@ def test_the_committed_fit_is_the_fit() -> None:
             assert committed[key] == pytest.approx(value, rel=1e-6, abs=1e-9), key
         else:
             assert committed[key] == value, key
-    assert cart.apparatus_preset_positioning() == pf.apparatus_preset()
-    assert pf.apparatus_preset()["dead_zone"] == committed["dead_zone_V"]
+        assert pf.apparatus_preset()["dead_zone"] == committed["dead_zone_V"]
 
 
 def test_the_fit_reproduces_figs_4_7_and_5_3() -> None:
@@ -101,7 +100,6 @@ def test_one_apparatus_for_ch4_and_ch5() -> None:
     """Fig. 4.7 runs on ch. 5's fitted apparatus: its least squares reads the lecture's
     k = 0.083 (4.7) off the friction drive whose running gain is the fitted k_true, and the
     running motor stops near 0.1 V; fig. 5.3's P offset stays 1.3 mm."""
-    assert cart.apparatus_preset_drive() == cart.apparatus_preset_positioning()
     d = run("fig4.7", plant={"preset": "apparatus"}).design
     assert d["k_identified"] == pytest.approx(0.083, abs=5e-7)  # (4.7)
     assert d["k_true"] == pf.fitted()["k_true_m_per_s_V"] > 0.083

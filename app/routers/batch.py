@@ -18,7 +18,13 @@ from fastapi.responses import PlainTextResponse
 from ..db import Database
 from ..deps import get_batch, get_db, get_settings
 from ..edge import client_address
-from ..schemas import BatchAccepted, BatchRequest, BatchStatus, ValidationErrorBody
+from ..schemas import (
+    BatchAccepted,
+    BatchJobItem,
+    BatchRequest,
+    BatchStatus,
+    ValidationErrorBody,
+)
 from ..services.batch import BatchService, QuotaError
 from .auth import SESSION_COOKIE, current_user
 
@@ -84,11 +90,21 @@ async def submit(req: BatchRequest, batch: BatchDep, owner: OwnerDep) -> dict[st
         raise HTTPException(429, exc.message, headers={"Retry-After": "30"}) from None
 
 
+@router.get("", response_model=list[BatchJobItem],
+            responses={**_AUTH, 422: {"model": ValidationErrorBody}})
+async def list_jobs(batch: BatchDep, owner: OwnerDep,
+                    limit: Annotated[int, Query(ge=1, le=100)] = 100
+                    ) -> list[dict[str, Any]]:
+    """The caller's jobs, newest first (instructors: everybody's), at most ``limit``:
+    ``{"job", "scenario", "status", "done", "total", "created_at", "updated_at"}``."""
+    return await batch.jobs(None if owner.sees_all else owner.key, limit)
+
+
 @router.get("/{job}", response_model=BatchStatus,
             responses={**_AUTH, 404: {"description": "unknown"}})
 async def status(job: str, batch: BatchDep, owner: OwnerDep,
                  offset: Annotated[int, Query(ge=0, le=2**31)] = 0,
-                 limit: Annotated[int | None, Query(ge=1, le=100_000)] = None
+                 limit: Annotated[int | None, Query(ge=0, le=100_000)] = None
                  ) -> dict[str, Any]:
     """Status (``queued|running|done|failed|cancelled``), progress and the results so far."""
     await _check_access(batch, job, owner)
@@ -114,7 +130,9 @@ async def cancel(job: str, batch: BatchDep, owner: OwnerDep) -> dict[str, Any]:
 @router.get("/{job}/results.csv", response_class=PlainTextResponse,
             responses={**_AUTH, 404: {"description": "unknown"}})
 async def results_csv(job: str, batch: BatchDep, owner: OwnerDep) -> PlainTextResponse:
-    """The results as CSV: a column per swept parameter and per metric."""
+    """The results as CSV, one header line of plain names: the swept parameters, the
+    metrics, ``design.<key>`` per design value, ``notes``, then ``error`` if a run failed
+    (units: ``units``/``design_units`` of ``GET /api/batch/{job}``)."""
     await _check_access(batch, job, owner)
     text = await batch.csv(job)
     if text is None:

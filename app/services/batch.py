@@ -5,7 +5,12 @@ A job is validated completely before it is accepted, stored with its normalized 
 on when the client disconnects, writes its progress and results to the store chunk by
 chunk, and resumes the missing runs if the server restarts mid-job (the run points are
 a deterministic function of the spec: the cartesian product, or numpy's generator with
-the stored seed).
+the stored seed — :mod:`sims.sampling`, the one implementation a study in process uses
+too).
+
+:func:`plan_batch` validates a request completely and reports every mistake of it in one
+:class:`~sims.ParamError` (parameters, plant, duration, grid or samples, ``n``, the run
+cap and the metric names; an unknown name with the known ones and the closest of them).
 
 The chunks run on an engine (:mod:`app.services.batch_engines`: the local batch pool, or
 a Dask cluster). Several jobs run at once and take turns: each job asks for one chunk
@@ -20,7 +25,6 @@ from __future__ import annotations
 import asyncio
 import csv
 import io
-import itertools
 import logging
 import math
 import secrets
@@ -28,13 +32,12 @@ import uuid
 from collections import deque
 from typing import Any
 
-import numpy as np
-
-from sims import ParamError
-from sims.params import validate
+from sims import ParamError, get_scenario, sampling
+from sims.labels import METRIC_RENAMES, RUN_KEYS, batch_metric_name, run_metric_key
+from sims.params import unknown_name
 from sims.scenarios.base import Scenario
 
-from ..schemas import BatchRequest
+from ..schemas import BatchRequest, GridSpace
 from . import worker
 from .batch_engines import BatchEngine, LocalEngine
 from .errors import SimulationTimeoutError, WorkerUnavailableError
@@ -46,6 +49,11 @@ log = logging.getLogger(__name__)
 
 MAX_CHUNK = 50
 FINISHED = ("done", "failed", "cancelled")
+#: the format of a job's spec: 2 (this one) names its metrics the batch way
+#: (``max_abs_input``, :data:`sims.labels.METRIC_RENAMES`) and its rows carry notes and
+#: design values; a spec without ``version`` (stored before) keeps the run keys
+#: (``max_abs_u``) when it resumes, so all its rows read alike
+SPEC_VERSION = 2
 
 
 class TurnSlots:
@@ -185,9 +193,8 @@ class BatchService:
             unfinished runs beyond :attr:`owner_runs` (429).
         """
         scenario = scenario_or_404(req.scenario)
-        spec = self.plan(req, scenario)
-        if req.metrics is not None:
-            await self._check_metrics(scenario, req.metrics)
+        names = await self._metric_names_of(scenario) if req.metrics is not None else None
+        spec = plan_batch(req, scenario, self.max_runs, names)
         job_id = uuid.uuid4().hex
         total = len(points(spec))
         spec["owner"] = owner
@@ -206,119 +213,26 @@ class BatchService:
         self._start(job_id, spec)
         return {"job": job_id, "total": total, "status": "queued"}
 
-    def plan(self, req: BatchRequest, scenario: Scenario) -> dict[str, Any]:
-        """Validate a request against the scenario and return its normalized spec."""
-        errors: list[dict[str, Any]] = []
-        try:
-            check_run(scenario, req.params, req.plant, req.duration)
-        except ParamError as exc:
-            errors.extend(exc.errors)
-        spec: dict[str, Any] = {"scenario": scenario.id, "params": req.params or {},
-                                "plant": req.plant or {}, "duration": req.duration,
-                                "metrics": req.metrics}
-        if (req.grid is None) == (req.samples is None):
-            errors.append(error_entry(["grid"], None,
-                                      "give exactly one of 'grid' or 'samples'"))
-            raise ParamError(errors)
-        if req.grid is not None:
-            grid, total = self._plan_grid(scenario, req.grid, errors)
-            spec.update(mode="grid", grid=grid, param_names=list(grid))
-        else:
-            assert req.samples is not None
-            samples = self._plan_samples(scenario, req, errors)
-            total = req.n or 0
-            spec.update(mode="samples", samples=samples, n=req.n,
-                        seed=req.seed if req.seed is not None else secrets.randbits(32),
-                        param_names=list(samples))
-        if total > self.max_runs:
-            errors.append(error_entry(["grid" if req.grid is not None else "n"], total,
-                                      f"{total} runs requested; at most {self.max_runs} "
-                                      f"are allowed per job", {"max": self.max_runs}))
-        if errors:
-            raise ParamError(errors)
-        return spec
+    def plan(self, req: BatchRequest, scenario: Scenario,
+             metric_names: list[str] | None = None) -> dict[str, Any]:
+        """Validate a request against the scenario and return its normalized spec
+        (:func:`plan_batch` with this service's run cap)."""
+        return plan_batch(req, scenario, self.max_runs, metric_names)
 
-    def _plan_grid(self, scenario: Scenario, grid: dict[str, list[Any]],
-                   errors: list[dict[str, Any]]) -> tuple[dict[str, list[Any]], int]:
-        out: dict[str, list[Any]] = {}
-        if not grid:
-            errors.append(error_entry(["grid"], grid, "must name at least one parameter"))
-        total = math.prod(len(v) for v in grid.values()) if grid else 0
-        if total > self.max_runs:  # said before any value is looked at: a huge grid is cheap
-            return out, total
-        if len(grid) > len(scenario.params):  # more keys than parameters: one error
-            errors.append(_too_many_keys(["grid"], grid, scenario))
-            return out, total
-        for key, values in grid.items():
-            if not values:
-                errors.append(error_entry(["grid", key], values, "must list at least one value"))
-                continue
-            coerced = []
-            for i, raw in enumerate(values):
-                try:
-                    coerced.append(validate(scenario.params, {key: raw}, "grid")[key])
-                except ParamError as exc:
-                    for e in exc.errors:
-                        errors.append({**e, "loc": [*e["loc"], i]})
-                    if any("is not a parameter" in e["msg"] for e in exc.errors):
-                        break
-            out[key] = coerced
-        return out, total
-
-    def _plan_samples(self, scenario: Scenario, req: BatchRequest,
-                      errors: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
-        specs = {p.name: p for p in scenario.params}
-        out: dict[str, dict[str, Any]] = {}
-        assert req.samples is not None
-        if not req.samples:
-            errors.append(error_entry(["samples"], {}, "must name at least one parameter"))
-        if len(req.samples) > len(scenario.params):
-            errors.append(_too_many_keys(["samples"], req.samples, scenario))
-            return out
-        if req.n is None:
-            errors.append(error_entry(["n"], None, "is required with 'samples'", {"min": 1}))
-        elif req.n < 1:
-            errors.append(error_entry(["n"], req.n, "must be at least 1", {"min": 1}))
-        for key, rng in req.samples.items():
-            spec = specs.get(key)
-            if spec is None:
-                errors.append(error_entry(["samples", key], rng.model_dump(),
-                                          f"is not a parameter of this scenario; known: "
-                                          f"{sorted(specs)}", {"known": sorted(specs)}))
-                continue
-            if spec.kind not in ("float", "int"):
-                errors.append(error_entry(["samples", key], rng.model_dump(),
-                                          f"is a {spec.kind} parameter and cannot be sampled "
-                                          f"uniformly; use 'grid'", spec.allowed()))
-                continue
-            bounds = {}
-            for bound in ("min", "max"):
-                raw = getattr(rng, bound)
-                try:
-                    bounds[bound] = spec.coerce(raw, f"samples.{key}")
-                except ParamError as exc:
-                    errors.extend({**e, "loc": [*e["loc"], bound]} for e in exc.errors)
-            if len(bounds) == 2 and bounds["min"] > bounds["max"]:
-                errors.append(error_entry(["samples", key], rng.model_dump(),
-                                          "min must not exceed max", spec.allowed()))
-            out[key] = {**bounds, "kind": spec.kind}
-        return out
-
-    async def _check_metrics(self, scenario: Scenario, metrics: list[str]) -> None:
+    async def _metric_names_of(self, scenario: Scenario) -> list[str] | None:
+        """The metrics a run of ``scenario`` reports (run keys; one short run on the probe
+        pool, cached), or None when they cannot be found out now (no local pool, or it is
+        busy): unknown metrics then come back as null."""
         names = self._metric_names.get(scenario.id)
         if names is None:
+            if self.probe is None:
+                return None
             try:
-                if self.probe is None:
-                    return  # no local pool to ask: unknown metrics come back as null
                 names = await self.probe.call(worker.metric_names, scenario.id)
             except (SimulationTimeoutError, WorkerUnavailableError):
-                return  # cannot check now; unknown metrics come back as null
+                return None
             self._metric_names[scenario.id] = names
-        unknown = [m for m in metrics if m not in names]
-        if unknown:
-            raise ParamError([error_entry(["metrics", m], m, f"is not a metric of "
-                                          f"{scenario.id}; known: {names}", {"known": names})
-                              for m in unknown])
+        return names
 
     # -- running ---------------------------------------------------------------------
     def _start(self, job_id: str, spec: dict[str, Any]) -> None:
@@ -348,6 +262,9 @@ class BatchService:
         running: set[asyncio.Task[None]] = set()
         try:
             pts = points(spec)
+            # a job stored before SPEC_VERSION 2 that asked for every metric: its new rows
+            # keep the run keys its old ones have
+            legacy = spec.get("version", 1) < SPEC_VERSION and spec.get("metrics") is None
             have = await asyncio.to_thread(self.store.done_indices, job_id)
             todo = [i for i in range(len(pts)) if i not in have]
             capacity = await self.engine.capacity()
@@ -361,7 +278,10 @@ class BatchService:
                     res = await self.engine.run_chunk(
                         spec["scenario"], [pts[i] for i in chunk], spec["params"],
                         spec["plant"], spec["duration"], spec["metrics"], self.chunk_timeout)
-                    rows = [(i, pts[i], r["metrics"], r.get("error"))
+                    if legacy:
+                        res = [_run_key_row(r) for r in res]
+                    rows = [(i, pts[i], r["metrics"], r.get("error"), _notes_of(r),
+                             r.get("design") or None)
                             for i, r in zip(chunk, res, strict=True)]
                     # a cancel while the rows are written in a thread waits for them: the
                     # count the cancel reports is then the job's final one
@@ -455,10 +375,17 @@ class BatchService:
         spec = job["spec"]
         if spec.get("mode") == "samples":
             job["seed"] = spec.get("seed")
+        job.update(describe_units(job["scenario"], spec.get("metrics"),
+                                  legacy=spec.get("version", 1) < SPEC_VERSION))
+        job["plan"] = {k: v for k, v in spec.items() if k != "owner"}
         return job
 
+    async def jobs(self, owner: str | None, limit: int = 100) -> list[dict[str, Any]]:
+        """The jobs of ``owner`` (None: everybody's), newest first, at most ``limit``."""
+        return await asyncio.to_thread(self.store.list_jobs, owner, limit)
+
     async def csv(self, job_id: str) -> str | None:
-        """The job's results as CSV text (a column per parameter and per metric)."""
+        """The job's results as CSV text (:func:`results_csv`)."""
         job = await self.status(job_id)
         if job is None:
             return None
@@ -472,41 +399,280 @@ def _too_many_keys(loc: list[Any], given: dict[str, Any], scenario: Scenario
                        f"scenario has {len(known)}: {known}", {"known": known})
 
 
+# ---------------------------------------------------------------------------- planning
+
+
+def plan_batch(req: BatchRequest, scenario: Scenario, max_runs: int,
+               metric_names: list[str] | None) -> dict[str, Any]:
+    """Validate a batch request completely and return its normalized spec.
+
+    Parameters
+    ----------
+    req : BatchRequest
+    scenario : Scenario
+    max_runs : int
+        Most runs a job may have.
+    metric_names : list of str or None
+        The metrics a run of the scenario reports (its run keys,
+        :func:`app.services.worker.metric_names`); the names of ``req.metrics`` are
+        checked against them (their batch names, :data:`sims.labels.METRIC_RENAMES`, and
+        the deprecated aliases). None: not checked (an unknown metric comes back null).
+
+    Returns
+    -------
+    dict
+        ``{"scenario", "params", "plant", "duration", "metrics", "mode", "grid" (values
+        expanded) | "samples" (``{param: {"min", "max", "kind", "log"}}``), "n", "seed"
+        (drawn when not given), "param_names", "version"}``:
+        :func:`sims.sampling.points` of it are the job's runs.
+
+    Raises
+    ------
+    ParamError
+        Every mistake of the request at once, one entry each: fixed params, plant and
+        duration; grid values and shorthands or sampling ranges (a log range needs
+        min > 0); ``n``; more runs than ``max_runs``; unknown metrics. An unknown name
+        (parameter, plant field, metric, shorthand) carries the known names and the closest
+        one in ``allowed`` (``{"known": [...], "did_you_mean": "T_f"}``) and in its message.
+    """
+    errors: list[dict[str, Any]] = []
+    try:
+        check_run(scenario, req.params, req.plant, req.duration)
+    except ParamError as exc:
+        errors.extend(exc.errors)
+    spec: dict[str, Any] = {"scenario": scenario.id, "params": req.params or {},
+                            "plant": req.plant or {}, "duration": req.duration,
+                            "metrics": req.metrics}
+    if (req.grid is None) == (req.samples is None):
+        errors.append(error_entry(["grid"], None, "give exactly one of 'grid' or 'samples'"))
+    elif req.grid is not None:
+        grid, total = _plan_grid(scenario, req.grid, max_runs, errors)
+        spec.update(mode="grid", grid=grid, param_names=list(grid))
+        if total > max_runs:
+            errors.append(error_entry(["grid"], total, f"{total} runs requested; at most "
+                                      f"{max_runs} are allowed per job", {"max": max_runs}))
+    else:
+        samples = _plan_samples(scenario, req, max_runs, errors)
+        spec.update(mode="samples", samples=samples, n=req.n,
+                    seed=req.seed if req.seed is not None else secrets.randbits(32),
+                    param_names=list(samples))
+    if req.metrics is not None and metric_names is not None:
+        errors.extend(_metric_errors(scenario, req.metrics, metric_names))
+    if errors:
+        raise ParamError(errors)
+    spec["version"] = SPEC_VERSION
+    return spec
+
+
+def _plan_grid(scenario: Scenario, grid: dict[str, Any], max_runs: int,
+               errors: list[dict[str, Any]]) -> tuple[dict[str, list[Any]], int]:
+    """The grid's values per parameter (shorthands expanded, coerced) and its run count."""
+    out: dict[str, list[Any]] = {}
+    if not grid:
+        errors.append(error_entry(["grid"], grid, "must name at least one parameter"))
+        return out, 0
+    given = {k: v.model_dump(exclude_none=True) if isinstance(v, GridSpace) else v
+             for k, v in grid.items()}
+    if len(grid) > len(scenario.params):  # more keys than parameters: one error
+        total = math.prod(len(v) for v in given.values() if isinstance(v, list))
+        if total <= max_runs:  # (else the caller says that, before anything else)
+            errors.append(_too_many_keys(["grid"], grid, scenario))
+        return out, total
+    expanded: dict[str, list[Any]] = {}
+    shorthand: dict[str, str] = {}
+    for key, raw in given.items():
+        if isinstance(raw, dict):
+            shorthand[key] = next((k for k in sampling.SHORTHANDS if k in raw), "")
+        try:
+            expanded[key] = sampling.grid_values(raw, max_n=max_runs, loc=["grid", key])
+        except ParamError as exc:
+            errors.extend(exc.errors)
+    total = math.prod(len(v) for v in expanded.values())
+    if total > max_runs:  # said before any value is looked at: a huge grid is cheap
+        return out, total
+    specs = {p.name: p for p in scenario.params}
+    for key, values in expanded.items():
+        spec = specs.get(key)
+        if spec is None:
+            msg, allowed = unknown_name("a parameter of this scenario", key, specs)
+            errors.append(error_entry(["grid", key], given[key], msg, allowed))
+            continue
+        if not values:
+            errors.append(error_entry(["grid", key], values, "must list at least one value"))
+            continue
+        coerced = []
+        for i, raw in enumerate(values):
+            try:
+                coerced.append(spec.coerce(raw, f"grid.{key}"))
+            except ParamError as exc:
+                where = [shorthand[key], i] if key in shorthand else [i]
+                errors.extend({**e, "loc": [*e["loc"], *where]} for e in exc.errors)
+                if key in shorthand:  # one entry for a shorthand, not one per value
+                    break
+        out[key] = coerced
+    return out, total
+
+
+def _plan_samples(scenario: Scenario, req: BatchRequest, max_runs: int,
+                  errors: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The sampling ranges per parameter (coerced, with ``kind`` and ``log``)."""
+    specs = {p.name: p for p in scenario.params}
+    out: dict[str, dict[str, Any]] = {}
+    assert req.samples is not None
+    if req.n is None:
+        errors.append(error_entry(["n"], None, "is required with 'samples'", {"min": 1}))
+    elif req.n < 1:
+        errors.append(error_entry(["n"], req.n, "must be at least 1", {"min": 1}))
+    elif req.n > max_runs:
+        errors.append(error_entry(["n"], req.n, f"{req.n} runs requested; at most "
+                                  f"{max_runs} are allowed per job", {"max": max_runs}))
+    if not req.samples:
+        errors.append(error_entry(["samples"], {}, "must name at least one parameter"))
+    if len(req.samples) > len(scenario.params):
+        errors.append(_too_many_keys(["samples"], req.samples, scenario))
+        return out
+    for key, rng in req.samples.items():
+        spec = specs.get(key)
+        if spec is None:
+            msg, allowed = unknown_name("a parameter of this scenario", key, specs)
+            errors.append(error_entry(["samples", key], rng.model_dump(), msg, allowed))
+            continue
+        if spec.kind not in ("float", "int"):
+            errors.append(error_entry(["samples", key], rng.model_dump(),
+                                      f"is a {spec.kind} parameter and cannot be sampled; "
+                                      f"use 'grid'", spec.allowed()))
+            continue
+        bounds = {}
+        for bound in ("min", "max"):
+            raw = getattr(rng, bound)
+            if rng.log and raw <= 0:
+                errors.append(error_entry(
+                    ["samples", key, bound], raw,
+                    f"{raw!r} must be > 0 for log sampling ('log': true draws "
+                    f"exp(uniform(log min, log max))); allowed: 0 < min ≤ max, within "
+                    f"{spec.min} … {spec.max} {spec.unit}".rstrip(),
+                    {**spec.allowed(), "exclusive_min": 0, "log": True}))
+                continue
+            try:
+                bounds[bound] = spec.coerce(raw, f"samples.{key}")
+            except ParamError as exc:
+                errors.extend({**e, "loc": [*e["loc"], bound]} for e in exc.errors)
+        if len(bounds) == 2 and bounds["min"] > bounds["max"]:
+            errors.append(error_entry(["samples", key], rng.model_dump(),
+                                      "min must not exceed max", spec.allowed()))
+        out[key] = {**bounds, "kind": spec.kind, "log": rng.log}
+    return out
+
+
+def _metric_errors(scenario: Scenario, metrics: list[str], run_keys: list[str]
+                   ) -> list[dict[str, Any]]:
+    """One entry per name of ``metrics`` that no run of the scenario reports."""
+    known = [batch_metric_name(k) for k in run_keys]
+    accepted = set(known) | {alias for alias, name in METRIC_RENAMES.items() if name in known}
+    out = []
+    for m in metrics:
+        if m in accepted:
+            continue
+        msg, allowed = unknown_name(f"a metric of {scenario.id}", m, known)
+        out.append(error_entry(["metrics", m], m, msg, allowed))
+    return out
+
+
 def points(spec: dict[str, Any]) -> list[dict[str, Any]]:
-    """The swept parameter values of every run of a job, in run order."""
-    if spec["mode"] == "grid":
-        keys = list(spec["grid"])
-        return [dict(zip(keys, combo, strict=True))
-                for combo in itertools.product(*(spec["grid"][k] for k in keys))]
-    rng = np.random.default_rng(int(spec["seed"]))
-    n = int(spec["n"])
-    columns: dict[str, list[Any]] = {}
-    for key, r in spec["samples"].items():
-        if r["kind"] == "int":
-            columns[key] = [int(v) for v in rng.integers(int(r["min"]), int(r["max"]), n,
-                                                         endpoint=True)]
-        else:
-            columns[key] = [float(v) for v in rng.uniform(r["min"], r["max"], n)]
-    return [{k: columns[k][i] for k in columns} for i in range(n)]
+    """The swept parameter values of every run of a job, in run order
+    (:func:`sims.sampling.points`)."""
+    return sampling.points(spec)
+
+
+# ---------------------------------------------------------------------------- reporting
+
+
+def describe_units(scenario_id: str, metrics: list[str] | None = None, legacy: bool = False
+                   ) -> dict[str, dict[str, str]]:
+    """``{"units": {metric: unit}, "design_units": {key: unit}}`` of a job's rows.
+
+    Parameters
+    ----------
+    scenario_id : str
+    metrics : list of str, optional
+        The metrics the job asked for (and ``stable``); None: every metric a run of the
+        scenario reports, by its batch name (``max_abs_input``).
+    legacy : bool
+        A job stored before :data:`SPEC_VERSION` 2: every metric by its run key.
+
+    Returns
+    -------
+    dict
+        The units of the scenario (``metric_info``; ``max_abs_input`` is its input
+        signal's: m/s on fig5.14). ``design_units`` covers the scenario's single-number
+        design keys (``design_info`` of kind ``scalar`` or ``int``); ``""``: no unit.
+    """
+    try:
+        sc = get_scenario(scenario_id)
+    except KeyError:
+        return {"units": {}, "design_units": {}}
+    info = sc.metric_info()
+    if metrics is None:
+        units = {(k if legacy else batch_metric_name(k)): v["unit"]
+                 for k, v in info.items() if k != "steps"}
+    else:
+        units = {m: info.get(run_metric_key(m), {}).get("unit", "")
+                 for m in [*metrics, "stable"]}
+    design_units = {k: d["unit"] for k, d in sc.design_info().items()
+                    if d["kind"] in ("scalar", "int")}
+    return {"units": units, "design_units": design_units}
+
+
+def _notes_of(row: dict[str, Any]) -> dict[str, Any] | None:
+    """What a row stores in ``batch_results.notes`` (None: no note)."""
+    if not row.get("metric_notes") and not row.get("metric_notes_i18n"):
+        return None
+    return {"metric_notes": row.get("metric_notes") or {},
+            "metric_notes_i18n": row.get("metric_notes_i18n") or {}}
+
+
+def _run_key_row(row: dict[str, Any]) -> dict[str, Any]:
+    """A worker's row with its metric names back to the run keys (``max_abs_u``)."""
+    def back(d: dict[str, Any] | None) -> dict[str, Any]:
+        return {RUN_KEYS.get(k, k): v for k, v in (d or {}).items()}
+
+    return {**row, "metrics": back(row.get("metrics")),
+            "metric_notes": back(row.get("metric_notes")),
+            "metric_notes_i18n": back(row.get("metric_notes_i18n"))}
 
 
 def results_csv(spec: dict[str, Any], results: list[dict[str, Any]]) -> str:
-    """CSV of batch results: parameter columns, then metric columns (then ``error``)."""
+    """CSV of batch results, one header line of plain names (units: ``GET
+    /api/batch/{job}``'s ``units`` and ``design_units``).
+
+    Columns: the swept parameters, the metrics (the requested ones in their order, then
+    ``stable``), the design values as ``design.<key>`` (``design.K_P``: a design key may
+    also be a parameter's name, e.g. ``T_f``), ``notes`` (``metric: note`` joined by
+    ``"; "``, empty when none), then ``error`` if a run failed.
+    """
     params = list(spec.get("param_names") or [])
     metrics: list[str] = list(spec.get("metrics") or [])
+    design: list[str] = []
     for row in results:
         for k in row["metrics"]:
             if k not in metrics:
                 metrics.append(k)
+        for k in row.get("design") or {}:
+            if k not in design:
+                design.append(k)
     if "stable" in metrics:  # always present; keep it right after the requested ones
         metrics.remove("stable")
         metrics.append("stable")
-    has_error = any("error" in r for r in results)
+    has_error = any(r.get("error") for r in results)
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow([*params, *metrics, *(["error"] if has_error else [])])
+    w.writerow([*params, *metrics, *(f"design.{k}" for k in design), "notes",
+                *(["error"] if has_error else [])])
     for r in results:
-        cells = [r["params"].get(p) for p in params] + [r["metrics"].get(m) for m in metrics]
+        d = r.get("design") or {}
+        notes = "; ".join(f"{k}: {v}" for k, v in (r.get("metric_notes") or {}).items())
+        cells = ([r["params"].get(p) for p in params] + [r["metrics"].get(m) for m in metrics]
+                 + [d.get(k) for k in design] + [notes])
         if has_error:
             cells.append(r.get("error"))
         w.writerow(["" if c is None else c for c in cells])

@@ -63,7 +63,9 @@ class BatchJob(Base):
 
 
 class BatchResult(Base):
-    """One run of a batch job: the swept parameters and the metrics."""
+    """One run of a batch job: the swept parameters, the metrics, the notes of the metrics
+    (``{"metric_notes", "metric_notes_i18n"}``) and the scalar design values (both null
+    in rows of before 0006, and in a row without any)."""
 
     __tablename__ = "batch_results"
     __table_args__ = (UniqueConstraint("job_id", "idx"),)
@@ -74,6 +76,13 @@ class BatchResult(Base):
     params: Mapped[dict[str, Any]] = mapped_column(JSON)
     metrics: Mapped[dict[str, Any]] = mapped_column(JSON)
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    notes: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    design: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+
+
+#: a stored result: ``(idx, params, metrics, error)``, optionally followed by ``notes``
+#: (``{"metric_notes", "metric_notes_i18n"}``) and ``design``
+ResultRow = tuple[Any, ...]
 
 
 class Store:
@@ -134,9 +143,9 @@ class Store:
             s.execute(update(BatchJob).where(BatchJob.id == job_id)
                       .values(status=status, error=error, updated_at=_now()))
 
-    def add_results(self, job_id: str, rows: list[tuple[int, dict[str, Any], dict[str, Any],
-                                                         str | None]]) -> int:
-        """Store ``(idx, params, metrics, error)`` rows; returns the new ``done`` count."""
+    def add_results(self, job_id: str, rows: list[ResultRow]) -> int:
+        """Store ``(idx, params, metrics, error[, notes[, design]])`` rows (:data:`ResultRow`);
+        returns the new ``done`` count."""
         with self._s() as s, s.begin():
             # Chunks of a job land concurrently. Without the row lock two transactions on
             # PostgreSQL (READ COMMITTED) each count their own rows but not the other's
@@ -144,8 +153,10 @@ class Store:
             # The lock makes the second wait until the first commits, and its count then
             # sees both. (SQLite ignores FOR UPDATE: its writers are serialized anyway.)
             s.execute(select(BatchJob.id).where(BatchJob.id == job_id).with_for_update())
-            s.add_all([BatchResult(job_id=job_id, idx=i, params=p, metrics=m, error=e)
-                       for i, p, m, e in rows])
+            s.add_all([BatchResult(job_id=job_id, idx=row[0], params=row[1], metrics=row[2],
+                                   error=row[3], notes=row[4] if len(row) > 4 else None,
+                                   design=row[5] if len(row) > 5 else None)
+                       for row in rows])
             s.flush()
             done = s.scalar(select(func.count()).select_from(BatchResult)
                             .where(BatchResult.job_id == job_id)) or 0
@@ -160,7 +171,9 @@ class Store:
 
     def results(self, job_id: str, offset: int = 0, limit: int | None = None
                 ) -> list[dict[str, Any]]:
-        """Stored results in run order."""
+        """Stored results in run order: ``{"index", "params", "metrics", "metric_notes",
+        "metric_notes_i18n", "design", "error"?}`` (a row of before 0006: empty notes and
+        design)."""
         with self._s() as s:
             q = (select(BatchResult).where(BatchResult.job_id == job_id)
                  .order_by(BatchResult.idx).offset(offset))
@@ -168,11 +181,28 @@ class Store:
                 q = q.limit(limit)
             out = []
             for r in s.scalars(q):
-                row: dict[str, Any] = {"params": r.params, "metrics": r.metrics}
+                notes = r.notes or {}
+                row: dict[str, Any] = {"index": r.idx, "params": r.params, "metrics": r.metrics,
+                                       "metric_notes": notes.get("metric_notes") or {},
+                                       "metric_notes_i18n": notes.get("metric_notes_i18n") or {},
+                                       "design": r.design or {}}
                 if r.error:
                     row["error"] = r.error
                 out.append(row)
             return out
+
+    def list_jobs(self, owner: str | None, limit: int = 100) -> list[dict[str, Any]]:
+        """The jobs of ``owner`` (None: everybody's), newest first, at most ``limit``:
+        ``{"job", "scenario", "status", "done", "total", "created_at", "updated_at"}``."""
+        with self._s() as s:
+            q = select(BatchJob.id, BatchJob.scenario, BatchJob.status, BatchJob.done,
+                       BatchJob.total, BatchJob.created_at, BatchJob.updated_at)
+            if owner is not None:
+                q = q.where(BatchJob.owner == owner)
+            q = q.order_by(BatchJob.created_at.desc(), BatchJob.id.desc()).limit(limit)
+            return [{"job": r.id, "scenario": r.scenario, "status": r.status, "done": r.done,
+                     "total": r.total, "created_at": _iso(r.created_at),
+                     "updated_at": _iso(r.updated_at)} for r in s.execute(q)]
 
     def unfinished_jobs(self) -> list[dict[str, Any]]:
         """Jobs left ``queued`` or ``running`` (e.g. by a server restart)."""

@@ -13,8 +13,12 @@ import os
 import zlib
 from typing import Any
 
-from sims import ParamError, get_scenario, list_scenarios, run
+import numpy as np
+
+from sims import ParamError, RunResult, get_scenario, list_scenarios, run
 from sims.encoding import clean
+from sims.labels import batch_metric_name, run_metric_key
+from sims.messages import notes_i18n
 
 from .lifeline import exit_with_parent
 
@@ -120,19 +124,25 @@ def run_batch_chunk(
     duration: float | None,
     metrics: list[str] | None,
 ) -> list[dict[str, Any]]:
-    """Run several parameter points of one scenario and keep only their metrics.
+    """Run several parameter points of one scenario and keep their metrics, the notes of
+    those metrics and the scalar design values.
 
     Parameters
     ----------
     points : list of dict
         The swept parameters of each run; merged over ``fixed``.
     metrics : list of str, optional
-        Metrics to keep (``stable`` is always kept); None keeps all.
+        Metrics to keep, by batch name (``max_abs_input``) or deprecated alias (the run
+        key ``max_abs_u``; kept under the name asked for); ``stable`` is always kept. None
+        keeps all, by their batch names (:data:`sims.labels.METRIC_RENAMES`).
 
     Returns
     -------
     list of dict
-        One ``{"metrics": {...}}`` (or ``{"metrics": {...}, "error": msg}``) per point.
+        One row per point: ``{"metrics": {...}, "metric_notes": {name: English note},
+        "metric_notes_i18n": {name: {"id", "ja", "en", "params"?}}, "design": {...}}``,
+        plus ``"error": msg`` for a run that failed (its ``metrics`` then
+        ``{"stable": None}``).
     """
     out: list[dict[str, Any]] = []
     for point in points:
@@ -140,17 +150,52 @@ def run_batch_chunk(
             r = run(scenario_id, params={**(fixed or {}), **point}, plant=plant,
                     duration=duration, max_points=WARM_MAX_POINTS)
         except ParamError as exc:
-            out.append({"metrics": {"stable": None}, "error": str(exc)})
+            out.append(_failed_row(str(exc)))
             continue
         except Exception as exc:  # noqa: BLE001 - one bad point must not fail the job
-            out.append({"metrics": {"stable": None}, "error": f"{type(exc).__name__}: {exc}"})
+            out.append(_failed_row(f"{type(exc).__name__}: {exc}"))
             continue
-        values = clean(r.metrics)
-        if metrics is not None:
-            values = {m: values.get(m) for m in metrics if m != "stable"}
-            values["stable"] = clean(r.metrics.get("stable"))
-        out.append({"metrics": values})
+        out.append(batch_row(r, metrics))
     return out
+
+
+def _failed_row(error: str) -> dict[str, Any]:
+    return {"metrics": {"stable": None}, "metric_notes": {}, "metric_notes_i18n": {},
+            "design": {}, "error": error}
+
+
+def batch_row(r: RunResult, metrics: list[str] | None) -> dict[str, Any]:
+    """The batch row of one run: its metrics by batch name (or the names asked for),
+    their notes, and its scalar design values (:func:`scalar_design`)."""
+    if metrics is None:
+        names = {batch_metric_name(k): k for k in r.metrics}
+    else:
+        names = {m: run_metric_key(m) for m in metrics if m != "stable"}
+        names["stable"] = "stable"
+    values = clean({name: r.metrics.get(key) for name, key in names.items()})
+    i18n = notes_i18n(r.metric_messages)
+    noted = dict(names)
+    if "steps" in r.metric_notes and any(k in STEP_METRICS for k in names.values()):
+        noted["steps"] = "steps"  # "last step ... cut short, not measured"
+    notes = {name: r.metric_notes[key] for name, key in noted.items() if key in r.metric_notes}
+    notes_i18n_kept = {name: i18n[key] for name, key in noted.items() if key in i18n}
+    return {"metrics": values, "metric_notes": notes,
+            "metric_notes_i18n": clean(notes_i18n_kept),
+            "design": scalar_design(r.design)}
+
+
+#: the step metrics whose notes come with the ``steps`` note
+STEP_METRICS = ("overshoot_pct", "undershoot_pct", "rise_time", "settling_time",
+                "steady_state_error")
+
+
+def scalar_design(design: dict[str, Any]) -> dict[str, Any]:
+    """The design entries that are one number or one boolean (NaN/inf as None): gains
+    and times such as ``K_P``, ``T_I``, ``F_1``, ``K_a``, the parameters a design echoes
+    (``T_f``), measured scalars (``k_identified``, ``overshoot_main``). Left out: vectors,
+    matrices, poles, transfer functions, groups (``margins``), curves and notes."""
+    return clean({k: v for k, v in design.items()
+                  if isinstance(v, (bool, int, float, np.integer, np.floating, np.bool_))})
 
 
 def metric_names(scenario_id: str) -> list[str]:

@@ -325,32 +325,14 @@ DRIVE_REALISM: tuple[Param, ...] = (
 FRICTION_REALISM: tuple[Param, ...] = (
     realism_param("running_friction", "V", 1.0, "走行中の摩擦 d_r (静止摩擦は不感帯 d)",
                   "running friction d_r (the breakaway is the dead zone d)",
-                  "ch. 4.1: small rotational friction"),
+                  "ch. 4.1"),
     realism_param("stribeck_speed", "m/s", 0.05,
                   "摩擦が d から d_r に下がる速さ v_s (0 で摩擦は d のまま)",
                   "speed v_s over which the friction falls from d to d_r (0 = stays d)",
-                  "fig. 4.7: stops below 0.1 V"),
+                  "fig. 4.7"),
 )
 POSITIONING_REALISM: tuple[Param, ...] = DRIVE_REALISM + FRICTION_REALISM
 
-def apparatus_preset_positioning() -> dict[str, float]:
-    """Realism that reproduces the lecture's cart experiments in ch. 5.
-
-    Stribeck friction fitted once (:mod:`sims.plants.positioning_fit`, committed in
-    ``positioning_fit.json``) and the encoder resolution of exercise 4.3: the breakaway
-    ``d`` ≈ 0.122 V stops a P loop ``K_a d T / F_v`` = 1.3 mm short (fig. 5.3; see
-    :func:`equivalent_velocity_dead_zone`), the friction falling to ``d_r = 0`` once moving
-    makes the open-loop motor stop below 0.1 V (fig. 4.7, :func:`open_loop_stop_voltage`)
-    and leaves the saturated IMC of fig. 5.14 without overshoot.
-    """
-    from .positioning_fit import apparatus_preset  # the fit runs the ch. 5 scenarios
-
-    return apparatus_preset()
-
-
-def apparatus_preset_drive() -> dict[str, float]:
-    """Realism for the ch. 4 drive experiments: the same apparatus as ch. 5's
-    (:func:`apparatus_preset_positioning`): its Stribeck friction stops the open-loop motor
-    near fig. 4.7's 0.1 V, and its drive gain is the one whose record least squares reads
-    as k = 0.083 (4.7)."""
-    return apparatus_preset_positioning()
+# The apparatus presets of ch. 4 and ch. 5 (one cart) live in
+# :func:`sims.plants.positioning_fit.apparatus_preset`: the fit runs the scenarios, which a
+# module of compiled kernels must not import (its cache digest would follow them).

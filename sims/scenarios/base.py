@@ -493,7 +493,8 @@ class Scenario:
             if with_disturbance:
                 keys += labels.DISTURBANCE_METRICS
         y, u = self._unit_of(self.output_signal), self._unit_of(self.input_signal)
-        return {k: labels.METRICS[k].resolve(y, u) for k in keys}
+        u_label = next((s.label for s in self.signals if s.name == self.input_signal), None)
+        return {k: labels.METRICS[k].resolve(y, u, u_label) for k in keys}
 
     def step_info(self) -> dict[str, dict[str, Any]]:
         """``{field: {"label", "unit"}}`` of the entries of a run's ``steps``."""

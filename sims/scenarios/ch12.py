@@ -27,14 +27,21 @@ from .base import Criterion, Fact, PresetNote, Scenario, Setup, Signal, float_pa
 DT = 0.1  # s; ch. 12 states no sample period: ASSUMED the 0.1 s of ch. 13
 DURATION = cal.DRAIN_TIME  # 120 s, (12.1) and fig. 12.6
 
-#: the apparatus's resistive level sensor (0: the sensor is the lecture's curve (12.2)
-#: itself); the 'apparatus' preset sets the constants fitted once (sims.plants.tank_fit)
+#: the apparatus's resistive level sensor (gradient 0: the sensor is the lecture's curve
+#: (12.2) itself; supply or r0 0: the value fitted once, sims.plants.tank_fit); the
+#: 'apparatus' preset sets all three to the fit
+_FIT = tank_fit.apparatus_level_sensor()
 SENSOR_CONSTANTS: tuple[Param, ...] = (
-    realism_param("sensor_supply", "V", 10.0, "抵抗式水位センサの分圧回路の電源電圧 V_s",
-                  "supply V_s of the resistive level sensor's divider", "ch. 12.1"),
-    realism_param("sensor_r0", "", 10.0, "水位 0 のセンサ抵抗と基準抵抗の比 R(0)/R_ref",
-                  "sensor resistance at level 0 over the reference, R(0)/R_ref", "ch. 12.1"),
-    realism_param("sensor_gradient", "1/m", 40.0,
+    realism_param("sensor_supply", "V", 10.0,
+                  "抵抗式水位センサの分圧回路の電源電圧 V_s (0 で合わせた値)",
+                  "supply V_s of the resistive level sensor's divider (0 = the fitted)",
+                  "ch. 12.1"),
+    realism_param("sensor_r0", "", 10.0,
+                  "水位 0 のセンサ抵抗と基準抵抗の比 R(0)/R_ref (0 で合わせた値)",
+                  "sensor resistance at level 0 over the reference, R(0)/R_ref (0 = the "
+                  "fitted)", "ch. 12.1"),
+    # at most what the fitted r0 allows over the 0.2 m tank (R(h) > 0 up to the brim)
+    realism_param("sensor_gradient", "1/m", float(np.floor(_FIT.r0 / tank.P.height * 10) / 10),
                   "センサ抵抗の水位に対する勾配 G/R_ref (0 で (12.2) そのものをセンサとする)",
                   "sensor resistance gradient G/R_ref (0: the sensor is (12.2) itself)",
                   "ch. 12.1"),
@@ -74,11 +81,9 @@ def _level_sensor(plant: dict[str, Any]) -> tank.ResistiveLevelSensor | None:
     itself (ParamError if the resistive sensor cannot read the tank's levels)."""
     if plant["sensor_gradient"] == 0.0:
         return None
-    sensor = tank.ResistiveLevelSensor(plant["sensor_supply"], plant["sensor_r0"],
-                                       plant["sensor_gradient"])
-    why = sensor.check(plant["height"]) if sensor.supply > 0 and sensor.r0 > 0 else (
-        "a resistive sensor needs sensor_supply > 0 and sensor_r0 > 0 (got "
-        f"{sensor.supply:g}, {sensor.r0:g})")
+    sensor = tank.ResistiveLevelSensor(plant["sensor_supply"] or _FIT.supply,
+                                       plant["sensor_r0"] or _FIT.r0, plant["sensor_gradient"])
+    why = sensor.check(plant["height"])
     if why is not None:
         raise ParamError([{
             "loc": ["plant", "sensor_r0"], "field": "sensor_r0", "value": plant["sensor_r0"],

@@ -16,7 +16,7 @@ from ..engine import SimResult, simulate
 from ..labels import IDENTIFICATION_NOTE_KEYS, design, relabel
 from ..messages import Message, design_notes, message
 from ..params import ParamError, Text
-from ..plants import cart
+from ..plants import cart, positioning_fit
 from ..plants.base import Sensor
 from ..references import ReferenceSpec, sine, sweep_rate, times
 from .base import Criterion, Experiment, Fact, FrequencyData, Scenario, Setup, Signal, float_param
@@ -151,7 +151,7 @@ FIG_4_7 = Scenario(
              "design.dead_zone_identified@apparatus", "0.1", "V",
              truth="design.stop_voltage_true"),
     ),
-    presets={"apparatus": cart.apparatus_preset_drive},
+    presets={"apparatus": positioning_fit.apparatus_preset},
     output_signal="ydot", reference_signal="ku", input_signal="u",
     design_keys=("k", "k_identified", "dead_zone_identified", "k_true", "stop_voltage_true",
                  *IDENTIFICATION_NOTE_KEYS),
@@ -305,7 +305,7 @@ FIG_4_12 = Scenario(
     panel_labels={"main": Text("速度 ẏ と速度指令 v_0", "velocity ẏ and command v_0"),
                   "voltage": Text("ドライバ電圧の大きさ |u|", "driver voltage magnitude |u|"),
                   "drive": Text("ドライバ電圧 u", "driver voltage u")},
-    presets={"apparatus": cart.apparatus_preset_drive},
+    presets={"apparatus": positioning_fit.apparatus_preset},
     output_signal="ydot", reference_signal="v0", input_signal="abs_u",
 )
 
@@ -335,7 +335,7 @@ FIG_4_14 = Scenario(
     panel_labels={"main": Text("台車の変位 y", "cart position y"),
                   "input": Text("速度指令 v_0", "velocity command v_0"),
                   "voltage": Text("ドライバ電圧 u", "driver voltage u")},
-    presets={"apparatus": cart.apparatus_preset_drive},
+    presets={"apparatus": positioning_fit.apparatus_preset},
     output_signal="y", reference_signal="y_int", input_signal="u",
 )
 
@@ -428,7 +428,7 @@ FIG_4_16_SWEEP = Experiment(
                     "sweep end frequency ω_e", "", log=True),
     ),
     plant_params=cart.POSITIONING_REALISM,
-    presets={"apparatus": cart.apparatus_preset_drive},
+    presets={"apparatus": positioning_fit.apparatus_preset},
     signals=(
         Signal("y", Text("台車の変位 y", "cart position y"), "m", "main"),
         Signal("v0", Text("速度指令 v_0 (正弦掃引)", "velocity command v_0 (sine sweep)"),

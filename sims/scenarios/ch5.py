@@ -136,7 +136,7 @@ def _build_imc(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
 
 
 def _preset() -> dict[str, float]:
-    return cart.apparatus_preset_positioning()  # fitted: sims/plants/positioning_fit.py
+    return positioning_fit.apparatus_preset()  # fitted: sims/plants/positioning_fit.py
 
 
 _COMMON_KEYS = ("F_1", "T", "K_a", "closed_loop_poles", "transfer_function",

@@ -22,7 +22,7 @@ from ..design.state_feedback import DesignError
 from ..engine import SimResult
 from ..labels import design, relabel
 from ..params import Param, ParamError, Text
-from ..plants import cart
+from ..plants import cart, positioning_fit
 from ..plants.base import NOISE_SEED, Sensor, realism_param
 from ..plants.pendulum import cart_pendulum
 from ..poles import as_complex, as_pairs
@@ -108,7 +108,7 @@ PLANT_REALISM: tuple[Param, ...] = (
 
 
 def apparatus() -> dict[str, float]:
-    pre = cart.apparatus_preset_positioning()
+    pre = positioning_fit.apparatus_preset()
     return {"theta_offset": THETA_OFFSET, "theta_quantization": THETA_RESOLUTION,
             "quantization": pre["quantization"], "dead_zone": pre["dead_zone"]}
 
