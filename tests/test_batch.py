@@ -9,6 +9,7 @@ from collections.abc import Iterator
 from dataclasses import replace
 from typing import Any
 
+import app_support
 import pytest
 from app_support import ANONYMOUS_BATCH
 from async_support import run_async
@@ -42,13 +43,7 @@ def client(app_settings: Settings, request: pytest.FixtureRequest) -> Iterator[T
 
 
 def wait_done(client: TestClient, job: str, timeout: float = 60.0) -> dict[str, Any]:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        body = client.get(f"/api/batch/{job}").json()
-        if body["status"] in ("done", "failed"):
-            return body
-        time.sleep(0.1)
-    raise AssertionError(f"job {job} did not finish: {body}")
+    return app_support.wait_done(client, job, timeout)
 
 
 def submit(client: TestClient, **body: Any) -> Any:

@@ -9,10 +9,10 @@ import asyncio
 import csv
 import io
 import math
-import time
 from pathlib import Path
 from typing import Any
 
+import app_support
 import numpy as np
 import pytest
 from async_support import run_async
@@ -334,13 +334,7 @@ def test_an_old_job_resumes_with_its_old_names_and_points(tmp_path: Path) -> Non
 
 
 def wait_done(client: TestClient, job: str, timeout: float = 120.0) -> dict[str, Any]:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        body = client.get(f"/api/batch/{job}").json()
-        if body["status"] in ("done", "failed"):
-            return body
-        time.sleep(0.1)
-    raise AssertionError(f"job {job} did not finish: {body}")
+    return app_support.wait_done(client, job, timeout)
 
 
 def test_three_mistakes_over_http(client: TestClient) -> None:

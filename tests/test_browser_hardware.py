@@ -90,6 +90,21 @@ def _open_on_phone(server: str, browser, page, run_id: str, plot: str):
     return ctx, phone, errors
 
 
+def _open_scenario_on(server: str, page, port: str, scenario: str, param: str) -> None:
+    """A new student at 1440 px connects ``port`` and picks ``scenario`` (ready when the
+    form shows ``param``)."""
+    _register(server, page)
+    page.set_viewport_size({"width": 1440, "height": 900})
+    page.goto(f"{server}/hardware.html")
+    _wait_option(page, "port-select", port)
+    page.select_option("[data-testid=port-select]", port)
+    page.click("[data-testid=connect]")
+    _wait_state(page, "disarmed")
+    _wait_option(page, "scenario-select", scenario)
+    page.select_option("[data-testid=scenario-select]", scenario)
+    page.wait_for_selector(f"[data-testid=param-{param}]")
+
+
 def _plot_areas(page, plot: str) -> list[float]:
     """The plot area height of each plotly figure under ``plot`` (a testid)."""
     return page.evaluate(f"""() => Array.from(document.querySelectorAll(
@@ -387,16 +402,7 @@ def test_hardware_page_measures_fig4_16(server, browser, page):
     against their simulation, and below them |y/v_0| and its phase read off the record
     (solid) and off the simulation (dashed) beside the 1/s of (4.17) (dotted), on a log ω
     axis; in Japanese and English, at 1440 px and on a phone."""
-    _register(server, page)
-    page.set_viewport_size({"width": 1440, "height": 900})
-    page.goto(f"{server}/hardware.html")
-    _wait_option(page, "port-select", "virtual:cart")
-    page.select_option("[data-testid=port-select]", "virtual:cart")
-    page.click("[data-testid=connect]")
-    _wait_state(page, "disarmed")
-    _wait_option(page, "scenario-select", "fig4.16")
-    page.select_option("[data-testid=scenario-select]", "fig4.16")
-    page.wait_for_selector("[data-testid=param-omega_end]")
+    _open_scenario_on(server, page, "virtual:cart", "fig4.16", "omega_end")
     assert page.locator("[data-testid=param-omega_b]").count() == 0  # the figure's design
     assert "この実験の既定: 100 s" in page.inner_text("#duration-hint")
     assert "正弦掃引" in page.inner_text("[data-testid=scenario-note]")
@@ -454,16 +460,7 @@ def test_hardware_page_identifies_fig6_4_from_the_record(server, browser, page):
     lecture's 0.4 V the cart would cover 0.52 m, beyond the virtual track's ±0.3 m window:
     0.2 V keeps the 10 s the identification reads.) ``virtual:cart_drive`` is ch. 4's drive,
     k = 0.083 (4.7): the record says so while the simulation of ch. 6's cart says 0.13."""
-    _register(server, page)
-    page.set_viewport_size({"width": 1440, "height": 900})
-    page.goto(f"{server}/hardware.html")
-    _wait_option(page, "port-select", "virtual:cart_drive")
-    page.select_option("[data-testid=port-select]", "virtual:cart_drive")
-    page.click("[data-testid=connect]")
-    _wait_state(page, "disarmed")
-    _wait_option(page, "scenario-select", "fig6.4")
-    page.select_option("[data-testid=scenario-select]", "fig6.4")
-    page.wait_for_selector("[data-testid=param-u0]")
+    _open_scenario_on(server, page, "virtual:cart_drive", "fig6.4", "u0")
     page.fill("[data-testid=param-u0]", "0.2")
     page.wait_for_function("() => !document.querySelector('[data-testid=start]').disabled")
     page.click("[data-testid=start]")
