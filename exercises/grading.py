@@ -153,7 +153,17 @@ def _const_complex(e: sympy.Expr) -> complex:
 
 
 def _values_at(e: sympy.Basic, env: dict[str, np.ndarray], n: int) -> np.ndarray:
-    """Evaluate ``e`` at ``n`` points (``env``: symbol name → complex array)."""
+    """Evaluate ``e`` at ``n`` points (``env``: symbol name → complex array).
+
+    Every node's value has its signed zeros made positive (``z + 0j``: −0.0 + 0.0 = +0.0):
+    complex arithmetic leaves a −0 imaginary part (``1/(1 − x)`` for real x > 1 is
+    ``−a − 0j``), and ``sqrt``/``log``/powers would then take the value below their branch
+    cut instead of the principal one sympy means (issue 18, item 1).
+    """
+    return _node_values(e, env, n) + 0j
+
+
+def _node_values(e: sympy.Basic, env: dict[str, np.ndarray], n: int) -> np.ndarray:
     if e.is_Symbol:
         return env[e.name]
     if e.is_Number or e.is_NumberSymbol or e is sympy.I:

@@ -312,3 +312,18 @@ def test_library_default_runs_in_process() -> None:
     assert symbolic._runner is symbolic.in_process  # no process unless a service asks
     x = sp.Symbol("x")
     assert symbolic.run("diff", (x**2 - 1) / (x - 1), x + 1, 1.0) == "zero"
+
+
+@pytest.mark.parametrize(("key", "principal", "other_side"), [
+    (sp.sqrt((x + 1) / (1 - x)), "i*sqrt((x+1)/(x-1))", "-i*sqrt((x+1)/(x-1))"),
+    (sp.log((x + 1) / (1 - x)), "log((x+1)/(x-1))+i*pi", "log((x+1)/(x-1))-i*pi"),
+])
+def test_the_principal_branch_after_a_division(key, principal: str, other_side: str) -> None:
+    """Issue 18, item 1: for x in [1.5, 3], 1/(1 − x) is evaluated without a −0
+    imaginary part, so sqrt and log take the principal value (sympy's), not the one
+    below the cut."""
+    kind = ExpressionAnswer(symbols=(SymbolSpec("x", domain="real", sample=(1.5, 3.0)),))
+    assert grade(principal, kind, key).verdict == "correct"
+    wrong = grade(other_side, kind, key)
+    assert wrong.verdict == "incorrect" and wrong.correct is False
+    assert grade(str(key).replace("I", "i"), kind, key).verdict == "correct"
