@@ -556,7 +556,8 @@ def _grade_number_set(text: str, kind: NumberSetAnswer, key: Any) -> GradeResult
     verdict = "partial" if kind.partial_credit and matched > 0 else "incorrect"
     it_en, it_ja = kind.item_en, kind.item_ja
     if ng != nk:
-        en = f"expected {nk} {it_en}s, got {ng}"
+        # "expected 1 pole", "expected 2 poles" (issue 18, item 7)
+        en = f"expected {nk} {it_en}{'' if nk == 1 else 's'}, got {ng}"
         ja = f"{it_ja}は {nk} 個のはずですが、{ng} 個あります"
     elif len(bad_g) == 1:
         z = _fmt_c(got[bad_g[0]])

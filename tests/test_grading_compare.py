@@ -327,3 +327,10 @@ def test_the_principal_branch_after_a_division(key, principal: str, other_side: 
     wrong = grade(other_side, kind, key)
     assert wrong.verdict == "incorrect" and wrong.correct is False
     assert grade(str(key).replace("I", "i"), kind, key).verdict == "correct"
+
+
+def test_a_count_message_agrees_in_number() -> None:
+    """Issue 18, item 7: one expected value is "1 pole", not "1 poles"."""
+    assert grade("-2, -3", NumberSetAnswer(), [-2.0]).feedback_en == "expected 1 pole, got 2"
+    assert grade("-2", NumberSetAnswer(), [-2.0, -3.0]).feedback_en == \
+        "expected 2 poles, got 1"
