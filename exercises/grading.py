@@ -34,6 +34,7 @@ import sympy
 
 from . import symbolic
 from .kinds import (
+    TOLERANCE_SLACK,
     AnswerKind,
     ChoiceAnswer,
     EquationAnswer,
@@ -499,8 +500,8 @@ def _grade_number(text: str, kind: NumberAnswer, key: Any) -> GradeResult:
     if a is None:
         return _res(kind, "invalid", "not a finite number", "有限の数ではありません", p)
 
-    def near(x: complex, y: complex) -> bool:
-        return abs(x - y) <= kind.rel_tol * abs(y) + kind.abs_tol
+    def near(x: complex, y: complex) -> bool:  # the bound inside, up to binary rounding
+        return abs(x - y) <= (kind.rel_tol * abs(y) + kind.abs_tol) * TOLERANCE_SLACK
 
     if near(a, kv):
         return _res(kind, "correct", "correct", "正解です", p)

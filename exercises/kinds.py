@@ -341,6 +341,11 @@ class SelfCheckAnswer(AnswerKind):
 # --------------------------------------------------------------------------------------------
 
 
+#: relative slack on a tolerance bound: |a − k| equal to the bound after binary rounding
+#: (|1.05 − 1| = 0.05000000000000004 for 5 %) is inside it, as the written numbers say
+TOLERANCE_SLACK = 1.0 + 1e-12
+
+
 def match_sets(got: Sequence[complex], want: Sequence[complex], rel_tol: float,
                abs_tol: float) -> tuple[list[int], list[int]]:
     """Optimal one-to-one matching of two number sets within a tolerance.
@@ -362,7 +367,8 @@ def match_sets(got: Sequence[complex], want: Sequence[complex], rel_tol: float,
     if g.size == 0 or w.size == 0:
         return list(range(g.size)), list(range(w.size))
     dist = np.abs(g[:, None] - w[None, :])
-    tol = rel_tol * np.abs(w)[None, :] + abs_tol
+    # the bound itself is inside: a few ulps of slack for binary rounding (1.05 vs 1 at 5 %)
+    tol = (rel_tol * np.abs(w)[None, :] + abs_tol) * TOLERANCE_SLACK
     cost = np.where(dist <= tol, dist / np.maximum(tol, 1e-300), 1e6 + dist)
     rows, cols = linear_sum_assignment(cost)
     ok_g, ok_w = set(), set()
