@@ -328,7 +328,12 @@ def identify_record(scenario_id: str, params: dict[str, Any] | None,
     record = SimResult(t=t, x=empty, y=y, y_meas=y, u=u, u_applied=u, ref=empty, log=empty,
                        log_names=(), diverged_at=None, final_plant_state=np.zeros(0),
                        final_controller_state=np.zeros(0))
-    found = setup.derived(record)
+    try:
+        found = setup.derived(record)
+    except IndexError:  # a record of fewer signals than the procedure reads (fig. 12.5's x)
+        raise ValueError(f"the record has {y.shape[1]} measured signal(s) and "
+                         f"{u.shape[1]} input(s): {scenario_id}'s identification reads "
+                         "more (record every sensor the scenario draws)") from None
     keep = set(scenario.identifies) | {k for k in found if k.startswith("identification_notes")}
     return encoding.clean({k: v for k, v in found.items() if k in keep})
 

@@ -199,3 +199,10 @@ def test_a_record_without_a_step_response_says_why() -> None:
     assert flat["identification_notes_i18n"]["T1_identified"]["id"] == \
         "identification.no_step_response"
     assert flat["identification_notes_i18n"]["T1_identified"]["ja"]
+
+
+def test_a_record_missing_a_signal_is_refused_clearly() -> None:
+    """Fig. 12.5 reads the raw sensor x: a level-only record is a named error."""
+    t = np.arange(200) * 0.1
+    with pytest.raises(ValueError, match="1 measured signal.*fig12.5"):
+        identify_record("fig12.5", None, None, None, t, np.zeros((200, 1)), np.ones(200))

@@ -31,6 +31,7 @@ DURATION = cal.DRAIN_TIME  # 120 s, (12.1) and fig. 12.6
 #: (12.2) itself; supply or r0 0: the value fitted once, sims.plants.tank_fit); the
 #: 'apparatus' preset sets all three to the fit
 _FIT = tank_fit.apparatus_level_sensor()
+_READ_MM = tank_fit.fitted()["level_sensor"]["max_reading_error_m"] * 1e3  # quoted
 SENSOR_CONSTANTS: tuple[Param, ...] = (
     realism_param("sensor_supply", "V", 10.0,
                   "抵抗式水位センサの分圧回路の電源電圧 V_s (0 で合わせた値)",
@@ -211,7 +212,8 @@ FIG_12_5 = Scenario(
         "(水位とともに抵抗が減るテープを分圧回路で読む。仮定: 抵抗は水位に比例して減り、"
         "分圧回路の定数は本文にない) で、その 3 つの定数は講義の (12.2) がこのセンサを真の"
         "水位に換算するように一度だけ合わせた (リポジトリのスクリプト、結果は保存: (12.2) の"
-        "読みの誤差は最大 0.7 mm)。これに A_0/500 の量子化 0.002 と電圧ノイズ (σ = 0.005 V、"
+        f"読みの誤差は最大 {_READ_MM:.1f} mm)。これに "
+        "A_0/500 の量子化 0.002 と電圧ノイズ (σ = 0.005 V、"
         "最大誤差 ≈ 5 mm 相当) を加える。係数はこのセンサの排水実験のデータから同定するので、"
         "センサの定数、ノイズのシード、h_0, h_1 を変えると変わる。0.66〜1.02 V の範囲の 3 次"
         "多項式の係数は条件が悪く、曲線がほぼ同じでも係数は大きく違いうる: 講義と比べるのは"
@@ -230,7 +232,8 @@ FIG_12_5 = Scenario(
         "read through a divider; assumed: the resistance falls linearly with the level, the "
         "divider's constants are not printed); its three constants are fitted once so that "
         "the lecture's (12.2) reads it as the true level (a script in the repo, output "
-        "committed: (12.2) reads it within 0.7 mm), with the A_0/500 quantization 0.002 and "
+        f"committed: (12.2) reads it within {_READ_MM:.1f} "
+        "mm), with the A_0/500 quantization 0.002 and "
         "voltage noise (σ = 0.005 V, about the 5 mm max error) on top. The coefficients are "
         "identified from that sensor's draining data, so they change with the sensor's "
         "constants, the noise seed and h_0, h_1. The coefficients of a cubic over "

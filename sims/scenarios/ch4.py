@@ -97,15 +97,20 @@ def _build_4_7(values: dict[str, Any], plant: dict[str, Any], dt: float, duratio
                  signals, _sensor(plant, 1), derived=identify, reference_spec=spec)
 
 
+#: the fitted cart apparatus the texts quote (sims/plants/positioning_fit.json)
+_FIT = positioning_fit.fitted()
+
 FIG_4_7 = Scenario(
     id="fig4.7", figures=("4.7",), chapter=4, plant="cart_drive", method="identification",
     title=Text("u(t) = 0.4 sin 0.3t に対する ẏ(t)", "ẏ(t) for u(t) = 0.4 sin 0.3t"),
     description=Text(
         "駆動系 ẏ = k u (4.1) に u = 0.4 sin 0.3t (4.5) を与え、差分近似 (4.6) の ẏ と k u を"
         "比べて k = 0.083 m/s/V (4.7) を同定する。「実機条件」は第 5 章と同じ装置: 駆動系の"
-        "摩擦は静止摩擦 d ≈ 0.122 V から動き出すと 0 に下がるストライベック摩擦 (開ループの"
+        f"摩擦は静止摩擦 d ≈ {_FIT['dead_zone_V']:.3f} "
+        "V から動き出すと 0 に下がるストライベック摩擦 (開ループの"
         "モータは約 0.1 V で止まる、図 4.7)、走っているときのゲインはその記録に最小"
-        "二乗で合わせた k が講義の 0.083 になる値 (約 0.0843)、エンコーダの分解能。これらは"
+        "二乗で合わせた k が講義の 0.083 になる値 (約 "
+        f"{_FIT['k_true_m_per_s_V']:.4f})、エンコーダの分解能。これらは"
         "リポジトリのスクリプトで一度だけ合わせて結果を保存した (図 5.3 の 1.3 mm の偏差も"
         "同時に満たす)。モータの慣性は時定数 5 ms (仮定) の遅れとし、止まっている状態と"
         "走っている状態の履歴を持たせる。設計値の表の「記録から最小二乗で同定した k」は記録"
@@ -114,10 +119,12 @@ FIG_4_7 = Scenario(
         "が前後 20 ms 変わらなくなった (止まった) ときの |u| (仮定)。",
         "Drive ẏ = k u (4.1) under u = 0.4 sin 0.3t (4.5): compare ẏ from the difference "
         "(4.6) with k u to identify k = 0.083 m/s/V (4.7). The 'apparatus' preset is ch. 5's "
-        "apparatus: Stribeck friction of the drive, the breakaway d ≈ 0.122 V falling to 0 "
+        f"apparatus: Stribeck friction of the drive, the breakaway d ≈ {_FIT['dead_zone_V']:.3f} V "
+        "falling to 0 "
         "once the cart moves (the open-loop motor stops near 0.1 V, fig. 4.7); the running "
         "gain k_true for which least squares on its record gives the lecture's 0.083 (about "
-        "0.0843); the encoder resolution. They are fitted once by a script in the repo, "
+        f"{_FIT['k_true_m_per_s_V']:.4f}); the encoder resolution. "
+        "They are fitted once by a script in the repo, "
         "output committed (fig. 5.3's 1.3 mm offset holds with them too). The motor's inertia "
         "is a 5 ms lag (assumed), which gives the drive its stick/run history. The design "
         "table's 'k fitted by least squares' is the least-squares k of k u against the "

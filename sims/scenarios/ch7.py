@@ -107,6 +107,9 @@ PLANT_REALISM: tuple[Param, ...] = (
 )
 
 
+_BREAKAWAY = positioning_fit.fitted()["dead_zone_V"]  # quoted in the descriptions
+
+
 def apparatus() -> dict[str, float]:
     pre = positioning_fit.apparatus_preset()
     return {"theta_offset": THETA_OFFSET, "theta_quantization": THETA_RESOLUTION,
@@ -299,7 +302,7 @@ def _scenario(method: int) -> Scenario:
         "1 次遅れに通した r_f。振り子は非線形の運動方程式 (7.1) で模擬する (線形化 (7.3) も"
         "選べる)。|θ| が π/2 を超えると振り子は倒れたとして止める。「実機条件」は θ の分解能 "
         "0.00677 rad、θ の零点ずれ 0.005 rad (仮定)、エンコーダの分解能と駆動系の不感帯 "
-        "(第 5 章の「実機条件」で一度だけ合わせた静止摩擦 約 0.122 V。振り子の模型には"
+        f"(第 5 章の「実機条件」で一度だけ合わせた静止摩擦 約 {_BREAKAWAY:.3f} V。振り子の模型には"
         "走行中に摩擦が下がる効果はない)。",
         " F is computed from the poles by Ackermann's formula (repeated poles work). q̇ is "
         "estimated by the subsystem's observer (7.30) (poles {−ω_n, −ω_n}); v = −Fx + v_0 "
@@ -309,7 +312,8 @@ def _scenario(method: int) -> Scenario:
         "|θ| = π/2 it has fallen and the run stops. The 'apparatus' preset adds the θ "
         "resolution 0.00677 rad, a zero offset of θ of 0.005 rad (assumed), the encoder "
         "resolution and the drive dead zone (ch. 5's breakaway friction, fitted once for its "
-        "'apparatus' preset: about 0.122 V; the pendulum's model has no friction that falls "
+        f"'apparatus' preset: about {_BREAKAWAY:.3f} V; "
+        "the pendulum's model has no friction that falls "
         "once the cart moves).")
     return Scenario(
         id=f"fig{figs[0]}", figures=figs, chapter=7, plant="cart_pendulum",
