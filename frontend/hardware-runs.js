@@ -246,8 +246,11 @@ export class RunsView {
     identHead.textContent = keys.length ? t("hw.run.identHead") : `${t("hw.run.identError")} (${d.identification_error})`;
     if (!keys.length) return;
     const sim = d.simulation && d.simulation.design ? d.simulation.design : {};
+    // the lecture's numbers are about its own parameters: beside a run at others, none
+    const ran = (d.run && d.run.params) || {};
+    const atLecture = (scn.params || []).every((p) => ran[p.name] === undefined || ran[p.name] === p.value);
     const printed = {};
-    for (const f of scn.facts || []) {
+    for (const f of atLecture ? scn.facts || [] : []) {
       const path = parseFactKey(f.key).paths[0] || "";
       if (path.startsWith("design.") && typeof f.printed === "string") {
         printed[path.slice(7)] = `${f.printed.replace(/^-/, "\u2212")}${f.printed_unit || f.unit ? ` ${f.printed_unit || f.unit}` : ""}`;

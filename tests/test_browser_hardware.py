@@ -472,7 +472,8 @@ def test_hardware_page_identifies_fig6_4_from_the_record(server, browser, page):
     record = page.inner_text("[data-testid=ident-k_identified-record]")
     assert record.startswith("0.083") and "m/(s·V)" in record, record
     assert page.inner_text("[data-testid=ident-k_identified-sim]").startswith("0.13")
-    assert page.inner_text("[data-testid=ident-k_identified-lecture]").startswith("0.13")
+    # the lecture's 0.13 and 0.518 m are about its 0.4 V: beside a 0.2 V run, none
+    assert page.inner_text("[data-testid=ident-k_identified-lecture]") == "\u2014"
     assert page.inner_text("[data-testid=ident-y_10-record]").startswith("0.166")
     table = page.inner_text("[data-testid=run-identified]")
     assert "k_identified" not in table and "y_10" not in table  # labels, not keys
