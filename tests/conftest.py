@@ -18,7 +18,7 @@ from browser_support import browser, page, server  # noqa: E402, F401
 from fastapi.testclient import TestClient
 from sqlalchemy import create_engine, text
 from sqlalchemy.engine import make_url
-from sqlalchemy.exc import OperationalError
+from sqlalchemy.exc import OperationalError, ProgrammingError
 from sqlalchemy.pool import NullPool
 
 from app import edge
@@ -128,14 +128,22 @@ class PostgresServer:
     def drop(self, url: str) -> None:
         """Drop the database of ``url``, closing what is still connected to it."""
         name = make_url(url).database
-        for attempt in range(3):
+        force = " WITH (FORCE)"
+        for attempt in range(4):
             try:
-                self._exec(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+                self._exec(f'DROP DATABASE IF EXISTS "{name}"{force}')
                 return
+            except ProgrammingError:
+                # FORCE may not end an autovacuum worker (its role is no role: "must be a
+                # member of the role whose process is being terminated"); a plain DROP
+                # cancels autovacuum itself, and the app's connections are closed by now
+                if attempt == 3:
+                    raise
+                force = ""
             except OperationalError:
                 # a connection opening while FORCE ends the others ("being accessed by
                 # other users"): teardown, not the product; try again shortly
-                if attempt == 2:
+                if attempt == 3:
                     raise
                 time.sleep(0.5)
 
@@ -145,7 +153,7 @@ class PostgresServer:
         for name in names:
             m = _DB_NAME.match(name)
             if m and not _alive(int(m.group(1))):
-                self._exec(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)')
+                self.drop(self.url.set(database=name).render_as_string(hide_password=False))
 
     def close(self) -> None:
         self.engine.dispose()
