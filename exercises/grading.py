@@ -7,13 +7,22 @@ with undeclared symbols) raise ``ValueError``/``TypeError``.
 
 Expressions are compared numerically first: both sides are evaluated (vectorized numpy,
 directly over the sympy tree — no ``lambdify``) at random points of each symbol's domain
-(positive symbols in [0.5, 3], real in [-3, 3], ``s``/``z`` at complex points around
-0.7 + 1.3j, ``t`` in [0.1, 5]); points where a side is not finite or near a pole are skipped.
-Equal at all valid points (relative tolerance, 1e-8 by default) → correct; clearly different
-at a point → incorrect; otherwise (too few valid points, borderline differences) the answer
-goes to ``sympy.simplify(a - b) == 0`` through :mod:`exercises.symbolic` — in a worker
-process with a time limit when a service has installed one (the app does); a timeout gives
-``"unverified"``.
+(positive symbols in [0.5, 3], real in [-3, 3], both stratified: one point in each of
+``points`` equal bins; ``s``/``z`` at complex points around 0.7 ± 1.3j; symbols without
+assumptions (the default) in all four quadrants up to about 4 in modulus; ``t`` in
+[0.1, 5]); points where a side is not finite, underflowed to 0, or far above its typical
+size (near a pole) are skipped. Equal at all valid points (relative tolerance, 1e-8 by
+default) → correct; clearly different at a point → incorrect. Two exact rational functions
+(no decimals) are compared in exact rational arithmetic too, which overrides the floats
+(see :func:`_exact_verdict`). Otherwise (too few valid points, borderline differences)
+the answer goes to ``sympy.simplify(a - b) == 0`` through :mod:`exercises.symbolic` — in a
+worker process with a time limit when a service has installed one (the app does); a
+timeout gives ``"unverified"``.
+
+Equations: ``lhs - rhs`` must be the key's times a constant (numerically, or exactly), or
+have the key's numerator times a factor that never vanishes (symbolically); a rational
+solution of the key where the answer fails, or a real root of one side where the other
+clearly does not vanish, makes an undecided equation incorrect.
 
 Feedback names slips without revealing the key: sign error, reciprocal, constant factor,
 transposed matrix, wrong orientation, which of the *student's* poles is not right.
@@ -27,9 +36,11 @@ import math
 import unicodedata
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
+import scipy.special
 import sympy
 
 from . import symbolic
@@ -50,6 +61,8 @@ from .kinds import (
     SelfCheckAnswer,
     TrueFalseAnswer,
     _fmt_c,
+    absolute_floor,
+    compares_exactly,
     match_sets,
 )
 from .parser import Parsed, ParseError, SymbolSpec, SymbolTable, parse
@@ -143,7 +156,33 @@ _NP_FUNCS: dict[type, Callable[[np.ndarray], np.ndarray]] = {
     sympy.sinh: np.sinh, sympy.cosh: np.cosh, sympy.tanh: np.tanh, sympy.atan: np.arctan,
     sympy.asin: np.arcsin, sympy.acos: np.arccos, sympy.log: np.log,
     sympy.Abs: lambda z: np.abs(z).astype(complex),
+    sympy.sec: lambda z: 1 / np.cos(z), sympy.csc: lambda z: 1 / np.sin(z),
+    sympy.cot: lambda z: np.cos(z) / np.sin(z), sympy.asinh: np.arcsinh,
+    sympy.acosh: np.arccosh, sympy.atanh: np.arctanh,
+    sympy.sech: lambda z: 1 / np.cosh(z), sympy.csch: lambda z: 1 / np.sinh(z),
+    sympy.coth: lambda z: 1 / np.tanh(z),
+    # sympy's own definitions (their branch cuts, not numpy's arccosh(1/z) …)
+    sympy.asech: lambda z: np.log(1 / z + np.sqrt(1 / z - 1) * np.sqrt(1 / z + 1)),
+    sympy.acsch: lambda z: np.log(1 / z + np.sqrt(1 + 1 / z**2)),
+    sympy.acoth: lambda z: (np.log(1 + 1 / z) - np.log(1 - 1 / z)) / 2,
+    # not np.sign: for complex input it is the sign of the real part on numpy < 2
+    sympy.sign: lambda z: np.where(z == 0, 0, z / np.where(z == 0, 1, np.abs(z))),
+    sympy.factorial: lambda z: scipy.special.gamma(z + 1),
 }  # fmt: skip
+
+
+def _real_or_nan(v: np.ndarray) -> np.ndarray:
+    return np.where(np.abs(v.imag) <= 1e-12 * np.maximum(np.abs(v.real), 1.0), v.real, np.nan)
+
+
+#: functions of several arguments: min, max of real values (NaN where one is complex)
+_NP_NARY: dict[type, Callable[[list[np.ndarray]], np.ndarray]] = {
+    sympy.Min: lambda vs: np.minimum.reduce([_real_or_nan(v) for v in vs]) + 0j,
+    sympy.Max: lambda vs: np.maximum.reduce([_real_or_nan(v) for v in vs]) + 0j,
+    sympy.atan2: lambda vs: np.arctan2(_real_or_nan(vs[0]), _real_or_nan(vs[1])) + 0j,
+    sympy.binomial: lambda vs: (scipy.special.gamma(vs[0] + 1) / (
+        scipy.special.gamma(vs[1] + 1) * scipy.special.gamma(vs[0] - vs[1] + 1))),
+}
 
 
 def _const_complex(e: sympy.Expr) -> complex:
@@ -162,6 +201,12 @@ def _values_at(e: sympy.Basic, env: dict[str, np.ndarray], n: int) -> np.ndarray
     cut instead of the principal one sympy means (issue 18, item 1).
     """
     return _node_values(e, env, n) + 0j
+
+
+def _no_underflow(v: np.ndarray, base: np.ndarray) -> np.ndarray:
+    """``v`` with NaN where it underflowed to 0 from a non-zero base: 0.5^6000 is not 0,
+    and two underflowed sides are not "equal" there (issue 18, item 4)."""
+    return np.where((v == 0) & (base != 0), complex("nan"), v)
 
 
 def _node_values(e: sympy.Basic, env: dict[str, np.ndarray], n: int) -> np.ndarray:
@@ -183,13 +228,19 @@ def _node_values(e: sympy.Basic, env: dict[str, np.ndarray], n: int) -> np.ndarr
         base = _values_at(e.base, env, n)
         ex = e.exp
         if ex.is_Integer and abs(int(ex)) <= 10_000:
-            return base ** int(ex)
+            return _no_underflow(base ** int(ex), base)
         if ex == sympy.Rational(1, 2):
             return np.sqrt(base)
-        return np.power(base, _values_at(ex, env, n))
+        return _no_underflow(np.power(base, _values_at(ex, env, n)), base)
+    if isinstance(e, sympy.exp):
+        arg = _values_at(e.args[0], env, n)
+        return _no_underflow(np.exp(arg), np.ones_like(arg))
     f = _NP_FUNCS.get(type(e))
     if f is not None and len(e.args) == 1:
         return f(_values_at(e.args[0], env, n))
+    g = _NP_NARY.get(type(e))
+    if g is not None:
+        return g([_values_at(x, env, n) for x in e.args])
     # anything else (Heaviside, re, im, … from a key): point by point through sympy
     out = np.empty(n, dtype=complex)
     syms = sorted(e.free_symbols, key=lambda s: s.name)
@@ -209,19 +260,49 @@ def _sample(specs: Sequence[SymbolSpec], n: int, rng: np.random.Generator
         lo, hi = sp.sample if sp.sample is not None else {
             "positive": (0.5, 3.0), "nonnegative": (0.1, 3.0), "real": (-3.0, 3.0),
             "complex": (0.3, 1.2), "integer": (1, 6)}[sp.domain]
-        if sp.domain == "complex":
+        if sp.domain == "complex" and sp.sample is None:
+            # a symbol with no assumption: every quadrant, moduli to about 4, so that
+            # sqrt(x^2) is not x and (a^b)^c not a^(bc) at some points (issue 18, item 6)
+            re_ = rng.uniform(0.3, 3.0, n) * rng.choice([-1.0, 1.0], n)
+            im_ = rng.uniform(0.3, 3.0, n) * rng.choice([-1.0, 1.0], n)
+            env[sp.name] = re_ + 1j * im_
+        elif sp.domain == "complex":
             re_ = rng.uniform(lo, hi, n)
             im_ = rng.uniform(0.6, 2.0, n) * rng.choice([-1.0, 1.0], n)
             env[sp.name] = re_ + 1j * im_
         elif sp.domain == "integer":
             env[sp.name] = rng.integers(int(lo), int(hi) + 1, n).astype(complex)
         else:
-            env[sp.name] = rng.uniform(lo, hi, n).astype(complex)
+            # stratified: one point in each of n equal bins (in random order), so that
+            # every stretch of the range 1/n wide is visited — where a power of a negative
+            # base changes branch, say (issue 18: (n+1)^(1/(n+1)) differs on (-2, -1) only)
+            u = (rng.permutation(n) + rng.uniform(0.0, 1.0, n)) / n
+            env[sp.name] = (lo + (hi - lo) * u).astype(complex)
     return env
 
 
 def _valid(v: np.ndarray) -> np.ndarray:
-    return np.isfinite(v) & (np.abs(v) < 1e12)
+    """Finite points, less those near a pole: far above the typical magnitude of ``v``.
+
+    Not a fixed ceiling: a degree-13 polynomial with 14-digit coefficients is 1e20 at
+    every point, and discarding them all left a clearly wrong answer "unverified"
+    (issue 18, item 4).
+    """
+    finite = np.isfinite(v)
+    if not finite.any():
+        return finite
+    typical = float(np.median(np.abs(v[finite])))
+    with np.errstate(invalid="ignore"):
+        return finite & (np.abs(v) <= max(1e12, 1e8 * typical))
+
+
+def _key_scale(values: Sequence[np.ndarray]) -> float:
+    """Typical size of a key over the sample points: the median over points of its
+    largest entry (one entry per array), for :func:`~exercises.kinds.absolute_floor`."""
+    mags = np.abs(np.vstack([np.asarray(v) for v in values]))
+    per_point = np.max(np.where(np.isfinite(mags), mags, -1.0), axis=0)
+    per_point = per_point[per_point >= 0]  # points where some entry is finite
+    return float(np.median(per_point)) if per_point.size else 0.0
 
 
 @dataclass
@@ -258,13 +339,145 @@ def _compare_values(a: np.ndarray, k: np.ndarray, rel: float, abs_: float) -> _C
     return out
 
 
-def _compare_exprs(pairs: Sequence[tuple[sympy.Expr, sympy.Expr]], specs: Sequence[SymbolSpec],
-                   rel: float, abs_: float, points: int, seed: int) -> list[_Cmp]:
-    """Compare answer/key pairs at the same random points; retry rounds for invalid points."""
+#: exact evaluation gives up beyond this size of a number (a few ms per operation at most)
+_EXACT_MAX_BITS = 65_536
+_EXACT_MAX_EXPONENT = 10_000
+
+
+def _exact_value(e: sympy.Basic, point: dict[str, Fraction]) -> Fraction | None:
+    """``e`` at a rational point in exact arithmetic, if ``e`` is a rational function with
+    rational coefficients (None otherwise, or when the numbers grow too large; a pole at
+    the point raises ``ZeroDivisionError``)."""
+    if e.is_Symbol:
+        return point.get(e.name)
+    if e.is_Rational:
+        return Fraction(int(e.p), int(e.q))
+    if e.is_Add or e.is_Mul:
+        vals = [_exact_value(x, point) for x in e.args]
+        if any(v is None for v in vals):
+            return None
+        out = Fraction(0) if e.is_Add else Fraction(1)
+        for v in vals:
+            out = out + v if e.is_Add else out * v  # type: ignore[operator]
+            if max(out.numerator.bit_length(), out.denominator.bit_length()) > _EXACT_MAX_BITS:
+                return None
+        return out
+    if e.is_Pow and e.exp.is_Integer and abs(int(e.exp)) <= _EXACT_MAX_EXPONENT:
+        base = _exact_value(e.base, point)
+        if base is None:
+            return None
+        size = max(abs(base.numerator), base.denominator).bit_length() * abs(int(e.exp))
+        return None if size > _EXACT_MAX_BITS else base ** int(e.exp)
+    return None
+
+
+def _exact_points(specs: Sequence[SymbolSpec], seed: int, count: int
+                  ) -> list[dict[str, Fraction]]:
+    """Random rational points (small numerators and denominators: powers stay small)."""
     rng = np.random.default_rng(seed)
+    return [{sp.name: (Fraction(int(rng.integers(1, 7))) if sp.domain == "integer"
+                       else Fraction(int(rng.integers(3, 30)), int(rng.integers(2, 8))))
+             for sp in specs} for _ in range(count)]
+
+
+def _exact_verdict(a: sympy.Expr, k: sympy.Expr, specs: Sequence[SymbolSpec],
+                   seed: int) -> str | None:
+    """``"different"``/``"equal"`` for two exact rational functions, else None.
+
+    Floating point calls ``99999999/10^8`` and ``99999998/99999999`` equal within 1e-8;
+    written without decimals, both are exact and are compared exactly (issue 18, item 5).
+    Different at one rational point is different; equal at three random ones is equal
+    (a non-zero rational function vanishes at random rational points only by accident):
+    this also decides ``(x - a)^6000`` against ``(x - a)^5999``, whose float values
+    overflow or underflow almost everywhere. Only for answers and keys free of floats and
+    of other functions.
+    """
+    if a.has(sympy.Float) or k.has(sympy.Float):
+        return None
+    equal = 0
+    for point in _exact_points(specs, seed, 6):
+        try:
+            va, vk = _exact_value(a, point), _exact_value(k, point)
+        except ZeroDivisionError:
+            continue  # a pole at this point: try another one
+        if va is None or vk is None:
+            return None  # not both rational functions: the numeric verdict stands
+        if va != vk:
+            return "different"
+        equal += 1
+        if equal == 3:
+            return "equal"
+    return None
+
+
+def _in_domain(value: Fraction, spec: SymbolSpec) -> bool:
+    if spec.domain == "positive":
+        return value > 0
+    if spec.domain == "nonnegative":
+        return value >= 0
+    return value.denominator == 1 if spec.domain == "integer" else True
+
+
+def _exact_equation(ar: sympy.Expr, krs: sympy.Expr, specs: Sequence[SymbolSpec],
+                    seed: int) -> str | None:
+    """Exact arithmetic for an equation the float values cannot decide (``y = (x-a)^5999``).
+
+    ``"const"``: ``lhs - rhs`` is the key's times one constant at three random rational
+    points. ``"misses"``: the key, solved for a variable it is linear in, has a rational
+    solution where the answer does not hold. None: undecided (or not exact forms).
+    """
+    if ar.has(sympy.Float) or krs.has(sympy.Float):
+        return None
+    ratios: list[Fraction] = []
+    for point in _exact_points(specs, seed, 6):
+        try:
+            va, vk = _exact_value(ar, point), _exact_value(krs, point)
+        except ZeroDivisionError:
+            continue
+        if va is None or vk is None:
+            return None
+        if vk != 0:
+            ratios.append(va / vk)
+        if len(ratios) == 3:
+            break
+    if len(ratios) == 3 and ratios[0] != 0 and all(r == ratios[0] for r in ratios):
+        return "const"
+    by_name = {sp.name: sp for sp in specs}
+    for var in sorted(krs.free_symbols, key=lambda s: s.name):
+        slope = sympy.diff(krs, var)  # the key's: trusted, and cheap for a linear variable
+        if var in slope.free_symbols or var.name not in by_name:
+            continue
+        for point in _exact_points(specs, seed + 1, 3):
+            try:
+                c1, c0 = _exact_value(slope, point), _exact_value(krs.xreplace({var: 0}), point)
+                if c1 is None or c0 is None or c1 == 0:
+                    continue
+                point[var.name] = -c0 / c1
+                if not _in_domain(point[var.name], by_name[var.name]):
+                    continue
+                va, vk = _exact_value(ar, point), _exact_value(krs, point)
+            except ZeroDivisionError:
+                continue
+            if va is None:
+                return None
+            if vk == 0 and va != 0:
+                return "misses"
+    return None
+
+
+def _compare_exprs(pairs: Sequence[tuple[sympy.Expr, sympy.Expr]],
+                   kind: ExpressionAnswer | MatrixAnswer) -> list[_Cmp]:
+    """Compare answer/key pairs at the same random points; retry rounds for invalid points.
+
+    The absolute floor is the kind's (:func:`~exercises.kinds.absolute_floor`), scaled by
+    the key as a whole (all its entries) over the first round's points.
+    """
+    rng = np.random.default_rng(kind.seed)
+    points, specs = kind.points, _specs_of(kind)
     results: list[_Cmp | None] = [None] * len(pairs)
     acc_a: list[list[np.ndarray]] = [[] for _ in pairs]
     acc_k: list[list[np.ndarray]] = [[] for _ in pairs]
+    floor: float | None = None
     with np.errstate(all="ignore"):
         for _round in range(3):
             env = _sample(specs, points, rng)
@@ -277,11 +490,27 @@ def _compare_exprs(pairs: Sequence[tuple[sympy.Expr, sympy.Expr]], specs: Sequen
                     va = _values_at(a, env, points)
                 except (KeyError, RecursionError, ValueError, TypeError, OverflowError):
                     va = np.full(points, complex("nan"))
-                vk = _values_at(k, env, points)
                 acc_a[i].append(va)
-                acc_k[i].append(vk)
+                acc_k[i].append(_values_at(k, env, points))
+            if floor is None:
+                floor = absolute_floor(kind.abs_tol, kind.zero_tol,
+                                       _key_scale([acc[0] for acc in acc_k]))
+            for i in todo:
                 results[i] = _compare_values(np.concatenate(acc_a[i]),
-                                             np.concatenate(acc_k[i]), rel, abs_)
+                                             np.concatenate(acc_k[i]), kind.rel_tol, floor)
+    # exact forms: "equal" within the tolerance may still differ exactly; floats may call an
+    # identity "different" (an expanded polynomial near a multiple root cancels its digits
+    # away); an inconclusive comparison of two rational functions is decided the same way
+    exact = compares_exactly(kind)
+    for i, r in enumerate(results):
+        if r is None:
+            continue
+        verdict = _exact_verdict(*pairs[i], specs, kind.seed)
+        if verdict == "equal" and r.status != "equal":
+            results[i] = _Cmp("equal")
+        elif verdict == "different" and r.status != "different" and (
+                exact or r.status == "inconclusive"):
+            results[i] = _Cmp("different")
     return [r if r is not None else _Cmp("inconclusive") for r in results]
 
 
@@ -370,6 +599,20 @@ def _slip_feedback(c: _Cmp) -> tuple[str, str, str]:
 # --------------------------------------------------------------------------------------------
 
 
+LOG_BASE_EN = ("off by the factor ln 10: log is the natural logarithm (ln) here — write "
+               "log10(x) for the base-10 logarithm")
+LOG_BASE_JA = "ln 10 倍ずれています。log は自然対数 (ln) です。常用対数は log10(x) と書いてください"
+
+
+def _log_base_slip(ratio: complex | None, answer: sympy.Expr) -> bool:
+    """The answer uses ``log`` and is the key times ln 10 or 1/ln 10 (powers included:
+    ``20 log|G|`` for decibels is ``ln 10`` times ``20 log10|G|``)."""
+    if ratio is None or not answer.has(sympy.log):
+        return False
+    n = math.log(abs(ratio)) / math.log(math.log(10.0))
+    return abs(ratio.imag) <= 1e-9 * abs(ratio) and abs(n - round(n)) < 1e-6 and round(n) != 0
+
+
 def _symbolic(kind: ExpressionAnswer | MatrixAnswer, op: str, a: sympy.Expr,
               b: sympy.Expr) -> str:
     return symbolic.run(op, a, b, kind.symbolic_timeout)
@@ -394,8 +637,7 @@ def _grade_expression(text: str, kind: ExpressionAnswer, key: Any) -> GradeResul
         hint_ja = f"（{var} の有理関数ではありません）"
     if a == k:  # structurally identical: nothing to compute
         return _res(kind, "correct", "correct", "正解です", p)
-    c = _compare_exprs([(a, k)], _specs_of(kind), kind.rel_tol, kind.abs_tol, kind.points,
-                       kind.seed)[0]
+    c = _compare_exprs([(a, k)], kind)[0]
     if c.status == "equal":
         return _res(kind, "correct", "correct", "正解です", p)
     if c.status == "different":
@@ -403,6 +645,9 @@ def _grade_expression(text: str, kind: ExpressionAnswer, key: Any) -> GradeResul
             return _res(kind, "correct", "correct (up to a constant factor)",
                         "正解です（定数倍は問いません）", p)
         slip, en, ja = _slip_feedback(c)
+        if slip == "factor" and _log_base_slip(c.ratio_const, a):
+            en, ja = LOG_BASE_EN, LOG_BASE_JA
+            slip = "log_base"
         return _res(kind, "incorrect", en + hint_en, ja + hint_ja, p, slip=slip)
     v = _symbolic(kind, "diff", a, k)
     if v == "zero":
@@ -413,6 +658,64 @@ def _grade_expression(text: str, kind: ExpressionAnswer, key: Any) -> GradeResul
     return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p, symbolic=v)
 
 
+#: functions the equation factor rule cannot reason through (piecewise, not analytic)
+_NOT_ANALYTIC = (sympy.Abs, sympy.sign, sympy.Min, sympy.Max)
+
+
+def _root_mismatch(ar: sympy.Expr, krs: sympy.Expr, specs: Sequence[SymbolSpec],
+                   rng: np.random.Generator) -> bool:
+    """A real solution of one equation at which the other clearly does not hold.
+
+    Along a line through a random point, in the direction of one real variable, each
+    side's sign changes are bisected to a root (a true root: the value shrinks there, not
+    a pole); the other side is then evaluated at that root. ``|x| = |y|`` has the root
+    ``x = -y`` that ``x = y`` lacks.
+    """
+    names = {s.name for s in (ar.free_symbols | krs.free_symbols)}
+    line = [sp for sp in specs if sp.name in names
+            and sp.domain in ("real", "positive", "nonnegative")]
+    n = 241
+    for sp in line:
+        lo, hi = sp.sample if sp.sample is not None else {
+            "positive": (0.5, 3.0), "nonnegative": (0.1, 3.0), "real": (-3.0, 3.0)}[sp.domain]
+        for _slice in range(2):
+            base = {k: v[0] for k, v in _sample(specs, 1, rng).items()}
+
+            def at(e: sympy.Expr, xs: np.ndarray, base: dict = base, name: str = sp.name
+                   ) -> np.ndarray:
+                env = {k: np.full(xs.size, v) for k, v in base.items()}
+                env[name] = xs.astype(complex)
+                return _values_at(e, env, xs.size)
+
+            grid = np.linspace(lo, hi, n)
+            for f, g in ((ar, krs), (krs, ar)):
+                vf, vg = at(f, grid), at(g, grid)
+                real = np.isfinite(vf) & (np.abs(vf.imag) <= 1e-9 * np.abs(vf))
+                scale_g = np.abs(vg[np.isfinite(vg)])
+                if not real.any() or scale_g.size == 0:
+                    continue
+                typical_g = float(np.median(scale_g))
+                flips = np.nonzero(real[:-1] & real[1:]
+                                   & (np.sign(vf.real[:-1]) * np.sign(vf.real[1:]) < 0))[0]
+                for i in flips[:8]:
+                    a, b, fa = grid[i], grid[i + 1], vf.real[i]
+                    for _step in range(60):
+                        m = 0.5 * (a + b)
+                        fm = at(f, np.array([m]))[0].real
+                        if np.sign(fm) == np.sign(fa):
+                            a, fa = m, fm
+                        else:
+                            b = m
+                    root = np.array([0.5 * (a + b)])
+                    f_root = abs(at(f, root)[0])
+                    if not f_root <= 1e-6 * (abs(vf[i]) + abs(vf[i + 1])):
+                        continue  # a pole, not a root
+                    g_root = at(g, root)[0]
+                    if np.isfinite(g_root) and abs(g_root) > 1e-4 * max(typical_g, 1e-300):
+                        return True
+    return False
+
+
 def _grade_equation(text: str, kind: EquationAnswer, key: Any) -> GradeResult:
     table = kind.table
     if isinstance(key, sympy.Equality):
@@ -421,53 +724,86 @@ def _grade_equation(text: str, kind: EquationAnswer, key: Any) -> GradeResult:
         kl, kr = key
     else:
         kl, kr = key, sympy.Integer(0)
-    krs = _key_expr(sympy.Add(_key_expr(kl, table), -_key_expr(kr, table)), table)
+    key_l, key_r = _key_expr(kl, table), _key_expr(kr, table)
+    krs = _key_expr(sympy.Add(key_l, -key_r), table)
     p = parse(text, table, kind.limits)
     if p.shape == "scalar" and kind.allow_bare_expression:
-        ar: sympy.Expr = p.value  # type: ignore[assignment]
+        lhs, rhs = p.value, sympy.Integer(0)
     elif p.shape != "equation":
         return _wrong_shape(kind, p, "an equation (lhs = rhs)", "等式（左辺 = 右辺）")
     else:
         lhs, rhs = p.value  # type: ignore[misc]
-        ar = sympy.Add(lhs, -rhs)
+    ar: sympy.Expr = sympy.Add(lhs, -rhs)  # type: ignore[arg-type]
     with np.errstate(all="ignore"):
         rng = np.random.default_rng(kind.seed)
         specs = _specs_of(kind)
-        va_l, vk_l = [], []
+        va_l, vk_l, sa_l, sk_l = [], [], [], []
         for _ in range(3):
             env = _sample(specs, kind.points, rng)
-            va_l.append(_values_at(ar, env, kind.points))
-            vk_l.append(_values_at(krs, env, kind.points))
+            al, ar_, kl_, kr_ = (_values_at(e, env, kind.points) for e in (lhs, rhs, key_l, key_r))
+            va_l.append(al - ar_)
+            vk_l.append(kl_ - kr_)
+            sa_l.append(np.abs(al) + np.abs(ar_))  # sizes of the sides: what rounding scales
+            sk_l.append(np.abs(kl_) + np.abs(kr_))
             va, vk = np.concatenate(va_l), np.concatenate(vk_l)
-            ok = _valid(va) & _valid(vk) & (np.abs(vk) > 1e-9)
-            if ok.sum() >= 3:
+            sa, sk = np.concatenate(sa_l), np.concatenate(sk_l)
+            valid = _valid(va) & _valid(vk) & np.isfinite(sa) & np.isfinite(sk)
+            # a side difference at rounding level of the sides is 0 (an identity there)
+            zero_floor = kind.abs_tol if kind.abs_tol is not None else kind.zero_tol
+            zero_a = np.abs(va) <= 1e-14 * sa + zero_floor
+            zero_k = np.abs(vk) <= 1e-14 * sk + zero_floor
+            ok = valid & ~zero_k
+            if ok.sum() >= 3 or (valid.sum() >= 3 and bool(np.all(zero_k[valid]))):
                 break
+    if valid.sum() >= 3 and bool(np.all(zero_k[valid])):
+        # the key itself is an identity (0 = 0): so must the answer be (issue 18, item 2)
+        if bool(np.all(zero_a[valid])):
+            return _res(kind, "correct", "correct", "正解です", p)
+        return _res(kind, "incorrect", "incorrect", "不正解です", p)
     real_signed = True  # the answer/key ratio could be a real factor of one sign
     if ok.sum() >= 3:
-        va, vk = va[ok], vk[ok]
-        if bool(np.all(np.abs(va) <= kind.abs_tol + 1e-12)):
+        if bool(np.all(zero_a[ok])):
             return _res(kind, "incorrect", "your equation holds for every value (0 = 0)",
                         "この等式は恒等的に成り立ちます（0 = 0）", p, slip="trivial")
-        r = va / vk
-        if bool(np.all(_close(r, np.full_like(r, r[0]), kind.rel_tol, kind.abs_tol))) \
+        r = va[ok] / vk[ok]
+        floor = absolute_floor(kind.abs_tol, kind.zero_tol, abs(r[0]))
+        if bool(np.all(_close(r, np.full_like(r, r[0]), kind.rel_tol, floor))) \
                 and abs(r[0]) > 1e-12:
             return _res(kind, "correct", "correct", "正解です", p)
+        # whatever sympy's assumptions say, a factor that never vanishes is real and of one
+        # sign at every point (a denominator cleared may make it vary: then its numerators
+        # must agree up to a constant, "const")
         real_signed = bool(np.all(np.abs(r.imag) <= 1e-9 * np.abs(r))) and (
             bool(np.all(r.real > 0)) or bool(np.all(r.real < 0)))
-    else:
+    # exact arithmetic first (cheap): a constant ratio, or a solution of the key the
+    # answer lacks, decides without the symbolic step
+    exact = _exact_equation(ar, krs, specs, kind.seed)
+    if exact == "const":
+        return _res(kind, "correct", "correct", "正解です", p)
+    if exact == "misses":
+        return _res(kind, "incorrect", "incorrect", "不正解です", p)
+    if ok.sum() < 3:
         v = _symbolic(kind, "ratio", ar, krs)
         if v == "const":
             return _res(kind, "correct", "correct", "正解です", p, symbolic=True)
-    # not a constant multiple: is it the key times a factor that never vanishes?
+    # not a constant multiple: the same numerator up to a factor that never vanishes?
     v = _symbolic(kind, "factor", ar, krs)
     if v == "const" or (v == "signed" and real_signed):
         return _res(kind, "correct", "correct (an equivalent form)", "正解です（同値な形）", p,
                     factor=v)
     if v == "monomial":
         return _res(kind, "incorrect", FACTOR_EN, FACTOR_JA, p, slip="vanishing_factor")
-    if v in ("other", "signed"):
+    undecided = v not in ("other", "signed") or (
+        # |x| = |y| is (x - y)(x + y) = 0 for real x, y through the factor |x| + |y|, which
+        # the factor rule cannot see: not proven is not wrong
+        v == "other" and (ar.has(*_NOT_ANALYTIC) or krs.has(*_NOT_ANALYTIC)))
+    if not undecided:
         return _res(kind, "incorrect", "incorrect", "不正解です", p)
-    return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p, symbolic=v)
+    with np.errstate(all="ignore"):
+        if _root_mismatch(ar, krs, specs, np.random.default_rng(kind.seed + 1)):
+            return _res(kind, "incorrect", "incorrect", "不正解です", p)
+    return _res(kind, "unverified", UNVERIFIED_EN, UNVERIFIED_JA, p,
+                symbolic=v if v not in ("other", "signed") else "unknown")
 
 
 def _to_complex(e: sympy.Expr) -> complex | None:
@@ -500,8 +836,10 @@ def _grade_number(text: str, kind: NumberAnswer, key: Any) -> GradeResult:
     if a is None:
         return _res(kind, "invalid", "not a finite number", "有限の数ではありません", p)
 
+    floor = absolute_floor(kind.abs_tol, kind.zero_tol, abs(kv))
+
     def near(x: complex, y: complex) -> bool:  # the bound inside, up to binary rounding
-        return abs(x - y) <= (kind.rel_tol * abs(y) + kind.abs_tol) * TOLERANCE_SLACK
+        return abs(x - y) <= (kind.rel_tol * abs(y) + floor) * TOLERANCE_SLACK
 
     if near(a, kv):
         return _res(kind, "correct", "correct", "正解です", p)
@@ -548,7 +886,8 @@ def _grade_number_set(text: str, kind: NumberSetAnswer, key: Any) -> GradeResult
             return _res(kind, "invalid", f"not a finite number: {it}",
                         f"有限の数ではありません: {it}", p)
         got.append(v)
-    bad_g, bad_w = match_sets(got, want, kind.rel_tol, kind.abs_tol)  # type: ignore[arg-type]
+    floor = absolute_floor(kind.abs_tol, kind.zero_tol, max(abs(w) for w in want) if want else 0)
+    bad_g, bad_w = match_sets(got, want, kind.rel_tol, floor)
     nk, ng = len(want), len(got)
     matched = ng - len(bad_g)
     if not bad_g and not bad_w:
@@ -564,7 +903,7 @@ def _grade_number_set(text: str, kind: NumberSetAnswer, key: Any) -> GradeResult
         z = _fmt_c(got[bad_g[0]])
         en = f"one {it_en} differs: your {it_en} {z} is not right"
         ja = f"{it_ja}が一つ違います：あなたの {z} は正しくありません"
-    elif not match_sets([-g for g in got], want, kind.rel_tol, kind.abs_tol)[0]:
+    elif not match_sets([-g for g in got], want, kind.rel_tol, floor)[0]:
         en = "sign error: all values have the wrong sign"
         ja = "符号の誤り：すべての値の符号が逆です"
     else:
@@ -572,8 +911,7 @@ def _grade_number_set(text: str, kind: NumberSetAnswer, key: Any) -> GradeResult
         en = f"these {it_en}s are not right: {wrong}"
         ja = f"次の{it_ja}は正しくありません: {wrong}"
     want_closed = not match_sets([w.conjugate() for w in want], want, 1e-9, 1e-9)[0]
-    got_closed = not match_sets([g.conjugate() for g in got], got, kind.rel_tol,
-                                kind.abs_tol)[0]
+    got_closed = not match_sets([g.conjugate() for g in got], got, kind.rel_tol, floor)[0]
     if want_closed and not got_closed:
         en += " (complex values come in conjugate pairs)"
         ja += "（複素数の値は共役の対になります）"
@@ -625,8 +963,7 @@ def _grade_matrix(text: str, kind: MatrixAnswer, key: Any) -> GradeResult:
             return _res(kind, "incorrect", f"wrong size: expected {en}",
                         f"大きさが違います：{ja}です", p, slip="shape")
     pairs = list(zip(list(A), list(K), strict=True))
-    cmps = _compare_exprs(pairs, _specs_of(kind), kind.rel_tol, kind.abs_tol, kind.points,
-                          kind.seed)
+    cmps = _compare_exprs(pairs, kind)
     ok: list[bool | None] = []
     for (a, k), c in zip(pairs, cmps, strict=True):
         if c.status == "equal":
@@ -643,8 +980,7 @@ def _grade_matrix(text: str, kind: MatrixAnswer, key: Any) -> GradeResult:
         return _res(kind, "correct", "correct" + orient_en, "正解です" + orient_ja, p,
                     entries=entries)
     if K.shape[0] == K.shape[1] and K.shape[0] > 1:
-        tc = _compare_exprs(list(zip(list(A.T), list(K), strict=True)), _specs_of(kind),
-                            kind.rel_tol, kind.abs_tol, kind.points, kind.seed)
+        tc = _compare_exprs(list(zip(list(A.T), list(K), strict=True)), kind)
         if all(c.status == "equal" for c in tc):
             return _res(kind, "incorrect", "your matrix is the transpose of the expected one",
                         "転置になっています", p, slip="transpose", entries=entries)
@@ -837,14 +1173,16 @@ def preview(answer: str, kind: AnswerKind) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``{"ok": True, "tex", "canonical"}`` or ``{"ok": False, "message", "message_ja",
-        "position"}``.
+        ``{"ok": True, "tex", "canonical", "notes"}`` (``notes``: how the answer was read,
+        ``[{"en", "ja"}]``: "log is the natural logarithm", "1/2x is read as 1/(2x)") or
+        ``{"ok": False, "message", "message_ja", "position"}``.
     """
     if isinstance(kind, (TrueFalseAnswer, ChoiceAnswer, FreeTextAnswer, SelfCheckAnswer)):
-        return {"ok": True, "tex": "", "canonical": answer.strip()}
+        return {"ok": True, "tex": "", "canonical": answer.strip(), "notes": []}
     text = _strip_unit(answer, kind.unit) if isinstance(kind, NumberAnswer) else answer
     try:
         p = parse(text, kind.table, kind.limits)
     except ParseError as err:
         return {"ok": False, **err.to_dict()}
-    return {"ok": True, "tex": p.tex, "canonical": p.canonical}
+    return {"ok": True, "tex": p.tex, "canonical": p.canonical,
+            "notes": [{"en": en, "ja": ja} for en, ja in p.notes]}

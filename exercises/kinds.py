@@ -14,7 +14,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from .parser import DEFAULT_LIMITS, Limits, SymbolSpec, SymbolTable, make_table, variable
+from .parser import (
+    DEFAULT_LIMITS,
+    Domain,
+    Limits,
+    SymbolSpec,
+    SymbolTable,
+    make_table,
+    variable,
+)
 
 __all__ = [
     "AnswerKind",
@@ -33,20 +41,29 @@ __all__ = [
     "RationalFunctionAnswer",
     "SelfCheckAnswer",
     "TrueFalseAnswer",
+    "absolute_floor",
+    "compares_exactly",
     "match_sets",
     "pole_placement",
     "specs",
 ]
 
 
-def specs(*items: str | SymbolSpec, **domains: str) -> tuple[SymbolSpec, ...]:
+def specs(*items: str | SymbolSpec, domain: Domain = "complex",
+          **domains: Domain) -> tuple[SymbolSpec, ...]:
     """Shorthand for a tuple of symbol specs.
 
     Parameters
     ----------
     *items : str or SymbolSpec
         ``"s"``, ``"t"``, ``"z"`` become :func:`~exercises.parser.variable`; other
-        strings become positive symbols; specs pass through.
+        strings become symbols of ``domain`` (or of their entry in ``domains``); specs
+        pass through.
+    domain : {"complex", "real", "positive", "nonnegative", "integer"}
+        Domain of the names not in ``domains``. The default assumes nothing (issue 18,
+        item 6): with positive symbols ``sqrt(x^2) = x`` and ``(a^b)^c = a^(bc)`` hold, so
+        an exercise says which of its symbols are physical magnitudes
+        (``domain="positive"``) and which are gains or angles of either sign (``"real"``).
     **domains : str
         Domain per name, e.g. ``K="real"``.
 
@@ -56,19 +73,20 @@ def specs(*items: str | SymbolSpec, **domains: str) -> tuple[SymbolSpec, ...]:
 
     Examples
     --------
-    >>> [sp.name for sp in specs("omega_n", "zeta", "s")]
-    ['omega_n', 'zeta', 's']
+    >>> [(sp.name, sp.domain) for sp in specs("omega_n", "K", "s", domain="positive",
+    ...                                       K="real")]
+    [('omega_n', 'positive'), ('K', 'real'), ('s', 'complex')]
     """
     out: list[SymbolSpec] = []
     for it in items:
         if isinstance(it, SymbolSpec):
             out.append(it)
         elif it in domains:
-            out.append(SymbolSpec(it, domain=domains[it]))  # type: ignore[arg-type]
+            out.append(SymbolSpec(it, domain=domains[it]))
         elif it in ("s", "t", "z"):
             out.append(variable(it))
         else:
-            out.append(SymbolSpec(it))
+            out.append(SymbolSpec(it, domain=domain))
     return tuple(out)
 
 
@@ -103,14 +121,21 @@ class NumberAnswer(AnswerKind):
 
     Parameters
     ----------
-    rel_tol, abs_tol : float
-        Accepted if ``|a - key| <= rel_tol |key| + abs_tol``.
+    rel_tol : float
+        Accepted if ``|a - key| <= rel_tol |key| + floor``.
+    abs_tol : float, optional
+        An absolute floor for every key (an answer read to fixed decimals). Default: only
+        the rounding floor ``zero_tol · |key|`` (``zero_tol`` itself for a key of 0), see
+        :func:`absolute_floor`.
+    zero_tol : float
+        Tolerance of a zero key.
     unit : str, optional
         Shown beside the input; a trailing copy of it in the answer is ignored.
     """
 
     rel_tol: float = 1e-3
-    abs_tol: float = 1e-9
+    abs_tol: float | None = None
+    zero_tol: float = 1e-9
     unit: str | None = None
 
 
@@ -122,8 +147,19 @@ class ExpressionAnswer(AnswerKind):
     ----------
     symbols : tuple of SymbolSpec
         What the student may use (the key may only use these names).
-    rel_tol, abs_tol : float
-        Pointwise tolerance of the numeric check.
+    rel_tol : float
+        Pointwise relative tolerance of the numeric check.
+    abs_tol : float, optional
+        Absolute floor at every point; default ``zero_tol`` times the key's typical size
+        over the sample points (``zero_tol`` for a key that is 0), see
+        :func:`absolute_floor`.
+    zero_tol : float
+        Tolerance of a zero key.
+    exact : bool, optional
+        Compare exactly when answer and key are both exact rational functions (no decimal
+        point, no float in the key): ``99999999/10^8`` is not ``99999998/99999999``. Default:
+        when ``rel_tol`` is a rounding tolerance (``<= 1e-6``); an exercise that widens
+        ``rel_tol`` accepts exact forms within it too (see :func:`compares_exactly`).
     points : int
         Sample points per round (up to three rounds while points are invalid).
     symbolic_timeout : float
@@ -134,7 +170,9 @@ class ExpressionAnswer(AnswerKind):
 
     symbols: tuple[SymbolSpec, ...] = ()
     rel_tol: float = 1e-8
-    abs_tol: float = 1e-12
+    abs_tol: float | None = None
+    zero_tol: float = 1e-12
+    exact: bool | None = None
     points: int = 6
     symbolic_timeout: float = 2.0
     seed: int = 20240601
@@ -188,6 +226,11 @@ class EquationAnswer(ExpressionAnswer):
       (real, one sign at every sample point). This accepts the lecture's (15.4) form of
       (15.1) (divided by ``m L²``), (1.6) divided by ``T_11`` and (15.25) times ``T_r``.
 
+    Both sides are compared through their numerators over a common denominator, so
+    clearing a denominator is an equivalent form (``x y = 1`` for ``y = 1/x``,
+    ``1/x + 1/y = 2`` for ``y = x/(2x - 1)``: the factor ``x`` vanishes only where the key
+    is undefined). A key that is an identity (``0 = 0``) accepts identities only.
+
     Still incorrect: a factor that can vanish, be infinite or change sign on the domains
     (``s``, ``theta``, ``L - m``, ``cos(theta)``, a ``real`` symbol): it adds or removes
     solutions. A factor made only of such symbols' powers gets its own feedback (slip
@@ -209,8 +252,13 @@ class NumberSetAnswer(AnswerKind):
 
     Parameters
     ----------
-    rel_tol, abs_tol : float
-        A value matches if ``|a - k| <= rel_tol |k| + abs_tol``.
+    rel_tol : float
+        A value matches if ``|a - k| <= rel_tol |k| + floor``.
+    abs_tol : float, optional
+        Absolute floor for every value; default ``zero_tol`` times the largest key value
+        (``zero_tol`` if every key value is 0), see :func:`absolute_floor`.
+    zero_tol : float
+        Tolerance of a zero key value next to values of order one.
     partial_credit : bool
         Score the fraction of matched values.
     item_en, item_ja : str
@@ -218,7 +266,8 @@ class NumberSetAnswer(AnswerKind):
     """
 
     rel_tol: float = 1e-3
-    abs_tol: float = 1e-6
+    abs_tol: float | None = None
+    zero_tol: float = 1e-6
     partial_credit: bool = True
     item_en: str = "pole"
     item_ja: str = "極"
@@ -232,8 +281,16 @@ class MatrixAnswer(AnswerKind):
     ----------
     symbols : tuple of SymbolSpec
         Names allowed in entries.
-    rel_tol, abs_tol : float
-        Per-entry tolerance (numeric check at random points for symbolic entries).
+    rel_tol : float
+        Per-entry relative tolerance (numeric check at random points for symbolic entries).
+    abs_tol : float, optional
+        Absolute floor of every entry; default ``zero_tol`` times the key's largest entry
+        (rounding noise in a zero entry is absorbed, a key of ``1e-19`` is not 0), see
+        :func:`absolute_floor`.
+    zero_tol : float
+        Tolerance of a zero entry relative to the key's largest one.
+    exact : bool, optional
+        As for :class:`ExpressionAnswer`, per entry.
     orientation_matters : bool
         If False, a row vector is accepted for a column vector and vice versa.
     partial_credit : bool
@@ -242,7 +299,9 @@ class MatrixAnswer(AnswerKind):
 
     symbols: tuple[SymbolSpec, ...] = ()
     rel_tol: float = 1e-6
-    abs_tol: float = 1e-9
+    abs_tol: float | None = None
+    zero_tol: float = 1e-9
+    exact: bool | None = None
     orientation_matters: bool = False
     partial_credit: bool = True
     points: int = 6
@@ -346,6 +405,50 @@ class SelfCheckAnswer(AnswerKind):
 TOLERANCE_SLACK = 1.0 + 1e-12
 
 
+def absolute_floor(abs_tol: float | None, zero_tol: float, scale: float) -> float:
+    """The absolute part of a tolerance: ``abs_tol`` if the exercise set one, else relative.
+
+    A fixed floor beside a small key accepts ``0`` for ``1.6e-19`` or for ``1e-13 x``
+    (issue 18, item 5). By default the floor is ``zero_tol`` times the key's size
+    (``scale``: its magnitude, its largest entry, its typical value over the sample points),
+    which absorbs rounding noise in a zero entry next to entries of order one, and is
+    ``zero_tol`` itself when the whole key is 0.
+
+    Parameters
+    ----------
+    abs_tol : float or None
+        The exercise's absolute tolerance (None: not set).
+    zero_tol : float
+        Tolerance of a zero key, relative to the key's size otherwise.
+    scale : float
+        Size of the key (``>= 0``).
+
+    Returns
+    -------
+    float
+
+    Examples
+    --------
+    >>> absolute_floor(None, 1e-9, 1.6e-19) < 1e-27
+    True
+    >>> absolute_floor(None, 1e-9, 0.0), absolute_floor(1e-3, 1e-9, 5.0)
+    (1e-09, 0.001)
+    """
+    if abs_tol is not None:
+        return abs_tol
+    return zero_tol * scale if scale > 0 else zero_tol
+
+
+#: a relative tolerance up to this only absorbs the grader's own rounding
+ROUNDING_TOLERANCE = 1e-6
+
+
+def compares_exactly(kind: ExpressionAnswer | MatrixAnswer) -> bool:
+    """Whether exact answers are compared exactly under ``kind`` (its ``exact`` option, by
+    default: its ``rel_tol`` is only a rounding tolerance)."""
+    return kind.exact if kind.exact is not None else kind.rel_tol <= ROUNDING_TOLERANCE
+
+
 def match_sets(got: Sequence[complex], want: Sequence[complex], rel_tol: float,
                abs_tol: float) -> tuple[list[int], list[int]]:
     """Optimal one-to-one matching of two number sets within a tolerance.
@@ -355,7 +458,8 @@ def match_sets(got: Sequence[complex], want: Sequence[complex], rel_tol: float,
     got, want : sequence of complex
         Student's values and key values.
     rel_tol, abs_tol : float
-        ``got[i]`` matches ``want[j]`` if ``|got[i] - want[j]| <= rel_tol |want[j]| + abs_tol``.
+        ``got[i]`` matches ``want[j]`` if ``|got[i] - want[j]| <= rel_tol |want[j]| + abs_tol``
+        (an absolute tolerance: see :func:`absolute_floor`).
 
     Returns
     -------

@@ -16,9 +16,40 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import sympy
+from sympy.polys.polyerrors import GeneratorsNeeded, PolificationFailed
+from sympy.polys.polytools import parallel_poly_from_expr
 
 #: ``runner(op, a, b, timeout) -> "zero" | "nonzero" | "const" | "unknown" | "timeout"``
 SymbolicRunner = Callable[[str, sympy.Expr, sympy.Expr, float], str]
+
+
+#: above this bound on the degree of an expansion the fallback does not start: cancelling
+#: (x - a)^5999 takes minutes, and the answer is then "unverified" (issue 18, item 4)
+MAX_EXPANSION_DEGREE = 400
+
+
+def expansion_degree(e: sympy.Basic) -> int:
+    """An upper bound on the total degree ``cancel`` may expand ``e`` to (a function counts
+    as a generator, of at least the degree of its arguments; a non-integer power as its
+    base and exponent together).
+
+    Examples
+    --------
+    >>> x, a = sympy.symbols("x a")
+    >>> expansion_degree((x - a)**6000 + x**2), expansion_degree(sympy.sin(x)**3 / x)
+    (6000, 4)
+    """
+    if e.is_Symbol:
+        return 1
+    if isinstance(e, sympy.Function):  # a generator; cancel also works inside it
+        return max([1, *(expansion_degree(x) for x in e.args)])
+    if e.is_Pow:
+        base = expansion_degree(e.base)
+        return base * abs(int(e.exp)) if e.exp.is_Integer else base + expansion_degree(e.exp)
+    degrees = [expansion_degree(x) for x in e.args]
+    if not degrees:
+        return 0
+    return sum(degrees) if e.is_Mul else max(degrees)
 
 
 def symbolic_verdict(op: str, a: sympy.Expr, b: sympy.Expr) -> str:
@@ -36,6 +67,8 @@ def symbolic_verdict(op: str, a: sympy.Expr, b: sympy.Expr) -> str:
     >>> symbolic_verdict("ratio", 2 / (s + 1), 1 / (s + 1))
     'const'
     """
+    if max(expansion_degree(a), expansion_degree(b)) > MAX_EXPANSION_DEGREE:
+        return "unknown"
     if op == "factor":
         return factor_verdict(a, b)
     if op == "diff":
@@ -44,7 +77,12 @@ def symbolic_verdict(op: str, a: sympy.Expr, b: sympy.Expr) -> str:
             r = sympy.simplify(r)
         if r == 0:
             return "zero"
-        return "nonzero" if (r.is_number and r.is_zero is False) else "unknown"
+        if r.is_number:
+            return "nonzero" if r.is_zero is False else "unknown"
+        # a rational function is zero only if cancel makes it 0: x^12 is not
+        if r.is_rational_function() and sympy.cancel(r) != 0:
+            return "nonzero"
+        return "unknown"
     r = sympy.bottom_up(a, sympy.cancel) / sympy.bottom_up(b, sympy.cancel)
     if not r.is_number:
         r = sympy.simplify(r)
@@ -70,12 +108,53 @@ def _monomial(f: sympy.Expr) -> bool:
                for x in sympy.Mul.make_args(f))
 
 
-def factor_verdict(a: sympy.Expr, b: sympy.Expr) -> str:
-    """What multiplies the key's ``lhs - rhs`` (``b``) into the answer's (``a``).
+def numerator(e: sympy.Expr) -> sympy.Expr:
+    """The numerator of ``e`` over one common denominator, common factors cancelled.
 
-    ``f = cancel(a / b)`` (exact rational arithmetic over the symbols and function values
-    as generators; ``simplify`` only when functions such as ``sin`` remain, since identities
-    like ``sin² + cos² = 1`` escape ``cancel``).
+    An equation ``e = 0`` and ``numerator(e) = 0`` have the same solutions wherever ``e`` is
+    defined: this is how ``x y = 1`` is ``y = 1/x`` and ``1/x + 1/y = 2`` is
+    ``y = x/(2x - 1)`` (STACK's equation test compares the same numerators).
+
+    Examples
+    --------
+    >>> x, y = sympy.symbols("x y")
+    >>> numerator(y - 1 / x)
+    x*y - 1
+    """
+    if e.atoms(sympy.Function):  # cancel inside the functions' arguments too
+        e = sympy.together(sympy.bottom_up(e, sympy.cancel))
+    fast = _poly_ratio(*e.as_numer_denom())
+    if fast is not None:
+        return fast[0]
+    num, _ = sympy.fraction(sympy.cancel(e))
+    return num
+
+
+def _poly_ratio(num: sympy.Expr, den: sympy.Expr) -> tuple[sympy.Expr, sympy.Expr] | None:
+    """``num/den`` in lowest terms through polynomial gcds (what ``cancel`` does after a
+    ``factor_terms`` pass that costs most of its time), for polynomials in the symbols and
+    function values with rational coefficients; None otherwise."""
+    if any(not (x.is_Integer and x >= 0) for p in (num, den) for x in
+           (q.exp for q in p.atoms(sympy.Pow))):
+        return None  # roots or negative powers: leave them to cancel
+    try:
+        (p, q), _opt = parallel_poly_from_expr((num, den))
+    except (PolificationFailed, GeneratorsNeeded):
+        return None
+    if not (p.domain.is_QQ or p.domain.is_ZZ):
+        return None
+    coeff, p2, q2 = p.cancel(q, include=False)  # num/den = coeff · p2/q2
+    return coeff * p2.as_expr(), q2.as_expr()
+
+
+def factor_verdict(a: sympy.Expr, b: sympy.Expr) -> str:
+    """What multiplies the numerator of the key's ``lhs - rhs`` (``b``) into the answer's.
+
+    ``f = cancel(numerator(a) / numerator(b))`` (exact rational arithmetic over the symbols
+    and function values as generators; ``simplify`` only when functions such as ``sin``
+    remain, since identities like ``sin² + cos² = 1`` escape ``cancel``). Comparing the
+    numerators, not the sides, accepts clearing a denominator: a factor that vanishes only
+    where the key is undefined adds no solution (issue 18, item 2).
 
     Returns
     -------
@@ -92,8 +171,13 @@ def factor_verdict(a: sympy.Expr, b: sympy.Expr) -> str:
     'signed'
     >>> factor_verdict(th * (th + L), th + L)
     'monomial'
+    >>> x, y = sympy.symbols("x y")
+    >>> factor_verdict(x * y - 1, y - 1 / x), factor_verdict(x**2 * y - x, y - 1 / x)
+    ('const', 'monomial')
     """
-    f = sympy.cancel(sympy.bottom_up(a, sympy.cancel) / sympy.bottom_up(b, sympy.cancel))
+    na, nb = numerator(a), numerator(b)
+    fast = _poly_ratio(na, nb)
+    f = fast[0] / fast[1] if fast is not None else sympy.cancel(na / nb)
     for attempt in range(2):
         if f.is_number:
             return "const" if (f.is_zero is False and f.is_finite) else "other"

@@ -98,6 +98,12 @@ function paintPreview(pid) {
     el.append(h("span", { class: "preview-label muted small" }, t("ex.preview.label")));
     if (pv.tex) el.append(texNode(pv.tex, true, "preview-tex"));
     else el.append(h("code", { class: "preview-canonical" }, pv.canonical || pv.text));
+    // how the answer was read ("log is the natural logarithm", "1/2x is read as 1/(2x)")
+    const notes = (pv.notes || []).map((n) => (getLang() === "ja" ? n.ja || n.en : n.en || n.ja));
+    if (notes.length) {
+      el.append(h("ul", { class: "preview-notes muted small", "data-testid": "preview-notes" },
+        ...notes.map((n) => h("li", {}, n))));
+    }
     return;
   }
   el.dataset.state = "error";
@@ -383,6 +389,8 @@ const HINTS = [
   ["2wn", "2\\omega_n", "ex.hints.short"],
   ["K/(T*s + 1)", "\\frac{K}{Ts+1}", null],
   ["exp(-t/T)", "e^{-t/T}", null],
+  ["log(x)", "\\ln x", "ex.hints.ln"],
+  ["20 log10(|G|)", "20\\log_{10}|G|", "ex.hints.db"],
   ["[a; b]", "\\begin{bmatrix} a \\\\ b \\end{bmatrix}", "ex.hints.column"],
   ["[a, b]", "\\begin{bmatrix} a & b \\end{bmatrix}", "ex.hints.row"],
   ["[[1,0],[0,1]]", "\\begin{bmatrix} 1 & 0 \\\\ 0 & 1 \\end{bmatrix}", "ex.hints.matrix"],

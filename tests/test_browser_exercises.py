@@ -152,6 +152,11 @@ def test_ex7_4_and_gradebook(ex_server, page, browser):
                            timeout=RESULT_TIMEOUT)
     assert "途中で終わ" in page.inner_text("[data-testid=preview-1]")
 
+    # a reading that is a choice is said under the preview, in Japanese (issue 18)
+    _type_answer(page, "1", "[1/2wn; wn]")
+    notes = page.locator("[data-testid=preview-1] [data-testid=preview-notes]")
+    assert "と読みます" in notes.inner_text() and "read as" not in notes.inner_text()
+
     # wrong answer: the preview renders the column vector, submit → incorrect + feedback
     _type_answer(page, "1", WRONG)
     assert page.locator("[data-testid=preview-1] .katex .mtable").count() == 1  # a matrix

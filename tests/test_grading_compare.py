@@ -30,7 +30,7 @@ from exercises import (
 
 wn, z, s, t, T, K, x = sp.symbols("omega_n zeta s t T K x")
 G2 = wn**2 / (s**2 + 2 * z * wn * s + wn**2)
-RF = RationalFunctionAnswer(symbols=specs("omega_n", "zeta", "s"))
+RF = RationalFunctionAnswer(symbols=specs("omega_n", "zeta", "s", domain="positive"))
 
 
 @pytest.mark.parametrize("ans", [
@@ -76,7 +76,7 @@ def test_invalid_is_a_result_not_an_exception() -> None:
 
 
 def test_expression_kind() -> None:
-    kind = ExpressionAnswer(symbols=specs("k", "T"))
+    kind = ExpressionAnswer(symbols=specs("k", "T", domain="positive"))
     k, T_ = sp.symbols("k T")
     key = sp.sqrt(k / T_)
     for ans in ("sqrt(k/T)", "sqrt(k)/sqrt(T)", "(k/T)^(1/2)", "√k/√T"):
@@ -215,10 +215,12 @@ def test_equation_up_to_factor() -> None:
     bare = EquationAnswer(symbols=specs("omega_n", "zeta", "s"), allow_bare_expression=True)
     assert grade("s^2+2 zeta wn s+wn^2", bare, key).verdict == "correct"
     assert grade("s = s", kind, key).details["slip"] == "trivial"
-    # "trivial" means 0 = 0 to within abs_tol + 1e-12, the edge included
+    # "trivial" means 0 = 0 to within the rounding of the sides (1e-14 of their size)
+    # and abs_tol
     exact = EquationAnswer(symbols=specs("omega_n", "zeta", "s"), abs_tol=0.0)
-    assert grade("s = s + 1e-12", exact, key).details["slip"] == "trivial"
-    assert grade("s = s + 1.1e-12", exact, key).details.get("slip") != "trivial"
+    assert grade("s = s + 1e-15", exact, key).details["slip"] == "trivial"
+    assert grade("s = s + 1e-12", exact, key).details.get("slip") != "trivial"
+    assert grade("s = s + 1e-12", kind, key).details["slip"] == "trivial"  # zero_tol 1e-12
 
 
 def test_true_false_and_choice() -> None:
@@ -268,8 +270,9 @@ def test_key_errors_raise_for_the_caller() -> None:
 
 # -- symbolic fallback ---------------------------------------------------------------------
 
-X = (SymbolSpec("x"),)
-# e^e^e^e^e^x overflows floats at every sample point: the numeric check is inconclusive
+X = (SymbolSpec("x", domain="positive"),)
+# e^e^e^e^e^x overflows floats at every (positive) sample point: the numeric check is
+# inconclusive
 TOWER_KEY = sp.exp(sp.exp(sp.exp(sp.exp(sp.exp(sp.Symbol("x") + 1)))))
 
 

@@ -146,7 +146,9 @@ def test_values_at_astronomical_exponents() -> None:
     for e, pts in ((x ** (-10**30), big), (x ** (10**30), small), (x ** (-10**5), big)):
         ref = _sympy_at(e, pts)
         assert np.all(ref == 0)
-        np.testing.assert_allclose(_ours_at(e, pts), ref, atol=1e-300)
+        # a value that underflowed to 0 from a non-zero base is not a value: the point is
+        # skipped (two underflowed sides are not "equal"; issue 18, item 4)
+        assert np.all(np.isnan(_ours_at(e, pts)))
 
 
 def test_values_at_sqrt_of_negative_reals_is_imaginary() -> None:
@@ -190,9 +192,11 @@ def test_values_at_fallback_gives_nan_where_sympy_has_no_number() -> None:
 
 # -- _sample: the documented ranges, reproducible --------------------------------------
 
-SPECS = (SymbolSpec("a"), SymbolSpec("b", domain="nonnegative"), SymbolSpec("c", domain="real"),
+SPECS = (SymbolSpec("a", domain="positive"), SymbolSpec("b", domain="nonnegative"),
+         SymbolSpec("c", domain="real"),
          variable("s"), SymbolSpec("n", domain="integer"), variable("t"),
-         SymbolSpec("w", sample=(10.0, 20.0)), SymbolSpec("m", domain="integer", sample=(-2, 2)),
+         SymbolSpec("w", domain="positive", sample=(10.0, 20.0)),
+         SymbolSpec("m", domain="integer", sample=(-2, 2)),
          SymbolSpec("q", domain="complex", sample=(-1.0, -0.5)))
 N = 4000
 
@@ -222,6 +226,14 @@ def test_sample_complex_points(name: str, lo: float, hi: float) -> None:
     assert 0.4 < np.mean(v.imag > 0) < 0.6  # both half-planes
 
 
+def test_sample_symbols_without_assumptions_in_every_quadrant() -> None:
+    v = _sample((SymbolSpec("x"),), N, np.random.default_rng(5))["x"]
+    _spread(np.abs(v.real), 0.3, 3.0)
+    _spread(np.abs(v.imag), 0.3, 3.0)
+    for part in (v.real, v.imag):
+        assert 0.4 < np.mean(part > 0) < 0.6
+
+
 def test_sample_integers_inclusive() -> None:
     env = _sample(SPECS, 600, np.random.default_rng(5))
     for name, want in (("n", set(range(1, 7))), ("m", set(range(-2, 3)))):
@@ -246,15 +258,22 @@ def test_sample_reproducible_from_the_rng() -> None:
 
 
 def test_valid_skips_non_finite_and_near_poles_of_any_sign_or_phase() -> None:
-    v = np.array([1.0, -2.5e11, 3e11j, 1e13, -1e13, 1e13j, -1e13j, 1e13 + 1e13j,
-                  complex("inf"), complex("nan"), complex(1, float("inf")), 0.0])
-    assert _valid(v).tolist() == [True, True, True, False, False, False, False, False,
-                                  False, False, False, True]
+    ordinary = [1.0, 2.0, -1.5, 0.5j, 3.0, 0.0, 1.0 - 1.0j, 2.5, -0.7, 1.2, 2.2, 0.9, 1.1]
+    v = np.array([*ordinary, -2.5e11, 3e11j, 1e13, -1e13, 1e13j, -1e13j, 1e13 + 1e13j,
+                  complex("inf"), complex("nan"), complex(1, float("inf"))])
+    # the typical |v| is about 1 here: the ceiling is 1e12 (1e8 times it is less)
+    assert _valid(v).tolist() == [True] * len(ordinary) + [True, True, False, False, False,
+                                                           False, False, False, False, False]
 
 
-def test_valid_bound_is_exactly_1e12() -> None:
-    # |v| < 1e12 is a value; 1e12 itself, and anything above, is a point near a pole
-    assert _valid(np.array([1e12 - 1e-4, 1e12, 1e12 + 0.5])).tolist() == [True, False, False]
+def test_valid_ceiling_is_relative_to_the_typical_value() -> None:
+    # a point near a pole is far above the others; values that are all large are values
+    # (a degree-13 polynomial with 14-digit coefficients: issue 18, item 4)
+    assert _valid(np.array([1e12 - 1e-4, 1e12, 1e12 + 0.5, 1.0, 2.0, 3.0, 4.0])).tolist() == [
+        True, True, False, True, True, True, True]
+    big = np.array([3e20, -5e21, 7e19j, 2e20])
+    assert _valid(big).all()
+    assert _valid(np.append(big, 1e30)).tolist() == [True, True, True, True, False]
 
 
 def test_close_tolerances() -> None:
@@ -461,40 +480,47 @@ def _seed_with(pattern: list[int]) -> int:
     return next(s for s in range(10_000) if _draws(s, len(pattern)) == pattern)
 
 
+def _kind(symbols: tuple[SymbolSpec, ...], points: int, seed: int) -> ExpressionAnswer:
+    return ExpressionAnswer(symbols=symbols, points=points, seed=seed)
+
+
 def test_compare_exprs_retries_inconclusive_pairs() -> None:
     # 1/n is a pole at n = 0; one point per round: the third round brings the third
     # valid point
     seed = _seed_with([1, 1, 1])
-    c = _compare_exprs([(1 / n_, 1 / n_), (2 / n_, 1 / n_)], NSPEC, 1e-8, 1e-12, 1, seed)
+    c = _compare_exprs([(1 / n_, 1 / n_), (2 / n_, 1 / n_)], _kind(NSPEC, 1, seed))
     assert [r.status for r in c] == ["equal", "different"]
     assert c[1].ratio_const == pytest.approx(2)
 
 
 def test_compare_exprs_at_most_three_rounds() -> None:
     seed = _seed_with([1, 0, 1, 1])  # only two valid points in three rounds
-    c = _compare_exprs([(1 / n_, 1 / n_)], NSPEC, 1e-8, 1e-12, 1, seed)
+    decimal = sp.Float(1.0) / n_  # a decimal: no exact comparison after the rounds
+    c = _compare_exprs([(decimal, 1 / n_)], _kind(NSPEC, 1, seed))
     assert c[0].status == "inconclusive"
     seed = _seed_with([0, 0, 0])
-    assert _compare_exprs([(1 / n_, 1 / n_)], NSPEC, 1e-8, 1e-12, 1, seed)[0].status \
+    assert _compare_exprs([(decimal, 1 / n_)], _kind(NSPEC, 1, seed))[0].status \
         == "inconclusive"
+    # written exactly, the same pair is decided by exact arithmetic
+    assert _compare_exprs([(1 / n_, 1 / n_)], _kind(NSPEC, 1, seed))[0].status == "equal"
 
 
 def test_compare_exprs_decided_pairs_keep_their_verdict() -> None:
     seed = _seed_with([1, 1, 1])
     # pair 0 is decided in round 1 (no pole), pair 1 only in round 3
-    c = _compare_exprs([(x + 0 * n_, x), (1 / n_, 1 / n_)], (SymbolSpec("x"), *NSPEC),
-                       1e-8, 1e-12, 3, seed)
+    c = _compare_exprs([(x + 0 * n_, x), (1 / n_, 1 / n_)],
+                       _kind((SymbolSpec("x"), *NSPEC), 3, seed))
     assert [r.status for r in c] == ["equal", "equal"]
 
 
 def test_compare_exprs_same_points_for_every_pair() -> None:
     xs = (SymbolSpec("x"),)
-    c = _compare_exprs([(x, x), (-x, x), (1 / x, x), (x + 1, x)], xs, 1e-8, 1e-12, 6, 1)
+    c = _compare_exprs([(x, x), (-x, x), (1 / x, x), (x + 1, x)], _kind(xs, 6, 1))
     assert [r.status for r in c] == ["equal", "different", "different", "different"]
     assert c[1].ratio_const == pytest.approx(-1) and c[2].product_one
     assert c[3].ratio_const is None and not c[3].product_one
 
 
 def test_compare_exprs_answer_that_cannot_be_evaluated_is_inconclusive() -> None:
-    c = _compare_exprs([(sp.Symbol("undeclared"), x)], (SymbolSpec("x"),), 1e-8, 1e-12, 6, 1)
+    c = _compare_exprs([(sp.Symbol("undeclared"), x)], _kind((SymbolSpec("x"),), 6, 1))
     assert c[0].status == "inconclusive"

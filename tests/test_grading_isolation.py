@@ -35,7 +35,9 @@ PASSWORD = "student pass 1"
 ATTACK_LIMIT = 2.5  # the app's per-part limit here (s): the attack is cut off quickly
 # ex2.2 (matrices in T, L, k): every entry overflows the numeric check, so each goes to
 # simplify — unbounded in-process, ~20 s per part with the old 2 s-per-entry runner
-HOSTILE = "(L+T+k+1)^100"
+# a power whose expansion is slow, times a factor that overflows at every sample point
+# (so the numeric check cannot decide and the symbolic one must run)
+HOSTILE = "(L+T+k+1)^100*exp(exp(exp(L+5)))"
 HOSTILE_MATRIX = f"[{HOSTILE} {HOSTILE}; {HOSTILE} {HOSTILE}]"
 
 _ids = count(1)
@@ -131,9 +133,16 @@ def test_hostile_answer_does_not_stall_another_student(app: FastAPI) -> None:
     # only the offending worker was replaced; the pool grades on
     after = set(until(lambda: len(pool.pids()) == pool.size and pool.pids(), 10))
     assert offender not in after and (before - {offender}) <= after
-    r = attacker.post("/api/exercises/ex2.2/submit",
-                      json={"answers": {"a": "[1 4*T/(L-2*T); 0 1]"}})
-    assert r.json()["results"]["a"]["verdict"] == "correct"
+    # a fresh worker derives the exercise's key on its first grade (cached per process):
+    # on a loaded machine that one may exceed this app's 2.5 s limit, a second may not
+    verdicts = []
+    for _ in range(3):
+        r = attacker.post("/api/exercises/ex2.2/submit",
+                          json={"answers": {"a": "[1 4*T/(L-2*T); 0 1]"}})
+        verdicts.append(r.json()["results"]["a"]["verdict"])
+        if verdicts[-1] == "correct":
+            break
+    assert verdicts[-1] == "correct", verdicts
 
 
 @pytest.fixture
@@ -226,13 +235,15 @@ def test_symbolic_step_keeps_its_own_limit_in_the_worker(pool: GradingPool) -> N
     key = sp.exp(sp.exp(sp.exp(sp.exp(sp.exp(x + 1)))))
     nasty = "exp(exp(exp(exp(exp((x^2-1)^30/((x-1)^30 (x+1)^29))))))"
     ready(pool)
-    kind = ExpressionAnswer(symbols=(SymbolSpec("x"),), symbolic_timeout=0.05)
+    kind = ExpressionAnswer(symbols=(SymbolSpec("x", domain="positive"),),
+                            symbolic_timeout=0.05)
     replaced = pool.replaced
     r = pool.submit("s", grade, nasty, kind, key).result(10)
     assert (r.verdict, r.details) == ("unverified", {"symbolic": "timeout"})
     until(lambda: pool.replaced == replaced + 1, 5)
     easy = "exp(exp(exp(exp(exp((x^2-1)/(x-1))))))"
-    kind = ExpressionAnswer(symbols=(SymbolSpec("x"),), symbolic_timeout=20.0)
+    kind = ExpressionAnswer(symbols=(SymbolSpec("x", domain="positive"),),
+                            symbolic_timeout=20.0)
     assert pool.submit("s", grade, easy, kind, key).result(30).verdict == "correct"
 
 

@@ -136,7 +136,8 @@ def test_ex15_5_times_s_is_not_the_characteristic_equation() -> None:
 
 def test_factor_rule_on_plain_symbols() -> None:
     # K positive, x real (either sign), s complex
-    kind = EquationAnswer(symbols=(*specs("K", "s"), SymbolSpec("x", domain="real")))
+    kind = EquationAnswer(symbols=(*specs("K", "s", domain="positive"),
+                                   SymbolSpec("x", domain="real")))
     K, s = sp.Symbol("K", positive=True), sp.Symbol("s", complex=True)
     x = sp.Symbol("x", real=True)
     key = sp.Eq(s + K + x, 0)
@@ -160,7 +161,8 @@ def test_factor_verdict() -> None:
     th = sp.Symbol("theta", real=True)
     e = th + L
     assert factor_verdict(m * e, e) == "signed"
-    assert factor_verdict(e / (m * L**2), e) == "signed"
+    # a divisor is a denominator: the numerators agree (issue 18, item 2)
+    assert factor_verdict(e / (m * L**2), e) == "const"
     assert factor_verdict(3 * e, e) == "const"
     assert factor_verdict(th * e, e) == "monomial"
     assert factor_verdict(sp.cos(th) * e, e) == "other"

@@ -58,8 +58,10 @@ def runner() -> Iterator[dict[str, str]]:
 
 
 def test_expression_tolerance_is_relative_1e8_by_default() -> None:
-    assert grade("x*(1+10^-9)", XK, x).verdict == "correct"
-    assert grade("1000000 x*(1+10^-9)", XK, 1000000 * x).verdict == "correct"
+    assert grade("x*(1+1e-9)", XK, x).verdict == "correct"
+    assert grade("1000000 x*(1+1e-9)", XK, 1000000 * x).verdict == "correct"
+    # written exactly, an exact answer is compared exactly (issue 18, item 5)
+    assert grade("x*(1+10^-9)", XK, x).verdict == "incorrect"
     r = grade("x*(1+10^-4)", XK, x)
     assert r.verdict == "incorrect" and r.details["slip"] == "factor"
     loose = ExpressionAnswer(symbols=specs("x"), rel_tol=1e-3)
@@ -80,24 +82,28 @@ def test_loose_tolerance_still_names_clear_slips(rel: float) -> None:
 
 
 def test_expression_borderline_goes_to_the_symbolic_check() -> None:
-    r = grade("x*(1+10^-7)", XK, x)  # too close to call numerically; simplify cannot decide
+    # too close to call numerically; simplify cannot decide (a rational function it could:
+    # x·(1 + 1e-7) − x is not 0)
+    r = grade("sin(x)*(1+1e-7)", XK, sp.sin(x))
     assert r.verdict == "unverified" and r.correct is None and r.score == 0
     assert (r.feedback_en, r.feedback_ja) == (UNVERIFIED_EN, UNVERIFIED_JA)
     assert r.details["symbolic"] == "unknown"
-    r = grade("1 + 1/1000000", XK, sp.Integer(1))  # constants: simplify decides
+    r = grade("1 + 1/1000000", XK, sp.Integer(1))  # exact constants: compared exactly
     assert r.verdict == "incorrect" and r.feedback_en == "incorrect"
-    assert r.feedback_ja == "不正解です" and r.details["symbolic"] is True
+    assert r.feedback_ja == "不正解です" and "symbolic" not in r.details
+    r = grade("1 + 1e-7 sin(1)", XK, sp.Integer(1))  # constants: simplify decides
+    assert r.verdict == "incorrect" and r.details["symbolic"] is True
 
 
 def test_expression_symbolic_zero(runner: dict[str, str]) -> None:
     runner["diff"] = "zero"
-    r = grade("x*(1+10^-7)", XK, x)
+    r = grade("sin(x)*(1+1e-7)", XK, sp.sin(x))
     assert r.verdict == "correct" and r.details == {"symbolic": True}
     runner["diff"] = "nonzero"
-    r = grade("x*(1+10^-7)", XK, x)
+    r = grade("sin(x)*(1+1e-7)", XK, sp.sin(x))
     assert r.verdict == "incorrect" and r.details == {"symbolic": True}
     runner["diff"] = "timeout"
-    r = grade("x*(1+10^-7)", XK, x)
+    r = grade("sin(x)*(1+1e-7)", XK, sp.sin(x))
     assert r.verdict == "unverified" and r.details == {"symbolic": "timeout"}
 
 
@@ -227,7 +233,7 @@ def test_number_keys_that_fit() -> None:
 
 # -- equations ----------------------------------------------------------------------------
 
-EQ = EquationAnswer(symbols=specs("x", "y"))
+EQ = EquationAnswer(symbols=specs("x", "y", domain="positive"))
 
 
 @pytest.mark.parametrize("key", [sp.Eq(y, 2 * x), (y, 2 * x), y - 2 * x, (y - 2 * x, 0)])
@@ -313,7 +319,7 @@ def _seed(pattern: list[int], spec: tuple[SymbolSpec, ...]) -> int:
     raise AssertionError
 
 
-NY = (SymbolSpec("n", domain="integer", sample=(0, 1)), SymbolSpec("y"))
+NY = (SymbolSpec("n", domain="integer", sample=(0, 1)), SymbolSpec("y", domain="positive"))
 
 
 def test_equation_three_valid_points_decide_numerically() -> None:
@@ -327,15 +333,17 @@ def test_equation_three_valid_points_decide_numerically() -> None:
 
 def test_equation_at_most_three_rounds() -> None:
     kind = EquationAnswer(symbols=NY, points=1, seed=_seed([1, 0, 1, 1], NY))
-    r = grade("2y = 2/n", kind, sp.Eq(y, 1 / n))  # two valid points: simplify decides
+    r = grade("2.0y = 2/n", kind, sp.Eq(y, 1 / n))  # two valid points: simplify decides
     assert (r.verdict, r.feedback_en, r.details) == ("correct", "correct", {"symbolic": True})
+    r = grade("2y = 2/n", kind, sp.Eq(y, 1 / n))  # exact forms: exact arithmetic decides
+    assert (r.verdict, r.feedback_en, r.details) == ("correct", "correct", {})
 
 
 TOWER = sp.exp(sp.exp(sp.exp(sp.exp(sp.exp(x + 1)))))  # overflows at every sample point
 
 
 def test_equation_no_valid_points_symbolic_ratio() -> None:
-    kind = EquationAnswer(symbols=specs("x", "y", "T"))
+    kind = EquationAnswer(symbols=specs("x", "y", "T", domain="positive"))
     r = grade("2y = 2 exp(exp(exp(exp(exp(x+1)))))", kind, sp.Eq(y, TOWER))
     assert (r.verdict, r.feedback_en, r.details) == ("correct", "correct", {"symbolic": True})
     r = grade("T y = T exp(exp(exp(exp(exp(x+1)))))", kind, sp.Eq(y, TOWER))
@@ -344,10 +352,11 @@ def test_equation_no_valid_points_symbolic_ratio() -> None:
 
 
 def test_equation_factor_rule() -> None:
-    kind = EquationAnswer(symbols=(*specs("y", "T"), SymbolSpec("x", domain="real"), *specs("s")))
+    kind = EquationAnswer(symbols=(*specs("y", "T", domain="positive"),
+                                   SymbolSpec("x", domain="real"), *specs("s")))
     key = sp.Eq(y, 1)
     for ans, factor in (("T y = T", "signed"), ("-(x^2 + 1)(y - 1) = 0", "signed"),
-                        ("(10^6 T)(y - 1) = 0", "signed"), ("y/T = 1/T", "signed")):
+                        ("(10^6 T)(y - 1) = 0", "signed"), ("y/T = 1/T", "const")):
         r = grade(ans, kind, key)
         assert (r.verdict, r.feedback_en, r.feedback_ja) == \
             ("correct", "correct (an equivalent form)", "正解です（同値な形）"), ans
@@ -376,7 +385,8 @@ def test_equation_factor_needs_one_sign_at_every_sample_point(runner: dict[str, 
                                                               ok: bool) -> None:
     # whatever the symbolic check claims, the numeric ratio must be real and of one sign
     runner["factor"] = "signed"
-    kind = EquationAnswer(symbols=(SymbolSpec("x", domain="real"), SymbolSpec("y"),
+    kind = EquationAnswer(symbols=(SymbolSpec("x", domain="real"),
+                                   SymbolSpec("y", domain="positive"),
                                    SymbolSpec("m", domain="integer", sample=(-1, 1))))
     r = grade(ans, kind, sp.Eq(y, 1))
     assert r.verdict == ("correct" if ok else "incorrect"), ans
@@ -468,7 +478,8 @@ def test_number_units_stripped() -> None:
     assert grade("0.5 s", NumberAnswer(), 0.5).verdict == "invalid"
     assert grade("0.5 rad/s", NumberAnswer(unit=""), 0.5).verdict == "invalid"
     assert preview("0.5 rad/s", kind) == {"ok": True, "tex": preview("0.5", kind)["tex"],
-                                          "canonical": preview("0.5", kind)["canonical"]}
+                                          "canonical": preview("0.5", kind)["canonical"],
+                                          "notes": []}
 
 
 def test_number_invalid() -> None:
@@ -662,14 +673,14 @@ def test_matrix_sign_slip() -> None:
 
 def test_matrix_unverified_entries() -> None:
     kind = MatrixAnswer(symbols=specs("x", "y"))
-    key = sp.Matrix([x, 1])
+    key = sp.Matrix([sp.sin(x), 1])
     # 1e-5 relative: borderline for the matrix tolerance 1e-6; simplify cannot decide
-    r = grade("[x*(1 + 10^-5); 1]", kind, key)
+    r = grade("[sin(x)*(1 + 1e-5); 1]", kind, key)
     assert r.verdict == "unverified" and r.details == {"entries": [[None], [True]]}
     assert (r.feedback_en, r.feedback_ja) == (UNVERIFIED_EN, UNVERIFIED_JA)
-    r = grade("[x*(1 + 10^-5); y*(1 + 10^-5)]", kind, sp.Matrix([x, y]))
+    r = grade("[sin(x)*(1 + 1e-5); sin(y)*(1 + 1e-5)]", kind, sp.Matrix([sp.sin(x), sp.sin(y)]))
     assert r.verdict == "unverified" and r.details == {"entries": [[None], [None]]}
-    r = grade("[x*(1 + 10^-5); 2]", kind, key)
+    r = grade("[sin(x)*(1 + 1e-5); 2]", kind, key)
     assert r.verdict == "incorrect" and r.details == {"entries": [[None], [False]]}
     assert r.feedback_en == "0 of 2 entries are correct"
 
@@ -677,10 +688,10 @@ def test_matrix_unverified_entries() -> None:
 def test_matrix_entries_decided_by_simplify(runner: dict[str, str]) -> None:
     kind = MatrixAnswer(symbols=specs("x"))
     runner["diff"] = "zero"
-    r = grade("[x*(1 + 10^-5); 1]", kind, sp.Matrix([x, 1]))
+    r = grade("[sin(x)*(1 + 1e-5); 1]", kind, sp.Matrix([sp.sin(x), 1]))
     assert r.verdict == "correct" and r.details == {"entries": [[True], [True]]}
     runner["diff"] = "nonzero"
-    r = grade("[x*(1 + 10^-5); 1]", kind, sp.Matrix([x, 1]))
+    r = grade("[sin(x)*(1 + 1e-5); 1]", kind, sp.Matrix([sp.sin(x), 1]))
     assert r.verdict == "partial" and r.details == {"entries": [[False], [True]]}
 
 
@@ -884,7 +895,7 @@ def test_grade_dispatch() -> None:
 
 def test_preview_kinds() -> None:
     assert preview(" b ", ChoiceAnswer(choices=("a", "b"))) == {"ok": True, "tex": "",
-                                                               "canonical": "b"}
+                                                               "canonical": "b", "notes": []}
     assert preview(" yes ", TrueFalseAnswer())["canonical"] == "yes"
     ok = preview("x^2", XK)
     assert ok["ok"] is True and ok["tex"] == "x^{2}" and ok["canonical"] == "x**2"

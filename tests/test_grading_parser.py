@@ -17,14 +17,14 @@ from exercises.parser import (
 )
 
 SPECS = (
-    SymbolSpec("omega_n"),
-    SymbolSpec("zeta"),
-    SymbolSpec("T"),
-    SymbolSpec("T_f"),
-    SymbolSpec("k"),
-    SymbolSpec("mu_1"),
+    SymbolSpec("omega_n", domain="positive"),
+    SymbolSpec("zeta", domain="positive"),
+    SymbolSpec("T", domain="positive"),
+    SymbolSpec("T_f", domain="positive"),
+    SymbolSpec("k", domain="positive"),
+    SymbolSpec("mu_1", domain="positive"),
     SymbolSpec("K", domain="real"),
-    SymbolSpec("alpha"),
+    SymbolSpec("alpha", domain="positive"),
     variable("s"),
     variable("t"),
 )
@@ -185,17 +185,17 @@ REJECTED: list[tuple[str, int, str]] = [
     ("2*[1, 2]", 2, "whole answer"),
     ("s[0]", 1, "unexpected '['"),
     ("9^9^9^9", 3, "exponent too large"),
-    ("s^1000", 1, "exponent too large"),
+    ("s^100000", 1, "exponent too large"),
     ("1/0", 1, "undefined"),
     ("", 0, "empty"),
     ("1 = 2 = 3", 6, "only one '='"),
-    ("1234567890123", 0, "number too large"),
+    ("1" + "0" * 300, 0, "number too large"),
     ("s ± 1 + 2 ± 3", -2, "'±'"),
 ]
 
 
 @pytest.mark.parametrize(("text", "pos", "needle"), REJECTED,
-                         ids=[r[0] or "empty" for r in REJECTED])
+                         ids=[r[0][:30] or "empty" for r in REJECTED])
 def test_rejected_with_position(text: str, pos: int, needle: str) -> None:
     with pytest.raises(ParseError) as ei:
         parse(text, SPECS)

@@ -121,9 +121,11 @@ def test_max_length_exactly() -> None:
 
 
 def test_integer_of_max_int_digits_is_accepted() -> None:
-    assert parse("999999999999", SYMS).value == 999_999_999_999  # 12 digits
-    assert parse("0999999999999", SYMS).value == 999_999_999_999  # leading zero not counted
-    assert _error("1000000000000", Limits()).message == "number too large (at most 12 digits)"
+    assert parse("9" * 300, SYMS).value == 10**300 - 1  # 300 digits
+    assert parse("0" + "9" * 300, SYMS).value == 10**300 - 1  # leading zero not counted
+    assert _error("1" + "0" * 300, Limits()).message == "number too large (at most 300 digits)"
+    assert _error("1000", Limits(max_int_digits=3)).message == (
+        "number too large (at most 3 digits)")
 
 
 @pytest.mark.parametrize("text", ["1e100", "1e-100", "2.5E+100"])
@@ -160,12 +162,15 @@ def test_tower_hidden_in_a_sum_still_counts() -> None:
     assert err.position == 1
 
 
+THOUSAND = Limits(max_power_product=1000)
+
+
 @pytest.mark.parametrize("base", ["s", "j", "1", "0.5"])
 def test_power_product_exactly_at_the_limit(base: str) -> None:
     # exponents nested in bases multiply: 10·10·10 = 1000 = max_power_product
-    assert parse(f"(({base}^10)^10)^10", SYMS).shape == "scalar"
-    err = _error(f"(({base}^10)^10)^11", Limits())
-    assert err.message == "powers of powers too large (like (s^100)^100)"
+    assert parse(f"(({base}^10)^10)^10", SYMS, THOUSAND).shape == "scalar"
+    err = _error(f"(({base}^10)^10)^11", THOUSAND)
+    assert err.message == "powers of powers too large (product of the exponents ≤ 1000)"
 
 
 def test_exponent_below_one_does_not_grow_the_power_product() -> None:
@@ -175,9 +180,13 @@ def test_exponent_below_one_does_not_grow_the_power_product() -> None:
 
 def test_power_product_seen_through_a_sum() -> None:
     # (s^100 + 1)^100 expands to degree 10000
-    err = _error("(s^100+1)^100", Limits())
-    assert err.message == "powers of powers too large (like (s^100)^100)"
-    assert parse("(s^100+1)^10", SYMS).shape == "scalar"
+    err = _error("(s^100+1)^100", THOUSAND)
+    assert err.message == "powers of powers too large (product of the exponents ≤ 1000)"
+    assert parse("(s^100+1)^10", SYMS, THOUSAND).shape == "scalar"
+    # the default is degree 10 000
+    assert parse("(s^100+1)^100", SYMS).shape == "scalar"
+    assert _error("(s^100+1)^101", Limits()).message == (
+        "powers of powers too large (product of the exponents ≤ 10000)")
 
 
 @pytest.mark.parametrize("text", ["2^2^([1])", "((([1])^10)^10)^10", "[1]^s^s^s"])
@@ -200,7 +209,7 @@ def test_constant_power_up_to_max_constant(text: str) -> None:
                                   "(2002/2)^2", "(1001/1)^2"])
 def test_constant_power_over_max_constant(text: str) -> None:
     # the base is folded through + - * / before the power is bounded
-    assert _error(text, MILLION).message == "number too large"
+    assert _error(text, MILLION).message == "number too large (|value| ≤ 1e+06)"
 
 
 @pytest.mark.parametrize("text", ["0^(-1)", "-abs(1/0)", "1/(s-s)"])

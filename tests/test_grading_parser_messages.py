@@ -9,8 +9,10 @@ from exercises import ParseError, SymbolSpec, parse, variable
 
 SYMS = [SymbolSpec("mu_1"), SymbolSpec("omega_n"), SymbolSpec("k"), variable("s"),
         variable("t")]
-FUNCS = ("abs, acos, arccos, arcsin, arctan, asin, atan, cos, cosh, exp, ln, log, sin, sinh, "
-         "sqrt, tan, tanh")
+FUNCS = ("abs, acos, acosh, acoth, acsch, arccos, arccosh, arcosh, arcsin, arcsinh, arctan, "
+         "arctan2, arctanh, arsinh, artanh, asech, asin, asinh, atan, atan2, atanh, binomial, cos, "
+         "cosec, cosech, cosh, cot, coth, csc, csch, exp, factorial, lg, ln, log, log10, max, min, "
+         "root, sec, sech, sgn, sign, signum, sin, sinh, sqrt, tan, tanh")
 
 
 def _error(text: str, syms: list[SymbolSpec] = SYMS) -> ParseError:
@@ -54,10 +56,11 @@ def test_wrong_closing_bracket_is_quoted() -> None:
 @pytest.mark.parametrize("text", ["sinn(t)", "1 + sinn(t)"])
 def test_unknown_function_with_suggestions(text: str) -> None:
     err = _error(text)
+    # "sign" (issue 18) is as close to "sinn" as "asin" and sorts after it
     assert err.message == (f"unknown function 'sinn'; functions: {FUNCS} — did you mean sin or "
-                           "sinh or asin?")
+                           "sinh or sign?")
     assert err.message_ja == (f"不明な関数 'sinn' です。使える関数: {FUNCS}（sin または sinh "
-                              "または asin のことですか？）")
+                              "または sign のことですか？）")
     assert err.position == text.index("sinn")
 
 

@@ -22,7 +22,11 @@ def test_time_is_nonnegative_and_sampled_from_0_1_to_5() -> None:
 
 def test_other_variables_are_positive_with_the_default_range() -> None:
     assert variable("omega") == SymbolSpec("omega", domain="positive")
-    assert variable("s") == SymbolSpec("s", domain="complex")
+    # s is sampled in the right half-plane (where the transform converges); a symbol
+    # declared without a domain assumes nothing (issue 18, item 6)
+    assert variable("s") == SymbolSpec("s", domain="complex", sample=(0.3, 1.2))
+    assert SymbolSpec("x").domain == "complex" and parse("x", [SymbolSpec("x")]).value.is_real \
+        is None
 
 
 def test_integer_domain_lets_sympy_use_integrality() -> None:

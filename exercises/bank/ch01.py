@@ -142,11 +142,11 @@ EX1_1 = Exercise(
     parts=(
         Part("a", Text("$\\frac{E_o(s)}{E_i(s)}$ を $R, C, s$ で答えよ.",
                        "Give $\\frac{E_o(s)}{E_i(s)}$ in $R, C, s$."),
-             RationalFunctionAnswer(symbols=specs("R", "C", "s")),
+             RationalFunctionAnswer(symbols=specs("R", "C", "s", domain="positive")),
              key=lambda v: rc1_transfer_function(),
              appendix="「システムと制御」講義ノート第8章参照 — text (1.1): 1/(Ts+1), T=RC"),
         Part("b", Text("時定数 $T$ を $R, C$ で答えよ.", "Give the time constant $T$ in $R, C$."),
-             ExpressionAnswer(symbols=specs("R", "C")),
+             ExpressionAnswer(symbols=specs("R", "C", domain="positive")),
              key=lambda v: rc1_time_constant(),
              appendix="text (1.1): T = RC"),
     ),
@@ -165,7 +165,8 @@ EX1_2 = Exercise(
     parts=(
         Part("1", Text("$\\frac{E_o(s)}{E_i(s)}$ を $R_1, R_2, C_1, C_2, s$ で答えよ.",
                        "Give $\\frac{E_o(s)}{E_i(s)}$ in $R_1, R_2, C_1, C_2, s$."),
-             RationalFunctionAnswer(symbols=specs("R_1", "R_2", "C_1", "C_2", "s")),
+             RationalFunctionAnswer(symbols=specs("R_1", "R_2", "C_1", "C_2", "s",
+                                                  domain="positive")),
              key=lambda v: rc2_transfer_function(),
              appendix="同上 — text (1.3): 1/(T11 T22 s^2 + (T11+T22+T12) s + 1)"),
     ),
@@ -187,7 +188,7 @@ EX1_3 = Exercise(
                        "（等式 $\\cdots = 0$ の形で）答えよ.",
                        "Give the equation for $\\alpha$ in $T_{11}, T_{22}, T_{12}, \\alpha$ "
                        "(as an equation, e.g. $\\cdots = 0$)."),
-             EquationAnswer(symbols=specs("T_11", "T_22", "T_12", "alpha")),
+             EquationAnswer(symbols=specs("T_11", "T_22", "T_12", "alpha", domain="positive")),
              key=lambda v: sp.Eq(alpha_equation(), 0),
              appendix="省略 — text (1.6): T11 α² − (T11+T22+T12) α + T22 = 0"),
     ),

@@ -129,7 +129,7 @@ def design() -> ModalDesign:
 
 
 def _mat(symbols: tuple[str, ...] = ("T", "L", "k"), oriented: bool = False) -> MatrixAnswer:
-    return MatrixAnswer(symbols=specs(*symbols), orientation_matters=oriented)
+    return MatrixAnswer(symbols=specs(*symbols, domain="positive"), orientation_matters=oriented)
 
 
 EX2_1 = Exercise(
@@ -193,7 +193,7 @@ EX2_3 = Exercise(
         "at the specified pole $p_1$ is (2.10)."),
     parts=(
         Part("1", Text("$F_1$ を $T, L, p_1$ で答えよ.", "Give $F_1$ in $T, L, p_1$."),
-             ExpressionAnswer(symbols=specs("T", "L", P1_SPEC)),
+             ExpressionAnswer(symbols=specs("T", "L", P1_SPEC, domain="positive")),
              key=lambda v: design().F1, appendix="F1 = (2T-L)/(2T+L) (p1 + 1/T)"),
     ),
     source="ch. 2.4, exercise 3; A.2",

@@ -164,13 +164,13 @@ EX4_1 = Exercise(
     parts=(
         Part("a", Text("$\\frac{y(s)}{v_1(s)}$ を $F_v, G, s$ で答えよ（$G(s)$ は $G$ と書く）.",
                        "Give $\\frac{y(s)}{v_1(s)}$ in $F_v, G, s$ (write $G$ for $G(s)$)."),
-             RationalFunctionAnswer(symbols=specs("F_v", "G", "s", G="complex")),
+             RationalFunctionAnswer(symbols=specs("F_v", "G", "s", F_v="real", G="complex")),
              key=lambda v: velocity_loop(),
              appendix="省略 — text (4.11): F_v G/(1 + s F_v G)"),
         Part("b", Text("$G(s) = \\frac{k}{s}$ (4.4) のときの $\\frac{y(s)}{v_1(s)}$ (4.13) を"
                        "答えよ.",
                        "Give $\\frac{y(s)}{v_1(s)}$ (4.13) for $G(s) = \\frac{k}{s}$ (4.4)."),
-             RationalFunctionAnswer(symbols=specs("F_v", "k", "s")),
+             RationalFunctionAnswer(symbols=specs("F_v", "k", "s", domain="positive", F_v="real")),
              key=lambda v: velocity_loop(k / s),
              appendix="text (4.13), (4.15): F_v k/((1 + F_v k) s)",
              known_slips=(PRINTED_4_13,)),
@@ -188,7 +188,8 @@ EX4_2 = Exercise(
     parts=(
         Part("a", Text("$\\frac{y(s)}{v_1(s)} = \\frac{K_a}{s}$ の $K_a$ を $F_v, k$ で答えよ.",
                        "Give $K_a$ of $\\frac{y(s)}{v_1(s)} = \\frac{K_a}{s}$ in $F_v, k$."),
-             ExpressionAnswer(symbols=specs("F_v", "k")), key=lambda v: gain_Ka(),
+             ExpressionAnswer(symbols=specs("F_v", "k", domain="positive", F_v="real")),
+             key=lambda v: gain_Ka(),
              appendix="省略 — text (4.15): F_v k/(1 + F_v k)"),
         Part("b", Text("$K_a$ の値を答えよ.", "Give the value of $K_a$."),
              NumberAnswer(rel_tol=2e-3),
@@ -256,7 +257,7 @@ EX4_4 = Exercise(
             "With $P(s) = \\frac{k}{s}$ (no model error) and the low-pass filter "
             "$Q(s) = \\frac{1}{Ts+1}$, give the transfer function $\\frac{r(s)}{d(s)}$ from "
             "$d$ to $r$."),
-             RationalFunctionAnswer(symbols=specs("k", "T", "s")),
+             RationalFunctionAnswer(symbols=specs("k", "T", "s", domain="positive")),
              key=lambda v: disturbance_observer()["r_d"],
              appendix="(not in A.4; P(1-Q) = kT/(Ts+1))"),
     ),

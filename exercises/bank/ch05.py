@@ -59,7 +59,8 @@ def _p_with_T() -> sp.Expr:
 
 
 def _rf(*names: str) -> RationalFunctionAnswer:
-    return RationalFunctionAnswer(symbols=specs(*names, "s"))
+    return RationalFunctionAnswer(symbols=specs(*names, "s",
+                                                domain="positive", F_0="real", F_1="real"))
 
 
 EX5_1 = Exercise(

@@ -28,7 +28,7 @@ def design() -> ModalDesign:
 
 
 def _mat(oriented: bool = False) -> MatrixAnswer:
-    return MatrixAnswer(symbols=specs("L", "k"), orientation_matters=oriented)
+    return MatrixAnswer(symbols=specs("L", "k", domain="positive"), orientation_matters=oriented)
 
 
 EX6_1 = Exercise(
@@ -90,7 +90,7 @@ EX6_3 = Exercise(
         "at the specified pole $p_1$ is (6.12)."),
     parts=(
         Part("1", Text("$F_1$ を答えよ.", "Give $F_1$."),
-             ExpressionAnswer(symbols=specs("L", "k", P1_SPEC)),
+             ExpressionAnswer(symbols=specs("L", "k", P1_SPEC, domain="positive")),
              key=lambda v: sp.simplify(design().F1), appendix="F1 = p1"),
     ),
     source="ch. 6.4, exercise 3; A.6",

@@ -123,7 +123,7 @@ def observer_gain() -> sp.Matrix:
 
 
 def _mat(*names: str, oriented: bool = False) -> MatrixAnswer:
-    return MatrixAnswer(symbols=specs(*names), orientation_matters=oriented)
+    return MatrixAnswer(symbols=specs(*names, domain="positive"), orientation_matters=oriented)
 
 
 EX7_1 = Exercise(
@@ -136,7 +136,8 @@ EX7_1 = Exercise(
         "$G_2(s) = \\frac{r(s)}{v(s)}$ from $v$ to $r$."),
     parts=(
         Part("1", Text("$G_2(s)$ を $T, s$ で答えよ.", "Give $G_2(s)$ in $T, s$."),
-             RationalFunctionAnswer(symbols=specs("T", "s")), key=lambda v: compensated_cart(),
+             RationalFunctionAnswer(symbols=specs("T", "s", domain="positive")),
+             key=lambda v: compensated_cart(),
              appendix="省略 — text (7.8): 1/(Ts + 1)^2"),
     ),
     source="ch. 7.4, exercise 1; A.7",
@@ -220,7 +221,8 @@ EX7_5 = Exercise(
         "$G_2(s) = \\frac{r(s)}{v(s)}$ from $v$ to $r$."),
     parts=(
         Part("1", Text("$G_2(s)$ を $T, s$ で答えよ.", "Give $G_2(s)$ in $T, s$."),
-             RationalFunctionAnswer(symbols=specs("T", "s")), key=lambda v: compensated_cart(),
+             RationalFunctionAnswer(symbols=specs("T", "s", domain="positive")),
+             key=lambda v: compensated_cart(),
              appendix="省略 (fig. 7.10 compensates the cart to the second-order lag (7.8))"),
     ),
     source="ch. 7.4, exercise 5; A.7",

@@ -105,7 +105,8 @@ EX8_1 = Exercise(
     parts=(
         Part("1", Text("行列式の値を $\\omega_n, T$ で答えよ.",
                        "Give the value of the determinant in $\\omega_n, T$."),
-             ExpressionAnswer(symbols=specs("omega_n", "T")), key=lambda v: servo_determinant(),
+             ExpressionAnswer(symbols=specs("omega_n", "T", domain="positive")),
+             key=lambda v: servo_determinant(),
              appendix="omega_n^2/T^2"),
     ),
     source="ch. 8.4, exercise 1; A.8",

@@ -141,7 +141,7 @@ def observer_gain() -> sp.Matrix:
 # exercises
 # ------------------------------------------------------------------------------------------
 
-_BALL = specs("M_0", "g", "T")
+_BALL = specs("M_0", "g", "T", domain="positive")
 
 
 def abc_parts(ss: Callable[[], tuple[sp.Matrix, sp.Matrix, sp.Matrix]], symbols: Any,
@@ -187,7 +187,7 @@ EX9_3 = Exercise(
       "For the observer (9.23) of the system (9.22), find the observer gain $K$ that places "
       "the eigenvalues of $A_b - KC_b$ at $\\{-\\mu_1, -\\mu_1\\}$, $\\mu_1 > 0$."),
     (Part("K", t("$K$ ($2\\times 1$)", "$K$ ($2\\times 1$)"),
-          MatrixAnswer(symbols=specs("mu_1")), cached_key(observer_gain),
+          MatrixAnswer(symbols=specs("mu_1", domain="positive")), cached_key(observer_gain),
           appendix="k_1 = 2μ_1, k_2 = μ_1²"),),
     "ch. 9.4, exercise 3; A.9",
     equations=cite("9.22", "9.23"), scenarios=("fig9.11", "fig9.13", "fig9.15", "fig9.17"))

@@ -56,8 +56,8 @@ def g_bar() -> tuple[sp.Expr, sp.Expr]:
     return out[0], out[1]
 
 
-_MAT = specs("M_0", "g", "T")
-_TF = RationalFunctionAnswer(symbols=specs("M_0", "g", "T", "s"))
+_MAT = specs("M_0", "g", "T", domain="positive")
+_TF = RationalFunctionAnswer(symbols=specs("M_0", "g", "T", "s", domain="positive"))
 
 EX10_1 = Exercise(
     10, 1, t("$S$ の逆行列", "Inverse of $S$"),

@@ -89,7 +89,8 @@ EX11_2 = Exercise(
       "$r(t)$ of the system $\\frac{r(s)}{\\theta(s)} = \\frac{M_0 g}{s^2}$ for "
       "$\\theta(t) = e^{-\\frac{1}{T}t}$, $t \\geq 0$, $T$ a positive constant."),
     (Part("r", t("$r(t)$, $t \\geq 0$", "$r(t)$, $t \\geq 0$"),
-          FunctionOfTAnswer(symbols=specs("M_0", "g", "T", "t")), cached_key(ex11_2),
+          FunctionOfTAnswer(symbols=specs("M_0", "g", "T", "t", domain="positive")),
+          cached_key(ex11_2),
           appendix="M0gT(-T + t + T e^{-t/T})"),),
     "ch. 11.4, exercise 2; A.11")
 
@@ -101,7 +102,7 @@ EX11_3 = Exercise(
       "Find the step response (forced response to $v(t) = 1$, $t \\geq 0$) $\\theta(t)$ of "
       "$\\frac{\\theta(s)}{v(s)} = \\frac{1}{(Ts + 1)^2}$, $T$ a positive constant."),
     (Part("theta", t("$\\theta(t)$, $t \\geq 0$", "$\\theta(t)$, $t \\geq 0$"),
-          FunctionOfTAnswer(symbols=specs("T", "t")), cached_key(ex11_3),
+          FunctionOfTAnswer(symbols=specs("T", "t", domain="positive")), cached_key(ex11_3),
           appendix="1 - e^{-t/T} - (t/T) e^{-t/T}"),),
     "ch. 11.4, exercise 3; A.11")
 

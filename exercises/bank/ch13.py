@@ -99,7 +99,7 @@ def ss13_tilde() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     return decoupled(*ss13())
 
 
-_SYM = specs("L", "k")
+_SYM = specs("L", "k", domain="positive")
 
 EX13_1 = Exercise(
     13, 1, t("状態方程式 (13.9), (13.10)", "State equations (13.9), (13.10)"),
@@ -145,7 +145,8 @@ EX13_3 = Exercise(
       "the Sylvester equation $-A_{11}X + XA_{22} + A_{12} = 0$ (13.33). Find $X$ of (13.11) "
       "by solving (13.33)."),
     (Part("X", t("$X$ ($1\\times 2$)", "$X$ ($1\\times 2$)"),
-          MatrixAnswer(symbols=specs("L")), cached_key(lambda: sylvester_X(ss13()[0])),
+          MatrixAnswer(symbols=specs("L", domain="positive")),
+          cached_key(lambda: sylvester_X(ss13()[0])),
           appendix="[12/L, 0]"),),
     "ch. 13.4, exercise 3; A.13",
     equations=cite("13.9"))

@@ -32,7 +32,7 @@ def ss14_tilde() -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     return decoupled(*ss14())
 
 
-_SYM = specs("T", "L", "k")
+_SYM = specs("T", "L", "k", domain="positive")
 _X_TEX = ("$X = [X_1\\ X_2]$, $X_1 = \\frac{12T}{L^2}X_2$, "
           "$X_2 = \\frac{12L}{12T^2 - 6TL + L^2}$")
 
@@ -73,7 +73,8 @@ EX14_3 = Exercise(
       "Find $X$ of (14.11) in terms of $T, L$ by solving the Sylvester equation "
       "$-A_{11}X + XA_{22} + A_{12} = 0$ (14.33)."),
     (Part("X", t("$X$ ($1\\times 2$)", "$X$ ($1\\times 2$)"),
-          MatrixAnswer(symbols=specs("T", "L")), cached_key(lambda: sylvester_X(ss14()[0])),
+          MatrixAnswer(symbols=specs("T", "L", domain="positive")),
+          cached_key(lambda: sylvester_X(ss14()[0])),
           appendix="[144T/(L(12T^2-6TL+L^2)), 12L/(12T^2-6TL+L^2)]"),),
     "ch. 14.4, exercise 3; A.14",
     equations=cite("14.9"))

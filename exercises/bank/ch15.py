@@ -107,7 +107,7 @@ def crane_eom() -> tuple[sp.Eq, sp.Eq, sp.Eq]:
 
 
 _EOM_SYMS = (
-    *specs("m", "M", "g", "L"),
+    *specs("m", "M", "g", "L", domain="positive"),
     SymbolSpec("theta", domain="real", sample=(-1.2, 1.2)),
     SymbolSpec("theta_d", aliases=("dtheta", "thetadot"), domain="real"),
     SymbolSpec("theta_dd", aliases=("ddtheta", "thetaddot"), domain="real"),
@@ -161,7 +161,7 @@ def lyapunov_derivative() -> tuple[sp.Expr, sp.Expr]:
 
 
 _LYAP = ExpressionAnswer(symbols=(
-    *specs("alpha", "zeta", "L_m", "g"),
+    *specs("alpha", "zeta", "L_m", "g", domain="positive"),
     SymbolSpec("alpha_d", aliases=("dalpha", "alphadot"), domain="real"),
     SymbolSpec("dq", aliases=("δq",), domain="real"),
     SymbolSpec("dq_d", aliases=("δq_d", "dqdot"), domain="real")))
@@ -208,8 +208,8 @@ def differentiator() -> dict[str, sp.Expr]:
             "C": sp.diff(yout, xr), "D": sp.diff(yout, ur)}
 
 
-_TD_TF = RationalFunctionAnswer(symbols=specs("T_d", "s"))
-_TD = ExpressionAnswer(symbols=specs("T_d"))
+_TD_TF = RationalFunctionAnswer(symbols=specs("T_d", "s", domain="positive"))
+_TD = ExpressionAnswer(symbols=specs("T_d", domain="positive"))
 
 EX15_3 = Exercise(
     15, 3, t("近似微分のブロック線図", "Block diagram of the approximate differentiator"),
@@ -283,7 +283,7 @@ EX15_5 = Exercise(
       "2\\zeta\\omega_m \\end{bmatrix} x + \\begin{bmatrix} 0 \\\\ 0 \\\\ \\frac{1}{T_r} "
       "\\end{bmatrix} v_r$."),
     (Part("char", t("特性方程式（$\\ldots = 0$）", "characteristic equation ($\\ldots = 0$)"),
-          EquationAnswer(symbols=specs("omega_m", "zeta", "T_r", "s"),
+          EquationAnswer(symbols=specs("omega_m", "zeta", "T_r", "s", domain="positive"),
                          allow_bare_expression=True),
           cached_key(lambda: sp.Eq(char_poly_1524(), 0)), appendix="省略 (text: (15.25))"),),
     "ch. 15.4, exercise 5; A.15 (省略)", scenarios=METHOD1_SCENARIOS)
@@ -349,7 +349,7 @@ EX15_6 = Exercise(
       "Derive the stability conditions (15.26): apply the Routh–Hurwitz test to (15.25) "
       "$s^3 + a_2 s^2 + a_1 s + a_0 = 0$ ($\\omega_m > 0$)."),
     (Part("H2", t("$a_2 a_1 - a_0$ を簡単にした式", "$a_2 a_1 - a_0$, simplified"),
-          ExpressionAnswer(symbols=(*specs("omega_m"),
+          ExpressionAnswer(symbols=(*specs("omega_m", domain="positive"),
                                     SymbolSpec("zeta", domain="real"),
                                     SymbolSpec("T_r", domain="real"))),
           cached_key(hurwitz_h2), appendix="省略 (text: ζω_m > 0)"),

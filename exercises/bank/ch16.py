@@ -148,7 +148,7 @@ def _full_rank(Mx: sp.Matrix) -> bool:
 
 _RS = {"domain": "real"}
 _EOM = EquationAnswer(symbols=(
-    *specs("m", "M", "L", "R", "I", "J", "g"),
+    *specs("m", "M", "L", "R", "I", "J", "g", domain="positive"),
     SymbolSpec("tau", **_RS),  # type: ignore[arg-type]
     SymbolSpec("theta", domain="real", sample=(-1.2, 1.2)),
     SymbolSpec("theta_d", aliases=("dtheta", "thetadot"), **_RS),  # type: ignore[arg-type]
@@ -182,21 +182,22 @@ EX16_2 = Exercise(
       "\\frac{g}{L_0}(q - r)$: eliminate $\\tau$ from (16.9), (16.10) and choose $L_1$ so that "
       "$\\ddot r$ drops out of $\\ddot q$ for $q = r + L_1\\theta$ (16.14)."),
     (Part("L1", t("$L_1$（$m, M, L, R, I, J$ で）", "$L_1$ (in $m, M, L, R, I, J$)"),
-          ExpressionAnswer(symbols=specs("m", "M", "L", "R", "I", "J")),
+          ExpressionAnswer(symbols=specs("m", "M", "L", "R", "I", "J", domain="positive")),
           cached_key(lambda: q_relation()["L1"]), appendix="省略 (text: (16.13))"),
      Part("qdd_theta", t("$\\ddot q$ を $\\theta$ で（$g, L_0, L_1$ を使ってよい）",
                          "$\\ddot q$ in terms of $\\theta$ ($g, L_0, L_1$ allowed)"),
-          ExpressionAnswer(symbols=(*specs("g", "L_0", "L_1"),
+          ExpressionAnswer(symbols=(*specs("g", "L_0", "L_1", domain="positive"),
                                     SymbolSpec("theta", domain="real"))),
           cached_key(lambda: q_relation()["qdd_theta"]), appendix="省略 (text: L_1 g θ/L_0)"),
      Part("qdd_qr", t("$\\ddot q$ を $q, r$ で", "$\\ddot q$ in terms of $q, r$"),
-          ExpressionAnswer(symbols=(*specs("g", "L_0"), SymbolSpec("q", domain="real"),
+          ExpressionAnswer(symbols=(*specs("g", "L_0", domain="positive"),
+                                    SymbolSpec("q", domain="real"),
                                     SymbolSpec("r", domain="real"))),
           cached_key(lambda: q_relation()["qdd_qr"]), appendix="省略 (text: g(q - r)/L_0)")),
     "ch. 16.5, exercise 2; A.16 (省略)",
     equations=cite("16.9", "16.10"))
 
-_K0 = ExpressionAnswer(symbols=(*specs("omega_n", "T", "epsilon"),
+_K0 = ExpressionAnswer(symbols=(*specs("omega_n", "T", "epsilon", domain="positive"),
                                 *(SymbolSpec(n, domain="real") for n in ("f_1", "f_2", "f_3"))))
 
 EX16_3 = Exercise(
@@ -226,12 +227,13 @@ EX16_4 = Exercise(
       "Compute the determinant of (16.46), $\\begin{vmatrix} C \\\\ CA \\end{vmatrix}$ "
       "($C$, $A$ of (16.44), (16.45))."),
     (Part("det", t("行列式", "the determinant"),
-          ExpressionAnswer(symbols=specs("omega_n", "L_1", "R")), cached_key(obsv_det_1646),
+          ExpressionAnswer(symbols=specs("omega_n", "L_1", "R", domain="positive")),
+          cached_key(obsv_det_1646),
           appendix="ω_n²/(L_1² R²)"),),
     "ch. 16.5, exercise 4; A.16",
     equations=cite("16.44", "16.45"))
 
-_MN = MatrixAnswer(symbols=specs("omega_n", "T"))
+_MN = MatrixAnswer(symbols=specs("omega_n", "T", domain="positive"))
 
 EX16_5 = Exercise(
     16, 5, t("可制御性・可観測性", "Controllability and observability"),
@@ -269,7 +271,8 @@ EX16_6 = Exercise(
       "$\\tilde F = [\\omega_n + \\epsilon\\ 0\\ 0]$, and "
       "$G_F(s) = \\tilde F(sI_3 - \\tilde A)^{-1}\\tilde B$."),
     (Part("GF", t("$G_F(s)$", "$G_F(s)$"),
-          RationalFunctionAnswer(symbols=specs("omega_n", "epsilon", "T", "s")),
+          RationalFunctionAnswer(symbols=specs("omega_n", "epsilon", "T", "s",
+                                               domain="positive")),
           cached_key(G_F), appendix="(ω_n + ε)/(s − ω) [sic: ω = ω_n]"),),
     "ch. 16.5, exercise 6; A.16",
     equations=cite("16.20", "16.21"))
