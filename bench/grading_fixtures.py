@@ -45,24 +45,16 @@ import sympy as sp
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
+sys.path.insert(0, str(ROOT / "bench"))
 
 import grader_fixtures as gf  # noqa: E402
+from bench_grading import _cpu_model  # noqa: E402  (one description of the machine)
 
 from exercises import grade  # noqa: E402
 from exercises.parser import ParseError, parse  # noqa: E402
 
 RESULTS = ROOT / "bench" / "results"
 REF_TIMEOUT_S = 10
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _stats(samples: list[float]) -> dict[str, float]:

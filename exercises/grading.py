@@ -310,6 +310,7 @@ class _Cmp:
     status: str  # "equal" | "different" | "inconclusive"
     ratio_const: complex | None = None  # answer/key constant across points
     product_one: bool = False  # answer * key == 1
+    mostly_equal: bool = False  # "different" at a minority of the points only
 
 
 def _close(a: np.ndarray, b: np.ndarray, rel: float, abs_: float) -> np.ndarray:
@@ -328,7 +329,7 @@ def _compare_values(a: np.ndarray, k: np.ndarray, rel: float, abs_: float) -> _C
     clear = max(1e-5, min(100.0 * rel, 0.1))  # a factor 2 is clear at any tolerance
     if float(np.max(reldiff)) <= clear and float(np.max(np.abs(a - k))) > abs_:
         return _Cmp("inconclusive")
-    out = _Cmp("different")
+    out = _Cmp("different", mostly_equal=bool(np.mean(_close(a, k, rel, abs_)) >= 0.5))
     nz = np.abs(k) > 1e-12
     if nz.sum() >= 3:
         r = a[nz] / k[nz]
@@ -503,8 +504,8 @@ def _compare_exprs(pairs: Sequence[tuple[sympy.Expr, sympy.Expr]],
     # away); an inconclusive comparison of two rational functions is decided the same way
     exact = compares_exactly(kind)
     for i, r in enumerate(results):
-        if r is None:
-            continue
+        if r is None or (r.status == "different" and not r.mostly_equal):
+            continue  # different at most points: no rounding explains that
         verdict = _exact_verdict(*pairs[i], specs, kind.seed)
         if verdict == "equal" and r.status != "equal":
             results[i] = _Cmp("equal")
