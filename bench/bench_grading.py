@@ -92,22 +92,24 @@ def _cases() -> list[tuple[str, str, Any, Any, str]]:
     """(label, answer, kind, key, expected verdict)."""
     wn, z, s, t, T, k = sp.symbols("omega_n zeta s t T k")
     g2 = wn**2 / (s**2 + 2 * z * wn * s + wn**2)
-    rf = RationalFunctionAnswer(symbols=specs("omega_n", "zeta", "s"))
+    rf = RationalFunctionAnswer(symbols=specs("omega_n", "zeta", "s", domain="positive"))
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
     B = np.array([[0.0], [1.0]])
     prop = MatrixPropertyAnswer(check=pole_placement(A, B, [-2, -3]), shape=(1, 2))
-    mat = MatrixAnswer(symbols=specs("omega_n"))
-    eq = EquationAnswer(symbols=specs("omega_n", "zeta", "s"))
+    mat = MatrixAnswer(symbols=specs("omega_n", domain="positive"))
+    eq = EquationAnswer(symbols=specs("omega_n", "zeta", "s", domain="positive"))
     return [
         ("number", "1/sqrt(2)", NumberAnswer(), 1 / np.sqrt(2), "correct"),
         ("number (wrong, slip)", "-0.7071", NumberAnswer(), 1 / np.sqrt(2), "incorrect"),
-        ("expression", "sqrt(k)/sqrt(T)", ExpressionAnswer(symbols=specs("k", "T")),
+        ("expression", "sqrt(k)/sqrt(T)",
+         ExpressionAnswer(symbols=specs("k", "T", domain="positive")),
          sp.sqrt(k / T), "correct"),
         ("rational function", "1/((s/wn)^2 + 2 zeta s/wn + 1)", rf, g2, "correct"),
         ("rational function (wrong)", "-ω_n²/(s²+2ζω_n s+ω_n²)", rf, g2, "incorrect"),
         ("polynomial", "(s+1)(s+2)(s+3)", PolynomialAnswer(symbols=specs("s")),
          s**3 + 6 * s**2 + 11 * s + 6, "correct"),
-        ("function of t", "1-e^(-t/T)", FunctionOfTAnswer(symbols=specs("T", "t")),
+        ("function of t", "1-e^(-t/T)",
+         FunctionOfTAnswer(symbols=specs("T", "t", domain="positive")),
          1 - sp.exp(-t / T), "correct"),
         ("number set (poles)", "-3, -1±2j", NumberSetAnswer(), [-1 + 2j, -1 - 2j, -3],
          "correct"),
@@ -165,7 +167,7 @@ def main() -> None:
         rows.append({"kind": label, "answer": ans, "verdict": r.verdict, **st})
 
     # symbolic fallback: numeric check overflows at every point, simplify settles it
-    x = SymbolSpec("x")
+    x = SymbolSpec("x", domain="positive")  # overflows at every positive point
     xs = sp.Symbol("x")
     tower = sp.exp(sp.exp(sp.exp(sp.exp(sp.exp(xs + 1)))))
     fb_kind = ExpressionAnswer(symbols=(x,), symbolic_timeout=10.0)
@@ -176,7 +178,7 @@ def main() -> None:
                  "verdict": r.verdict, **st})
 
     hostile: list[dict[str, Any]] = []
-    sp_specs = specs("omega_n", "zeta", "s", "x")
+    sp_specs = specs("omega_n", "zeta", "s", "x", domain="positive")
     for label, text in HOSTILE.items():
         def rej(text: str = text) -> str:
             try:
