@@ -6,7 +6,8 @@ Typical use::
     import sympy as sp
 
     wn, z, s = sp.symbols("omega_n zeta s")
-    kind = RationalFunctionAnswer(symbols=specs("omega_n", "zeta", "s"))
+    # declare what the symbols are: the default (complex) assumes nothing
+    kind = RationalFunctionAnswer(symbols=specs("omega_n", "zeta", "s", domain="positive"))
     r = grade("wn^2/(s^2+2 zeta wn s+wn^2)", kind, wn**2 / (s**2 + 2*z*wn*s + wn**2))
     r.verdict  # "correct"
 
