@@ -70,6 +70,13 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
+def machine_info() -> dict[str, Any]:
+    """Date and machine of a grading benchmark run (this one's and grading_fixtures')."""
+    return {"date": dt.date.today().isoformat(), "cpu": _cpu_model(), "cores": os.cpu_count(),
+            "python": platform.python_version(), "sympy": sp.__version__,
+            "numpy": np.__version__, "platform": platform.platform()}
+
+
 def _stats(samples: list[float]) -> dict[str, float]:
     a = np.asarray(samples)
     return {"p50_ms": float(np.percentile(a, 50) * 1e3),
@@ -192,17 +199,7 @@ def main() -> None:
                         "message": msg, **st})
     worker.shutdown()
 
-    info = {
-        "date": dt.date.today().isoformat(),
-        "cpu": _cpu_model(),
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "sympy": sp.__version__,
-        "numpy": np.__version__,
-        "platform": platform.platform(),
-        "reps": args.reps,
-        "symbolic_worker_start_s": worker_start_s,
-    }
+    info = {**machine_info(), "reps": args.reps, "symbolic_worker_start_s": worker_start_s}
     out = args.out or RESULTS / f"grading-{info['date']}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps({"machine": info, "grading": rows, "hostile": hostile},

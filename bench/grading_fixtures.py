@@ -27,10 +27,8 @@ Benchmarks are never timed assertions in the test suite; this script only report
 from __future__ import annotations
 
 import argparse
-import datetime as dt
 import json
 import os
-import platform
 import signal
 import subprocess
 import sys
@@ -48,7 +46,7 @@ sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT / "bench"))
 
 import grader_fixtures as gf  # noqa: E402
-from bench_grading import _cpu_model  # noqa: E402  (one description of the machine)
+from bench_grading import machine_info  # noqa: E402  (one description of the machine)
 
 from exercises import grade  # noqa: E402
 from exercises.parser import ParseError, parse  # noqa: E402
@@ -223,14 +221,8 @@ def main() -> None:
     }
     sources = {n: d["source"] for n, d in gf.load_sources().items()}
     info = {
-        "date": dt.date.today().isoformat(),
+        **machine_info(),
         "commit": _git_head(),
-        "cpu": _cpu_model(),
-        "cores": os.cpu_count(),
-        "python": platform.python_version(),
-        "sympy": sp.__version__,
-        "numpy": np.__version__,
-        "platform": platform.platform(),
         "reps": args.reps,
         "symbolic_runner": "in-process (exercises.symbolic default)",
         "load_avg": os.getloadavg(),
