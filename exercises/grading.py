@@ -608,8 +608,8 @@ LOG_BASE_JA = "ln 10 倍ずれています。log は自然対数 (ln) です。�
 def _log_base_slip(ratio: complex | None, answer: sympy.Expr) -> bool:
     """The answer uses ``log`` and is the key times ln 10 or 1/ln 10 (powers included:
     ``20 log|G|`` for decibels is ``ln 10`` times ``20 log10|G|``)."""
-    if ratio is None or not answer.has(sympy.log):
-        return False
+    if ratio is None or not answer.has(sympy.log) or ratio.real <= 0:
+        return False  # a negative ratio is (also) a sign error: said as such
     n = math.log(abs(ratio)) / math.log(math.log(10.0))
     return abs(ratio.imag) <= 1e-9 * abs(ratio) and abs(n - round(n)) < 1e-6 and round(n) != 0
 
@@ -698,22 +698,22 @@ def _root_mismatch(ar: sympy.Expr, krs: sympy.Expr, specs: Sequence[SymbolSpec],
                 typical_g = float(np.median(scale_g))
                 flips = np.nonzero(real[:-1] & real[1:]
                                    & (np.sign(vf.real[:-1]) * np.sign(vf.real[1:]) < 0))[0]
-                for i in flips[:8]:
-                    a, b, fa = grid[i], grid[i + 1], vf.real[i]
-                    for _step in range(60):
-                        m = 0.5 * (a + b)
-                        fm = at(f, np.array([m]))[0].real
-                        if np.sign(fm) == np.sign(fa):
-                            a, fa = m, fm
-                        else:
-                            b = m
-                    root = np.array([0.5 * (a + b)])
-                    f_root = abs(at(f, root)[0])
-                    if not f_root <= 1e-6 * (abs(vf[i]) + abs(vf[i + 1])):
-                        continue  # a pole, not a root
-                    g_root = at(g, root)[0]
-                    if np.isfinite(g_root) and abs(g_root) > 1e-4 * max(typical_g, 1e-300):
-                        return True
+                if flips.size == 0:
+                    continue
+                # every sign change bisected at once: 50 evaluations of f, however many
+                a, b, fa = grid[flips], grid[flips + 1], vf.real[flips]
+                for _step in range(50):
+                    m = 0.5 * (a + b)
+                    fm = at(f, m).real
+                    same = np.sign(fm) == np.sign(fa)
+                    a, fa, b = np.where(same, m, a), np.where(same, fm, fa), np.where(same, b, m)
+                roots = 0.5 * (a + b)
+                f_roots, g_roots = np.abs(at(f, roots)), at(g, roots)
+                true_root = f_roots <= 1e-6 * (np.abs(vf[flips]) + np.abs(vf[flips + 1]))
+                misses = true_root & np.isfinite(g_roots) & (
+                    np.abs(g_roots) > 1e-4 * max(typical_g, 1e-300))  # not a pole of f
+                if bool(misses.any()):
+                    return True
     return False
 
 

@@ -79,6 +79,17 @@ def test_item4_a_wrong_high_degree_polynomial_is_incorrect_not_unverified() -> N
     assert grade(_poly(coeffs), kind, key).verdict == "incorrect"
 
 
+def test_item4_huge_exponents_are_decided_exactly() -> None:
+    # floats overflow or underflow at almost every point; exact arithmetic decides
+    kind = ExpressionAnswer(symbols=specs("x", "a", domain="real"))
+    assert grade("(x-a)^6000", kind, (x - a) ** 5999).verdict == "incorrect"
+    assert grade("(a-x)^6000", kind, (x - a) ** 6000).verdict == "correct"
+    eq = EquationAnswer(symbols=specs("x", "y", "a", domain="real"))
+    assert grade("y=(x-a)^5999", eq, sp.Eq(y, (x - a) ** 6000)).verdict == "incorrect"
+    assert grade("y=(a-x)^6000", eq, sp.Eq(y, (x - a) ** 6000)).verdict == "correct"
+    assert grade("y=(a-x)^5999", eq, sp.Eq(y, (x - a) ** 5999)).verdict == "incorrect"
+
+
 # -- item 5: tolerances ----------------------------------------------------------------------
 
 
@@ -182,3 +193,5 @@ def test_log_for_log10_is_named() -> None:
     assert r.verdict == "incorrect" and r.details == {"slip": "log_base"}
     assert "log10" in r.feedback_en and "log10" in r.feedback_ja
     assert grade("20 log10(x)", kind, 20 * sp.log(x, 10)).verdict == "correct"
+    # a negative ratio is a sign error as well: not called a base slip
+    assert grade("-20 log(x)", kind, 20 * sp.log(x, 10)).details != {"slip": "log_base"}
