@@ -327,6 +327,44 @@ def test_idle_lease_expires(short_leases: None, stu_a: TestClient, stu_b: TestCl
     stu_b.post(f"/api/hardware/{dev2}/disconnect", json={"lease": lease2})
 
 
+def test_a_slow_run_end_keeps_the_lease(short_leases: None, stu_a: TestClient,
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Storing a run's end may take longer than the idle time (a loaded database): the run
+    still counts as activity until its ``run_end`` is sent, so watchers hear the run end
+    before the lease does, and the idle time starts from that end."""
+    s = stu_a
+    store = s.app.state.hardware.store
+    finish = store.finish
+    slow = 1.0  # 2.5 idle times
+
+    def slow_finish(*args: Any, **kwargs: Any) -> Any:
+        time.sleep(slow)
+        return finish(*args, **kwargs)
+
+    monkeypatch.setattr(store, "finish", slow_finish)
+    dev, lease = _connect(s, "virtual:cart", speed=SPEED)
+    # posted at once (the lease is 0.4 s idle); 0.6 s of run and 1 s of storing its end
+    # leave the socket time to open before the run_end
+    r = s.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14", "duration": 6.0,
+                                                 "lease": lease})
+    assert r.status_code == 200, r.text
+    run = r.json()["run"]
+    with s.websocket_connect(f"/ws/hardware/{dev}") as ws:
+        types = [ws.receive_json()["type"]]
+        ended_at = None
+        while "lease_end" not in types:
+            m = ws.receive_json()
+            types.append(m["type"])
+            if m["type"] == "run_end":
+                ended_at = time.monotonic()
+                assert m["run"] == run and m["status"] == "completed"
+        assert m["reason"] == "expired"
+        assert ended_at is not None and types.index("run_end") < types.index("lease_end")
+        # the idle time ran from the run's end, not from the moment it stopped sampling
+        assert time.monotonic() - ended_at >= 0.4 - 0.05
+    assert _run_meta(s, run)["status"] == "completed"
+
+
 def test_instructor_revokes(client: TestClient, prof: TestClient, stu_a: TestClient) -> None:
     s = stu_a
     dev, lease = _connect(s, "virtual:cart", speed=SPEED)

@@ -167,6 +167,7 @@ class ActiveRun:
     finishing: bool = False
     ending: bool = False
     ended: bool = False
+    reported: bool = False  # run_end sent (or the end failed): the lease's idle time starts
     faults: list[dict[str, Any]] = field(default_factory=list)
 
 
@@ -223,10 +224,12 @@ class DeviceSession:
 
     def expired(self, now: float | None = None) -> bool:
         """Whether the lease has been idle for ``lease_idle`` seconds (a run going counts
-        as activity: its end starts the idle time)."""
+        as activity until its ``run_end`` is sent: storing the last chunk may take longer
+        than the idle time on a loaded machine, and the watchers must hear the run end
+        before the lease does)."""
         now = time.monotonic() if now is None else now
         run = self.run
-        if run is not None and not run.ended:
+        if run is not None and not run.reported:
             self.last_active = now
             return False
         return self.lease_idle is not None and now - self.last_active >= self.lease_idle
@@ -766,18 +769,22 @@ class DeviceSession:
             self.beating = False
         await asyncio.sleep(0)  # let frames already queued (the last partial batch) land
         run.ended = True
-        self._send_telemetry()
-        await self._flush(run)
-        extra = {"lost_frames": run.lost_frames, "gap_flags": run.gap_flags,
-                 "clamped": run.clamped, "samples_received": run.n}
         try:
-            await asyncio.to_thread(self.store.finish, run.id, status, reason, message,
-                                    clean(run.faults), extra)
-        except Exception:  # noqa: BLE001
-            log.exception("finishing run %s failed", run.id)
-        self._broadcast({"type": "run_end", "run": run.id, "status": status,
-                         "reason": reason, "message": message, "samples": run.n})
-        self._broadcast_state()
+            self._send_telemetry()
+            await self._flush(run)
+            extra = {"lost_frames": run.lost_frames, "gap_flags": run.gap_flags,
+                     "clamped": run.clamped, "samples_received": run.n}
+            try:
+                await asyncio.to_thread(self.store.finish, run.id, status, reason, message,
+                                        clean(run.faults), extra)
+            except Exception:  # noqa: BLE001
+                log.exception("finishing run %s failed", run.id)
+            self._broadcast({"type": "run_end", "run": run.id, "status": status,
+                             "reason": reason, "message": message, "samples": run.n})
+            self._broadcast_state()
+        finally:
+            run.reported = True
+            self.last_active = time.monotonic()  # the run's end starts the idle time
 
     # ------------------------------------------------------------------ close
 
