@@ -119,3 +119,78 @@ _TOPBAR_JS = """() => {
 def topbar_squashed(page: Any) -> list[str]:
     """Top-bar links and buttons broken over lines or squeezed below two letters."""
     return page.evaluate(_TOPBAR_JS)
+
+
+# ---------------------------------------------------------------- scenario pages
+
+# how much of the first plot is on screen and not covered (at its centre row): the part
+# inside the viewport and inside the plots' own scroll box (on a phone the plot panel
+# scrolls on its own below the top bar)
+PLOT_VISIBLE_JS = """() => {
+  const el = document.querySelector('[data-testid=plots] .plot');
+  const r = el.getBoundingClientRect();
+  const box = el.closest('.plots-scroll')?.getBoundingClientRect();
+  const top = Math.max(r.top, 0, box ? box.top : 0);
+  const bottom = Math.min(r.bottom, innerHeight, box ? box.bottom : innerHeight);
+  const frac = Math.max(0, bottom - top) / r.height;
+  const y = (top + bottom) / 2, x = r.left + r.width / 2;
+  const hit = document.elementFromPoint(x, y);
+  const covered = !(hit && (el.contains(hit) || hit === el));
+  const by = covered && hit ? `${hit.tagName.toLowerCase()}${hit.id ? '#' + hit.id : ''}`
+    + `${typeof hit.className === 'string' && hit.className ? '.' + hit.className : ''}` : '';
+  return { frac, covered, by, plot: el.dataset.testid };
+}"""
+
+TOOLBAR_JS = """() => ({
+  modebar: document.querySelectorAll('.modebar-btn, .modebar').length,
+  share: [...document.querySelectorAll('[data-title], [title]')].filter((e) =>
+    /share|cloud|chart studio/i.test(e.getAttribute('data-title') || e.getAttribute('title') || ''))
+    .length,
+  plotlyLegends: document.querySelectorAll('#plots .legend').length,
+})"""
+
+
+def plot_hidden(page: Any, slider_sel: str) -> str | None:
+    """Why the first plot is not in view (under 60 % shown, or covered) with the slider
+    ``slider_sel`` brought to a finger; None if it is."""
+    vis = page.evaluate(PLOT_VISIBLE_JS)
+    if vis["frac"] < 0.6 or vis["covered"]:
+        return (f"{slider_sel}: {vis['plot']} {round(100 * vis['frac'])} % in view, "
+                f"covered={vis['covered']} {vis['by']}")
+    return None
+
+
+DRAWN_JS = ("() => [...document.querySelectorAll('.js-plotly-plot')]"
+            ".map((d) => (d.data || []).length).reduce((a, b) => a + b, 0)")
+
+
+def scenario_layout_problems(page: Any) -> list[str]:
+    """What is wrong with the scenario page shown (its first run ready), one line each: no
+    trace drawn, wider than the screen, the language button or the first and the last
+    slider not pressable, the top bar squashed, plotly's toolbar or legend shown, the
+    output plot out of view beside a slider. The page is scrolled back to the top."""
+    out: list[str] = []
+    if page.evaluate(DRAWN_JS) == 0:
+        out.append("no traces drawn")
+    over = no_horizontal_overflow(page)
+    if over:
+        out.append(f"overflow {over[:4]}")
+    why = pressable(page, "[data-testid=lang-toggle]")
+    if why:
+        out.append(f"language button {why}")
+    bar = topbar_squashed(page)
+    if bar:
+        out.append(f"top bar {bar}")
+    tb = page.evaluate(TOOLBAR_JS)
+    if tb["modebar"] or tb["share"] or tb["plotlyLegends"]:
+        out.append(f"plotly toolbar/legend {tb}")
+    sliders = page.locator("input[type=range][data-testid^=slider-]")
+    n = sliders.count()
+    for k in sorted({0, n - 1}) if n else []:
+        sel = f"[data-testid='{sliders.nth(k).get_attribute('data-testid')}']"
+        why = pressable(page, sel)  # scrolls it to a finger
+        why = f"{sel}: {why}" if why else plot_hidden(page, sel)
+        if why:
+            out.append(why)
+    page.evaluate("() => window.scrollTo(0, 0)")
+    return out

@@ -8,7 +8,10 @@ Each page is read in the states a student reaches by hand: the first run drawn, 
 slider at its minimum (where designs go unstable and the notes of a run appear) and at
 37 % of its range with that run pinned, and every realism preset (実機条件). A phone
 reads the first run and the slider's minimum (its layout has texts of its own: the
-description's "more" button, the stick button).
+description's "more" button, the stick button). At the first run, before anything is
+pressed, the walk also checks the page's layout on that screen
+(``browser_layout.scenario_layout_problems``: drawn, nothing wider than the screen, the
+plot in view beside a slider…), so each Japanese page is loaded once per screen.
 
 Fails on
 * internal keys: snake_case identifiers (``disturbance_peak``, ``T_I_rule``), the keys of
@@ -29,7 +32,7 @@ import time
 import urllib.request
 
 import pytest
-from browser_layout import open_page
+from browser_layout import open_page, scenario_layout_problems
 from browser_support import BROWSER_MARKS, RESULT_TIMEOUT
 
 pytestmark = BROWSER_MARKS
@@ -212,11 +215,12 @@ def _rerun(page, action) -> bool:
 def _walk(page, base: str, sid: str, full: bool) -> list[str]:
     page.goto(f"{base}/scenario.html?id={sid}")
     page.wait_for_function(READY_JS, timeout=RESULT_TIMEOUT)
+    found = [f"[layout] {p}" for p in scenario_layout_problems(page)]
     more = page.locator("[data-testid=description-more]")
     if more.is_visible():
         more.click()
     keys: set[str] = set()
-    found = _read(page, "first run", keys)
+    found += _read(page, "first run", keys)
     if _rerun(page, lambda: page.evaluate(MOVE_JS, 0)):
         found += _read(page, "slider at min", keys)
     if not full:
@@ -235,7 +239,8 @@ def _walk(page, base: str, sid: str, full: bool) -> list[str]:
 
 @pytest.mark.parametrize(("screen", "full"), [("desktop", True), ("phone", False)])
 def test_every_scenario_page_is_japanese(server, browser, screen: str, full: bool) -> None:
-    """Walk every scenario in Japanese; no key, array, TeX or English sentence shows."""
+    """Walk every scenario in Japanese; no key, array, TeX or English sentence shows, and
+    the layout holds on this screen."""
     ids = _ids(server)
     assert len(ids) >= 25
     page = open_page(browser, server, f"/scenario.html?id={ids[0]}", screen, "ja")

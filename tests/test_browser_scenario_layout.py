@@ -1,11 +1,14 @@
 """Scenario pages on a 390×844 phone and a 1440×900 desktop, in Japanese and English.
 
-Every scenario: nothing wider than the screen, the language button pressable, the top bar's
-links on one line each, no plotly toolbar (so nothing covers a legend), and the output plot
-in view while the first and the last slider are moved. A few scenarios (the ones the issue
-names and the two-controller ones): every control pressable with a finger, the plot in
-view for every slider, table labels and badges not squashed. Screenshots go to
-``tests/artifacts/scenario_<screen>_<lang>_<id>.png``.
+Every scenario (:func:`browser_layout.scenario_layout_problems`): its result drawn, nothing
+wider than the screen, the language button pressable, the top bar's links on one line each,
+no plotly toolbar (so nothing covers a legend), and the output plot in view while the first
+and the last slider are brought to a finger. The English pages are swept here, the Japanese
+ones by the walk of ``test_browser_scenario_ja.py``, which loads every page in Japanese
+anyway: one load of each page per screen and language, as the chapters grow. A few
+scenarios (the ones the issue names and the two-controller ones): every control pressable
+with a finger, the plot in view for every slider, table labels and badges not squashed.
+Screenshots go to ``tests/artifacts/scenario_<screen>_<lang>_<id>.png``.
 """
 
 from __future__ import annotations
@@ -19,8 +22,9 @@ from browser_layout import (
     VIEWPORTS,
     no_horizontal_overflow,
     open_page,
+    plot_hidden,
     pressable,
-    topbar_squashed,
+    scenario_layout_problems,
 )
 from browser_support import ARTIFACTS, BROWSER_MARKS, RESULT_TIMEOUT
 
@@ -31,24 +35,6 @@ DESKTOP_DETAILED = ("fig5.14", "fig14.13")
 
 READY_JS = ("() => document.querySelector('[data-testid=status]')?.dataset.state === 'ready'"
             " && Number(document.querySelector('[data-testid=plots]')?.dataset.seq) >= 0")
-
-# how much of the first plot is on screen and not covered (at its centre row): the part
-# inside the viewport and inside the plots' own scroll box (on a phone the plot panel
-# scrolls on its own below the top bar)
-PLOT_VISIBLE_JS = """() => {
-  const el = document.querySelector('[data-testid=plots] .plot');
-  const r = el.getBoundingClientRect();
-  const box = el.closest('.plots-scroll')?.getBoundingClientRect();
-  const top = Math.max(r.top, 0, box ? box.top : 0);
-  const bottom = Math.min(r.bottom, innerHeight, box ? box.bottom : innerHeight);
-  const frac = Math.max(0, bottom - top) / r.height;
-  const y = (top + bottom) / 2, x = r.left + r.width / 2;
-  const hit = document.elementFromPoint(x, y);
-  const covered = !(hit && (el.contains(hit) || hit === el));
-  const by = covered && hit ? `${hit.tagName.toLowerCase()}${hit.id ? '#' + hit.id : ''}`
-    + `${typeof hit.className === 'string' && hit.className ? '.' + hit.className : ''}` : '';
-  return { frac, covered, by, plot: el.dataset.testid };
-}"""
 
 SQUASH_JS = """() => {
   const out = [];
@@ -68,13 +54,6 @@ SQUASH_JS = """() => {
   return out;
 }"""
 
-TOOLBAR_JS = """() => ({
-  modebar: document.querySelectorAll('.modebar-btn, .modebar').length,
-  share: [...document.querySelectorAll('[data-title], [title]')].filter((e) =>
-    /share|cloud|chart studio/i.test(e.getAttribute('data-title') || e.getAttribute('title') || ''))
-    .length,
-  plotlyLegends: document.querySelectorAll('#plots .legend').length,
-})"""
 
 
 def _ids(base: str) -> list[str]:
@@ -95,7 +74,7 @@ def _plot_in_view_while(page, slider_sel: str, move: bool = True) -> str | None:
     if why:
         return f"{slider_sel}: {why}"
     if not move:
-        return _plot_hidden(page, slider_sel)
+        return plot_hidden(page, slider_sel)
     seq = page.get_attribute("[data-testid=plots]", "data-seq")
     page.eval_on_selector(slider_sel,
                           "(s) => { s.value = String(Math.round(Number(s.max) * 0.37)); "
@@ -103,22 +82,15 @@ def _plot_in_view_while(page, slider_sel: str, move: bool = True) -> str | None:
     page.wait_for_function("(s) => document.querySelector('[data-testid=plots]').dataset.seq !== s",
                            arg=seq, timeout=RESULT_TIMEOUT)
     _wait(page)  # tables and facts redrawn too: nothing is replaced under the next check
-    return _plot_hidden(page, slider_sel)
+    return plot_hidden(page, slider_sel)
 
 
-def _plot_hidden(page, slider_sel: str) -> str | None:
-    vis = page.evaluate(PLOT_VISIBLE_JS)
-    if vis["frac"] < 0.6 or vis["covered"]:
-        return (f"{slider_sel}: {vis['plot']} {round(100 * vis['frac'])} % in view, "
-                f"covered={vis['covered']} {vis['by']}")
-    return None
-
-
-@pytest.mark.parametrize("lang", LANGS)
 @pytest.mark.parametrize("screen", list(VIEWPORTS))
-def test_every_scenario_fits_the_screen(server, browser, screen, lang):
+def test_every_scenario_fits_the_screen(server, browser, screen):
+    """Every scenario in English (Japanese: the walk of ``test_browser_scenario_ja.py``)."""
     ids = _ids(server)
-    page = open_page(browser, server, f"/scenario.html?id={ids[0]}", screen, lang)
+    assert len(ids) >= 30
+    page = open_page(browser, server, f"/scenario.html?id={ids[0]}", screen, "en")
     failures: list[str] = []
     try:
         for sid in ids:
@@ -128,26 +100,7 @@ def test_every_scenario_fits_the_screen(server, browser, screen, lang):
             except Exception as exc:  # noqa: BLE001 - report every page
                 failures.append(f"{sid}: not ready ({type(exc).__name__})")
                 continue
-            over = no_horizontal_overflow(page)
-            if over:
-                failures.append(f"{sid}: overflow {over[:4]}")
-            why = pressable(page, "[data-testid=lang-toggle]")
-            if why:
-                failures.append(f"{sid}: language button {why}")
-            bar = topbar_squashed(page)
-            if bar:
-                failures.append(f"{sid}: top bar {bar}")
-            tb = page.evaluate(TOOLBAR_JS)
-            if tb["modebar"] or tb["share"] or tb["plotlyLegends"]:
-                failures.append(f"{sid}: plotly toolbar/legend {tb}")
-            sliders = page.locator("input[type=range][data-testid^=slider-]")
-            n = sliders.count()
-            for k in sorted({0, n - 1}) if n else []:
-                testid = sliders.nth(k).get_attribute("data-testid")
-                why = _plot_in_view_while(page, f"[data-testid='{testid}']", move=False)
-                if why:
-                    failures.append(f"{sid}: {why}")
-            page.evaluate("() => window.scrollTo(0, 0)")
+            failures += [f"{sid}: {p}" for p in scenario_layout_problems(page)]
             if page.js_errors:
                 failures.append(f"{sid}: {page.js_errors}")
                 page.js_errors.clear()

@@ -193,11 +193,11 @@ def test_one_user_cannot_occupy_every_worker(pool: GradingPool) -> None:
         return t0, time.time()
 
     ready(pool)
-    t0 = time.perf_counter()
-    slow = [pool.submit("greedy", span, 0.6) for _ in range(3)]
+    # the first is long enough that a loaded machine serves the other user meanwhile
+    slow = [pool.submit("greedy", span, s) for s in (1.5, 0.3, 0.3)]
     fast = pool.submit("other", os.getpid)
     assert fast.result(5) in pool.pids()
-    assert time.perf_counter() - t0 < 0.5  # served while the greedy user's first computes
+    assert not any(f.done() for f in slow)  # served while the greedy user's first computes
     assert list(pool.running().values()).count("greedy") <= 1
     spans = sorted(f.result(10) for f in slow)
     # one after another, never two at once
