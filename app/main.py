@@ -1,9 +1,9 @@
 """The ASGI application: ``app`` (settings from the environment) and :func:`create_app`.
 
 ``uvicorn app.main:app`` or ``python -m app`` serve it. The API routes come first; the
-repository's ``frontend/`` is mounted at ``/`` last, and plotly.js is served from the
-installed ``plotly`` package at ``/vendor/plotly.min.js`` (nothing from a CDN); so are the
-API docs' Swagger UI and ReDoc (``/docs``, ``/redoc``: :mod:`app.api_docs`).
+repository's ``frontend/`` is mounted at ``/`` last, with plotly.js (its cartesian bundle)
+and KaTeX in ``frontend/vendor/`` (nothing from a CDN); so are the API docs' Swagger UI and
+ReDoc (``/docs``, ``/redoc``: :mod:`app.api_docs`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from sims import ParamError, list_scenarios
@@ -44,16 +44,6 @@ from .services.tune_cache import ResultCache
 from .services.validation import MAX_ERRORS, capped_errors, pydantic_errors
 
 log = logging.getLogger(__name__)
-
-
-def plotly_js_path() -> Path | None:
-    """Path of ``plotly.min.js`` inside the installed ``plotly`` package, if any."""
-    try:
-        import plotly
-    except ImportError:
-        return None
-    path = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
-    return path if path.is_file() else None
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -159,13 +149,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     AUTH_DEPENDENCIES.update({auth.current_user, auth.instructor, batch.batch_owner})
     for module in (health, scenarios, batch, tune, auth, exercises, gradebook, hardware):
         app.include_router(document_common_responses(module.router))
-
-    @app.get("/vendor/plotly.min.js", include_in_schema=False)
-    async def plotly_js() -> FileResponse:
-        path = plotly_js_path()
-        if path is None:
-            return JSONResponse({"detail": "plotly is not installed"}, 404)  # type: ignore[return-value]
-        return FileResponse(path, media_type="application/javascript")
 
     install_api_docs(app)
     frontend = Path(settings.frontend_dir)

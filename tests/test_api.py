@@ -145,10 +145,13 @@ def test_unstable_design_is_not_an_error(client: TestClient) -> None:
 
 
 def test_vendor_plotly_served_locally(client: TestClient) -> None:
-    resp = client.get("/vendor/plotly.min.js")
+    """plotly.js comes from this server: the cartesian bundle every page with plots loads."""
+    resp = client.get("/vendor/plotly/plotly-cartesian.min.js")
     assert resp.status_code == 200
     assert "javascript" in resp.headers["content-type"]
-    assert len(resp.content) > 100_000
+    assert b"plotly.js (cartesian - minified) v4." in resp.content[:200]
+    for page in ("/scenario.html", "/hardware.html", "/lab/demo.html"):
+        assert '<script src="/vendor/plotly/plotly-cartesian.min.js"' in client.get(page).text
 
 
 def test_frontend_mounted_after_api(client: TestClient, app_settings: Settings) -> None:

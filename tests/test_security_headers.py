@@ -9,7 +9,7 @@ from app.security_headers import CONTENT_SECURITY_POLICY
 
 
 @pytest.mark.parametrize("path", ["/", "/scenario.html", "/api/health", "/api/scenarios",
-                                  "/vendor/plotly.min.js", "/nonexistent"])
+                                  "/vendor/plotly/plotly-cartesian.min.js", "/nonexistent"])
 def test_headers_on_pages_api_and_errors(client: TestClient, path: str) -> None:
     r = client.get(path)
     assert r.headers["content-security-policy"] == CONTENT_SECURITY_POLICY
