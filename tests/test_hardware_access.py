@@ -296,14 +296,20 @@ def short_leases(client: TestClient) -> Iterator[None]:
         state.settings = old
 
 
-def test_idle_lease_expires(short_leases: None, stu_a: TestClient, stu_b: TestClient) -> None:
-    s = stu_a
-    dev, lease = _connect(s, "virtual:cart", speed=SPEED)
-    # a run going is activity: 0.6 s of wall time (6 s at speed 10) outlives 0.4 s idle
-    r = s.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14", "duration": 6.0,
+def _connect_and_run(c: TestClient) -> tuple[str, str, str]:
+    """Connect a virtual cart and start fig5.14 for 6 s at once (the lease is 0.4 s idle):
+    ``(device, lease, run)``. A run going is activity: its 0.6 s of wall time (speed 10)
+    outlives the idle time."""
+    dev, lease = _connect(c, "virtual:cart", speed=SPEED)
+    r = c.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14", "duration": 6.0,
                                                  "lease": lease})
     assert r.status_code == 200, r.text
-    run = r.json()["run"]
+    return dev, lease, r.json()["run"]
+
+
+def test_idle_lease_expires(short_leases: None, stu_a: TestClient, stu_b: TestClient) -> None:
+    s = stu_a
+    dev, lease, run = _connect_and_run(s)
     with s.websocket_connect(f"/ws/hardware/{dev}") as ws:
         first = ws.receive_json()  # the state as the socket opens
         types = [first["type"]]
@@ -342,13 +348,8 @@ def test_a_slow_run_end_keeps_the_lease(short_leases: None, stu_a: TestClient,
         return finish(*args, **kwargs)
 
     monkeypatch.setattr(store, "finish", slow_finish)
-    dev, lease = _connect(s, "virtual:cart", speed=SPEED)
-    # posted at once (the lease is 0.4 s idle); 0.6 s of run and 1 s of storing its end
-    # leave the socket time to open before the run_end
-    r = s.post(f"/api/hardware/{dev}/run", json={"scenario": "fig5.14", "duration": 6.0,
-                                                 "lease": lease})
-    assert r.status_code == 200, r.text
-    run = r.json()["run"]
+    # 0.6 s of run and 1 s of storing its end leave the socket time to open before run_end
+    dev, lease, run = _connect_and_run(s)
     with s.websocket_connect(f"/ws/hardware/{dev}") as ws:
         types = [ws.receive_json()["type"]]
         ended_at = None
