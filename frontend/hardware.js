@@ -830,7 +830,7 @@ async function main() {
   renderUserBox();
   trackBarHeights();
   if (!window.Plotly) {
-    showBox("fatal", "plotly.js could not be loaded (/vendor/plotly.min.js)");
+    showBox("fatal", t("hw.noPlotly"));
     return;
   }
   state.live = new LivePlot($("plot-live"));

@@ -3,6 +3,7 @@
 export default {
   ja: {
     "hw.subtitle": "ハードウェア実験",
+    "hw.noPlotly": "グラフ描画ライブラリ plotly.js を読み込めませんでした (/vendor/plotly/plotly-cartesian.min.js)",
     "hw.bar.aria": "デバイスの状態と非常停止",
     "hw.state": "デバイスの状態",
     "hw.state.none": "未接続",
@@ -140,6 +141,7 @@ export default {
   },
   en: {
     "hw.subtitle": "Hardware lab",
+    "hw.noPlotly": "plotly.js could not be loaded (/vendor/plotly/plotly-cartesian.min.js)",
     "hw.bar.aria": "Device state and emergency stop",
     "hw.state": "Device state",
     "hw.state.none": "not connected",
